@@ -1,1 +1,9 @@
-//! x
+//! Streamform's editor core, without web crates: the document the page edits and the camera math
+//! that turns pointer input into views. The web crate translates DOM events into calls here; the
+//! CLI drives the same code headlessly.
+
+pub mod camera;
+pub mod document;
+
+pub use camera::OrbitCamera;
+pub use document::{Document, DocumentError};

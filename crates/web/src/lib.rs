@@ -1,1 +1,217 @@
-//! x
+//! Streamform in the browser: the one wasm-bindgen handle the TypeScript shell talks to.
+//!
+//! The shell passes file bytes in (`Uint8Array`) and gets export bytes out; DOM pointer events are
+//! forwarded as plain numbers and turned into camera motion here. Errors cross the boundary as
+//! `JsError` with a message meant for the designer; the document is never left half-changed.
+
+mod input;
+mod render;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use glam::Vec3;
+use streamform_editor::{Document, OrbitCamera};
+use wasm_bindgen::prelude::*;
+
+pub use render::{BackendChoice, GpuVertex, Renderer};
+
+static PANICKED: AtomicBool = AtomicBool::new(false);
+
+fn install_panic_hook() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        std::panic::set_hook(Box::new(|info| {
+            PANICKED.store(true, Ordering::SeqCst);
+            web_sys::console::error_1(&format!("streamform internal error: {info}").into());
+        }));
+    });
+}
+
+/// The modeler's state on the page: document, camera, input and (once attached) the renderer.
+#[wasm_bindgen]
+#[derive(Debug)]
+pub struct Handle {
+    doc: Document,
+    camera: OrbitCamera,
+    input: input::Pointers,
+    renderer: Option<Renderer>,
+    wireframe: bool,
+    dirty: bool,
+}
+
+impl Default for Handle {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Creates a handle drawing into `canvas`. `backend` is `"gl"`, `"webgpu"` or `"auto"`.
+#[wasm_bindgen]
+pub async fn start(canvas: web_sys::HtmlCanvasElement, backend: String) -> Result<Handle, JsError> {
+    let mut h = Handle::new();
+    let r = Renderer::new(canvas, BackendChoice::parse(&backend)).await.map_err(|e| JsError::new(&e))?;
+    h.renderer = Some(r);
+    h.upload();
+    Ok(h)
+}
+
+#[wasm_bindgen]
+impl Handle {
+    /// A handle with the demo model and no renderer (headless use and tests).
+    #[wasm_bindgen(constructor)]
+    pub fn new() -> Handle {
+        install_panic_hook();
+        let mut h = Handle {
+            doc: Document::demo(),
+            camera: OrbitCamera::default(),
+            input: input::Pointers::default(),
+            renderer: None,
+            wireframe: false,
+            dirty: true,
+        };
+        h.fit_view();
+        h
+    }
+
+    /// Whether Rust code panicked (a bug); the shell then asks for a reload.
+    pub fn has_panicked(&self) -> bool {
+        PANICKED.load(Ordering::SeqCst)
+    }
+
+    /// Graphics API in use, or "none" without a renderer.
+    pub fn backend(&self) -> String {
+        self.renderer.as_ref().map_or("none".into(), |r| r.backend_name().to_string())
+    }
+
+    /// Loads a mesh file. Returns the info JSON; on error the current model stays.
+    pub fn open_file(&mut self, name: &str, bytes: &[u8]) -> Result<String, JsError> {
+        self.doc.open(name, bytes).map_err(|e| JsError::new(&e.to_string()))?;
+        self.after_load();
+        Ok(self.info())
+    }
+
+    /// Replaces the model with the built-in demo.
+    pub fn load_demo(&mut self) -> String {
+        self.doc = Document::demo();
+        self.after_load();
+        self.info()
+    }
+
+    /// Info panel facts as JSON (name, triangles, vertices, components, boundary loops, problems).
+    pub fn info(&self) -> String {
+        self.doc.info_json().to_string()
+    }
+
+    /// The current mesh as GLB, OBJ or STL bytes.
+    pub fn export(&self, format: &str) -> Result<Vec<u8>, JsError> {
+        self.doc.export(format).map_err(|e| JsError::new(&e.to_string()))
+    }
+
+    /// Suggested download file name for an export.
+    pub fn export_name(&self, format: &str) -> String {
+        let stem = self.doc.name().rsplit_once('.').map_or(self.doc.name(), |(s, _)| s);
+        let stem: String = stem.chars().map(|c| if c.is_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+        format!("{stem}.{}", format.to_ascii_lowercase())
+    }
+
+    /// Shows or hides the wireframe overlay.
+    pub fn set_wireframe(&mut self, on: bool) {
+        self.wireframe = on;
+        self.dirty = true;
+    }
+
+    /// Frames the whole model.
+    pub fn fit_view(&mut self) {
+        if let Some((lo, hi)) = self.doc.mesh().bounding_box() {
+            let v = |p: [f64; 3]| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32);
+            self.camera.fit(v(lo), v(hi));
+        }
+        self.dirty = true;
+    }
+
+    /// Sets the drawing-buffer size in device pixels; returns the size actually used as `[w, h]`.
+    pub fn resize(&mut self, width: u32, height: u32) -> Vec<u32> {
+        self.dirty = true;
+        match &mut self.renderer {
+            Some(r) => {
+                let (w, h) = r.resize(width, height);
+                vec![w, h]
+            }
+            None => vec![width, height],
+        }
+    }
+
+    /// Draws if something changed; returns whether a frame was presented.
+    pub fn frame(&mut self) -> bool {
+        if !self.dirty {
+            return false;
+        }
+        let Some(r) = &mut self.renderer else { return false };
+        let (w, h) = r.size();
+        let m = self.camera.clip_from_world(w as f32 / h as f32);
+        let drawn = r.render(m, self.camera.eye(), self.wireframe);
+        self.dirty = !drawn;
+        drawn
+    }
+
+    /// Forces a redraw on the next `frame()`.
+    pub fn invalidate(&mut self) {
+        self.dirty = true;
+    }
+
+    /// Pointer pressed at canvas pixel `(x, y)`. `button`: 0 left, 1 middle, 2 right.
+    /// `modifiers`: bit 0 shift, bit 1 ctrl/meta, bit 2 alt.
+    pub fn pointer_down(&mut self, id: i32, x: f32, y: f32, button: i32, modifiers: u32) {
+        self.input.down(id, x, y, button, modifiers);
+    }
+
+    /// Pointer moved; returns whether the view changed.
+    pub fn pointer_move(&mut self, id: i32, x: f32, y: f32) -> bool {
+        let h = self.renderer.as_ref().map_or(600.0, |r| r.size().1 as f32);
+        let changed = self.input.moved(id, x, y, h, &mut self.camera);
+        self.dirty |= changed;
+        changed
+    }
+
+    /// Pointer released or cancelled.
+    pub fn pointer_up(&mut self, id: i32) {
+        self.input.up(id);
+    }
+
+    /// Wheel zoom; `delta_y` in pixels (positive: away from the model).
+    pub fn wheel(&mut self, delta_y: f32) {
+        if delta_y.is_finite() {
+            self.camera.zoom((-delta_y.clamp(-500.0, 500.0) * 0.0015).exp());
+            self.dirty = true;
+        }
+    }
+}
+
+impl Handle {
+    fn after_load(&mut self) {
+        self.fit_view();
+        self.upload();
+    }
+
+    fn upload(&mut self) {
+        let Some(r) = &mut self.renderer else { return };
+        let mesh = self.doc.mesh();
+        let normals = mesh.vertex_normals();
+        let center = mesh.bounding_box().map_or([0.0; 3], |(lo, hi)| [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k])));
+        let vertices: Vec<GpuVertex> = mesh
+            .positions()
+            .iter()
+            .zip(&normals)
+            .map(|(p, n)| {
+                // Non-finite vertices are drawn at the centre (their faces collapse) rather than
+                // poisoning the GPU buffers.
+                let p = if p.iter().all(|c| c.is_finite()) { *p } else { center };
+                GpuVertex { pos: p.map(|c| c as f32), normal: n.map(|c| c as f32), uv: [0.0; 2] }
+            })
+            .collect();
+        let triangles: Vec<u32> = mesh.faces().iter().flatten().copied().collect();
+        let edges: Vec<u32> = mesh.connectivity().edges().iter().flatten().copied().collect();
+        r.set_mesh(&vertices, &triangles, &edges);
+        self.dirty = true;
+    }
+}

@@ -1,0 +1,107 @@
+//! The document: the base mesh and what is known about it. A failed load leaves it untouched.
+
+use streamform_solver::io::{self, ExportError, Format, ImportError};
+use streamform_solver::{demo, MeshReport, TriMesh};
+use thiserror::Error;
+
+/// Why a document operation failed; the document is unchanged.
+#[derive(Debug, Error)]
+pub enum DocumentError {
+    /// The file could not be read as a mesh; the previous model stays loaded.
+    #[error("could not open {name}: {source}")]
+    Import {
+        /// File name as given.
+        name: String,
+        /// What was wrong.
+        source: ImportError,
+    },
+    /// The export format is not one the modeler writes.
+    #[error("unknown export format '{0}'; choose glb, obj or stl")]
+    UnknownFormat(String),
+    /// Export failed.
+    #[error("export failed: {0}")]
+    Export(#[from] ExportError),
+}
+
+/// The loaded model.
+#[derive(Debug, Clone)]
+pub struct Document {
+    name: String,
+    mesh: TriMesh,
+    report: MeshReport,
+}
+
+impl Default for Document {
+    fn default() -> Self {
+        Self::demo()
+    }
+}
+
+impl Document {
+    /// A document holding the built-in demo bottle.
+    pub fn demo() -> Self {
+        Self::from_mesh("Demo bottle", demo::bottle())
+    }
+
+    /// A document for an already-built mesh.
+    pub fn from_mesh(name: &str, mesh: TriMesh) -> Self {
+        let report = mesh.validate();
+        Self { name: name.to_string(), mesh, report }
+    }
+
+    /// Replaces the model with the file's contents, or returns an error and keeps the current one.
+    pub fn open(&mut self, name: &str, bytes: &[u8]) -> Result<&MeshReport, DocumentError> {
+        let mesh = io::import(name, bytes).map_err(|source| DocumentError::Import { name: name.to_string(), source })?;
+        *self = Self::from_mesh(name, mesh);
+        Ok(&self.report)
+    }
+
+    /// Serializes the current mesh; `format` is an extension (`glb`, `obj`, `stl`).
+    pub fn export(&self, format: &str) -> Result<Vec<u8>, DocumentError> {
+        let fmt = match Format::from_name(&format!("x.{format}")) {
+            Some(f @ (Format::Glb | Format::Obj | Format::Stl)) => f,
+            _ => return Err(DocumentError::UnknownFormat(format.to_string())),
+        };
+        Ok(io::export(&self.mesh, None, fmt)?)
+    }
+
+    /// Model name (file name or "Demo bottle").
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The base mesh.
+    pub fn mesh(&self) -> &TriMesh {
+        &self.mesh
+    }
+
+    /// Validation report of the base mesh.
+    pub fn report(&self) -> &MeshReport {
+        &self.report
+    }
+
+    /// Report plus name as a JSON object (what the info panel shows).
+    pub fn info_json(&self) -> serde_json::Value {
+        let mut v = serde_json::to_value(&self.report).unwrap_or_default();
+        v["name"] = serde_json::json!(self.name);
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn failed_open_keeps_the_model() {
+        let mut d = Document::demo();
+        let before = d.mesh().face_count();
+        assert!(d.open("bad.stl", b"solid x\nouter loop\n").is_err());
+        assert_eq!(d.mesh().face_count(), before);
+        assert_eq!(d.name(), "Demo bottle");
+        let obj = d.export("obj").expect("exports");
+        d.open("copy.obj", &obj).expect("reopens");
+        assert_eq!((d.name(), d.mesh().face_count()), ("copy.obj", before));
+        assert!(matches!(d.export("ply"), Err(DocumentError::UnknownFormat(_))));
+    }
+}

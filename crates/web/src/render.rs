@@ -1,0 +1,336 @@
+//! The wgpu renderer: a lit, smooth-shaded mesh with an optional wireframe overlay, 4x MSAA.
+//!
+//! It receives plain buffers (positions, normals, (u,v), indices) and never walks connectivity.
+
+use bytemuck::{Pod, Zeroable};
+use wgpu::util::DeviceExt;
+
+/// One vertex as uploaded: position, normal, (u,v).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuVertex {
+    /// Position.
+    pub pos: [f32; 3],
+    /// Unit normal.
+    pub normal: [f32; 3],
+    /// Parameter coordinates (zero until a parameterization exists).
+    pub uv: [f32; 2],
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+struct Globals {
+    clip_from_world: [[f32; 4]; 4],
+    eye: [f32; 4],
+    params: [f32; 4],
+}
+
+/// Which browser graphics API was asked for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BackendChoice {
+    /// WebGPU when the browser offers it, else WebGL2.
+    Auto,
+    /// WebGL2 only.
+    Gl,
+    /// WebGPU only (fails where it is missing).
+    WebGpu,
+}
+
+impl BackendChoice {
+    /// Parses the `?backend=` option; unknown values mean `Auto`.
+    pub fn parse(s: &str) -> Self {
+        match s.to_ascii_lowercase().as_str() {
+            "gl" | "webgl" | "webgl2" => Self::Gl,
+            "webgpu" | "gpu" => Self::WebGpu,
+            _ => Self::Auto,
+        }
+    }
+}
+
+const SAMPLES: u32 = 4;
+const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth24Plus;
+
+struct MeshBuffers {
+    vertices: wgpu::Buffer,
+    triangles: wgpu::Buffer,
+    triangle_count: u32,
+    edges: wgpu::Buffer,
+    edge_count: u32,
+}
+
+/// GPU state for one canvas.
+pub struct Renderer {
+    surface: wgpu::Surface<'static>,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    config: wgpu::SurfaceConfiguration,
+    max_dim: u32,
+    globals: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    mesh_pipeline: wgpu::RenderPipeline,
+    wire_pipeline: wgpu::RenderPipeline,
+    targets: (wgpu::TextureView, wgpu::TextureView),
+    mesh: Option<MeshBuffers>,
+    backend_name: String,
+}
+
+impl std::fmt::Debug for Renderer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Renderer").field("backend", &self.backend_name).finish_non_exhaustive()
+    }
+}
+
+impl Renderer {
+    /// Creates the device and pipelines for `canvas` (its current pixel size is used).
+    pub async fn new(canvas: web_sys::HtmlCanvasElement, choice: BackendChoice) -> Result<Self, String> {
+        let backends = match choice {
+            BackendChoice::Gl => wgpu::Backends::GL,
+            BackendChoice::WebGpu => wgpu::Backends::BROWSER_WEBGPU,
+            BackendChoice::Auto => wgpu::Backends::GL | wgpu::Backends::BROWSER_WEBGPU,
+        };
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = backends;
+        let instance = wgpu::util::new_instance_with_webgpu_detection(desc).await;
+        let (w, h) = (canvas.width().max(1), canvas.height().max(1));
+        let surface = instance
+            .create_surface(wgpu::SurfaceTarget::Canvas(canvas))
+            .map_err(|e| format!("this browser cannot draw 3D graphics here ({e})"))?;
+        let adapter = instance
+            .request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                force_fallback_adapter: false,
+                compatible_surface: Some(&surface),
+                apply_limit_buckets: false,
+            })
+            .await
+            .map_err(|e| format!("no graphics adapter ({e})"))?;
+        let info = adapter.get_info();
+        let limits = wgpu::Limits::downlevel_webgl2_defaults().using_resolution(adapter.limits());
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("streamform"),
+                required_features: wgpu::Features::empty(),
+                required_limits: limits.clone(),
+                experimental_features: wgpu::ExperimentalFeatures::disabled(),
+                memory_hints: wgpu::MemoryHints::Performance,
+                trace: wgpu::Trace::Off,
+            })
+            .await
+            .map_err(|e| format!("graphics device unavailable ({e})"))?;
+        let mut config = surface
+            .get_default_config(&adapter, w, h)
+            .ok_or_else(|| "the canvas surface is not supported by this adapter".to_string())?;
+        config.present_mode = wgpu::PresentMode::Fifo;
+        surface.configure(&device, &config);
+
+        let globals = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("globals"),
+            size: std::mem::size_of::<Globals>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("globals"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("globals"),
+            layout: &layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() }],
+        });
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("shader"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("layout"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
+        let vbl = [Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<GpuVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &attrs,
+        })];
+        let pipeline = |vs: &str, fs: &str, topology, blend, write_depth| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(vs),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &shader,
+                    entry_point: Some(vs),
+                    compilation_options: Default::default(),
+                    buffers: &vbl,
+                },
+                primitive: wgpu::PrimitiveState { topology, cull_mode: None, ..Default::default() },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH,
+                    depth_write_enabled: Some(write_depth),
+                    depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState { count: SAMPLES, ..Default::default() },
+                fragment: Some(wgpu::FragmentState {
+                    module: &shader,
+                    entry_point: Some(fs),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: config.format,
+                        blend,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let mesh_pipeline = pipeline("vs_mesh", "fs_mesh", wgpu::PrimitiveTopology::TriangleList, None, true);
+        let wire_pipeline = pipeline(
+            "vs_wire",
+            "fs_wire",
+            wgpu::PrimitiveTopology::LineList,
+            Some(wgpu::BlendState::ALPHA_BLENDING),
+            false,
+        );
+        let targets = make_targets(&device, &config);
+        let backend_name = format!("{:?}", info.backend);
+        Ok(Self {
+            surface,
+            device,
+            queue,
+            config,
+            max_dim: limits.max_texture_dimension_2d,
+            globals,
+            bind_group,
+            mesh_pipeline,
+            wire_pipeline,
+            targets,
+            mesh: None,
+            backend_name,
+        })
+    }
+
+    /// Graphics API in use ("Gl" or "BrowserWebGpu").
+    pub fn backend_name(&self) -> &str {
+        &self.backend_name
+    }
+
+    /// Reconfigures for a new pixel size (clamped to what the device supports).
+    pub fn resize(&mut self, width: u32, height: u32) -> (u32, u32) {
+        let (w, h) = (width.clamp(1, self.max_dim), height.clamp(1, self.max_dim));
+        if (w, h) != (self.config.width, self.config.height) {
+            self.config.width = w;
+            self.config.height = h;
+            self.surface.configure(&self.device, &self.config);
+            self.targets = make_targets(&self.device, &self.config);
+        }
+        (w, h)
+    }
+
+    /// Current pixel size.
+    pub fn size(&self) -> (u32, u32) {
+        (self.config.width, self.config.height)
+    }
+
+    /// Uploads a mesh (replacing the previous one).
+    pub fn set_mesh(&mut self, vertices: &[GpuVertex], triangles: &[u32], edges: &[u32]) {
+        let make = |label, contents: &[u8], usage| {
+            self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+        };
+        self.mesh = Some(MeshBuffers {
+            vertices: make("vertices", bytemuck::cast_slice(vertices), wgpu::BufferUsages::VERTEX),
+            triangles: make("triangles", bytemuck::cast_slice(triangles), wgpu::BufferUsages::INDEX),
+            triangle_count: triangles.len() as u32,
+            edges: make("edges", bytemuck::cast_slice(edges), wgpu::BufferUsages::INDEX),
+            edge_count: edges.len() as u32,
+        });
+    }
+
+    /// Draws one frame. Returns false when the surface could not give a frame (it is reconfigured
+    /// and the caller should try again next animation frame).
+    pub fn render(&mut self, clip_from_world: glam::Mat4, eye: glam::Vec3, wireframe: bool) -> bool {
+        let frame = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                self.surface.configure(&self.device, &self.config);
+                return false;
+            }
+            _ => return false,
+        };
+        let g = Globals {
+            clip_from_world: clip_from_world.to_cols_array_2d(),
+            eye: eye.extend(1.0).to_array(),
+            params: [0.35, 2e-5, 0.0, 0.0],
+        };
+        self.queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&g));
+        let view = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("main"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &self.targets.0,
+                    depth_slice: None,
+                    resolve_target: Some(&view),
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color { r: 0.016, g: 0.018, b: 0.024, a: 1.0 }),
+                        store: wgpu::StoreOp::Discard,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.targets.1,
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            if let Some(m) = &self.mesh {
+                pass.set_bind_group(0, &self.bind_group, &[]);
+                pass.set_vertex_buffer(0, m.vertices.slice(..));
+                pass.set_pipeline(&self.mesh_pipeline);
+                pass.set_index_buffer(m.triangles.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..m.triangle_count, 0, 0..1);
+                if wireframe && m.edge_count > 0 {
+                    pass.set_pipeline(&self.wire_pipeline);
+                    pass.set_index_buffer(m.edges.slice(..), wgpu::IndexFormat::Uint32);
+                    pass.draw_indexed(0..m.edge_count, 0, 0..1);
+                }
+            }
+        }
+        self.queue.submit(Some(enc.finish()));
+        self.queue.present(frame);
+        true
+    }
+}
+
+fn make_targets(device: &wgpu::Device, config: &wgpu::SurfaceConfiguration) -> (wgpu::TextureView, wgpu::TextureView) {
+    let size = wgpu::Extent3d { width: config.width, height: config.height, depth_or_array_layers: 1 };
+    let make = |label, format| {
+        device
+            .create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size,
+                mip_level_count: 1,
+                sample_count: SAMPLES,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                view_formats: &[],
+            })
+            .create_view(&wgpu::TextureViewDescriptor::default())
+    };
+    (make("msaa", config.format), make("depth", DEPTH))
+}

@@ -1,0 +1,72 @@
+// Shared helpers for the end-to-end tests: a static file server for the built site and a
+// headless Debian Chromium launched through playwright-core.
+import http from "node:http";
+import fs from "node:fs";
+import path from "node:path";
+import { fileURLToPath } from "node:url";
+import { chromium } from "playwright-core";
+
+export const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), "../..");
+export const SITE = path.join(ROOT, "target/site");
+export const SHARED = path.resolve(ROOT, "../shared");
+export const OUT = path.join(ROOT, "tests/out");
+
+const TYPES = {
+  ".html": "text/html", ".js": "text/javascript", ".css": "text/css", ".wasm": "application/wasm",
+  ".json": "application/json", ".png": "image/png", ".svg": "image/svg+xml",
+};
+
+/** Serves `dir` on a free localhost port. */
+export function serve(dir = SITE) {
+  const server = http.createServer((req, res) => {
+    const url = new URL(req.url ?? "/", "http://x");
+    let file = path.normalize(path.join(dir, decodeURIComponent(url.pathname)));
+    if (!file.startsWith(dir)) { res.writeHead(403).end(); return; }
+    if (fs.existsSync(file) && fs.statSync(file).isDirectory()) file = path.join(file, "index.html");
+    fs.readFile(file, (err, data) => {
+      if (err) { res.writeHead(404).end("not found"); return; }
+      res.writeHead(200, { "content-type": TYPES[path.extname(file)] ?? "application/octet-stream" }).end(data);
+    });
+  });
+  return new Promise((resolve) => {
+    server.listen(0, "127.0.0.1", () => {
+      const { port } = server.address();
+      resolve({ url: `http://127.0.0.1:${port}/`, close: () => new Promise((r) => server.close(r)) });
+    });
+  });
+}
+
+/** Headless Chromium with the flags this machine needs (see ../shared/TOOLCHAIN.md). */
+export async function launch() {
+  return chromium.launch({
+    executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
+    headless: true,
+    args: [
+      "--no-sandbox", "--disable-quic", "--no-first-run", "--disable-background-networking",
+      "--disable-component-update", "--disable-sync", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist",
+    ],
+  });
+}
+
+/** Opens the modeler (WebGL2 forced: headless WebGPU cannot present) and waits until it is ready. */
+export async function openPage(browser, base, query = "backend=gl") {
+  const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+  const logs = [];
+  page.on("console", (m) => logs.push(`${m.type()}: ${m.text()}`));
+  page.on("pageerror", (e) => logs.push(`pageerror: ${e.message}`));
+  await page.goto(`${base}?${query}`);
+  await page.waitForFunction(() => document.body.dataset.ready, null, { timeout: 60_000 });
+  const ready = await page.evaluate(() => document.body.dataset.ready);
+  if (ready !== "true") throw new Error(`page failed to start: ${logs.join("\n")}`);
+  return { page, logs };
+}
+
+/** Waits for two animation frames so the canvas shows the latest state. */
+export async function settle(page) {
+  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+}
+
+export function outPath(name) {
+  fs.mkdirSync(OUT, { recursive: true });
+  return path.join(OUT, name);
+}
