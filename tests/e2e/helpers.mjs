@@ -16,12 +16,18 @@ const TYPES = {
   ".json": "application/json", ".png": "image/png", ".svg": "image/svg+xml",
 };
 
-/** Serves `dir` on a free localhost port. */
+/** Serves `dir` on a free localhost port; `/meshes/` maps to ../shared/meshes (tests only). */
 export function serve(dir = SITE) {
   const server = http.createServer((req, res) => {
     const url = new URL(req.url ?? "/", "http://x");
-    let file = path.normalize(path.join(dir, decodeURIComponent(url.pathname)));
-    if (!file.startsWith(dir)) { res.writeHead(403).end(); return; }
+    let pathname = decodeURIComponent(url.pathname);
+    let base = dir;
+    if (pathname.startsWith("/meshes/")) {
+      base = path.join(SHARED, "meshes");
+      pathname = pathname.slice("/meshes".length);
+    }
+    let file = path.normalize(path.join(base, pathname));
+    if (!file.startsWith(base)) { res.writeHead(403).end(); return; }
     if (fs.existsSync(file) && fs.statSync(file).isDirectory()) file = path.join(file, "index.html");
     fs.readFile(file, (err, data) => {
       if (err) { res.writeHead(404).end("not found"); return; }
@@ -69,4 +75,30 @@ export async function settle(page) {
 export function outPath(name) {
   fs.mkdirSync(OUT, { recursive: true });
   return path.join(OUT, name);
+}
+
+/**
+ * Screenshot of the 3D canvas with pixel statistics computed in the page: the centre pixel, the
+ * background (top-left corner) and the share of pixels that differ from the background.
+ */
+export async function canvasStats(page, file) {
+  const png = await page.locator("canvas").screenshot({ path: file ? outPath(file) : undefined });
+  return page.evaluate(async (b64) => {
+    const img = new Image();
+    img.src = `data:image/png;base64,${b64}`;
+    await img.decode();
+    const c = document.createElement("canvas");
+    c.width = img.width;
+    c.height = img.height;
+    const ctx = c.getContext("2d");
+    ctx.drawImage(img, 0, 0);
+    const d = ctx.getImageData(0, 0, c.width, c.height).data;
+    const at = (x, y) => Array.from(d.slice((y * c.width + x) * 4, (y * c.width + x) * 4 + 3));
+    const bg = at(2, 2);
+    let covered = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      if (Math.abs(d[i] - bg[0]) + Math.abs(d[i + 1] - bg[1]) + Math.abs(d[i + 2] - bg[2]) > 24) covered++;
+    }
+    return { width: c.width, height: c.height, bg, centre: at(c.width >> 1, c.height >> 1), coverage: covered / (d.length / 4) };
+  }, png.toString("base64"));
 }

@@ -1,7 +1,7 @@
 // The TypeScript shell: file loading (picker and drag-and-drop), export downloads, the info panel,
 // progress and error reporting. All modelling lives in the wasm handle.
 
-import init, { start, Handle } from "./pkg/streamform_web.js";
+import init, { start, bench_load, Handle } from "./pkg/streamform_web.js";
 
 interface MeshInfo {
   name: string;
@@ -282,6 +282,11 @@ async function main(): Promise<void> {
     can_redo: false,
     last_error: lastError,
   }),
+  /** Load benchmark (parse + connectivity) on bytes fetched from `url`; JSON result. */
+  benchLoad: async (url: string, runs = 5) => {
+    const bytes = new Uint8Array(await (await fetch(url)).arrayBuffer());
+    return JSON.parse(bench_load(url.split("/").pop() ?? url, bytes, runs));
+  },
 };
 
 main().catch((e) => {

@@ -21,7 +21,14 @@ pub struct OrbitCamera {
 
 impl Default for OrbitCamera {
     fn default() -> Self {
-        Self { target: Vec3::ZERO, distance: 3.0, yaw: 0.6, pitch: 0.35, fov_y: 0.7, scene_radius: 1.0 }
+        Self {
+            target: Vec3::ZERO,
+            distance: 3.0,
+            yaw: 0.6,
+            pitch: 0.35,
+            fov_y: 0.7,
+            scene_radius: 1.0,
+        }
     }
 }
 
@@ -106,9 +113,16 @@ mod tests {
         let mut c = OrbitCamera::default();
         c.fit(Vec3::new(-1.0, 0.0, -2.0), Vec3::new(3.0, 2.0, 0.0));
         let m = c.clip_from_world(1.0);
-        for corner in [Vec3::new(-1.0, 0.0, -2.0), Vec3::new(3.0, 2.0, 0.0), Vec3::new(3.0, 0.0, -2.0)] {
+        for corner in [
+            Vec3::new(-1.0, 0.0, -2.0),
+            Vec3::new(3.0, 2.0, 0.0),
+            Vec3::new(3.0, 0.0, -2.0),
+        ] {
             let p = m.project_point3(corner);
-            assert!(p.x.abs() <= 1.0 && p.y.abs() <= 1.0 && (0.0..=1.0).contains(&p.z), "{p:?}");
+            assert!(
+                p.x.abs() <= 1.0 && p.y.abs() <= 1.0 && (0.0..=1.0).contains(&p.z),
+                "{p:?}"
+            );
         }
     }
 

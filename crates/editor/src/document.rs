@@ -46,12 +46,19 @@ impl Document {
     /// A document for an already-built mesh.
     pub fn from_mesh(name: &str, mesh: TriMesh) -> Self {
         let report = mesh.validate();
-        Self { name: name.to_string(), mesh, report }
+        Self {
+            name: name.to_string(),
+            mesh,
+            report,
+        }
     }
 
     /// Replaces the model with the file's contents, or returns an error and keeps the current one.
     pub fn open(&mut self, name: &str, bytes: &[u8]) -> Result<&MeshReport, DocumentError> {
-        let mesh = io::import(name, bytes).map_err(|source| DocumentError::Import { name: name.to_string(), source })?;
+        let mesh = io::import(name, bytes).map_err(|source| DocumentError::Import {
+            name: name.to_string(),
+            source,
+        })?;
         *self = Self::from_mesh(name, mesh);
         Ok(&self.report)
     }
@@ -102,6 +109,9 @@ mod tests {
         let obj = d.export("obj").expect("exports");
         d.open("copy.obj", &obj).expect("reopens");
         assert_eq!((d.name(), d.mesh().face_count()), ("copy.obj", before));
-        assert!(matches!(d.export("ply"), Err(DocumentError::UnknownFormat(_))));
+        assert!(matches!(
+            d.export("ply"),
+            Err(DocumentError::UnknownFormat(_))
+        ));
     }
 }

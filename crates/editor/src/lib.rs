@@ -4,6 +4,10 @@
 
 pub mod camera;
 pub mod document;
+pub mod navigation;
+pub mod render_mesh;
 
 pub use camera::OrbitCamera;
 pub use document::{Document, DocumentError};
+pub use navigation::Pointers;
+pub use render_mesh::RenderMesh;

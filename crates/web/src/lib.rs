@@ -4,13 +4,12 @@
 //! forwarded as plain numbers and turned into camera motion here. Errors cross the boundary as
 //! `JsError` with a message meant for the designer; the document is never left half-changed.
 
-mod input;
 mod render;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::Vec3;
-use streamform_editor::{Document, OrbitCamera};
+use streamform_editor::{Document, OrbitCamera, Pointers, RenderMesh};
 use wasm_bindgen::prelude::*;
 
 pub use render::{BackendChoice, GpuVertex, Renderer};
@@ -33,7 +32,7 @@ fn install_panic_hook() {
 pub struct Handle {
     doc: Document,
     camera: OrbitCamera,
-    input: input::Pointers,
+    input: Pointers,
     renderer: Option<Renderer>,
     wireframe: bool,
     dirty: bool,
@@ -49,7 +48,9 @@ impl Default for Handle {
 #[wasm_bindgen]
 pub async fn start(canvas: web_sys::HtmlCanvasElement, backend: String) -> Result<Handle, JsError> {
     let mut h = Handle::new();
-    let r = Renderer::new(canvas, BackendChoice::parse(&backend)).await.map_err(|e| JsError::new(&e))?;
+    let r = Renderer::new(canvas, BackendChoice::parse(&backend))
+        .await
+        .map_err(|e| JsError::new(&e))?;
     h.renderer = Some(r);
     h.upload();
     Ok(h)
@@ -64,7 +65,7 @@ impl Handle {
         let mut h = Handle {
             doc: Document::demo(),
             camera: OrbitCamera::default(),
-            input: input::Pointers::default(),
+            input: Pointers::default(),
             renderer: None,
             wireframe: false,
             dirty: true,
@@ -80,12 +81,16 @@ impl Handle {
 
     /// Graphics API in use, or "none" without a renderer.
     pub fn backend(&self) -> String {
-        self.renderer.as_ref().map_or("none".into(), |r| r.backend_name().to_string())
+        self.renderer
+            .as_ref()
+            .map_or("none".into(), |r| r.backend_name().to_string())
     }
 
     /// Loads a mesh file. Returns the info JSON; on error the current model stays.
     pub fn open_file(&mut self, name: &str, bytes: &[u8]) -> Result<String, JsError> {
-        self.doc.open(name, bytes).map_err(|e| JsError::new(&e.to_string()))?;
+        self.doc
+            .open(name, bytes)
+            .map_err(|e| JsError::new(&e.to_string()))?;
         self.after_load();
         Ok(self.info())
     }
@@ -104,13 +109,28 @@ impl Handle {
 
     /// The current mesh as GLB, OBJ or STL bytes.
     pub fn export(&self, format: &str) -> Result<Vec<u8>, JsError> {
-        self.doc.export(format).map_err(|e| JsError::new(&e.to_string()))
+        self.doc
+            .export(format)
+            .map_err(|e| JsError::new(&e.to_string()))
     }
 
     /// Suggested download file name for an export.
     pub fn export_name(&self, format: &str) -> String {
-        let stem = self.doc.name().rsplit_once('.').map_or(self.doc.name(), |(s, _)| s);
-        let stem: String = stem.chars().map(|c| if c.is_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+        let stem = self
+            .doc
+            .name()
+            .rsplit_once('.')
+            .map_or(self.doc.name(), |(s, _)| s);
+        let stem: String = stem
+            .chars()
+            .map(|c| {
+                if c.is_alphanumeric() || c == '-' || c == '_' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
         format!("{stem}.{}", format.to_ascii_lowercase())
     }
 
@@ -146,7 +166,9 @@ impl Handle {
         if !self.dirty {
             return false;
         }
-        let Some(r) = &mut self.renderer else { return false };
+        let Some(r) = &mut self.renderer else {
+            return false;
+        };
         let (w, h) = r.size();
         let m = self.camera.clip_from_world(w as f32 / h as f32);
         let drawn = r.render(m, self.camera.eye(), self.wireframe);
@@ -181,7 +203,8 @@ impl Handle {
     /// Wheel zoom; `delta_y` in pixels (positive: away from the model).
     pub fn wheel(&mut self, delta_y: f32) {
         if delta_y.is_finite() {
-            self.camera.zoom((-delta_y.clamp(-500.0, 500.0) * 0.0015).exp());
+            self.camera
+                .zoom((-delta_y.clamp(-500.0, 500.0) * 0.0015).exp());
             self.dirty = true;
         }
     }
@@ -195,23 +218,61 @@ impl Handle {
 
     fn upload(&mut self) {
         let Some(r) = &mut self.renderer else { return };
-        let mesh = self.doc.mesh();
-        let normals = mesh.vertex_normals();
-        let center = mesh.bounding_box().map_or([0.0; 3], |(lo, hi)| [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k])));
-        let vertices: Vec<GpuVertex> = mesh
-            .positions()
+        let rm = RenderMesh::new(
+            self.doc.mesh(),
+            streamform_editor::render_mesh::CREASE_ANGLE_DEG,
+        );
+        let vertices: Vec<GpuVertex> = rm
+            .positions
             .iter()
-            .zip(&normals)
-            .map(|(p, n)| {
-                // Non-finite vertices are drawn at the centre (their faces collapse) rather than
-                // poisoning the GPU buffers.
-                let p = if p.iter().all(|c| c.is_finite()) { *p } else { center };
-                GpuVertex { pos: p.map(|c| c as f32), normal: n.map(|c| c as f32), uv: [0.0; 2] }
+            .zip(&rm.normals)
+            .map(|(&pos, &normal)| GpuVertex {
+                pos,
+                normal,
+                uv: [0.0; 2],
             })
             .collect();
-        let triangles: Vec<u32> = mesh.faces().iter().flatten().copied().collect();
-        let edges: Vec<u32> = mesh.connectivity().edges().iter().flatten().copied().collect();
-        r.set_mesh(&vertices, &triangles, &edges);
+        r.set_mesh(&vertices, &rm.triangles, &rm.edges);
         self.dirty = true;
     }
+}
+
+fn now_ms() -> f64 {
+    web_sys::window()
+        .and_then(|w| w.performance())
+        .map_or(0.0, |p| p.now())
+}
+
+/// Load benchmark in the browser: parse + connectivity (+ validation) of a mesh file's bytes,
+/// median of `runs` runs, as a JSON object. Used by `cargo xtask bench`.
+#[wasm_bindgen]
+pub fn bench_load(name: &str, bytes: &[u8], runs: u32) -> Result<String, JsError> {
+    let mut parse = Vec::new();
+    let mut conn = Vec::new();
+    let mut valid = Vec::new();
+    let mut triangles = 0;
+    for _ in 0..runs.clamp(1, 50) {
+        let t0 = now_ms();
+        let mesh =
+            streamform_solver::io::import(name, bytes).map_err(|e| JsError::new(&e.to_string()))?;
+        let t1 = now_ms();
+        let c = mesh.connectivity();
+        let t2 = now_ms();
+        triangles = mesh.validate().triangles;
+        let t3 = now_ms();
+        std::hint::black_box(c.edge_count());
+        parse.push(t1 - t0);
+        conn.push(t2 - t1);
+        valid.push(t3 - t2);
+    }
+    let med = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (p, c, v) = (med(&mut parse), med(&mut conn), med(&mut valid));
+    Ok(serde_json::json!({
+        "bench": "load", "target": "wasm", "mesh": name, "triangles": triangles, "bytes": bytes.len(),
+        "parse_ms": p, "connectivity_ms": c, "parse_plus_connectivity_ms": p + c, "validate_ms": v,
+    })
+    .to_string())
 }

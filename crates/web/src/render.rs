@@ -76,13 +76,18 @@ pub struct Renderer {
 
 impl std::fmt::Debug for Renderer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Renderer").field("backend", &self.backend_name).finish_non_exhaustive()
+        f.debug_struct("Renderer")
+            .field("backend", &self.backend_name)
+            .finish_non_exhaustive()
     }
 }
 
 impl Renderer {
     /// Creates the device and pipelines for `canvas` (its current pixel size is used).
-    pub async fn new(canvas: web_sys::HtmlCanvasElement, choice: BackendChoice) -> Result<Self, String> {
+    pub async fn new(
+        canvas: web_sys::HtmlCanvasElement,
+        choice: BackendChoice,
+    ) -> Result<Self, String> {
         let backends = match choice {
             BackendChoice::Gl => wgpu::Backends::GL,
             BackendChoice::WebGpu => wgpu::Backends::BROWSER_WEBGPU,
@@ -145,7 +150,10 @@ impl Renderer {
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("globals"),
             layout: &layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() }],
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: globals.as_entire_binding(),
+            }],
         });
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("shader"),
@@ -172,7 +180,11 @@ impl Renderer {
                     compilation_options: Default::default(),
                     buffers: &vbl,
                 },
-                primitive: wgpu::PrimitiveState { topology, cull_mode: None, ..Default::default() },
+                primitive: wgpu::PrimitiveState {
+                    topology,
+                    cull_mode: None,
+                    ..Default::default()
+                },
                 depth_stencil: Some(wgpu::DepthStencilState {
                     format: DEPTH,
                     depth_write_enabled: Some(write_depth),
@@ -180,7 +192,10 @@ impl Renderer {
                     stencil: Default::default(),
                     bias: Default::default(),
                 }),
-                multisample: wgpu::MultisampleState { count: SAMPLES, ..Default::default() },
+                multisample: wgpu::MultisampleState {
+                    count: SAMPLES,
+                    ..Default::default()
+                },
                 fragment: Some(wgpu::FragmentState {
                     module: &shader,
                     entry_point: Some(fs),
@@ -195,7 +210,13 @@ impl Renderer {
                 cache: None,
             })
         };
-        let mesh_pipeline = pipeline("vs_mesh", "fs_mesh", wgpu::PrimitiveTopology::TriangleList, None, true);
+        let mesh_pipeline = pipeline(
+            "vs_mesh",
+            "fs_mesh",
+            wgpu::PrimitiveTopology::TriangleList,
+            None,
+            true,
+        );
         let wire_pipeline = pipeline(
             "vs_wire",
             "fs_wire",
@@ -246,22 +267,45 @@ impl Renderer {
     /// Uploads a mesh (replacing the previous one).
     pub fn set_mesh(&mut self, vertices: &[GpuVertex], triangles: &[u32], edges: &[u32]) {
         let make = |label, contents: &[u8], usage| {
-            self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+            self.device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(label),
+                    contents,
+                    usage,
+                })
         };
         self.mesh = Some(MeshBuffers {
-            vertices: make("vertices", bytemuck::cast_slice(vertices), wgpu::BufferUsages::VERTEX),
-            triangles: make("triangles", bytemuck::cast_slice(triangles), wgpu::BufferUsages::INDEX),
+            vertices: make(
+                "vertices",
+                bytemuck::cast_slice(vertices),
+                wgpu::BufferUsages::VERTEX,
+            ),
+            triangles: make(
+                "triangles",
+                bytemuck::cast_slice(triangles),
+                wgpu::BufferUsages::INDEX,
+            ),
             triangle_count: triangles.len() as u32,
-            edges: make("edges", bytemuck::cast_slice(edges), wgpu::BufferUsages::INDEX),
+            edges: make(
+                "edges",
+                bytemuck::cast_slice(edges),
+                wgpu::BufferUsages::INDEX,
+            ),
             edge_count: edges.len() as u32,
         });
     }
 
     /// Draws one frame. Returns false when the surface could not give a frame (it is reconfigured
     /// and the caller should try again next animation frame).
-    pub fn render(&mut self, clip_from_world: glam::Mat4, eye: glam::Vec3, wireframe: bool) -> bool {
+    pub fn render(
+        &mut self,
+        clip_from_world: glam::Mat4,
+        eye: glam::Vec3,
+        wireframe: bool,
+    ) -> bool {
         let frame = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
+            wgpu::CurrentSurfaceTexture::Success(f)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
                 self.surface.configure(&self.device, &self.config);
                 return false;
@@ -273,9 +317,16 @@ impl Renderer {
             eye: eye.extend(1.0).to_array(),
             params: [0.35, 2e-5, 0.0, 0.0],
         };
-        self.queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&g));
-        let view = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        self.queue
+            .write_buffer(&self.globals, 0, bytemuck::bytes_of(&g));
+        let view = frame
+            .texture
+            .create_view(&wgpu::TextureViewDescriptor::default());
+        let mut enc = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
         {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("main"),
@@ -284,13 +335,21 @@ impl Renderer {
                     depth_slice: None,
                     resolve_target: Some(&view),
                     ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color { r: 0.016, g: 0.018, b: 0.024, a: 1.0 }),
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: 0.016,
+                            g: 0.018,
+                            b: 0.024,
+                            a: 1.0,
+                        }),
                         store: wgpu::StoreOp::Discard,
                     },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &self.targets.1,
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
                     stencil_ops: None,
                 }),
                 timestamp_writes: None,
@@ -316,8 +375,15 @@ impl Renderer {
     }
 }
 
-fn make_targets(device: &wgpu::Device, config: &wgpu::SurfaceConfiguration) -> (wgpu::TextureView, wgpu::TextureView) {
-    let size = wgpu::Extent3d { width: config.width, height: config.height, depth_or_array_layers: 1 };
+fn make_targets(
+    device: &wgpu::Device,
+    config: &wgpu::SurfaceConfiguration,
+) -> (wgpu::TextureView, wgpu::TextureView) {
+    let size = wgpu::Extent3d {
+        width: config.width,
+        height: config.height,
+        depth_or_array_layers: 1,
+    };
     let make = |label, format| {
         device
             .create_texture(&wgpu::TextureDescriptor {

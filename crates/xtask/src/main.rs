@@ -1,1 +1,378 @@
-fn main() {}
+//! Build, serve, test and bench automation for Streamform.
+//!
+//! ```text
+//! cargo xtask serve [--port N]   build everything and serve the modeler at http://127.0.0.1:8080
+//! cargo xtask test               install what is missing, then run every check and test
+//! cargo xtask build              build the static site into target/site
+//! cargo xtask bench              native and in-browser (wasm) benchmarks, printed as JSON lines
+//! cargo xtask setup              only install what is missing
+//! ```
+//! Every install step checks first and skips what is already there at the right version.
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::{TcpListener, TcpStream};
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+/// Must match the `wasm-bindgen` pin in the workspace Cargo.toml.
+const WASM_BINDGEN_VERSION: &str = "0.2.130";
+const WASM_PACK_VERSION: &str = "0.15.1";
+const WASM: &str = "wasm32-unknown-unknown";
+
+type Result<T = ()> = std::result::Result<T, String>;
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let a: Vec<&str> = args.iter().map(String::as_str).collect();
+    let result = match a.as_slice() {
+        ["setup"] => setup(),
+        ["build"] => setup().and_then(|_| build_site()),
+        ["serve"] => setup().and_then(|_| build_site()).and_then(|_| serve(8080)),
+        ["serve", "--port", p] => match p.parse() {
+            Ok(port) => setup().and_then(|_| build_site()).and_then(|_| serve(port)),
+            Err(_) => Err(format!("bad port '{p}'")),
+        },
+        ["test"] => setup().and_then(|_| test()),
+        ["bench"] => setup().and_then(|_| bench()),
+        _ => Err("usage: cargo xtask setup | build | serve [--port N] | test | bench".into()),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("xtask: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .canonicalize()
+        .unwrap_or_else(|_| PathBuf::from("."))
+}
+
+fn step(what: &str) {
+    println!("\n==> {what}");
+    let _ = std::io::stdout().flush();
+}
+
+/// Runs a command in the repository root, failing on a non-zero exit.
+fn run(cmd: &str, args: &[&str]) -> Result {
+    run_env(cmd, args, &[])
+}
+
+fn run_env(cmd: &str, args: &[&str], env: &[(&str, &str)]) -> Result {
+    println!("    $ {cmd} {}", args.join(" "));
+    let status = Command::new(cmd)
+        .args(args)
+        .envs(env.iter().copied())
+        .current_dir(root())
+        .status()
+        .map_err(|e| format!("cannot run {cmd}: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("`{cmd} {}` failed ({status})", args.join(" ")))
+    }
+}
+
+fn output(cmd: &str, args: &[&str]) -> Option<String> {
+    let out = Command::new(cmd)
+        .args(args)
+        .current_dir(root())
+        .output()
+        .ok()?;
+    out.status
+        .success()
+        .then(|| String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+fn is_root() -> bool {
+    output("id", &["-u"]).is_some_and(|s| s.trim() == "0")
+}
+
+/// Installs what a fresh machine lacks; skips what is present.
+fn setup() -> Result {
+    step("checking tools (installing only what is missing)");
+    let targets = output("rustup", &["target", "list", "--installed"]).unwrap_or_default();
+    if targets.lines().any(|l| l.trim() == WASM) {
+        println!("    wasm32 target: present");
+    } else {
+        run("rustup", &["target", "add", WASM])?;
+    }
+    let components = output("rustup", &["component", "list", "--installed"]).unwrap_or_default();
+    for c in ["rustfmt", "clippy"] {
+        if components.lines().any(|l| l.starts_with(c)) {
+            println!("    {c}: present");
+        } else {
+            run("rustup", &["component", "add", c])?;
+        }
+    }
+    let wb = output("wasm-bindgen", &["--version"]).unwrap_or_default();
+    if wb.contains(WASM_BINDGEN_VERSION) {
+        println!("    wasm-bindgen-cli {WASM_BINDGEN_VERSION}: present");
+    } else {
+        // Not --locked: a locked dependency version is missing from the registry mirror.
+        run(
+            "cargo",
+            &[
+                "install",
+                "wasm-bindgen-cli",
+                "--version",
+                WASM_BINDGEN_VERSION,
+            ],
+        )?;
+    }
+    let wp = output("wasm-pack", &["--version"]).unwrap_or_default();
+    if wp.contains(WASM_PACK_VERSION) {
+        println!("    wasm-pack {WASM_PACK_VERSION}: present");
+    } else {
+        run(
+            "cargo",
+            &[
+                "install",
+                "wasm-pack",
+                "--version",
+                WASM_PACK_VERSION,
+                "--locked",
+            ],
+        )?;
+    }
+    if Path::new("/usr/bin/chromium").exists() && Path::new("/usr/bin/chromedriver").exists() {
+        println!("    chromium + chromedriver: present");
+    } else {
+        let sudo = if is_root() { vec![] } else { vec!["sudo"] };
+        let apt = |args: &[&str]| {
+            let mut full: Vec<&str> = sudo.clone();
+            full.push("apt-get");
+            full.extend_from_slice(args);
+            run_env(
+                full[0],
+                &full[1..],
+                &[("DEBIAN_FRONTEND", "noninteractive")],
+            )
+        };
+        apt(&["update", "-qq"])?;
+        apt(&["install", "-y", "-qq", "chromium", "chromium-driver"])?;
+    }
+    let root = root();
+    let stamp = root.join("node_modules/.package-lock.json");
+    let lock = root.join("package-lock.json");
+    let fresh = match (std::fs::metadata(&stamp), std::fs::metadata(&lock)) {
+        (Ok(s), Ok(l)) => s.modified().ok() >= l.modified().ok(),
+        _ => false,
+    };
+    if fresh {
+        println!("    npm packages: present");
+    } else {
+        run("npm", &["ci", "--no-audit", "--no-fund"])?;
+    }
+    Ok(())
+}
+
+/// Release wasm build -> wasm-bindgen -> optimize when npm binaryen is there -> vite build.
+fn build_site() -> Result {
+    step("building the page (wasm + TypeScript shell) into target/site");
+    run(
+        "cargo",
+        &[
+            "build",
+            "--release",
+            "-p",
+            "streamform-web",
+            "--target",
+            WASM,
+        ],
+    )?;
+    run(
+        "wasm-bindgen",
+        &[
+            "--target",
+            "web",
+            "--out-dir",
+            "web/src/pkg",
+            "target/wasm32-unknown-unknown/release/streamform_web.wasm",
+        ],
+    )?;
+    run("npm", &["run", "--silent", "build"])?;
+    println!("    site: {}", root().join("target/site").display());
+    Ok(())
+}
+
+fn test() -> Result {
+    step("format");
+    run("cargo", &["fmt", "--all", "--", "--check"])?;
+    step("clippy (native, all targets)");
+    run(
+        "cargo",
+        &[
+            "clippy",
+            "--workspace",
+            "--exclude",
+            "streamform-web",
+            "--all-targets",
+            "--",
+            "-D",
+            "warnings",
+        ],
+    )?;
+    step("clippy (wasm32)");
+    run(
+        "cargo",
+        &[
+            "clippy",
+            "--target",
+            WASM,
+            "-p",
+            "streamform-solver",
+            "-p",
+            "streamform-editor",
+            "-p",
+            "streamform-web",
+            "--all-targets",
+            "--",
+            "-D",
+            "warnings",
+        ],
+    )?;
+    step("solver and editor stay free of web crates");
+    check_core_dependencies()?;
+    step("native tests");
+    run(
+        "cargo",
+        &[
+            "test",
+            "--workspace",
+            "--exclude",
+            "streamform-web",
+            "--release",
+        ],
+    )?;
+    step("wasm tests in headless Chromium (wasm-pack)");
+    // solver and editor code runs in the browser through this crate's handle; their own tests run
+    // natively (they cannot depend on wasm-bindgen, so they have no browser test harness).
+    run_env(
+        "wasm-pack",
+        &[
+            "test",
+            "--headless",
+            "--chrome",
+            "--chromedriver",
+            "/usr/bin/chromedriver",
+            "--mode",
+            "no-install",
+            "--release",
+            "crates/web",
+        ],
+        &[("WASM_BINDGEN_TEST_TIMEOUT", "300")],
+    )?;
+    build_site()?;
+    step("TypeScript typecheck");
+    run("npm", &["run", "--silent", "typecheck"])?;
+    step("end-to-end tests (Playwright + Debian Chromium)");
+    run("node", &["--test", "--test-concurrency=1", "tests/e2e/"])?;
+    println!("\nall tests passed");
+    Ok(())
+}
+
+/// `solver` and `editor` must not depend (even transitively) on browser or GPU crates.
+fn check_core_dependencies() -> Result {
+    for krate in ["streamform-solver", "streamform-editor"] {
+        for target in [None, Some(WASM)] {
+            let mut args = vec![
+                "tree", "-p", krate, "-e", "normal", "--prefix", "none", "--format", "{p}",
+            ];
+            if let Some(t) = target {
+                args.extend(["--target", t]);
+            }
+            let tree =
+                output("cargo", &args).ok_or_else(|| format!("cargo tree failed for {krate}"))?;
+            let banned: Vec<&str> = tree
+                .lines()
+                .filter(|l| {
+                    let name = l.split_whitespace().next().unwrap_or("");
+                    matches!(
+                        name,
+                        "wasm-bindgen" | "web-sys" | "js-sys" | "wgpu" | "wgpu-core" | "wgpu-hal"
+                    )
+                })
+                .collect();
+            if !banned.is_empty() {
+                return Err(format!("{krate} depends on {}", banned.join(", ")));
+            }
+            println!("    {krate} ({}): clean", target.unwrap_or("native"));
+        }
+    }
+    Ok(())
+}
+
+fn bench() -> Result {
+    step("native benchmarks (streamform bench)");
+    run(
+        "cargo",
+        &[
+            "run",
+            "--release",
+            "-q",
+            "-p",
+            "streamform-cli",
+            "--",
+            "bench",
+        ],
+    )?;
+    build_site()?;
+    step("browser benchmarks (wasm in headless Chromium)");
+    run("node", &["tests/bench/browser.mjs"])
+}
+
+/// Minimal static file server for target/site (the site is plain static files).
+fn serve(port: u16) -> Result {
+    let site = root().join("target/site");
+    let listener = TcpListener::bind(("127.0.0.1", port))
+        .map_err(|e| format!("cannot listen on port {port}: {e}"))?;
+    println!("\nStreamform is served at http://127.0.0.1:{port}/  (Ctrl+C to stop)");
+    for stream in listener.incoming().flatten() {
+        let site = site.clone();
+        std::thread::spawn(move || {
+            let _ = respond(stream, &site);
+        });
+    }
+    Ok(())
+}
+
+fn respond(mut stream: TcpStream, site: &Path) -> std::io::Result<()> {
+    let mut line = String::new();
+    BufReader::new(stream.try_clone()?).read_line(&mut line)?;
+    let path = line.split_whitespace().nth(1).unwrap_or("/");
+    let path = path.split(['?', '#']).next().unwrap_or("/");
+    let rel = path.trim_start_matches('/');
+    let mut file = site.to_path_buf();
+    for part in rel.split('/') {
+        if part.is_empty() || part == "." || part == ".." {
+            continue;
+        }
+        file.push(part);
+    }
+    if file.is_dir() {
+        file.push("index.html");
+    }
+    let (status, body, kind) = match std::fs::File::open(&file) {
+        Ok(mut f) => {
+            let mut body = Vec::new();
+            f.read_to_end(&mut body)?;
+            let kind = match file.extension().and_then(|e| e.to_str()) {
+                Some("html") => "text/html; charset=utf-8",
+                Some("js") => "text/javascript",
+                Some("css") => "text/css",
+                Some("wasm") => "application/wasm",
+                Some("json") => "application/json",
+                _ => "application/octet-stream",
+            };
+            ("200 OK", body, kind)
+        }
+        Err(_) => ("404 Not Found", b"not found".to_vec(), "text/plain"),
+    };
+    write!(stream, "HTTP/1.1 {status}\r\nContent-Type: {kind}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n", body.len())?;
+    stream.write_all(&body)
+}

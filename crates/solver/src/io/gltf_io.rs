@@ -334,7 +334,7 @@ pub(super) fn write_glb(mesh: &TriMesh, uv: Option<&[[f64; 2]]>) -> Vec<u8> {
         }
     }
     let idx_len = bin.len() - idx_off;
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let mut views = vec![
@@ -367,7 +367,7 @@ pub(super) fn write_glb(mesh: &TriMesh, uv: Option<&[[f64; 2]]>) -> Vec<u8> {
         "buffers": [{"byteLength": bin.len()}],
     });
     let mut json = doc.to_string().into_bytes();
-    while json.len() % 4 != 0 {
+    while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
     let total = 12 + 8 + json.len() + 8 + bin.len();

@@ -80,7 +80,8 @@ pub(super) fn validate(mesh: &TriMesh, conn: &Connectivity) -> MeshReport {
         uf.union(f[1], f[2]);
         let repeated = f[0] == f[1] || f[1] == f[2] || f[0] == f[2];
         let area2 = norm(mesh.face_cross(fi));
-        if repeated || !(area2 > area_eps) {
+        // NaN areas count as degenerate too.
+        if repeated || area2.is_nan() || area2 <= area_eps {
             degenerate_faces += 1;
         }
     }

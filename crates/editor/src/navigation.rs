@@ -1,7 +1,7 @@
 //! Pointer tracking for navigation: one pointer orbits (or pans with the middle/right button or
 //! a modifier), two pointers pinch-zoom and pan. Mouse, pen and touch arrive as the same events.
 
-use streamform_editor::OrbitCamera;
+use crate::OrbitCamera;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Drag {
@@ -24,17 +24,23 @@ pub struct Pointers {
 }
 
 impl Pointers {
+    /// A pointer was pressed. `button`: 0 left, 1 middle, 2 right; `modifiers`: bit 0 shift, bit 1 ctrl/meta.
     pub fn down(&mut self, id: i32, x: f32, y: f32, button: i32, modifiers: u32) {
         if !(x.is_finite() && y.is_finite()) {
             return;
         }
-        let drag = if button == 1 || button == 2 || modifiers & 0b11 != 0 { Drag::Pan } else { Drag::Orbit };
+        let drag = if button == 1 || button == 2 || modifiers & 0b11 != 0 {
+            Drag::Pan
+        } else {
+            Drag::Orbit
+        };
         self.active.retain(|a| a.id != id);
         if self.active.len() < 2 {
             self.active.push(Active { id, x, y, drag });
         }
     }
 
+    /// A pointer was released or cancelled.
     pub fn up(&mut self, id: i32) {
         self.active.retain(|a| a.id != id);
     }
@@ -44,7 +50,9 @@ impl Pointers {
         if !(x.is_finite() && y.is_finite()) {
             return false;
         }
-        let Some(i) = self.active.iter().position(|a| a.id == id) else { return false };
+        let Some(i) = self.active.iter().position(|a| a.id == id) else {
+            return false;
+        };
         if self.active.len() == 2 {
             let other = self.active[1 - i];
             let me = self.active[i];

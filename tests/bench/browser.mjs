@@ -1,0 +1,16 @@
+// Browser benchmarks (wasm in headless Chromium): prints one JSON object per case.
+// Run through `cargo xtask bench` (which builds the site first).
+import { serve, launch, openPage } from "../e2e/helpers.mjs";
+
+const server = await serve();
+const browser = await launch();
+try {
+  const { page } = await openPage(browser, server.url);
+  for (const mesh of ["spot_loop3.ply", "spot_triangulated.obj"]) {
+    const r = await page.evaluate((u) => window.streamform.benchLoad(u, 5), `/meshes/${mesh}`);
+    console.log(JSON.stringify(r));
+  }
+} finally {
+  await browser.close();
+  await server.close();
+}
