@@ -5,8 +5,12 @@
 //! streamform convert IN OUT       convert between formats (OUT: .glb, .obj, .stl)
 //! streamform demo OUT             write the built-in demo model
 //! streamform bench [MESH]         load benchmark: parse + connectivity (default: spot_loop3.ply)
+//! streamform param MESH --strokes STROKES.json [--no-scale] [--out OUT.obj|OUT.glb]
+//!                                 streamline design: one JSON report (see README)
 //! ```
 //! Errors: one line on stderr, exit code 2. Nothing here panics on user input.
+
+mod param;
 
 use std::path::Path;
 use std::process::ExitCode;
@@ -15,7 +19,7 @@ use std::time::Instant;
 use streamform_solver::io::{self, Format};
 use streamform_solver::{demo, TriMesh};
 
-const USAGE: &str = "usage: streamform info MESH | convert IN OUT | demo OUT | bench [MESH]";
+const USAGE: &str = "usage: streamform info MESH | convert IN OUT | demo OUT | bench [MESH] | param MESH --strokes STROKES.json [--no-scale] [--out OUT]";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -53,6 +57,7 @@ fn run(args: &[String]) -> Result<String, String> {
         }
         ["bench"] => bench_load(&default_bench_mesh()),
         ["bench", path] => bench_load(path),
+        ["param", mesh, rest @ ..] => param::run(mesh, rest),
         ["help" | "--help" | "-h"] => Ok(USAGE.to_string()),
         _ => Err(USAGE.to_string()),
     }
@@ -65,7 +70,7 @@ fn file_name(path: &str) -> String {
         .unwrap_or_else(|| path.to_string())
 }
 
-fn load(path: &str) -> Result<TriMesh, String> {
+pub(crate) fn load(path: &str) -> Result<TriMesh, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read {path}: {e}"))?;
     io::import(path, &bytes).map_err(|e| format!("{path}: {e}"))
 }

@@ -4,7 +4,17 @@
 //! Pure Rust without web crates; it builds for native targets and `wasm32-unknown-unknown`.
 
 pub mod demo;
+pub mod design;
+pub mod fem;
+pub mod field;
+pub mod geometry;
 pub mod io;
+pub mod linalg;
 pub mod mesh;
+pub mod param;
+pub mod quality;
+pub mod region;
+pub mod scale;
+pub mod stroke;
 
 pub use mesh::{MeshReport, TriMesh};

@@ -1,0 +1,401 @@
+//! The streamline design pipeline (paper section 3): region -> strokes inserted -> guidance field
+//! -> curl-reducing scale -> (u,v) -> quality measures.
+//!
+//! [`DesignSolver`] is the stateful form for interaction: it keeps the mesh, the region and their
+//! closest-point trees, and one symbolic-factorization cache per linear system, so a re-solve while
+//! a stroke grows only redoes what changed. [`design`] is the one-off form.
+
+use serde::Serialize;
+use thiserror::Error;
+
+use crate::field::{self, Field, Frames};
+use crate::geometry::{Bvh, DVec3};
+use crate::linalg::{LinalgError, SpdSolver};
+use crate::mesh::TriMesh;
+use crate::quality::{self, AngleStats};
+use crate::region::{self, Region, RegionError, RegionSpec};
+use crate::stroke::{self, Family, Inserted, StrokeError, StrokeInput};
+use crate::{param, scale};
+
+/// Options of a solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DesignOptions {
+    /// Curl reduction (paper eqs. 3-5); `false` uses s = 1.
+    pub scale: bool,
+}
+
+impl Default for DesignOptions {
+    fn default() -> Self {
+        Self { scale: true }
+    }
+}
+
+impl DesignOptions {
+    /// Turns curl reduction on or off.
+    pub fn with_scale(mut self, on: bool) -> Self {
+        self.scale = on;
+        self
+    }
+}
+
+/// Why a design could not be computed.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum DesignError {
+    /// The region is not usable (see the message).
+    #[error("{0}")]
+    Region(#[from] RegionError),
+    /// A stroke is not usable (see the message).
+    #[error("{0}")]
+    Stroke(#[from] StrokeError),
+    /// A linear system failed (degenerate region geometry).
+    #[error("{0}")]
+    Linalg(#[from] LinalgError),
+}
+
+/// Milliseconds spent per stage.
+#[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
+pub struct Timings {
+    /// Stroke snapping, clipping and insertion into the mesh.
+    pub strokes: f64,
+    /// Guidance field (frames, connection, solve).
+    pub field: f64,
+    /// Curl-reducing scale.
+    pub scale: f64,
+    /// The two Poisson solves for u and v.
+    pub param: f64,
+    /// All of the above.
+    pub total: f64,
+}
+
+/// The measures of a design (what `streamform param` reports).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Quality {
+    /// Interior region vertices with non-zero field index.
+    pub singular_vertices: usize,
+    /// Max over strokes of the spread of its coordinate over its constraint points (the stroke's
+    /// vertices in the refined mesh, located by closest point), relative to the region's range.
+    pub stroke_residual: f64,
+    /// The same spread measured at the drawn samples on the surface: how far the isoline departs
+    /// from the drawing where insertion snapped it to nearby vertices (mesh-resolution error).
+    pub stroke_residual_at_samples: f64,
+    /// Region triangles whose (u,v) orientation disagrees with the majority.
+    pub flipped_triangles: usize,
+    /// Angle between grad u and tau (degrees).
+    pub angle_u: AngleStats,
+    /// Angle between grad v and J tau (degrees).
+    pub angle_v: AngleStats,
+    /// Smallest and largest face scale.
+    pub scale_min: f64,
+    /// Largest face scale.
+    pub scale_max: f64,
+}
+
+/// A solved streamline design on the region.
+#[derive(Debug, Clone)]
+pub struct Design {
+    /// The region mesh with the strokes inserted (the first vertices are the region's).
+    pub inserted: Inserted,
+    /// Guidance field per face of `inserted.mesh`.
+    pub field: Field,
+    /// Scale per face.
+    pub scale: Vec<f64>,
+    /// u per vertex of `inserted.mesh`.
+    pub u: Vec<f64>,
+    /// v per vertex.
+    pub v: Vec<f64>,
+    /// Time per stage.
+    pub timings: Timings,
+}
+
+impl Design {
+    /// The refined region mesh the (u,v) live on.
+    pub fn mesh(&self) -> &TriMesh {
+        &self.inserted.mesh
+    }
+
+    /// (u,v) pairs per vertex.
+    pub fn uv(&self) -> Vec<[f64; 2]> {
+        self.u.iter().zip(&self.v).map(|(&a, &b)| [a, b]).collect()
+    }
+
+    /// Computes the quality measures (independently of the solver internals).
+    pub fn quality(&self) -> Quality {
+        let mesh = self.mesh();
+        let idx = quality::vertex_indices(mesh, &self.field.tau);
+        let bvh = Bvh::new(mesh);
+        let coord = |f: Family| {
+            if f == Family::U {
+                &self.u[..]
+            } else {
+                &self.v[..]
+            }
+        };
+        let constraint_points: Vec<Vec<[f64; 3]>> = self
+            .inserted
+            .strokes
+            .iter()
+            .map(|s| {
+                s.vertices
+                    .iter()
+                    .map(|&v| mesh.positions()[v as usize])
+                    .collect()
+            })
+            .collect();
+        let at_vertices: Vec<(&[[f64; 3]], &[f64])> = self
+            .inserted
+            .strokes
+            .iter()
+            .zip(&constraint_points)
+            .map(|(s, p)| (p.as_slice(), coord(s.family)))
+            .collect();
+        let at_samples: Vec<(&[[f64; 3]], &[f64])> = self
+            .inserted
+            .strokes
+            .iter()
+            .map(|s| (s.surface_points.as_slice(), coord(s.family)))
+            .collect();
+        let (angle_u, angle_v) = quality::angle_mismatch(mesh, &self.field.tau, &self.u, &self.v);
+        Quality {
+            singular_vertices: idx.iter().filter(|&&i| i != 0).count(),
+            stroke_residual: quality::stroke_residual(mesh, &bvh, &at_vertices),
+            stroke_residual_at_samples: quality::stroke_residual(mesh, &bvh, &at_samples),
+            flipped_triangles: quality::flipped_triangles(mesh, &self.u, &self.v),
+            angle_u,
+            angle_v,
+            scale_min: self.scale.iter().copied().fold(f64::INFINITY, f64::min),
+            scale_max: self.scale.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        }
+    }
+}
+
+fn now() -> f64 {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        use std::sync::OnceLock;
+        static START: OnceLock<std::time::Instant> = OnceLock::new();
+        START
+            .get_or_init(std::time::Instant::now)
+            .elapsed()
+            .as_secs_f64()
+            * 1e3
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        // No clock without web APIs here; the web crate times calls itself.
+        0.0
+    }
+}
+
+/// Stateful solver: keeps what does not change between solves of the same region.
+#[derive(Debug)]
+pub struct DesignSolver {
+    mesh: TriMesh,
+    mesh_bvh: Bvh,
+    region: Region,
+    region_bvh: Bvh,
+    region_of_face: Vec<u32>,
+    field_solver: SpdSolver,
+    scale_solver: SpdSolver,
+    u_solver: SpdSolver,
+    v_solver: SpdSolver,
+}
+
+impl DesignSolver {
+    /// Selects the region on `mesh` and prepares the closest-point trees.
+    pub fn new(mesh: TriMesh, spec: &RegionSpec) -> Result<Self, DesignError> {
+        let region = region::select(&mesh, spec)?;
+        let mut region_of_face = vec![u32::MAX; mesh.face_count()];
+        for (local, &global) in region.faces.iter().enumerate() {
+            region_of_face[global as usize] = local as u32;
+        }
+        Ok(Self {
+            mesh_bvh: Bvh::new(&mesh),
+            region_bvh: Bvh::new(&region.mesh),
+            mesh,
+            region,
+            region_of_face,
+            field_solver: SpdSolver::default(),
+            scale_solver: SpdSolver::default(),
+            u_solver: SpdSolver::default(),
+            v_solver: SpdSolver::default(),
+        })
+    }
+
+    /// The full mesh.
+    pub fn mesh(&self) -> &TriMesh {
+        &self.mesh
+    }
+
+    /// The selected region (before strokes are inserted).
+    pub fn region(&self) -> &Region {
+        &self.region
+    }
+
+    /// How many factorizations reused a cached symbolic factorization so far.
+    pub fn symbolic_reuses(&self) -> usize {
+        self.field_solver.symbolic_reuses
+            + self.scale_solver.symbolic_reuses
+            + self.u_solver.symbolic_reuses
+            + self.v_solver.symbolic_reuses
+    }
+
+    /// Solves the design for these strokes.
+    pub fn solve(
+        &mut self,
+        strokes: &[StrokeInput],
+        opts: DesignOptions,
+    ) -> Result<Design, DesignError> {
+        let t0 = now();
+        // The result must not depend on drawing direction or stroke order, also at the level of
+        // insertion (which splits edges in tracing order): strokes are traced in a canonical
+        // order and direction, and errors are reported with the caller's stroke numbers.
+        let order = canonical_order(strokes);
+        let canonical: Vec<StrokeInput> = order
+            .iter()
+            .map(|&(i, rev)| {
+                let mut s = strokes[i].clone();
+                if rev {
+                    s.points.reverse();
+                }
+                s
+            })
+            .collect();
+        let strokes = &canonical[..];
+        let renumber = |e: StrokeError| renumber_error(e, &order);
+        let map = &self.region_of_face;
+        let in_region = |f: u32| map.get(f as usize).copied().filter(|&l| l != u32::MAX);
+        let prepared = stroke::prepare(
+            &self.mesh,
+            &self.mesh_bvh,
+            strokes,
+            &in_region,
+            &self.region.mesh,
+            &self.region_bvh,
+        )
+        .map_err(renumber)?;
+        let inserted = stroke::insert(&self.region.mesh, &prepared).map_err(renumber)?;
+        let t1 = now();
+        let mesh = &inserted.mesh;
+        let conn = mesh.connectivity();
+        let frames = Frames::new(mesh);
+        let duals = field::dual_edges(mesh, &conn, &frames);
+        let field = field::solve(
+            mesh,
+            &conn,
+            &frames,
+            &duals,
+            &inserted,
+            &mut self.field_solver,
+        )?;
+        let t2 = now();
+        let s = if opts.scale {
+            scale::solve(mesh, &conn, &frames, &field.tau, &mut self.scale_solver)?
+        } else {
+            vec![1.0; mesh.face_count()]
+        };
+        let t3 = now();
+        let target_u: Vec<DVec3> = (0..mesh.face_count())
+            .map(|f| field.tau[f] * s[f])
+            .collect();
+        let target_v: Vec<DVec3> = (0..mesh.face_count())
+            .map(|f| frames.n[f].cross(field.tau[f]) * s[f])
+            .collect();
+        let groups = |fam: Family| -> Vec<&[u32]> {
+            inserted
+                .strokes
+                .iter()
+                .filter(|st| st.family == fam)
+                .map(|st| st.vertices.as_slice())
+                .collect()
+        };
+        let u = param::solve_coordinate(mesh, &target_u, &groups(Family::U), &mut self.u_solver)?;
+        let v = param::solve_coordinate(mesh, &target_v, &groups(Family::V), &mut self.v_solver)?;
+        let t4 = now();
+        let timings = Timings {
+            strokes: t1 - t0,
+            field: t2 - t1,
+            scale: t3 - t2,
+            param: t4 - t3,
+            total: t4 - t0,
+        };
+        Ok(Design {
+            inserted,
+            field,
+            scale: s,
+            u,
+            v,
+            timings,
+        })
+    }
+}
+
+/// Canonical tracing order: `(input index, reversed)` sorted by family and the lexicographically
+/// smaller end point; each stroke runs from its smaller end.
+fn canonical_order(strokes: &[StrokeInput]) -> Vec<(usize, bool)> {
+    let lex = |a: &[f64; 3], b: &[f64; 3]| {
+        a[0].total_cmp(&b[0])
+            .then(a[1].total_cmp(&b[1]))
+            .then(a[2].total_cmp(&b[2]))
+    };
+    let mut keys: Vec<(usize, bool, [f64; 3], [f64; 3])> = strokes
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let (first, last) = (
+                s.points.first().copied().unwrap_or([0.0; 3]),
+                s.points.last().copied().unwrap_or([0.0; 3]),
+            );
+            let rev = lex(&last, &first).is_lt();
+            let (a, b) = if rev { (last, first) } else { (first, last) };
+            (i, rev, a, b)
+        })
+        .collect();
+    keys.sort_by(|x, y| {
+        let fx = strokes[x.0].family == Family::V;
+        let fy = strokes[y.0].family == Family::V;
+        fx.cmp(&fy)
+            .then(lex(&x.2, &y.2))
+            .then(lex(&x.3, &y.3))
+            .then(x.0.cmp(&y.0))
+    });
+    keys.iter().map(|k| (k.0, k.1)).collect()
+}
+
+fn renumber_error(e: StrokeError, order: &[(usize, bool)]) -> StrokeError {
+    let m = |i: usize| order.get(i).map_or(i, |o| o.0);
+    match e {
+        StrokeError::NonFinite { stroke, sample } => StrokeError::NonFinite {
+            stroke: m(stroke),
+            sample,
+        },
+        StrokeError::TooShort(s) => StrokeError::TooShort(m(s)),
+        StrokeError::OffSurface {
+            stroke,
+            sample,
+            distance,
+            tolerance,
+        } => StrokeError::OffSurface {
+            stroke: m(stroke),
+            sample,
+            distance,
+            tolerance,
+        },
+        StrokeError::OutsideRegion(s) => StrokeError::OutsideRegion(m(s)),
+        StrokeError::SameFamilyCross { a, b, family } => {
+            let (a, b) = (m(a).min(m(b)), m(a).max(m(b)));
+            StrokeError::SameFamilyCross { a, b, family }
+        }
+        StrokeError::SelfCross(s) => StrokeError::SelfCross(m(s)),
+        StrokeError::Trace(s) => StrokeError::Trace(m(s)),
+    }
+}
+
+/// One-off solve.
+pub fn design(
+    mesh: TriMesh,
+    spec: &RegionSpec,
+    strokes: &[StrokeInput],
+    opts: DesignOptions,
+) -> Result<Design, DesignError> {
+    DesignSolver::new(mesh, spec)?.solve(strokes, opts)
+}

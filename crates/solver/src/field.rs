@@ -1,0 +1,469 @@
+//! Paper section 3.1: the guidance field tau, one unit tangent per face, smoothest in the sense
+//! of trivial connections with index 0 at every vertex of the region (the phantom vertex that
+//! closes the disc takes the whole index 2).
+//!
+//! Linear form (ARCHITECTURE.md): per-face angles theta in per-face frames minimize
+//! `sum_e w_e (theta_j - theta_i - rho_ij)^2` over interior edges, with theta fixed on the faces
+//! beside stroke edges. `rho_ij` is the Levi-Civita transport angle between the frames, adjusted by
+//! multiples of 2 pi so that around every interior vertex the transport angles sum to exactly the
+//! angle defect; then a field whose per-edge rotation stays below pi has index 0 everywhere.
+//!
+//! A `u` stroke asks tau to be perpendicular to it, a `v` stroke parallel. Constraints are known
+//! modulo pi (drawing direction does not matter); each stroke's representatives are unwrapped
+//! along the stroke, and strokes are aligned to the field of the longest stroke, so neither
+//! drawing direction nor stroke order changes the result (up to the sign of tau).
+
+use std::collections::HashMap;
+use std::f64::consts::{PI, TAU};
+
+use crate::geometry::{pos, DVec3};
+use crate::linalg::{LinalgError, SpdSolver, SymmetricBuilder};
+use crate::mesh::{Connectivity, EdgeId, TriMesh};
+use crate::stroke::{Family, Inserted};
+
+/// Per-face orthonormal tangent frames.
+#[derive(Debug, Clone)]
+pub struct Frames {
+    /// Unit normal.
+    pub n: Vec<DVec3>,
+    /// First tangent axis (along the face's first edge).
+    pub e: Vec<DVec3>,
+    /// Second tangent axis, `n x e`.
+    pub b: Vec<DVec3>,
+    /// Face area.
+    pub area: Vec<f64>,
+}
+
+impl Frames {
+    /// Frames of every face (degenerate faces get an arbitrary frame and zero area).
+    pub fn new(mesh: &TriMesh) -> Self {
+        let nf = mesh.face_count();
+        let (mut n, mut e, mut b, mut area) = (
+            Vec::with_capacity(nf),
+            Vec::with_capacity(nf),
+            Vec::with_capacity(nf),
+            Vec::with_capacity(nf),
+        );
+        for f in mesh.faces() {
+            let [p0, p1, p2] = f.map(|v| pos(mesh, v));
+            let c = (p1 - p0).cross(p2 - p0);
+            let nn = c.try_normalize().unwrap_or(DVec3::Z);
+            let ee = (p1 - p0)
+                .try_normalize()
+                .unwrap_or_else(|| nn.any_orthonormal_vector());
+            n.push(nn);
+            e.push(ee);
+            b.push(nn.cross(ee));
+            area.push(0.5 * c.length());
+        }
+        Self { n, e, b, area }
+    }
+
+    /// Angle of tangent vector `v` in face `f`'s frame.
+    pub fn angle(&self, f: usize, v: DVec3) -> f64 {
+        v.dot(self.b[f]).atan2(v.dot(self.e[f]))
+    }
+
+    /// Unit tangent at angle `theta` in face `f`'s frame.
+    pub fn vector(&self, f: usize, theta: f64) -> DVec3 {
+        self.e[f] * theta.cos() + self.b[f] * theta.sin()
+    }
+}
+
+/// Wraps an angle into (-pi, pi].
+pub fn wrap(a: f64) -> f64 {
+    let r = a.rem_euclid(TAU);
+    if r > PI {
+        r - TAU
+    } else {
+        r
+    }
+}
+
+/// One interior edge of the dual graph: faces `i -> j`, transport angle and weight.
+#[derive(Debug, Clone, Copy)]
+pub struct DualEdge {
+    /// First face (the first listed by the connectivity).
+    pub i: u32,
+    /// Second face.
+    pub j: u32,
+    /// Transport angle from `i`'s frame to `j`'s (trivial-connection adjusted).
+    pub rho: f64,
+    /// Weight: primal edge length over centroid distance.
+    pub w: f64,
+    /// The primal edge.
+    pub edge: u32,
+}
+
+/// The guidance field.
+#[derive(Debug, Clone)]
+pub struct Field {
+    /// Angle per face, in [`Frames`].
+    pub theta: Vec<f64>,
+    /// Unit tangent per face.
+    pub tau: Vec<DVec3>,
+    /// Faces whose angle was fixed by a stroke.
+    pub constrained: Vec<bool>,
+}
+
+/// The dual graph with the trivial connection (index 0 at every interior vertex).
+pub fn dual_edges(mesh: &TriMesh, conn: &Connectivity, frames: &Frames) -> Vec<DualEdge> {
+    let faces = mesh.faces();
+    let mut duals = Vec::with_capacity(conn.edge_count());
+    let mut dual_of_edge = vec![u32::MAX; conn.edge_count()];
+    for (e, &[a, b]) in conn.edges().iter().enumerate() {
+        let id = EdgeId(e as u32);
+        if conn.edge_valence(id) != 2 {
+            continue;
+        }
+        let mut fs = conn.edge_faces(id);
+        let (Some(i), Some(j)) = (fs.next(), fs.next()) else {
+            continue;
+        };
+        let (i, j) = (i.0 as usize, j.0 as usize);
+        let ev = pos(mesh, b) - pos(mesh, a);
+        let rho = wrap(frames.angle(j, ev) - frames.angle(i, ev));
+        let ci = faces[i].iter().map(|&v| pos(mesh, v)).sum::<DVec3>() / 3.0;
+        let cj = faces[j].iter().map(|&v| pos(mesh, v)).sum::<DVec3>() / 3.0;
+        let w = (ev.length() / (ci - cj).length().max(1e-12 * ev.length().max(1e-300)))
+            .clamp(1e-6, 1e6);
+        dual_of_edge[e] = duals.len() as u32;
+        duals.push(DualEdge {
+            i: i as u32,
+            j: j as u32,
+            rho,
+            w,
+            edge: e as u32,
+        });
+    }
+    fix_holonomy(mesh, conn, &mut duals, &dual_of_edge);
+    duals
+}
+
+/// Sign with which the counter-clockwise loop around `v` crosses dual edge `d` (from i to j: +1).
+fn loop_sign(faces: &[[u32; 3]], d: &DualEdge, v: u32, other: u32) -> f64 {
+    // The CCW loop around v crosses spoke (v, x) from the face where it runs x -> v into the face
+    // where it runs v -> x.
+    let fi = faces[d.i as usize];
+    let into_v = (0..3).any(|k| fi[k] == other && fi[(k + 1) % 3] == v);
+    if into_v {
+        1.0
+    } else {
+        -1.0
+    }
+}
+
+/// Adds multiples of 2 pi to transport angles so the holonomy around every interior vertex is its
+/// angle defect exactly (zero index), moving the excess to the boundary along a BFS forest.
+fn fix_holonomy(mesh: &TriMesh, conn: &Connectivity, duals: &mut [DualEdge], dual_of_edge: &[u32]) {
+    let nv = mesh.vertex_count();
+    let faces = mesh.faces();
+    let mut boundary = vec![false; nv];
+    for (e, &[a, b]) in conn.edges().iter().enumerate() {
+        if conn.edge_valence(EdgeId(e as u32)) != 2 {
+            boundary[a as usize] = true;
+            boundary[b as usize] = true;
+        }
+    }
+    // Angle sums and transport sums per vertex.
+    let mut angle_sum = vec![0.0; nv];
+    for f in faces {
+        for k in 0..3 {
+            let (p, q, r) = (
+                pos(mesh, f[k]),
+                pos(mesh, f[(k + 1) % 3]),
+                pos(mesh, f[(k + 2) % 3]),
+            );
+            angle_sum[f[k] as usize] += (q - p).angle_between(r - p);
+        }
+    }
+    let mut spokes: Vec<Vec<(u32, u32)>> = vec![Vec::new(); nv]; // (dual index, other vertex)
+    for (e, &[a, b]) in conn.edges().iter().enumerate() {
+        let d = dual_of_edge[e];
+        if d != u32::MAX {
+            spokes[a as usize].push((d, b));
+            spokes[b as usize].push((d, a));
+        }
+    }
+    let mut charge = vec![0i64; nv];
+    for v in 0..nv {
+        if boundary[v] {
+            continue;
+        }
+        let s: f64 = spokes[v]
+            .iter()
+            .map(|&(d, o)| {
+                loop_sign(faces, &duals[d as usize], v as u32, o) * duals[d as usize].rho
+            })
+            .sum();
+        let k = TAU - angle_sum[v];
+        charge[v] = ((s - k) / TAU).round() as i64;
+    }
+    // BFS from the boundary.
+    let mut parent: Vec<Option<(u32, u32)>> = vec![None; nv]; // (dual, parent vertex)
+    let mut seen = boundary.clone();
+    let mut order: Vec<u32> = (0..nv as u32).filter(|&v| boundary[v as usize]).collect();
+    let mut head = 0;
+    while head < order.len() {
+        let v = order[head];
+        head += 1;
+        for &(d, o) in &spokes[v as usize] {
+            if !seen[o as usize] {
+                seen[o as usize] = true;
+                parent[o as usize] = Some((d, v));
+                order.push(o);
+            }
+        }
+    }
+    for &v in order.iter().rev() {
+        let c = charge[v as usize];
+        if c == 0 || boundary[v as usize] {
+            continue;
+        }
+        let Some((d, p)) = parent[v as usize] else {
+            continue;
+        };
+        let sigma = loop_sign(faces, &duals[d as usize], v, p);
+        duals[d as usize].rho += -sigma * TAU * c as f64;
+        charge[v as usize] = 0;
+        charge[p as usize] += c;
+    }
+}
+
+/// One stroke's constraint on one face: the angle (mod pi) tau should have there.
+#[derive(Debug, Clone, Copy)]
+struct Constraint {
+    face: u32,
+    stroke: usize,
+    angle: f64,
+    /// Stroke edge it comes from (ordering along the stroke).
+    edge: (u32, u32),
+}
+
+fn stroke_constraints(mesh: &TriMesh, frames: &Frames, ins: &Inserted) -> Vec<Constraint> {
+    let mut vf: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
+    let edge_set: std::collections::HashSet<(u32, u32)> =
+        ins.stroke_edges.iter().map(|&(a, b, _)| (a, b)).collect();
+    for (f, t) in mesh.faces().iter().enumerate() {
+        for k in 0..3 {
+            let key = (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]));
+            if edge_set.contains(&key) {
+                vf.entry(key).or_default().push(f as u32);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for &(a, b, s) in &ins.stroke_edges {
+        let ev = pos(mesh, b) - pos(mesh, a);
+        for &f in vf.get(&(a, b)).map_or(&[][..], |v| v.as_slice()) {
+            let mut angle = frames.angle(f as usize, ev);
+            if ins.strokes[s].family == Family::U {
+                angle += PI / 2.0;
+            }
+            out.push(Constraint {
+                face: f,
+                stroke: s,
+                angle,
+                edge: (a, b),
+            });
+        }
+    }
+    out
+}
+
+/// Nearest value to `target` among `a + k pi`.
+fn nearest_mod_pi(a: f64, target: f64) -> f64 {
+    a + ((target - a) / PI).round() * PI
+}
+
+/// Computes the guidance field on the region with inserted strokes.
+pub fn solve(
+    mesh: &TriMesh,
+    conn: &Connectivity,
+    frames: &Frames,
+    duals: &[DualEdge],
+    ins: &Inserted,
+    solver: &mut SpdSolver,
+) -> Result<Field, LinalgError> {
+    let nf = mesh.face_count();
+    let cons = stroke_constraints(mesh, frames, ins);
+    if cons.is_empty() {
+        let mut fixed = vec![None; nf];
+        fixed[0] = Some(0.0);
+        return finish(frames, duals, &fixed, solver);
+    }
+    // Canonical stroke: the longest (ties: the first).
+    let canon = (0..ins.strokes.len())
+        .filter(|&s| cons.iter().any(|c| c.stroke == s))
+        .max_by(|&a, &b| {
+            ins.strokes[a]
+                .length
+                .total_cmp(&ins.strokes[b].length)
+                .then(b.cmp(&a))
+        })
+        .unwrap_or(0);
+    // Reference field: the smoothest field with only one face (in the middle of the canonical
+    // stroke) fixed. Being a trivial-connection field it is path-independent, so offsets of the
+    // constraints from it are continuous along each stroke even on strongly curved regions
+    // (parallel transport along a spanning tree is not: its holonomy depends on the path).
+    let canon_cons: Vec<&Constraint> = cons.iter().filter(|c| c.stroke == canon).collect();
+    let root = canon_cons[canon_cons.len() / 2];
+    let mut only_root = vec![None; nf];
+    only_root[root.face as usize] = Some(root.angle.rem_euclid(PI));
+    let par = finish(frames, duals, &only_root, solver)?.theta;
+    // Unwrap each stroke's constraints along the stroke (BFS over its edges from an end).
+    let mut rep = vec![f64::NAN; cons.len()];
+    for s in 0..ins.strokes.len() {
+        let idx: Vec<usize> = (0..cons.len()).filter(|&i| cons[i].stroke == s).collect();
+        if idx.is_empty() {
+            continue;
+        }
+        let mut by_vertex: HashMap<u32, Vec<usize>> = HashMap::new();
+        for &i in &idx {
+            by_vertex.entry(cons[i].edge.0).or_default().push(i);
+            by_vertex.entry(cons[i].edge.1).or_default().push(i);
+        }
+        let start_vertex = ins.strokes[s]
+            .chains
+            .first()
+            .and_then(|c| c.first())
+            .copied();
+        let first = start_vertex
+            .and_then(|v| by_vertex.get(&v))
+            .and_then(|l| l.first())
+            .copied()
+            .unwrap_or(idx[0]);
+        let offset_of = |i: usize, near: f64| {
+            let p = par[cons[i].face as usize];
+            let p = if p.is_nan() { 0.0 } else { p };
+            nearest_mod_pi(cons[i].angle - p, near) + p
+        };
+        rep[first] = offset_of(first, 0.0);
+        let mut queue = std::collections::VecDeque::from([first]);
+        while let Some(i) = queue.pop_front() {
+            let p = par[cons[i].face as usize];
+            let base = rep[i] - if p.is_nan() { 0.0 } else { p };
+            for v in [cons[i].edge.0, cons[i].edge.1] {
+                for &j in by_vertex.get(&v).map_or(&[][..], |l| l.as_slice()) {
+                    if rep[j].is_nan() {
+                        rep[j] = offset_of(j, base);
+                        queue.push_back(j);
+                    }
+                }
+            }
+        }
+        for &i in &idx {
+            if rep[i].is_nan() {
+                rep[i] = offset_of(i, 0.0);
+            }
+        }
+    }
+    let fixed_from = |use_stroke: &dyn Fn(usize) -> bool, rep: &[f64]| {
+        // (sum of representatives, count, first stroke, touched by several strokes)
+        let mut sum = vec![(0.0, 0usize, usize::MAX, false); nf];
+        for (i, c) in cons.iter().enumerate() {
+            if use_stroke(c.stroke) {
+                let e = &mut sum[c.face as usize];
+                e.0 += rep[i];
+                e.1 += 1;
+                if e.2 == usize::MAX {
+                    e.2 = c.stroke;
+                } else if e.2 != c.stroke {
+                    e.3 = true;
+                }
+            }
+        }
+        // Faces where two strokes meet (at crossings) are left free: the two strokes ask for
+        // different directions there, and forcing an average shears the grid into flips.
+        sum.iter()
+            .map(|&(s, n, _, shared)| (n > 0 && !shared).then(|| s / n as f64))
+            .collect::<Vec<_>>()
+    };
+    let n_strokes = (0..ins.strokes.len())
+        .filter(|&s| cons.iter().any(|c| c.stroke == s))
+        .count();
+    if n_strokes > 1 {
+        // Align every other stroke (by multiples of pi) to the field of the canonical stroke alone.
+        let first = finish(frames, duals, &fixed_from(&|s| s == canon, &rep), solver)?;
+        for s in 0..ins.strokes.len() {
+            if s == canon {
+                continue;
+            }
+            let idx: Vec<usize> = (0..cons.len()).filter(|&i| cons[i].stroke == s).collect();
+            if idx.is_empty() {
+                continue;
+            }
+            let mean = idx
+                .iter()
+                .map(|&i| first.theta[cons[i].face as usize] - rep[i])
+                .sum::<f64>()
+                / idx.len() as f64;
+            let k = (mean / PI).round() * PI;
+            for &i in &idx {
+                rep[i] += k;
+            }
+        }
+    }
+    let _ = conn;
+    finish(frames, duals, &fixed_from(&|_| true, &rep), solver)
+}
+
+/// Solves the least-squares problem with the given fixed angles.
+fn finish(
+    frames: &Frames,
+    duals: &[DualEdge],
+    fixed: &[Option<f64>],
+    solver: &mut SpdSolver,
+) -> Result<Field, LinalgError> {
+    let nf = fixed.len();
+    let mut index = vec![u32::MAX; nf];
+    let mut n = 0usize;
+    for f in 0..nf {
+        if fixed[f].is_none() {
+            index[f] = n as u32;
+            n += 1;
+        }
+    }
+    let mut theta: Vec<f64> = fixed.iter().map(|x| x.unwrap_or(0.0)).collect();
+    if n > 0 {
+        let mut a = SymmetricBuilder::new(n);
+        let mut rhs = vec![0.0; n];
+        // A tiny diagonal keeps faces not connected to any fixed face (separate islands of the
+        // dual graph) solvable; it is 1e-12 of the weights, far below the solution's precision.
+        for i in 0..n {
+            a.add_sym(i, i, 1e-12);
+        }
+        for d in duals {
+            let (i, j) = (d.i as usize, d.j as usize);
+            match (index[i], index[j]) {
+                (u32::MAX, u32::MAX) => {}
+                (ii, u32::MAX) => {
+                    // w (theta_j - theta_i - rho)^2 with theta_j fixed.
+                    a.add_sym(ii as usize, ii as usize, d.w);
+                    rhs[ii as usize] += d.w * (theta[j] - d.rho);
+                }
+                (u32::MAX, jj) => {
+                    a.add_sym(jj as usize, jj as usize, d.w);
+                    rhs[jj as usize] += d.w * (theta[i] + d.rho);
+                }
+                (ii, jj) => {
+                    a.add_edge(ii as usize, jj as usize, d.w);
+                    rhs[ii as usize] -= d.w * d.rho;
+                    rhs[jj as usize] += d.w * d.rho;
+                }
+            }
+        }
+        let x = solver.factor(&a)?.solve(&rhs);
+        for f in 0..nf {
+            if index[f] != u32::MAX {
+                theta[f] = x[index[f] as usize];
+            }
+        }
+    }
+    let tau = (0..nf).map(|f| frames.vector(f, theta[f])).collect();
+    Ok(Field {
+        theta,
+        tau,
+        constrained: fixed.iter().map(Option::is_some).collect(),
+    })
+}

@@ -1,0 +1,207 @@
+//! Axis-aligned bounding-volume hierarchy over triangles, for closest-point queries.
+
+use glam::DVec3;
+
+use super::{closest_on_triangle, pos};
+use crate::mesh::TriMesh;
+
+/// A point on the surface: face and barycentric coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfacePoint {
+    /// Face index.
+    pub face: u32,
+    /// Barycentric coordinates of the face's corners.
+    pub bary: [f64; 3],
+    /// 3D position.
+    pub point: DVec3,
+    /// Distance from the query point.
+    pub distance: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    lo: DVec3,
+    hi: DVec3,
+    /// Leaf: first face in `order` and count; inner: left child index (right = left + 1) and 0.
+    start: u32,
+    count: u32,
+}
+
+/// BVH over (a subset of) a mesh's faces.
+#[derive(Debug, Clone)]
+pub struct Bvh {
+    nodes: Vec<Node>,
+    order: Vec<u32>,
+}
+
+const LEAF: usize = 4;
+
+impl Bvh {
+    /// Builds over all faces with finite coordinates.
+    pub fn new(mesh: &TriMesh) -> Self {
+        let faces: Vec<u32> = (0..mesh.face_count() as u32)
+            .filter(|&f| {
+                mesh.faces()[f as usize]
+                    .iter()
+                    .all(|&v| pos(mesh, v).is_finite())
+            })
+            .collect();
+        Self::over(mesh, faces)
+    }
+
+    /// Builds over the given faces.
+    pub fn over(mesh: &TriMesh, faces: Vec<u32>) -> Self {
+        let boxes: Vec<(DVec3, DVec3, DVec3)> = (0..mesh.face_count())
+            .map(|f| {
+                let [a, b, c] = mesh.faces()[f].map(|v| pos(mesh, v));
+                (a.min(b).min(c), a.max(b).max(c), (a + b + c) / 3.0)
+            })
+            .collect();
+        let mut bvh = Bvh {
+            nodes: Vec::new(),
+            order: faces,
+        };
+        let n = bvh.order.len();
+        bvh.nodes.push(Node {
+            lo: DVec3::ZERO,
+            hi: DVec3::ZERO,
+            start: 0,
+            count: 0,
+        });
+        bvh.build(0, 0, n, &boxes);
+        bvh
+    }
+
+    fn build(&mut self, node: usize, start: usize, end: usize, boxes: &[(DVec3, DVec3, DVec3)]) {
+        let mut lo = DVec3::splat(f64::INFINITY);
+        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        let mut clo = lo;
+        let mut chi = hi;
+        for &f in &self.order[start..end] {
+            let b = boxes[f as usize];
+            lo = lo.min(b.0);
+            hi = hi.max(b.1);
+            clo = clo.min(b.2);
+            chi = chi.max(b.2);
+        }
+        if end - start <= LEAF {
+            self.nodes[node] = Node {
+                lo,
+                hi,
+                start: start as u32,
+                count: (end - start) as u32,
+            };
+            return;
+        }
+        let ext = chi - clo;
+        let axis = if ext.x >= ext.y && ext.x >= ext.z {
+            0
+        } else if ext.y >= ext.z {
+            1
+        } else {
+            2
+        };
+        let mid = (start + end) / 2;
+        self.order[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
+            boxes[a as usize].2[axis].total_cmp(&boxes[b as usize].2[axis])
+        });
+        let left = self.nodes.len();
+        self.nodes.push(Node {
+            lo,
+            hi,
+            start: 0,
+            count: 0,
+        });
+        self.nodes.push(Node {
+            lo,
+            hi,
+            start: 0,
+            count: 0,
+        });
+        self.nodes[node] = Node {
+            lo,
+            hi,
+            start: left as u32,
+            count: 0,
+        };
+        self.build(left, start, mid, boxes);
+        self.build(left + 1, mid, end, boxes);
+    }
+
+    /// Closest point on the indexed faces to `p`; `None` when the BVH is empty or `p` is not finite.
+    pub fn closest(&self, mesh: &TriMesh, p: DVec3) -> Option<SurfacePoint> {
+        if self.order.is_empty() || !p.is_finite() {
+            return None;
+        }
+        let mut best: Option<SurfacePoint> = None;
+        let mut best_d2 = f64::INFINITY;
+        let mut stack = vec![0usize];
+        while let Some(i) = stack.pop() {
+            let n = self.nodes[i];
+            let q = p.clamp(n.lo, n.hi);
+            if (q - p).length_squared() > best_d2 {
+                continue;
+            }
+            if n.count > 0 {
+                for &f in &self.order[n.start as usize..(n.start + n.count) as usize] {
+                    let [a, b, c] = mesh.faces()[f as usize].map(|v| pos(mesh, v));
+                    let w = closest_on_triangle(p, a, b, c);
+                    let x = a * w[0] + b * w[1] + c * w[2];
+                    let d2 = (x - p).length_squared();
+                    if d2 < best_d2 {
+                        best_d2 = d2;
+                        best = Some(SurfacePoint {
+                            face: f,
+                            bary: w,
+                            point: x,
+                            distance: d2.sqrt(),
+                        });
+                    }
+                }
+            } else {
+                let (l, r) = (n.start as usize, n.start as usize + 1);
+                // Visit the nearer child first.
+                let dl = (p.clamp(self.nodes[l].lo, self.nodes[l].hi) - p).length_squared();
+                let dr = (p.clamp(self.nodes[r].lo, self.nodes[r].hi) - p).length_squared();
+                if dl < dr {
+                    stack.push(r);
+                    stack.push(l);
+                } else {
+                    stack.push(l);
+                    stack.push(r);
+                }
+            }
+        }
+        best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::test_meshes::grid;
+
+    #[test]
+    fn matches_brute_force() {
+        let m = grid(12);
+        let bvh = Bvh::new(&m);
+        for k in 0..50 {
+            let t = k as f64 * 0.37;
+            let p = DVec3::new(
+                t.sin() * 0.7 + 0.5,
+                (1.3 * t).cos() * 0.7 + 0.5,
+                (0.7 * t).sin(),
+            );
+            let got = bvh.closest(&m, p).expect("hit");
+            let brute = (0..m.face_count())
+                .map(|f| {
+                    let [a, b, c] = m.faces()[f].map(|v| pos(&m, v));
+                    let w = closest_on_triangle(p, a, b, c);
+                    (a * w[0] + b * w[1] + c * w[2] - p).length()
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!((got.distance - brute).abs() < 1e-12);
+        }
+        assert!(bvh.closest(&m, DVec3::NAN).is_none());
+    }
+}

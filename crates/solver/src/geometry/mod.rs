@@ -1,0 +1,104 @@
+//! Geometric helpers: vectors, triangle closest points, and a BVH for closest-point queries.
+
+mod bvh;
+
+pub use bvh::{Bvh, SurfacePoint};
+pub use glam::DVec3;
+
+use crate::mesh::TriMesh;
+
+/// Position of vertex `i` as a vector.
+#[inline]
+pub fn pos(mesh: &TriMesh, i: u32) -> DVec3 {
+    DVec3::from_array(mesh.positions()[i as usize])
+}
+
+/// Closest point on triangle `abc` to `p`, as barycentric coordinates `(wa, wb, wc)`.
+pub fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> [f64; 3] {
+    // Ericson, Real-Time Collision Detection, 5.1.5 (region tests on the Voronoi regions).
+    let ab = b - a;
+    let ac = c - a;
+    let ap = p - a;
+    let d1 = ab.dot(ap);
+    let d2 = ac.dot(ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return [1.0, 0.0, 0.0];
+    }
+    let bp = p - b;
+    let d3 = ab.dot(bp);
+    let d4 = ac.dot(bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return [0.0, 1.0, 0.0];
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return [1.0 - v, v, 0.0];
+    }
+    let cp = p - c;
+    let d5 = ab.dot(cp);
+    let d6 = ac.dot(cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return [0.0, 0.0, 1.0];
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return [1.0 - w, 0.0, w];
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return [0.0, 1.0 - w, w];
+    }
+    let denom = va + vb + vc;
+    if !(denom.abs() > 0.0) || !denom.is_finite() {
+        return [1.0, 0.0, 0.0]; // degenerate triangle: its first corner
+    }
+    let v = vb / denom;
+    let w = vc / denom;
+    [1.0 - v - w, v, w]
+}
+
+/// Triangle area.
+pub fn area(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    0.5 * (b - a).cross(c - a).length()
+}
+
+/// Mean edge length of a mesh (0 for an empty one).
+pub fn mean_edge_length(mesh: &TriMesh) -> f64 {
+    let mut sum = 0.0;
+    let mut n = 0usize;
+    for f in mesh.faces() {
+        for k in 0..3 {
+            let l = (pos(mesh, f[k]) - pos(mesh, f[(k + 1) % 3])).length();
+            if l.is_finite() {
+                sum += l;
+                n += 1;
+            }
+        }
+    }
+    if n == 0 {
+        0.0
+    } else {
+        sum / n as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn closest_point_regions() {
+        let (a, b, c) = (DVec3::ZERO, DVec3::X, DVec3::Y);
+        assert_eq!(
+            closest_on_triangle(DVec3::new(-1.0, -1.0, 0.0), a, b, c),
+            [1.0, 0.0, 0.0]
+        );
+        let w = closest_on_triangle(DVec3::new(0.25, 0.25, 3.0), a, b, c);
+        assert!((w[1] - 0.25).abs() < 1e-12 && (w[2] - 0.25).abs() < 1e-12);
+        let w = closest_on_triangle(DVec3::new(0.5, -2.0, 0.0), a, b, c);
+        assert!((w[1] - 0.5).abs() < 1e-12 && w[2] == 0.0);
+    }
+}

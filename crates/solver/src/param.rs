@@ -1,0 +1,78 @@
+//! Paper section 3.2, eq. (2): u and v minimizing `sum_t A_t (|s tau - grad u|^2 + |s J tau - grad v|^2)`
+//! subject to: all points of a stroke share one value of its coordinate (the value itself free).
+//!
+//! u and v decouple into two cotan-Laplacian (Poisson) problems with right-hand sides from
+//! `s tau` and `s J tau`. Strokes are inserted into the mesh (see `stroke`), so a stroke's
+//! constraint says that its vertices are equal: they are merged into one unknown. That eliminates
+//! the equality constraints exactly (the KKT system's solution, without its saddle point), the
+//! residual on the stroke is zero by construction, and the reduced matrix is SPD once one value
+//! is pinned (the first stroke of the family, or vertex 0 when the family has none).
+
+use crate::fem::hat_gradients;
+use crate::geometry::DVec3;
+use crate::linalg::{LinalgError, SpdSolver, SymmetricBuilder};
+use crate::mesh::TriMesh;
+
+/// Solves one coordinate: `target` is the per-face desired gradient, `groups` the vertex sets
+/// that must share a value. Returns one value per vertex.
+pub fn solve_coordinate(
+    mesh: &TriMesh,
+    target: &[DVec3],
+    groups: &[&[u32]],
+    solver: &mut SpdSolver,
+) -> Result<Vec<f64>, LinalgError> {
+    let nv = mesh.vertex_count();
+    // Unknown of each vertex: merged per group; the first group (or vertex 0) is pinned to 0.
+    const PINNED: u32 = u32::MAX;
+    let mut unknown = vec![u32::MAX - 1; nv];
+    let nonempty: Vec<&&[u32]> = groups.iter().filter(|g| !g.is_empty()).collect();
+    if let Some(first) = nonempty.first() {
+        for &v in first.iter() {
+            unknown[v as usize] = PINNED;
+        }
+    } else {
+        unknown[0] = PINNED;
+    }
+    let mut n = 0u32;
+    for g in nonempty.iter().skip(1) {
+        for &v in g.iter() {
+            if unknown[v as usize] == u32::MAX - 1 {
+                unknown[v as usize] = n;
+            }
+        }
+        n += 1;
+    }
+    for u in unknown.iter_mut() {
+        if *u == u32::MAX - 1 {
+            *u = n;
+            n += 1;
+        }
+    }
+    let n = n as usize;
+    let mut a = SymmetricBuilder::new(n);
+    let mut rhs = vec![0.0; n];
+    for (f, t) in mesh.faces().iter().enumerate() {
+        let (g, ar) = hat_gradients(mesh, f);
+        if ar == 0.0 {
+            continue;
+        }
+        let m = t.map(|v| unknown[v as usize]);
+        for i in 0..3 {
+            if m[i] == PINNED {
+                continue;
+            }
+            rhs[m[i] as usize] += ar * target[f].dot(g[i]);
+            for j in 0..3 {
+                // Pinned values are 0, so their columns drop out of the right-hand side.
+                if m[j] != PINNED && m[i] >= m[j] {
+                    a.add_sym(m[i] as usize, m[j] as usize, ar * g[i].dot(g[j]));
+                }
+            }
+        }
+    }
+    let x = solver.factor(&a)?.solve(&rhs);
+    Ok(unknown
+        .iter()
+        .map(|&u| if u == PINNED { 0.0 } else { x[u as usize] })
+        .collect())
+}

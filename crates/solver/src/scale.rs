@@ -1,0 +1,111 @@
+//! Paper section 3.2, eqs. (3)-(5): curl-reducing per-face scale s, in log space, clamped to
+//! [1/5, 5].
+//!
+//! The paper's per-edge ratio least squares barely changes s on smooth fields (ARCHITECTURE.md,
+//! "Known traps"). Its goal, making `s tau` and `s J tau` integrable, linearizes to
+//! `grad(log s) = -(div tau) tau + (curl tau) J tau`, a Poisson problem for `phi = log s`, solved
+//! here with P1 elements (phi per vertex, averaged to faces). `phi` is normalized to area-weighted
+//! mean 0 before clamping.
+
+use crate::fem::hat_gradients;
+use crate::field::Frames;
+use crate::geometry::{pos, DVec3};
+use crate::linalg::{LinalgError, SpdSolver, SymmetricBuilder};
+use crate::mesh::{Connectivity, EdgeId, TriMesh};
+
+/// Lower and upper bound of s (paper: the typical range of gradient magnitudes).
+pub const S_MIN: f64 = 0.2;
+/// Upper bound of s.
+pub const S_MAX: f64 = 5.0;
+
+/// Pointwise divergence of a face vector field at the vertices (including boundary flux).
+pub fn vertex_divergence(mesh: &TriMesh, conn: &Connectivity, x: &[DVec3]) -> Vec<f64> {
+    let nv = mesh.vertex_count();
+    let mut div = vec![0.0; nv];
+    let mut area = vec![0.0; nv];
+    for (f, t) in mesh.faces().iter().enumerate() {
+        let (g, a) = hat_gradients(mesh, f);
+        for k in 0..3 {
+            div[t[k] as usize] -= a * x[f].dot(g[k]);
+            area[t[k] as usize] += a / 3.0;
+        }
+    }
+    // Boundary flux: the integral of B_i X . nu over the boundary edges at i.
+    let faces = mesh.faces();
+    for (e, &[a, b]) in conn.edges().iter().enumerate() {
+        let id = EdgeId(e as u32);
+        if !conn.is_boundary_edge(id) {
+            continue;
+        }
+        let Some(f) = conn.edge_faces(id).next() else {
+            continue;
+        };
+        let f = f.0 as usize;
+        let t = faces[f];
+        let third = t.iter().copied().find(|&v| v != a && v != b).unwrap_or(a);
+        let (pa, pb, pc) = (pos(mesh, a), pos(mesh, b), pos(mesh, third));
+        let ev = pb - pa;
+        let n = ev.cross(pc - pa).cross(ev);
+        let nu = -n.try_normalize().unwrap_or(DVec3::ZERO); // outward, in the face plane
+        let flux = x[f].dot(nu) * ev.length() * 0.5;
+        div[a as usize] += flux;
+        div[b as usize] += flux;
+    }
+    for i in 0..nv {
+        if area[i] > 0.0 {
+            div[i] /= area[i];
+        }
+    }
+    div
+}
+
+/// Per-face scale factors for the field `tau`.
+pub fn solve(
+    mesh: &TriMesh,
+    conn: &Connectivity,
+    frames: &Frames,
+    tau: &[DVec3],
+    solver: &mut SpdSolver,
+) -> Result<Vec<f64>, LinalgError> {
+    let nf = mesh.face_count();
+    let nv = mesh.vertex_count();
+    let jtau: Vec<DVec3> = (0..nf).map(|f| frames.n[f].cross(tau[f])).collect();
+    let div = vertex_divergence(mesh, conn, tau);
+    // curl tau = -div(J tau).
+    let curl: Vec<f64> = vertex_divergence(mesh, conn, &jtau)
+        .iter()
+        .map(|d| -d)
+        .collect();
+    let faces = mesh.faces();
+    let mut a = SymmetricBuilder::new(nv);
+    let mut rhs = vec![0.0; nv];
+    for f in 0..nf {
+        let t = faces[f];
+        let (g, ar) = hat_gradients(mesh, f);
+        let d = t.iter().map(|&v| div[v as usize]).sum::<f64>() / 3.0;
+        let c = t.iter().map(|&v| curl[v as usize]).sum::<f64>() / 3.0;
+        let target = tau[f] * (-d) + jtau[f] * c;
+        for i in 0..3 {
+            rhs[t[i] as usize] += ar * target.dot(g[i]);
+            for j in 0..=i {
+                a.add_sym(t[i] as usize, t[j] as usize, ar * g[i].dot(g[j]));
+            }
+        }
+    }
+    // Pin vertex 0 (the constant is fixed by the normalization below).
+    a.add_sym(0, 0, 1.0);
+    let phi = solver.factor(&a)?.solve(&rhs);
+    let mut phi_f: Vec<f64> = (0..nf)
+        .map(|f| faces[f].iter().map(|&v| phi[v as usize]).sum::<f64>() / 3.0)
+        .collect();
+    let total: f64 = frames.area.iter().sum();
+    let mean = if total > 0.0 {
+        (0..nf).map(|f| phi_f[f] * frames.area[f]).sum::<f64>() / total
+    } else {
+        0.0
+    };
+    for p in &mut phi_f {
+        *p -= mean;
+    }
+    Ok(phi_f.iter().map(|p| p.exp().clamp(S_MIN, S_MAX)).collect())
+}

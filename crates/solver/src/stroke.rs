@@ -1,0 +1,785 @@
+//! Constraint strokes on the surface: 3D samples are snapped to the region and the stroke is
+//! *inserted* into the mesh, so that it becomes a chain of mesh edges (paper Fig. 3: every face it
+//! crosses and every edge crossing `(edge, t)` is recorded).
+//!
+//! Why insertion: constraining barycentric edge crossings directly collapses the strip of faces
+//! where the path touches itself at a vertex (see ARCHITECTURE.md, "Known traps"). After insertion
+//! a stroke's constraint is exact: all its vertices share one unknown.
+//!
+//! Crossings within 2% of an edge end snap to that vertex, and samples close to a corner or an
+//! edge snap to it, so insertion creates no slivers thinner than that.
+
+use std::collections::HashMap;
+
+use thiserror::Error;
+
+use crate::geometry::{closest_on_triangle, Bvh, DVec3};
+use crate::mesh::TriMesh;
+
+/// Which coordinate a stroke is an isoline of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Family {
+    /// A `u` stroke: u is constant along it (red).
+    U,
+    /// A `v` stroke: v is constant along it (blue).
+    V,
+}
+
+impl Family {
+    /// "u" or "v".
+    pub fn name(self) -> &'static str {
+        match self {
+            Family::U => "u",
+            Family::V => "v",
+        }
+    }
+}
+
+/// A stroke as drawn: ordered 3D samples near the surface.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StrokeInput {
+    /// Its family.
+    pub family: Family,
+    /// Samples, in drawing order.
+    pub points: Vec<[f64; 3]>,
+}
+
+/// Why strokes could not be placed. `stroke` is the 0-based index in the input.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum StrokeError {
+    /// A sample has a NaN or infinite coordinate.
+    #[error("stroke {stroke}: sample {sample} has a non-finite coordinate")]
+    NonFinite {
+        /// Stroke index.
+        stroke: usize,
+        /// Sample index.
+        sample: usize,
+    },
+    /// Fewer than two samples lie on the region, so there is no curve to follow.
+    #[error(
+        "stroke {0} has fewer than 2 samples on the region; draw it longer or inside the region"
+    )]
+    TooShort(usize),
+    /// A sample is far from the surface (more than the tolerance).
+    #[error("stroke {stroke}: sample {sample} is {distance:.3} away from the surface (tolerance {tolerance:.3})")]
+    OffSurface {
+        /// Stroke index.
+        stroke: usize,
+        /// Sample index.
+        sample: usize,
+        /// Its distance.
+        distance: f64,
+        /// Allowed distance.
+        tolerance: f64,
+    },
+    /// The stroke lies entirely outside the region of interest.
+    #[error("stroke {0} lies outside the region of interest")]
+    OutsideRegion(usize),
+    /// Two strokes of the same family cross or touch: their isolines would have to be equal.
+    #[error("strokes {a} and {b} are both {family} strokes and cross or touch; same-family strokes must stay apart")]
+    SameFamilyCross {
+        /// First stroke.
+        a: usize,
+        /// Second stroke.
+        b: usize,
+        /// Their family name.
+        family: &'static str,
+    },
+    /// A stroke crosses or touches itself.
+    #[error("stroke {0} crosses itself; an isoline cannot")]
+    SelfCross(usize),
+    /// The path could not be traced across the surface (e.g. it leaves the region boundary).
+    #[error("stroke {0} could not be traced across the surface between its samples; keep it inside the region")]
+    Trace(usize),
+}
+
+/// A stroke after insertion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InsertedStroke {
+    /// Its family.
+    pub family: Family,
+    /// Every mesh vertex on the stroke (its chain, plus vertices later strokes added on it).
+    pub vertices: Vec<u32>,
+    /// The chain of vertices in drawing order, per piece (a stroke clipped by the region boundary
+    /// has several pieces).
+    pub chains: Vec<Vec<u32>>,
+    /// The edge crossings recorded while tracing: `(edge start, edge end, t)` on the mesh as it was
+    /// at that moment (new vertex = start + t (end - start)).
+    pub crossings: Vec<(u32, u32, f64)>,
+    /// The resampled stroke points on the surface (for measuring the residual independently).
+    pub surface_points: Vec<[f64; 3]>,
+    /// Length of the stroke on the surface.
+    pub length: f64,
+}
+
+/// The region mesh with all strokes inserted.
+#[derive(Debug, Clone)]
+pub struct Inserted {
+    /// Refined mesh: the first `original_vertices` vertices are the input's, unchanged.
+    pub mesh: TriMesh,
+    /// Number of vertices of the input mesh.
+    pub original_vertices: usize,
+    /// The strokes.
+    pub strokes: Vec<InsertedStroke>,
+    /// Mesh edges that lie on strokes, with the stroke index: `(a, b, stroke)`.
+    pub stroke_edges: Vec<(u32, u32, usize)>,
+}
+
+/// A stroke piece prepared for insertion: surface points and their located faces.
+#[derive(Debug, Clone)]
+pub struct PreparedStroke {
+    /// Its family.
+    pub family: Family,
+    /// Pieces: runs of surface points with the input-mesh face each lies on.
+    pub pieces: Vec<Vec<(DVec3, u32)>>,
+}
+
+const SNAP_T: f64 = 0.02;
+// Stroke end points become vertices. Splitting a face at a point near its edge or corner makes
+// slivers whose (u,v) flip easily, so ends snap generously: to a corner within 30% of the
+// triangle, else to an edge within 15%; the end moves by less than a triangle's size.
+const SNAP_VERTEX_BARY: f64 = 0.7;
+const SNAP_EDGE_BARY: f64 = 0.15;
+const MAX_STEPS: usize = 100_000;
+
+/// Validates, clips to the region and resamples strokes. `inside(face)` says whether a face of
+/// `full` belongs to the region; `to_local(face)` maps it to the region mesh's face.
+pub fn prepare(
+    full: &TriMesh,
+    full_bvh: &Bvh,
+    strokes: &[StrokeInput],
+    in_region: &dyn Fn(u32) -> Option<u32>,
+    region: &TriMesh,
+    region_bvh: &Bvh,
+) -> Result<Vec<PreparedStroke>, StrokeError> {
+    let diag = full.diagonal().max(1e-300);
+    let tolerance = 0.05 * diag;
+    let spacing = 0.75 * crate::geometry::mean_edge_length(region).max(1e-12);
+    let mut out = Vec::with_capacity(strokes.len());
+    for (si, s) in strokes.iter().enumerate() {
+        if s.points.len() < 2 {
+            return Err(StrokeError::TooShort(si));
+        }
+        let mut pieces: Vec<Vec<DVec3>> = Vec::new();
+        let mut current: Vec<DVec3> = Vec::new();
+        let mut any_on = false;
+        for (k, p) in s.points.iter().enumerate() {
+            let q = DVec3::from_array(*p);
+            if !q.is_finite() {
+                return Err(StrokeError::NonFinite {
+                    stroke: si,
+                    sample: k,
+                });
+            }
+            let hit = full_bvh.closest(full, q).ok_or(StrokeError::TooShort(si))?;
+            if hit.distance > tolerance {
+                return Err(StrokeError::OffSurface {
+                    stroke: si,
+                    sample: k,
+                    distance: hit.distance,
+                    tolerance,
+                });
+            }
+            any_on = true;
+            if in_region(hit.face).is_some() {
+                current.push(q);
+            } else if !current.is_empty() {
+                pieces.push(std::mem::take(&mut current));
+            }
+        }
+        if !current.is_empty() {
+            pieces.push(current);
+        }
+        if any_on && pieces.is_empty() {
+            return Err(StrokeError::OutsideRegion(si));
+        }
+        let mut located = Vec::new();
+        for piece in pieces {
+            let dense = resample(&piece, spacing);
+            let mut run: Vec<(DVec3, u32)> = Vec::new();
+            for q in dense {
+                if let Some(hit) = region_bvh.closest(region, q) {
+                    if run
+                        .last()
+                        .is_none_or(|(p, _)| (*p - hit.point).length() > 1e-3 * spacing)
+                    {
+                        run.push((hit.point, hit.face));
+                    }
+                }
+            }
+            if run.len() >= 2 {
+                located.push(run);
+            }
+        }
+        if located.is_empty() {
+            return Err(StrokeError::TooShort(si));
+        }
+        out.push(PreparedStroke {
+            family: s.family,
+            pieces: located,
+        });
+    }
+    Ok(out)
+}
+
+/// Resamples a polyline so consecutive points are at most `spacing` apart (keeps the ends).
+fn resample(points: &[DVec3], spacing: f64) -> Vec<DVec3> {
+    let mut out = vec![points[0]];
+    for w in points.windows(2) {
+        let len = (w[1] - w[0]).length();
+        let n = (len / spacing).ceil().clamp(1.0, 1e6) as usize;
+        for k in 1..=n {
+            out.push(w[0].lerp(w[1], k as f64 / n as f64));
+        }
+    }
+    out
+}
+
+/// An edge crossing: edge start, edge end, parameter along it.
+type Crossing = (u32, u32, f64);
+
+/// A triangle mesh that can be split while strokes are traced into it.
+struct Work {
+    pos: Vec<DVec3>,
+    faces: Vec<[u32; 3]>,
+    alive: Vec<bool>,
+    children: Vec<Vec<u32>>,
+    vf: Vec<Vec<u32>>,
+    edge_strokes: HashMap<(u32, u32), Vec<usize>>,
+    vertex_strokes: Vec<Vec<usize>>,
+}
+
+fn key(a: u32, b: u32) -> (u32, u32) {
+    (a.min(b), a.max(b))
+}
+
+impl Work {
+    fn new(mesh: &TriMesh) -> Self {
+        let mut vf = vec![Vec::new(); mesh.vertex_count()];
+        for (f, t) in mesh.faces().iter().enumerate() {
+            for &v in t {
+                vf[v as usize].push(f as u32);
+            }
+        }
+        Work {
+            pos: mesh
+                .positions()
+                .iter()
+                .map(|p| DVec3::from_array(*p))
+                .collect(),
+            faces: mesh.faces().to_vec(),
+            alive: vec![true; mesh.face_count()],
+            children: vec![Vec::new(); mesh.face_count()],
+            vf,
+            edge_strokes: HashMap::new(),
+            vertex_strokes: vec![Vec::new(); mesh.vertex_count()],
+        }
+    }
+
+    fn add_face(&mut self, t: [u32; 3]) -> u32 {
+        let id = self.faces.len() as u32;
+        self.faces.push(t);
+        self.alive.push(true);
+        self.children.push(Vec::new());
+        for &v in &t {
+            self.vf[v as usize].push(id);
+        }
+        id
+    }
+
+    fn kill_face(&mut self, f: u32, kids: Vec<u32>) {
+        self.alive[f as usize] = false;
+        for &v in &self.faces[f as usize] {
+            self.vf[v as usize].retain(|&g| g != f);
+        }
+        self.children[f as usize] = kids;
+    }
+
+    fn add_vertex(&mut self, p: DVec3) -> u32 {
+        self.pos.push(p);
+        self.vf.push(Vec::new());
+        self.vertex_strokes.push(Vec::new());
+        (self.pos.len() - 1) as u32
+    }
+
+    fn has_edge(&self, a: u32, b: u32) -> bool {
+        self.vf[a as usize]
+            .iter()
+            .any(|&f| self.faces[f as usize].contains(&b))
+    }
+
+    /// Splits edge a-b at `a + t (b - a)`; the new vertex inherits the edge's strokes.
+    fn split_edge(&mut self, a: u32, b: u32, t: f64) -> u32 {
+        let c = self.add_vertex(self.pos[a as usize].lerp(self.pos[b as usize], t));
+        let faces: Vec<u32> = self.vf[a as usize]
+            .iter()
+            .copied()
+            .filter(|&f| self.faces[f as usize].contains(&b))
+            .collect();
+        for f in faces {
+            let t3 = self.faces[f as usize];
+            // Rotate so the edge is (t3[0], t3[1]) in face order.
+            let r = (0..3)
+                .find(|&k| key(t3[k], t3[(k + 1) % 3]) == key(a, b))
+                .unwrap_or(0);
+            let (p, q, x) = (t3[r], t3[(r + 1) % 3], t3[(r + 2) % 3]);
+            let n1 = self.add_face([p, c, x]);
+            let n2 = self.add_face([c, q, x]);
+            self.kill_face(f, vec![n1, n2]);
+        }
+        if let Some(labels) = self.edge_strokes.remove(&key(a, b)) {
+            self.edge_strokes.insert(key(a, c), labels.clone());
+            self.edge_strokes.insert(key(c, b), labels.clone());
+            self.vertex_strokes[c as usize] = labels;
+        }
+        c
+    }
+
+    fn split_face(&mut self, f: u32, w: [f64; 3]) -> u32 {
+        let [a, b, c] = self.faces[f as usize];
+        let p =
+            self.pos[a as usize] * w[0] + self.pos[b as usize] * w[1] + self.pos[c as usize] * w[2];
+        let v = self.add_vertex(p);
+        let n1 = self.add_face([a, b, v]);
+        let n2 = self.add_face([b, c, v]);
+        let n3 = self.add_face([c, a, v]);
+        self.kill_face(f, vec![n1, n2, n3]);
+        v
+    }
+
+    fn tri(&self, f: u32) -> [DVec3; 3] {
+        self.faces[f as usize].map(|v| self.pos[v as usize])
+    }
+
+    /// The alive descendant of input face `f` closest to `p`, with barycentric coordinates.
+    fn locate(&self, f: u32, p: DVec3) -> (u32, [f64; 3], f64) {
+        let mut best = (f, [1.0, 0.0, 0.0], f64::INFINITY);
+        let mut stack = vec![f];
+        while let Some(g) = stack.pop() {
+            if self.alive[g as usize] {
+                let [a, b, c] = self.tri(g);
+                let w = closest_on_triangle(p, a, b, c);
+                let d = (a * w[0] + b * w[1] + c * w[2] - p).length();
+                if d < best.2 {
+                    best = (g, w, d);
+                }
+            } else {
+                stack.extend_from_slice(&self.children[g as usize]);
+            }
+        }
+        best
+    }
+
+    /// Makes the surface point `p` (on input face `f`) a vertex, snapping to a near corner or edge.
+    fn insert_point(&mut self, f: u32, p: DVec3) -> u32 {
+        let (g, w, _) = self.locate(f, p);
+        let t3 = self.faces[g as usize];
+        let (imax, wmax) =
+            w.iter()
+                .copied()
+                .enumerate()
+                .fold((0, -1.0), |a, (i, x)| if x > a.1 { (i, x) } else { a });
+        if wmax >= SNAP_VERTEX_BARY {
+            return t3[imax];
+        }
+        let (imin, wmin) =
+            w.iter()
+                .copied()
+                .enumerate()
+                .fold((0, 2.0), |a, (i, x)| if x < a.1 { (i, x) } else { a });
+        if wmin <= SNAP_EDGE_BARY {
+            let (a, b) = (t3[(imin + 1) % 3], t3[(imin + 2) % 3]);
+            let (wa, wb) = (w[(imin + 1) % 3], w[(imin + 2) % 3]);
+            return self.split_edge(a, b, wb / (wa + wb));
+        }
+        self.split_face(g, w)
+    }
+
+    /// One step from `cur` towards `target`: crosses the opposite edge of the incident face the
+    /// direction points into. Returns the next vertex and the crossing, if an edge was split.
+    fn step(&mut self, cur: u32, target: DVec3) -> Option<(u32, Option<Crossing>)> {
+        let pc = self.pos[cur as usize];
+        let d = target - pc;
+        let mut best: Option<(f64, u32, u32, f64)> = None; // (score, x, y, t)
+        let mut fallback: Option<(f64, u32, u32, f64)> = None;
+        for &f in &self.vf[cur as usize] {
+            let t3 = self.faces[f as usize];
+            let r = (0..3).find(|&k| t3[k] == cur)?;
+            let (x, y) = (t3[(r + 1) % 3], t3[(r + 2) % 3]);
+            let (ex, ey) = (self.pos[x as usize] - pc, self.pos[y as usize] - pc);
+            let n = ex.cross(ey);
+            if !(n.length() > 0.0) {
+                continue;
+            }
+            let n = n.normalize();
+            let dp = d - n * d.dot(n);
+            // dp = alpha ex + beta ey.
+            let (a11, a12, a22) = (ex.dot(ex), ex.dot(ey), ey.dot(ey));
+            let (b1, b2) = (dp.dot(ex), dp.dot(ey));
+            let det = a11 * a22 - a12 * a12;
+            if !(det.abs() > 0.0) {
+                continue;
+            }
+            let alpha = (b1 * a22 - b2 * a12) / det;
+            let beta = (a11 * b2 - a12 * b1) / det;
+            if alpha + beta <= 0.0 {
+                continue;
+            }
+            let t = (beta / (alpha + beta)).clamp(0.0, 1.0);
+            let out_of_plane = d.dot(n).abs() / d.length().max(1e-300);
+            let eps = 1e-9 * (alpha.abs() + beta.abs());
+            if alpha >= -eps && beta >= -eps {
+                if best.is_none_or(|b| out_of_plane < b.0) {
+                    best = Some((out_of_plane, x, y, t));
+                }
+            } else {
+                let inside = alpha.min(beta) / (alpha.abs() + beta.abs());
+                if fallback.is_none_or(|b| inside > b.0) {
+                    fallback = Some((inside, x, y, t));
+                }
+            }
+        }
+        let (_, x, y, t) = best.or(fallback)?;
+        if t < SNAP_T {
+            Some((x, None))
+        } else if t > 1.0 - SNAP_T {
+            Some((y, None))
+        } else {
+            let c = self.split_edge(x, y, t);
+            Some((c, Some((x, y, t))))
+        }
+    }
+
+    /// Whether `p` lies on a face incident to `v`.
+    fn reached(&self, v: u32, p: DVec3, tol: f64) -> bool {
+        self.vf[v as usize].iter().any(|&f| {
+            let [a, b, c] = self.tri(f);
+            let w = closest_on_triangle(p, a, b, c);
+            (a * w[0] + b * w[1] + c * w[2] - p).length() <= tol
+        })
+    }
+}
+
+/// Traces every prepared stroke into `region` and returns the refined mesh.
+pub fn insert(region: &TriMesh, strokes: &[PreparedStroke]) -> Result<Inserted, StrokeError> {
+    let mut w = Work::new(region);
+    let families: Vec<Family> = strokes.iter().map(|s| s.family).collect();
+    let tol = 1e-9 * region.diagonal().max(1e-300);
+    let mut result: Vec<InsertedStroke> = Vec::with_capacity(strokes.len());
+    for (si, s) in strokes.iter().enumerate() {
+        let mut chains = Vec::new();
+        let mut crossings = Vec::new();
+        let mut surface_points = Vec::new();
+        let mut length = 0.0;
+        for piece in &s.pieces {
+            surface_points.extend(piece.iter().map(|(p, _)| p.to_array()));
+            length += piece
+                .windows(2)
+                .map(|q| (q[1].0 - q[0].0).length())
+                .sum::<f64>();
+            let (p0, f0) = piece[0];
+            let v0 = w.insert_point(f0, p0);
+            let mut chain = vec![v0];
+            label_vertex(&mut w, v0, si, &families)?;
+            let mut cur = v0;
+            let mut steps = 0;
+            let last = piece.len() - 1;
+            for (k, &(p, f)) in piece.iter().enumerate().skip(1) {
+                let target_vertex = if k == last {
+                    Some(w.insert_point(f, p))
+                } else {
+                    None
+                };
+                loop {
+                    match target_vertex {
+                        Some(tv) if tv == cur => break,
+                        Some(tv) if w.has_edge(cur, tv) => {
+                            advance(&mut w, &mut chain, &mut cur, tv, si, &families)?;
+                            break;
+                        }
+                        None if w.reached(cur, p, tol) => break,
+                        _ => {}
+                    }
+                    steps += 1;
+                    if steps > MAX_STEPS {
+                        return Err(StrokeError::Trace(si));
+                    }
+                    let goal = target_vertex.map_or(p, |tv| w.pos[tv as usize]);
+                    let (next, crossing) = w.step(cur, goal).ok_or(StrokeError::Trace(si))?;
+                    if let Some(c) = crossing {
+                        crossings.push(c);
+                    }
+                    advance(&mut w, &mut chain, &mut cur, next, si, &families)?;
+                }
+            }
+            chains.push(chain);
+        }
+        result.push(InsertedStroke {
+            family: s.family,
+            vertices: Vec::new(),
+            chains,
+            crossings,
+            surface_points,
+            length,
+        });
+    }
+    release_flat_faces(&mut w, &mut result);
+    for (v, labels) in w.vertex_strokes.iter().enumerate() {
+        for &s in labels {
+            result[s].vertices.push(v as u32);
+        }
+    }
+    let mut stroke_edges: Vec<(u32, u32, usize)> = w
+        .edge_strokes
+        .iter()
+        .flat_map(|(&(a, b), ls)| ls.iter().map(move |&s| (a, b, s)))
+        .collect();
+    stroke_edges.sort_unstable();
+    let faces: Vec<[u32; 3]> = (0..w.faces.len())
+        .filter(|&f| w.alive[f])
+        .map(|f| w.faces[f])
+        .collect();
+    let positions = w.pos.iter().map(|p| p.to_array()).collect();
+    let mesh = TriMesh::new(positions, faces).map_err(|_| StrokeError::Trace(0))?;
+    Ok(Inserted {
+        mesh,
+        original_vertices: region.vertex_count(),
+        strokes: result,
+        stroke_edges,
+    })
+}
+
+fn label_vertex(w: &mut Work, v: u32, s: usize, families: &[Family]) -> Result<(), StrokeError> {
+    let labels = &mut w.vertex_strokes[v as usize];
+    for &o in labels.iter() {
+        if o != s && families[o] == families[s] {
+            return Err(StrokeError::SameFamilyCross {
+                a: o.min(s),
+                b: o.max(s),
+                family: families[s].name(),
+            });
+        }
+    }
+    if !labels.contains(&s) {
+        labels.push(s);
+    }
+    Ok(())
+}
+
+/// Moves the trace from `cur` to `next` along an existing edge, labelling both.
+fn advance(
+    w: &mut Work,
+    chain: &mut Vec<u32>,
+    cur: &mut u32,
+    next: u32,
+    s: usize,
+    families: &[Family],
+) -> Result<(), StrokeError> {
+    // A vertex already on this stroke (its chain, or an edge of it that was just split) means
+    // the stroke runs into itself.
+    if w.vertex_strokes[next as usize].contains(&s) {
+        return Err(StrokeError::SelfCross(s));
+    }
+    label_vertex(w, next, s, families)?;
+    label_edge(w, *cur, next, s);
+    chain.push(next);
+    *cur = next;
+    // A detour a -> b -> c where a-c is an edge would leave the triangle abc with all three
+    // corners on the stroke (zero gradient there, counted as flipped): run the stroke along a-c
+    // and release b, unless b is where the stroke started.
+    let n = chain.len();
+    if n >= 3 && w.has_edge(chain[n - 3], chain[n - 1]) {
+        let (a, b, c) = (chain[n - 3], chain[n - 2], chain[n - 1]);
+        w.vertex_strokes[b as usize].retain(|&x| x != s);
+        for e in [key(a, b), key(b, c)] {
+            if let Some(l) = w.edge_strokes.get_mut(&e) {
+                l.retain(|&x| x != s);
+                if l.is_empty() {
+                    w.edge_strokes.remove(&e);
+                }
+            }
+        }
+        label_edge(w, a, c, s);
+        chain.remove(n - 2);
+    }
+    Ok(())
+}
+
+/// A face with all three corners on one stroke would have zero gradient (a flat, flipped
+/// triangle). Where two of its edges are stroke edges a-b, b-c, the stroke is rerouted along a-c
+/// and b released (b keeps any other stroke's label). Repeats until no such face is left.
+fn release_flat_faces(w: &mut Work, strokes: &mut [InsertedStroke]) {
+    for _ in 0..8 {
+        let mut changed = false;
+        for f in 0..w.faces.len() {
+            if !w.alive[f] {
+                continue;
+            }
+            let t = w.faces[f];
+            for s in 0..strokes.len() {
+                if !t.iter().all(|&v| w.vertex_strokes[v as usize].contains(&s)) {
+                    continue;
+                }
+                let on = |a: u32, b: u32| {
+                    w.edge_strokes
+                        .get(&key(a, b))
+                        .is_some_and(|l| l.contains(&s))
+                };
+                let mid = (0..3).find(|&k| {
+                    let (a, b, c) = (t[(k + 2) % 3], t[k], t[(k + 1) % 3]);
+                    on(a, b) && on(b, c) && !on(a, c)
+                });
+                let Some(k) = mid else { continue };
+                let (a, b, c) = (t[(k + 2) % 3], t[k], t[(k + 1) % 3]);
+                w.vertex_strokes[b as usize].retain(|&x| x != s);
+                for e in [key(a, b), key(b, c)] {
+                    if let Some(l) = w.edge_strokes.get_mut(&e) {
+                        l.retain(|&x| x != s);
+                        if l.is_empty() {
+                            w.edge_strokes.remove(&e);
+                        }
+                    }
+                }
+                label_edge(w, a, c, s);
+                for chain in &mut strokes[s].chains {
+                    chain.retain(|&v| v != b);
+                }
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+}
+
+fn label_edge(w: &mut Work, a: u32, b: u32, s: usize) {
+    let labels = w.edge_strokes.entry(key(a, b)).or_default();
+    if !labels.contains(&s) {
+        labels.push(s);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::test_meshes::grid;
+
+    fn run(mesh: &TriMesh, strokes: &[StrokeInput]) -> Result<Inserted, StrokeError> {
+        let bvh = Bvh::new(mesh);
+        let prepared = prepare(mesh, &bvh, strokes, &|f| Some(f), mesh, &bvh)?;
+        insert(mesh, &prepared)
+    }
+
+    #[test]
+    fn a_stroke_becomes_a_chain_of_edges_and_the_mesh_stays_a_disc() {
+        let m = grid(10);
+        let s = StrokeInput {
+            family: Family::U,
+            points: vec![[0.13, 0.21, 0.0], [0.52, 0.47, 0.0], [0.91, 0.33, 0.0]],
+        };
+        let ins = run(&m, &[s]).expect("inserted");
+        crate::region::check_disc(&ins.mesh).expect("still a disc");
+        let r = ins.mesh.validate();
+        assert_eq!(r.degenerate_faces, 0);
+        let st = &ins.strokes[0];
+        assert!(st.chains[0].len() > 10);
+        // Consecutive chain vertices are joined by mesh edges.
+        let conn = ins.mesh.connectivity();
+        let edges: std::collections::HashSet<(u32, u32)> =
+            conn.edges().iter().map(|e| (e[0], e[1])).collect();
+        for w2 in st.chains[0].windows(2) {
+            assert!(edges.contains(&key(w2[0], w2[1])));
+        }
+        // Every chain vertex lies on the stroke polyline: interior ones within the 2% crossing
+        // snap (a chord between samples can cut a bend by a little more), the two ends within the
+        // end snap (30% of a triangle of this 0.1 grid).
+        let chain = &st.chains[0];
+        for (k, &v) in chain.iter().enumerate() {
+            let p = DVec3::from_array(ins.mesh.positions()[v as usize]);
+            let d = [([0.13, 0.21], [0.52, 0.47]), ([0.52, 0.47], [0.91, 0.33])]
+                .iter()
+                .map(|(a, b)| {
+                    let (a, b) = (DVec3::new(a[0], a[1], 0.0), DVec3::new(b[0], b[1], 0.0));
+                    let t = ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+                    (a + (b - a) * t - p).length()
+                })
+                .fold(f64::INFINITY, f64::min);
+            let limit = if k == 0 || k == chain.len() - 1 {
+                0.05
+            } else {
+                0.01
+            };
+            assert!(d < limit, "vertex {k} of the chain is {d} off the stroke");
+        }
+        assert_eq!(&ins.mesh.positions()[..m.vertex_count()], m.positions());
+    }
+
+    #[test]
+    fn crossing_strokes() {
+        let m = grid(8);
+        let u = StrokeInput {
+            family: Family::U,
+            points: vec![[0.1, 0.5, 0.0], [0.9, 0.52, 0.0]],
+        };
+        let v = StrokeInput {
+            family: Family::V,
+            points: vec![[0.47, 0.1, 0.0], [0.5, 0.9, 0.0]],
+        };
+        let ins = run(&m, &[u.clone(), v]).expect("different families may cross");
+        let shared: Vec<u32> = ins.strokes[0]
+            .vertices
+            .iter()
+            .copied()
+            .filter(|x| ins.strokes[1].vertices.contains(x))
+            .collect();
+        assert_eq!(shared.len(), 1, "they meet in one vertex");
+        let u2 = StrokeInput {
+            family: Family::U,
+            points: vec![[0.47, 0.1, 0.0], [0.5, 0.9, 0.0]],
+        };
+        assert!(matches!(
+            run(&m, &[u, u2]),
+            Err(StrokeError::SameFamilyCross { a: 0, b: 1, .. })
+        ));
+    }
+
+    #[test]
+    fn bad_strokes_are_errors() {
+        let m = grid(4);
+        let cases = [
+            vec![[0.5, 0.5, 0.0]],
+            vec![[0.1, 0.1, 0.0], [f64::NAN, 0.2, 0.0]],
+            vec![[0.1, 0.1, 0.0], [0.5, 0.5, 9.0]],
+        ];
+        for pts in cases {
+            assert!(
+                run(
+                    &m,
+                    &[StrokeInput {
+                        family: Family::V,
+                        points: pts.clone()
+                    }]
+                )
+                .is_err(),
+                "{pts:?}"
+            );
+        }
+        let loop_ = vec![
+            [0.2, 0.2, 0.0],
+            [0.8, 0.2, 0.0],
+            [0.8, 0.8, 0.0],
+            [0.5, 0.1, 0.0],
+        ];
+        assert!(matches!(
+            run(
+                &m,
+                &[StrokeInput {
+                    family: Family::U,
+                    points: loop_
+                }]
+            ),
+            Err(StrokeError::SelfCross(0))
+        ));
+    }
+}
