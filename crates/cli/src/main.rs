@@ -4,12 +4,13 @@
 //! streamform info MESH            facts about a mesh as one JSON object
 //! streamform convert IN OUT       convert between formats (OUT: .glb, .obj, .stl)
 //! streamform demo OUT             write the built-in demo model
-//! streamform bench [MESH]         load benchmark: parse + connectivity (default: spot_loop3.ply)
+//! streamform bench [MESH]         load + streamline-design benchmarks (default: spot_loop3.ply)
 //! streamform param MESH --strokes STROKES.json [--no-scale] [--out OUT.obj|OUT.glb]
 //!                                 streamline design: one JSON report (see README)
 //! ```
 //! Errors: one line on stderr, exit code 2. Nothing here panics on user input.
 
+mod bench;
 mod param;
 
 use std::path::Path;
@@ -55,8 +56,8 @@ fn run(args: &[String]) -> Result<String, String> {
             save(&mesh, output)?;
             Ok(serde_json::json!({"wrote": output, "triangles": mesh.face_count()}).to_string())
         }
-        ["bench"] => bench_load(&default_bench_mesh()),
-        ["bench", path] => bench_load(path),
+        ["bench"] => bench::run(&default_bench_mesh()),
+        ["bench", path] => bench::run(path),
         ["param", mesh, rest @ ..] => param::run(mesh, rest),
         ["help" | "--help" | "-h"] => Ok(USAGE.to_string()),
         _ => Err(USAGE.to_string()),
@@ -90,7 +91,7 @@ fn default_bench_mesh() -> String {
 }
 
 /// Parse + connectivity + validation timings (median of 5 runs), as one JSON object.
-fn bench_load(path: &str) -> Result<String, String> {
+pub(crate) fn bench_load(path: &str) -> Result<String, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read {path}: {e}"))?;
     let mut parse = Vec::new();
     let mut conn = Vec::new();

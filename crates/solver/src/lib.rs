@@ -16,5 +16,6 @@ pub mod quality;
 pub mod region;
 pub mod scale;
 pub mod stroke;
+pub mod synthetic;
 
 pub use mesh::{MeshReport, TriMesh};

@@ -4,10 +4,10 @@
 use std::path::PathBuf;
 
 use streamform_solver::design::{design, DesignOptions, DesignSolver};
-use streamform_solver::geometry::DVec3;
 use streamform_solver::io;
 use streamform_solver::region::RegionSpec;
 use streamform_solver::stroke::{Family, StrokeInput};
+use streamform_solver::synthetic::strokes_for;
 use streamform_solver::TriMesh;
 
 fn load(name: &str) -> TriMesh {
@@ -16,115 +16,6 @@ fn load(name: &str) -> TriMesh {
         .join(name);
     let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     io::import(name, &bytes).unwrap_or_else(|e| panic!("{name}: {e}"))
-}
-
-/// A height-field frame of the region: area-weighted mean normal, principal axes of the vertices
-/// projected on the plane across it, centre, and half extents along the axes.
-fn frame(mesh: &TriMesh) -> (DVec3, DVec3, DVec3, DVec3, f64, f64) {
-    let p = |i: u32| DVec3::from_array(mesh.positions()[i as usize]);
-    let mut n = DVec3::ZERO;
-    for t in mesh.faces() {
-        n += (p(t[1]) - p(t[0])).cross(p(t[2]) - p(t[0]));
-    }
-    let n = n.normalize();
-    let c = mesh
-        .positions()
-        .iter()
-        .map(|q| DVec3::from_array(*q))
-        .sum::<DVec3>()
-        / mesh.vertex_count() as f64;
-    let t1 = n.any_orthonormal_vector();
-    let t2 = n.cross(t1);
-    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-    for q in mesh.positions() {
-        let d = DVec3::from_array(*q) - c;
-        let (x, y) = (d.dot(t1), d.dot(t2));
-        sxx += x * x;
-        sxy += x * y;
-        syy += y * y;
-    }
-    let ang = 0.5 * (2.0 * sxy).atan2(sxx - syy);
-    let a1 = t1 * ang.cos() + t2 * ang.sin();
-    let a2 = n.cross(a1);
-    let (mut h1, mut h2) = (0.0f64, 0.0f64);
-    for q in mesh.positions() {
-        let d = DVec3::from_array(*q) - c;
-        h1 = h1.max(d.dot(a1).abs());
-        h2 = h2.max(d.dot(a2).abs());
-    }
-    (c, n, a1, a2, h1, h2)
-}
-
-/// The surface point of the region above plane point `q` (along `n`), nearest the plane.
-fn lift(mesh: &TriMesh, q: DVec3, n: DVec3) -> Option<DVec3> {
-    let p = |i: u32| DVec3::from_array(mesh.positions()[i as usize]);
-    let mut best: Option<(f64, DVec3)> = None;
-    for t in mesh.faces() {
-        let [a, b, c] = t.map(p);
-        // Ray q + s n against triangle abc (Moller-Trumbore, both directions).
-        let (e1, e2) = (b - a, c - a);
-        let h = n.cross(e2);
-        let det = e1.dot(h);
-        if det.abs() < 1e-300 {
-            continue;
-        }
-        let sv = q - a;
-        let u = sv.dot(h) / det;
-        let qv = sv.cross(e1);
-        let v = n.dot(qv) / det;
-        if u < -1e-12 || v < -1e-12 || u + v > 1.0 + 1e-12 {
-            continue;
-        }
-        let s = e2.dot(qv) / det;
-        if best.is_none_or(|bst| s.abs() < bst.0) {
-            best = Some((s.abs(), q + n * s));
-        }
-    }
-    best.map(|b| b.1)
-}
-
-/// Strokes for a case: `n` strokes alternating u, v, u, v, ... at spread offsets, optionally curved,
-/// laid out in the region's mean plane and lifted onto the surface.
-pub fn strokes_for(region: &TriMesh, n: usize, curved: bool) -> Vec<StrokeInput> {
-    let (c, nrm, a1, a2, h1, h2) = frame(region);
-    let n_u = n.div_ceil(2);
-    let n_v = n / 2;
-    let offsets = |k: usize, m: usize| {
-        if m == 1 {
-            0.0
-        } else {
-            -0.35 + 0.7 * k as f64 / (m - 1) as f64
-        }
-    };
-    let mut out = Vec::new();
-    let mut push = |family: Family, off: f64, along: DVec3, across: DVec3, ha: f64, hc: f64| {
-        let pts = (0..=40)
-            .filter_map(|i| {
-                let t = -0.5 + 1.0 * i as f64 / 40.0;
-                let bend = if curved {
-                    0.12 * (std::f64::consts::PI * t).cos()
-                } else {
-                    0.0
-                };
-                let q = c + along * (t * ha) + across * ((off + bend) * hc);
-                lift(region, q, nrm).map(|p| p.to_array())
-            })
-            .collect();
-        out.push(StrokeInput {
-            family,
-            points: pts,
-        });
-    };
-    for k in 0..n_u.max(n_v) {
-        if k < n_u {
-            // u strokes run along a2 (u is constant along them), spread across a1.
-            push(Family::U, offsets(k, n_u), a2, a1, h2, h1);
-        }
-        if k < n_v {
-            push(Family::V, offsets(k, n_v), a1, a2, h1, h2);
-        }
-    }
-    out
 }
 
 struct Case {
@@ -349,4 +240,94 @@ fn reversing_and_permuting_strokes_gives_the_same_uv_up_to_sign_and_offset() {
             );
         }
     }
+}
+
+/// A flat annular sector whose u strokes are arcs and v stroke a ray: u = log r, v = theta is
+/// exactly integrable with s = 1/r. Curl reduction must lower the mismatch sharply there
+/// (ARCHITECTURE.md, "Known traps": the per-edge ratio form did not).
+#[test]
+fn curl_reduction_on_the_annular_sector() {
+    let (nr, nt) = (40, 60);
+    let (r0, r1, t0, t1) = (1.0f64, 3.0f64, 0.0f64, 1.2f64);
+    let mut p = Vec::new();
+    for j in 0..=nr {
+        for i in 0..=nt {
+            // A little jitter so the mesh is not a regular grid.
+            let jr = if j > 0 && j < nr {
+                0.15 * ((i * 7 + j * 13) as f64).sin()
+            } else {
+                0.0
+            };
+            let jt = if i > 0 && i < nt {
+                0.15 * ((i * 11 + j * 5) as f64).cos()
+            } else {
+                0.0
+            };
+            let r = r0 + (r1 - r0) * (j as f64 + jr) / nr as f64;
+            let t = t0 + (t1 - t0) * (i as f64 + jt) / nt as f64;
+            p.push([r * t.cos(), r * t.sin(), 0.0]);
+        }
+    }
+    let id = |i: usize, j: usize| (j * (nt + 1) + i) as u32;
+    let mut f = Vec::new();
+    for j in 0..nr {
+        for i in 0..nt {
+            f.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+            f.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    let mesh = TriMesh::new(p, f).expect("sector");
+    let arc = |r: f64| StrokeInput {
+        family: Family::U,
+        points: (0..=30)
+            .map(|k| {
+                let t = 0.15 + 0.9 * k as f64 / 30.0;
+                [r * t.cos(), r * t.sin(), 0.0]
+            })
+            .collect(),
+    };
+    let ray = StrokeInput {
+        family: Family::V,
+        points: (0..=30)
+            .map(|k| {
+                let r = 1.2 + 1.6 * k as f64 / 30.0;
+                [r * 0.6f64.cos(), r * 0.6f64.sin(), 0.0]
+            })
+            .collect(),
+    };
+    let strokes = [arc(1.4), arc(2.6), ray];
+    let scaled = design(
+        mesh.clone(),
+        &RegionSpec::All,
+        &strokes,
+        DesignOptions::default(),
+    )
+    .expect("solves");
+    let plain = design(
+        mesh,
+        &RegionSpec::All,
+        &strokes,
+        DesignOptions::default().with_scale(false),
+    )
+    .expect("solves");
+    let (q, q0) = (scaled.quality(), plain.quality());
+    println!(
+        "sector: u {:.2} -> {:.2} deg, v {:.2} -> {:.2} deg, s in [{:.2}, {:.2}]",
+        q0.angle_u.mean, q.angle_u.mean, q0.angle_v.mean, q.angle_v.mean, q.scale_min, q.scale_max
+    );
+    assert_eq!((q.singular_vertices, q.flipped_triangles), (0, 0));
+    assert!(
+        q.angle_v.mean < 0.5 * q0.angle_v.mean,
+        "v mismatch {} vs {}",
+        q.angle_v.mean,
+        q0.angle_v.mean
+    );
+    assert!(q.angle_u.mean <= q0.angle_u.mean + 1e-9);
+    // s = 1/r up to a constant: the spread between the inner and outer rim is about r1 / r0 = 3.
+    assert!(
+        q.scale_max / q.scale_min > 2.0,
+        "s range {} .. {}",
+        q.scale_min,
+        q.scale_max
+    );
 }
