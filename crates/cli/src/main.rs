@@ -5,12 +5,14 @@
 //! streamform convert IN OUT       convert between formats (OUT: .glb, .obj, .stl)
 //! streamform demo OUT             write the built-in demo model
 //! streamform bench [MESH]         load + streamline-design benchmarks (default: spot_loop3.ply)
+//! streamform fig5 OUT.png         the paper's Fig. 5 matrix of designs on a plane, as an image
 //! streamform param MESH --strokes STROKES.json [--no-scale] [--out OUT.obj|OUT.glb]
 //!                                 streamline design: one JSON report (see README)
 //! ```
 //! Errors: one line on stderr, exit code 2. Nothing here panics on user input.
 
 mod bench;
+mod figure;
 mod param;
 
 use std::path::Path;
@@ -20,7 +22,7 @@ use std::time::Instant;
 use streamform_solver::io::{self, Format};
 use streamform_solver::{demo, TriMesh};
 
-const USAGE: &str = "usage: streamform info MESH | convert IN OUT | demo OUT | bench [MESH] | param MESH --strokes STROKES.json [--no-scale] [--out OUT]";
+const USAGE: &str = "usage: streamform info MESH | convert IN OUT | demo OUT | bench [MESH] | param MESH --strokes STROKES.json [--no-scale] [--out OUT] | fig5 OUT.png";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -59,6 +61,7 @@ fn run(args: &[String]) -> Result<String, String> {
         ["bench"] => bench::run(&default_bench_mesh()),
         ["bench", path] => bench::run(path),
         ["param", mesh, rest @ ..] => param::run(mesh, rest),
+        ["fig5", out] => figure::run(out),
         ["help" | "--help" | "-h"] => Ok(USAGE.to_string()),
         _ => Err(USAGE.to_string()),
     }
