@@ -10,6 +10,9 @@ try {
     const r = await page.evaluate((u) => window.streamform.benchLoad(u, 5), `/meshes/${mesh}`);
     console.log(JSON.stringify(r));
   }
+  const maxTriangles = Number(process.env.BENCH_MAX_TRIANGLES ?? 400000);
+  const cases = await page.evaluate((m) => window.streamform.benchDesign("/meshes/spot_loop3.ply", m), maxTriangles);
+  for (const c of cases) console.log(JSON.stringify(c));
 } finally {
   await browser.close();
   await server.close();

@@ -168,20 +168,26 @@ impl Design {
     }
 }
 
+static CLOCK: std::sync::OnceLock<fn() -> f64> = std::sync::OnceLock::new();
+
+/// Sets the millisecond clock used for [`Timings`] (the web crate passes `performance.now`;
+/// wasm32 has no clock without web APIs). Natively a monotonic clock is the default.
+pub fn set_clock(clock: fn() -> f64) {
+    let _ = CLOCK.set(clock);
+}
+
 fn now() -> f64 {
+    if let Some(c) = CLOCK.get() {
+        return c();
+    }
     #[cfg(not(target_arch = "wasm32"))]
     {
         use std::sync::OnceLock;
         static START: OnceLock<std::time::Instant> = OnceLock::new();
-        START
-            .get_or_init(std::time::Instant::now)
-            .elapsed()
-            .as_secs_f64()
-            * 1e3
+        START.get_or_init(std::time::Instant::now).elapsed().as_secs_f64() * 1e3
     }
     #[cfg(target_arch = "wasm32")]
     {
-        // No clock without web APIs here; the web crate times calls itself.
         0.0
     }
 }
