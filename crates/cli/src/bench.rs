@@ -8,7 +8,11 @@ use streamform_solver::synthetic::{design_bench, design_bench_cases};
 fn clock() -> f64 {
     use std::sync::OnceLock;
     static START: OnceLock<std::time::Instant> = OnceLock::new();
-    START.get_or_init(std::time::Instant::now).elapsed().as_secs_f64() * 1e3
+    START
+        .get_or_init(std::time::Instant::now)
+        .elapsed()
+        .as_secs_f64()
+        * 1e3
 }
 
 pub fn run(path: &str) -> Result<String, String> {
@@ -16,7 +20,11 @@ pub fn run(path: &str) -> Result<String, String> {
     let mesh = io::import(path, &bytes).map_err(|e| format!("{path}: {e}"))?;
     let mut lines = vec![crate::bench_load(path)?];
     for (label, spec) in design_bench_cases(&mesh) {
-        let runs = if label == "370k" || label == "100k" { 3 } else { 7 };
+        let runs = if label == "370k" || label == "100k" {
+            3
+        } else {
+            7
+        };
         let mut v = design_bench(&mesh, &label, &spec, runs, &clock)?;
         v["target"] = "native".into();
         lines.push(v.to_string());

@@ -218,4 +218,3 @@ pub fn design_bench(
         "flipped_triangles": q.flipped_triangles, "wall_ms": median(wall),
     }))
 }
-

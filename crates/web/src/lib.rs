@@ -248,7 +248,8 @@ fn now_ms() -> f64 {
 #[wasm_bindgen]
 pub fn bench_design(name: &str, bytes: &[u8], max_triangles: usize) -> Result<String, JsError> {
     streamform_solver::design::set_clock(now_ms);
-    let mesh = streamform_solver::io::import(name, bytes).map_err(|e| JsError::new(&e.to_string()))?;
+    let mesh =
+        streamform_solver::io::import(name, bytes).map_err(|e| JsError::new(&e.to_string()))?;
     let mut out = Vec::new();
     for (label, spec) in streamform_solver::synthetic::design_bench_cases(&mesh) {
         let target: usize = label.trim_end_matches('k').parse::<usize>().unwrap_or(0) * 1000;
