@@ -383,8 +383,9 @@ pub fn solve(
         .filter(|&s| cons.iter().any(|c| c.stroke == s))
         .count();
     if n_strokes > 1 {
-        // Align every other stroke (by multiples of pi) to the field of the canonical stroke alone.
-        let first = finish(frames, duals, &fixed_from(&|s| s == canon, &rep), solver)?;
+        // Align every other stroke (by multiples of pi) to the reference field: it is smooth
+        // (path-independent) and carries the canonical stroke's direction at its root.
+        let first_theta = &par;
         for s in 0..ins.strokes.len() {
             if s == canon {
                 continue;
@@ -395,7 +396,7 @@ pub fn solve(
             }
             let mean = idx
                 .iter()
-                .map(|&i| first.theta[cons[i].face as usize] - rep[i])
+                .map(|&i| first_theta[cons[i].face as usize] - rep[i])
                 .sum::<f64>()
                 / idx.len() as f64;
             let k = (mean / PI).round() * PI;

@@ -590,19 +590,24 @@ fn advance(
     let n = chain.len();
     if n >= 3 && w.has_edge(chain[n - 3], chain[n - 1]) {
         let (a, b, c) = (chain[n - 3], chain[n - 2], chain[n - 1]);
-        w.vertex_strokes[b as usize].retain(|&x| x != s);
-        for e in [key(a, b), key(b, c)] {
-            if let Some(l) = w.edge_strokes.get_mut(&e) {
-                l.retain(|&x| x != s);
-                if l.is_empty() {
-                    w.edge_strokes.remove(&e);
-                }
-            }
-        }
-        label_edge(w, a, c, s);
+        reroute(w, a, b, c, s);
         chain.remove(n - 2);
     }
     Ok(())
+}
+
+/// Runs stroke `s` along a-c instead of a-b-c and releases b from it (b keeps other strokes).
+fn reroute(w: &mut Work, a: u32, b: u32, c: u32, s: usize) {
+    w.vertex_strokes[b as usize].retain(|&x| x != s);
+    for e in [key(a, b), key(b, c)] {
+        if let Some(l) = w.edge_strokes.get_mut(&e) {
+            l.retain(|&x| x != s);
+            if l.is_empty() {
+                w.edge_strokes.remove(&e);
+            }
+        }
+    }
+    label_edge(w, a, c, s);
 }
 
 /// A face with all three corners on one stroke would have zero gradient (a flat, flipped
@@ -631,16 +636,7 @@ fn release_flat_faces(w: &mut Work, strokes: &mut [InsertedStroke]) {
                 });
                 let Some(k) = mid else { continue };
                 let (a, b, c) = (t[(k + 2) % 3], t[k], t[(k + 1) % 3]);
-                w.vertex_strokes[b as usize].retain(|&x| x != s);
-                for e in [key(a, b), key(b, c)] {
-                    if let Some(l) = w.edge_strokes.get_mut(&e) {
-                        l.retain(|&x| x != s);
-                        if l.is_empty() {
-                            w.edge_strokes.remove(&e);
-                        }
-                    }
-                }
-                label_edge(w, a, c, s);
+                reroute(w, a, b, c, s);
                 for chain in &mut strokes[s].chains {
                     chain.retain(|&v| v != b);
                 }
