@@ -96,9 +96,16 @@ export async function canvasStats(page, file) {
     const at = (x, y) => Array.from(d.slice((y * c.width + x) * 4, (y * c.width + x) * 4 + 3));
     const bg = at(2, 2);
     let covered = 0;
+    let red = 0;
+    let blue = 0;
     for (let i = 0; i < d.length; i += 4) {
       if (Math.abs(d[i] - bg[0]) + Math.abs(d[i + 1] - bg[1]) + Math.abs(d[i + 2] - bg[2]) > 24) covered++;
+      if (d[i] > 150 && d[i] > 2 * d[i + 1] && d[i] > 2 * d[i + 2]) red++;
+      if (d[i + 2] > 150 && d[i + 2] > 1.6 * d[i] && d[i + 2] > 1.3 * d[i + 1]) blue++;
     }
-    return { width: c.width, height: c.height, bg, centre: at(c.width >> 1, c.height >> 1), coverage: covered / (d.length / 4) };
+    return {
+      width: c.width, height: c.height, bg, centre: at(c.width >> 1, c.height >> 1),
+      coverage: covered / (d.length / 4), red, blue,
+    };
   }, png.toString("base64"));
 }

@@ -23,7 +23,39 @@ const $ = <T extends HTMLElement>(id: string): T => {
 
 const MAX_FILE_BYTES = 512 * 1024 * 1024;
 
+interface DesignState {
+  mode: string;
+  has_region: boolean;
+  strokes: number;
+  stroke_residual: number | null;
+  singular_vertices: number | null;
+  flipped_triangles: number | null;
+  message: string;
+}
+
 let handle: Handle | null = null;
+let design: DesignState | null = null;
+
+const HINTS: Record<string, string> = {
+  navigate: "Drag: orbit · Right-drag / Shift-drag: pan · Wheel / pinch: zoom",
+  region: "Drag from a point on the model to grow the region of interest · Right-drag: pan",
+  u: "Draw a u streamline (red) on the region · Right-drag: pan · Wheel: zoom",
+  v: "Draw a v streamline (blue) on the region · Right-drag: pan · Wheel: zoom",
+};
+
+function showDesign(h: Handle): void {
+  design = JSON.parse(h.design_state()) as DesignState;
+  $("design-region").textContent = design.has_region ? "set" : "none";
+  $("design-strokes").textContent = String(design.strokes);
+  $("design-residual").textContent =
+    design.stroke_residual === null ? "–" : design.stroke_residual.toExponential(1);
+  $("design-singular").textContent = design.singular_vertices === null ? "–" : String(design.singular_vertices);
+  $("design-flipped").textContent = design.flipped_triangles === null ? "–" : String(design.flipped_triangles);
+  for (const b of document.querySelectorAll<HTMLButtonElement>("button.mode")) {
+    b.classList.toggle("active", b.dataset.mode === design.mode);
+  }
+  $("hint").textContent = HINTS[design.mode] ?? "";
+}
 let info: MeshInfo | null = null;
 let lastError = "";
 
@@ -104,6 +136,8 @@ async function openFile(file: File): Promise<void> {
     const json = await withProgress(`Opening ${file.name}…`, () => h.open_file(file.name, bytes));
     clearError();
     showInfo(json);
+    showDesign(h);
+    if (h.message()) showError(h.message());
   } catch (e) {
     showError(errorMessage(e));
   }
@@ -154,7 +188,14 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
     const [x, y] = px(e);
     h.pointer_move(e.pointerId, x, y);
   });
-  const up = (e: PointerEvent) => h.pointer_up(e.pointerId);
+  const up = (e: PointerEvent) => {
+    h.pointer_up(e.pointerId);
+    const before = design?.strokes ?? 0;
+    showDesign(h);
+    const msg = h.message();
+    if (msg) showError(msg);
+    else if ((design?.strokes ?? 0) !== before) clearError();
+  };
   canvas.addEventListener("pointerup", up);
   canvas.addEventListener("pointercancel", up);
   canvas.addEventListener("contextmenu", (e) => e.preventDefault());
@@ -189,6 +230,21 @@ function wireUi(h: Handle): void {
   $("demo").addEventListener("click", () => {
     clearError();
     showInfo(h.load_demo());
+    showDesign(h);
+  });
+  const setMode = (m: string) => {
+    h.set_mode(m);
+    showDesign(h);
+  };
+  for (const b of document.querySelectorAll<HTMLButtonElement>("button.mode")) {
+    b.addEventListener("click", () => setMode(b.dataset.mode ?? "navigate"));
+  }
+  $("remove-stroke").addEventListener("click", () => {
+    h.remove_last_stroke();
+    showDesign(h);
+  });
+  $<HTMLInputElement>("grid-density").addEventListener("input", (e) => {
+    h.set_grid_density(Number((e.target as HTMLInputElement).value));
   });
   for (const b of document.querySelectorAll<HTMLButtonElement>("button.export")) {
     b.addEventListener("click", () => void exportAs(b.dataset.format ?? "glb"));
@@ -201,6 +257,13 @@ function wireUi(h: Handle): void {
   window.addEventListener("keydown", (e) => {
     if (e.target instanceof HTMLInputElement) return;
     if (e.key === "f" || e.key === "F") h.fit_view();
+    const modes: Record<string, string> = { n: "navigate", r: "region", u: "u", v: "v" };
+    const m = modes[e.key.toLowerCase()];
+    if (m && !e.ctrlKey && !e.metaKey) setMode(m);
+    if (e.key === "Backspace") {
+      h.remove_last_stroke();
+      showDesign(h);
+    }
     if (e.key === "w" || e.key === "W") {
       const box = $<HTMLInputElement>("wireframe");
       box.checked = !box.checked;
@@ -261,6 +324,7 @@ async function main(): Promise<void> {
   wireCanvas(canvas, h);
   wireUi(h);
   showInfo(h.info());
+  showDesign(h);
   loop(h);
   document.body.dataset.ready = "true";
 }
@@ -268,16 +332,18 @@ async function main(): Promise<void> {
 /** Test and automation hook (kept stable; end-to-end tests depend on it). */
 (window as unknown as { streamform: unknown }).streamform = {
   state: () => ({
-    mode: "navigate",
+    mode: design?.mode ?? "navigate",
     ready: handle !== null,
     backend: handle?.backend() ?? "none",
     name: info?.name ?? null,
     triangles: info?.triangles ?? 0,
     vertices: info?.vertices ?? 0,
-    strokes: 0,
+    strokes: design?.strokes ?? 0,
     features: 0,
-    stroke_residual: null,
-    singular_vertices: null,
+    stroke_residual: design?.stroke_residual ?? null,
+    singular_vertices: design?.singular_vertices ?? null,
+    flipped_triangles: design?.flipped_triangles ?? null,
+    has_region: design?.has_region ?? false,
     can_undo: false,
     can_redo: false,
     last_error: lastError,

@@ -95,6 +95,16 @@ impl OrbitCamera {
         self.target += (-dx * right + dy * up) * units_per_px;
     }
 
+    /// World-space ray through pixel `(x, y)` of a `width x height` viewport: (origin, unit direction).
+    pub fn ray(&self, x: f32, y: f32, width: f32, height: f32) -> (Vec3, Vec3) {
+        let ndc_x = 2.0 * x / width.max(1.0) - 1.0;
+        let ndc_y = 1.0 - 2.0 * y / height.max(1.0);
+        let inv = self.clip_from_world(width / height.max(1.0)).inverse();
+        let near = inv.project_point3(Vec3::new(ndc_x, ndc_y, 0.0));
+        let far = inv.project_point3(Vec3::new(ndc_x, ndc_y, 1.0));
+        (near, (far - near).normalize_or(-self.back()))
+    }
+
     /// Zooms by `factor` (> 1 moves closer), limited to a sensible range around the model.
     pub fn zoom(&mut self, factor: f32) {
         if factor.is_finite() && factor > 0.0 {
@@ -136,6 +146,14 @@ mod tests {
         c.zoom(0.0);
         c.zoom(f32::NAN);
         assert!(c.distance.is_finite() && (c.distance - d).abs() < 1e-4);
+    }
+
+    #[test]
+    fn centre_ray_hits_the_target() {
+        let c = OrbitCamera::default();
+        let (o, d) = c.ray(50.0, 50.0, 100.0, 100.0);
+        let t = (c.target - o).dot(d);
+        assert!((o + d * t - c.target).length() < 1e-3);
     }
 
     #[test]

@@ -6,8 +6,10 @@ pub mod camera;
 pub mod document;
 pub mod navigation;
 pub mod render_mesh;
+pub mod streamlines;
 
 pub use camera::OrbitCamera;
 pub use document::{Document, DocumentError};
 pub use navigation::Pointers;
 pub use render_mesh::RenderMesh;
+pub use streamlines::Streamlines;

@@ -9,10 +9,14 @@ mod render;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::Vec3;
-use streamform_editor::{Document, OrbitCamera, Pointers, RenderMesh};
+use streamform_editor::streamlines::ray_cast;
+use streamform_editor::{Document, OrbitCamera, Pointers, RenderMesh, Streamlines};
+use streamform_solver::geometry::DVec3;
+use streamform_solver::region::RegionSpec;
+use streamform_solver::stroke::{Family, StrokeInput};
 use wasm_bindgen::prelude::*;
 
-pub use render::{BackendChoice, GpuVertex, Renderer};
+pub use render::{BackendChoice, GpuVertex, LineVertex, Renderer};
 
 static PANICKED: AtomicBool = AtomicBool::new(false);
 
@@ -36,6 +40,42 @@ pub struct Handle {
     renderer: Option<Renderer>,
     wireframe: bool,
     dirty: bool,
+    mode: Mode,
+    streamlines: Streamlines,
+    drawing: Option<Drawing>,
+    message: String,
+    grid_density: f32,
+}
+
+/// What a left-button drag on the canvas does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    Navigate,
+    Region,
+    U,
+    V,
+}
+
+impl Mode {
+    fn name(self) -> &'static str {
+        match self {
+            Mode::Navigate => "navigate",
+            Mode::Region => "region",
+            Mode::U => "u",
+            Mode::V => "v",
+        }
+    }
+}
+
+/// A drag in progress in a drawing mode.
+#[derive(Debug)]
+struct Drawing {
+    id: i32,
+    points: Vec<[f64; 3]>,
+    /// Region mode: the seed point.
+    seed: Option<[f64; 3]>,
+    /// Region mode: the current radius.
+    radius: f64,
 }
 
 impl Default for Handle {
@@ -69,6 +109,11 @@ impl Handle {
             renderer: None,
             wireframe: false,
             dirty: true,
+            mode: Mode::Navigate,
+            streamlines: Streamlines::default(),
+            drawing: None,
+            message: String::new(),
+            grid_density: 24.0,
         };
         h.fit_view();
         h
@@ -171,7 +216,7 @@ impl Handle {
         };
         let (w, h) = r.size();
         let m = self.camera.clip_from_world(w as f32 / h as f32);
-        let drawn = r.render(m, self.camera.eye(), self.wireframe);
+        let drawn = r.render(m, self.camera.eye(), self.wireframe, self.grid_density);
         self.dirty = !drawn;
         drawn
     }
@@ -182,22 +227,136 @@ impl Handle {
     }
 
     /// Pointer pressed at canvas pixel `(x, y)`. `button`: 0 left, 1 middle, 2 right.
-    /// `modifiers`: bit 0 shift, bit 1 ctrl/meta, bit 2 alt.
+    /// `modifiers`: bit 0 shift, bit 1 ctrl/meta, bit 2 alt. In the region, u and v modes a
+    /// plain left press starts a stroke (or a region drag); anything else navigates.
     pub fn pointer_down(&mut self, id: i32, x: f32, y: f32, button: i32, modifiers: u32) {
+        if self.mode != Mode::Navigate && button == 0 && modifiers == 0 && self.drawing.is_none() {
+            let hit = self.pick(x, y);
+            if self.mode != Mode::Region && !self.streamlines.has_region() {
+                self.message = "Mark a region first: choose Region and drag on the model.".into();
+                return;
+            }
+            match hit {
+                Some(p) => {
+                    let seed = (self.mode == Mode::Region).then_some(p);
+                    self.drawing = Some(Drawing {
+                        id,
+                        points: vec![p],
+                        seed,
+                        radius: 0.0,
+                    });
+                }
+                None => self.message = "Start the stroke on the model.".into(),
+            }
+            return;
+        }
         self.input.down(id, x, y, button, modifiers);
     }
 
     /// Pointer moved; returns whether the view changed.
     pub fn pointer_move(&mut self, id: i32, x: f32, y: f32) -> bool {
+        if self.drawing.as_ref().is_some_and(|d| d.id == id) {
+            let hit = self.pick(x, y);
+            let spacing = 0.004 * self.doc.mesh().diagonal();
+            if let (Some(p), Some(d)) = (hit, self.drawing.as_mut()) {
+                let last = DVec3::from_array(*d.points.last().unwrap_or(&p));
+                if (DVec3::from_array(p) - last).length() > spacing {
+                    d.points.push(p);
+                }
+                if let Some(seed) = d.seed {
+                    d.radius = (DVec3::from_array(p) - DVec3::from_array(seed)).length();
+                }
+            }
+            self.upload_lines();
+            return false;
+        }
         let h = self.renderer.as_ref().map_or(600.0, |r| r.size().1 as f32);
         let changed = self.input.moved(id, x, y, h, &mut self.camera);
         self.dirty |= changed;
         changed
     }
 
-    /// Pointer released or cancelled.
+    /// Pointer released or cancelled: a stroke ends (and is solved) or a region is set.
     pub fn pointer_up(&mut self, id: i32) {
         self.input.up(id);
+        if self.drawing.as_ref().is_none_or(|d| d.id != id) {
+            return;
+        }
+        let Some(d) = self.drawing.take() else { return };
+        let result = match (self.mode, d.seed) {
+            (Mode::Region, Some(seed)) => {
+                let radius = d.radius.max(0.08 * self.doc.mesh().diagonal());
+                self.streamlines
+                    .set_region(self.doc.mesh(), &RegionSpec::Geodesic { seed, radius })
+            }
+            (Mode::U | Mode::V, _) => {
+                let family = if self.mode == Mode::U {
+                    Family::U
+                } else {
+                    Family::V
+                };
+                self.streamlines.solve_with(Some(StrokeInput {
+                    family,
+                    points: d.points,
+                }))
+            }
+            _ => Ok(()),
+        };
+        match result {
+            Ok(()) => self.message.clear(),
+            Err(e) => self.message = e.to_string(),
+        }
+        self.upload();
+    }
+
+    /// Sets what a left drag does: "navigate", "region", "u" or "v".
+    pub fn set_mode(&mut self, mode: &str) -> Result<(), JsError> {
+        self.mode = match mode {
+            "navigate" => Mode::Navigate,
+            "region" => Mode::Region,
+            "u" => Mode::U,
+            "v" => Mode::V,
+            other => return Err(JsError::new(&format!("unknown mode '{other}'"))),
+        };
+        self.drawing = None;
+        Ok(())
+    }
+
+    /// Removes the last constraint stroke and re-solves.
+    pub fn remove_last_stroke(&mut self) {
+        if let Err(e) = self.streamlines.pop_stroke() {
+            self.message = e.to_string();
+        }
+        self.upload();
+    }
+
+    /// Streamline grid density (lines across the region), clamped to 2..200.
+    pub fn set_grid_density(&mut self, lines: f32) {
+        if lines.is_finite() {
+            self.grid_density = lines.clamp(2.0, 200.0);
+            self.dirty = true;
+        }
+    }
+
+    /// The last message for the designer (an explanation of a refused stroke or region), or "".
+    pub fn message(&self) -> String {
+        self.message.clone()
+    }
+
+    /// Design state as JSON: mode, strokes, stroke_residual, singular_vertices, flipped_triangles,
+    /// has_region.
+    pub fn design_state(&self) -> String {
+        let q = self.streamlines.quality();
+        serde_json::json!({
+            "mode": self.mode.name(),
+            "has_region": self.streamlines.has_region(),
+            "strokes": self.streamlines.strokes().len(),
+            "stroke_residual": q.map(|q| q.stroke_residual),
+            "singular_vertices": q.map(|q| q.singular_vertices),
+            "flipped_triangles": q.map(|q| q.flipped_triangles),
+            "message": self.message,
+        })
+        .to_string()
     }
 
     /// Wheel zoom; `delta_y` in pixels (positive: away from the model).
@@ -212,28 +371,90 @@ impl Handle {
 
 impl Handle {
     fn after_load(&mut self) {
+        self.streamlines.clear();
+        self.drawing = None;
+        self.message.clear();
+        // A disc starts with the whole mesh as its region.
+        if self.doc.report().is_disc {
+            if let Err(e) = self
+                .streamlines
+                .set_region(self.doc.mesh(), &RegionSpec::All)
+            {
+                self.message = e.to_string();
+            }
+        }
         self.fit_view();
         self.upload();
     }
 
+    /// The surface point under canvas pixel `(x, y)`, on the displayed mesh.
+    fn pick(&self, x: f32, y: f32) -> Option<[f64; 3]> {
+        let (w, h) = self.renderer.as_ref().map_or((800, 600), |r| r.size());
+        let (o, d) = self.camera.ray(x, y, w as f32, h as f32);
+        let v = |a: glam::Vec3| DVec3::new(a.x as f64, a.y as f64, a.z as f64);
+        ray_cast(self.doc.mesh(), v(o), v(d)).map(|(_, p)| p.to_array())
+    }
+
     fn upload(&mut self) {
+        self.dirty = true;
         let Some(r) = &mut self.renderer else { return };
+        let display = self.streamlines.display(self.doc.mesh());
         let rm = RenderMesh::new(
-            self.doc.mesh(),
+            &display.mesh,
             streamform_editor::render_mesh::CREASE_ANGLE_DEG,
         );
         let vertices: Vec<GpuVertex> = rm
             .positions
             .iter()
             .zip(&rm.normals)
-            .map(|(&pos, &normal)| GpuVertex {
+            .zip(&rm.source)
+            .map(|((&pos, &normal), &src)| GpuVertex {
                 pos,
                 normal,
-                uv: [0.0; 2],
+                uv: display.uv[src as usize],
+                region: display.in_region[src as usize],
             })
             .collect();
         r.set_mesh(&vertices, &rm.triangles, &rm.edges);
+        self.upload_lines();
+    }
+
+    /// Stroke polylines: the solved strokes, and the one being drawn (green while in progress).
+    fn upload_lines(&mut self) {
         self.dirty = true;
+        let Some(r) = &mut self.renderer else { return };
+        let mut lines = Vec::new();
+        for (family, pts) in self.streamlines.stroke_lines() {
+            let color = if family == Family::U {
+                [0.95, 0.05, 0.03]
+            } else {
+                [0.05, 0.15, 0.95]
+            };
+            for w in pts.windows(2) {
+                for p in w {
+                    lines.push(LineVertex {
+                        pos: p.map(|c| c as f32),
+                        color,
+                    });
+                }
+            }
+        }
+        if let Some(d) = &self.drawing {
+            let color = match self.mode {
+                Mode::U => [0.95, 0.3, 0.25],
+                Mode::V => [0.3, 0.45, 0.95],
+                _ => [0.2, 0.8, 0.3],
+            };
+            for w in d.points.windows(2) {
+                for p in w {
+                    lines.push(LineVertex {
+                        pos: p.map(|c| c as f32),
+                        color,
+                    });
+                }
+            }
+        }
+        r.set_lines(&lines);
     }
 }
 

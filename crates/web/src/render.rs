@@ -15,6 +15,18 @@ pub struct GpuVertex {
     pub normal: [f32; 3],
     /// Parameter coordinates (zero until a parameterization exists).
     pub uv: [f32; 2],
+    /// 1 inside the region of interest (tinted, streamlines drawn), 0 outside.
+    pub region: f32,
+}
+
+/// A vertex of a stroke polyline (line list).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct LineVertex {
+    /// Position.
+    pub pos: [f32; 3],
+    /// Linear RGB colour.
+    pub color: [f32; 3],
 }
 
 #[repr(C)]
@@ -23,6 +35,7 @@ struct Globals {
     clip_from_world: [[f32; 4]; 4],
     eye: [f32; 4],
     params: [f32; 4],
+    viewport: [f32; 4],
 }
 
 /// Which browser graphics API was asked for.
@@ -71,6 +84,8 @@ pub struct Renderer {
     wire_pipeline: wgpu::RenderPipeline,
     targets: (wgpu::TextureView, wgpu::TextureView),
     mesh: Option<MeshBuffers>,
+    line_pipeline: wgpu::RenderPipeline,
+    lines: Option<(wgpu::Buffer, u32)>,
     backend_name: String,
 }
 
@@ -164,52 +179,76 @@ impl Renderer {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
+        let attrs =
+            wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32];
         let vbl = [Some(wgpu::VertexBufferLayout {
             array_stride: std::mem::size_of::<GpuVertex>() as u64,
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: &attrs,
         })];
+        let line_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+        let line_vbl = [Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<LineVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &line_attrs,
+        })];
+        let pipeline_with =
+            |vs: &str,
+             fs: &str,
+             topology,
+             blend,
+             write_depth,
+             buffers: &[Option<wgpu::VertexBufferLayout>]| {
+                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some(vs),
+                    layout: Some(&pipeline_layout),
+                    vertex: wgpu::VertexState {
+                        module: &shader,
+                        entry_point: Some(vs),
+                        compilation_options: Default::default(),
+                        buffers,
+                    },
+                    primitive: wgpu::PrimitiveState {
+                        topology,
+                        cull_mode: None,
+                        ..Default::default()
+                    },
+                    depth_stencil: Some(wgpu::DepthStencilState {
+                        format: DEPTH,
+                        depth_write_enabled: Some(write_depth),
+                        depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                        stencil: Default::default(),
+                        bias: Default::default(),
+                    }),
+                    multisample: wgpu::MultisampleState {
+                        count: SAMPLES,
+                        ..Default::default()
+                    },
+                    fragment: Some(wgpu::FragmentState {
+                        module: &shader,
+                        entry_point: Some(fs),
+                        compilation_options: Default::default(),
+                        targets: &[Some(wgpu::ColorTargetState {
+                            format: config.format,
+                            blend,
+                            write_mask: wgpu::ColorWrites::ALL,
+                        })],
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
+            };
         let pipeline = |vs: &str, fs: &str, topology, blend, write_depth| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(vs),
-                layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module: &shader,
-                    entry_point: Some(vs),
-                    compilation_options: Default::default(),
-                    buffers: &vbl,
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology,
-                    cull_mode: None,
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH,
-                    depth_write_enabled: Some(write_depth),
-                    depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: wgpu::MultisampleState {
-                    count: SAMPLES,
-                    ..Default::default()
-                },
-                fragment: Some(wgpu::FragmentState {
-                    module: &shader,
-                    entry_point: Some(fs),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: config.format,
-                        blend,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+            pipeline_with(vs, fs, topology, blend, write_depth, &vbl)
         };
+        let line_pipeline = pipeline_with(
+            "vs_line",
+            "fs_line",
+            wgpu::PrimitiveTopology::LineList,
+            None,
+            true,
+            &line_vbl,
+        );
         let mesh_pipeline = pipeline(
             "vs_mesh",
             "fs_mesh",
@@ -238,6 +277,8 @@ impl Renderer {
             wire_pipeline,
             targets,
             mesh: None,
+            line_pipeline,
+            lines: None,
             backend_name,
         })
     }
@@ -295,6 +336,20 @@ impl Renderer {
         });
     }
 
+    /// Uploads stroke polylines (a line list); empty removes them.
+    pub fn set_lines(&mut self, lines: &[LineVertex]) {
+        self.lines = (!lines.is_empty()).then(|| {
+            let b = self
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("lines"),
+                    contents: bytemuck::cast_slice(lines),
+                    usage: wgpu::BufferUsages::VERTEX,
+                });
+            (b, lines.len() as u32)
+        });
+    }
+
     /// Draws one frame. Returns false when the surface could not give a frame (it is reconfigured
     /// and the caller should try again next animation frame).
     pub fn render(
@@ -302,6 +357,7 @@ impl Renderer {
         clip_from_world: glam::Mat4,
         eye: glam::Vec3,
         wireframe: bool,
+        grid_density: f32,
     ) -> bool {
         let frame = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(f)
@@ -315,7 +371,13 @@ impl Renderer {
         let g = Globals {
             clip_from_world: clip_from_world.to_cols_array_2d(),
             eye: eye.extend(1.0).to_array(),
-            params: [0.35, 2e-5, 0.0, 0.0],
+            params: [0.35, 2e-5, grid_density, 0.0],
+            viewport: [
+                self.config.width as f32,
+                self.config.height as f32,
+                0.0,
+                0.0,
+            ],
         };
         self.queue
             .write_buffer(&self.globals, 0, bytemuck::bytes_of(&g));
@@ -367,6 +429,12 @@ impl Renderer {
                     pass.set_index_buffer(m.edges.slice(..), wgpu::IndexFormat::Uint32);
                     pass.draw_indexed(0..m.edge_count, 0, 0..1);
                 }
+            }
+            if let Some((b, n)) = &self.lines {
+                pass.set_bind_group(0, &self.bind_group, &[]);
+                pass.set_pipeline(&self.line_pipeline);
+                pass.set_vertex_buffer(0, b.slice(..));
+                pass.draw(0..*n, 0..9);
             }
         }
         self.queue.submit(Some(enc.finish()));

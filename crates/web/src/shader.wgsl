@@ -5,6 +5,8 @@ struct Globals {
     eye: vec4<f32>,
     // x: wireframe alpha, y: depth offset for lines (clip-space z units), z, w: unused
     params: vec4<f32>,
+    // x, y: viewport size in pixels
+    viewport: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> g: Globals;
@@ -14,16 +16,26 @@ struct MeshOut {
     @location(0) normal: vec3<f32>,
     @location(1) world: vec3<f32>,
     @location(2) uv: vec2<f32>,
+    @location(3) region: f32,
 };
 
 @vertex
-fn vs_mesh(@location(0) p: vec3<f32>, @location(1) n: vec3<f32>, @location(2) uv: vec2<f32>) -> MeshOut {
+fn vs_mesh(@location(0) p: vec3<f32>, @location(1) n: vec3<f32>, @location(2) uv: vec2<f32>, @location(3) region: f32) -> MeshOut {
     var o: MeshOut;
     o.clip = g.clip_from_world * vec4<f32>(p, 1.0);
     o.normal = n;
     o.world = p;
     o.uv = uv;
+    o.region = region;
     return o;
+}
+
+// Anti-aliased isolines of one coordinate: 1 on a line, fading over about one pixel.
+fn isolines(x: f32, density: f32) -> f32 {
+    let t = x * density;
+    let w = max(fwidth(t), 1e-6);
+    let d = abs(fract(t + 0.5) - 0.5) / w;
+    return 1.0 - smoothstep(0.5, 1.5, d);
 }
 
 @fragment
@@ -45,12 +57,22 @@ fn fs_mesh(i: MeshOut, @builtin(front_facing) front: bool) -> @location(0) vec4<
     let h = normalize(key + v);
     let spec = pow(max(dot(n, h), 0.0), 60.0) * 0.22;
     let rim = pow(1.0 - max(dot(n, v), 0.0), 3.0) * 0.06;
-    let c = base * (hemi + diff) + vec3<f32>(spec + rim);
+    var albedo = base;
+    let density = g.params.z;
+    if (i.region > 0.5 && density > 0.0) {
+        // The region is tinted; its streamlines are drawn red (u) and blue (v), as in the paper.
+        albedo = mix(base, vec3<f32>(0.62, 0.60, 0.55), 0.5);
+        let lu = isolines(i.uv.x, density);
+        let lv = isolines(i.uv.y, density);
+        albedo = mix(albedo, vec3<f32>(0.16, 0.30, 0.85), lv * 0.9);
+        albedo = mix(albedo, vec3<f32>(0.85, 0.12, 0.10), lu * 0.9);
+    }
+    let c = albedo * (hemi + diff) + vec3<f32>(spec + rim);
     return vec4<f32>(c, 1.0);
 }
 
 @vertex
-fn vs_wire(@location(0) p: vec3<f32>, @location(1) n: vec3<f32>, @location(2) uv: vec2<f32>) -> @builtin(position) vec4<f32> {
+fn vs_wire(@location(0) p: vec3<f32>, @location(1) n: vec3<f32>, @location(2) uv: vec2<f32>, @location(3) region: f32) -> @builtin(position) vec4<f32> {
     var c = g.clip_from_world * vec4<f32>(p, 1.0);
     // Pull lines slightly towards the eye so they win the depth test against their own faces.
     c.z = c.z - g.params.y * c.w;
@@ -60,4 +82,26 @@ fn vs_wire(@location(0) p: vec3<f32>, @location(1) n: vec3<f32>, @location(2) uv
 @fragment
 fn fs_wire() -> @location(0) vec4<f32> {
     return vec4<f32>(0.12, 0.13, 0.16, g.params.x);
+}
+
+struct LineOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) color: vec3<f32>,
+};
+
+// Strokes are drawn bold: each line is drawn as 9 instances offset by up to 1.5 pixels.
+@vertex
+fn vs_line(@location(0) p: vec3<f32>, @location(1) color: vec3<f32>, @builtin(instance_index) k: u32) -> LineOut {
+    var o: LineOut;
+    o.clip = g.clip_from_world * vec4<f32>(p, 1.0);
+    let off = vec2<f32>(f32(k % 3u) - 1.0, f32(k / 3u) - 1.0) * 1.2;
+    o.clip = vec4<f32>(o.clip.xy + off * 2.0 / max(g.viewport.xy, vec2<f32>(1.0)) * o.clip.w, o.clip.z, o.clip.w);
+    o.clip.z = o.clip.z - 4.0 * g.params.y * o.clip.w;
+    o.color = color;
+    return o;
+}
+
+@fragment
+fn fs_line(i: LineOut) -> @location(0) vec4<f32> {
+    return vec4<f32>(i.color, 1.0);
 }

@@ -1,0 +1,73 @@
+// End-to-end: designing streamlines with synthetic pointer events on the canvas.
+import { test, before, after } from "node:test";
+import assert from "node:assert/strict";
+import { serve, launch, openPage, settle, canvasStats } from "./helpers.mjs";
+
+let server;
+let browser;
+before(async () => {
+  server = await serve();
+  browser = await launch();
+});
+after(async () => {
+  await browser?.close();
+  await server?.close();
+});
+
+const state = (page) => page.evaluate(() => window.streamform.state());
+
+async function drag(page, points) {
+  await page.mouse.move(points[0][0], points[0][1]);
+  await page.mouse.down();
+  for (const p of points.slice(1)) await page.mouse.move(p[0], p[1], { steps: 6 });
+  await page.mouse.up();
+}
+
+test("a region, two u strokes and one v stroke give an exact singularity-free red/blue grid", async () => {
+  const { page, logs } = await openPage(browser, server.url);
+  await settle(page);
+  const before = await canvasStats(page);
+  const box = await page.locator("canvas").boundingBox();
+  const cx = box.x + box.width / 2;
+  const cy = box.y + box.height / 2;
+  // Strokes need a region on the closed demo bottle: a refused stroke says so.
+  await page.locator("[data-testid=mode-u]").click();
+  await drag(page, [[cx - 60, cy], [cx - 55, cy + 60]]);
+  await page.locator("[data-testid=error-banner]").waitFor({ state: "visible" });
+  assert.match(await page.locator("#error-text").innerText(), /region/i);
+  assert.equal((await state(page)).strokes, 0);
+
+  await page.locator("[data-testid=mode-region]").click();
+  await drag(page, [[cx, cy + 40], [cx + 60, cy + 40], [cx + 120, cy + 40]]);
+  let s = await state(page);
+  assert.equal(s.has_region, true);
+  assert.equal(s.mode, "region");
+
+  await page.locator("[data-testid=mode-u]").click();
+  await drag(page, [[cx - 60, cy - 30], [cx - 55, cy + 40], [cx - 60, cy + 110]]);
+  await drag(page, [[cx + 40, cy - 30], [cx + 45, cy + 40], [cx + 40, cy + 110]]);
+  await page.locator("[data-testid=mode-v]").click();
+  await drag(page, [[cx - 100, cy + 40], [cx, cy + 50], [cx + 90, cy + 40]]);
+  s = await state(page);
+  assert.equal(s.strokes, 3);
+  assert.ok(s.stroke_residual <= 1e-9, `residual ${s.stroke_residual}`);
+  assert.equal(s.singular_vertices, 0);
+  await settle(page);
+  const after = await canvasStats(page, "streamlines.png");
+  assert.ok(before.red < 20 && before.blue < 20, `no grid before (${before.red} red, ${before.blue} blue)`);
+  assert.ok(after.red > 500 && after.blue > 500, `grid after (${after.red} red, ${after.blue} blue)`);
+
+  // A stroke drawn off the model gives a message and changes nothing; the page keeps working.
+  await drag(page, [[box.x + 20, box.y + 20], [box.x + 80, box.y + 30]]);
+  assert.equal((await state(page)).strokes, 3);
+  assert.match(await page.locator("#error-text").innerText(), /on the model/);
+  // Two crossing u strokes are refused with the reason.
+  await page.locator("[data-testid=mode-u]").click();
+  await drag(page, [[cx - 100, cy + 30], [cx, cy + 35], [cx + 90, cy + 30]]);
+  assert.equal((await state(page)).strokes, 3);
+  assert.match(await page.locator("#error-text").innerText(), /cross/);
+  await page.locator("[data-testid=remove-stroke]").click();
+  assert.equal((await state(page)).strokes, 2);
+  assert.ok(!logs.some((l) => l.startsWith("pageerror")), logs.join("\n"));
+  await page.close();
+});
