@@ -271,7 +271,8 @@ impl DesignSolver {
             })
             .collect();
         let strokes = &canonical[..];
-        let renumber = |e: StrokeError| renumber_error(e, &order);
+        let lens: Vec<usize> = strokes.iter().map(|s| s.points.len()).collect();
+        let renumber = |e: StrokeError| renumber_error(e, &order, &lens);
         let map = &self.region_of_face;
         let in_region = |f: u32| map.get(f as usize).copied().filter(|&l| l != u32::MAX);
         let prepared = stroke::prepare(
@@ -371,12 +372,19 @@ fn canonical_order(strokes: &[StrokeInput]) -> Vec<(usize, bool)> {
     keys.iter().map(|k| (k.0, k.1)).collect()
 }
 
-fn renumber_error(e: StrokeError, order: &[(usize, bool)]) -> StrokeError {
+fn renumber_error(e: StrokeError, order: &[(usize, bool)], lens: &[usize]) -> StrokeError {
     let m = |i: usize| order.get(i).map_or(i, |o| o.0);
+    // Sample numbers count in the caller's drawing direction.
+    let sample_of = |i: usize, k: usize| match order.get(i) {
+        Some(&(orig, true)) => lens
+            .get(orig)
+            .map_or(k, |&n| n.saturating_sub(1).saturating_sub(k)),
+        _ => k,
+    };
     match e {
         StrokeError::NonFinite { stroke, sample } => StrokeError::NonFinite {
             stroke: m(stroke),
-            sample,
+            sample: sample_of(stroke, sample),
         },
         StrokeError::TooShort(s) => StrokeError::TooShort(m(s)),
         StrokeError::OffSurface {
@@ -386,7 +394,7 @@ fn renumber_error(e: StrokeError, order: &[(usize, bool)]) -> StrokeError {
             tolerance,
         } => StrokeError::OffSurface {
             stroke: m(stroke),
-            sample,
+            sample: sample_of(stroke, sample),
             distance,
             tolerance,
         },
@@ -408,4 +416,34 @@ pub fn design(
     opts: DesignOptions,
 ) -> Result<Design, DesignError> {
     DesignSolver::new(mesh, spec)?.solve(strokes, opts)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::test_meshes::grid;
+
+    #[test]
+    fn errors_name_the_callers_stroke_and_sample() {
+        let m = grid(8);
+        let ok = StrokeInput {
+            family: Family::V,
+            points: vec![[0.1, 0.5, 0.0], [0.9, 0.5, 0.0]],
+        };
+        // NaN sorts last, so this stroke is traced reversed internally; the error still says sample 0
+        // of stroke 1.
+        let bad = StrokeInput {
+            family: Family::U,
+            points: vec![[f64::NAN, 0.2, 0.0], [0.5, 0.5, 0.0], [0.5, 0.8, 0.0]],
+        };
+        let err =
+            design(m, &RegionSpec::All, &[ok, bad], DesignOptions::default()).expect_err("NaN");
+        assert_eq!(
+            err,
+            DesignError::Stroke(StrokeError::NonFinite {
+                stroke: 1,
+                sample: 0
+            })
+        );
+    }
 }
