@@ -47,7 +47,14 @@ test("a region, two u strokes and one v stroke give an exact singularity-free re
   await drag(page, [[cx - 60, cy - 30], [cx - 55, cy + 40], [cx - 60, cy + 110]]);
   await drag(page, [[cx + 40, cy - 30], [cx + 45, cy + 40], [cx + 40, cy + 110]]);
   await page.locator("[data-testid=mode-v]").click();
-  await drag(page, [[cx - 100, cy + 40], [cx, cy + 50], [cx + 90, cy + 40]]);
+  // The grid follows the v stroke while it is drawn (before release).
+  await page.mouse.move(cx - 100, cy + 40);
+  await page.mouse.down();
+  await page.mouse.move(cx, cy + 50, { steps: 8 });
+  await page.waitForFunction(() => window.streamform.state().shown_strokes === 3, null, { timeout: 5000 });
+  assert.equal((await state(page)).strokes, 2, "not kept before release");
+  await page.mouse.move(cx + 90, cy + 40, { steps: 8 });
+  await page.mouse.up();
   s = await state(page);
   assert.equal(s.strokes, 3);
   assert.ok(s.stroke_residual <= 1e-9, `residual ${s.stroke_residual}`);

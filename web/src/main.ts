@@ -27,6 +27,7 @@ interface DesignState {
   mode: string;
   has_region: boolean;
   strokes: number;
+  shown_strokes: number;
   stroke_residual: number | null;
   singular_vertices: number | null;
   flipped_triangles: number | null;
@@ -344,6 +345,7 @@ async function main(): Promise<void> {
     singular_vertices: design?.singular_vertices ?? null,
     flipped_triangles: design?.flipped_triangles ?? null,
     has_region: design?.has_region ?? false,
+    shown_strokes: handle ? (JSON.parse(handle.design_state()) as DesignState).shown_strokes : 0,
     can_undo: false,
     can_redo: false,
     last_error: lastError,

@@ -84,6 +84,11 @@ impl Streamlines {
         &self.strokes
     }
 
+    /// Number of strokes in the design on display (one more than [`Self::strokes`] during a preview).
+    pub fn shown_strokes(&self) -> usize {
+        self.design.as_ref().map_or(0, |d| d.inserted.strokes.len())
+    }
+
     /// Quality of the current solution.
     pub fn quality(&self) -> Option<&Quality> {
         self.quality.as_ref()
@@ -100,6 +105,20 @@ impl Streamlines {
         self.quality = Some(design.quality());
         self.design = Some(design);
         self.strokes = all;
+        Ok(())
+    }
+
+    /// Solves with the current strokes plus a stroke still being drawn, for display only: the
+    /// stroke is not kept. On error the previous solution stays on display.
+    pub fn preview(&mut self, drawing: StrokeInput) -> Result<(), DesignError> {
+        let Some(solver) = &mut self.solver else {
+            return Ok(());
+        };
+        let mut all = self.strokes.clone();
+        all.push(drawing);
+        let design = solver.solve(&all, DesignOptions::default())?;
+        self.quality = Some(design.quality());
+        self.design = Some(design);
         Ok(())
     }
 
@@ -252,6 +271,13 @@ mod tests {
             .all(|t| (0.0..=1.0001).contains(&t[0]) && (0.0..=1.0001).contains(&t[1])));
         let (o, dir) = (DVec3::new(0.5, 0.5, 2.0), DVec3::new(0.0, 0.0, -1.0));
         assert!((ray_cast(&m, o, dir).expect("hit").0 - 2.0).abs() < 1e-12);
+        let partial = StrokeInput {
+            family: Family::V,
+            points: vec![[0.1, 0.5, 0.0], [0.5, 0.52, 0.0]],
+        };
+        s.preview(partial).expect("preview");
+        assert_eq!(s.strokes().len(), 1, "a preview keeps no stroke");
+        assert_eq!(s.shown_strokes(), 2, "but shows it");
         s.pop_stroke().expect("undo");
         assert!(s.strokes().is_empty());
     }

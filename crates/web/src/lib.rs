@@ -45,6 +45,8 @@ pub struct Handle {
     drawing: Option<Drawing>,
     message: String,
     grid_density: f32,
+    last_preview: f64,
+    preview_cost: f64,
 }
 
 /// What a left-button drag on the canvas does.
@@ -114,6 +116,8 @@ impl Handle {
             drawing: None,
             message: String::new(),
             grid_density: 24.0,
+            last_preview: 0.0,
+            preview_cost: 0.0,
         };
         h.fit_view();
         h
@@ -267,6 +271,38 @@ impl Handle {
                     d.radius = (DVec3::from_array(p) - DVec3::from_array(seed)).length();
                 }
             }
+            // Live preview: re-solve with the partial stroke, at most every 50 ms of solve time so
+            // the pointer stays responsive on larger regions.
+            let now = now_ms();
+            if matches!(self.mode, Mode::U | Mode::V)
+                && now - self.last_preview >= self.preview_cost.max(16.0) * 2.0
+            {
+                if let Some(d) = &self.drawing {
+                    if d.points.len() >= 2 {
+                        let family = if self.mode == Mode::U {
+                            Family::U
+                        } else {
+                            Family::V
+                        };
+                        let t0 = now_ms();
+                        // A partial stroke may be momentarily invalid (e.g. too short): keep the
+                        // last good preview then.
+                        if self
+                            .streamlines
+                            .preview(StrokeInput {
+                                family,
+                                points: d.points.clone(),
+                            })
+                            .is_ok()
+                        {
+                            self.preview_cost = now_ms() - t0;
+                            self.last_preview = now_ms();
+                            self.upload();
+                            return false;
+                        }
+                    }
+                }
+            }
             self.upload_lines();
             return false;
         }
@@ -304,7 +340,11 @@ impl Handle {
         };
         match result {
             Ok(()) => self.message.clear(),
-            Err(e) => self.message = e.to_string(),
+            Err(e) => {
+                self.message = e.to_string();
+                // Show the design of the kept strokes again (a preview may be on display).
+                let _ = self.streamlines.solve_with(None);
+            }
         }
         self.upload();
     }
@@ -351,6 +391,7 @@ impl Handle {
             "mode": self.mode.name(),
             "has_region": self.streamlines.has_region(),
             "strokes": self.streamlines.strokes().len(),
+            "shown_strokes": self.streamlines.shown_strokes(),
             "stroke_residual": q.map(|q| q.stroke_residual),
             "singular_vertices": q.map(|q| q.singular_vertices),
             "flipped_triangles": q.map(|q| q.flipped_triangles),
