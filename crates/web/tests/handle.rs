@@ -138,3 +138,79 @@ async fn the_webgl2_renderer_draws_the_demo_model() {
         "centre {centre:?} vs background {corner:?}"
     );
 }
+
+/// A flat 20 x 20 grid disc as OBJ text (the page starts a disc with the whole mesh as region).
+fn grid_obj() -> String {
+    let n = 20;
+    let mut s = String::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            s.push_str(&format!(
+                "v {} {} 0\n",
+                i as f64 / n as f64,
+                j as f64 / n as f64
+            ));
+        }
+    }
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i + 1;
+            s.push_str(&format!(
+                "f {} {} {}\nf {} {} {}\n",
+                a,
+                a + 1,
+                a + n + 2,
+                a,
+                a + n + 2,
+                a + n + 1
+            ));
+        }
+    }
+    s
+}
+
+#[wasm_bindgen_test]
+fn strokes_drawn_through_the_handle_are_solved_exactly() {
+    let mut h = Handle::new();
+    h.open_file("grid.obj", grid_obj().as_bytes())
+        .expect("grid loads");
+    let state = |h: &Handle| -> serde_json::Value {
+        serde_json::from_str(&h.design_state()).expect("JSON")
+    };
+    assert_eq!(state(&h)["has_region"], true, "a disc starts with a region");
+    assert!(h.set_mode("sideways").is_err());
+    // Without a renderer the handle assumes an 800 x 600 view; the fitted plane covers its middle.
+    let draw = |h: &mut Handle, mode: &str, pts: &[(f32, f32)]| {
+        h.set_mode(mode).expect("mode");
+        h.pointer_down(1, pts[0].0, pts[0].1, 0, 0);
+        for &(x, y) in &pts[1..] {
+            h.pointer_move(1, x, y);
+        }
+        h.pointer_up(1);
+    };
+    draw(
+        &mut h,
+        "u",
+        &[(330.0, 200.0), (335.0, 300.0), (330.0, 400.0)],
+    );
+    draw(
+        &mut h,
+        "v",
+        &[(280.0, 310.0), (400.0, 300.0), (520.0, 310.0)],
+    );
+    let s = state(&h);
+    assert_eq!(s["strokes"], 2, "{s}");
+    assert_eq!(s["singular_vertices"], 0);
+    assert!(s["stroke_residual"].as_f64().expect("number") <= 1e-9);
+    // Off the model: refused with a message, nothing lost; NaN coordinates are ignored.
+    draw(&mut h, "u", &[(2.0, 2.0), (10.0, 10.0)]);
+    assert_eq!(state(&h)["strokes"], 2);
+    assert!(!h.message().is_empty());
+    h.pointer_down(2, f32::NAN, f32::NAN, 0, 0);
+    h.pointer_move(2, f32::NAN, 1.0);
+    h.pointer_up(2);
+    assert_eq!(state(&h)["strokes"], 2);
+    h.remove_last_stroke();
+    assert_eq!(state(&h)["strokes"], 1);
+    assert!(!h.has_panicked());
+}
