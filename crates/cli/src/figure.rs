@@ -11,36 +11,6 @@ use streamform_solver::TriMesh;
 const CELL: usize = 220;
 const LINES: f64 = 14.0;
 
-/// A jittered grid on [0,1]^2.
-fn plane(n: usize) -> TriMesh {
-    let mut p = Vec::new();
-    for j in 0..=n {
-        for i in 0..=n {
-            let jit = |a: usize, b: usize| {
-                if a > 0 && a < n {
-                    0.3 * (((a * 31 + b * 17) as f64).sin())
-                } else {
-                    0.0
-                }
-            };
-            p.push([
-                (i as f64 + jit(i, j)) / n as f64,
-                (j as f64 + jit(j, i)) / n as f64,
-                0.0,
-            ]);
-        }
-    }
-    let id = |i: usize, j: usize| (j * (n + 1) + i) as u32;
-    let mut f = Vec::new();
-    for j in 0..n {
-        for i in 0..n {
-            f.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
-            f.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
-        }
-    }
-    TriMesh::new(p, f).unwrap_or_default()
-}
-
 /// Constraint sets: strokes as functions of the parameter t in [0, 1] (for u strokes x(t), y = t
 /// roughly; v strokes are the same curves transposed).
 fn set(kind: usize, family: Family) -> Vec<StrokeInput> {
@@ -73,7 +43,7 @@ fn set(kind: usize, family: Family) -> Vec<StrokeInput> {
 }
 
 pub fn run(out: &str) -> Result<String, String> {
-    let mesh = plane(36);
+    let mesh = streamform_solver::geometry::unit_grid(36, 0.3);
     let n = 4;
     let (w, h) = (CELL * n, CELL * n);
     let mut img = vec![[255u8; 3]; w * h];

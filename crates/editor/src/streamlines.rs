@@ -3,39 +3,13 @@
 //! stroke-inserted version).
 
 use streamform_solver::design::{Design, DesignError, DesignOptions, DesignSolver, Quality};
+#[cfg(test)]
 use streamform_solver::geometry::DVec3;
 use streamform_solver::region::RegionSpec;
 use streamform_solver::stroke::{Family, StrokeInput};
 use streamform_solver::TriMesh;
 
-/// Ray-triangle intersection over a whole mesh: the nearest hit `(distance, point)`.
-pub fn ray_cast(mesh: &TriMesh, origin: DVec3, dir: DVec3) -> Option<(f64, DVec3)> {
-    let mut best: Option<(f64, DVec3)> = None;
-    for t in mesh.faces() {
-        let [a, b, c] = t.map(|i| DVec3::from_array(mesh.positions()[i as usize]));
-        let (e1, e2) = (b - a, c - a);
-        let h = dir.cross(e2);
-        let det = e1.dot(h);
-        if det.abs() < 1e-18 {
-            continue;
-        }
-        let s = origin - a;
-        let u = s.dot(h) / det;
-        if !(0.0..=1.0).contains(&u) {
-            continue;
-        }
-        let q = s.cross(e1);
-        let v = dir.dot(q) / det;
-        if v < 0.0 || u + v > 1.0 {
-            continue;
-        }
-        let d = e2.dot(q) / det;
-        if d > 0.0 && best.is_none_or(|b| d < b.0) {
-            best = Some((d, origin + dir * d));
-        }
-    }
-    best
-}
+pub use streamform_solver::geometry::ray_cast;
 
 /// What the display shows: a mesh, per-vertex (u,v) normalized for the grid, and a region flag.
 #[derive(Debug, Clone, Default)]
@@ -94,32 +68,35 @@ impl Streamlines {
         self.quality.as_ref()
     }
 
-    /// Solves with `strokes` (the current ones plus `extra`); keeps them on success.
+    /// Solves with the current strokes plus `extra`; keeps them on success.
     pub fn solve_with(&mut self, extra: Option<StrokeInput>) -> Result<(), DesignError> {
-        let Some(solver) = &mut self.solver else {
-            return Ok(());
-        };
-        let mut all = self.strokes.clone();
-        all.extend(extra);
-        let design = solver.solve(&all, DesignOptions::default())?;
-        self.quality = Some(design.quality());
-        self.design = Some(design);
-        self.strokes = all;
+        if let Some(all) = self.solve_and_show(extra)? {
+            self.strokes = all;
+        }
         Ok(())
     }
 
     /// Solves with the current strokes plus a stroke still being drawn, for display only: the
     /// stroke is not kept. On error the previous solution stays on display.
     pub fn preview(&mut self, drawing: StrokeInput) -> Result<(), DesignError> {
+        self.solve_and_show(Some(drawing)).map(|_| ())
+    }
+
+    /// Solves with the current strokes plus `extra` and puts the result on display; returns the
+    /// strokes solved for (`None` without a region).
+    fn solve_and_show(
+        &mut self,
+        extra: Option<StrokeInput>,
+    ) -> Result<Option<Vec<StrokeInput>>, DesignError> {
         let Some(solver) = &mut self.solver else {
-            return Ok(());
+            return Ok(None);
         };
         let mut all = self.strokes.clone();
-        all.push(drawing);
+        all.extend(extra);
         let design = solver.solve(&all, DesignOptions::default())?;
         self.quality = Some(design.quality());
         self.design = Some(design);
-        Ok(())
+        Ok(Some(all))
     }
 
     /// Removes the last stroke and re-solves.
@@ -226,22 +203,7 @@ mod tests {
     use super::*;
 
     fn disc() -> TriMesh {
-        let n = 12;
-        let mut p = Vec::new();
-        for j in 0..=n {
-            for i in 0..=n {
-                p.push([i as f64 / n as f64, j as f64 / n as f64, 0.0]);
-            }
-        }
-        let id = |i: usize, j: usize| (j * (n + 1) + i) as u32;
-        let mut f = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                f.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
-                f.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
-            }
-        }
-        TriMesh::new(p, f).expect("grid")
+        streamform_solver::geometry::unit_grid(12, 0.0)
     }
 
     #[test]

@@ -51,23 +51,10 @@ fn lift(mesh: &TriMesh, q: DVec3, n: DVec3) -> Option<DVec3> {
     let mut best: Option<(f64, DVec3)> = None;
     for t in mesh.faces() {
         let [a, b, c] = t.map(p);
-        // Ray q + s n against triangle abc (Moller-Trumbore, both directions).
-        let (e1, e2) = (b - a, c - a);
-        let h = n.cross(e2);
-        let det = e1.dot(h);
-        if det.abs() < 1e-300 {
-            continue;
-        }
-        let sv = q - a;
-        let u = sv.dot(h) / det;
-        let qv = sv.cross(e1);
-        let v = n.dot(qv) / det;
-        if u < -1e-12 || v < -1e-12 || u + v > 1.0 + 1e-12 {
-            continue;
-        }
-        let s = e2.dot(qv) / det;
-        if best.is_none_or(|bst| s.abs() < bst.0) {
-            best = Some((s.abs(), q + n * s));
+        if let Some(s) = crate::geometry::ray_triangle(q, n, a, b, c) {
+            if best.is_none_or(|bst| s.abs() < bst.0) {
+                best = Some((s.abs(), q + n * s));
+            }
         }
     }
     best.map(|b| b.1)

@@ -60,6 +60,73 @@ pub fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> [f64; 3] {
     [1.0 - v - w, v, w]
 }
 
+/// Intersection of the line `origin + s dir` with triangle `abc` (Moller-Trumbore): the signed
+/// parameter `s`, or `None` when the line misses (or is parallel to) the triangle.
+pub fn ray_triangle(origin: DVec3, dir: DVec3, a: DVec3, b: DVec3, c: DVec3) -> Option<f64> {
+    let (e1, e2) = (b - a, c - a);
+    let h = dir.cross(e2);
+    let det = e1.dot(h);
+    if !(det.abs() > 1e-300) {
+        return None;
+    }
+    let s = origin - a;
+    let u = s.dot(h) / det;
+    let q = s.cross(e1);
+    let v = dir.dot(q) / det;
+    let eps = 1e-12;
+    if u < -eps || v < -eps || u + v > 1.0 + eps {
+        return None;
+    }
+    Some(e2.dot(q) / det)
+}
+
+/// Nearest intersection in front of `origin` of the ray along `dir` with the mesh:
+/// `(distance along dir, point)`.
+pub fn ray_cast(mesh: &TriMesh, origin: DVec3, dir: DVec3) -> Option<(f64, DVec3)> {
+    let mut best: Option<(f64, DVec3)> = None;
+    for t in mesh.faces() {
+        let [a, b, c] = t.map(|i| pos(mesh, i));
+        if let Some(d) = ray_triangle(origin, dir, a, b, c) {
+            if d > 0.0 && best.is_none_or(|b| d < b.0) {
+                best = Some((d, origin + dir * d));
+            }
+        }
+    }
+    best
+}
+
+/// A regular `n x n` grid of squares on the unit square, split into triangles; interior vertices
+/// moved by up to `jitter` of a cell (deterministically) so it is not perfectly regular.
+pub fn unit_grid(n: usize, jitter: f64) -> TriMesh {
+    let n = n.max(1);
+    let jit = |a: usize, b: usize| {
+        if a > 0 && a < n {
+            jitter * ((a * 31 + b * 17) as f64).sin()
+        } else {
+            0.0
+        }
+    };
+    let mut p = Vec::with_capacity((n + 1) * (n + 1));
+    for j in 0..=n {
+        for i in 0..=n {
+            p.push([
+                (i as f64 + jit(i, j)) / n as f64,
+                (j as f64 + jit(j, i)) / n as f64,
+                0.0,
+            ]);
+        }
+    }
+    let id = |i: usize, j: usize| (j * (n + 1) + i) as u32;
+    let mut f = Vec::with_capacity(2 * n * n);
+    for j in 0..n {
+        for i in 0..n {
+            f.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+            f.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    TriMesh::new(p, f).unwrap_or_default()
+}
+
 /// Triangle area.
 pub fn area(a: DVec3, b: DVec3, c: DVec3) -> f64 {
     0.5 * (b - a).cross(c - a).length()

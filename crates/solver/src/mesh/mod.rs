@@ -202,21 +202,7 @@ pub(crate) mod test_meshes {
 
     /// A regular `n x n` grid of squares on the unit square, split into triangles (a disc).
     pub fn grid(n: usize) -> TriMesh {
-        let mut p = Vec::new();
-        for j in 0..=n {
-            for i in 0..=n {
-                p.push([i as f64 / n as f64, j as f64 / n as f64, 0.0]);
-            }
-        }
-        let mut f = Vec::new();
-        let id = |i: usize, j: usize| (j * (n + 1) + i) as u32;
-        for j in 0..n {
-            for i in 0..n {
-                f.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
-                f.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
-            }
-        }
-        TriMesh::new(p, f).expect("grid is valid")
+        crate::geometry::unit_grid(n, 0.0)
     }
 
     /// A closed octahedron (genus 0, no boundary).
