@@ -205,6 +205,9 @@ pub struct DesignSolver {
     region_bvh: Bvh,
     region_of_face: Vec<u32>,
     field_solver: SpdSolver,
+    /// The region's smoothest field (one face fixed), computed on the first solve.
+    reference: Option<Vec<DVec3>>,
+    reference_solver: SpdSolver,
     scale_solver: SpdSolver,
     u_solver: SpdSolver,
     v_solver: SpdSolver,
@@ -225,6 +228,8 @@ impl DesignSolver {
             region,
             region_of_face,
             field_solver: SpdSolver::default(),
+            reference: None,
+            reference_solver: SpdSolver::default(),
             scale_solver: SpdSolver::default(),
             u_solver: SpdSolver::default(),
             v_solver: SpdSolver::default(),
@@ -290,12 +295,28 @@ impl DesignSolver {
         let conn = mesh.connectivity();
         let frames = Frames::new(mesh);
         let duals = field::dual_edges(mesh, &conn, &frames);
+        // The reference field depends on the region only: solved once, then carried over to the
+        // refined faces (each lies in one region face, in its plane).
+        if self.reference.is_none() {
+            self.reference = Some(field::reference_field(
+                &self.region.mesh,
+                &mut self.reference_solver,
+            )?);
+        }
+        let reference: Option<Vec<DVec3>> = self.reference.as_ref().map(|r| {
+            inserted
+                .source_face
+                .iter()
+                .map(|&f| r[f as usize])
+                .collect()
+        });
         let field = field::solve(
             mesh,
             &conn,
             &frames,
             &duals,
             &inserted,
+            reference.as_deref(),
             &mut self.field_solver,
         )?;
         let t2 = now();

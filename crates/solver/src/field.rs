@@ -283,6 +283,7 @@ pub fn solve(
     frames: &Frames,
     duals: &[DualEdge],
     ins: &Inserted,
+    reference: Option<&[DVec3]>,
     solver: &mut SpdSolver,
 ) -> Result<Field, LinalgError> {
     let nf = mesh.face_count();
@@ -302,15 +303,19 @@ pub fn solve(
                 .then(b.cmp(&a))
         })
         .unwrap_or(0);
-    // Reference field: the smoothest field with only one face (in the middle of the canonical
-    // stroke) fixed. Being a trivial-connection field it is path-independent, so offsets of the
+    // Reference field: the smoothest field with one face fixed (which face only rotates it as a
+    // whole). Being a trivial-connection field it is path-independent, so offsets of the
     // constraints from it are continuous along each stroke even on strongly curved regions
-    // (parallel transport along a spanning tree is not: its holonomy depends on the path).
-    let canon_cons: Vec<&Constraint> = cons.iter().filter(|c| c.stroke == canon).collect();
-    let root = canon_cons[canon_cons.len() / 2];
-    let mut only_root = vec![None; nf];
-    only_root[root.face as usize] = Some(root.angle.rem_euclid(PI));
-    let par = finish(frames, duals, &only_root, solver)?.theta;
+    // (parallel transport along a spanning tree is not: its holonomy depends on the path). It is
+    // given (computed once per region and carried over to the refined faces) or solved here.
+    let par = match reference {
+        Some(r) => unwrap_reference(frames, duals, r),
+        None => {
+            let mut only_one = vec![None; nf];
+            only_one[0] = Some(0.0);
+            finish(frames, duals, &only_one, solver)?.theta
+        }
+    };
     // Unwrap each stroke's constraints along the stroke (BFS over its edges from an end).
     let mut rep = vec![f64::NAN; cons.len()];
     for s in 0..ins.strokes.len() {
@@ -383,9 +388,17 @@ pub fn solve(
         .filter(|&s| cons.iter().any(|c| c.stroke == s))
         .count();
     if n_strokes > 1 {
-        // Align every other stroke (by multiples of pi) to the reference field: it is smooth
-        // (path-independent) and carries the canonical stroke's direction at its root.
-        let first_theta = &par;
+        // Align every other stroke (by multiples of pi) to the reference field, rotated so that
+        // it follows the canonical stroke (the reference's overall rotation is arbitrary).
+        let canon_idx: Vec<usize> = (0..cons.len())
+            .filter(|&i| cons[i].stroke == canon)
+            .collect();
+        let turn = canon_idx
+            .iter()
+            .map(|&i| rep[i] - par[cons[i].face as usize])
+            .sum::<f64>()
+            / canon_idx.len().max(1) as f64;
+        let first_theta: Vec<f64> = par.iter().map(|p| p + turn).collect();
         for s in 0..ins.strokes.len() {
             if s == canon {
                 continue;
@@ -407,6 +420,46 @@ pub fn solve(
     }
     let _ = conn;
     finish(frames, duals, &fixed_from(&|_| true, &rep), solver)
+}
+
+/// The smoothest field of a region (one face fixed), as unit vectors: the reference of [`solve`].
+pub fn reference_field(mesh: &TriMesh, solver: &mut SpdSolver) -> Result<Vec<DVec3>, LinalgError> {
+    let conn = mesh.connectivity();
+    let frames = Frames::new(mesh);
+    let duals = dual_edges(mesh, &conn, &frames);
+    let mut fixed = vec![None; mesh.face_count()];
+    fixed[0] = Some(0.0);
+    Ok(finish(&frames, &duals, &fixed, solver)?.tau)
+}
+
+/// Real-valued angles of a smooth field given as vectors: unwrapped along a BFS of the dual graph
+/// against the (trivial-connection) transport, so they are consistent with this mesh's `rho`.
+fn unwrap_reference(frames: &Frames, duals: &[DualEdge], field: &[DVec3]) -> Vec<f64> {
+    let nf = field.len();
+    let mut adj: Vec<Vec<(u32, f64)>> = vec![Vec::new(); nf];
+    for d in duals {
+        adj[d.i as usize].push((d.j, d.rho));
+        adj[d.j as usize].push((d.i, -d.rho));
+    }
+    let raw: Vec<f64> = (0..nf).map(|f| frames.angle(f, field[f])).collect();
+    let mut theta = vec![f64::NAN; nf];
+    for start in 0..nf {
+        if !theta[start].is_nan() {
+            continue;
+        }
+        theta[start] = raw[start];
+        let mut queue = std::collections::VecDeque::from([start as u32]);
+        while let Some(f) = queue.pop_front() {
+            for &(g, rho) in &adj[f as usize] {
+                if theta[g as usize].is_nan() {
+                    let predicted = theta[f as usize] + rho;
+                    theta[g as usize] = predicted + wrap(raw[g as usize] - predicted);
+                    queue.push_back(g);
+                }
+            }
+        }
+    }
+    theta
 }
 
 /// Solves the least-squares problem with the given fixed angles.

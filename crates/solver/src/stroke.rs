@@ -123,6 +123,8 @@ pub struct Inserted {
     pub strokes: Vec<InsertedStroke>,
     /// Mesh edges that lie on strokes, with the stroke index: `(a, b, stroke)`.
     pub stroke_edges: Vec<(u32, u32, usize)>,
+    /// The input face each face of `mesh` lies in (insertion only splits faces, in their plane).
+    pub source_face: Vec<u32>,
 }
 
 /// A stroke piece prepared for insertion: surface points and their located faces.
@@ -535,10 +537,17 @@ pub fn insert(region: &TriMesh, strokes: &[PreparedStroke]) -> Result<Inserted, 
         .flat_map(|(&(a, b), ls)| ls.iter().map(move |&s| (a, b, s)))
         .collect();
     stroke_edges.sort_unstable();
-    let faces: Vec<[u32; 3]> = (0..w.faces.len())
-        .filter(|&f| w.alive[f])
-        .map(|f| w.faces[f])
-        .collect();
+    let mut ancestor = vec![u32::MAX; w.faces.len()];
+    for f in 0..region.face_count() {
+        let mut stack = vec![f as u32];
+        while let Some(g) = stack.pop() {
+            ancestor[g as usize] = f as u32;
+            stack.extend_from_slice(&w.children[g as usize]);
+        }
+    }
+    let alive: Vec<usize> = (0..w.faces.len()).filter(|&f| w.alive[f]).collect();
+    let faces: Vec<[u32; 3]> = alive.iter().map(|&f| w.faces[f]).collect();
+    let source_face: Vec<u32> = alive.iter().map(|&f| ancestor[f]).collect();
     let positions = w.pos.iter().map(|p| p.to_array()).collect();
     let mesh = TriMesh::new(positions, faces).map_err(|_| StrokeError::Trace(0))?;
     Ok(Inserted {
@@ -546,6 +555,7 @@ pub fn insert(region: &TriMesh, strokes: &[PreparedStroke]) -> Result<Inserted, 
         original_vertices: region.vertex_count(),
         strokes: result,
         stroke_edges,
+        source_face,
     })
 }
 
