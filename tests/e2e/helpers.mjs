@@ -4,6 +4,7 @@ import http from "node:http";
 import fs from "node:fs";
 import path from "node:path";
 import { fileURLToPath } from "node:url";
+import { before, after } from "node:test";
 import { chromium } from "playwright-core";
 
 export const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), "../..");
@@ -108,4 +109,21 @@ export async function canvasStats(page, file) {
       coverage: covered / (d.length / 4), red, blue,
     };
   }, png.toString("base64"));
+}
+
+/**
+ * Registers node:test hooks that start the site server and the browser once for a test file and
+ * stop them after it; the returned object's `server` and `browser` are set once `before` ran.
+ */
+export function useSiteAndBrowser() {
+  const ctx = { server: null, browser: null };
+  before(async () => {
+    ctx.server = await serve();
+    ctx.browser = await launch();
+  });
+  after(async () => {
+    await ctx.browser?.close();
+    await ctx.server?.close();
+  });
+  return ctx;
 }

@@ -1,26 +1,17 @@
 // End-to-end: the page shows the demo model, opens files through the picker and by drag-and-drop,
 // exports, and survives bad files.
-import { test, before, after } from "node:test";
+import { test } from "node:test";
 import assert from "node:assert/strict";
 import fs from "node:fs";
 import path from "node:path";
-import { serve, launch, openPage, settle, canvasStats, SHARED } from "./helpers.mjs";
+import { openPage, settle, canvasStats, SHARED, useSiteAndBrowser } from "./helpers.mjs";
 
-let server;
-let browser;
-before(async () => {
-  server = await serve();
-  browser = await launch();
-});
-after(async () => {
-  await browser?.close();
-  await server?.close();
-});
+const ctx = useSiteAndBrowser();
 
 const text = (page, id) => page.locator(`[data-testid=${id}]`).innerText();
 
 test("the page opens with the lit demo model", async () => {
-  const { page, logs } = await openPage(browser, server.url);
+  const { page, logs } = await openPage(ctx.browser, ctx.server.url);
   await settle(page);
   const s = await canvasStats(page, "demo.png");
   const diff = s.centre.reduce((a, v, i) => a + Math.abs(v - s.bg[i]), 0);
@@ -36,7 +27,7 @@ test("the page opens with the lit demo model", async () => {
 });
 
 test("orbit, zoom and wireframe change the image", async () => {
-  const { page } = await openPage(browser, server.url);
+  const { page } = await openPage(ctx.browser, ctx.server.url);
   await settle(page);
   const a = await canvasStats(page);
   const box = await page.locator("canvas").boundingBox();
@@ -54,7 +45,7 @@ test("orbit, zoom and wireframe change the image", async () => {
 });
 
 test("fandisk loads through the file input, a malformed file shows the banner and keeps it", async () => {
-  const { page } = await openPage(browser, server.url);
+  const { page } = await openPage(ctx.browser, ctx.server.url);
   await page.locator("[data-testid=file-input]").setInputFiles(path.join(SHARED, "meshes/fandisk.obj"));
   await page.waitForFunction(() => document.querySelector("[data-testid=info-triangles]").textContent === "12,946");
   assert.equal(await text(page, "info-boundary-loops"), "0");
@@ -82,7 +73,7 @@ test("fandisk loads through the file input, a malformed file shows the banner an
 });
 
 test("drag-and-drop opens a file and the info panel lists problems", async () => {
-  const { page } = await openPage(browser, server.url);
+  const { page } = await openPage(ctx.browser, ctx.server.url);
   // Two separate triangles sharing nothing, one of them degenerate.
   const obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 3 0 0\nv 4 0 0\nv 5 0 0\nf 1 2 3\nf 4 5 6\n";
   await page.evaluate((src) => {
@@ -101,7 +92,7 @@ test("drag-and-drop opens a file and the info panel lists problems", async () =>
 });
 
 test("export downloads a GLB, OBJ and STL of the model", async () => {
-  const { page } = await openPage(browser, server.url);
+  const { page } = await openPage(ctx.browser, ctx.server.url);
   for (const fmt of ["glb", "obj", "stl"]) {
     const [download] = await Promise.all([page.waitForEvent("download"), page.locator(`[data-testid=export-${fmt}]`).click()]);
     assert.equal(download.suggestedFilename(), `Demo_bottle.${fmt}`);

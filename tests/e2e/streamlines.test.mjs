@@ -1,18 +1,9 @@
 // End-to-end: designing streamlines with synthetic pointer events on the canvas.
-import { test, before, after } from "node:test";
+import { test } from "node:test";
 import assert from "node:assert/strict";
-import { serve, launch, openPage, settle, canvasStats } from "./helpers.mjs";
+import { openPage, settle, canvasStats, useSiteAndBrowser } from "./helpers.mjs";
 
-let server;
-let browser;
-before(async () => {
-  server = await serve();
-  browser = await launch();
-});
-after(async () => {
-  await browser?.close();
-  await server?.close();
-});
+const ctx = useSiteAndBrowser();
 
 const state = (page) => page.evaluate(() => window.streamform.state());
 
@@ -24,7 +15,7 @@ async function drag(page, points) {
 }
 
 test("a region, two u strokes and one v stroke give an exact singularity-free red/blue grid", async () => {
-  const { page, logs } = await openPage(browser, server.url);
+  const { page, logs } = await openPage(ctx.browser, ctx.server.url);
   await settle(page);
   const before = await canvasStats(page);
   const box = await page.locator("canvas").boundingBox();
