@@ -271,10 +271,13 @@ impl Handle {
                     d.radius = (DVec3::from_array(p) - DVec3::from_array(seed)).length();
                 }
             }
-            // Live preview: re-solve with the partial stroke, at most every 50 ms of solve time so
-            // the pointer stays responsive on larger regions.
+            // Live preview: re-solve with the partial stroke, leaving at least as much time to the
+            // pointer as the solve takes. Regions whose solve takes longer than PREVIEW_LIMIT_MS
+            // update on release only (the solve runs on the page's thread; no worker yet).
+            const PREVIEW_LIMIT_MS: f64 = 120.0;
             let now = now_ms();
             if matches!(self.mode, Mode::U | Mode::V)
+                && self.preview_cost <= PREVIEW_LIMIT_MS
                 && now - self.last_preview >= self.preview_cost.max(16.0) * 2.0
             {
                 if let Some(d) = &self.drawing {
@@ -319,6 +322,7 @@ impl Handle {
             return;
         }
         let Some(d) = self.drawing.take() else { return };
+        let t0 = now_ms();
         let result = match (self.mode, d.seed) {
             (Mode::Region, Some(seed)) => {
                 let radius = d.radius.max(0.08 * self.doc.mesh().diagonal());
@@ -338,6 +342,8 @@ impl Handle {
             }
             _ => Ok(()),
         };
+        // The last full solve's time decides whether the next stroke previews live.
+        self.preview_cost = now_ms() - t0;
         match result {
             Ok(()) => self.message.clear(),
             Err(e) => {
@@ -413,6 +419,7 @@ impl Handle {
 impl Handle {
     fn after_load(&mut self) {
         self.streamlines.clear();
+        self.preview_cost = 0.0;
         self.drawing = None;
         self.message.clear();
         // A disc starts with the whole mesh as its region.
