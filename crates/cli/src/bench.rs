@@ -5,16 +5,6 @@
 use streamform_solver::io;
 use streamform_solver::synthetic::{design_bench, design_bench_cases};
 
-fn clock() -> f64 {
-    use std::sync::OnceLock;
-    static START: OnceLock<std::time::Instant> = OnceLock::new();
-    START
-        .get_or_init(std::time::Instant::now)
-        .elapsed()
-        .as_secs_f64()
-        * 1e3
-}
-
 pub fn run(path: &str) -> Result<String, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read {path}: {e}"))?;
     let mesh = io::import(path, &bytes).map_err(|e| format!("{path}: {e}"))?;
@@ -25,7 +15,7 @@ pub fn run(path: &str) -> Result<String, String> {
         } else {
             7
         };
-        let mut v = design_bench(&mesh, &label, &spec, runs, &clock)?;
+        let mut v = design_bench(&mesh, &label, &spec, runs, &streamform_solver::design::now)?;
         v["target"] = "native".into();
         lines.push(v.to_string());
     }

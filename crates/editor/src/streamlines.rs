@@ -22,6 +22,17 @@ pub struct Display {
     pub in_region: Vec<f32>,
 }
 
+impl Display {
+    /// The base mesh alone: no region, no (u,v).
+    fn plain(base: &TriMesh) -> Self {
+        Display {
+            mesh: base.clone(),
+            uv: vec![[0.0; 2]; base.vertex_count()],
+            in_region: vec![0.0; base.vertex_count()],
+        }
+    }
+}
+
 /// Region + strokes + solution.
 #[derive(Debug, Default)]
 pub struct Streamlines {
@@ -110,11 +121,7 @@ impl Streamlines {
     /// The display mesh: base faces outside the region plus the refined region.
     pub fn display(&self, base: &TriMesh) -> Display {
         let (Some(solver), Some(design)) = (&self.solver, &self.design) else {
-            return Display {
-                mesh: base.clone(),
-                uv: vec![[0.0; 2]; base.vertex_count()],
-                in_region: vec![0.0; base.vertex_count()],
-            };
+            return Display::plain(base);
         };
         let region = solver.region();
         let refined = design.mesh();
@@ -165,11 +172,7 @@ impl Streamlines {
         }
         let mesh = TriMesh::new(positions, faces).unwrap_or_else(|_| base.clone());
         if mesh.vertex_count() != uv.len() {
-            return Display {
-                mesh: base.clone(),
-                uv: vec![[0.0; 2]; base.vertex_count()],
-                in_region: vec![0.0; base.vertex_count()],
-            };
+            return Display::plain(base);
         }
         Display {
             mesh,

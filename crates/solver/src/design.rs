@@ -176,7 +176,8 @@ pub fn set_clock(clock: fn() -> f64) {
     let _ = CLOCK.set(clock);
 }
 
-fn now() -> f64 {
+/// Milliseconds from the settable clock (a monotonic clock natively by default).
+pub fn now() -> f64 {
     if let Some(c) = CLOCK.get() {
         return c();
     }
@@ -312,7 +313,6 @@ impl DesignSolver {
         });
         let field = field::solve(
             mesh,
-            &conn,
             &frames,
             &duals,
             &inserted,

@@ -279,7 +279,6 @@ fn nearest_mod_pi(a: f64, target: f64) -> f64 {
 /// Computes the guidance field on the region with inserted strokes.
 pub fn solve(
     mesh: &TriMesh,
-    conn: &Connectivity,
     frames: &Frames,
     duals: &[DualEdge],
     ins: &Inserted,
@@ -418,7 +417,6 @@ pub fn solve(
             }
         }
     }
-    let _ = conn;
     finish(frames, duals, &fixed_from(&|_| true, &rep), solver)
 }
 

@@ -109,36 +109,14 @@ fn setup() -> Result {
             run("rustup", &["component", "add", c])?;
         }
     }
-    let wb = output("wasm-bindgen", &["--version"]).unwrap_or_default();
-    if wb.contains(WASM_BINDGEN_VERSION) {
-        println!("    wasm-bindgen-cli {WASM_BINDGEN_VERSION}: present");
-    } else {
-        // Not --locked: a locked dependency version is missing from the registry mirror.
-        run(
-            "cargo",
-            &[
-                "install",
-                "wasm-bindgen-cli",
-                "--version",
-                WASM_BINDGEN_VERSION,
-            ],
-        )?;
-    }
-    let wp = output("wasm-pack", &["--version"]).unwrap_or_default();
-    if wp.contains(WASM_PACK_VERSION) {
-        println!("    wasm-pack {WASM_PACK_VERSION}: present");
-    } else {
-        run(
-            "cargo",
-            &[
-                "install",
-                "wasm-pack",
-                "--version",
-                WASM_PACK_VERSION,
-                "--locked",
-            ],
-        )?;
-    }
+    // wasm-bindgen-cli without --locked: a locked dependency version is missing from the mirror.
+    ensure_cargo_tool(
+        "wasm-bindgen",
+        "wasm-bindgen-cli",
+        WASM_BINDGEN_VERSION,
+        false,
+    )?;
+    ensure_cargo_tool("wasm-pack", "wasm-pack", WASM_PACK_VERSION, true)?;
     if Path::new("/usr/bin/chromium").exists() && Path::new("/usr/bin/chromedriver").exists() {
         println!("    chromium + chromedriver: present");
     } else {
@@ -169,6 +147,22 @@ fn setup() -> Result {
         run("npm", &["ci", "--no-audit", "--no-fund"])?;
     }
     Ok(())
+}
+
+/// Installs `krate` at `version` with cargo unless `bin --version` already reports it.
+fn ensure_cargo_tool(bin: &str, krate: &str, version: &str, locked: bool) -> Result {
+    if output(bin, &["--version"])
+        .unwrap_or_default()
+        .contains(version)
+    {
+        println!("    {krate} {version}: present");
+        return Ok(());
+    }
+    let mut args = vec!["install", krate, "--version", version];
+    if locked {
+        args.push("--locked");
+    }
+    run("cargo", &args)
 }
 
 /// Release wasm build -> wasm-bindgen -> optimize when npm binaryen is there -> vite build.
