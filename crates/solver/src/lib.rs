@@ -5,6 +5,7 @@
 
 pub mod demo;
 pub mod design;
+pub mod feature;
 pub mod fem;
 pub mod field;
 pub mod geometry;

@@ -1,0 +1,371 @@
+//! Flow features (paper section 4) on designs with known (u,v): the figures the features issue
+//! asks for.
+
+use streamform_solver::design::{DesignOptions, DesignSolver};
+use streamform_solver::feature::{self, EditOptions, FeatureSpec, Profile};
+use streamform_solver::geometry::{mean_edge_length, unit_grid, DVec3};
+use streamform_solver::region::RegionSpec;
+use streamform_solver::stroke::{Family, StrokeInput};
+use streamform_solver::TriMesh;
+
+fn line(family: Family, a: [f64; 3], b: [f64; 3]) -> StrokeInput {
+    StrokeInput {
+        family,
+        points: (0..=20)
+            .map(|k| {
+                let t = k as f64 / 20.0;
+                [0, 1, 2].map(|i| a[i] + t * (b[i] - a[i]))
+            })
+            .collect(),
+    }
+}
+
+/// A plane with straight strokes: u and v are linear in x and y there.
+fn plane_design(n: usize) -> (TriMesh, DesignSolver, streamform_solver::design::Design) {
+    let mesh = unit_grid(n, 0.2);
+    let strokes = vec![
+        line(Family::U, [0.3, 0.05, 0.0], [0.3, 0.95, 0.0]),
+        line(Family::V, [0.05, 0.5, 0.0], [0.95, 0.5, 0.0]),
+    ];
+    let mut solver = DesignSolver::new(mesh.clone(), &RegionSpec::All).expect("disc");
+    let design = solver
+        .solve(&strokes, DesignOptions::default())
+        .expect("design");
+    (mesh, solver, design)
+}
+
+/// A stroke from (x0, y) to (x1, y) rising `h * sin^2` above the plane (peak in the middle).
+fn rising(x0: f64, x1: f64, y: f64, h: f64) -> Vec<[f64; 3]> {
+    (0..=60)
+        .map(|k| {
+            let t = k as f64 / 60.0;
+            let s = (std::f64::consts::PI * t).sin();
+            [x0 + t * (x1 - x0), y, h * s * s]
+        })
+        .collect()
+}
+
+fn bump(stroke: Vec<[f64; 3]>, width: f64, across: Profile) -> FeatureSpec {
+    let mut f = FeatureSpec::new(stroke, across);
+    f.width = Some(width);
+    f
+}
+
+#[test]
+fn a_bump_moves_the_peak_vertex_by_its_height_and_nothing_outside_its_box() {
+    let (mesh, solver, design) = plane_design(40);
+    let (h, w) = (0.1, 0.12);
+    let f = bump(rising(0.2, 0.8, 0.5, h), w, Profile::Bump);
+    let opts = EditOptions {
+        refine: false,
+        ..EditOptions::default()
+    };
+    let e = feature::apply(&mesh, solver.region(), &design, &[f], opts).expect("feature");
+    assert_eq!(
+        e.resolved[0].family,
+        Family::V,
+        "auto picks the v streamline along x"
+    );
+    let gv: Vec<f64> = (0..design.mesh().face_count())
+        .map(|f| streamform_solver::fem::face_gradient(design.mesh(), f, &design.v).length())
+        .collect();
+    let (gmin, gmax) = gv
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |m, &g| (m.0.min(g), m.1.max(g)));
+    println!(
+        "|grad v| in [{gmin:.6}, {gmax:.6}]; box half-width {:.6} in v",
+        e.resolved[0].half[0]
+    );
+    let before = design.mesh().positions();
+    let after = e.region_mesh.positions();
+    let peak = DVec3::new(0.5, 0.5, 0.0);
+    let nearest = (0..before.len())
+        .min_by(|&a, &b| {
+            let da = (DVec3::from_array(before[a]) - peak).length();
+            let db = (DVec3::from_array(before[b]) - peak).length();
+            da.total_cmp(&db)
+        })
+        .expect("vertices");
+    let p = DVec3::from_array(before[nearest]);
+    let edge = mean_edge_length(design.mesh());
+    let moved = after[nearest][2] - before[nearest][2];
+    // At distance r from the peak the bump is lower by O(r^2 / width^2) and the stroke by
+    // O(r^2 / length^2): the tolerance follows the local edge length.
+    let r = (p - peak).length().max(edge);
+    let tol = h * (2.0 * (r / w).powi(2) + 30.0 * (r / 0.6).powi(2));
+    println!("peak vertex moved {moved:.5} (h {h}), tolerance {tol:.5}, r {r:.4}");
+    assert!((moved - h).abs() <= tol, "moved {moved}, h {h}, tol {tol}");
+    // Vertices outside the box (by position: farther than the width from the source line, or
+    // past its ends) do not move at all, bit for bit.
+    // In (u,v): every vertex outside the resolved box keeps its position bit for bit.
+    let r0 = &e.resolved[0];
+    let mut outside_uv = 0;
+    for (i, (a, b)) in before.iter().zip(after).enumerate() {
+        let (x, y) = (design.v[i], design.u[i]); // a v source: across is v, along is u
+        let out = ((x - r0.center[0]) / r0.half[0]).abs() > 1.0
+            || ((y - r0.center[1]) / r0.half[1]).abs() > 1.0;
+        if out {
+            assert_eq!(a, b, "a vertex outside the (u,v) box moved");
+            outside_uv += 1;
+        }
+    }
+    // By position, independently of (u,v): |grad v| varies by +-7% on this jittered mesh (the
+    // strokes' snapped ends bend the field there), so the box edge is within 10% of the width.
+    let mut outside = 0;
+    for (a, b) in before.iter().zip(after) {
+        if (a[1] - 0.5).abs() > w * 1.1 || a[0] < 0.2 - 1e-3 || a[0] > 0.8 + 1e-3 {
+            assert_eq!(a, b, "a vertex outside the feature box moved");
+            outside += 1;
+        } else {
+            assert_eq!(
+                (a[0], a[1]),
+                (b[0], b[1]),
+                "normal displacement on a plane is along z"
+            );
+        }
+    }
+    assert!(outside > before.len() / 2 && outside_uv >= outside);
+    // The across profile measured on the mesh: z / h at x = 0.5 against d_u((y - 0.5) / w).
+    let mut worst: f64 = 0.0;
+    let mut n = 0;
+    for (a, b) in before.iter().zip(after) {
+        if (a[0] - 0.5).abs() < 0.5 * edge {
+            let along = {
+                let s = (std::f64::consts::PI * (a[0] - 0.2) / 0.6).sin();
+                s * s
+            };
+            let expect = Profile::Bump.eval((a[1] - 0.5) / w) * h * along;
+            worst = worst.max((b[2] - expect).abs());
+            n += 1;
+        }
+    }
+    println!("across profile: {n} vertices, worst |z - d| = {worst:.2e}");
+    assert!(n >= 10 && worst < 0.01 * h, "profile off by {worst}");
+    assert_eq!(e.mesh.validate().boundary_loops, 1);
+}
+
+#[test]
+fn a_downward_stroke_cuts_and_a_step_makes_walls() {
+    let (mesh, solver, design) = plane_design(40);
+    let f = bump(rising(0.2, 0.8, 0.5, -0.08), 0.1, Profile::Step);
+    let e = feature::apply(
+        &mesh,
+        solver.region(),
+        &design,
+        &[f],
+        EditOptions::default(),
+    )
+    .expect("cut");
+    let zmin = e
+        .region_mesh
+        .positions()
+        .iter()
+        .fold(0.0f64, |m, p| m.min(p[2]));
+    let zmax = e
+        .region_mesh
+        .positions()
+        .iter()
+        .fold(0.0f64, |m, p| m.max(p[2]));
+    println!(
+        "cut: z in [{zmin:.4}, {zmax:.4}], refined +{} triangles",
+        e.refined_triangles
+    );
+    assert!((zmin + 0.08).abs() < 0.004, "deepest point {zmin}");
+    assert_eq!(zmax, 0.0, "a cut does not raise anything");
+    assert!(e.refined_triangles > 0, "the step's walls are refined");
+    let rep = e.mesh.validate();
+    assert!(rep.is_disc && rep.problems.is_empty(), "{:?}", rep.problems);
+}
+
+#[test]
+fn a_feature_moved_past_the_boundary_leaves_an_open_channel_without_a_crack() {
+    // On a closed mesh: a region of the demo bottle, the feature box shifted along the streamlines
+    // so it runs out of the region.
+    let mesh = streamform_solver::demo::bottle();
+    let (lo, hi) = mesh.bounding_box().expect("box");
+    let c = [0.0, 0.5 * (lo[1] + hi[1]), hi[2]];
+    let spec = RegionSpec::Geodesic {
+        seed: c,
+        radius: 0.35 * (hi[1] - lo[1]),
+    };
+    let mut solver = DesignSolver::new(mesh.clone(), &spec).expect("region");
+    let region_mesh = solver.region().mesh.clone();
+    let bvh = streamform_solver::geometry::Bvh::new(&region_mesh);
+    let on = |p: [f64; 3]| -> [f64; 3] {
+        bvh.closest(&region_mesh, DVec3::from_array(p))
+            .expect("closest")
+            .point
+            .to_array()
+    };
+    let dy = 0.2 * (hi[1] - lo[1]);
+    let vstroke = StrokeInput {
+        family: Family::U,
+        points: (0..=20)
+            .map(|k| on([0.0, c[1] - dy + 2.0 * dy * k as f64 / 20.0, hi[2] + 1.0]))
+            .collect(),
+    };
+    let design = solver
+        .solve(std::slice::from_ref(&vstroke), DesignOptions::default())
+        .expect("design");
+    // The editing stroke: along the u stroke (a u streamline), rising above it.
+    let n = 40;
+    let stroke: Vec<[f64; 3]> = (0..=n)
+        .map(|k| {
+            let t = k as f64 / n as f64;
+            let p = DVec3::from_array(on([0.0, c[1] - 0.8 * dy + 1.6 * dy * t, hi[2] + 1.0]));
+            let s = (std::f64::consts::PI * t).sin();
+            (p + DVec3::Z * (0.03 * (hi[2] - lo[2]) * s * s)).to_array()
+        })
+        .collect();
+    let mut f = FeatureSpec::new(stroke, Profile::Cosine);
+    f.width = Some(0.05 * (hi[1] - lo[1]));
+    f.uv_scale = [1.0, 2.5];
+    f.uv_offset[1] = 1.5; // a u source: along the box is v
+    let e = feature::apply(
+        &mesh,
+        solver.region(),
+        &design,
+        &[f],
+        EditOptions::default(),
+    )
+    .expect("channel");
+    assert_eq!(e.resolved[0].family, Family::U);
+    let rep = e.mesh.validate();
+    println!(
+        "channel: {} displaced vertices, max {:.4}, refined +{}, mesh {:?}",
+        e.displaced_vertices,
+        e.max_displacement,
+        e.refined_triangles,
+        (rep.triangles, rep.is_closed, rep.genus)
+    );
+    assert!(
+        rep.is_closed && rep.genus == Some(0),
+        "watertight: {:?}",
+        rep.problems
+    );
+    assert!(rep.problems.is_empty(), "{:?}", rep.problems);
+    // The channel reaches the region boundary: some boundary vertices of the region moved.
+    let conn = e.region_mesh.connectivity();
+    let mut boundary_moved = 0;
+    for (k, &[a, _]) in conn.edges().iter().enumerate() {
+        if conn.is_boundary_edge(streamform_solver::mesh::EdgeId(k as u32)) {
+            let (p, q) = (
+                e.region_mesh.positions()[a as usize],
+                e.mesh.positions()[e.region_to_full[a as usize] as usize],
+            );
+            assert_eq!(p, q, "the full mesh uses the region's boundary vertex");
+            if (a as usize) < region_mesh.vertex_count() && p != region_mesh.positions()[a as usize]
+            {
+                boundary_moved += 1;
+            }
+        }
+    }
+    println!("boundary vertices moved: {boundary_moved}");
+    assert!(boundary_moved > 0, "the channel runs out of the region");
+}
+
+/// Largest difference between the displaced plane and the analytic bump of height `h`, half-width
+/// `w` over x in [0.2, 0.8] at y = 0.5, at points spread over the box (each located in the
+/// undisplaced, refined mesh).
+fn bump_error(n: usize, refine: bool, h: f64, w: f64) -> (f64, usize) {
+    let (mesh, solver, design) = plane_design(n);
+    let f = bump(rising(0.2, 0.8, 0.5, h), w, Profile::Bump);
+    let opts = EditOptions {
+        refine,
+        ..EditOptions::default()
+    };
+    let e = feature::apply(&mesh, solver.region(), &design, &[f], opts).expect("feature");
+    let rep = e.mesh.validate();
+    assert!(rep.is_disc && rep.problems.is_empty(), "{:?}", rep.problems);
+    let m = &e.region_mesh;
+    let mut worst: f64 = 0.0;
+    for i in 0..=40 {
+        for j in 0..=20 {
+            let (x, y) = (
+                0.2 + 0.6 * i as f64 / 40.0,
+                0.5 - w + 2.0 * w * j as f64 / 20.0,
+            );
+            let along = {
+                let s = (std::f64::consts::PI * (x - 0.2) / 0.6).sin();
+                s * s
+            };
+            let exact = h * along * Profile::Bump.eval((y - 0.5) / w);
+            for t in m.faces() {
+                let p = t.map(|k| m.positions()[k as usize]);
+                let det = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
+                    - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
+                let b1 = ((x - p[0][0]) * (p[2][1] - p[0][1])
+                    - (p[2][0] - p[0][0]) * (y - p[0][1]))
+                    / det;
+                let b2 = ((p[1][0] - p[0][0]) * (y - p[0][1])
+                    - (x - p[0][0]) * (p[1][1] - p[0][1]))
+                    / det;
+                let b0 = 1.0 - b1 - b2;
+                if b0 >= -1e-12 && b1 >= -1e-12 && b2 >= -1e-12 {
+                    let z = b0 * p[0][2] + b1 * p[1][2] + b2 * p[2][2];
+                    worst = worst.max((z - exact).abs());
+                    break;
+                }
+            }
+        }
+    }
+    (worst, m.face_count())
+}
+
+#[test]
+fn refinement_makes_a_feature_on_a_coarse_mesh_as_smooth_as_on_a_fine_one() {
+    // 16 x 16 squares: 512 triangles.
+    assert_eq!(unit_grid(16, 0.2).face_count(), 512);
+    let (h, w) = (0.1, 0.1);
+    let (coarse, n0) = bump_error(16, false, h, w);
+    let (refined, n1) = bump_error(16, true, h, w);
+    let (fine, n2) = bump_error(64, false, h, w);
+    println!(
+        "max error: coarse {coarse:.4} ({n0} tris), coarse refined {refined:.4} ({n1} tris), \
+         fine {fine:.4} ({n2} tris)"
+    );
+    assert!(
+        refined < 0.25 * coarse,
+        "refinement reduces the error 4x or more"
+    );
+    assert!(refined < 0.03 * h, "refined error {refined} vs h {h}");
+    assert!(refined <= 1.5 * fine, "as smooth as a 16x finer mesh");
+}
+
+#[test]
+fn bad_features_get_messages() {
+    let (mesh, solver, design) = plane_design(20);
+    let apply = |f: FeatureSpec| {
+        feature::apply(
+            &mesh,
+            solver.region(),
+            &design,
+            &[f],
+            EditOptions::default(),
+        )
+        .expect_err("refused")
+        .to_string()
+    };
+    let ok = bump(rising(0.2, 0.8, 0.5, 0.1), 0.1, Profile::Bump);
+    let mut f = ok.clone();
+    f.stroke.truncate(1);
+    assert!(apply(f).contains("at least 2"));
+    let mut f = ok.clone();
+    f.stroke[3][1] = f64::NAN;
+    assert!(apply(f).contains("finite"));
+    let mut f = ok.clone();
+    f.stroke[0] = [0.2, 0.5, 3.0];
+    assert!(apply(f).contains("first end"));
+    let mut f = ok.clone();
+    f.width = Some(-1.0);
+    assert!(apply(f).contains("positive"));
+    let mut f = ok.clone();
+    f.family = feature::FamilyChoice::Fixed(Family::U);
+    assert!(apply(f).contains("run across"));
+    let f = bump(
+        vec![[0.5, 0.5, 0.0], [0.5, 0.5, 0.1], [0.5, 0.5, 0.0]],
+        0.1,
+        Profile::Bump,
+    );
+    assert!(apply(f).contains("no length"));
+}
