@@ -8,6 +8,8 @@
 //! streamform fig5 OUT.png         the paper's Fig. 5 matrix of designs on a plane, as an image
 //! streamform param MESH --strokes STROKES.json [--no-scale] [--out OUT.obj|OUT.glb]
 //!                                 streamline design: one JSON report (see README)
+//! streamform edit MESH --session SESSION.json [--no-scale] [--no-refine] [--out OUT.glb|OUT.obj|OUT.stl]
+//!                                 design + flow features: one JSON report, the edited mesh
 //! ```
 //! Errors: one line on stderr, exit code 2. Nothing here panics on user input.
 
@@ -22,7 +24,7 @@ use std::time::Instant;
 use streamform_solver::io::{self, Format};
 use streamform_solver::{demo, TriMesh};
 
-const USAGE: &str = "usage: streamform info MESH | convert IN OUT | demo OUT | bench [MESH] | param MESH --strokes STROKES.json [--no-scale] [--out OUT] | fig5 OUT.png";
+const USAGE: &str = "usage: streamform info MESH | convert IN OUT | demo OUT | bench [MESH] | param MESH --strokes STROKES.json [--no-scale] [--out OUT] | edit MESH --session SESSION.json [--no-scale] [--no-refine] [--out OUT] | fig5 OUT.png";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -61,6 +63,7 @@ fn run(args: &[String]) -> Result<String, String> {
         ["bench"] => bench::run(&default_bench_mesh()),
         ["bench", path] => bench::run(path),
         ["param", mesh, rest @ ..] => param::run(mesh, rest),
+        ["edit", mesh, rest @ ..] => param::edit(mesh, rest),
         ["fig5", out] => figure::run(out),
         ["help" | "--help" | "-h"] => Ok(USAGE.to_string()),
         _ => Err(USAGE.to_string()),

@@ -1,126 +1,68 @@
-//! `streamform param`: the streamline design of paper section 3 on a mesh, as one JSON report.
+//! `streamform param` (paper section 3: the streamline design, as one JSON report) and
+//! `streamform edit` (section 4: the design plus flow features, exported).
 
-use streamform_solver::design::{DesignOptions, DesignSolver};
+use streamform_editor::session::Session;
+use streamform_solver::design::{Design, DesignOptions, DesignSolver};
+use streamform_solver::feature::{self, EditOptions};
 use streamform_solver::io::{self, Format};
-use streamform_solver::region::RegionSpec;
-use streamform_solver::stroke::{Family, StrokeInput};
 
 use serde_json::{json, Value};
 
-/// Parses STROKES.json: `{"region": ..., "strokes": [{"family": "u"|"v", "points": [[x,y,z], ...]}]}`.
-pub fn parse_strokes(text: &str) -> Result<(RegionSpec, Vec<StrokeInput>), String> {
-    let v: Value =
-        serde_json::from_str(text).map_err(|e| format!("strokes file is not valid JSON: {e}"))?;
-    let region = match v.get("region") {
-        None => RegionSpec::All,
-        Some(Value::String(s)) if s == "all" => RegionSpec::All,
-        Some(r @ Value::Object(o)) => {
-            if let Some(faces) = o.get("faces") {
-                let list = faces.as_array().ok_or("region.faces must be an array")?;
-                let faces = list
-                    .iter()
-                    .map(|f| {
-                        f.as_u64()
-                            .filter(|&x| x <= u32::MAX as u64)
-                            .map(|x| x as u32)
-                    })
-                    .collect::<Option<Vec<u32>>>()
-                    .ok_or("region.faces must hold face indices")?;
-                RegionSpec::Faces(faces)
-            } else {
-                let seed = point(r.get("seed").ok_or("region needs \"seed\", or \"faces\"")?)
-                    .ok_or("region.seed must be [x, y, z]")?;
-                if let Some(radius) = r.get("geodesic_radius") {
-                    RegionSpec::Geodesic {
-                        seed,
-                        radius: radius.as_f64().ok_or("geodesic_radius must be a number")?,
-                    }
-                } else if let Some(rings) = r.get("rings") {
-                    let rings = rings
-                        .as_u64()
-                        .filter(|&n| n <= 100_000)
-                        .ok_or("rings must be a count")?;
-                    RegionSpec::Rings {
-                        seed,
-                        rings: rings as usize,
-                    }
-                } else {
-                    return Err(
-                        "region needs \"geodesic_radius\" or \"rings\" with its seed".into(),
-                    );
-                }
-            }
-        }
-        Some(_) => return Err("region must be \"all\" or an object".into()),
+/// Options shared by `param` and `edit`.
+struct Args<'a> {
+    session: &'a str,
+    out: Option<&'a str>,
+    design: DesignOptions,
+    edit: EditOptions,
+}
+
+fn args<'a>(rest: &[&'a str], session_flag: &str) -> Result<Args<'a>, String> {
+    let mut a = Args {
+        session: "",
+        out: None,
+        design: DesignOptions::default(),
+        edit: EditOptions::default(),
     };
-    let list = v
-        .get("strokes")
-        .and_then(Value::as_array)
-        .ok_or("strokes file needs a \"strokes\" array")?;
-    let mut strokes = Vec::with_capacity(list.len());
-    for (i, s) in list.iter().enumerate() {
-        let family = match s.get("family").and_then(Value::as_str) {
-            Some("u") => Family::U,
-            Some("v") => Family::V,
-            _ => return Err(format!("stroke {i}: family must be \"u\" or \"v\"")),
-        };
-        let pts = s
-            .get("points")
-            .and_then(Value::as_array)
-            .ok_or(format!("stroke {i}: needs \"points\""))?;
-        let points = pts
-            .iter()
-            .map(point)
-            .collect::<Option<Vec<_>>>()
-            .ok_or(format!("stroke {i}: points must be [x, y, z] numbers"))?;
-        strokes.push(StrokeInput { family, points });
-    }
-    Ok((region, strokes))
-}
-
-fn point(v: &Value) -> Option<[f64; 3]> {
-    let a = v.as_array()?;
-    if a.len() != 3 {
-        return None;
-    }
-    Some([a[0].as_f64()?, a[1].as_f64()?, a[2].as_f64()?])
-}
-
-pub fn run(mesh_path: &str, rest: &[&str]) -> Result<String, String> {
-    let mut strokes_path = None;
-    let mut out = None;
-    let mut opts = DesignOptions::default();
     let mut it = rest.iter();
-    while let Some(&a) = it.next() {
-        match a {
-            "--strokes" => strokes_path = Some(*it.next().ok_or("--strokes needs a file")?),
-            "--out" => out = Some(*it.next().ok_or("--out needs a file")?),
-            "--no-scale" => opts = opts.with_scale(false),
+    while let Some(&x) = it.next() {
+        match x {
+            f if f == session_flag => {
+                a.session = it.next().ok_or(format!("{session_flag} needs a file"))?
+            }
+            "--out" => a.out = Some(*it.next().ok_or("--out needs a file")?),
+            "--no-scale" => a.design = a.design.with_scale(false),
+            "--no-refine" if session_flag == "--session" => a.edit.refine = false,
             other => return Err(format!("unknown option '{other}'")),
         }
     }
-    let strokes_path = strokes_path.ok_or("param needs --strokes STROKES.json")?;
-    let mesh = crate::load(mesh_path)?;
-    let text = std::fs::read_to_string(strokes_path)
-        .map_err(|e| format!("cannot read {strokes_path}: {e}"))?;
-    let (region, strokes) = parse_strokes(&text).map_err(|e| format!("{strokes_path}: {e}"))?;
-    let (tris, verts) = (mesh.face_count(), mesh.vertex_count());
-    let mut solver = DesignSolver::new(mesh, &region).map_err(|e| e.to_string())?;
-    let d = solver.solve(&strokes, opts).map_err(|e| e.to_string())?;
-    let q = d.quality();
-    if let Some(path) = out {
-        let fmt = Format::from_name(path).filter(|f| matches!(f, Format::Obj | Format::Glb));
-        let fmt = fmt.ok_or_else(|| format!("{path}: --out must end in .obj or .glb"))?;
-        let bytes = io::export(d.mesh(), Some(&d.uv()), fmt).map_err(|e| e.to_string())?;
-        std::fs::write(path, bytes).map_err(|e| format!("cannot write {path}: {e}"))?;
+    if a.session.is_empty() {
+        return Err(format!("needs {session_flag} FILE.json"));
     }
+    Ok(a)
+}
+
+fn read_session(path: &str) -> Result<Session, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {path}: {e}"))?;
+    Session::parse(&text).map_err(|e| format!("{path}: {e}"))
+}
+
+/// The `param` report keys for a solved design.
+fn report(
+    tris: usize,
+    verts: usize,
+    solver: &DesignSolver,
+    d: &Design,
+    n: usize,
+    opts: DesignOptions,
+) -> Value {
+    let q = d.quality();
     let t = d.timings;
-    Ok(json!({
+    json!({
         "triangles": tris, "vertices": verts,
         "region_triangles": d.mesh().face_count(), "region_vertices": d.mesh().vertex_count(),
         "region_triangles_before_insertion": solver.region().mesh.face_count(),
         "filled_holes": solver.region().filled_holes,
-        "strokes": strokes.len(),
+        "strokes": n,
         "constraint_points": d.inserted.strokes.iter().map(|s| s.vertices.len()).sum::<usize>(),
         "timings_ms": {"strokes": t.strokes, "field": t.field, "scale": t.scale, "param": t.param, "total": t.total},
         "singular_vertices": q.singular_vertices,
@@ -130,5 +72,68 @@ pub fn run(mesh_path: &str, rest: &[&str]) -> Result<String, String> {
         "angle_error_deg": {"u_mean": q.angle_u.mean, "v_mean": q.angle_v.mean, "u_p95": q.angle_u.p95, "v_p95": q.angle_v.p95},
         "scale": {"min": q.scale_min, "max": q.scale_max, "enabled": opts.scale},
     })
-    .to_string())
+}
+
+fn write(path: &str, bytes: Vec<u8>) -> Result<(), String> {
+    std::fs::write(path, bytes).map_err(|e| format!("cannot write {path}: {e}"))
+}
+
+pub fn run(mesh_path: &str, rest: &[&str]) -> Result<String, String> {
+    let a = args(rest, "--strokes")?;
+    let mesh = crate::load(mesh_path)?;
+    let s = read_session(a.session)?;
+    let (tris, verts) = (mesh.face_count(), mesh.vertex_count());
+    let mut solver = DesignSolver::new(mesh, &s.region).map_err(|e| e.to_string())?;
+    let d = solver
+        .solve(&s.strokes, a.design)
+        .map_err(|e| e.to_string())?;
+    if let Some(path) = a.out {
+        let fmt = Format::from_name(path).filter(|f| matches!(f, Format::Obj | Format::Glb));
+        let fmt = fmt.ok_or_else(|| format!("{path}: --out must end in .obj or .glb"))?;
+        write(
+            path,
+            io::export(d.mesh(), Some(&d.uv()), fmt).map_err(|e| e.to_string())?,
+        )?;
+    }
+    Ok(report(tris, verts, &solver, &d, s.strokes.len(), a.design).to_string())
+}
+
+pub fn edit(mesh_path: &str, rest: &[&str]) -> Result<String, String> {
+    let a = args(rest, "--session")?;
+    let base = crate::load(mesh_path)?;
+    let s = read_session(a.session)?;
+    let (tris, verts) = (base.face_count(), base.vertex_count());
+    let mut solver = DesignSolver::new(base.clone(), &s.region).map_err(|e| e.to_string())?;
+    let d = solver
+        .solve(&s.strokes, a.design)
+        .map_err(|e| e.to_string())?;
+    let e = feature::apply(&base, solver.region(), &d, &s.features, a.edit)
+        .map_err(|e| e.to_string())?;
+    if let Some(path) = a.out {
+        let fmt = Format::from_name(path)
+            .filter(|f| matches!(f, Format::Obj | Format::Glb | Format::Stl))
+            .ok_or_else(|| format!("{path}: --out must end in .glb, .obj or .stl"))?;
+        let uv = e.full_uv();
+        let uv = (fmt != Format::Stl).then_some(&uv[..]);
+        write(
+            path,
+            io::export(&e.mesh, uv, fmt).map_err(|e| e.to_string())?,
+        )?;
+    }
+    let mut r = report(tris, verts, &solver, &d, s.strokes.len(), a.design);
+    r["features"] = json!(s.features.len());
+    r["features_applied"] = json!(e.resolved.len());
+    r["displaced_vertices"] = json!(e.displaced_vertices);
+    r["max_displacement"] = json!(e.max_displacement);
+    r["refined_triangles"] = json!(e.refined_triangles);
+    r["edited_triangles"] = json!(e.mesh.face_count());
+    r["edited_vertices"] = json!(e.mesh.vertex_count());
+    r["timings_ms"]["features"] = json!(e.timings.total);
+    r["timings_ms"]["features_detail"] = json!(e.timings);
+    r["features_detail"] = json!(e
+        .resolved
+        .iter()
+        .map(|f| json!({"family": f.family.name(), "peak": f.peak(), "across": f.across.name()}))
+        .collect::<Vec<_>>());
+    Ok(r.to_string())
 }

@@ -156,6 +156,107 @@ fn param_reports_every_key_and_writes_uv() {
     assert_eq!(plain["scale"]["max"], 1.0);
 }
 
+/// A session on bump-domain: the `param` strokes plus a ridge rising 0.1 above the v stroke and a
+/// cut beside it.
+fn edit_session() -> PathBuf {
+    let rising = |y0: f64, h: f64| -> String {
+        let pts: Vec<String> = (0..=30)
+            .map(|k| {
+                let t = k as f64 / 30.0;
+                let x = -0.6 + 1.2 * t;
+                let s = (std::f64::consts::PI * t).sin();
+                format!("[{x},{},{}]", y0 - x / 8.0, h * s * s)
+            })
+            .collect();
+        format!("[{}]", pts.join(","))
+    };
+    let path = out_dir().join("edit-session.json");
+    std::fs::write(
+        &path,
+        format!(
+            r#"{{"region": "all", "strokes": [
+            {{"family": "u", "points": [[-0.5,-0.6,0],[-0.4,0,0],[-0.5,0.6,0]]}},
+            {{"family": "u", "points": [[0.5,-0.6,0],[0.35,0,0],[0.5,0.6,0]]}},
+            {{"family": "v", "points": [[-0.8,0.1,0],[0.8,-0.1,0]]}}],
+            "features": [{{"stroke": {}, "across": "ridge", "width": 0.12}},
+                         {{"stroke": {}, "across": "step", "width": 0.05, "family": "v"}}]}}"#,
+            rising(0.0, 0.1),
+            rising(0.4, -0.05)
+        ),
+    )
+    .expect("write");
+    path
+}
+
+#[test]
+fn edit_reports_features_and_exports_the_edited_mesh() {
+    let session = edit_session();
+    let mut last = None;
+    for ext in ["glb", "obj", "stl"] {
+        let out = out_dir().join(format!("edit.{ext}"));
+        let v = json_of(
+            &bin()
+                .args(["edit", &shared("bump-domain.obj"), "--session"])
+                .arg(&session)
+                .arg("--out")
+                .arg(&out)
+                .output()
+                .expect("runs"),
+        );
+        for k in [
+            "triangles",
+            "region_triangles",
+            "stroke_residual",
+            "singular_vertices",
+            "flipped_triangles",
+            "angle_error_deg",
+            "scale",
+            "features",
+            "displaced_vertices",
+            "max_displacement",
+            "refined_triangles",
+        ] {
+            assert!(v.get(k).is_some(), "missing {k}");
+        }
+        assert!(v["timings_ms"]["features"].as_f64().is_some());
+        assert_eq!(v["features"], 2);
+        assert!(v["stroke_residual"].as_f64().expect("n") <= 1e-9);
+        let max = v["max_displacement"].as_f64().expect("n");
+        assert!((max - 0.1).abs() < 0.01, "the ridge peak: {max}");
+        assert!(v["displaced_vertices"].as_u64().expect("n") > 50);
+        assert!(v["refined_triangles"].as_u64().expect("n") > 0);
+        let bytes = std::fs::read(&out).expect("written");
+        let mesh = streamform_solver::io::import(out.to_str().expect("utf8"), &bytes)
+            .expect("the export reads back");
+        assert_eq!(
+            mesh.face_count() as u64,
+            v["edited_triangles"].as_u64().expect("n")
+        );
+        let rep = mesh.validate();
+        assert!(rep.is_disc, "still a disc: {:?}", rep.problems);
+        if ext == "obj" {
+            let text = String::from_utf8_lossy(&bytes);
+            assert_eq!(
+                text.lines().filter(|l| l.starts_with("vt ")).count(),
+                mesh.vertex_count()
+            );
+        }
+        last = Some(v);
+    }
+    let v = last.expect("ran");
+    // Without refinement the same features move fewer vertices and add no triangles.
+    let plain = json_of(
+        &bin()
+            .args(["edit", &shared("bump-domain.obj"), "--session"])
+            .arg(&session)
+            .arg("--no-refine")
+            .output()
+            .expect("runs"),
+    );
+    assert_eq!(plain["refined_triangles"], 0);
+    assert!(plain["displaced_vertices"].as_u64() < v["displaced_vertices"].as_u64());
+}
+
 #[test]
 fn bad_input_exits_with_code_2() {
     let dir = out_dir();
@@ -218,6 +319,32 @@ fn bad_input_exits_with_code_2() {
             shared("fandisk.obj"),
             "--strokes".into(),
             write("s6.json", r#"{"region":"all","strokes":[]}"#),
+        ],
+        vec![
+            "edit".into(),
+            bump.clone(),
+            "--session".into(),
+            write(
+                "e1.json",
+                r#"{"features":[{"stroke":[[0,0,0],[0.5,0,9]],"across":"zigzag"}]}"#,
+            ),
+        ],
+        vec![
+            "edit".into(),
+            bump.clone(),
+            "--session".into(),
+            write(
+                "e2.json",
+                r#"{"strokes":[{"family":"v","points":[[-0.8,0,0],[0.8,0,0]]}],"features":[{"stroke":[[-0.5,0,4],[0.5,0,0]]}]}"#,
+            ),
+        ],
+        vec![
+            "edit".into(),
+            bump.clone(),
+            "--session".into(),
+            dir.join("edit-session.json").to_string_lossy().into(),
+            "--out".into(),
+            dir.join("edit.ply").to_string_lossy().into(),
         ],
         vec!["frobnicate".into()],
     ];

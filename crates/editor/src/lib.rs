@@ -6,6 +6,7 @@ pub mod camera;
 pub mod document;
 pub mod navigation;
 pub mod render_mesh;
+pub mod session;
 pub mod streamlines;
 
 pub use camera::OrbitCamera;

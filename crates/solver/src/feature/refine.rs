@@ -147,7 +147,7 @@ mod tests {
 
     #[test]
     fn refinement_is_conforming_and_keeps_strokes_on_their_edges() {
-        let m = unit_grid(4, 0.1);
+        let m = unit_grid(4, 0.0);
         let u: Vec<f64> = m.positions().iter().map(|p| p[0]).collect();
         let v: Vec<f64> = m.positions().iter().map(|p| p[1]).collect();
         // A "stroke" along the grid line y = 0.5 (vertices 10..=14 of the 5x5 grid).

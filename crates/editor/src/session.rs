@@ -1,0 +1,464 @@
+//! The session file: region, constraint strokes and features, as JSON. The same format is the
+//! CLI's `STROKES.json` / `SESSION.json`, the page's saved `*.streamform.json` and its share links.
+//!
+//! ```text
+//! { "version": 1,                                  // optional; files from newer versions are refused
+//!   "mesh": {"name": "...", "hash": "...", "builtin": true},       // optional
+//!   "region": "all" | {"seed": [x,y,z], "geodesic_radius": r} | {"seed": [x,y,z], "rings": n}
+//!           | {"faces": [i, ...]},
+//!   "strokes": [ {"family": "u" | "v", "points": [[x,y,z], ...]} ],
+//!   "features": [ {"stroke": [[x,y,z], ...], "family": "u" | "v" | "auto",
+//!                  "direction": "normal" | [x,y,z], "across": "bump" | ... | [[t,h], ...],
+//!                  "width": w, "uv_scale": [a,b], "uv_offset": [c,d], "enabled": true} ] }
+//! ```
+//! Parsing validates shapes and numbers and says where a file is wrong; the solver validates the
+//! geometry.
+
+use serde_json::{json, Map, Value};
+use streamform_solver::feature::{Direction, FamilyChoice, FeatureSpec, Profile};
+use streamform_solver::region::RegionSpec;
+use streamform_solver::stroke::{Family, StrokeInput};
+
+/// Newest session version this build reads and the one it writes.
+pub const VERSION: u64 = 1;
+
+/// Limits against hostile files (a share link is untrusted input).
+const MAX_STROKES: usize = 1000;
+const MAX_POINTS: usize = 100_000;
+const MAX_FACES: usize = 10_000_000;
+
+/// Which mesh a session was made on.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MeshRef {
+    /// File name (or the built-in model's name).
+    pub name: String,
+    /// Content hash of the mesh (see [`mesh_hash`]).
+    pub hash: String,
+    /// Whether it is the built-in demo model.
+    pub builtin: bool,
+}
+
+/// A parsed session.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Session {
+    /// The mesh it was made on, when recorded.
+    pub mesh: Option<MeshRef>,
+    /// The region.
+    pub region: RegionSpec,
+    /// Constraint strokes.
+    pub strokes: Vec<StrokeInput>,
+    /// Features, in application order.
+    pub features: Vec<FeatureSpec>,
+}
+
+impl Default for Session {
+    fn default() -> Self {
+        Self {
+            mesh: None,
+            region: RegionSpec::All,
+            strokes: Vec::new(),
+            features: Vec::new(),
+        }
+    }
+}
+
+fn point(v: &Value) -> Option<[f64; 3]> {
+    let a = v.as_array()?;
+    if a.len() != 3 {
+        return None;
+    }
+    let p = [a[0].as_f64()?, a[1].as_f64()?, a[2].as_f64()?];
+    p.iter().all(|x| x.is_finite()).then_some(p)
+}
+
+fn points(v: Option<&Value>, what: &str) -> Result<Vec<[f64; 3]>, String> {
+    let list = v
+        .and_then(Value::as_array)
+        .ok_or(format!("{what} needs an array of [x, y, z] points"))?;
+    if list.len() > MAX_POINTS {
+        return Err(format!("{what} has more than {MAX_POINTS} points"));
+    }
+    list.iter()
+        .map(point)
+        .collect::<Option<Vec<_>>>()
+        .ok_or(format!("{what}: points must be [x, y, z] finite numbers"))
+}
+
+fn pair(v: Option<&Value>, default: [f64; 2], what: &str) -> Result<[f64; 2], String> {
+    let Some(v) = v else {
+        return Ok(default);
+    };
+    let a = v
+        .as_array()
+        .filter(|a| a.len() == 2)
+        .ok_or(format!("{what} must be [a, b]"))?;
+    match (a[0].as_f64(), a[1].as_f64()) {
+        (Some(x), Some(y)) if x.is_finite() && y.is_finite() => Ok([x, y]),
+        _ => Err(format!("{what} must be two finite numbers")),
+    }
+}
+
+fn region(v: Option<&Value>) -> Result<RegionSpec, String> {
+    Ok(match v {
+        None => RegionSpec::All,
+        Some(Value::String(s)) if s == "all" => RegionSpec::All,
+        Some(r @ Value::Object(o)) => {
+            if let Some(faces) = o.get("faces") {
+                let list = faces.as_array().ok_or("region.faces must be an array")?;
+                if list.len() > MAX_FACES {
+                    return Err("region.faces is too long".into());
+                }
+                let faces = list
+                    .iter()
+                    .map(|f| {
+                        f.as_u64()
+                            .filter(|&x| x <= u32::MAX as u64)
+                            .map(|x| x as u32)
+                    })
+                    .collect::<Option<Vec<u32>>>()
+                    .ok_or("region.faces must hold face indices")?;
+                RegionSpec::Faces(faces)
+            } else {
+                let seed = point(r.get("seed").ok_or("region needs \"seed\", or \"faces\"")?)
+                    .ok_or("region.seed must be [x, y, z]")?;
+                if let Some(radius) = r.get("geodesic_radius") {
+                    RegionSpec::Geodesic {
+                        seed,
+                        radius: radius
+                            .as_f64()
+                            .filter(|x| x.is_finite())
+                            .ok_or("geodesic_radius must be a number")?,
+                    }
+                } else if let Some(rings) = r.get("rings") {
+                    let rings = rings
+                        .as_u64()
+                        .filter(|&n| n <= 100_000)
+                        .ok_or("rings must be a count")?;
+                    RegionSpec::Rings {
+                        seed,
+                        rings: rings as usize,
+                    }
+                } else {
+                    return Err(
+                        "region needs \"geodesic_radius\" or \"rings\" with its seed".into(),
+                    );
+                }
+            }
+        }
+        Some(_) => return Err("region must be \"all\" or an object".into()),
+    })
+}
+
+fn feature(i: usize, f: &Value) -> Result<FeatureSpec, String> {
+    let what = format!("feature {i}");
+    if !f.is_object() {
+        return Err(format!("{what} must be an object"));
+    }
+    let stroke = points(f.get("stroke"), &format!("{what}: stroke"))?;
+    let family = match f.get("family").map(|v| v.as_str()) {
+        None | Some(Some("auto")) => FamilyChoice::Auto,
+        Some(Some("u")) => FamilyChoice::Fixed(Family::U),
+        Some(Some("v")) => FamilyChoice::Fixed(Family::V),
+        _ => return Err(format!("{what}: family must be \"u\", \"v\" or \"auto\"")),
+    };
+    let direction = match f.get("direction") {
+        None => Direction::Normal,
+        Some(Value::String(s)) if s == "normal" => Direction::Normal,
+        Some(d) => {
+            let p = point(d).ok_or(format!("{what}: direction must be \"normal\" or [x, y, z]"))?;
+            if !(p.iter().map(|x| x * x).sum::<f64>() > 0.0) {
+                return Err(format!("{what}: direction must not be zero"));
+            }
+            Direction::Fixed(p)
+        }
+    };
+    let across = match f.get("across") {
+        None => Profile::Bump,
+        Some(Value::String(s)) => Profile::preset(s).map_err(|e| format!("{what}: {e}"))?,
+        Some(Value::Array(a)) => {
+            if a.len() > MAX_POINTS {
+                return Err(format!("{what}: across curve is too long"));
+            }
+            let pts = a
+                .iter()
+                .map(|p| {
+                    let q = p.as_array().filter(|q| q.len() == 2)?;
+                    Some((q[0].as_f64()?, q[1].as_f64()?))
+                })
+                .collect::<Option<Vec<_>>>()
+                .ok_or(format!("{what}: across curve must be [[t, h], ...]"))?;
+            Profile::curve(&pts).map_err(|e| format!("{what}: {e}"))?
+        }
+        Some(_) => {
+            return Err(format!(
+                "{what}: across must be a preset name or [[t, h], ...]"
+            ))
+        }
+    };
+    let width = match f.get("width") {
+        None | Some(Value::Null) => None,
+        Some(w) => Some(
+            w.as_f64()
+                .filter(|w| w.is_finite() && *w > 0.0)
+                .ok_or(format!("{what}: width must be a positive number"))?,
+        ),
+    };
+    let uv_scale = pair(f.get("uv_scale"), [1.0, 1.0], &format!("{what}: uv_scale"))?;
+    if !(uv_scale[0] > 0.0 && uv_scale[1] > 0.0) {
+        return Err(format!("{what}: uv_scale must be positive"));
+    }
+    let uv_offset = pair(
+        f.get("uv_offset"),
+        [0.0, 0.0],
+        &format!("{what}: uv_offset"),
+    )?;
+    let enabled = match f.get("enabled") {
+        None => true,
+        Some(b) => b
+            .as_bool()
+            .ok_or(format!("{what}: enabled must be true or false"))?,
+    };
+    Ok(FeatureSpec {
+        stroke,
+        family,
+        direction,
+        across,
+        width,
+        uv_scale,
+        uv_offset,
+        enabled,
+    })
+}
+
+impl Session {
+    /// Parses a session from JSON text.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let v: Value = serde_json::from_str(text).map_err(|e| format!("not valid JSON: {e}"))?;
+        Self::from_value(&v)
+    }
+
+    /// Parses a session from a JSON value.
+    pub fn from_value(v: &Value) -> Result<Self, String> {
+        if !v.is_object() {
+            return Err("a session must be a JSON object".into());
+        }
+        if let Some(ver) = v.get("version") {
+            let ver = ver.as_u64().ok_or("version must be a whole number")?;
+            if ver > VERSION {
+                return Err(format!(
+                    "this session is version {ver}; this Streamform reads up to version {VERSION}"
+                ));
+            }
+        }
+        let mesh = match v.get("mesh") {
+            None | Some(Value::Null) => None,
+            Some(m) => {
+                let s = |k: &str| {
+                    m.get(k)
+                        .and_then(Value::as_str)
+                        .unwrap_or("")
+                        .chars()
+                        .take(200)
+                        .collect::<String>()
+                };
+                Some(MeshRef {
+                    name: s("name"),
+                    hash: s("hash"),
+                    builtin: m.get("builtin").and_then(Value::as_bool).unwrap_or(false),
+                })
+            }
+        };
+        let region = region(v.get("region"))?;
+        let list = match v.get("strokes") {
+            None => &Vec::new(),
+            Some(s) => s.as_array().ok_or("\"strokes\" must be an array")?,
+        };
+        if list.len() > MAX_STROKES {
+            return Err(format!("more than {MAX_STROKES} strokes"));
+        }
+        let mut strokes = Vec::with_capacity(list.len());
+        for (i, s) in list.iter().enumerate() {
+            let family = match s.get("family").and_then(Value::as_str) {
+                Some("u") => Family::U,
+                Some("v") => Family::V,
+                _ => return Err(format!("stroke {i}: family must be \"u\" or \"v\"")),
+            };
+            let points = points(s.get("points"), &format!("stroke {i}"))?;
+            strokes.push(StrokeInput { family, points });
+        }
+        let flist = match v.get("features") {
+            None => &Vec::new(),
+            Some(s) => s.as_array().ok_or("\"features\" must be an array")?,
+        };
+        if flist.len() > MAX_STROKES {
+            return Err(format!("more than {MAX_STROKES} features"));
+        }
+        let features = flist
+            .iter()
+            .enumerate()
+            .map(|(i, f)| feature(i, f))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self {
+            mesh,
+            region,
+            strokes,
+            features,
+        })
+    }
+
+    /// The session as JSON (the format [`Session::parse`] reads).
+    pub fn to_value(&self) -> Value {
+        let region = match &self.region {
+            RegionSpec::All => json!("all"),
+            RegionSpec::Geodesic { seed, radius } => {
+                json!({"seed": seed, "geodesic_radius": radius})
+            }
+            RegionSpec::Rings { seed, rings } => json!({"seed": seed, "rings": rings}),
+            RegionSpec::Faces(f) => json!({ "faces": f }),
+        };
+        let strokes: Vec<Value> = self
+            .strokes
+            .iter()
+            .map(|s| json!({"family": s.family.name(), "points": s.points}))
+            .collect();
+        let features: Vec<Value> = self
+            .features
+            .iter()
+            .map(|f| {
+                let mut o = Map::new();
+                o.insert("stroke".into(), json!(f.stroke));
+                o.insert(
+                    "family".into(),
+                    json!(match f.family {
+                        FamilyChoice::Auto => "auto",
+                        FamilyChoice::Fixed(fam) => fam.name(),
+                    }),
+                );
+                o.insert(
+                    "direction".into(),
+                    match f.direction {
+                        Direction::Normal => json!("normal"),
+                        Direction::Fixed(d) => json!(d),
+                    },
+                );
+                o.insert(
+                    "across".into(),
+                    match &f.across {
+                        Profile::Curve(p) => {
+                            json!(p.iter().map(|q| [q.0, q.1]).collect::<Vec<_>>())
+                        }
+                        other => json!(other.name()),
+                    },
+                );
+                if let Some(w) = f.width {
+                    o.insert("width".into(), json!(w));
+                }
+                o.insert("uv_scale".into(), json!(f.uv_scale));
+                o.insert("uv_offset".into(), json!(f.uv_offset));
+                o.insert("enabled".into(), json!(f.enabled));
+                Value::Object(o)
+            })
+            .collect();
+        let mut v = json!({
+            "app": "streamform", "version": VERSION, "region": region,
+            "strokes": strokes, "features": features,
+        });
+        if let Some(m) = &self.mesh {
+            v["mesh"] = json!({"name": m.name, "hash": m.hash, "builtin": m.builtin});
+        }
+        v
+    }
+}
+
+/// A content hash of a mesh (FNV-1a 64 over its positions' bits and faces), as 16 hex digits:
+/// share links use it to ask for the right file.
+pub fn mesh_hash(mesh: &streamform_solver::TriMesh) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for &b in bytes {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    for p in mesh.positions() {
+        for x in p {
+            eat(&x.to_bits().to_le_bytes());
+        }
+    }
+    for f in mesh.faces() {
+        for i in f {
+            eat(&i.to_le_bytes());
+        }
+    }
+    format!("{h:016x}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sessions_round_trip() {
+        let text = r#"{"region": {"seed": [0, 1, 2], "geodesic_radius": 0.5},
+            "strokes": [{"family": "u", "points": [[0,0,0],[1,0,0]]}],
+            "features": [{"stroke": [[0,0,0],[0.5,0,0.1],[1,0,0]], "across": [[-1,0],[0,2],[1,0]],
+                          "family": "v", "direction": [0,0,2], "width": 0.1,
+                          "uv_scale": [1, 2], "uv_offset": [0, 0.5], "enabled": false},
+                         {"stroke": [[0,0,0],[1,0,0]], "across": "ridge"}]}"#;
+        let s = Session::parse(text).expect("parses");
+        assert_eq!(s.features.len(), 2);
+        assert_eq!(s.features[0].across.eval(0.0), 1.0, "normalized");
+        assert!(!s.features[0].enabled);
+        assert_eq!(s.features[1].family, FamilyChoice::Auto);
+        let again = Session::parse(&s.to_value().to_string()).expect("round trip");
+        assert_eq!(again, s);
+    }
+
+    #[test]
+    fn bad_sessions_say_what_is_wrong() {
+        let cases = [
+            ("[]", "object"),
+            ("{\"version\": 9}", "version 9"),
+            (
+                "{\"strokes\": [{\"family\": \"w\", \"points\": []}]}",
+                "family",
+            ),
+            (
+                "{\"strokes\": [{\"family\": \"u\", \"points\": [[0,0]]}]}",
+                "points",
+            ),
+            (
+                "{\"features\": [{\"stroke\": [[0,0,0]], \"across\": \"zig\"}]}",
+                "unknown profile",
+            ),
+            (
+                "{\"features\": [{\"stroke\": [[0,0,0]], \"width\": -1}]}",
+                "width",
+            ),
+            (
+                "{\"features\": [{\"stroke\": [[0,0,0]], \"uv_scale\": [0, 1]}]}",
+                "uv_scale",
+            ),
+            (
+                "{\"features\": [{\"stroke\": [[0,0,0]], \"direction\": [0,0,0]}]}",
+                "zero",
+            ),
+            ("{\"region\": {\"seed\": [0,0,0]}}", "geodesic_radius"),
+            ("{\"region\": 5}", "region"),
+            ("not json", "JSON"),
+        ];
+        for (text, want) in cases {
+            let e = Session::parse(text).expect_err(text);
+            assert!(e.contains(want), "{text}: {e}");
+        }
+    }
+
+    #[test]
+    fn the_hash_sees_any_change() {
+        let a = streamform_solver::geometry::unit_grid(3, 0.0);
+        let mut b = a.clone();
+        b.positions_mut()[5][2] = 1e-12;
+        assert_ne!(mesh_hash(&a), mesh_hash(&b));
+        assert_eq!(mesh_hash(&a), mesh_hash(&a.clone()));
+    }
+}
