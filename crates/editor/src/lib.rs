@@ -4,6 +4,7 @@
 
 pub mod camera;
 pub mod document;
+pub mod history;
 pub mod navigation;
 pub mod render_mesh;
 pub mod session;

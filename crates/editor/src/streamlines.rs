@@ -1,15 +1,37 @@
-//! The streamline design state of the page: region, constraint strokes and the solved (u,v), and
-//! the display mesh that shows them (the base mesh with the region replaced by its refined,
-//! stroke-inserted version).
+//! The design state of the page, procedural: region + constraint strokes + features. The solved
+//! (u,v) and the edited mesh are recomputed from them, so a changed stroke re-flows every feature
+//! and a [`Session`] snapshot restores everything.
 
 use streamform_solver::design::{Design, DesignError, DesignOptions, DesignSolver, Quality};
-#[cfg(test)]
+use streamform_solver::feature::{
+    self, EditOptions, Edited, FeatureError, FeatureSpec, Resolved, Scaffold, Surface, UvLocator,
+};
 use streamform_solver::geometry::DVec3;
 use streamform_solver::region::RegionSpec;
 use streamform_solver::stroke::{Family, StrokeInput};
 use streamform_solver::TriMesh;
+use thiserror::Error;
+
+use crate::session::Session;
 
 pub use streamform_solver::geometry::ray_cast;
+
+/// Why an edit was refused; the state is unchanged.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum EditError {
+    /// The design (region or strokes) failed.
+    #[error("{0}")]
+    Design(#[from] DesignError),
+    /// A feature failed.
+    #[error("{0}")]
+    Feature(#[from] FeatureError),
+    /// Something needs a region first.
+    #[error("mark a region first")]
+    NoRegion,
+    /// A feature index that does not exist.
+    #[error("there is no feature {0}")]
+    NoFeature(usize),
+}
 
 /// What the display shows: a mesh, per-vertex (u,v) normalized for the grid, and a region flag.
 #[derive(Debug, Clone, Default)]
@@ -33,28 +55,35 @@ impl Display {
     }
 }
 
-/// Region + strokes + solution.
+/// Region + strokes + features, and their solution.
 #[derive(Debug, Default)]
 pub struct Streamlines {
     solver: Option<DesignSolver>,
+    region: Option<RegionSpec>,
     strokes: Vec<StrokeInput>,
+    features: Vec<FeatureSpec>,
     design: Option<Design>,
+    edited: Option<Edited>,
     quality: Option<Quality>,
 }
 
 impl Streamlines {
-    /// Sets the region on `mesh` (dropping the strokes); errors leave the previous state.
-    pub fn set_region(&mut self, mesh: &TriMesh, spec: &RegionSpec) -> Result<(), DesignError> {
+    /// Sets the region on `mesh` (dropping strokes and features); errors leave the previous state.
+    pub fn set_region(&mut self, mesh: &TriMesh, spec: &RegionSpec) -> Result<(), EditError> {
         let mut solver = DesignSolver::new(mesh.clone(), spec)?;
         let design = solver.solve(&[], DesignOptions::default())?;
+        let edited = feature::apply(mesh, solver.region(), &design, &[], EditOptions::default())?;
         self.quality = Some(design.quality());
         self.design = Some(design);
+        self.edited = Some(edited);
         self.solver = Some(solver);
+        self.region = Some(spec.clone());
         self.strokes.clear();
+        self.features.clear();
         Ok(())
     }
 
-    /// Forgets region and strokes.
+    /// Forgets region, strokes and features.
     pub fn clear(&mut self) {
         *self = Self::default();
     }
@@ -69,6 +98,11 @@ impl Streamlines {
         &self.strokes
     }
 
+    /// The features.
+    pub fn features(&self) -> &[FeatureSpec] {
+        &self.features
+    }
+
     /// Number of strokes in the design on display (one more than [`Self::strokes`] during a preview).
     pub fn shown_strokes(&self) -> usize {
         self.design.as_ref().map_or(0, |d| d.inserted.strokes.len())
@@ -79,95 +113,235 @@ impl Streamlines {
         self.quality.as_ref()
     }
 
-    /// Solves with the current strokes plus `extra`; keeps them on success.
-    pub fn solve_with(&mut self, extra: Option<StrokeInput>) -> Result<(), DesignError> {
-        if let Some(all) = self.solve_and_show(extra)? {
-            self.strokes = all;
+    /// The edited result on display.
+    pub fn edited(&self) -> Option<&Edited> {
+        self.edited.as_ref()
+    }
+
+    /// Solves strokes + features and, on success, puts them on display (and keeps them when
+    /// `keep`). Nothing changes on error.
+    fn commit(
+        &mut self,
+        strokes: Vec<StrokeInput>,
+        features: Vec<FeatureSpec>,
+        keep: bool,
+        refine: bool,
+    ) -> Result<(), EditError> {
+        let Some(solver) = &mut self.solver else {
+            return Err(EditError::NoRegion);
+        };
+        // Re-solve the design only when the strokes changed.
+        let design = if self.design.is_some() && strokes == self.strokes && keep {
+            None
+        } else {
+            Some(solver.solve(&strokes, DesignOptions::default())?)
+        };
+        let d = design
+            .as_ref()
+            .or(self.design.as_ref())
+            .ok_or(EditError::NoRegion)?;
+        let opts = EditOptions {
+            refine,
+            ..EditOptions::default()
+        };
+        let edited = feature::apply(solver.mesh(), solver.region(), d, &features, opts)?;
+        if let Some(d) = design {
+            self.quality = Some(d.quality());
+            self.design = Some(d);
+        }
+        self.edited = Some(edited);
+        if keep {
+            self.strokes = strokes;
+            self.features = features;
         }
         Ok(())
     }
 
-    /// Solves with the current strokes plus a stroke still being drawn, for display only: the
-    /// stroke is not kept. On error the previous solution stays on display.
-    pub fn preview(&mut self, drawing: StrokeInput) -> Result<(), DesignError> {
-        self.solve_and_show(Some(drawing)).map(|_| ())
-    }
-
-    /// Solves with the current strokes plus `extra` and puts the result on display; returns the
-    /// strokes solved for (`None` without a region).
-    fn solve_and_show(
-        &mut self,
-        extra: Option<StrokeInput>,
-    ) -> Result<Option<Vec<StrokeInput>>, DesignError> {
-        let Some(solver) = &mut self.solver else {
-            return Ok(None);
-        };
+    /// Solves with the current strokes plus `extra`; keeps them on success. Features re-flow.
+    pub fn solve_with(&mut self, extra: Option<StrokeInput>) -> Result<(), EditError> {
         let mut all = self.strokes.clone();
         all.extend(extra);
-        let design = solver.solve(&all, DesignOptions::default())?;
-        self.quality = Some(design.quality());
-        self.design = Some(design);
-        Ok(Some(all))
+        let features = self.features.clone();
+        self.commit(all, features, true, true)
+    }
+
+    /// Shows the design with a stroke still being drawn (features re-flowed without refinement);
+    /// nothing is kept. On error the previous display stays.
+    pub fn preview(&mut self, drawing: StrokeInput) -> Result<(), EditError> {
+        let mut all = self.strokes.clone();
+        all.push(drawing);
+        let features = self.features.clone();
+        self.commit(all, features, false, false)
+    }
+
+    /// Shows the current design with one more feature (no refinement); nothing is kept.
+    pub fn preview_feature(&mut self, f: FeatureSpec) -> Result<(), EditError> {
+        let mut features = self.features.clone();
+        features.push(f);
+        let strokes = self.strokes.clone();
+        self.commit(strokes, features, false, false)
+    }
+
+    /// Puts the kept state back on display (after a preview).
+    pub fn restore(&mut self) -> Result<(), EditError> {
+        let (s, f) = (self.strokes.clone(), self.features.clone());
+        if self.solver.is_none() {
+            return Ok(());
+        }
+        self.design = None;
+        self.commit(s, f, true, true)
     }
 
     /// Removes the last stroke and re-solves.
-    pub fn pop_stroke(&mut self) -> Result<(), DesignError> {
-        if self.strokes.pop().is_some() {
-            self.solve_with(None)?;
+    pub fn pop_stroke(&mut self) -> Result<(), EditError> {
+        let mut s = self.strokes.clone();
+        if s.pop().is_some() {
+            let f = self.features.clone();
+            self.commit(s, f, true, true)?;
         }
         Ok(())
     }
 
-    /// The display mesh: base faces outside the region plus the refined region.
+    /// Adds a feature on top of the stack.
+    pub fn add_feature(&mut self, f: FeatureSpec) -> Result<(), EditError> {
+        let mut features = self.features.clone();
+        features.push(f);
+        let s = self.strokes.clone();
+        self.commit(s, features, true, true)
+    }
+
+    /// Replaces feature `i` (settings changed, toggled).
+    pub fn set_feature(&mut self, i: usize, f: FeatureSpec) -> Result<(), EditError> {
+        let mut features = self.features.clone();
+        *features.get_mut(i).ok_or(EditError::NoFeature(i))? = f;
+        let s = self.strokes.clone();
+        self.commit(s, features, true, true)
+    }
+
+    /// Removes feature `i`.
+    pub fn remove_feature(&mut self, i: usize) -> Result<(), EditError> {
+        if i >= self.features.len() {
+            return Err(EditError::NoFeature(i));
+        }
+        let mut features = self.features.clone();
+        features.remove(i);
+        let s = self.strokes.clone();
+        self.commit(s, features, true, true)
+    }
+
+    /// Moves feature `i` one place later (`later`) or earlier in the stack.
+    pub fn move_feature(&mut self, i: usize, later: bool) -> Result<(), EditError> {
+        let j = if later { i + 1 } else { i.wrapping_sub(1) };
+        if i >= self.features.len() || j >= self.features.len() {
+            return Err(EditError::NoFeature(i.max(j)));
+        }
+        let mut features = self.features.clone();
+        features.swap(i, j);
+        let s = self.strokes.clone();
+        self.commit(s, features, true, true)
+    }
+
+    /// The procedural state as a session (no mesh reference).
+    pub fn session(&self) -> Session {
+        Session {
+            mesh: None,
+            region: self.region.clone().unwrap_or(RegionSpec::All),
+            strokes: self.strokes.clone(),
+            features: self.features.clone(),
+        }
+    }
+
+    /// Whether a region is set in the session sense (a session without one has `"region": "all"`
+    /// only when the mesh is a disc).
+    pub fn region_spec(&self) -> Option<&RegionSpec> {
+        self.region.as_ref()
+    }
+
+    /// Replaces the state by a session's on `mesh`; on error nothing changes.
+    pub fn load_session(&mut self, mesh: &TriMesh, s: &Session) -> Result<(), EditError> {
+        let mut next = Streamlines::default();
+        next.set_region(mesh, &s.region)?;
+        next.commit(s.strokes.clone(), s.features.clone(), true, true)?;
+        *self = next;
+        Ok(())
+    }
+
+    /// An editing stroke from view rays: the first and last rays that hit the region give the
+    /// end points, the others are projected onto the scaffold between them (extruded in the view
+    /// plane). Returns the 3D stroke (targets) for a [`FeatureSpec`].
+    pub fn stroke_from_rays(
+        &self,
+        rays: &[(DVec3, DVec3)],
+        template: &FeatureSpec,
+    ) -> Result<Vec<[f64; 3]>, EditError> {
+        let e = self.edited.as_ref().ok_or(EditError::NoRegion)?;
+        let locator = UvLocator::new(&e.region_mesh, &e.u, &e.v);
+        let surface = Surface::new(&e.region_mesh, &e.u, &e.v, &locator);
+        let hits: Vec<Option<DVec3>> = rays
+            .iter()
+            .map(|(o, d)| ray_cast(&e.region_mesh, *o, *d).map(|h| h.1))
+            .collect();
+        let first = hits.iter().position(Option::is_some);
+        let last = hits.iter().rposition(Option::is_some);
+        let (Some(a), Some(b)) = (first, last) else {
+            return Err(FeatureError::TooShort(self.features.len()).into());
+        };
+        let (pa, pb) = (hits[a].unwrap_or_default(), hits[b].unwrap_or_default());
+        let sc = Scaffold::new(
+            &surface,
+            [pa, pb],
+            template.family,
+            template.direction,
+            self.features.len(),
+        )?;
+        let view = rays[a].1;
+        if sc.edge_on(view) {
+            return Err(FeatureError::EdgeOn.into());
+        }
+        let mut out = vec![pa.to_array()];
+        for (o, d) in &rays[a + 1..b] {
+            if let Some((_, _, t)) = sc.project_ray(*o, *d) {
+                out.push(t.to_array());
+            }
+        }
+        out.push(pb.to_array());
+        Ok(out)
+    }
+
+    /// The display mesh: the edited full mesh, with the region's boundary vertices copied for the
+    /// outside faces so the region flag and (u,v) do not bleed into them.
     pub fn display(&self, base: &TriMesh) -> Display {
-        let (Some(solver), Some(design)) = (&self.solver, &self.design) else {
+        let (Some(_), Some(e)) = (&self.solver, &self.edited) else {
             return Display::plain(base);
         };
-        let region = solver.region();
-        let refined = design.mesh();
-        let mut positions = base.positions().to_vec();
-        let mut map: Vec<u32> = region.vertices.clone();
-        for p in &refined.positions()[region.vertices.len()..] {
-            map.push(positions.len() as u32);
-            positions.push(*p);
-        }
-        let mut inside = vec![false; base.face_count()];
-        for &f in &region.faces {
-            inside[f as usize] = true;
-        }
-        // Faces outside the region get their own copies of the region's boundary vertices, so the
-        // region flag and (u,v) do not bleed into them.
-        let mut is_region_vertex = vec![false; base.vertex_count()];
-        for &v in &region.vertices {
-            is_region_vertex[v as usize] = true;
+        let mut positions = e.mesh.positions().to_vec();
+        let region_faces = e.region_mesh.face_count();
+        let outside = e.mesh.face_count().saturating_sub(region_faces);
+        let mut is_region_vertex = vec![false; positions.len()];
+        for &g in &e.region_to_full {
+            is_region_vertex[g as usize] = true;
         }
         let mut copy_of: std::collections::HashMap<u32, u32> = std::collections::HashMap::new();
-        let mut faces: Vec<[u32; 3]> = Vec::with_capacity(base.face_count() + refined.face_count());
-        for (f, t) in base.faces().iter().enumerate() {
-            if inside[f] {
-                continue;
-            }
+        let mut faces: Vec<[u32; 3]> = Vec::with_capacity(e.mesh.face_count());
+        for t in &e.mesh.faces()[..outside] {
             faces.push(t.map(|v| {
                 if !is_region_vertex[v as usize] {
                     return v;
                 }
                 *copy_of.entry(v).or_insert_with(|| {
-                    positions.push(base.positions()[v as usize]);
+                    positions.push(positions[v as usize]);
                     (positions.len() - 1) as u32
                 })
             }));
         }
-        faces.extend(refined.faces().iter().map(|t| t.map(|i| map[i as usize])));
-        let (ul, uh) = range(&design.u);
-        let (vl, vh) = range(&design.v);
+        faces.extend_from_slice(&e.mesh.faces()[outside..]);
+        let (ul, uh) = range(&e.u);
+        let (vl, vh) = range(&e.v);
         let r = (uh - ul).max(vh - vl).max(1e-300);
         let mut uv = vec![[0.0f32; 2]; positions.len()];
         let mut in_region = vec![0.0f32; positions.len()];
-        for (i, &g) in map.iter().enumerate() {
-            uv[g as usize] = [
-                ((design.u[i] - ul) / r) as f32,
-                ((design.v[i] - vl) / r) as f32,
-            ];
+        for (i, &g) in e.region_to_full.iter().enumerate() {
+            uv[g as usize] = [((e.u[i] - ul) / r) as f32, ((e.v[i] - vl) / r) as f32];
             in_region[g as usize] = 1.0;
         }
         let mesh = TriMesh::new(positions, faces).unwrap_or_else(|_| base.clone());
@@ -193,6 +367,16 @@ impl Streamlines {
             None => Vec::new(),
         }
     }
+
+    /// The resolved features' editing strokes (targets on their scaffolds), for drawing in green.
+    pub fn feature_lines(&self) -> Vec<Vec<[f64; 3]>> {
+        self.edited.as_ref().map_or(Vec::new(), |e| {
+            e.resolved
+                .iter()
+                .map(|r: &Resolved| r.targets.clone())
+                .collect()
+        })
+    }
 }
 
 fn range(x: &[f64]) -> (f64, f64) {
@@ -204,6 +388,7 @@ fn range(x: &[f64]) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use streamform_solver::feature::Profile;
 
     fn disc() -> TriMesh {
         streamform_solver::geometry::unit_grid(12, 0.0)
@@ -245,5 +430,77 @@ mod tests {
         assert_eq!(s.shown_strokes(), 2, "but shows it");
         s.pop_stroke().expect("undo");
         assert!(s.strokes().is_empty());
+    }
+
+    fn ridge_along_y(x: f64, h: f64) -> FeatureSpec {
+        let stroke = (0..=30)
+            .map(|k| {
+                let t = k as f64 / 30.0;
+                let s = (std::f64::consts::PI * t).sin();
+                [x, 0.2 + 0.6 * t, h * s * s]
+            })
+            .collect();
+        let mut f = FeatureSpec::new(stroke, Profile::Ridge);
+        f.width = Some(0.1);
+        f
+    }
+
+    #[test]
+    fn editing_a_constraint_stroke_reflows_the_features() {
+        let m = streamform_solver::geometry::unit_grid(24, 0.1);
+        let mut s = Streamlines::default();
+        s.set_region(&m, &RegionSpec::All).expect("disc");
+        let u = |x0: f64, x1: f64| StrokeInput {
+            family: Family::U,
+            points: (0..=10)
+                .map(|k| {
+                    [
+                        x0 + (x1 - x0) * k as f64 / 10.0,
+                        0.05 + 0.09 * k as f64,
+                        0.0,
+                    ]
+                })
+                .collect(),
+        };
+        // A u stroke running along y: the ridge follows u streamlines.
+        s.solve_with(Some(u(0.5, 0.5))).expect("stroke");
+        s.add_feature(ridge_along_y(0.5, 0.08)).expect("feature");
+        let before = s.edited().expect("edited").clone();
+        assert_eq!(before.resolved.len(), 1);
+        assert!((before.max_displacement - 0.08).abs() < 0.005);
+        // Tilt the constraint stroke: the u streamlines tilt, the feature's source curve with them.
+        s.pop_stroke().expect("remove");
+        s.solve_with(Some(u(0.35, 0.65))).expect("tilted");
+        let after = s.edited().expect("edited");
+        assert_eq!(s.features().len(), 1, "the feature is kept");
+        let (a, b) = (&before.resolved[0].source, &after.resolved[0].source);
+        let shift = |p: &Vec<[f64; 3]>| p.last().expect("end")[0] - p[0][0];
+        println!(
+            "source x-extent before {:.4}, after {:.4}",
+            shift(a),
+            shift(b)
+        );
+        assert!(shift(a).abs() < 0.02, "straight source before");
+        assert!(
+            shift(b) > 0.1,
+            "the source curve leans with the tilted streamlines"
+        );
+        assert!(after.max_displacement > 0.05, "still a ridge");
+        // Undo-style restore from the session gives the same edited mesh.
+        let session = s.session();
+        let mut t = Streamlines::default();
+        t.load_session(&m, &session).expect("restores");
+        assert_eq!(
+            t.edited().expect("e").mesh.positions(),
+            s.edited().expect("e").mesh.positions()
+        );
+        // Toggling, reordering and removing recompute the result.
+        let mut off = s.features()[0].clone();
+        off.enabled = false;
+        s.set_feature(0, off).expect("toggle");
+        assert_eq!(s.edited().expect("e").max_displacement, 0.0);
+        s.remove_feature(0).expect("remove");
+        assert!(s.features().is_empty());
+        assert!(s.remove_feature(0).is_err());
     }
 }

@@ -9,8 +9,11 @@ mod render;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::Vec3;
-use streamform_editor::streamlines::ray_cast;
+use streamform_editor::history::History;
+use streamform_editor::session::{mesh_hash, MeshRef, Session};
+use streamform_editor::streamlines::{ray_cast, EditError};
 use streamform_editor::{Document, OrbitCamera, Pointers, RenderMesh, Streamlines};
+use streamform_solver::feature::{FeatureSpec, Profile};
 use streamform_solver::geometry::DVec3;
 use streamform_solver::region::RegionSpec;
 use streamform_solver::stroke::{Family, StrokeInput};
@@ -47,6 +50,13 @@ pub struct Handle {
     grid_density: f32,
     last_preview: f64,
     preview_cost: f64,
+    history: History,
+    /// Profile and half-width (fraction of the model's diagonal) for new features.
+    feature_profile: Profile,
+    feature_width: f64,
+    /// Content hash of the base mesh (share links and autosave match on it).
+    mesh_hash: String,
+    builtin: bool,
 }
 
 /// What a left-button drag on the canvas does.
@@ -56,6 +66,7 @@ enum Mode {
     Region,
     U,
     V,
+    Feature,
 }
 
 impl Mode {
@@ -65,6 +76,7 @@ impl Mode {
             Mode::Region => "region",
             Mode::U => "u",
             Mode::V => "v",
+            Mode::Feature => "feature",
         }
     }
 }
@@ -78,6 +90,8 @@ struct Drawing {
     seed: Option<[f64; 3]>,
     /// Region mode: the current radius.
     radius: f64,
+    /// Feature mode: the view rays of the pointer samples.
+    rays: Vec<(DVec3, DVec3)>,
 }
 
 impl Default for Handle {
@@ -118,7 +132,13 @@ impl Handle {
             grid_density: 24.0,
             last_preview: 0.0,
             preview_cost: 0.0,
+            history: History::default(),
+            feature_profile: Profile::Bump,
+            feature_width: 0.03,
+            mesh_hash: String::new(),
+            builtin: true,
         };
+        h.mesh_hash = mesh_hash(h.doc.mesh());
         h.fit_view();
         h
     }
@@ -140,6 +160,7 @@ impl Handle {
         self.doc
             .open(name, bytes)
             .map_err(|e| JsError::new(&e.to_string()))?;
+        self.builtin = false;
         self.after_load();
         Ok(self.info())
     }
@@ -147,6 +168,7 @@ impl Handle {
     /// Replaces the model with the built-in demo.
     pub fn load_demo(&mut self) -> String {
         self.doc = Document::demo();
+        self.builtin = true;
         self.after_load();
         self.info()
     }
@@ -156,10 +178,23 @@ impl Handle {
         self.doc.info_json().to_string()
     }
 
-    /// The current mesh as GLB, OBJ or STL bytes.
+    /// The edited mesh (or the model, without a region) as GLB, OBJ or STL bytes; GLB and OBJ
+    /// carry the (u,v) as texture coordinates.
     pub fn export(&self, format: &str) -> Result<Vec<u8>, JsError> {
-        self.doc
-            .export(format)
+        let Some(e) = self.streamlines.edited() else {
+            return self
+                .doc
+                .export(format)
+                .map_err(|e| JsError::new(&e.to_string()));
+        };
+        let fmt = streamform_solver::io::Format::from_name(&format!("x.{format}"))
+            .filter(|f| {
+                use streamform_solver::io::Format as F;
+                matches!(f, F::Glb | F::Obj | F::Stl)
+            })
+            .ok_or_else(|| JsError::new(&format!("unknown export format '{format}'")))?;
+        let uv = e.full_uv();
+        streamform_solver::io::export(&e.mesh, Some(&uv), fmt)
             .map_err(|e| JsError::new(&e.to_string()))
     }
 
@@ -235,7 +270,11 @@ impl Handle {
     /// plain left press starts a stroke (or a region drag); anything else navigates.
     pub fn pointer_down(&mut self, id: i32, x: f32, y: f32, button: i32, modifiers: u32) {
         if self.mode != Mode::Navigate && button == 0 && modifiers == 0 && self.drawing.is_none() {
-            let hit = self.pick(x, y);
+            let hit = if self.mode == Mode::Feature {
+                self.pick_edited(x, y)
+            } else {
+                self.pick(x, y)
+            };
             if self.mode != Mode::Region && !self.streamlines.has_region() {
                 self.message = "Mark a region first: choose Region and drag on the model.".into();
                 return;
@@ -248,6 +287,7 @@ impl Handle {
                         points: vec![p],
                         seed,
                         radius: 0.0,
+                        rays: vec![self.ray(x, y)],
                     });
                 }
                 None => self.message = "Start the stroke on the model.".into(),
@@ -259,6 +299,10 @@ impl Handle {
 
     /// Pointer moved; returns whether the view changed.
     pub fn pointer_move(&mut self, id: i32, x: f32, y: f32) -> bool {
+        if self.mode == Mode::Feature && self.drawing.as_ref().is_some_and(|d| d.id == id) {
+            self.feature_move(x, y);
+            return false;
+        }
         if self.drawing.as_ref().is_some_and(|d| d.id == id) {
             let hit = self.pick(x, y);
             let spacing = 0.004 * self.doc.mesh().diagonal();
@@ -323,6 +367,7 @@ impl Handle {
         }
         let Some(d) = self.drawing.take() else { return };
         let t0 = now_ms();
+        let before = self.session();
         let result = match (self.mode, d.seed) {
             (Mode::Region, Some(seed)) => {
                 let radius = d.radius.max(0.08 * self.doc.mesh().diagonal());
@@ -340,16 +385,20 @@ impl Handle {
                     points: d.points,
                 }))
             }
+            (Mode::Feature, _) => self.finish_feature(&d.rays),
             _ => Ok(()),
         };
         // The last full solve's time decides whether the next stroke previews live.
         self.preview_cost = now_ms() - t0;
         match result {
-            Ok(()) => self.message.clear(),
+            Ok(()) => {
+                self.message.clear();
+                self.history.record(before);
+            }
             Err(e) => {
                 self.message = e.to_string();
-                // Show the design of the kept strokes again (a preview may be on display).
-                let _ = self.streamlines.solve_with(None);
+                // Show the kept design again (a preview may be on display).
+                let _ = self.streamlines.restore();
             }
         }
         self.upload();
@@ -362,6 +411,7 @@ impl Handle {
             "region" => Mode::Region,
             "u" => Mode::U,
             "v" => Mode::V,
+            "feature" => Mode::Feature,
             other => return Err(JsError::new(&format!("unknown mode '{other}'"))),
         };
         self.drawing = None;
@@ -370,10 +420,139 @@ impl Handle {
 
     /// Removes the last constraint stroke and re-solves.
     pub fn remove_last_stroke(&mut self) {
-        if let Err(e) = self.streamlines.pop_stroke() {
-            self.message = e.to_string();
+        self.change(|s| s.pop_stroke());
+    }
+
+    /// Undoes the last step; returns whether something changed.
+    pub fn undo(&mut self) -> bool {
+        self.step(true)
+    }
+
+    /// Redoes the last undone step; returns whether something changed.
+    pub fn redo(&mut self) -> bool {
+        self.step(false)
+    }
+
+    /// The session (region, strokes, features, and which mesh) as JSON.
+    pub fn session_json(&self) -> String {
+        self.session().to_value().to_string()
+    }
+
+    /// The undo history as JSON (for the autosave).
+    pub fn history_json(&self) -> String {
+        self.history.to_value().to_string()
+    }
+
+    /// The current mesh's reference as JSON: `{name, hash, builtin}`.
+    pub fn mesh_ref(&self) -> String {
+        serde_json::json!({"name": self.doc.name(), "hash": self.mesh_hash, "builtin": self.builtin})
+            .to_string()
+    }
+
+    /// Replaces the design by a session's (a loaded file or a share link); one undo step. A
+    /// session made on the built-in model switches to it; one made on another mesh is refused
+    /// with a message naming that mesh unless it is the one open. On error nothing changes.
+    pub fn load_session(&mut self, json: &str) -> Result<(), JsError> {
+        let s = Session::parse(json).map_err(|e| JsError::new(&format!("session: {e}")))?;
+        self.apply_session(&s, true).map_err(|e| JsError::new(&e))?;
+        Ok(())
+    }
+
+    /// Restores an autosave (session + history) without adding an undo step.
+    pub fn restore_autosave(&mut self, session: &str, history: &str) -> Result<(), JsError> {
+        let s = Session::parse(session).map_err(|e| JsError::new(&format!("autosave: {e}")))?;
+        let hv: serde_json::Value =
+            serde_json::from_str(history).map_err(|e| JsError::new(&format!("autosave: {e}")))?;
+        let h = History::from_value(&hv).map_err(|e| JsError::new(&format!("autosave: {e}")))?;
+        self.apply_session(&s, false)
+            .map_err(|e| JsError::new(&e))?;
+        self.history = h;
+        Ok(())
+    }
+
+    /// Features as JSON: `[{profile, width, enabled, family}]`.
+    pub fn features_json(&self) -> String {
+        let list: Vec<serde_json::Value> = self
+            .streamlines
+            .features()
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                let resolved = self.streamlines.edited().and_then(|e| {
+                    e.resolved.get(
+                        self.streamlines.features()[..i]
+                            .iter()
+                            .filter(|g| g.enabled)
+                            .count(),
+                    )
+                });
+                serde_json::json!({
+                    "profile": f.across.name(),
+                    "width": f.width,
+                    "enabled": f.enabled,
+                    "height": resolved.filter(|_| f.enabled).map(|r| {
+                        r.heights.iter().fold(0.0f64, |m, q| if q.1.abs() > m.abs() { q.1 } else { m })
+                    }),
+                    "family": resolved.filter(|_| f.enabled).map(|r| r.family.name()),
+                    "uv_scale": f.uv_scale, "uv_offset": f.uv_offset,
+                })
+            })
+            .collect();
+        serde_json::Value::Array(list).to_string()
+    }
+
+    /// Profile for new features: bump, cosine, ridge, plateau or step.
+    pub fn set_feature_profile(&mut self, name: &str) -> Result<(), JsError> {
+        self.feature_profile = Profile::preset(name).map_err(|e| JsError::new(&e.to_string()))?;
+        Ok(())
+    }
+
+    /// Half-width of new features as a fraction of the model's size (0.002 .. 0.3).
+    pub fn set_feature_width(&mut self, fraction: f64) {
+        if fraction.is_finite() {
+            self.feature_width = fraction.clamp(0.002, 0.3);
         }
-        self.upload();
+    }
+
+    /// Changes feature `i`: `what` is "toggle", "remove", "up", "down", "profile:NAME",
+    /// "width:FRACTION", "offset:A,B" or "scale:A,B". One undo step.
+    pub fn edit_feature(&mut self, i: usize, what: &str) {
+        let diag = self.doc.mesh().diagonal();
+        self.change(|s| {
+            let mut f = s
+                .features()
+                .get(i)
+                .cloned()
+                .ok_or(EditError::NoFeature(i))?;
+            let pair = |v: &str| -> Option<[f64; 2]> {
+                let (a, b) = v.split_once(',')?;
+                let p = [a.trim().parse().ok()?, b.trim().parse().ok()?];
+                p.iter().all(|x: &f64| x.is_finite()).then_some(p)
+            };
+            match what.split_once(':') {
+                None if what == "toggle" => f.enabled = !f.enabled,
+                None if what == "remove" => return s.remove_feature(i),
+                None if what == "up" => return s.move_feature(i, false),
+                None if what == "down" => return s.move_feature(i, true),
+                Some(("profile", n)) => {
+                    f.across = Profile::preset(n).map_err(|_| EditError::NoFeature(i))?
+                }
+                Some(("width", w)) => {
+                    let w: f64 = w.parse().map_err(|_| EditError::NoFeature(i))?;
+                    if !(w.is_finite() && w > 0.0) {
+                        return Err(EditError::NoFeature(i));
+                    }
+                    f.width = Some(w.clamp(0.002, 0.3) * diag);
+                }
+                Some(("offset", v)) => f.uv_offset = pair(v).ok_or(EditError::NoFeature(i))?,
+                Some(("scale", v)) => {
+                    let p = pair(v).filter(|p| p[0] > 0.0 && p[1] > 0.0);
+                    f.uv_scale = p.ok_or(EditError::NoFeature(i))?;
+                }
+                _ => return Err(EditError::NoFeature(i)),
+            }
+            s.set_feature(i, f)
+        });
     }
 
     /// Streamline grid density (lines across the region), clamped to 2..200.
@@ -398,6 +577,10 @@ impl Handle {
             "has_region": self.streamlines.has_region(),
             "strokes": self.streamlines.strokes().len(),
             "shown_strokes": self.streamlines.shown_strokes(),
+            "features": self.streamlines.features().len(),
+            "triangles": self.streamlines.edited().map_or(self.doc.mesh().face_count(), |e| e.mesh.face_count()),
+            "can_undo": self.history.can_undo(),
+            "can_redo": self.history.can_redo(),
             "stroke_residual": q.map(|q| q.stroke_residual),
             "singular_vertices": q.map(|q| q.singular_vertices),
             "flipped_triangles": q.map(|q| q.flipped_triangles),
@@ -419,6 +602,8 @@ impl Handle {
 impl Handle {
     fn after_load(&mut self) {
         self.streamlines.clear();
+        self.history.clear();
+        self.mesh_hash = mesh_hash(self.doc.mesh());
         self.preview_cost = 0.0;
         self.drawing = None;
         self.message.clear();
@@ -435,12 +620,170 @@ impl Handle {
         self.upload();
     }
 
-    /// The surface point under canvas pixel `(x, y)`, on the displayed mesh.
-    fn pick(&self, x: f32, y: f32) -> Option<[f64; 3]> {
+    /// The view ray through canvas pixel `(x, y)`.
+    fn ray(&self, x: f32, y: f32) -> (DVec3, DVec3) {
         let (w, h) = self.renderer.as_ref().map_or((800, 600), |r| r.size());
         let (o, d) = self.camera.ray(x, y, w as f32, h as f32);
         let v = |a: glam::Vec3| DVec3::new(a.x as f64, a.y as f64, a.z as f64);
-        ray_cast(self.doc.mesh(), v(o), v(d)).map(|(_, p)| p.to_array())
+        (v(o), v(d))
+    }
+
+    /// The point under canvas pixel `(x, y)` on the base mesh (regions and constraint strokes).
+    fn pick(&self, x: f32, y: f32) -> Option<[f64; 3]> {
+        let (o, d) = self.ray(x, y);
+        ray_cast(self.doc.mesh(), o, d).map(|(_, p)| p.to_array())
+    }
+
+    /// The point under `(x, y)` on the edited region (where features are drawn).
+    fn pick_edited(&self, x: f32, y: f32) -> Option<[f64; 3]> {
+        let (o, d) = self.ray(x, y);
+        match self.streamlines.edited() {
+            Some(e) => ray_cast(&e.region_mesh, o, d).map(|(_, p)| p.to_array()),
+            None => None,
+        }
+    }
+
+    /// A new feature with the current settings for a 3D stroke.
+    fn new_feature(&self, stroke: Vec<[f64; 3]>) -> FeatureSpec {
+        let mut f = FeatureSpec::new(stroke, self.feature_profile.clone());
+        f.width = Some(self.feature_width * self.doc.mesh().diagonal());
+        f
+    }
+
+    /// Feature mode, pointer moved: record the ray; preview when the solve is cheap enough.
+    fn feature_move(&mut self, x: f32, y: f32) {
+        let ray = self.ray(x, y);
+        let hit = self.pick_edited(x, y);
+        let Some(d) = self.drawing.as_mut() else {
+            return;
+        };
+        d.rays.push(ray);
+        if let Some(p) = hit {
+            d.points.push(p);
+        }
+        const PREVIEW_LIMIT_MS: f64 = 120.0;
+        let now = now_ms();
+        if self.preview_cost <= PREVIEW_LIMIT_MS
+            && now - self.last_preview >= self.preview_cost.max(16.0) * 2.0
+            && d.rays.len() >= 3
+        {
+            let rays = d.rays.clone();
+            let t0 = now_ms();
+            let template = self.new_feature(Vec::new());
+            if let Ok(stroke) = self.streamlines.stroke_from_rays(&rays, &template) {
+                let f = self.new_feature(stroke);
+                if self.streamlines.preview_feature(f).is_ok() {
+                    self.preview_cost = now_ms() - t0;
+                    self.last_preview = now_ms();
+                    self.upload();
+                    return;
+                }
+            }
+        }
+        self.upload_lines();
+    }
+
+    /// Feature mode, pointer released: the rays become a feature.
+    fn finish_feature(&mut self, rays: &[(DVec3, DVec3)]) -> Result<(), EditError> {
+        let template = self.new_feature(Vec::new());
+        let stroke = self.streamlines.stroke_from_rays(rays, &template)?;
+        let f = self.new_feature(stroke);
+        self.streamlines.add_feature(f)
+    }
+
+    /// The session with this mesh's reference.
+    fn session(&self) -> Session {
+        let mut s = self.streamlines.session();
+        s.mesh = Some(MeshRef {
+            name: self.doc.name().to_string(),
+            hash: self.mesh_hash.clone(),
+            builtin: self.builtin,
+        });
+        if !self.streamlines.has_region() {
+            s.region = streamform_solver::region::RegionSpec::All;
+        }
+        s
+    }
+
+    /// Applies a change to the design as one undo step; a refused change leaves a message.
+    fn change(&mut self, f: impl FnOnce(&mut Streamlines) -> Result<(), EditError>) {
+        let before = self.session();
+        match f(&mut self.streamlines) {
+            Ok(()) => {
+                if self.session() != before {
+                    self.history.record(before);
+                }
+                self.message.clear();
+            }
+            Err(e) => self.message = e.to_string(),
+        }
+        self.upload();
+    }
+
+    /// Undo (`back`) or redo.
+    fn step(&mut self, back: bool) -> bool {
+        let current = self.session();
+        let target = if back {
+            self.history.undo(current)
+        } else {
+            self.history.redo(current)
+        };
+        let Some(target) = target else {
+            return false;
+        };
+        match self.apply_session(&target, false) {
+            Ok(()) => true,
+            Err(e) => {
+                self.message = e;
+                self.history.revert(back, target);
+                false
+            }
+        }
+    }
+
+    /// Puts a session's design on the current mesh (switching to the built-in model when the
+    /// session was made on it). `record`: one undo step.
+    fn apply_session(&mut self, s: &Session, record: bool) -> Result<(), String> {
+        if let Some(m) = &s.mesh {
+            if !m.hash.is_empty() && m.hash != self.mesh_hash {
+                let demo = Document::demo();
+                if m.builtin && mesh_hash(demo.mesh()) == m.hash {
+                    let history = std::mem::take(&mut self.history);
+                    self.doc = demo;
+                    self.builtin = true;
+                    self.after_load();
+                    self.history = history;
+                } else {
+                    return Err(format!(
+                        "This session was made on {} (mesh {}); open that file to continue it.",
+                        if m.name.is_empty() {
+                            "another mesh"
+                        } else {
+                            &m.name
+                        },
+                        m.hash
+                    ));
+                }
+            }
+        }
+        let before = self.session();
+        let empty = s.strokes.is_empty() && s.features.is_empty();
+        let result = if empty
+            && s.region == streamform_solver::region::RegionSpec::All
+            && !self.doc.report().is_disc
+        {
+            self.streamlines.clear();
+            Ok(())
+        } else {
+            self.streamlines.load_session(self.doc.mesh(), s)
+        };
+        self.upload();
+        result.map_err(|e| format!("could not restore the session: {e}"))?;
+        if record && self.session() != before {
+            self.history.record(before);
+        }
+        self.message.clear();
+        Ok(())
     }
 
     fn upload(&mut self) {
@@ -483,6 +826,16 @@ impl Handle {
                     lines.push(LineVertex {
                         pos: p.map(|c| c as f32),
                         color,
+                    });
+                }
+            }
+        }
+        for pts in self.streamlines.feature_lines() {
+            for w in pts.windows(2) {
+                for p in w {
+                    lines.push(LineVertex {
+                        pos: p.map(|c| c as f32),
+                        color: [0.1, 0.75, 0.25],
                     });
                 }
             }
