@@ -27,6 +27,10 @@ interface DesignState {
   mode: string;
   has_region: boolean;
   strokes: number;
+  features: number;
+  triangles: number;
+  can_undo: boolean;
+  can_redo: boolean;
   shown_strokes: number;
   stroke_residual: number | null;
   singular_vertices: number | null;
@@ -42,7 +46,170 @@ const HINTS: Record<string, string> = {
   region: "Drag from a point on the model to grow the region of interest · Right-drag: pan",
   u: "Draw a u streamline (red) on the region · Right-drag: pan · Wheel: zoom",
   v: "Draw a v streamline (blue) on the region · Right-drag: pan · Wheel: zoom",
+  feature:
+    "Feature: start on a streamline, draw the profile above (or below) it as seen from the side, end on the surface",
 };
+
+interface FeatureInfo {
+  profile: string;
+  width: number | null;
+  enabled: boolean;
+  height: number | null;
+  family: string | null;
+}
+
+const PROFILES = ["bump", "cosine", "ridge", "plateau", "step"];
+const AUTOSAVE_KEY = "streamform.autosave.v1";
+/** A session waiting for its mesh (share link or autosave made on a user's file). */
+let pendingSession: { session: string; history: string | null; hash: string; name: string } | null = null;
+
+function showFeatures(h: Handle): void {
+  const list = $("feature-list");
+  list.replaceChildren();
+  const features = JSON.parse(h.features_json()) as FeatureInfo[];
+  features.forEach((f, i) => {
+    const li = document.createElement("li");
+    li.dataset.testid = `feature-${i}`;
+    li.className = f.enabled ? "" : "off";
+    const label = document.createElement("span");
+    const height = f.height === null ? "" : ` ${f.height >= 0 ? "+" : ""}${f.height.toPrecision(2)}`;
+    label.textContent = `${i + 1}. ${f.profile}${height}${f.family ? ` · ${f.family}` : ""}`;
+    const sel = document.createElement("select");
+    sel.dataset.testid = `feature-${i}-profile`;
+    for (const p of PROFILES) {
+      const o = document.createElement("option");
+      o.value = p;
+      o.textContent = p;
+      o.selected = p === f.profile;
+      sel.append(o);
+    }
+    sel.addEventListener("change", () => edit(h, () => h.edit_feature(i, `profile:${sel.value}`)));
+    const button = (text: string, what: string, title: string) => {
+      const b = document.createElement("button");
+      b.textContent = text;
+      b.title = title;
+      b.dataset.testid = `feature-${i}-${what}`;
+      b.addEventListener("click", () => edit(h, () => h.edit_feature(i, what)));
+      return b;
+    };
+    li.append(
+      label,
+      sel,
+      button(f.enabled ? "on" : "off", "toggle", "Turn the feature on or off"),
+      button("↑", "up", "Apply earlier"),
+      button("↓", "down", "Apply later"),
+      button("×", "remove", "Delete the feature"),
+    );
+    list.append(li);
+  });
+  $("feature-empty").hidden = features.length > 0;
+}
+
+/** Runs a document change, then refreshes the panels, the autosave and the message. */
+function edit(h: Handle, work: () => unknown): void {
+  try {
+    work();
+  } catch (e) {
+    showError(errorMessage(e));
+  }
+  afterChange(h);
+}
+
+function afterChange(h: Handle): void {
+  showDesign(h);
+  showFeatures(h);
+  const msg = h.message();
+  if (msg) showError(msg);
+  autosave(h);
+}
+
+function autosave(h: Handle): void {
+  try {
+    localStorage.setItem(AUTOSAVE_KEY, JSON.stringify({ session: h.session_json(), history: h.history_json() }));
+  } catch {
+    // Storage full or disabled: the page keeps working; the session can still be saved as a file.
+  }
+}
+
+function toBase64Url(bytes: Uint8Array): string {
+  let bin = "";
+  for (const b of bytes) bin += String.fromCharCode(b);
+  return btoa(bin).replace(/\+/g, "-").replace(/\//g, "_").replace(/=+$/, "");
+}
+
+function fromBase64Url(text: string): Uint8Array {
+  if (!/^[A-Za-z0-9_-]*$/.test(text)) throw new Error("the link contains characters that do not belong in it");
+  const bin = atob(text.replace(/-/g, "+").replace(/_/g, "/"));
+  return Uint8Array.from(bin, (c) => c.charCodeAt(0));
+}
+
+async function pipe(bytes: Uint8Array, stream: CompressionStream | DecompressionStream, limit: number): Promise<Uint8Array> {
+  const reader = new Blob([bytes as BlobPart]).stream().pipeThrough(stream).getReader();
+  const parts: Uint8Array[] = [];
+  let total = 0;
+  for (;;) {
+    const { done, value } = await reader.read();
+    if (done) break;
+    total += value.length;
+    if (total > limit) throw new Error("the link's session is too large");
+    parts.push(value);
+  }
+  const out = new Uint8Array(total);
+  let o = 0;
+  for (const p of parts) {
+    out.set(p, o);
+    o += p.length;
+  }
+  return out;
+}
+
+async function shareLink(h: Handle): Promise<string> {
+  const json = new TextEncoder().encode(h.session_json());
+  const packed = await pipe(json, new CompressionStream("deflate-raw"), 64 << 20);
+  return `${location.origin}${location.pathname}${location.search}#s=${toBase64Url(packed)}`;
+}
+
+/** Opens the session in the URL fragment, if any. A bad link gives a message and an empty design. */
+async function openFragment(h: Handle): Promise<boolean> {
+  const m = /^#s=(.*)$/.exec(location.hash);
+  if (!m) return false;
+  try {
+    const bytes = await pipe(fromBase64Url(m[1]), new DecompressionStream("deflate-raw"), 16 << 20);
+    const json = new TextDecoder("utf-8", { fatal: true }).decode(bytes);
+    tryLoadSession(h, json, null);
+  } catch (e) {
+    showError(`This share link could not be opened: ${errorMessage(e)}. Starting with an empty design.`);
+    h.load_demo();
+    showInfo(h.info());
+  }
+  afterChange(h);
+  return true;
+}
+
+/** Loads a session (and history, for an autosave); when it needs another mesh, asks for it. */
+function tryLoadSession(h: Handle, session: string, history: string | null): void {
+  try {
+    if (history === null) h.load_session(session);
+    else h.restore_autosave(session, history);
+    pendingSession = null;
+    showInfo(h.info());
+    clearError();
+  } catch (e) {
+    const msg = errorMessage(e);
+    let mesh: { name?: string; hash?: string; builtin?: boolean } = {};
+    try {
+      mesh = (JSON.parse(session) as { mesh?: typeof mesh }).mesh ?? {};
+    } catch {
+      /* reported below */
+    }
+    if (mesh.hash && !mesh.builtin && msg.includes("open that file")) {
+      pendingSession = { session, history, hash: mesh.hash, name: mesh.name ?? "" };
+      showError(`${msg} Choose Open… and pick ${mesh.name || "the mesh"}.`);
+    } else {
+      showError(msg);
+    }
+  }
+}
 
 function showDesign(h: Handle): void {
   design = JSON.parse(h.design_state()) as DesignState;
@@ -55,6 +222,9 @@ function showDesign(h: Handle): void {
   for (const b of document.querySelectorAll<HTMLButtonElement>("button.mode")) {
     b.classList.toggle("active", b.dataset.mode === design.mode);
   }
+  $<HTMLButtonElement>("undo").disabled = !design.can_undo;
+  $<HTMLButtonElement>("redo").disabled = !design.can_redo;
+  $("design-features").textContent = String(design.features);
   $("hint").textContent = HINTS[design.mode] ?? "";
 }
 let info: MeshInfo | null = null;
@@ -134,11 +304,20 @@ async function openFile(file: File): Promise<void> {
   }
   const h = handle;
   try {
+    if (file.name.toLowerCase().endsWith(".json")) {
+      const text = new TextDecoder("utf-8", { fatal: true }).decode(bytes);
+      await withProgress(`Opening ${file.name}…`, () => tryLoadSession(h, text, null));
+      afterChange(h);
+      return;
+    }
     const json = await withProgress(`Opening ${file.name}…`, () => h.open_file(file.name, bytes));
     clearError();
     showInfo(json);
-    showDesign(h);
-    if (h.message()) showError(h.message());
+    const pending = pendingSession;
+    if (pending && (JSON.parse(h.mesh_ref()) as { hash: string }).hash === pending.hash) {
+      tryLoadSession(h, pending.session, pending.history);
+    }
+    afterChange(h);
   } catch (e) {
     showError(errorMessage(e));
   }
@@ -191,11 +370,13 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
   });
   const up = (e: PointerEvent) => {
     h.pointer_up(e.pointerId);
-    const before = design?.strokes ?? 0;
+    const before = `${design?.strokes}/${design?.features}/${design?.has_region}`;
     showDesign(h);
+    showFeatures(h);
     const msg = h.message();
     if (msg) showError(msg);
-    else if ((design?.strokes ?? 0) !== before) clearError();
+    else if (`${design?.strokes}/${design?.features}/${design?.has_region}` !== before) clearError();
+    autosave(h);
   };
   canvas.addEventListener("pointerup", up);
   canvas.addEventListener("pointercancel", up);
@@ -231,8 +412,35 @@ function wireUi(h: Handle): void {
   $("demo").addEventListener("click", () => {
     clearError();
     showInfo(h.load_demo());
-    showDesign(h);
+    afterChange(h);
   });
+  $("undo").addEventListener("click", () => edit(h, () => h.undo()));
+  $("redo").addEventListener("click", () => edit(h, () => h.redo()));
+  $("save-session").addEventListener("click", () => {
+    const stem = h.export_name("x").replace(/\.x$/, "");
+    download(new TextEncoder().encode(h.session_json()), `${stem}.streamform.json`, "application/json");
+  });
+  $("share").addEventListener("click", () => {
+    void shareLink(h).then(async (url) => {
+      history.replaceState(null, "", url);
+      $<HTMLInputElement>("share-url").value = url;
+      $("share-box").hidden = false;
+      try {
+        await navigator.clipboard.writeText(url);
+        $("share-note").textContent = "Link copied to the clipboard.";
+      } catch {
+        $("share-note").textContent = "Copy the link:";
+      }
+    });
+  });
+  $("share-close").addEventListener("click", () => ($("share-box").hidden = true));
+  $("help").addEventListener("click", () => ($("help-overlay").hidden = !$("help-overlay").hidden));
+  $("help-close").addEventListener("click", () => ($("help-overlay").hidden = true));
+  const profile = $<HTMLSelectElement>("feature-profile");
+  profile.addEventListener("change", () => h.set_feature_profile(profile.value));
+  const width = $<HTMLInputElement>("feature-width");
+  width.addEventListener("input", () => h.set_feature_width(Number(width.value) / 1000));
+  h.set_feature_width(Number(width.value) / 1000);
   const setMode = (m: string) => {
     h.set_mode(m);
     showDesign(h);
@@ -240,10 +448,7 @@ function wireUi(h: Handle): void {
   for (const b of document.querySelectorAll<HTMLButtonElement>("button.mode")) {
     b.addEventListener("click", () => setMode(b.dataset.mode ?? "navigate"));
   }
-  $("remove-stroke").addEventListener("click", () => {
-    h.remove_last_stroke();
-    showDesign(h);
-  });
+  $("remove-stroke").addEventListener("click", () => edit(h, () => h.remove_last_stroke()));
   $<HTMLInputElement>("grid-density").addEventListener("input", (e) => {
     h.set_grid_density(Number((e.target as HTMLInputElement).value));
   });
@@ -256,15 +461,26 @@ function wireUi(h: Handle): void {
   $("fit").addEventListener("click", () => h.fit_view());
   $("error-close").addEventListener("click", clearError);
   window.addEventListener("keydown", (e) => {
-    if (e.target instanceof HTMLInputElement) return;
-    if (e.key === "f" || e.key === "F") h.fit_view();
-    const modes: Record<string, string> = { n: "navigate", r: "region", u: "u", v: "v" };
-    const m = modes[e.key.toLowerCase()];
-    if (m && !e.ctrlKey && !e.metaKey) setMode(m);
-    if (e.key === "Backspace") {
-      h.remove_last_stroke();
-      showDesign(h);
+    if (e.target instanceof HTMLInputElement || e.target instanceof HTMLSelectElement) return;
+    const ctrl = e.ctrlKey || e.metaKey;
+    if (ctrl && e.key.toLowerCase() === "z") {
+      e.preventDefault();
+      edit(h, () => (e.shiftKey ? h.redo() : h.undo()));
+      return;
     }
+    if (ctrl && e.key.toLowerCase() === "y") {
+      e.preventDefault();
+      edit(h, () => h.redo());
+      return;
+    }
+    if (ctrl) return;
+    if (e.key === "f" || e.key === "F") h.fit_view();
+    if (e.key === "?" || e.key === "h") $("help-overlay").hidden = !$("help-overlay").hidden;
+    if (e.key === "Escape") $("help-overlay").hidden = true;
+    const modes: Record<string, string> = { n: "navigate", r: "region", u: "u", v: "v", e: "feature" };
+    const m = modes[e.key.toLowerCase()];
+    if (m) setMode(m);
+    if (e.key === "Backspace") edit(h, () => h.remove_last_stroke());
     if (e.key === "w" || e.key === "W") {
       const box = $<HTMLInputElement>("wireframe");
       box.checked = !box.checked;
@@ -325,7 +541,20 @@ async function main(): Promise<void> {
   wireCanvas(canvas, h);
   wireUi(h);
   showInfo(h.info());
+  // A share link wins over the autosave; the autosave restores the last session and its history.
+  if (!(await openFragment(h))) {
+    const saved = localStorage.getItem(AUTOSAVE_KEY);
+    if (saved) {
+      try {
+        const a = JSON.parse(saved) as { session: string; history: string };
+        tryLoadSession(h, a.session, a.history);
+      } catch (e) {
+        showError(`The autosaved session could not be restored (${errorMessage(e)}); starting fresh.`);
+      }
+    }
+  }
   showDesign(h);
+  showFeatures(h);
   loop(h);
   document.body.dataset.ready = "true";
 }
@@ -340,16 +569,21 @@ async function main(): Promise<void> {
     triangles: info?.triangles ?? 0,
     vertices: info?.vertices ?? 0,
     strokes: design?.strokes ?? 0,
-    features: 0,
+    features: design?.features ?? 0,
+    edited_triangles: design?.triangles ?? 0,
     stroke_residual: design?.stroke_residual ?? null,
     singular_vertices: design?.singular_vertices ?? null,
     flipped_triangles: design?.flipped_triangles ?? null,
     has_region: design?.has_region ?? false,
     shown_strokes: handle ? (JSON.parse(handle.design_state()) as DesignState).shown_strokes : 0,
-    can_undo: false,
-    can_redo: false,
+    can_undo: design?.can_undo ?? false,
+    can_redo: design?.can_redo ?? false,
     last_error: lastError,
   }),
+  /** The session JSON (what Save writes). */
+  session: () => handle?.session_json() ?? null,
+  /** Sets the orbit angles in radians (deterministic views for tests). */
+  setOrbit: (yaw: number, pitch: number) => handle?.set_orbit(yaw, pitch),
   /** Load benchmark (parse + connectivity) on bytes fetched from `url`; JSON result. */
   benchLoad: async (url: string, runs = 5) => {
     const bytes = new Uint8Array(await (await fetch(url)).arrayBuffer());

@@ -10,6 +10,8 @@
 //!                                 streamline design: one JSON report (see README)
 //! streamform edit MESH --session SESSION.json [--no-scale] [--no-refine] [--out OUT.glb|OUT.obj|OUT.stl]
 //!                                 design + flow features: one JSON report, the edited mesh
+//! streamform replay SESSION.json [--mesh MESH] --out OUT.glb|OUT.obj|OUT.stl
+//!                                 rebuild a session saved by the page (default: the built-in model)
 //! ```
 //! Errors: one line on stderr, exit code 2. Nothing here panics on user input.
 
@@ -24,7 +26,7 @@ use std::time::Instant;
 use streamform_solver::io::{self, Format};
 use streamform_solver::{demo, TriMesh};
 
-const USAGE: &str = "usage: streamform info MESH | convert IN OUT | demo OUT | bench [MESH] | param MESH --strokes STROKES.json [--no-scale] [--out OUT] | edit MESH --session SESSION.json [--no-scale] [--no-refine] [--out OUT] | fig5 OUT.png";
+const USAGE: &str = "usage: streamform info MESH | convert IN OUT | demo OUT | bench [MESH] | param MESH --strokes STROKES.json [--no-scale] [--out OUT] | edit MESH --session SESSION.json [--no-scale] [--no-refine] [--out OUT] | replay SESSION.json [--mesh MESH] --out OUT | fig5 OUT.png";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -64,6 +66,7 @@ fn run(args: &[String]) -> Result<String, String> {
         ["bench", path] => bench::run(path),
         ["param", mesh, rest @ ..] => param::run(mesh, rest),
         ["edit", mesh, rest @ ..] => param::edit(mesh, rest),
+        ["replay", session, rest @ ..] => param::replay(session, rest),
         ["fig5", out] => figure::run(out),
         ["help" | "--help" | "-h"] => Ok(USAGE.to_string()),
         _ => Err(USAGE.to_string()),

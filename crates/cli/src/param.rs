@@ -137,3 +137,57 @@ pub fn edit(mesh_path: &str, rest: &[&str]) -> Result<String, String> {
         .collect::<Vec<_>>());
     Ok(r.to_string())
 }
+
+/// `streamform replay SESSION.json [--mesh MESH] --out OUT`: rebuilds a session saved by the page
+/// (on the built-in model unless `--mesh` is given) and writes the edited mesh.
+pub fn replay(session_path: &str, rest: &[&str]) -> Result<String, String> {
+    let mut mesh_path = None;
+    let mut out = None;
+    let mut it = rest.iter();
+    while let Some(&x) = it.next() {
+        match x {
+            "--mesh" => mesh_path = Some(*it.next().ok_or("--mesh needs a file")?),
+            "--out" => out = Some(*it.next().ok_or("--out needs a file")?),
+            other => return Err(format!("unknown option '{other}'")),
+        }
+    }
+    let out = out.ok_or("replay needs --out OUT.glb|OUT.obj|OUT.stl")?;
+    let fmt = Format::from_name(out)
+        .filter(|f| matches!(f, Format::Obj | Format::Glb | Format::Stl))
+        .ok_or_else(|| format!("{out}: --out must end in .glb, .obj or .stl"))?;
+    let s = read_session(session_path)?;
+    let base = match (mesh_path, &s.mesh) {
+        (Some(p), _) => crate::load(p)?,
+        (None, Some(m)) if !m.builtin => {
+            return Err(format!(
+                "the session was made on {}; pass it with --mesh",
+                if m.name.is_empty() {
+                    "a user's mesh"
+                } else {
+                    &m.name
+                }
+            ))
+        }
+        (None, _) => streamform_solver::demo::bottle(),
+    };
+    let hash = streamform_editor::session::mesh_hash(&base);
+    let mut st = streamform_editor::Streamlines::default();
+    st.load_session(&base, &s).map_err(|e| e.to_string())?;
+    let e = st.edited().ok_or("the session has no region")?;
+    let uv = e.full_uv();
+    let uv = (fmt != Format::Stl).then_some(&uv[..]);
+    write(
+        out,
+        io::export(&e.mesh, uv, fmt).map_err(|e| e.to_string())?,
+    )?;
+    let q = st.quality();
+    Ok(json!({
+        "wrote": out, "triangles": e.mesh.face_count(), "vertices": e.mesh.vertex_count(),
+        "strokes": s.strokes.len(), "features": s.features.len(),
+        "mesh_hash": hash,
+        "mesh_hash_matches": s.mesh.as_ref().is_none_or(|m| m.hash.is_empty() || m.hash == hash),
+        "stroke_residual": q.map(|q| q.stroke_residual),
+        "singular_vertices": q.map(|q| q.singular_vertices),
+    })
+    .to_string())
+}

@@ -49,6 +49,21 @@ pub struct Session {
     pub strokes: Vec<StrokeInput>,
     /// Features, in application order.
     pub features: Vec<FeatureSpec>,
+    /// The camera the session was seen with, when recorded.
+    pub view: Option<View>,
+}
+
+/// An orbit camera's state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    /// Rotation around +Y, radians.
+    pub yaw: f64,
+    /// Elevation, radians.
+    pub pitch: f64,
+    /// Eye distance from the target.
+    pub distance: f64,
+    /// Point looked at.
+    pub target: [f64; 3],
 }
 
 impl Default for Session {
@@ -58,6 +73,7 @@ impl Default for Session {
             region: RegionSpec::All,
             strokes: Vec::new(),
             features: Vec::new(),
+            view: None,
         }
     }
 }
@@ -298,11 +314,26 @@ impl Session {
             .enumerate()
             .map(|(i, f)| feature(i, f))
             .collect::<Result<Vec<_>, _>>()?;
+        let view = match v.get("view") {
+            None | Some(Value::Null) => None,
+            Some(w) => {
+                let num = |k: &str| w.get(k).and_then(Value::as_f64).filter(|x| x.is_finite());
+                let bad = || "view must hold finite yaw, pitch, distance and target".to_string();
+                let distance = num("distance").filter(|d| *d > 0.0).ok_or_else(bad)?;
+                Some(View {
+                    yaw: num("yaw").ok_or_else(bad)?,
+                    pitch: num("pitch").ok_or_else(bad)?.clamp(-1.55, 1.55),
+                    distance,
+                    target: w.get("target").and_then(point).ok_or_else(bad)?,
+                })
+            }
+        };
         Ok(Self {
             mesh,
             region,
             strokes,
             features,
+            view,
         })
     }
 
@@ -366,6 +397,10 @@ impl Session {
         if let Some(m) = &self.mesh {
             v["mesh"] = json!({"name": m.name, "hash": m.hash, "builtin": m.builtin});
         }
+        if let Some(w) = &self.view {
+            v["view"] =
+                json!({"yaw": w.yaw, "pitch": w.pitch, "distance": w.distance, "target": w.target});
+        }
         v
     }
 }
@@ -404,14 +439,27 @@ mod tests {
             "features": [{"stroke": [[0,0,0],[0.5,0,0.1],[1,0,0]], "across": [[-1,0],[0,2],[1,0]],
                           "family": "v", "direction": [0,0,2], "width": 0.1,
                           "uv_scale": [1, 2], "uv_offset": [0, 0.5], "enabled": false},
-                         {"stroke": [[0,0,0],[1,0,0]], "across": "ridge"}]}"#;
+                         {"stroke": [[0,0,0],[1,0,0]], "across": "ridge"}],
+            "view": {"yaw": 0.5, "pitch": 0.2, "distance": 3, "target": [0, 0.5, 0]}}"#;
         let s = Session::parse(text).expect("parses");
         assert_eq!(s.features.len(), 2);
         assert_eq!(s.features[0].across.eval(0.0), 1.0, "normalized");
         assert!(!s.features[0].enabled);
         assert_eq!(s.features[1].family, FamilyChoice::Auto);
+        assert_eq!(s.view.map(|w| w.distance), Some(3.0));
         let again = Session::parse(&s.to_value().to_string()).expect("round trip");
         assert_eq!(again, s);
+        // Coordinates survive JSON bit for bit (replays and undo depend on it).
+        let x = 1.1898684864758837_f64;
+        let t = Session {
+            strokes: vec![StrokeInput {
+                family: Family::V,
+                points: vec![[x, x.next_up(), -x / 3.0], [0.1 + 0.2, 1e-300, 5e-324]],
+            }],
+            ..Session::default()
+        };
+        let back = Session::parse(&t.to_value().to_string()).expect("parses");
+        assert_eq!(back.strokes[0].points, t.strokes[0].points);
     }
 
     #[test]
@@ -445,6 +493,7 @@ mod tests {
             ),
             ("{\"region\": {\"seed\": [0,0,0]}}", "geodesic_radius"),
             ("{\"region\": 5}", "region"),
+            ("{\"view\": {\"yaw\": 1}}", "view"),
             ("not json", "JSON"),
         ];
         for (text, want) in cases {

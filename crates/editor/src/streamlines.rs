@@ -248,6 +248,7 @@ impl Streamlines {
             region: self.region.clone().unwrap_or(RegionSpec::All),
             strokes: self.strokes.clone(),
             features: self.features.clone(),
+            view: None,
         }
     }
 

@@ -369,3 +369,36 @@ fn bad_features_get_messages() {
     );
     assert!(apply(f).contains("no length"));
 }
+
+#[test]
+fn view_rays_project_onto_the_scaffold_seen_from_the_side() {
+    let (_, _, design) = plane_design(30);
+    let m = design.mesh();
+    let loc = feature::UvLocator::new(m, &design.u, &design.v);
+    let surface = feature::Surface::new(m, &design.u, &design.v, &loc);
+    let ends = [DVec3::new(0.2, 0.5, 0.0), DVec3::new(0.8, 0.5, 0.0)];
+    let sc = feature::Scaffold::new(
+        &surface,
+        ends,
+        feature::FamilyChoice::Auto,
+        feature::Direction::Normal,
+        0,
+    )
+    .expect("scaffold");
+    // Seen from the side (looking along +y), the strip is face-on; from above, edge-on.
+    assert!(!sc.edge_on(DVec3::Y));
+    assert!(sc.edge_on(DVec3::NEG_Z));
+    for (x, z) in [(0.3, 0.05), (0.5, 0.12), (0.7, -0.04)] {
+        let (b, h, t) = sc
+            .project_ray(DVec3::new(x, -5.0, z), DVec3::Y)
+            .expect("hits the strip");
+        // The v streamline through the ends lies within 1e-6 of y = 0.5 on this jittered mesh.
+        assert!((t - DVec3::new(x, 0.5, z)).length() < 1e-6, "{t:?}");
+        assert!((h - z).abs() < 1e-9, "height {h} vs {z}");
+        assert!((b - ((x - 0.2) / 0.3 - 1.0)).abs() < 0.02, "b {b} at x {x}");
+    }
+    // A ray past the strip's ends misses it.
+    assert!(sc
+        .project_ray(DVec3::new(0.95, -5.0, 0.1), DVec3::Y)
+        .is_none());
+}

@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::Vec3;
 use streamform_editor::history::History;
-use streamform_editor::session::{mesh_hash, MeshRef, Session};
+use streamform_editor::session::{mesh_hash, MeshRef, Session, View};
 use streamform_editor::streamlines::{ray_cast, EditError};
 use streamform_editor::{Document, OrbitCamera, Pointers, RenderMesh, Streamlines};
 use streamform_solver::feature::{FeatureSpec, Profile};
@@ -435,7 +435,16 @@ impl Handle {
 
     /// The session (region, strokes, features, and which mesh) as JSON.
     pub fn session_json(&self) -> String {
-        self.session().to_value().to_string()
+        self.session_with_view().to_value().to_string()
+    }
+
+    /// Sets the orbit angles (radians); for view presets and tests.
+    pub fn set_orbit(&mut self, yaw: f32, pitch: f32) {
+        if yaw.is_finite() && pitch.is_finite() {
+            self.camera.yaw = yaw;
+            self.camera.pitch = pitch.clamp(-1.55, 1.55);
+            self.dirty = true;
+        }
     }
 
     /// The undo history as JSON (for the autosave).
@@ -455,6 +464,7 @@ impl Handle {
     pub fn load_session(&mut self, json: &str) -> Result<(), JsError> {
         let s = Session::parse(json).map_err(|e| JsError::new(&format!("session: {e}")))?;
         self.apply_session(&s, true).map_err(|e| JsError::new(&e))?;
+        self.set_view(s.view);
         Ok(())
     }
 
@@ -467,6 +477,7 @@ impl Handle {
         self.apply_session(&s, false)
             .map_err(|e| JsError::new(&e))?;
         self.history = h;
+        self.set_view(s.view);
         Ok(())
     }
 
@@ -702,6 +713,30 @@ impl Handle {
         if !self.streamlines.has_region() {
             s.region = streamform_solver::region::RegionSpec::All;
         }
+        s
+    }
+
+    /// Puts the camera where a session saw the model.
+    fn set_view(&mut self, v: Option<View>) {
+        if let Some(v) = v {
+            self.camera.yaw = v.yaw as f32;
+            self.camera.pitch = v.pitch as f32;
+            self.camera.distance = v.distance as f32;
+            self.camera.target = glam::Vec3::from_array(v.target.map(|x| x as f32));
+            self.dirty = true;
+        }
+    }
+
+    /// [`Self::session`] with the camera (saved files, share links, the autosave).
+    fn session_with_view(&self) -> Session {
+        let c = &self.camera;
+        let mut s = self.session();
+        s.view = Some(View {
+            yaw: c.yaw as f64,
+            pitch: c.pitch as f64,
+            distance: c.distance as f64,
+            target: c.target.to_array().map(|x| x as f64),
+        });
         s
     }
 

@@ -521,17 +521,22 @@ impl Scaffold {
                 continue;
             }
             let hit = origin + view * dist;
+            // hit = s0 + alpha seg + h em, solved in the plane's (seg, em) basis.
             let seg = s1 - s0;
-            let l2 = seg.length_squared().max(1e-300);
-            let alpha = (hit - s0).dot(seg) / l2;
+            let r = hit - s0;
+            let (a11, a12, a22) = (seg.dot(seg), seg.dot(em), em.dot(em));
+            let det = a11 * a22 - a12 * a12;
+            if !(det.abs() > 1e-300) {
+                continue;
+            }
+            let (b1, b2) = (r.dot(seg), r.dot(em));
+            let alpha = (b1 * a22 - b2 * a12) / det;
             if !(-1e-9..=1.0 + 1e-9).contains(&alpha) {
                 continue;
             }
             let alpha = alpha.clamp(0.0, 1.0);
-            let ext = e0.lerp(e1, alpha).normalize_or(em);
             let base = s0.lerp(s1, alpha);
-            let h_view = (hit - base).dot(ext);
-            let target = base + ext * h_view;
+            let target = hit;
             // Height along the displacement direction (the normal, or the given direction).
             let dir = self.dirs[i]
                 .lerp(self.dirs[i + 1], alpha)

@@ -1,0 +1,232 @@
+// End-to-end: the modeler's document life cycle with synthetic pointer events: a feature on the
+// streamline design, undo/redo, reload (autosave), share links, a malformed link, and the CLI
+// replaying a session saved by the page.
+import { test } from "node:test";
+import assert from "node:assert/strict";
+import fs from "node:fs";
+import path from "node:path";
+import { execFileSync } from "node:child_process";
+import { openPage, settle, canvasStats, useSiteAndBrowser, outPath, ROOT } from "./helpers.mjs";
+
+const ctx = useSiteAndBrowser();
+const state = (page) => page.evaluate(() => window.streamform.state());
+/** The session without the camera (undo does not move the camera). */
+const design = async (page) => {
+  const s = JSON.parse(await page.evaluate(() => window.streamform.session()));
+  delete s.view;
+  return JSON.stringify(s);
+};
+
+async function drag(page, points) {
+  await page.mouse.move(points[0][0], points[0][1]);
+  await page.mouse.down();
+  for (const p of points.slice(1)) await page.mouse.move(p[0], p[1], { steps: 6 });
+  await page.mouse.up();
+}
+
+/** Pixels (share of the canvas) that differ by more than `tol` in any channel between two PNGs. */
+async function pixelDiff(page, a, b, tol = 24) {
+  return page.evaluate(
+    async ([a, b, tol]) => {
+      const load = async (b64) => {
+        const img = new Image();
+        img.src = `data:image/png;base64,${b64}`;
+        await img.decode();
+        const c = document.createElement("canvas");
+        c.width = img.width;
+        c.height = img.height;
+        const g = c.getContext("2d");
+        g.drawImage(img, 0, 0);
+        return g.getImageData(0, 0, c.width, c.height).data;
+      };
+      const [da, db] = [await load(a), await load(b)];
+      if (da.length !== db.length) return 1;
+      let n = 0;
+      for (let i = 0; i < da.length; i += 4) {
+        const d = Math.max(Math.abs(da[i] - db[i]), Math.abs(da[i + 1] - db[i + 1]), Math.abs(da[i + 2] - db[i + 2]));
+        if (d > tol) n++;
+      }
+      return n / (da.length / 4);
+    },
+    [a.toString("base64"), b.toString("base64"), tol],
+  );
+}
+
+/** The canvas alone: the mode hint drawn over it is hidden for comparisons. */
+async function shot(page, name) {
+  await page.addStyleTag({ content: ".hint { visibility: hidden; }" });
+  return page.locator("canvas").screenshot({ path: name ? outPath(name) : undefined });
+}
+
+/** Region, two u strokes, one v stroke on the demo bottle seen from the front. */
+async function design3(page) {
+  await page.evaluate(() => window.streamform.setOrbit(0, 0.1));
+  await settle(page);
+  const box = await page.locator("canvas").boundingBox();
+  const cx = box.x + box.width / 2;
+  const cy = box.y + box.height / 2;
+  await page.locator("[data-testid=mode-region]").click();
+  await drag(page, [[cx, cy + 40], [cx + 80, cy + 40], [cx + 150, cy + 40]]);
+  await page.locator("[data-testid=mode-u]").click();
+  await drag(page, [[cx - 50, cy - 40], [cx - 48, cy + 40], [cx - 50, cy + 120]]);
+  await drag(page, [[cx + 50, cy - 40], [cx + 48, cy + 40], [cx + 50, cy + 120]]);
+  await page.locator("[data-testid=mode-v]").click();
+  await drag(page, [[cx - 100, cy + 40], [cx, cy + 50], [cx + 100, cy + 40]]);
+  const s = await state(page);
+  assert.equal(s.strokes, 3);
+  assert.ok(s.stroke_residual <= 1e-9 && s.singular_vertices === 0, JSON.stringify(s));
+  return { cx, cy };
+}
+
+/** A feature drawn from a side view along a u streamline, bulging `dx` pixels sideways. */
+async function feature(page, cx, cy, dx) {
+  await page.evaluate(() => window.streamform.setOrbit(1.1, 0.1));
+  await settle(page);
+  await page.locator("[data-testid=mode-feature]").click();
+  const pts = [];
+  for (let k = 0; k <= 24; k++) {
+    const t = k / 24;
+    pts.push([cx + dx * Math.sin(Math.PI * t) ** 2, cy - 10 + 110 * t]);
+  }
+  await drag(page, pts);
+}
+
+test("features, undo/redo, reload, share links, malformed links and CLI replay", async () => {
+  const { page, logs } = await openPage(ctx.browser, ctx.server.url);
+  await settle(page);
+  const { cx, cy } = await design3(page);
+  await page.evaluate(() => window.streamform.setOrbit(1.1, 0.1));
+  await settle(page);
+  const beforeFeature = await shot(page, "modeler-before-feature.png");
+  const designBefore = await design(page);
+
+  // Feature mode: the stroke becomes a bulge flowing along the streamlines.
+  await feature(page, cx, cy, 70);
+  let s = await state(page);
+  assert.equal(s.features, 1, `feature kept (${await page.locator("#error-text").innerText()})`);
+  assert.ok(s.edited_triangles > s.triangles, "refined for the feature");
+  await settle(page);
+  const withFeature = await shot(page, "modeler-feature.png");
+  const changed = await pixelDiff(page, beforeFeature, withFeature);
+  assert.ok(changed > 0.002, `the shading changes where the feature is (${(100 * changed).toFixed(2)}% of pixels)`);
+  const designAfter = await design(page);
+  assert.equal((await page.locator("[data-testid=feature-list] li").count()), 1);
+
+  // A cut drawn the other way, then undo/redo: exact earlier states.
+  await feature(page, cx - 20, cy, -50);
+  assert.equal((await state(page)).features, 2);
+  await page.keyboard.press("Control+z");
+  assert.equal(await design(page), designAfter, "undo restores the one-feature state exactly");
+  await page.locator("[data-testid=undo]").click();
+  assert.equal(await design(page), designBefore, "undo again: no features");
+  assert.equal((await state(page)).features, 0);
+  await settle(page);
+  const undone = await shot(page);
+  assert.equal(await pixelDiff(page, beforeFeature, undone, 0), 0, "undo restores the image exactly");
+  await page.locator("[data-testid=redo]").click();
+  assert.equal(await design(page), designAfter, "redo");
+  await settle(page);
+  assert.equal(await pixelDiff(page, withFeature, await shot(page), 0), 0, "redo restores the image exactly");
+  await page.keyboard.press("Control+Shift+z");
+  assert.equal((await state(page)).features, 2);
+  await page.keyboard.press("Control+z");
+  s = await state(page);
+  assert.equal(s.can_redo, true);
+
+  // The feature list toggles and deletes; each is one undo step.
+  await page.locator("[data-testid=feature-0-toggle]").click();
+  assert.equal((await state(page)).features, 1);
+  await page.keyboard.press("Control+z");
+  assert.equal(await design(page), designAfter);
+
+  // Reload: the autosave restores the document and its history.
+  await page.reload();
+  await page.waitForFunction(() => document.body.dataset.ready === "true", null, { timeout: 60_000 });
+  s = await state(page);
+  assert.equal(s.strokes, 3);
+  assert.equal(s.features, 1);
+  assert.equal(s.can_undo, true, "history survives the reload");
+  assert.equal(await design(page), designAfter);
+
+  // Share link: a fresh browser context renders the same image.
+  await page.locator("[data-testid=share]").click();
+  await page.locator("[data-testid=share-box]").waitFor({ state: "visible" });
+  const url = await page.locator("[data-testid=share-url]").inputValue();
+  assert.match(url, /#s=[A-Za-z0-9_-]+$/);
+  await page.locator("#share-close").click();
+  await settle(page);
+  const original = await shot(page, "modeler-shared-original.png");
+  const fresh = await ctx.browser.newContext({ viewport: { width: 1280, height: 800 } });
+  const other = await fresh.newPage();
+  await other.goto(url);
+  await other.waitForFunction(() => document.body.dataset.ready === "true", null, { timeout: 60_000 });
+  await settle(other);
+  assert.equal((await state(other)).features, 1);
+  const shared = await shot(other, "modeler-shared-opened.png");
+  const diff = await pixelDiff(page, original, shared);
+  assert.ok(diff < 0.005, `share link renders the same image (${(100 * diff).toFixed(3)}% differ)`);
+  await fresh.close();
+
+  // Replay: the session saved by the page, rebuilt by the CLI, gives the same mesh.
+  const sessionPath = outPath("browser.streamform.json");
+  fs.writeFileSync(sessionPath, await page.evaluate(() => window.streamform.session()));
+  const [download] = await Promise.all([page.waitForEvent("download"), page.locator("[data-testid=export-obj]").click()]);
+  const browserObj = outPath("browser-edited.obj");
+  await download.saveAs(browserObj);
+  const replayObj = outPath("replayed.obj");
+  const cli = path.join(ROOT, "target/release/streamform");
+  const report = JSON.parse(execFileSync(cli, ["replay", sessionPath, "--out", replayObj]).toString());
+  const verts = (f) => fs.readFileSync(f, "utf8").split("\n").filter((l) => l.startsWith("v ")).map((l) => l.split(/\s+/).slice(1, 4).map(Number));
+  const a = verts(browserObj);
+  const b = verts(replayObj);
+  assert.equal(a.length, b.length, "same vertex count");
+  assert.equal(report.vertices, a.length);
+  let lo = [Infinity, Infinity, Infinity];
+  let hi = [-Infinity, -Infinity, -Infinity];
+  let worst = 0;
+  for (let i = 0; i < a.length; i++) {
+    for (let k = 0; k < 3; k++) {
+      lo[k] = Math.min(lo[k], a[i][k]);
+      hi[k] = Math.max(hi[k], a[i][k]);
+      worst = Math.max(worst, Math.abs(a[i][k] - b[i][k]));
+    }
+  }
+  const diag = Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
+  console.log(`replay: ${a.length} vertices, max difference ${worst.toExponential(2)} (diagonal ${diag.toFixed(3)})`);
+  assert.ok(worst <= 1e-9 * diag, `replay within 1e-9 of the diagonal: ${worst}`);
+  assert.ok(!logs.some((l) => l.startsWith("pageerror")), logs.join("\n"));
+  await page.close();
+});
+
+test("a malformed share link gives a message and an empty document; the page keeps working", async () => {
+  for (const frag of ["#s=!!not-base64!!", "#s=AAAA", "#s=" + "q".repeat(5000)]) {
+    const fresh = await ctx.browser.newContext({ viewport: { width: 1280, height: 800 } });
+    const page = await fresh.newPage();
+    const errors = [];
+    page.on("pageerror", (e) => errors.push(e.message));
+    await page.goto(`${ctx.server.url}?backend=gl${frag}`);
+    await page.waitForFunction(() => document.body.dataset.ready === "true", null, { timeout: 60_000 });
+    await page.locator("[data-testid=error-banner]").waitFor({ state: "visible" });
+    assert.match(await page.locator("#error-text").innerText(), /share link/i);
+    const s = await state(page);
+    assert.equal(s.strokes, 0);
+    assert.equal(s.has_region, false);
+    // Still works: a region can be marked.
+    const box = await page.locator("canvas").boundingBox();
+    await page.locator("[data-testid=mode-region]").click();
+    await drag(page, [[box.x + box.width / 2, box.y + box.height / 2], [box.x + box.width / 2 + 80, box.y + box.height / 2]]);
+    assert.equal((await state(page)).has_region, true);
+    assert.deepEqual(errors, []);
+    await fresh.close();
+  }
+  // A well-formed link whose session is hostile (huge counts, wrong types) is refused the same way.
+  const bad = Buffer.from(JSON.stringify({ version: 1, strokes: [{ family: "u", points: [[0, 0, "x"]] }] }));
+  const deflated = (await import("node:zlib")).deflateRawSync(bad).toString("base64url");
+  const fresh = await ctx.browser.newContext();
+  const page = await fresh.newPage();
+  await page.goto(`${ctx.server.url}?backend=gl#s=${deflated}`);
+  await page.waitForFunction(() => document.body.dataset.ready === "true", null, { timeout: 60_000 });
+  await page.locator("[data-testid=error-banner]").waitFor({ state: "visible" });
+  assert.match(await page.locator("#error-text").innerText(), /points/);
+  await fresh.close();
+});
