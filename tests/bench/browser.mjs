@@ -13,6 +13,8 @@ try {
   const maxTriangles = Number(process.env.BENCH_MAX_TRIANGLES ?? 400000);
   const cases = await page.evaluate((m) => window.streamform.benchDesign("/meshes/spot_loop3.ply", m), maxTriangles);
   for (const c of cases) console.log(JSON.stringify(c));
+  const features = await page.evaluate((m) => window.streamform.benchFeatures("/meshes/spot_loop3.ply", m), maxTriangles);
+  for (const c of features) console.log(JSON.stringify(c));
 } finally {
   await browser.close();
   await server.close();

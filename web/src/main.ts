@@ -1,7 +1,7 @@
 // The TypeScript shell: file loading (picker and drag-and-drop), export downloads, the info panel,
 // progress and error reporting. All modelling lives in the wasm handle.
 
-import init, { start, bench_load, bench_design, Handle } from "./pkg/streamform_web.js";
+import init, { start, bench_load, bench_design, bench_features, Handle } from "./pkg/streamform_web.js";
 
 interface MeshInfo {
   name: string;
@@ -588,6 +588,11 @@ async function main(): Promise<void> {
   benchLoad: async (url: string, runs = 5) => {
     const bytes = new Uint8Array(await (await fetch(url)).arrayBuffer());
     return JSON.parse(bench_load(url.split("/").pop() ?? url, bytes, runs));
+  },
+  /** Feature-application benchmark (20k and 370k region cases up to `maxTriangles`); JSON array. */
+  benchFeatures: async (url: string, maxTriangles = 400_000) => {
+    const bytes = new Uint8Array(await (await fetch(url)).arrayBuffer());
+    return JSON.parse(bench_features(url.split("/").pop() ?? url, bytes, maxTriangles));
   },
   /** Streamline-design benchmark (the CLI bench cases up to `maxTriangles`); JSON array. */
   benchDesign: async (url: string, maxTriangles = 400_000) => {

@@ -144,7 +144,19 @@ impl Streamlines {
             refine,
             ..EditOptions::default()
         };
-        let edited = feature::apply(solver.mesh(), solver.region(), d, &features, opts)?;
+        // A preview reuses the full mesh on display when the region's triangles are unchanged.
+        let edited = if refine {
+            feature::apply(solver.mesh(), solver.region(), d, &features, opts)?
+        } else {
+            feature::apply_reusing(
+                solver.mesh(),
+                solver.region(),
+                d,
+                &features,
+                opts,
+                &mut self.edited,
+            )?
+        };
         if let Some(d) = design {
             self.quality = Some(d.quality());
             self.design = Some(d);

@@ -205,3 +205,88 @@ pub fn design_bench(
         "flipped_triangles": q.flipped_triangles, "wall_ms": median(wall),
     }))
 }
+
+/// Runs one feature benchmark case: the design of [`design_bench`], then a bump feature along the
+/// middle third of its first u stroke; median times of applying it without refinement (the live preview) and with
+/// refinement (the committed edit).
+pub fn feature_bench(
+    mesh: &TriMesh,
+    label: &str,
+    spec: &RegionSpec,
+    runs: usize,
+    clock: &dyn Fn() -> f64,
+) -> Result<serde_json::Value, String> {
+    use crate::feature::{self, EditOptions, FeatureSpec, Profile};
+    let mut solver = DesignSolver::new(mesh.clone(), spec).map_err(|e| format!("{label}: {e}"))?;
+    let strokes = strokes_for(&solver.region().mesh, 3, true);
+    let d = solver
+        .solve(&strokes, DesignOptions::default())
+        .map_err(|e| format!("{label}: {e}"))?;
+    let size = d.mesh().diagonal();
+    // The middle third of the first u stroke (a u streamline), so the feature stays a local edit
+    // on the large regions too.
+    let all = &d.inserted.strokes[0].surface_points;
+    let src = &all[all.len() / 3..(2 * all.len() / 3).max(all.len() / 3 + 2).min(all.len())];
+    let bvh = crate::geometry::Bvh::new(d.mesh());
+    let k = src.len().max(2) - 1;
+    let stroke: Vec<[f64; 3]> = src
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let q = DVec3::from_array(*p);
+            let n = bvh
+                .closest(d.mesh(), q)
+                .map(|s| {
+                    DVec3::from_array(d.mesh().face_cross(s.face as usize)).normalize_or(DVec3::Z)
+                })
+                .unwrap_or(DVec3::Z);
+            let s = (std::f64::consts::PI * i as f64 / k as f64).sin();
+            (q + n * (0.02 * size * s * s)).to_array()
+        })
+        .collect();
+    let mut f = FeatureSpec::new(stroke, Profile::Bump);
+    f.width = Some(0.05 * size);
+    type Run = (f64, feature::FeatureTimings, usize, usize, f64);
+    let time = |refine: bool| -> Result<Run, String> {
+        let opts = EditOptions {
+            refine,
+            ..EditOptions::default()
+        };
+        let mut t = Vec::new();
+        let mut last: Option<feature::Edited> = None;
+        for _ in 0..runs {
+            // A preview reuses the previous result's full mesh, as the page does while drawing.
+            let mut previous = if refine { None } else { last.take() };
+            let t0 = clock();
+            let e = feature::apply_reusing(
+                mesh,
+                solver.region(),
+                &d,
+                std::slice::from_ref(&f),
+                opts,
+                &mut previous,
+            )
+            .map_err(|e| format!("{label}: {e}"))?;
+            t.push(clock() - t0);
+            last = Some(e);
+        }
+        let e = last.ok_or("no runs")?;
+        Ok((
+            median(t),
+            e.timings,
+            e.displaced_vertices,
+            e.refined_triangles,
+            e.max_displacement,
+        ))
+    };
+    let (preview, pt, moved, _, peak) = time(false)?;
+    let (commit, ct, _, refined, _) = time(true)?;
+    Ok(serde_json::json!({
+        "bench": "feature", "case": label,
+        "region_triangles": d.mesh().face_count(), "mesh_triangles": mesh.face_count(),
+        "preview_ms": preview, "preview_detail_ms": pt,
+        "with_refinement_ms": commit, "with_refinement_detail_ms": ct,
+        "displaced_vertices": moved, "refined_triangles": refined,
+        "max_displacement": peak, "drawn_height": 0.02 * size,
+    }))
+}

@@ -922,6 +922,29 @@ pub fn bench_design(name: &str, bytes: &[u8], max_triangles: usize) -> Result<St
     Ok(serde_json::Value::Array(out).to_string())
 }
 
+/// Feature-application benchmark in the browser (the `streamform bench` feature cases at 20k and
+/// 370k region triangles, up to `max_triangles`); a JSON array.
+#[wasm_bindgen]
+pub fn bench_features(name: &str, bytes: &[u8], max_triangles: usize) -> Result<String, JsError> {
+    streamform_solver::design::set_clock(now_ms);
+    let mesh =
+        streamform_solver::io::import(name, bytes).map_err(|e| JsError::new(&e.to_string()))?;
+    let mut out = Vec::new();
+    for (label, spec) in streamform_solver::synthetic::design_bench_cases(&mesh) {
+        let target: usize = label.trim_end_matches('k').parse::<usize>().unwrap_or(0) * 1000;
+        if target > max_triangles || !(label == "20k" || label == "370k") {
+            continue;
+        }
+        let runs = if target >= 100_000 { 3 } else { 7 };
+        let mut v =
+            streamform_solver::synthetic::feature_bench(&mesh, &label, &spec, runs, &now_ms)
+                .map_err(|e| JsError::new(&e))?;
+        v["target"] = "wasm".into();
+        out.push(v);
+    }
+    Ok(serde_json::Value::Array(out).to_string())
+}
+
 /// Load benchmark in the browser: parse + connectivity (+ validation) of a mesh file's bytes,
 /// median of `runs` runs, as a JSON object. Used by `cargo xtask bench`.
 #[wasm_bindgen]

@@ -23,22 +23,27 @@ pub fn compose(base: &TriMesh, region: &Region, edited: &TriMesh) -> (TriMesh, V
             positions.push(*p);
         }
     }
-    // Directed boundary edges of the edited region (a -> b along its faces' orientation).
-    let mut count: HashMap<(u32, u32), u32> = HashMap::new();
+    // Directed boundary edges of the edited region (a -> b along its faces' orientation): the
+    // half-edges whose undirected key occurs once, found by sorting.
+    let mut keys: Vec<(u64, u32, u32)> = Vec::with_capacity(3 * edited.face_count());
     for t in edited.faces() {
         for k in 0..3 {
             let (a, b) = (t[k], t[(k + 1) % 3]);
-            *count.entry((a.min(b), a.max(b))).or_default() += 1;
+            keys.push(((u64::from(a.min(b)) << 32) | u64::from(a.max(b)), a, b));
         }
     }
+    keys.sort_unstable_by_key(|k| k.0);
     let mut next: HashMap<u32, u32> = HashMap::new();
-    for t in edited.faces() {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            if count[&(a.min(b), a.max(b))] == 1 {
-                next.insert(a, b);
-            }
+    let mut i = 0;
+    while i < keys.len() {
+        let mut j = i + 1;
+        while j < keys.len() && keys[j].0 == keys[i].0 {
+            j += 1;
         }
+        if j == i + 1 {
+            next.insert(keys[i].1, keys[i].2);
+        }
+        i = j;
     }
     // Chains of new vertices between consecutive original boundary vertices, in full numbering,
     // keyed by the outside face's directed edge (the reverse of the region's).

@@ -21,7 +21,7 @@ use thiserror::Error;
 
 use crate::design::{now, Design};
 use crate::fem::face_gradient;
-use crate::geometry::{mean_edge_length, pos, Bvh, DVec3};
+use crate::geometry::{closest_on_triangle, mean_edge_length, pos, DVec3, SurfacePoint};
 use crate::linalg::{LinalgError, SpdSolver};
 use crate::mesh::TriMesh;
 use crate::param;
@@ -280,7 +280,6 @@ pub struct Surface<'a> {
     u: &'a [f64],
     v: &'a [f64],
     locator: &'a UvLocator,
-    bvh: Bvh,
     normals: Vec<[f64; 3]>,
     edge: f64,
 }
@@ -289,7 +288,6 @@ impl<'a> Surface<'a> {
     /// Prepares closest-point queries and normals over `mesh`.
     pub fn new(mesh: &'a TriMesh, u: &'a [f64], v: &'a [f64], locator: &'a UvLocator) -> Self {
         Self {
-            bvh: Bvh::new(mesh),
             normals: mesh.vertex_normals(),
             edge: mean_edge_length(mesh),
             mesh,
@@ -297,6 +295,38 @@ impl<'a> Surface<'a> {
             v,
             locator,
         }
+    }
+
+    /// Closest surface point by a scan over the faces: two queries per feature do not pay for
+    /// building a tree.
+    fn closest(&self, p: DVec3) -> Option<SurfacePoint> {
+        let mut best: Option<SurfacePoint> = None;
+        for (f, t) in self.mesh.faces().iter().enumerate() {
+            let [a, b, c] = t.map(|i| pos(self.mesh, i));
+            // Skip faces whose bounding sphere is farther than the best so far.
+            let centre = (a + b + c) / 3.0;
+            let r = (a - centre)
+                .length()
+                .max((b - centre).length())
+                .max((c - centre).length());
+            if let Some(bst) = &best {
+                if (p - centre).length() - r > bst.distance {
+                    continue;
+                }
+            }
+            let w = closest_on_triangle(p, a, b, c);
+            let q = a * w[0] + b * w[1] + c * w[2];
+            let d = (p - q).length();
+            if d.is_finite() && best.as_ref().is_none_or(|bst| d < bst.distance) {
+                best = Some(SurfacePoint {
+                    face: f as u32,
+                    bary: w,
+                    point: q,
+                    distance: d,
+                });
+            }
+        }
+        best
     }
 
     fn interp(&self, f: u32, w: [f64; 3], values: &[f64]) -> f64 {
@@ -363,10 +393,7 @@ impl Scaffold {
         let tolerance = (0.05 * diag).max(2.0 * surface.edge);
         let mut hits = Vec::with_capacity(2);
         for (k, e) in ends.iter().enumerate() {
-            let sp = surface
-                .bvh
-                .closest(surface.mesh, *e)
-                .ok_or(FeatureError::TooShort(index))?;
+            let sp = surface.closest(*e).ok_or(FeatureError::TooShort(index))?;
             if !(sp.distance <= tolerance) {
                 return Err(FeatureError::EndOffSurface {
                     feature: index,
@@ -764,6 +791,21 @@ pub fn apply(
     features: &[FeatureSpec],
     opts: EditOptions,
 ) -> Result<Edited, FeatureError> {
+    apply_reusing(base, region, design, features, opts, &mut None)
+}
+
+/// [`apply`], reusing `previous` (an earlier result on the same base mesh and region) when the
+/// edited region has the same triangles: the full mesh is then taken from it and updated in place
+/// instead of being composed anew (what a live preview needs on a large model). On error
+/// `previous` is left as it was.
+pub fn apply_reusing(
+    base: &TriMesh,
+    region: &Region,
+    design: &Design,
+    features: &[FeatureSpec],
+    opts: EditOptions,
+    previous: &mut Option<Edited>,
+) -> Result<Edited, FeatureError> {
     let t0 = now();
     let dmesh = design.mesh();
     let locator = UvLocator::new(dmesh, &design.u, &design.v);
@@ -803,7 +845,23 @@ pub fn apply(
         }
     }
     let t3 = now();
-    let (mesh, region_to_full) = compose::compose(base, region, &region_mesh);
+    let same = previous.as_ref().is_some_and(|p| {
+        p.region_mesh.faces() == region_mesh.faces()
+            && p.region_to_full.len() == region_mesh.vertex_count()
+            && p.mesh.vertex_count() >= base.vertex_count()
+    });
+    let reusable = if same { previous.take() } else { None };
+    let (mesh, region_to_full) = match reusable {
+        Some(p) => {
+            let (mut mesh, map) = (p.mesh, p.region_to_full);
+            let dst = mesh.positions_mut();
+            for (i, &g) in map.iter().enumerate() {
+                dst[g as usize] = region_mesh.positions()[i];
+            }
+            (mesh, map)
+        }
+        None => compose::compose(base, region, &region_mesh),
+    };
     let t4 = now();
     Ok(Edited {
         displaced_vertices: moved.iter().filter(|&&m| m).count(),
