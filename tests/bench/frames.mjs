@@ -10,10 +10,10 @@ function stats(xs) {
   return { samples: s.length, median_ms: q(0.5), p95_ms: q(0.95), max_ms: s[s.length - 1] };
 }
 
-async function drag(page, pts) {
+async function drag(page, pts, steps = 1) {
   await page.mouse.move(pts[0][0], pts[0][1]);
   await page.mouse.down();
-  for (const p of pts.slice(1)) await page.mouse.move(p[0], p[1]);
+  for (const p of pts.slice(1)) await page.mouse.move(p[0], p[1], { steps });
   await page.mouse.up();
 }
 
@@ -42,9 +42,10 @@ try {
   const cx = box.x + box.width / 2;
   const cy = box.y + box.height / 2;
   await page.locator("[data-testid=mode-region]").click();
-  await drag(page, [[cx, cy + 40], [cx + 80, cy + 40], [cx + 150, cy + 40]]);
+  await drag(page, [[cx, cy + 40], [cx + 80, cy + 40], [cx + 150, cy + 40]], 6);
   await page.locator("[data-testid=mode-u]").click();
-  await drag(page, [[cx - 50, cy - 40], [cx - 48, cy + 40], [cx - 50, cy + 120]]);
+  await drag(page, [[cx - 50, cy - 40], [cx - 48, cy + 40], [cx - 50, cy + 120]], 6);
+  await drag(page, [[cx + 50, cy - 40], [cx + 48, cy + 40], [cx + 50, cy + 120]], 6);
   const measure = async (label, pts) => {
     await page.evaluate(() => {
       window.__lat = [];
@@ -57,7 +58,8 @@ try {
       return window.__lat;
     });
     const s = await page.evaluate(() => window.streamform.state());
-    console.log(JSON.stringify({ bench: "frame", case: label, triangles: s.triangles, renderer: "SwiftShader (headless)", ...stats(lat) }));
+    const msg = await page.locator("#error-text").innerText();
+    console.log(JSON.stringify({ bench: "frame", case: label, triangles: s.triangles, strokes: s.strokes, features: s.features, message: msg, renderer: "SwiftShader (headless)", ...stats(lat) }));
   };
   await page.locator("[data-testid=mode-v]").click();
   const line = [];

@@ -211,7 +211,7 @@ fn crc32(data: &[u8]) -> u32 {
 }
 
 /// Minimal PNG: 8-bit RGB, zlib with stored (uncompressed) blocks.
-fn png(w: usize, h: usize, px: &[[u8; 3]]) -> Vec<u8> {
+pub(crate) fn png(w: usize, h: usize, px: &[[u8; 3]]) -> Vec<u8> {
     let mut raw = Vec::with_capacity(h * (1 + 3 * w));
     for y in 0..h {
         raw.push(0);

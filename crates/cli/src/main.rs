@@ -6,6 +6,7 @@
 //! streamform demo OUT             write the built-in demo model
 //! streamform bench [MESH]         load + streamline-design benchmarks (default: spot_loop3.ply)
 //! streamform fig5 OUT.png         the paper's Fig. 5 matrix of designs on a plane, as an image
+//! streamform fig8 OUT.png         a feature matrix like the paper's Fig. 8 on the demo bottle
 //! streamform param MESH --strokes STROKES.json [--no-scale] [--out OUT.obj|OUT.glb]
 //!                                 streamline design: one JSON report (see README)
 //! streamform edit MESH --session SESSION.json [--no-scale] [--no-refine] [--out OUT.glb|OUT.obj|OUT.stl]
@@ -16,6 +17,7 @@
 //! Errors: one line on stderr, exit code 2. Nothing here panics on user input.
 
 mod bench;
+mod fig8;
 mod figure;
 mod param;
 
@@ -26,7 +28,7 @@ use std::time::Instant;
 use streamform_solver::io::{self, Format};
 use streamform_solver::{demo, TriMesh};
 
-const USAGE: &str = "usage: streamform info MESH | convert IN OUT | demo OUT | bench [MESH] | param MESH --strokes STROKES.json [--no-scale] [--out OUT] | edit MESH --session SESSION.json [--no-scale] [--no-refine] [--out OUT] | replay SESSION.json [--mesh MESH] --out OUT | fig5 OUT.png";
+const USAGE: &str = "usage: streamform info MESH | convert IN OUT | demo OUT | bench [MESH] | param MESH --strokes STROKES.json [--no-scale] [--out OUT] | edit MESH --session SESSION.json [--no-scale] [--no-refine] [--out OUT] | replay SESSION.json [--mesh MESH] --out OUT | fig5 OUT.png | fig8 OUT.png";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -68,6 +70,7 @@ fn run(args: &[String]) -> Result<String, String> {
         ["edit", mesh, rest @ ..] => param::edit(mesh, rest),
         ["replay", session, rest @ ..] => param::replay(session, rest),
         ["fig5", out] => figure::run(out),
+        ["fig8", out] => fig8::run(out),
         ["help" | "--help" | "-h"] => Ok(USAGE.to_string()),
         _ => Err(USAGE.to_string()),
     }

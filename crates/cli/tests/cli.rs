@@ -362,3 +362,24 @@ fn fig5_matrix_image() {
     let bytes = std::fs::read(&png).expect("png");
     assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"));
 }
+
+#[test]
+fn fig8_feature_matrix_image() {
+    let png = out_dir().join("fig8.png");
+    let v = json_of(&bin().arg("fig8").arg(&png).output().expect("runs"));
+    let cells = v["cells"].as_array().expect("cells");
+    assert_eq!(cells.len(), 12, "4 profiles x 3 streamline patterns");
+    for c in cells {
+        let h = c["height"].as_f64().expect("h").abs();
+        let m = c["max_displacement"].as_f64().expect("m");
+        assert!(
+            (m - h).abs() < 0.03 * h,
+            "{c}: the feature reaches its drawn height"
+        );
+        assert_eq!(c["watertight"], true, "{c}");
+        assert!(c["stroke_residual"].as_f64().expect("r") <= 1e-9);
+        assert_eq!(c["flipped_triangles"], 0, "{c}");
+    }
+    let bytes = std::fs::read(&png).expect("png");
+    assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"));
+}
