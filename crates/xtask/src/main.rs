@@ -317,7 +317,9 @@ fn bench() -> Result {
     )?;
     build_site()?;
     step("browser benchmarks (wasm in headless Chromium)");
-    run("node", &["tests/bench/browser.mjs"])
+    run("node", &["tests/bench/browser.mjs"])?;
+    step("frame times (headless Chromium)");
+    run("node", &["tests/bench/frames.mjs"])
 }
 
 /// Minimal static file server for target/site (the site is plain static files).
