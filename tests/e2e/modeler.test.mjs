@@ -230,3 +230,50 @@ test("a malformed share link gives a message and an empty document; the page kee
   assert.match(await page.locator("#error-text").innerText(), /points/);
   await fresh.close();
 });
+
+test("stroke list, mirror symmetry and feature sliders, one undo step each", async () => {
+  const { page, logs } = await openPage(ctx.browser, ctx.server.url);
+  await settle(page);
+  const { cx, cy } = await design3(page);
+  // Smooth and remove single strokes from the list.
+  await page.locator("[data-testid=stroke-1-smooth]").click();
+  let s = await state(page);
+  assert.equal(s.strokes, 3);
+  assert.ok(s.stroke_residual <= 1e-9);
+  await page.locator("[data-testid=stroke-0-remove]").click();
+  assert.equal((await state(page)).strokes, 2);
+  await page.keyboard.press("Control+z");
+  assert.equal((await state(page)).strokes, 3);
+  // Mirror: one stroke drawn on the left adds its mirror image on the right.
+  await page.evaluate(() => window.streamform.setOrbit(0, 0.1));
+  await settle(page);
+  await page.locator("[data-testid=mirror]").check();
+  await page.locator("[data-testid=mode-u]").click();
+  await drag(page, [[cx - 110, cy - 20], [cx - 108, cy + 40], [cx - 110, cy + 100]]);
+  s = await state(page);
+  assert.equal(s.strokes, 5, `mirrored (${await page.locator("#error-text").innerText()})`);
+  await page.keyboard.press("Control+z");
+  assert.equal((await state(page)).strokes, 3, "stroke and mirror are one step");
+  await page.locator("[data-testid=mirror]").uncheck();
+  // A feature, then its sliders: shifting it along the streamlines is one step.
+  await feature(page, cx, cy, 70);
+  assert.equal((await state(page)).features, 1);
+  await page.locator("[data-testid=feature-edit]").waitFor({ state: "visible" });
+  const before = await design(page);
+  await page.locator("[data-testid=fe-along]").fill("1.5");
+  await page.locator("[data-testid=fe-along]").dispatchEvent("change");
+  const after = JSON.parse(await design(page));
+  assert.deepEqual(after.features[0].uv_offset, [0, 1.5], "a u feature: along is v");
+  await page.locator("[data-testid=fe-width]").fill("60");
+  await page.locator("[data-testid=fe-width]").dispatchEvent("change");
+  await page.keyboard.press("Control+z");
+  await page.keyboard.press("Control+z");
+  assert.equal(await design(page), before);
+  // Screenshots of the modes and the help overlay, to look at.
+  await page.screenshot({ path: outPath("modeler-page-feature.png") });
+  await page.locator("[data-testid=help]").click();
+  await page.screenshot({ path: outPath("modeler-help.png") });
+  await page.keyboard.press("Escape");
+  assert.ok(!logs.some((l) => l.startsWith("pageerror")), logs.join("\n"));
+  await page.close();
+});

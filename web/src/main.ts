@@ -56,12 +56,88 @@ interface FeatureInfo {
   enabled: boolean;
   height: number | null;
   family: string | null;
+  uv_scale: [number, number];
+  uv_offset: [number, number];
 }
 
 const PROFILES = ["bump", "cosine", "ridge", "plateau", "step"];
 const AUTOSAVE_KEY = "streamform.autosave.v1";
 /** A session waiting for its mesh (share link or autosave made on a user's file). */
 let pendingSession: { session: string; history: string | null; hash: string; name: string } | null = null;
+
+interface StrokeInfo {
+  family: string;
+  samples: number;
+  redraw: boolean;
+}
+
+/** Feature the sliders below the list act on (the last one added unless one was clicked). */
+let selectedFeature = -1;
+
+function showStrokes(h: Handle): void {
+  const list = $("stroke-list");
+  list.replaceChildren();
+  const strokes = JSON.parse(h.strokes_json()) as StrokeInfo[];
+  strokes.forEach((st, i) => {
+    const li = document.createElement("li");
+    li.dataset.testid = `stroke-${i}`;
+    li.className = `family-${st.family}${st.redraw ? " redraw" : ""}`;
+    const label = document.createElement("span");
+    label.textContent = `${i + 1}. ${st.family}${st.redraw ? " · draw its replacement" : ""}`;
+    const button = (text: string, what: string, title: string) => {
+      const b = document.createElement("button");
+      b.textContent = text;
+      b.title = title;
+      b.dataset.testid = `stroke-${i}-${what}`;
+      b.addEventListener("click", () => edit(h, () => h.edit_stroke(i, what)));
+      return b;
+    };
+    li.append(
+      label,
+      button("redraw", "redraw", "The next stroke drawn replaces this one"),
+      button("smooth", "smooth", "Smooth the stroke"),
+      button("×", "remove", "Delete the stroke"),
+    );
+    list.append(li);
+  });
+}
+
+function showFeatureSliders(h: Handle, features: FeatureInfo[]): void {
+  const box = $("feature-edit");
+  if (selectedFeature >= features.length || selectedFeature < 0) selectedFeature = features.length - 1;
+  box.hidden = selectedFeature < 0;
+  if (selectedFeature < 0) return;
+  const f = features[selectedFeature];
+  $("feature-edit-title").textContent = `Feature ${selectedFeature + 1}`;
+  const diag = h.model_size();
+  $<HTMLInputElement>("fe-width").value = String(Math.round(((f.width ?? 0.03 * diag) / diag) * 1000));
+  $<HTMLInputElement>("fe-across").value = String(f.uv_offset[f.family === "v" ? 1 : 0]);
+  $<HTMLInputElement>("fe-along").value = String(f.uv_offset[f.family === "v" ? 0 : 1]);
+  $<HTMLInputElement>("fe-length").value = String(f.uv_scale[f.family === "v" ? 0 : 1]);
+}
+
+function wireFeatureSliders(h: Handle): void {
+  // One undo step per slider drag: the change is applied when the slider is released.
+  const features = () => JSON.parse(h.features_json()) as FeatureInfo[];
+  const apply = (what: (f: FeatureInfo) => string) => {
+    const list = features();
+    const f = list[selectedFeature];
+    if (!f) return;
+    edit(h, () => h.edit_feature(selectedFeature, what(f)));
+  };
+  const num = (id: string) => Number($<HTMLInputElement>(id).value);
+  $("fe-width").addEventListener("change", () => apply(() => `width:${num("fe-width") / 1000}`));
+  const offset = (f: FeatureInfo) => {
+    const across = num("fe-across");
+    const along = num("fe-along");
+    return f.family === "v" ? `offset:${along},${across}` : `offset:${across},${along}`;
+  };
+  $("fe-across").addEventListener("change", () => apply(offset));
+  $("fe-along").addEventListener("change", () => apply(offset));
+  $("fe-length").addEventListener("change", () =>
+    apply((f) => (f.family === "v" ? `scale:${num("fe-length")},${f.uv_scale[1]}` : `scale:${f.uv_scale[0]},${num("fe-length")}`)),
+  );
+}
 
 function showFeatures(h: Handle): void {
   const list = $("feature-list");
@@ -72,6 +148,12 @@ function showFeatures(h: Handle): void {
     li.dataset.testid = `feature-${i}`;
     li.className = f.enabled ? "" : "off";
     const label = document.createElement("span");
+    label.title = "Select for the sliders below";
+    label.addEventListener("click", () => {
+      selectedFeature = i;
+      showFeatures(h);
+    });
+    if (i === selectedFeature) li.classList.add("selected");
     const height = f.height === null ? "" : ` ${f.height >= 0 ? "+" : ""}${f.height.toPrecision(2)}`;
     label.textContent = `${i + 1}. ${f.profile}${height}${f.family ? ` · ${f.family}` : ""}`;
     const sel = document.createElement("select");
@@ -103,6 +185,7 @@ function showFeatures(h: Handle): void {
     list.append(li);
   });
   $("feature-empty").hidden = features.length > 0;
+  showFeatureSliders(h, features);
 }
 
 /** Runs a document change, then refreshes the panels, the autosave and the message. */
@@ -118,6 +201,7 @@ function edit(h: Handle, work: () => unknown): void {
 function afterChange(h: Handle): void {
   showDesign(h);
   showFeatures(h);
+  showStrokes(h);
   const msg = h.message();
   if (msg) showError(msg);
   autosave(h);
@@ -371,8 +455,11 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
   const up = (e: PointerEvent) => {
     h.pointer_up(e.pointerId);
     const before = `${design?.strokes}/${design?.features}/${design?.has_region}`;
+    const featuresBefore = design?.features ?? 0;
     showDesign(h);
+    if ((design?.features ?? 0) > featuresBefore) selectedFeature = (design?.features ?? 1) - 1;
     showFeatures(h);
+    showStrokes(h);
     const msg = h.message();
     if (msg) showError(msg);
     else if (`${design?.strokes}/${design?.features}/${design?.has_region}` !== before) clearError();
@@ -436,6 +523,8 @@ function wireUi(h: Handle): void {
   $("share-close").addEventListener("click", () => ($("share-box").hidden = true));
   $("help").addEventListener("click", () => ($("help-overlay").hidden = !$("help-overlay").hidden));
   $("help-close").addEventListener("click", () => ($("help-overlay").hidden = true));
+  $<HTMLInputElement>("mirror").addEventListener("change", (e) => h.set_mirror((e.target as HTMLInputElement).checked));
+  wireFeatureSliders(h);
   const profile = $<HTMLSelectElement>("feature-profile");
   profile.addEventListener("change", () => h.set_feature_profile(profile.value));
   const width = $<HTMLInputElement>("feature-width");
@@ -461,7 +550,10 @@ function wireUi(h: Handle): void {
   $("fit").addEventListener("click", () => h.fit_view());
   $("error-close").addEventListener("click", clearError);
   window.addEventListener("keydown", (e) => {
-    if (e.target instanceof HTMLInputElement || e.target instanceof HTMLSelectElement) return;
+    // Typing into a text field keeps its keys; sliders and checkboxes do not.
+    const t = e.target;
+    if (t instanceof HTMLSelectElement || t instanceof HTMLTextAreaElement) return;
+    if (t instanceof HTMLInputElement && !["range", "checkbox", "button"].includes(t.type)) return;
     const ctrl = e.ctrlKey || e.metaKey;
     if (ctrl && e.key.toLowerCase() === "z") {
       e.preventDefault();
@@ -555,6 +647,7 @@ async function main(): Promise<void> {
   }
   showDesign(h);
   showFeatures(h);
+  showStrokes(h);
   loop(h);
   document.body.dataset.ready = "true";
 }

@@ -31,6 +31,9 @@ pub enum EditError {
     /// A feature index that does not exist.
     #[error("there is no feature {0}")]
     NoFeature(usize),
+    /// A stroke index that does not exist.
+    #[error("there is no stroke {0}")]
+    NoStroke(usize),
 }
 
 /// What the display shows: a mesh, per-vertex (u,v) normalized for the grid, and a region flag.
@@ -214,6 +217,49 @@ impl Streamlines {
         Ok(())
     }
 
+    /// Adds several strokes at once (a stroke and its mirror image): one solve.
+    pub fn add_strokes(&mut self, extra: Vec<StrokeInput>) -> Result<(), EditError> {
+        let mut all = self.strokes.clone();
+        all.extend(extra);
+        let f = self.features.clone();
+        self.commit(all, f, true, true)
+    }
+
+    /// Replaces stroke `i` (redrawn or smoothed).
+    pub fn set_stroke(&mut self, i: usize, stroke: StrokeInput) -> Result<(), EditError> {
+        let mut all = self.strokes.clone();
+        *all.get_mut(i).ok_or(EditError::NoStroke(i))? = stroke;
+        let f = self.features.clone();
+        self.commit(all, f, true, true)
+    }
+
+    /// Removes stroke `i`.
+    pub fn remove_stroke(&mut self, i: usize) -> Result<(), EditError> {
+        if i >= self.strokes.len() {
+            return Err(EditError::NoStroke(i));
+        }
+        let mut all = self.strokes.clone();
+        all.remove(i);
+        let f = self.features.clone();
+        self.commit(all, f, true, true)
+    }
+
+    /// Smooths stroke `i`: three passes of averaging each inner sample with its neighbours (the
+    /// ends stay); the solver puts the samples back on the surface.
+    pub fn smooth_stroke(&mut self, i: usize) -> Result<(), EditError> {
+        let mut st = self.strokes.get(i).cloned().ok_or(EditError::NoStroke(i))?;
+        st.points = smooth_polyline(&st.points, 3);
+        self.set_stroke(i, st)
+    }
+
+    /// Adds several features at once (a feature and its mirror image).
+    pub fn add_features(&mut self, extra: Vec<FeatureSpec>) -> Result<(), EditError> {
+        let mut features = self.features.clone();
+        features.extend(extra);
+        let s = self.strokes.clone();
+        self.commit(s, features, true, true)
+    }
+
     /// Adds a feature on top of the stack.
     pub fn add_feature(&mut self, f: FeatureSpec) -> Result<(), EditError> {
         let mut features = self.features.clone();
@@ -311,13 +357,18 @@ impl Streamlines {
         if sc.edge_on(view) {
             return Err(FeatureError::EdgeOn.into());
         }
-        let mut out = vec![pa.to_array()];
-        for (o, d) in &rays[a + 1..b] {
-            if let Some((_, _, t)) = sc.project_ray(*o, *d) {
-                out.push(t.to_array());
-            }
+        // The end rays are projected onto the strip too, like the others: the surface points
+        // they hit lie a little across the source streamline (it runs through the mean of the
+        // ends' values), which seen from the side is a height; taking them from the strip keeps
+        // the ends consistent with their neighbours, and the end-offset removal then flattens it.
+        let mut out: Vec<[f64; 3]> = sc
+            .project_rays(&rays[a..=b])
+            .iter()
+            .map(|h| h.2.to_array())
+            .collect();
+        if out.len() < 2 {
+            out = vec![pa.to_array(), pb.to_array()];
         }
-        out.push(pb.to_array());
         Ok(out)
     }
 
@@ -392,6 +443,21 @@ impl Streamlines {
     }
 }
 
+/// `passes` rounds of replacing each inner point by the mean of itself and its two neighbours.
+pub fn smooth_polyline(points: &[[f64; 3]], passes: usize) -> Vec<[f64; 3]> {
+    let mut p = points.to_vec();
+    for _ in 0..passes {
+        if p.len() < 3 {
+            break;
+        }
+        let q = p.clone();
+        for i in 1..p.len() - 1 {
+            p[i] = [0, 1, 2].map(|k| 0.25 * q[i - 1][k] + 0.5 * q[i][k] + 0.25 * q[i + 1][k]);
+        }
+    }
+    p
+}
+
 fn range(x: &[f64]) -> (f64, f64) {
     x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |r, &v| {
         (r.0.min(v), r.1.max(v))
@@ -443,6 +509,27 @@ mod tests {
         assert_eq!(s.shown_strokes(), 2, "but shows it");
         s.pop_stroke().expect("undo");
         assert!(s.strokes().is_empty());
+        // Several strokes at once, smoothing and removing one of them.
+        let wiggly = |x: f64| StrokeInput {
+            family: Family::U,
+            points: (0..=20)
+                .map(|k| [x + 0.02 * (k % 2) as f64, 0.1 + 0.04 * k as f64, 0.0])
+                .collect(),
+        };
+        s.add_strokes(vec![wiggly(0.3), wiggly(0.7)])
+            .expect("two strokes");
+        assert_eq!(s.strokes().len(), 2);
+        s.smooth_stroke(1).expect("smooth");
+        let p = &s.strokes()[1].points;
+        let wiggle = p
+            .windows(2)
+            .map(|w| (w[1][0] - w[0][0]).abs())
+            .fold(0.0, f64::max);
+        assert!(wiggle < 0.01, "smoothed: {wiggle}");
+        assert_eq!(p[0], wiggly(0.7).points[0], "ends stay");
+        s.remove_stroke(0).expect("remove");
+        assert_eq!(s.strokes().len(), 1);
+        assert!(s.remove_stroke(5).is_err());
     }
 
     fn ridge_along_y(x: f64, h: f64) -> FeatureSpec {

@@ -57,6 +57,10 @@ pub struct Handle {
     /// Content hash of the base mesh (share links and autosave match on it).
     mesh_hash: String,
     builtin: bool,
+    /// Mirror new strokes and features across the plane x = centre of the model.
+    mirror: bool,
+    /// The next constraint stroke replaces this one (redraw).
+    redraw: Option<usize>,
 }
 
 /// What a left-button drag on the canvas does.
@@ -137,6 +141,8 @@ impl Handle {
             feature_width: 0.03,
             mesh_hash: String::new(),
             builtin: true,
+            mirror: false,
+            redraw: None,
         };
         h.mesh_hash = mesh_hash(h.doc.mesh());
         h.fit_view();
@@ -380,10 +386,21 @@ impl Handle {
                 } else {
                     Family::V
                 };
-                self.streamlines.solve_with(Some(StrokeInput {
+                let stroke = StrokeInput {
                     family,
                     points: d.points,
-                }))
+                };
+                match self.redraw.take() {
+                    Some(i) if i < self.streamlines.strokes().len() => {
+                        self.streamlines.set_stroke(i, stroke)
+                    }
+                    _ => match self.mirrored(&stroke.points) {
+                        Some(points) => self
+                            .streamlines
+                            .add_strokes(vec![stroke, StrokeInput { family, points }]),
+                        None => self.streamlines.solve_with(Some(stroke)),
+                    },
+                }
             }
             (Mode::Feature, _) => self.finish_feature(&d.rays),
             _ => Ok(()),
@@ -421,6 +438,54 @@ impl Handle {
     /// Removes the last constraint stroke and re-solves.
     pub fn remove_last_stroke(&mut self) {
         self.change(|s| s.pop_stroke());
+    }
+
+    /// The model's bounding-box diagonal (feature widths are fractions of it).
+    pub fn model_size(&self) -> f64 {
+        self.doc.mesh().diagonal()
+    }
+
+    /// Mirror symmetry across the model's centre plane x = const for new strokes and features.
+    pub fn set_mirror(&mut self, on: bool) {
+        self.mirror = on;
+    }
+
+    /// Constraint strokes as JSON: `[{family, samples}]`; `redraw` is the stroke the next one
+    /// replaces.
+    pub fn strokes_json(&self) -> String {
+        let list: Vec<serde_json::Value> = self
+            .streamlines
+            .strokes()
+            .iter()
+            .enumerate()
+            .map(|(i, st)| {
+                serde_json::json!({"family": st.family.name(), "samples": st.points.len(),
+                                   "redraw": self.redraw == Some(i)})
+            })
+            .collect();
+        serde_json::Value::Array(list).to_string()
+    }
+
+    /// Changes constraint stroke `i`: "remove", "smooth" (one undo step each) or "redraw" (the
+    /// next stroke drawn replaces it; "redraw" again cancels).
+    pub fn edit_stroke(&mut self, i: usize, what: &str) {
+        match what {
+            "remove" => {
+                self.redraw = None;
+                self.change(|s| s.remove_stroke(i));
+            }
+            "smooth" => self.change(|s| s.smooth_stroke(i)),
+            "redraw" if i < self.streamlines.strokes().len() => {
+                self.redraw = if self.redraw == Some(i) {
+                    None
+                } else {
+                    Some(i)
+                };
+                let fam = self.streamlines.strokes()[i].family;
+                self.mode = if fam == Family::U { Mode::U } else { Mode::V };
+            }
+            _ => self.message = format!("there is no stroke {i}"),
+        }
     }
 
     /// Undoes the last step; returns whether something changed.
@@ -698,8 +763,36 @@ impl Handle {
     fn finish_feature(&mut self, rays: &[(DVec3, DVec3)]) -> Result<(), EditError> {
         let template = self.new_feature(Vec::new());
         let stroke = self.streamlines.stroke_from_rays(rays, &template)?;
+        let mirrored = self.mirrored(&stroke);
         let f = self.new_feature(stroke);
-        self.streamlines.add_feature(f)
+        match mirrored {
+            Some(m) => {
+                let g = self.new_feature(m);
+                self.streamlines.add_features(vec![f, g])
+            }
+            None => self.streamlines.add_feature(f),
+        }
+    }
+
+    /// The mirror image of a polyline across x = the model's centre, when mirroring is on and
+    /// the polyline lies on one side of the plane (one that crosses it is its own mirror).
+    fn mirrored(&self, points: &[[f64; 3]]) -> Option<Vec<[f64; 3]>> {
+        if !self.mirror {
+            return None;
+        }
+        let (lo, hi) = self.doc.mesh().bounding_box()?;
+        let c = 0.5 * (lo[0] + hi[0]);
+        let side = |p: &[f64; 3]| p[0] > c;
+        let first = side(points.first()?);
+        if points.iter().any(|p| side(p) != first) {
+            return None;
+        }
+        Some(
+            points
+                .iter()
+                .map(|p| [2.0 * c - p[0], p[1], p[2]])
+                .collect(),
+        )
     }
 
     /// The session with this mesh's reference.

@@ -528,8 +528,18 @@ impl Scaffold {
     /// across the view direction): `(b, height along the extrusion direction, target)`. `None`
     /// where the ray misses the strip.
     pub fn project_ray(&self, origin: DVec3, ray: DVec3) -> Option<(f64, f64, DVec3)> {
+        let hits = self.ray_hits(origin, ray);
+        hits.into_iter()
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|h| (h.1, h.2, h.3))
+    }
+
+    /// Every crossing of a view ray with the strip's segments: `(ray distance, b, height,
+    /// target)`. A curved strip can be crossed more than once; [`Scaffold::project_rays`] picks
+    /// the crossings that continue the stroke.
+    pub fn ray_hits(&self, origin: DVec3, ray: DVec3) -> Vec<(f64, f64, f64, DVec3)> {
         let view = ray.normalize_or(DVec3::NEG_Z);
-        let mut best: Option<(f64, f64, f64, DVec3)> = None;
+        let mut hits = Vec::new();
         for i in 0..self.source.len() - 1 {
             let (s0, s1) = (self.source[i], self.source[i + 1]);
             let e = |k: usize| {
@@ -569,11 +579,30 @@ impl Scaffold {
                 .lerp(self.dirs[i + 1], alpha)
                 .normalize_or(self.dirs[i]);
             let h = (target - base).dot(dir);
-            if best.is_none_or(|b| dist < b.0) {
-                best = Some((dist, self.b_of(i, alpha), h, target));
+            hits.push((dist, self.b_of(i, alpha), h, target));
+        }
+        hits
+    }
+
+    /// Projects a stroke's view rays in order: of each ray's crossings with the strip, the one
+    /// nearest (in b) to the previous sample's, starting from the first end (b = -1); crossings
+    /// higher than the chord above the surface are ignored. Rays that miss are skipped.
+    pub fn project_rays(&self, rays: &[(DVec3, DVec3)]) -> Vec<(f64, f64, DVec3)> {
+        let mut prev = -1.0;
+        let limit = self.chord.max(1e-12);
+        let mut out = Vec::with_capacity(rays.len());
+        for (o, d) in rays {
+            let best = self
+                .ray_hits(*o, *d)
+                .into_iter()
+                .filter(|h| h.2.abs() <= limit)
+                .min_by(|a, b| (a.1 - prev).abs().total_cmp(&(b.1 - prev).abs()));
+            if let Some(h) = best {
+                prev = h.1;
+                out.push((h.1, h.2, h.3));
             }
         }
-        best.map(|b| (b.1, b.2, b.3))
+        out
     }
 
     /// Whether the strip is too close to edge-on from `view` to draw on.
