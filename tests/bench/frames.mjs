@@ -38,7 +38,7 @@ try {
   });
   await page.evaluate(() => window.streamform.setOrbit(0, 0.1));
   await settle(page);
-  const box = await page.locator("canvas").boundingBox();
+  const box = await page.locator("#canvas").boundingBox();
   const cx = box.x + box.width / 2;
   const cy = box.y + box.height / 2;
   await page.locator("[data-testid=mode-region]").click();

@@ -83,7 +83,7 @@ export function outPath(name) {
  * background (top-left corner) and the share of pixels that differ from the background.
  */
 export async function canvasStats(page, file) {
-  const png = await page.locator("canvas").screenshot({ path: file ? outPath(file) : undefined });
+  const png = await page.locator("#canvas").screenshot({ path: file ? outPath(file) : undefined });
   return page.evaluate(async (b64) => {
     const img = new Image();
     img.src = `data:image/png;base64,${b64}`;

@@ -55,14 +55,14 @@ async function pixelDiff(page, a, b, tol = 24) {
 /** The canvas alone: the mode hint drawn over it is hidden for comparisons. */
 async function shot(page, name) {
   await page.addStyleTag({ content: ".hint { visibility: hidden; }" });
-  return page.locator("canvas").screenshot({ path: name ? outPath(name) : undefined });
+  return page.locator("#canvas").screenshot({ path: name ? outPath(name) : undefined });
 }
 
 /** Region, two u strokes, one v stroke on the demo bottle seen from the front. */
 async function design3(page) {
   await page.evaluate(() => window.streamform.setOrbit(0, 0.1));
   await settle(page);
-  const box = await page.locator("canvas").boundingBox();
+  const box = await page.locator("#canvas").boundingBox();
   const cx = box.x + box.width / 2;
   const cy = box.y + box.height / 2;
   await page.locator("[data-testid=mode-region]").click();
@@ -212,7 +212,7 @@ test("a malformed share link gives a message and an empty document; the page kee
     assert.equal(s.strokes, 0);
     assert.equal(s.has_region, false);
     // Still works: a region can be marked.
-    const box = await page.locator("canvas").boundingBox();
+    const box = await page.locator("#canvas").boundingBox();
     await page.locator("[data-testid=mode-region]").click();
     await drag(page, [[box.x + box.width / 2, box.y + box.height / 2], [box.x + box.width / 2 + 80, box.y + box.height / 2]]);
     assert.equal((await state(page)).has_region, true);
@@ -274,6 +274,79 @@ test("stroke list, mirror symmetry and feature sliders, one undo step each", asy
   await page.locator("[data-testid=help]").click();
   await page.screenshot({ path: outPath("modeler-help.png") });
   await page.keyboard.press("Escape");
+  assert.ok(!logs.some((l) => l.startsWith("pageerror")), logs.join("\n"));
+  await page.close();
+});
+
+test("painting a region, showing the field and drawing a cross-section profile", async () => {
+  const { page, logs } = await openPage(ctx.browser, ctx.server.url);
+  await page.evaluate(() => window.streamform.setOrbit(0, 0.1));
+  await settle(page);
+  const box = await page.locator("#canvas").boundingBox();
+  const cx = box.x + box.width / 2;
+  const cy = box.y + box.height / 2;
+  await page.locator("[data-testid=mode-paint]").click();
+  await drag(page, [[cx - 60, cy], [cx + 60, cy], [cx + 60, cy + 60], [cx - 60, cy + 60], [cx - 60, cy + 120], [cx + 60, cy + 120]]);
+  let s = await state(page);
+  assert.equal(s.has_region, true, `painted region (${await page.locator("#error-text").innerText()})`);
+  await page.locator("[data-testid=mode-u]").click();
+  await drag(page, [[cx - 20, cy + 5], [cx - 18, cy + 60], [cx - 20, cy + 115]]);
+  assert.equal((await state(page)).strokes, 1);
+  await settle(page);
+  const countYellow = async () => {
+    const png = await shot(page);
+    return page.evaluate(async (b64) => {
+      const img = new Image();
+      img.src = `data:image/png;base64,${b64}`;
+      await img.decode();
+      const c = document.createElement("canvas");
+      c.width = img.width;
+      c.height = img.height;
+      const g = c.getContext("2d");
+      g.drawImage(img, 0, 0);
+      const d = g.getImageData(0, 0, c.width, c.height).data;
+      let n = 0;
+      for (let i = 0; i < d.length; i += 4) if (d[i] > 180 && d[i + 1] > 150 && d[i] - d[i + 2] > 70) n++;
+      return n;
+    }, png.toString("base64"));
+  };
+  const before = await countYellow();
+  await page.locator("[data-testid=show-field]").check();
+  await settle(page);
+  const after = await countYellow();
+  assert.ok(after > before + 200, `field segments drawn (${before} -> ${after} yellow pixels)`);
+  await page.screenshot({ path: outPath("modeler-paint-field.png") });
+  await page.locator("[data-testid=show-field]").uncheck();
+  // A session file with a feature along the u stroke, opened like a mesh file (Open... accepts
+  // .streamform.json), then a drawn cross-section replaces the feature's profile.
+  const session = JSON.parse(await page.evaluate(() => window.streamform.session()));
+  const u = session.strokes[0].points;
+  session.features = [{
+    stroke: u.map((p, k) => {
+      const t = k / (u.length - 1);
+      return [p[0], p[1], p[2] + 0.05 * Math.sin(Math.PI * t) ** 2];
+    }),
+    across: "bump",
+    width: 0.06,
+  }];
+  await page.locator("[data-testid=file-input]").setInputFiles({
+    name: "painted.streamform.json",
+    mimeType: "application/json",
+    buffer: Buffer.from(JSON.stringify(session)),
+  });
+  await page.waitForFunction(() => window.streamform.state().features === 1, null, { timeout: 10_000 });
+  s = await state(page);
+  assert.equal(s.features, 1, `feature (${await page.locator("#error-text").innerText()})`);
+  const pe = await page.locator("[data-testid=profile-editor]").boundingBox();
+  const curve = [];
+  for (let k = 0; k <= 20; k++) curve.push([pe.x + 10 + ((pe.width - 20) * k) / 20, pe.y + pe.height * (k < 10 ? 0.3 : 0.6)]);
+  await drag(page, curve);
+  const f = JSON.parse(await page.evaluate(() => window.streamform.session())).features[0];
+  assert.ok(Array.isArray(f.across), "the feature's profile is the drawn curve");
+  assert.equal((await state(page)).features, 1);
+  await page.keyboard.press("Control+z");
+  const g = JSON.parse(await page.evaluate(() => window.streamform.session())).features[0];
+  assert.equal(g.across, "bump", "undo restores the preset");
   assert.ok(!logs.some((l) => l.startsWith("pageerror")), logs.join("\n"));
   await page.close();
 });

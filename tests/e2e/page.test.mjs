@@ -30,7 +30,7 @@ test("orbit, zoom and wireframe change the image", async () => {
   const { page } = await openPage(ctx.browser, ctx.server.url);
   await settle(page);
   const a = await canvasStats(page);
-  const box = await page.locator("canvas").boundingBox();
+  const box = await page.locator("#canvas").boundingBox();
   await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
   await page.mouse.down();
   await page.mouse.move(box.x + box.width / 2 + 200, box.y + box.height / 2 + 40, { steps: 8 });

@@ -18,7 +18,7 @@ test("a region, two u strokes and one v stroke give an exact singularity-free re
   const { page, logs } = await openPage(ctx.browser, ctx.server.url);
   await settle(page);
   const before = await canvasStats(page);
-  const box = await page.locator("canvas").boundingBox();
+  const box = await page.locator("#canvas").boundingBox();
   const cx = box.x + box.width / 2;
   const cy = box.y + box.height / 2;
   // Strokes need a region on the closed demo bottle: a refused stroke says so.

@@ -48,7 +48,87 @@ const HINTS: Record<string, string> = {
   v: "Draw a v streamline (blue) on the region · Right-drag: pan · Wheel: zoom",
   feature:
     "Feature: start on a streamline, draw the profile above (or below) it as seen from the side, end on the surface",
+  paint: "Paint the region of interest with the brush (each drag adds to it) · Right-drag: pan",
 };
+
+/** The cross-section editor: shows the selected feature's d_u; drawing on it sets a new curve. */
+function drawProfile(samples: number[] | null): void {
+  const c = $<HTMLCanvasElement>("profile-editor");
+  const g = c.getContext("2d");
+  if (!g) return;
+  const { width: w, height: hgt } = c;
+  const base = hgt * 0.8;
+  const top = hgt * 0.12;
+  g.clearRect(0, 0, w, hgt);
+  g.strokeStyle = "#4a505c";
+  g.beginPath();
+  g.moveTo(0, base);
+  g.lineTo(w, base);
+  g.moveTo(w / 2, 0);
+  g.lineTo(w / 2, hgt);
+  g.stroke();
+  if (!samples) {
+    g.fillStyle = "#9aa0ab";
+    g.font = "11px system-ui";
+    g.fillText("draw a cross-section here", 8, 16);
+    return;
+  }
+  g.strokeStyle = "#7ee08f";
+  g.lineWidth = 2;
+  g.beginPath();
+  samples.forEach((v, k) => {
+    const x = (k / (samples.length - 1)) * w;
+    const y = base - v * (base - top);
+    if (k === 0) g.moveTo(x, y);
+    else g.lineTo(x, y);
+  });
+  g.stroke();
+  g.lineWidth = 1;
+}
+
+function wireProfileEditor(h: Handle): void {
+  const c = $<HTMLCanvasElement>("profile-editor");
+  let pts: [number, number][] | null = null;
+  const at = (e: PointerEvent): [number, number] => {
+    const r = c.getBoundingClientRect();
+    const x = ((e.clientX - r.left) / r.width) * 2 - 1;
+    const base = 0.8;
+    const top = 0.12;
+    const y = (base - (e.clientY - r.top) / r.height) / (base - top);
+    return [Math.max(-1, Math.min(1, x)), Math.max(-1.5, Math.min(1.5, y))];
+  };
+  c.addEventListener("pointerdown", (e) => {
+    c.setPointerCapture(e.pointerId);
+    pts = [at(e)];
+  });
+  c.addEventListener("pointermove", (e) => {
+    if (!pts) return;
+    pts.push(at(e));
+    const g = c.getContext("2d");
+    if (!g) return;
+    const r = c.getBoundingClientRect();
+    const [t, v] = pts[pts.length - 1];
+    g.fillStyle = "#7ee08f";
+    g.fillRect(((t + 1) / 2) * c.width - 1, (0.8 - v * 0.68) * c.height - 1, 3, 3);
+    void r;
+  });
+  c.addEventListener("pointerup", () => {
+    const drawn = pts;
+    pts = null;
+    if (!drawn || drawn.length < 2) return;
+    // End the curve at 0 on both sides so the feature meets the surface.
+    const sorted = [...drawn].sort((a, b) => a[0] - b[0]);
+    const curve = [[-1, 0], ...sorted, [1, 0]].map(([t, v]) => `${t.toFixed(4)},${v.toFixed(4)}`).join(";");
+    try {
+      h.set_feature_curve(curve);
+      $<HTMLSelectElement>("feature-profile").value = "curve";
+      if (selectedFeature >= 0) h.edit_feature(selectedFeature, `curve:${curve}`);
+    } catch (err) {
+      showError(errorMessage(err));
+    }
+    afterChange(h);
+  });
+}
 
 interface FeatureInfo {
   profile: string;
@@ -58,6 +138,7 @@ interface FeatureInfo {
   family: string | null;
   uv_scale: [number, number];
   uv_offset: [number, number];
+  samples: number[];
 }
 
 const PROFILES = ["bump", "cosine", "ridge", "plateau", "step"];
@@ -186,6 +267,7 @@ function showFeatures(h: Handle): void {
   });
   $("feature-empty").hidden = features.length > 0;
   showFeatureSliders(h, features);
+  drawProfile(selectedFeature >= 0 && features[selectedFeature] ? features[selectedFeature].samples : null);
 }
 
 /** Runs a document change, then refreshes the panels, the autosave and the message. */
@@ -525,8 +607,12 @@ function wireUi(h: Handle): void {
   $("help-close").addEventListener("click", () => ($("help-overlay").hidden = true));
   $<HTMLInputElement>("mirror").addEventListener("change", (e) => h.set_mirror((e.target as HTMLInputElement).checked));
   wireFeatureSliders(h);
+  $<HTMLInputElement>("show-field").addEventListener("change", (e) => h.set_show_field((e.target as HTMLInputElement).checked));
+  wireProfileEditor(h);
   const profile = $<HTMLSelectElement>("feature-profile");
-  profile.addEventListener("change", () => h.set_feature_profile(profile.value));
+  profile.addEventListener("change", () => {
+    if (profile.value !== "curve") h.set_feature_profile(profile.value);
+  });
   const width = $<HTMLInputElement>("feature-width");
   width.addEventListener("input", () => h.set_feature_width(Number(width.value) / 1000));
   h.set_feature_width(Number(width.value) / 1000);
@@ -569,7 +655,7 @@ function wireUi(h: Handle): void {
     if (e.key === "f" || e.key === "F") h.fit_view();
     if (e.key === "?" || e.key === "h") $("help-overlay").hidden = !$("help-overlay").hidden;
     if (e.key === "Escape") $("help-overlay").hidden = true;
-    const modes: Record<string, string> = { n: "navigate", r: "region", u: "u", v: "v", e: "feature" };
+    const modes: Record<string, string> = { n: "navigate", r: "region", p: "paint", u: "u", v: "v", e: "feature" };
     const m = modes[e.key.toLowerCase()];
     if (m) setMode(m);
     if (e.key === "Backspace") edit(h, () => h.remove_last_stroke());

@@ -432,6 +432,31 @@ impl Streamlines {
         }
     }
 
+    /// The guidance field as short segments through face centroids (about `max` of them, spread
+    /// over the region), for showing it as arrows: `(tail, head)`.
+    pub fn field_lines(&self, max: usize) -> Vec<([f64; 3], [f64; 3])> {
+        let Some(d) = &self.design else {
+            return Vec::new();
+        };
+        let m = d.mesh();
+        let nf = m.face_count();
+        if nf == 0 || max == 0 {
+            return Vec::new();
+        }
+        let step = nf.div_ceil(max).max(1);
+        let len = 0.8 * streamform_solver::geometry::mean_edge_length(m) * (step as f64).sqrt();
+        (0..nf)
+            .step_by(step)
+            .map(|f| {
+                let c = m.faces()[f].iter().fold(DVec3::ZERO, |s, &v| {
+                    s + DVec3::from_array(m.positions()[v as usize])
+                }) / 3.0;
+                let t = d.field.tau[f] * (0.5 * len);
+                ((c - t).to_array(), (c + t).to_array())
+            })
+            .collect()
+    }
+
     /// The resolved features' editing strokes (targets on their scaffolds), for drawing in green.
     pub fn feature_lines(&self) -> Vec<Vec<[f64; 3]>> {
         self.edited.as_ref().map_or(Vec::new(), |e| {

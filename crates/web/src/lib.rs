@@ -61,6 +61,8 @@ pub struct Handle {
     mirror: bool,
     /// The next constraint stroke replaces this one (redraw).
     redraw: Option<usize>,
+    /// Show the guidance field as short segments.
+    show_field: bool,
 }
 
 /// What a left-button drag on the canvas does.
@@ -71,6 +73,7 @@ enum Mode {
     U,
     V,
     Feature,
+    Paint,
 }
 
 impl Mode {
@@ -81,6 +84,7 @@ impl Mode {
             Mode::U => "u",
             Mode::V => "v",
             Mode::Feature => "feature",
+            Mode::Paint => "paint",
         }
     }
 }
@@ -143,6 +147,7 @@ impl Handle {
             builtin: true,
             mirror: false,
             redraw: None,
+            show_field: false,
         };
         h.mesh_hash = mesh_hash(h.doc.mesh());
         h.fit_view();
@@ -281,7 +286,7 @@ impl Handle {
             } else {
                 self.pick(x, y)
             };
-            if self.mode != Mode::Region && !self.streamlines.has_region() {
+            if !matches!(self.mode, Mode::Region | Mode::Paint) && !self.streamlines.has_region() {
                 self.message = "Mark a region first: choose Region and drag on the model.".into();
                 return;
             }
@@ -403,6 +408,7 @@ impl Handle {
                 }
             }
             (Mode::Feature, _) => self.finish_feature(&d.rays),
+            (Mode::Paint, _) => self.finish_paint(&d.points),
             _ => Ok(()),
         };
         // The last full solve's time decides whether the next stroke previews live.
@@ -429,6 +435,7 @@ impl Handle {
             "u" => Mode::U,
             "v" => Mode::V,
             "feature" => Mode::Feature,
+            "paint" => Mode::Paint,
             other => return Err(JsError::new(&format!("unknown mode '{other}'"))),
         };
         self.drawing = None;
@@ -443,6 +450,12 @@ impl Handle {
     /// The model's bounding-box diagonal (feature widths are fractions of it).
     pub fn model_size(&self) -> f64 {
         self.doc.mesh().diagonal()
+    }
+
+    /// Shows or hides the guidance field (short segments along tau on the region).
+    pub fn set_show_field(&mut self, on: bool) {
+        self.show_field = on;
+        self.upload_lines();
     }
 
     /// Mirror symmetry across the model's centre plane x = const for new strokes and features.
@@ -571,6 +584,7 @@ impl Handle {
                     }),
                     "family": resolved.filter(|_| f.enabled).map(|r| r.family.name()),
                     "uv_scale": f.uv_scale, "uv_offset": f.uv_offset,
+                    "samples": (0..=40).map(|k| f.across.eval(-1.0 + k as f64 / 20.0)).collect::<Vec<_>>(),
                 })
             })
             .collect();
@@ -580,6 +594,13 @@ impl Handle {
     /// Profile for new features: bump, cosine, ridge, plateau or step.
     pub fn set_feature_profile(&mut self, name: &str) -> Result<(), JsError> {
         self.feature_profile = Profile::preset(name).map_err(|e| JsError::new(&e.to_string()))?;
+        Ok(())
+    }
+
+    /// A drawn cross-section for new features: `"t,h;t,h;..."` with t in [-1, 1] (normalized).
+    pub fn set_feature_curve(&mut self, points: &str) -> Result<(), JsError> {
+        self.feature_profile = parse_curve(points)
+            .ok_or_else(|| JsError::new("the drawn profile needs 2 or more points across"))?;
         Ok(())
     }
 
@@ -613,6 +634,7 @@ impl Handle {
                 Some(("profile", n)) => {
                     f.across = Profile::preset(n).map_err(|_| EditError::NoFeature(i))?
                 }
+                Some(("curve", c)) => f.across = parse_curve(c).ok_or(EditError::NoFeature(i))?,
                 Some(("width", w)) => {
                     let w: f64 = w.parse().map_err(|_| EditError::NoFeature(i))?;
                     if !(w.is_finite() && w > 0.0) {
@@ -772,6 +794,39 @@ impl Handle {
             }
             None => self.streamlines.add_feature(f),
         }
+    }
+
+    /// Paint mode, pointer released: the faces within the brush radius of the painted points,
+    /// added to a painted region, become the region (holes are filled; a non-disc is refused).
+    fn finish_paint(&mut self, points: &[[f64; 3]]) -> Result<(), EditError> {
+        let mesh = self.doc.mesh();
+        let r = 0.04 * mesh.diagonal();
+        let mut faces: Vec<u32> = match self.streamlines.region_spec() {
+            Some(streamform_solver::region::RegionSpec::Faces(f)) => f.clone(),
+            _ => Vec::new(),
+        };
+        let pts: Vec<DVec3> = points.iter().map(|p| DVec3::from_array(*p)).collect();
+        let mut inside = vec![false; mesh.face_count()];
+        for &f in &faces {
+            if let Some(x) = inside.get_mut(f as usize) {
+                *x = true;
+            }
+        }
+        for (f, t) in mesh.faces().iter().enumerate() {
+            if inside[f] {
+                continue;
+            }
+            let c = t.iter().fold(DVec3::ZERO, |s, &v| {
+                s + DVec3::from_array(mesh.positions()[v as usize])
+            }) / 3.0;
+            if pts.iter().any(|p| (*p - c).length() <= r) {
+                inside[f] = true;
+                faces.push(f as u32);
+            }
+        }
+        faces.sort_unstable();
+        let spec = streamform_solver::region::RegionSpec::Faces(faces);
+        self.streamlines.set_region(mesh, &spec)
     }
 
     /// The mirror image of a polyline across x = the model's centre, when mirroring is on and
@@ -958,6 +1013,16 @@ impl Handle {
                 }
             }
         }
+        if self.show_field {
+            for (a, b) in self.streamlines.field_lines(400) {
+                for p in [a, b] {
+                    lines.push(LineVertex {
+                        pos: p.map(|c| c as f32),
+                        color: [0.95, 0.78, 0.2],
+                    });
+                }
+            }
+        }
         for pts in self.streamlines.feature_lines() {
             for w in pts.windows(2) {
                 for p in w {
@@ -985,6 +1050,20 @@ impl Handle {
         }
         r.set_lines(&lines);
     }
+}
+
+/// `"t,h;t,h;..."` -> a normalized drawn profile (at most 4096 points).
+fn parse_curve(text: &str) -> Option<Profile> {
+    let pts: Option<Vec<(f64, f64)>> = text
+        .split(';')
+        .filter(|p| !p.trim().is_empty())
+        .take(4096)
+        .map(|p| {
+            let (a, b) = p.split_once(',')?;
+            Some((a.trim().parse().ok()?, b.trim().parse().ok()?))
+        })
+        .collect();
+    Profile::curve(&pts?).ok()
 }
 
 fn now_ms() -> f64 {
