@@ -2,19 +2,12 @@
 // constraint stroke and while drawing a feature on the demo bottle (18,688 triangles). Headless
 // Chromium renders WebGL2 with its software rasterizer (SwiftShader), so these are software-renderer
 // figures; prints one JSON object per case.
-import { serve, launch, openPage, settle } from "../e2e/helpers.mjs";
+import { serve, launch, openPage, settle, drag } from "../e2e/helpers.mjs";
 
 function stats(xs) {
   const s = [...xs].sort((a, b) => a - b);
   const q = (p) => s[Math.min(s.length - 1, Math.floor(p * s.length))];
   return { samples: s.length, median_ms: q(0.5), p95_ms: q(0.95), max_ms: s[s.length - 1] };
-}
-
-async function drag(page, pts, steps = 1) {
-  await page.mouse.move(pts[0][0], pts[0][1]);
-  await page.mouse.down();
-  for (const p of pts.slice(1)) await page.mouse.move(p[0], p[1], { steps });
-  await page.mouse.up();
 }
 
 const server = await serve();
@@ -51,7 +44,7 @@ try {
       window.__lat = [];
       window.__on = true;
     });
-    await drag(page, pts);
+    await drag(page, pts, 1);
     await new Promise((r) => setTimeout(r, 300));
     const lat = await page.evaluate(() => {
       window.__on = false;

@@ -78,13 +78,17 @@ export function outPath(name) {
   return path.join(OUT, name);
 }
 
-/**
- * Screenshot of the 3D canvas with pixel statistics computed in the page: the centre pixel, the
- * background (top-left corner) and the share of pixels that differ from the background.
- */
-export async function canvasStats(page, file) {
-  const png = await page.locator("#canvas").screenshot({ path: file ? outPath(file) : undefined });
-  return page.evaluate(async (b64) => {
+/** A press-move-release on the page with synthetic pointer events through `points` (page pixels). */
+export async function drag(page, points, steps = 6) {
+  await page.mouse.move(points[0][0], points[0][1]);
+  await page.mouse.down();
+  for (const p of points.slice(1)) await page.mouse.move(p[0], p[1], { steps });
+  await page.mouse.up();
+}
+
+/** Decodes a PNG in the page (no image library in node): `{ width, height, data }` as RGBA bytes. */
+export async function imageData(page, png) {
+  const r = await page.evaluate(async (b64) => {
     const img = new Image();
     img.src = `data:image/png;base64,${b64}`;
     await img.decode();
@@ -94,21 +98,31 @@ export async function canvasStats(page, file) {
     const ctx = c.getContext("2d");
     ctx.drawImage(img, 0, 0);
     const d = ctx.getImageData(0, 0, c.width, c.height).data;
-    const at = (x, y) => Array.from(d.slice((y * c.width + x) * 4, (y * c.width + x) * 4 + 3));
-    const bg = at(2, 2);
-    let covered = 0;
-    let red = 0;
-    let blue = 0;
-    for (let i = 0; i < d.length; i += 4) {
-      if (Math.abs(d[i] - bg[0]) + Math.abs(d[i + 1] - bg[1]) + Math.abs(d[i + 2] - bg[2]) > 24) covered++;
-      if (d[i] > 150 && d[i] > 2 * d[i + 1] && d[i] > 2 * d[i + 2]) red++;
-      if (d[i + 2] > 150 && d[i + 2] > 1.6 * d[i] && d[i + 2] > 1.3 * d[i + 1]) blue++;
-    }
-    return {
-      width: c.width, height: c.height, bg, centre: at(c.width >> 1, c.height >> 1),
-      coverage: covered / (d.length / 4), red, blue,
-    };
+    let bin = "";
+    for (let i = 0; i < d.length; i += 0x8000) bin += String.fromCharCode(...d.subarray(i, i + 0x8000));
+    return { width: c.width, height: c.height, b64: btoa(bin) };
   }, png.toString("base64"));
+  return { width: r.width, height: r.height, data: Buffer.from(r.b64, "base64") };
+}
+
+/**
+ * Screenshot of the 3D canvas with pixel statistics: the centre pixel, the background (top-left
+ * corner), the share of pixels that differ from the background, and red / blue pixel counts.
+ */
+export async function canvasStats(page, file) {
+  const png = await page.locator("#canvas").screenshot({ path: file ? outPath(file) : undefined });
+  const { width, height, data: d } = await imageData(page, png);
+  const at = (x, y) => Array.from(d.subarray((y * width + x) * 4, (y * width + x) * 4 + 3));
+  const bg = at(2, 2);
+  let covered = 0;
+  let red = 0;
+  let blue = 0;
+  for (let i = 0; i < d.length; i += 4) {
+    if (Math.abs(d[i] - bg[0]) + Math.abs(d[i + 1] - bg[1]) + Math.abs(d[i + 2] - bg[2]) > 24) covered++;
+    if (d[i] > 150 && d[i] > 2 * d[i + 1] && d[i] > 2 * d[i + 2]) red++;
+    if (d[i + 2] > 150 && d[i + 2] > 1.6 * d[i] && d[i + 2] > 1.3 * d[i + 1]) blue++;
+  }
+  return { width, height, bg, centre: at(width >> 1, height >> 1), coverage: covered / (d.length / 4), red, blue };
 }
 
 /**

@@ -6,7 +6,7 @@ import assert from "node:assert/strict";
 import fs from "node:fs";
 import path from "node:path";
 import { execFileSync } from "node:child_process";
-import { openPage, settle, canvasStats, useSiteAndBrowser, outPath, ROOT } from "./helpers.mjs";
+import { openPage, settle, useSiteAndBrowser, outPath, ROOT, drag, imageData } from "./helpers.mjs";
 
 const ctx = useSiteAndBrowser();
 const state = (page) => page.evaluate(() => window.streamform.state());
@@ -17,39 +17,17 @@ const design = async (page) => {
   return JSON.stringify(s);
 };
 
-async function drag(page, points) {
-  await page.mouse.move(points[0][0], points[0][1]);
-  await page.mouse.down();
-  for (const p of points.slice(1)) await page.mouse.move(p[0], p[1], { steps: 6 });
-  await page.mouse.up();
-}
 
 /** Pixels (share of the canvas) that differ by more than `tol` in any channel between two PNGs. */
 async function pixelDiff(page, a, b, tol = 24) {
-  return page.evaluate(
-    async ([a, b, tol]) => {
-      const load = async (b64) => {
-        const img = new Image();
-        img.src = `data:image/png;base64,${b64}`;
-        await img.decode();
-        const c = document.createElement("canvas");
-        c.width = img.width;
-        c.height = img.height;
-        const g = c.getContext("2d");
-        g.drawImage(img, 0, 0);
-        return g.getImageData(0, 0, c.width, c.height).data;
-      };
-      const [da, db] = [await load(a), await load(b)];
-      if (da.length !== db.length) return 1;
-      let n = 0;
-      for (let i = 0; i < da.length; i += 4) {
-        const d = Math.max(Math.abs(da[i] - db[i]), Math.abs(da[i + 1] - db[i + 1]), Math.abs(da[i + 2] - db[i + 2]));
-        if (d > tol) n++;
-      }
-      return n / (da.length / 4);
-    },
-    [a.toString("base64"), b.toString("base64"), tol],
-  );
+  const [da, db] = [(await imageData(page, a)).data, (await imageData(page, b)).data];
+  if (da.length !== db.length) return 1;
+  let n = 0;
+  for (let i = 0; i < da.length; i += 4) {
+    const d = Math.max(Math.abs(da[i] - db[i]), Math.abs(da[i + 1] - db[i + 1]), Math.abs(da[i + 2] - db[i + 2]));
+    if (d > tol) n++;
+  }
+  return n / (da.length / 4);
 }
 
 /** The canvas alone: the mode hint drawn over it is hidden for comparisons. */
@@ -294,21 +272,10 @@ test("painting a region, showing the field and drawing a cross-section profile",
   assert.equal((await state(page)).strokes, 1);
   await settle(page);
   const countYellow = async () => {
-    const png = await shot(page);
-    return page.evaluate(async (b64) => {
-      const img = new Image();
-      img.src = `data:image/png;base64,${b64}`;
-      await img.decode();
-      const c = document.createElement("canvas");
-      c.width = img.width;
-      c.height = img.height;
-      const g = c.getContext("2d");
-      g.drawImage(img, 0, 0);
-      const d = g.getImageData(0, 0, c.width, c.height).data;
-      let n = 0;
-      for (let i = 0; i < d.length; i += 4) if (d[i] > 180 && d[i + 1] > 150 && d[i] - d[i + 2] > 70) n++;
-      return n;
-    }, png.toString("base64"));
+    const { data: d } = await imageData(page, await shot(page));
+    let n = 0;
+    for (let i = 0; i < d.length; i += 4) if (d[i] > 180 && d[i + 1] > 150 && d[i] - d[i + 2] > 70) n++;
+    return n;
   };
   const before = await countYellow();
   await page.locator("[data-testid=show-field]").check();

@@ -1,18 +1,11 @@
 // End-to-end: designing streamlines with synthetic pointer events on the canvas.
 import { test } from "node:test";
 import assert from "node:assert/strict";
-import { openPage, settle, canvasStats, useSiteAndBrowser } from "./helpers.mjs";
+import { openPage, settle, canvasStats, useSiteAndBrowser, drag } from "./helpers.mjs";
 
 const ctx = useSiteAndBrowser();
 
 const state = (page) => page.evaluate(() => window.streamform.state());
-
-async function drag(page, points) {
-  await page.mouse.move(points[0][0], points[0][1]);
-  await page.mouse.down();
-  for (const p of points.slice(1)) await page.mouse.move(p[0], p[1], { steps: 6 });
-  await page.mouse.up();
-}
 
 test("a region, two u strokes and one v stroke give an exact singularity-free red/blue grid", async () => {
   const { page, logs } = await openPage(ctx.browser, ctx.server.url);

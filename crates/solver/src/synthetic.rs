@@ -158,6 +158,10 @@ pub fn design_bench_cases(mesh: &TriMesh) -> Vec<(String, RegionSpec)> {
     .collect()
 }
 
+/// A benchmark case runner: `(mesh, label, region, runs, clock)` -> one JSON result.
+pub type BenchFn =
+    fn(&TriMesh, &str, &RegionSpec, usize, &dyn Fn() -> f64) -> Result<serde_json::Value, String>;
+
 /// Runs one design benchmark case: median stage timings of `runs` solves with 3 curved strokes,
 /// and the re-solve after the last stroke grows by one sample. `clock` gives milliseconds.
 pub fn design_bench(

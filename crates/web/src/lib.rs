@@ -1072,49 +1072,56 @@ fn now_ms() -> f64 {
         .map_or(0.0, |p| p.now())
 }
 
-/// Streamline-design benchmark in the browser on a mesh file's bytes (the `streamform bench`
-/// cases); one JSON object per case, as an array. Used by `cargo xtask bench`.
-#[wasm_bindgen]
-pub fn bench_design(name: &str, bytes: &[u8], max_triangles: usize) -> Result<String, JsError> {
+/// Runs `bench` on each `streamform bench` case of a mesh file's bytes up to `max_triangles`
+/// region triangles (and, with `only`, just those labels); the results as a JSON array.
+fn bench_cases(
+    name: &str,
+    bytes: &[u8],
+    max_triangles: usize,
+    only: Option<&[&str]>,
+    bench: streamform_solver::synthetic::BenchFn,
+) -> Result<String, JsError> {
     streamform_solver::design::set_clock(now_ms);
     let mesh =
         streamform_solver::io::import(name, bytes).map_err(|e| JsError::new(&e.to_string()))?;
     let mut out = Vec::new();
     for (label, spec) in streamform_solver::synthetic::design_bench_cases(&mesh) {
         let target: usize = label.trim_end_matches('k').parse::<usize>().unwrap_or(0) * 1000;
-        if target > max_triangles {
+        if target > max_triangles || only.is_some_and(|o| !o.contains(&label.as_str())) {
             continue;
         }
         let runs = if target >= 100_000 { 3 } else { 7 };
-        let mut v = streamform_solver::synthetic::design_bench(&mesh, &label, &spec, runs, &now_ms)
-            .map_err(|e| JsError::new(&e))?;
+        let mut v = bench(&mesh, &label, &spec, runs, &now_ms).map_err(|e| JsError::new(&e))?;
         v["target"] = "wasm".into();
         out.push(v);
     }
     Ok(serde_json::Value::Array(out).to_string())
 }
 
+/// Streamline-design benchmark in the browser on a mesh file's bytes (the `streamform bench`
+/// cases); one JSON object per case, as an array. Used by `cargo xtask bench`.
+#[wasm_bindgen]
+pub fn bench_design(name: &str, bytes: &[u8], max_triangles: usize) -> Result<String, JsError> {
+    bench_cases(
+        name,
+        bytes,
+        max_triangles,
+        None,
+        streamform_solver::synthetic::design_bench,
+    )
+}
+
 /// Feature-application benchmark in the browser (the `streamform bench` feature cases at 20k and
 /// 370k region triangles, up to `max_triangles`); a JSON array.
 #[wasm_bindgen]
 pub fn bench_features(name: &str, bytes: &[u8], max_triangles: usize) -> Result<String, JsError> {
-    streamform_solver::design::set_clock(now_ms);
-    let mesh =
-        streamform_solver::io::import(name, bytes).map_err(|e| JsError::new(&e.to_string()))?;
-    let mut out = Vec::new();
-    for (label, spec) in streamform_solver::synthetic::design_bench_cases(&mesh) {
-        let target: usize = label.trim_end_matches('k').parse::<usize>().unwrap_or(0) * 1000;
-        if target > max_triangles || !(label == "20k" || label == "370k") {
-            continue;
-        }
-        let runs = if target >= 100_000 { 3 } else { 7 };
-        let mut v =
-            streamform_solver::synthetic::feature_bench(&mesh, &label, &spec, runs, &now_ms)
-                .map_err(|e| JsError::new(&e))?;
-        v["target"] = "wasm".into();
-        out.push(v);
-    }
-    Ok(serde_json::Value::Array(out).to_string())
+    bench_cases(
+        name,
+        bytes,
+        max_triangles,
+        Some(&["20k", "370k"]),
+        streamform_solver::synthetic::feature_bench,
+    )
 }
 
 /// Load benchmark in the browser: parse + connectivity (+ validation) of a mesh file's bytes,
