@@ -361,14 +361,24 @@ impl Streamlines {
         // they hit lie a little across the source streamline (it runs through the mean of the
         // ends' values), which seen from the side is a height; taking them from the strip keeps
         // the ends consistent with their neighbours, and the end-offset removal then flattens it.
-        let mut out: Vec<[f64; 3]> = sc
-            .project_rays(&rays[a..=b])
-            .iter()
-            .map(|h| h.2.to_array())
-            .collect();
-        if out.len() < 2 {
-            out = vec![pa.to_array(), pb.to_array()];
-        }
+        // A strip crossing far from the surface point (a ray grazing a curved strip) is not used.
+        let near = 0.02 * e.region_mesh.diagonal();
+        let end = |ray: &(DVec3, DVec3), hit: DVec3| -> [f64; 3] {
+            sc.ray_hits(ray.0, ray.1)
+                .into_iter()
+                .map(|h| h.3)
+                .filter(|t| (*t - hit).length() <= near)
+                .min_by(|x, y| (*x - hit).length().total_cmp(&(*y - hit).length()))
+                .unwrap_or(hit)
+                .to_array()
+        };
+        let mut out = vec![end(&rays[a], pa)];
+        out.extend(
+            sc.project_rays(&rays[a + 1..b])
+                .iter()
+                .map(|h| h.2.to_array()),
+        );
+        out.push(end(&rays[b], pb));
         Ok(out)
     }
 
