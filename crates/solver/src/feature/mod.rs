@@ -788,10 +788,18 @@ impl Edited {
     }
 }
 
-/// Moves `positions` by one resolved feature; returns the largest move.
-fn displace(mesh: &mut TriMesh, u: &[f64], v: &[f64], r: &Resolved, moved: &mut [bool]) -> f64 {
+/// Moves `positions` by one resolved feature; returns the largest move. `normals` are the mesh's
+/// current vertex normals when the caller has them (computed here otherwise).
+fn displace(
+    mesh: &mut TriMesh,
+    u: &[f64],
+    v: &[f64],
+    r: &Resolved,
+    moved: &mut [bool],
+    normals: Option<Vec<[f64; 3]>>,
+) -> f64 {
     let normals = match r.direction {
-        Direction::Normal => Some(mesh.vertex_normals()),
+        Direction::Normal => Some(normals.unwrap_or_else(|| mesh.vertex_normals())),
         Direction::Fixed(_) => None,
     };
     let fixed = match r.direction {
@@ -847,11 +855,19 @@ pub fn apply_reusing(
         if !f.enabled {
             continue;
         }
-        let r = {
+        // The surface's vertex normals are those of `current` before this feature moves it.
+        let (r, normals) = {
             let surface = Surface::new(&current, &design.u, &design.v, &locator);
-            resolve(&surface, f, i)?
+            (resolve(&surface, f, i)?, surface.normals)
         };
-        let m = displace(&mut current, &design.u, &design.v, &r, &mut moved);
+        let m = displace(
+            &mut current,
+            &design.u,
+            &design.v,
+            &r,
+            &mut moved,
+            Some(normals),
+        );
         max_displacement = max_displacement.max(m);
         resolved.push(r);
     }
@@ -870,7 +886,7 @@ pub fn apply_reusing(
         max_displacement = 0.0;
         for r in &resolved {
             max_displacement =
-                max_displacement.max(displace(&mut region_mesh, &u, &v, r, &mut moved));
+                max_displacement.max(displace(&mut region_mesh, &u, &v, r, &mut moved, None));
         }
     }
     let t3 = now();
