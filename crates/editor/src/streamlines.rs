@@ -34,6 +34,9 @@ pub enum EditError {
     /// A stroke index that does not exist.
     #[error("there is no stroke {0}")]
     NoStroke(usize),
+    /// A setting value that is not usable (the message says which).
+    #[error("{0}")]
+    Setting(String),
 }
 
 /// What the display shows: a mesh, per-vertex (u,v) normalized for the grid, and a region flag.
@@ -66,6 +69,8 @@ pub struct Streamlines {
     strokes: Vec<StrokeInput>,
     features: Vec<FeatureSpec>,
     design: Option<Design>,
+    /// The strokes `design` was solved for (the kept ones, or a preview's).
+    design_strokes: Vec<StrokeInput>,
     edited: Option<Edited>,
     quality: Option<Quality>,
 }
@@ -78,6 +83,7 @@ impl Streamlines {
         let edited = feature::apply(mesh, solver.region(), &design, &[], EditOptions::default())?;
         self.quality = Some(design.quality());
         self.design = Some(design);
+        self.design_strokes.clear();
         self.edited = Some(edited);
         self.solver = Some(solver);
         self.region = Some(spec.clone());
@@ -122,7 +128,8 @@ impl Streamlines {
     }
 
     /// Solves strokes + features and, on success, puts them on display (and keeps them when
-    /// `keep`). Nothing changes on error.
+    /// `keep`). The design is re-solved only when the strokes differ from those it was solved for.
+    /// Nothing changes on error.
     fn commit(
         &mut self,
         strokes: Vec<StrokeInput>,
@@ -133,8 +140,7 @@ impl Streamlines {
         let Some(solver) = &mut self.solver else {
             return Err(EditError::NoRegion);
         };
-        // Re-solve the design only when the strokes changed.
-        let design = if self.design.is_some() && strokes == self.strokes && keep {
+        let design = if self.design.is_some() && strokes == self.design_strokes {
             None
         } else {
             Some(solver.solve(&strokes, DesignOptions::default())?)
@@ -163,6 +169,7 @@ impl Streamlines {
         if let Some(d) = design {
             self.quality = Some(d.quality());
             self.design = Some(d);
+            self.design_strokes = strokes.clone();
         }
         self.edited = Some(edited);
         if keep {
@@ -172,12 +179,22 @@ impl Streamlines {
         Ok(())
     }
 
+    /// Commits (and keeps) the strokes and features `change` makes of copies of the current ones.
+    fn change(
+        &mut self,
+        change: impl FnOnce(&mut Vec<StrokeInput>, &mut Vec<FeatureSpec>) -> Result<(), EditError>,
+    ) -> Result<(), EditError> {
+        let (mut strokes, mut features) = (self.strokes.clone(), self.features.clone());
+        change(&mut strokes, &mut features)?;
+        self.commit(strokes, features, true, true)
+    }
+
     /// Solves with the current strokes plus `extra`; keeps them on success. Features re-flow.
     pub fn solve_with(&mut self, extra: Option<StrokeInput>) -> Result<(), EditError> {
-        let mut all = self.strokes.clone();
-        all.extend(extra);
-        let features = self.features.clone();
-        self.commit(all, features, true, true)
+        self.change(|s, _| {
+            s.extend(extra);
+            Ok(())
+        })
     }
 
     /// Shows the design with a stroke still being drawn (features re-flowed without refinement);
@@ -199,104 +216,102 @@ impl Streamlines {
 
     /// Puts the kept state back on display (after a preview).
     pub fn restore(&mut self) -> Result<(), EditError> {
-        let (s, f) = (self.strokes.clone(), self.features.clone());
         if self.solver.is_none() {
             return Ok(());
         }
-        self.design = None;
-        self.commit(s, f, true, true)
+        self.change(|_, _| Ok(()))
     }
 
     /// Removes the last stroke and re-solves.
     pub fn pop_stroke(&mut self) -> Result<(), EditError> {
-        let mut s = self.strokes.clone();
-        if s.pop().is_some() {
-            let f = self.features.clone();
-            self.commit(s, f, true, true)?;
+        if self.strokes.is_empty() {
+            return Ok(());
         }
-        Ok(())
+        self.change(|s, _| {
+            s.pop();
+            Ok(())
+        })
     }
 
     /// Adds several strokes at once (a stroke and its mirror image): one solve.
     pub fn add_strokes(&mut self, extra: Vec<StrokeInput>) -> Result<(), EditError> {
-        let mut all = self.strokes.clone();
-        all.extend(extra);
-        let f = self.features.clone();
-        self.commit(all, f, true, true)
+        self.change(|s, _| {
+            s.extend(extra);
+            Ok(())
+        })
     }
 
     /// Replaces stroke `i` (redrawn or smoothed).
     pub fn set_stroke(&mut self, i: usize, stroke: StrokeInput) -> Result<(), EditError> {
-        let mut all = self.strokes.clone();
-        *all.get_mut(i).ok_or(EditError::NoStroke(i))? = stroke;
-        let f = self.features.clone();
-        self.commit(all, f, true, true)
+        self.change(|s, _| {
+            *s.get_mut(i).ok_or(EditError::NoStroke(i))? = stroke;
+            Ok(())
+        })
     }
 
     /// Removes stroke `i`.
     pub fn remove_stroke(&mut self, i: usize) -> Result<(), EditError> {
-        if i >= self.strokes.len() {
-            return Err(EditError::NoStroke(i));
-        }
-        let mut all = self.strokes.clone();
-        all.remove(i);
-        let f = self.features.clone();
-        self.commit(all, f, true, true)
+        self.change(|s, _| {
+            if i >= s.len() {
+                return Err(EditError::NoStroke(i));
+            }
+            s.remove(i);
+            Ok(())
+        })
     }
 
     /// Smooths stroke `i`: three passes of averaging each inner sample with its neighbours (the
     /// ends stay); the solver puts the samples back on the surface.
     pub fn smooth_stroke(&mut self, i: usize) -> Result<(), EditError> {
-        let mut st = self.strokes.get(i).cloned().ok_or(EditError::NoStroke(i))?;
-        st.points = smooth_polyline(&st.points, 3);
-        self.set_stroke(i, st)
+        self.change(|s, _| {
+            let st = s.get_mut(i).ok_or(EditError::NoStroke(i))?;
+            st.points = smooth_polyline(&st.points, 3);
+            Ok(())
+        })
     }
 
     /// Adds several features at once (a feature and its mirror image).
     pub fn add_features(&mut self, extra: Vec<FeatureSpec>) -> Result<(), EditError> {
-        let mut features = self.features.clone();
-        features.extend(extra);
-        let s = self.strokes.clone();
-        self.commit(s, features, true, true)
+        self.change(|_, f| {
+            f.extend(extra);
+            Ok(())
+        })
     }
 
     /// Adds a feature on top of the stack.
-    pub fn add_feature(&mut self, f: FeatureSpec) -> Result<(), EditError> {
-        let mut features = self.features.clone();
-        features.push(f);
-        let s = self.strokes.clone();
-        self.commit(s, features, true, true)
+    pub fn add_feature(&mut self, feature: FeatureSpec) -> Result<(), EditError> {
+        self.add_features(vec![feature])
     }
 
     /// Replaces feature `i` (settings changed, toggled).
-    pub fn set_feature(&mut self, i: usize, f: FeatureSpec) -> Result<(), EditError> {
-        let mut features = self.features.clone();
-        *features.get_mut(i).ok_or(EditError::NoFeature(i))? = f;
-        let s = self.strokes.clone();
-        self.commit(s, features, true, true)
+    pub fn set_feature(&mut self, i: usize, feature: FeatureSpec) -> Result<(), EditError> {
+        self.change(|_, f| {
+            *f.get_mut(i).ok_or(EditError::NoFeature(i))? = feature;
+            Ok(())
+        })
     }
 
     /// Removes feature `i`.
     pub fn remove_feature(&mut self, i: usize) -> Result<(), EditError> {
-        if i >= self.features.len() {
-            return Err(EditError::NoFeature(i));
-        }
-        let mut features = self.features.clone();
-        features.remove(i);
-        let s = self.strokes.clone();
-        self.commit(s, features, true, true)
+        self.change(|_, f| {
+            if i >= f.len() {
+                return Err(EditError::NoFeature(i));
+            }
+            f.remove(i);
+            Ok(())
+        })
     }
 
     /// Moves feature `i` one place later (`later`) or earlier in the stack.
     pub fn move_feature(&mut self, i: usize, later: bool) -> Result<(), EditError> {
-        let j = if later { i + 1 } else { i.wrapping_sub(1) };
-        if i >= self.features.len() || j >= self.features.len() {
-            return Err(EditError::NoFeature(i.max(j)));
-        }
-        let mut features = self.features.clone();
-        features.swap(i, j);
-        let s = self.strokes.clone();
-        self.commit(s, features, true, true)
+        self.change(|_, f| {
+            let j = if later { i + 1 } else { i.wrapping_sub(1) };
+            if i >= f.len() || j >= f.len() {
+                return Err(EditError::NoFeature(i.max(j)));
+            }
+            f.swap(i, j);
+            Ok(())
+        })
     }
 
     /// The procedural state as a session (no mesh reference).
@@ -310,8 +325,7 @@ impl Streamlines {
         }
     }
 
-    /// Whether a region is set in the session sense (a session without one has `"region": "all"`
-    /// only when the mesh is a disc).
+    /// The region as it was specified, when one is set.
     pub fn region_spec(&self) -> Option<&RegionSpec> {
         self.region.as_ref()
     }

@@ -626,28 +626,27 @@ impl Handle {
                 let p = [a.trim().parse().ok()?, b.trim().parse().ok()?];
                 p.iter().all(|x: &f64| x.is_finite()).then_some(p)
             };
+            let bad = || EditError::Setting(format!("feature {i}: '{what}' is not a valid change"));
             match what.split_once(':') {
                 None if what == "toggle" => f.enabled = !f.enabled,
                 None if what == "remove" => return s.remove_feature(i),
                 None if what == "up" => return s.move_feature(i, false),
                 None if what == "down" => return s.move_feature(i, true),
-                Some(("profile", n)) => {
-                    f.across = Profile::preset(n).map_err(|_| EditError::NoFeature(i))?
-                }
-                Some(("curve", c)) => f.across = parse_curve(c).ok_or(EditError::NoFeature(i))?,
+                Some(("profile", n)) => f.across = Profile::preset(n).map_err(|_| bad())?,
+                Some(("curve", c)) => f.across = parse_curve(c).ok_or_else(bad)?,
                 Some(("width", w)) => {
-                    let w: f64 = w.parse().map_err(|_| EditError::NoFeature(i))?;
+                    let w: f64 = w.parse().map_err(|_| bad())?;
                     if !(w.is_finite() && w > 0.0) {
-                        return Err(EditError::NoFeature(i));
+                        return Err(bad());
                     }
                     f.width = Some(w.clamp(0.002, 0.3) * diag);
                 }
-                Some(("offset", v)) => f.uv_offset = pair(v).ok_or(EditError::NoFeature(i))?,
+                Some(("offset", v)) => f.uv_offset = pair(v).ok_or_else(bad)?,
                 Some(("scale", v)) => {
                     let p = pair(v).filter(|p| p[0] > 0.0 && p[1] > 0.0);
-                    f.uv_scale = p.ok_or(EditError::NoFeature(i))?;
+                    f.uv_scale = p.ok_or_else(bad)?;
                 }
-                _ => return Err(EditError::NoFeature(i)),
+                _ => return Err(bad()),
             }
             s.set_feature(i, f)
         });
