@@ -2,7 +2,7 @@
 // constraint stroke and while drawing a feature on the demo bottle (18,688 triangles). Headless
 // Chromium renders WebGL2 with its software rasterizer (SwiftShader), so these are software-renderer
 // figures; prints one JSON object per case.
-import { serve, launch, openPage, settle, drag } from "../e2e/helpers.mjs";
+import { serve, launch, openPage, settle, drag, demoDesign } from "../e2e/helpers.mjs";
 
 function stats(xs) {
   const s = [...xs].sort((a, b) => a - b);
@@ -29,16 +29,7 @@ try {
       { capture: true },
     );
   });
-  await page.evaluate(() => window.streamform.setOrbit(0, 0.1));
-  await settle(page);
-  const box = await page.locator("#canvas").boundingBox();
-  const cx = box.x + box.width / 2;
-  const cy = box.y + box.height / 2;
-  await page.locator("[data-testid=mode-region]").click();
-  await drag(page, [[cx, cy + 40], [cx + 80, cy + 40], [cx + 150, cy + 40]], 6);
-  await page.locator("[data-testid=mode-u]").click();
-  await drag(page, [[cx - 50, cy - 40], [cx - 48, cy + 40], [cx - 50, cy + 120]], 6);
-  await drag(page, [[cx + 50, cy - 40], [cx + 48, cy + 40], [cx + 50, cy + 120]], 6);
+  const { cx, cy } = await demoDesign(page, false);
   const measure = async (label, pts) => {
     await page.evaluate(() => {
       window.__lat = [];

@@ -86,6 +86,28 @@ export async function drag(page, points, steps = 6) {
   await page.mouse.up();
 }
 
+/**
+ * On the demo bottle seen from the front: a region grown around the middle and two u strokes
+ * (and, with `withV`, one v stroke across them). Returns the canvas centre in page pixels.
+ */
+export async function demoDesign(page, withV = true) {
+  await page.evaluate(() => window.streamform.setOrbit(0, 0.1));
+  await settle(page);
+  const box = await page.locator("#canvas").boundingBox();
+  const cx = box.x + box.width / 2;
+  const cy = box.y + box.height / 2;
+  await page.locator("[data-testid=mode-region]").click();
+  await drag(page, [[cx, cy + 40], [cx + 80, cy + 40], [cx + 150, cy + 40]]);
+  await page.locator("[data-testid=mode-u]").click();
+  await drag(page, [[cx - 50, cy - 40], [cx - 48, cy + 40], [cx - 50, cy + 120]]);
+  await drag(page, [[cx + 50, cy - 40], [cx + 48, cy + 40], [cx + 50, cy + 120]]);
+  if (withV) {
+    await page.locator("[data-testid=mode-v]").click();
+    await drag(page, [[cx - 100, cy + 40], [cx, cy + 50], [cx + 100, cy + 40]]);
+  }
+  return { cx, cy };
+}
+
 /** Decodes a PNG in the page (no image library in node): `{ width, height, data }` as RGBA bytes. */
 export async function imageData(page, png) {
   const r = await page.evaluate(async (b64) => {

@@ -6,7 +6,7 @@ import assert from "node:assert/strict";
 import fs from "node:fs";
 import path from "node:path";
 import { execFileSync } from "node:child_process";
-import { openPage, settle, useSiteAndBrowser, outPath, ROOT, drag, imageData } from "./helpers.mjs";
+import { openPage, settle, useSiteAndBrowser, outPath, ROOT, drag, imageData, demoDesign } from "./helpers.mjs";
 
 const ctx = useSiteAndBrowser();
 const state = (page) => page.evaluate(() => window.streamform.state());
@@ -36,24 +36,13 @@ async function shot(page, name) {
   return page.locator("#canvas").screenshot({ path: name ? outPath(name) : undefined });
 }
 
-/** Region, two u strokes, one v stroke on the demo bottle seen from the front. */
+/** Region, two u strokes, one v stroke on the demo bottle seen from the front; checked exact. */
 async function design3(page) {
-  await page.evaluate(() => window.streamform.setOrbit(0, 0.1));
-  await settle(page);
-  const box = await page.locator("#canvas").boundingBox();
-  const cx = box.x + box.width / 2;
-  const cy = box.y + box.height / 2;
-  await page.locator("[data-testid=mode-region]").click();
-  await drag(page, [[cx, cy + 40], [cx + 80, cy + 40], [cx + 150, cy + 40]]);
-  await page.locator("[data-testid=mode-u]").click();
-  await drag(page, [[cx - 50, cy - 40], [cx - 48, cy + 40], [cx - 50, cy + 120]]);
-  await drag(page, [[cx + 50, cy - 40], [cx + 48, cy + 40], [cx + 50, cy + 120]]);
-  await page.locator("[data-testid=mode-v]").click();
-  await drag(page, [[cx - 100, cy + 40], [cx, cy + 50], [cx + 100, cy + 40]]);
+  const centre = await demoDesign(page);
   const s = await state(page);
   assert.equal(s.strokes, 3);
   assert.ok(s.stroke_residual <= 1e-9 && s.singular_vertices === 0, JSON.stringify(s));
-  return { cx, cy };
+  return centre;
 }
 
 /** A feature drawn from a side view along a u streamline, bulging `dx` pixels sideways. */

@@ -155,6 +155,16 @@ interface StrokeInfo {
 /** Feature the sliders below the list act on (the last one added unless one was clicked). */
 let selectedFeature = -1;
 
+/** A small button for a row of the stroke or feature list. */
+function listButton(text: string, title: string, testid: string, onClick: () => void): HTMLButtonElement {
+  const b = document.createElement("button");
+  b.textContent = text;
+  b.title = title;
+  b.dataset.testid = testid;
+  b.addEventListener("click", onClick);
+  return b;
+}
+
 function showStrokes(h: Handle): void {
   const list = $("stroke-list");
   list.replaceChildren();
@@ -165,14 +175,8 @@ function showStrokes(h: Handle): void {
     li.className = `family-${st.family}${st.redraw ? " redraw" : ""}`;
     const label = document.createElement("span");
     label.textContent = `${i + 1}. ${st.family}${st.redraw ? " · draw its replacement" : ""}`;
-    const button = (text: string, what: string, title: string) => {
-      const b = document.createElement("button");
-      b.textContent = text;
-      b.title = title;
-      b.dataset.testid = `stroke-${i}-${what}`;
-      b.addEventListener("click", () => edit(h, () => h.edit_stroke(i, what)));
-      return b;
-    };
+    const button = (text: string, what: string, title: string) =>
+      listButton(text, title, `stroke-${i}-${what}`, () => edit(h, () => h.edit_stroke(i, what)));
     li.append(
       label,
       button("redraw", "redraw", "The next stroke drawn replaces this one"),
@@ -247,14 +251,8 @@ function showFeatures(h: Handle): void {
       sel.append(o);
     }
     sel.addEventListener("change", () => edit(h, () => h.edit_feature(i, `profile:${sel.value}`)));
-    const button = (text: string, what: string, title: string) => {
-      const b = document.createElement("button");
-      b.textContent = text;
-      b.title = title;
-      b.dataset.testid = `feature-${i}-${what}`;
-      b.addEventListener("click", () => edit(h, () => h.edit_feature(i, what)));
-      return b;
-    };
+    const button = (text: string, what: string, title: string) =>
+      listButton(text, title, `feature-${i}-${what}`, () => edit(h, () => h.edit_feature(i, what)));
     li.append(
       label,
       sel,
