@@ -197,6 +197,19 @@ pub fn now() -> f64 {
     }
 }
 
+/// What the field and the scale need of a region, computed on its first solve: both are solved
+/// on the region's faces (not on the mesh with the strokes inserted), so their matrices and
+/// factorizations do not change when the strokes do.
+#[derive(Debug)]
+struct RegionSystems {
+    conn: crate::mesh::Connectivity,
+    frames: Frames,
+    /// The smoothest field (face 0 fixed): the reference for aligning strokes.
+    reference: Field,
+    /// The factored Laplacian of the scale's Poisson problem.
+    scale: scale::ScaleSystem,
+}
+
 /// Stateful solver: keeps what does not change between solves of the same region.
 #[derive(Debug)]
 pub struct DesignSolver {
@@ -205,11 +218,8 @@ pub struct DesignSolver {
     region: Region,
     region_bvh: Bvh,
     region_of_face: Vec<u32>,
+    systems: Option<RegionSystems>,
     field_solver: SpdSolver,
-    /// The region's smoothest field (one face fixed), computed on the first solve.
-    reference: Option<Vec<DVec3>>,
-    reference_solver: SpdSolver,
-    scale_solver: SpdSolver,
     u_solver: SpdSolver,
     v_solver: SpdSolver,
 }
@@ -228,13 +238,31 @@ impl DesignSolver {
             mesh,
             region,
             region_of_face,
+            systems: None,
             field_solver: SpdSolver::default(),
-            reference: None,
-            reference_solver: SpdSolver::default(),
-            scale_solver: SpdSolver::default(),
             u_solver: SpdSolver::default(),
             v_solver: SpdSolver::default(),
         })
+    }
+
+    fn systems(&mut self) -> Result<&RegionSystems, LinalgError> {
+        if self.systems.is_none() {
+            let mesh = &self.region.mesh;
+            let conn = mesh.connectivity();
+            let frames = Frames::new(mesh);
+            let duals = field::dual_edges(mesh, &conn, &frames);
+            let reference = field::reference(&frames, &duals)?;
+            let scale = scale::ScaleSystem::new(mesh, &mut SpdSolver::default())?;
+            self.systems = Some(RegionSystems {
+                conn,
+                frames,
+                reference,
+                scale,
+            });
+        }
+        self.systems
+            .as_ref()
+            .ok_or_else(|| LinalgError::Build("the region's systems are missing".into()))
     }
 
     /// The full mesh.
@@ -250,7 +278,6 @@ impl DesignSolver {
     /// How many factorizations reused a cached symbolic factorization so far.
     pub fn symbolic_reuses(&self) -> usize {
         self.field_solver.symbolic_reuses
-            + self.scale_solver.symbolic_reuses
             + self.u_solver.symbolic_reuses
             + self.v_solver.symbolic_reuses
     }
@@ -292,36 +319,45 @@ impl DesignSolver {
         .map_err(renumber)?;
         let inserted = stroke::insert(&self.region.mesh, &prepared).map_err(renumber)?;
         let t1 = now();
+        self.systems()?;
+        let Some(sys) = self.systems.as_ref() else {
+            return Err(LinalgError::Build("the region's systems are missing".into()).into());
+        };
         let mesh = &inserted.mesh;
-        let conn = mesh.connectivity();
         let frames = Frames::new(mesh);
+        // The field is solved on the mesh with the strokes inserted, so the faces beside a
+        // stroke take its exact direction (solved on the region's faces it is twice as fast
+        // but averages a stroke's direction over the region faces it crosses, which flips
+        // more triangles on coarse meshes); its reference is the region's, carried over.
+        let conn = mesh.connectivity();
         let duals = field::dual_edges(mesh, &conn, &frames);
-        // The reference field depends on the region only: solved once, then carried over to the
-        // refined faces (each lies in one region face, in its plane).
-        if self.reference.is_none() {
-            self.reference = Some(field::reference_field(
-                &self.region.mesh,
-                &mut self.reference_solver,
-            )?);
-        }
-        let reference: Option<Vec<DVec3>> = self.reference.as_ref().map(|r| {
-            inserted
-                .source_face
-                .iter()
-                .map(|&f| r[f as usize])
-                .collect()
-        });
+        let carried: Vec<DVec3> = inserted
+            .source_face
+            .iter()
+            .map(|&f| sys.reference.tau[f as usize])
+            .collect();
+        let reference = field::unwrap_reference(&frames, &duals, &carried);
         let field = field::solve(
-            mesh,
             &frames,
             &duals,
             &inserted,
-            reference.as_deref(),
+            None,
+            &reference,
             &mut self.field_solver,
         )?;
         let t2 = now();
-        let s = if opts.scale {
-            scale::solve(mesh, &conn, &frames, &field.tau, &mut self.scale_solver)?
+        let s: Vec<f64> = if opts.scale {
+            let s = sys.scale.solve(
+                &self.region.mesh,
+                &sys.conn,
+                &sys.frames,
+                &region_tau(&field, &inserted, &sys.frames),
+            );
+            inserted
+                .source_face
+                .iter()
+                .map(|&f| s[f as usize])
+                .collect()
         } else {
             vec![1.0; mesh.face_count()]
         };
@@ -359,6 +395,33 @@ impl DesignSolver {
             timings,
         })
     }
+}
+
+/// The field on the region's faces for the scale: per region face, the area-weighted mean of the
+/// field on the inserted faces it contains (their `theta` are in their own frames, so the
+/// vectors are averaged, with the sign of the first one; the field has no sign flips between
+/// neighbouring faces, so this is a proper average).
+fn region_tau(field: &Field, ins: &Inserted, frames: &Frames) -> Vec<DVec3> {
+    let nf = frames.n.len();
+    let mut sum = vec![DVec3::ZERO; nf];
+    let mut first = vec![DVec3::ZERO; nf];
+    for (f, &src) in ins.source_face.iter().enumerate() {
+        let s = src as usize;
+        let t = field.tau[f];
+        if first[s] == DVec3::ZERO {
+            first[s] = t;
+        }
+        let a = DVec3::from_array(ins.mesh.face_cross(f))
+            .length()
+            .max(1e-300);
+        sum[s] += if t.dot(first[s]) < 0.0 { -t * a } else { t * a };
+    }
+    (0..nf)
+        .map(|s| {
+            let t = sum[s] - frames.n[s] * sum[s].dot(frames.n[s]);
+            t.try_normalize().unwrap_or(frames.e[s])
+        })
+        .collect()
 }
 
 /// Canonical tracing order: `(input index, reversed)` sorted by family and the lexicographically
@@ -443,6 +506,36 @@ pub fn design(
 mod tests {
     use super::*;
     use crate::mesh::test_meshes::grid;
+
+    #[test]
+    fn a_second_solve_reuses_the_factorizations_and_gives_the_same_result() {
+        let strokes = vec![
+            StrokeInput {
+                family: Family::U,
+                points: vec![[0.3, 0.1, 0.0], [0.35, 0.5, 0.0], [0.3, 0.9, 0.0]],
+            },
+            StrokeInput {
+                family: Family::V,
+                points: vec![[0.1, 0.4, 0.0], [0.5, 0.45, 0.0], [0.9, 0.4, 0.0]],
+            },
+        ];
+        let mut solver = DesignSolver::new(grid(16), &RegionSpec::All).expect("region");
+        let first = solver
+            .solve(&strokes, DesignOptions::default())
+            .expect("solves");
+        assert_eq!(solver.symbolic_reuses(), 0);
+        let second = solver
+            .solve(&strokes, DesignOptions::default())
+            .expect("solves");
+        // Field, u and v: same patterns, symbolic factorizations reused.
+        assert_eq!(solver.symbolic_reuses(), 3);
+        assert_eq!(first.u, second.u);
+        assert_eq!(first.v, second.v);
+        let q = second.quality();
+        assert_eq!(q.singular_vertices, 0);
+        assert!(q.stroke_residual <= 1e-12, "{}", q.stroke_residual);
+        assert_eq!(q.flipped_triangles, 0);
+    }
 
     #[test]
     fn errors_name_the_callers_stroke_and_sample() {

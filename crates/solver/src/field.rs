@@ -240,7 +240,11 @@ struct Constraint {
     edge: (u32, u32),
 }
 
-fn stroke_constraints(mesh: &TriMesh, frames: &Frames, ins: &Inserted) -> Vec<Constraint> {
+/// The constraints of the inserted strokes on the faces of the mesh the field is solved on:
+/// `ins.mesh` itself (`face_of` None) or the region, whose face `face_of[f]` contains face `f`
+/// of `ins.mesh` in its plane (so a stroke edge's direction is a tangent of that face too).
+fn stroke_constraints(frames: &Frames, ins: &Inserted, face_of: Option<&[u32]>) -> Vec<Constraint> {
+    let mesh = &ins.mesh;
     let mut vf: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
     let edge_set: std::collections::HashSet<(u32, u32)> =
         ins.stroke_edges.iter().map(|&(a, b, _)| (a, b)).collect();
@@ -255,13 +259,26 @@ fn stroke_constraints(mesh: &TriMesh, frames: &Frames, ins: &Inserted) -> Vec<Co
     let mut out = Vec::new();
     for &(a, b, s) in &ins.stroke_edges {
         let ev = pos(mesh, b) - pos(mesh, a);
+        let mut seen = [u32::MAX; 2];
         for &f in vf.get(&(a, b)).map_or(&[][..], |v| v.as_slice()) {
-            let mut angle = frames.angle(f as usize, ev);
+            let face = match face_of {
+                None => f,
+                Some(map) => match map.get(f as usize) {
+                    Some(&g) => g,
+                    None => continue,
+                },
+            };
+            // Both sides of an edge inside a region face name the same face: count it once.
+            if seen.contains(&face) || face as usize >= frames.n.len() {
+                continue;
+            }
+            seen[usize::from(seen[0] != u32::MAX)] = face;
+            let mut angle = frames.angle(face as usize, ev);
             if ins.strokes[s].family == Family::U {
                 angle += PI / 2.0;
             }
             out.push(Constraint {
-                face: f,
+                face,
                 stroke: s,
                 angle,
                 edge: (a, b),
@@ -276,20 +293,25 @@ fn nearest_mod_pi(a: f64, target: f64) -> f64 {
     a + ((target - a) / PI).round() * PI
 }
 
-/// Computes the guidance field on the region with inserted strokes.
+/// Computes the guidance field for the strokes inserted in `ins`, on `ins.mesh` (`face_of`
+/// None) or on a coarser mesh whose face `face_of[f]` contains face `f` of `ins.mesh`. `frames`
+/// and `duals` are those of the mesh solved on, `reference` the angles of its smoothest field
+/// ([`reference`], re-expressed by [`unwrap_reference`] on a refinement).
 pub fn solve(
-    mesh: &TriMesh,
     frames: &Frames,
     duals: &[DualEdge],
     ins: &Inserted,
-    reference: Option<&[DVec3]>,
+    face_of: Option<&[u32]>,
+    reference: &[f64],
     solver: &mut SpdSolver,
 ) -> Result<Field, LinalgError> {
-    let nf = mesh.face_count();
-    let cons = stroke_constraints(mesh, frames, ins);
+    let nf = frames.n.len();
+    let cons = stroke_constraints(frames, ins, face_of);
     if cons.is_empty() {
         let mut fixed = vec![None; nf];
-        fixed[0] = Some(0.0);
+        if let Some(f) = fixed.first_mut() {
+            *f = Some(0.0);
+        }
         return finish(frames, duals, &fixed, solver);
     }
     // Canonical stroke: the longest (ties: the first).
@@ -305,16 +327,8 @@ pub fn solve(
     // Reference field: the smoothest field with one face fixed (which face only rotates it as a
     // whole). Being a trivial-connection field it is path-independent, so offsets of the
     // constraints from it are continuous along each stroke even on strongly curved regions
-    // (parallel transport along a spanning tree is not: its holonomy depends on the path). It is
-    // given (computed once per region and carried over to the refined faces) or solved here.
-    let par = match reference {
-        Some(r) => unwrap_reference(frames, duals, r),
-        None => {
-            let mut only_one = vec![None; nf];
-            only_one[0] = Some(0.0);
-            finish(frames, duals, &only_one, solver)?.theta
-        }
-    };
+    // (parallel transport along a spanning tree is not: its holonomy depends on the path).
+    let par = reference;
     // Unwrap each stroke's constraints along the stroke (BFS over its edges from an end).
     let mut rep = vec![f64::NAN; cons.len()];
     for s in 0..ins.strokes.len() {
@@ -420,19 +434,18 @@ pub fn solve(
     finish(frames, duals, &fixed_from(&|_| true, &rep), solver)
 }
 
-/// The smoothest field of a region (one face fixed), as unit vectors: the reference of [`solve`].
-pub fn reference_field(mesh: &TriMesh, solver: &mut SpdSolver) -> Result<Vec<DVec3>, LinalgError> {
-    let conn = mesh.connectivity();
-    let frames = Frames::new(mesh);
-    let duals = dual_edges(mesh, &conn, &frames);
-    let mut fixed = vec![None; mesh.face_count()];
-    fixed[0] = Some(0.0);
-    Ok(finish(&frames, &duals, &fixed, solver)?.tau)
+/// The smoothest field of a region (face 0 fixed at angle 0): the reference of [`solve`].
+pub fn reference(frames: &Frames, duals: &[DualEdge]) -> Result<Field, LinalgError> {
+    let mut fixed = vec![None; frames.n.len()];
+    if let Some(f) = fixed.first_mut() {
+        *f = Some(0.0);
+    }
+    finish(frames, duals, &fixed, &mut SpdSolver::default())
 }
 
 /// Real-valued angles of a smooth field given as vectors: unwrapped along a BFS of the dual graph
 /// against the (trivial-connection) transport, so they are consistent with this mesh's `rho`.
-fn unwrap_reference(frames: &Frames, duals: &[DualEdge], field: &[DVec3]) -> Vec<f64> {
+pub fn unwrap_reference(frames: &Frames, duals: &[DualEdge], field: &[DVec3]) -> Vec<f64> {
     let nf = field.len();
     let mut adj: Vec<Vec<(u32, f64)>> = vec![Vec::new(); nf];
     for d in duals {
@@ -460,7 +473,7 @@ fn unwrap_reference(frames: &Frames, duals: &[DualEdge], field: &[DVec3]) -> Vec
     theta
 }
 
-/// Solves the least-squares problem with the given fixed angles.
+/// Solves the least-squares problem with the given fixed angles (the unknowns are the free faces).
 fn finish(
     frames: &Frames,
     duals: &[DualEdge],

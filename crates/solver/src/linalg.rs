@@ -11,7 +11,7 @@ use faer::sparse::linalg::cholesky::{
     SymmetricOrdering,
 };
 use faer::sparse::linalg::SupernodalThreshold;
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat, Triplet};
 use faer::{Par, Side};
 
 const SUPERNODAL: SupernodalThreshold = SupernodalThreshold::AUTO;
@@ -64,9 +64,59 @@ impl SymmetricBuilder {
         self.add_sym(i, j, -w);
     }
 
+    /// Compressed lower-triangular columns with duplicates summed (a counting sort by column,
+    /// then by row within each column: linear in the number of entries, unlike a general sort).
     fn build(&self) -> Result<SparseColMat<usize, f64>, LinalgError> {
-        SparseColMat::try_new_from_triplets(self.n, self.n, &self.entries)
-            .map_err(|e| LinalgError::Build(format!("{e:?}")))
+        let n = self.n;
+        if let Some(t) = self
+            .entries
+            .iter()
+            .find(|t| t.row >= n || t.col >= n || t.row < t.col)
+        {
+            return Err(LinalgError::Build(format!(
+                "entry ({}, {}) outside the lower triangle of a {n} x {n} matrix",
+                t.row, t.col
+            )));
+        }
+        let mut start = vec![0usize; n + 1];
+        for t in &self.entries {
+            start[t.col + 1] += 1;
+        }
+        for c in 0..n {
+            start[c + 1] += start[c];
+        }
+        let mut next = start.clone();
+        let mut rows = vec![0usize; self.entries.len()];
+        let mut vals = vec![0.0f64; self.entries.len()];
+        for t in &self.entries {
+            let k = next[t.col];
+            next[t.col] += 1;
+            rows[k] = t.row;
+            vals[k] = t.val;
+        }
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::with_capacity(self.entries.len());
+        let mut values = Vec::with_capacity(self.entries.len());
+        let mut scratch: Vec<(usize, f64)> = Vec::new();
+        col_ptr.push(0);
+        for c in 0..n {
+            scratch.clear();
+            scratch.extend((start[c]..start[c + 1]).map(|k| (rows[k], vals[k])));
+            scratch.sort_unstable_by_key(|e| e.0);
+            for &(r, v) in &scratch {
+                if row_idx.len() > col_ptr[c] && row_idx.last() == Some(&r) {
+                    if let Some(last) = values.last_mut() {
+                        *last += v;
+                    }
+                } else {
+                    row_idx.push(r);
+                    values.push(v);
+                }
+            }
+            col_ptr.push(row_idx.len());
+        }
+        let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        Ok(SparseColMat::new(symbolic, values))
     }
 }
 
@@ -181,6 +231,64 @@ mod tests {
         }
         s.factor(&a).expect("again");
         assert_eq!(s.symbolic_reuses, 1);
+    }
+
+    /// A 2D grid Laplacian with one anchored corner, and a right-hand side.
+    fn grid_system(k: usize) -> (SymmetricBuilder, Vec<f64>) {
+        let n = k * k;
+        let mut a = SymmetricBuilder::new(n);
+        for r in 0..k {
+            for c in 0..k {
+                let i = r * k + c;
+                if c + 1 < k {
+                    a.add_edge(i, i + 1, 1.0 + 0.1 * r as f64);
+                }
+                if r + 1 < k {
+                    a.add_edge(i, i + k, 1.0 + 0.05 * c as f64);
+                }
+            }
+        }
+        a.add_sym(0, 0, 1.0);
+        (a, (0..n).map(|i| ((i * 7) % 11) as f64 - 5.0).collect())
+    }
+
+    #[test]
+    fn a_grid_laplacian_with_many_duplicate_entries_is_solved() {
+        let (a, b) = grid_system(20);
+        let x = SpdSolver::default().factor(&a).expect("spd").solve(&b);
+        // A x from the triplets themselves (each stands for itself and its mirror).
+        let mut ax = vec![0.0; a.dim()];
+        for t in &a.entries {
+            ax[t.row] += t.val * x[t.col];
+            if t.row != t.col {
+                ax[t.col] += t.val * x[t.row];
+            }
+        }
+        let worst = ax
+            .iter()
+            .zip(&b)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-9, "{worst}");
+    }
+
+    #[test]
+    fn duplicates_are_summed_zeros_kept_and_bad_entries_refused() {
+        let mut a = SymmetricBuilder::new(3);
+        a.add_sym(1, 0, 0.5);
+        a.add_sym(0, 1, 0.5);
+        a.add_sym(2, 0, 0.0);
+        for i in 0..3 {
+            a.add_sym(i, i, 2.0);
+        }
+        let m = a.build().expect("valid");
+        let (cp, ri) = (m.symbolic().col_ptr(), m.symbolic().row_idx());
+        assert_eq!(cp, &[0, 3, 4, 5]);
+        assert_eq!(ri, &[0, 1, 2, 1, 2]);
+        assert_eq!(m.val(), &[2.0, 1.0, 0.0, 2.0, 2.0]);
+        let mut bad = SymmetricBuilder::new(2);
+        bad.add_sym(5, 0, 1.0);
+        assert!(matches!(bad.build(), Err(LinalgError::Build(_))));
     }
 
     #[test]

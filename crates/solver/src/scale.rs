@@ -10,7 +10,7 @@
 use crate::fem::hat_gradients;
 use crate::field::Frames;
 use crate::geometry::{pos, DVec3};
-use crate::linalg::{LinalgError, SpdSolver, SymmetricBuilder};
+use crate::linalg::{Factor, LinalgError, SpdSolver, SymmetricBuilder};
 use crate::mesh::{Connectivity, EdgeId, TriMesh};
 
 /// Lower and upper bound of s (paper: the typical range of gradient magnitudes).
@@ -59,7 +59,80 @@ pub fn vertex_divergence(mesh: &TriMesh, conn: &Connectivity, x: &[DVec3]) -> Ve
     div
 }
 
-/// Per-face scale factors for the field `tau`.
+/// The scale's Poisson problem on one mesh: the cotan Laplacian (vertex 0 pinned) does not depend
+/// on the field, so it is factored once per region and each solve is a back-substitution.
+#[derive(Debug)]
+pub struct ScaleSystem {
+    factor: Factor,
+}
+
+impl ScaleSystem {
+    /// Factors the mesh's Laplacian.
+    pub fn new(mesh: &TriMesh, solver: &mut SpdSolver) -> Result<Self, LinalgError> {
+        let faces = mesh.faces();
+        let mut a = SymmetricBuilder::new(mesh.vertex_count());
+        for (f, t) in faces.iter().enumerate() {
+            let (g, ar) = hat_gradients(mesh, f);
+            for i in 0..3 {
+                for j in 0..=i {
+                    a.add_sym(t[i] as usize, t[j] as usize, ar * g[i].dot(g[j]));
+                }
+            }
+        }
+        // Pin vertex 0 (the constant is fixed by the normalization in `solve`).
+        a.add_sym(0, 0, 1.0);
+        Ok(Self {
+            factor: solver.factor(&a)?,
+        })
+    }
+
+    /// Per-face scale factors for the field `tau` on the mesh this system was built for.
+    pub fn solve(
+        &self,
+        mesh: &TriMesh,
+        conn: &Connectivity,
+        frames: &Frames,
+        tau: &[DVec3],
+    ) -> Vec<f64> {
+        let nf = mesh.face_count();
+        let nv = mesh.vertex_count();
+        let jtau: Vec<DVec3> = (0..nf).map(|f| frames.n[f].cross(tau[f])).collect();
+        let div = vertex_divergence(mesh, conn, tau);
+        // curl tau = -div(J tau).
+        let curl: Vec<f64> = vertex_divergence(mesh, conn, &jtau)
+            .iter()
+            .map(|d| -d)
+            .collect();
+        let faces = mesh.faces();
+        let mut rhs = vec![0.0; nv];
+        for f in 0..nf {
+            let t = faces[f];
+            let (g, ar) = hat_gradients(mesh, f);
+            let d = t.iter().map(|&v| div[v as usize]).sum::<f64>() / 3.0;
+            let c = t.iter().map(|&v| curl[v as usize]).sum::<f64>() / 3.0;
+            let target = tau[f] * (-d) + jtau[f] * c;
+            for i in 0..3 {
+                rhs[t[i] as usize] += ar * target.dot(g[i]);
+            }
+        }
+        let phi = self.factor.solve(&rhs);
+        let mut phi_f: Vec<f64> = (0..nf)
+            .map(|f| faces[f].iter().map(|&v| phi[v as usize]).sum::<f64>() / 3.0)
+            .collect();
+        let total: f64 = frames.area.iter().sum();
+        let mean = if total > 0.0 {
+            (0..nf).map(|f| phi_f[f] * frames.area[f]).sum::<f64>() / total
+        } else {
+            0.0
+        };
+        for p in &mut phi_f {
+            *p -= mean;
+        }
+        phi_f.iter().map(|p| p.exp().clamp(S_MIN, S_MAX)).collect()
+    }
+}
+
+/// Per-face scale factors for the field `tau` (one-off form of [`ScaleSystem`]).
 pub fn solve(
     mesh: &TriMesh,
     conn: &Connectivity,
@@ -67,45 +140,5 @@ pub fn solve(
     tau: &[DVec3],
     solver: &mut SpdSolver,
 ) -> Result<Vec<f64>, LinalgError> {
-    let nf = mesh.face_count();
-    let nv = mesh.vertex_count();
-    let jtau: Vec<DVec3> = (0..nf).map(|f| frames.n[f].cross(tau[f])).collect();
-    let div = vertex_divergence(mesh, conn, tau);
-    // curl tau = -div(J tau).
-    let curl: Vec<f64> = vertex_divergence(mesh, conn, &jtau)
-        .iter()
-        .map(|d| -d)
-        .collect();
-    let faces = mesh.faces();
-    let mut a = SymmetricBuilder::new(nv);
-    let mut rhs = vec![0.0; nv];
-    for f in 0..nf {
-        let t = faces[f];
-        let (g, ar) = hat_gradients(mesh, f);
-        let d = t.iter().map(|&v| div[v as usize]).sum::<f64>() / 3.0;
-        let c = t.iter().map(|&v| curl[v as usize]).sum::<f64>() / 3.0;
-        let target = tau[f] * (-d) + jtau[f] * c;
-        for i in 0..3 {
-            rhs[t[i] as usize] += ar * target.dot(g[i]);
-            for j in 0..=i {
-                a.add_sym(t[i] as usize, t[j] as usize, ar * g[i].dot(g[j]));
-            }
-        }
-    }
-    // Pin vertex 0 (the constant is fixed by the normalization below).
-    a.add_sym(0, 0, 1.0);
-    let phi = solver.factor(&a)?.solve(&rhs);
-    let mut phi_f: Vec<f64> = (0..nf)
-        .map(|f| faces[f].iter().map(|&v| phi[v as usize]).sum::<f64>() / 3.0)
-        .collect();
-    let total: f64 = frames.area.iter().sum();
-    let mean = if total > 0.0 {
-        (0..nf).map(|f| phi_f[f] * frames.area[f]).sum::<f64>() / total
-    } else {
-        0.0
-    };
-    for p in &mut phi_f {
-        *p -= mean;
-    }
-    Ok(phi_f.iter().map(|p| p.exp().clamp(S_MIN, S_MAX)).collect())
+    Ok(ScaleSystem::new(mesh, solver)?.solve(mesh, conn, frames, tau))
 }
