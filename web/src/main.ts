@@ -525,12 +525,12 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
   canvas.addEventListener("pointerdown", (e) => {
     canvas.setPointerCapture(e.pointerId);
     const [x, y] = px(e);
-    h.pointer_down(e.pointerId, x, y, e.button, modifiers(e));
+    h.pointer_down(e.pointerId, x, y, e.button, modifiers(e), e.pressure, e.pointerType);
     e.preventDefault();
   });
   canvas.addEventListener("pointermove", (e) => {
     const [x, y] = px(e);
-    h.pointer_move(e.pointerId, x, y);
+    h.pointer_move(e.pointerId, x, y, e.pressure);
   });
   const up = (e: PointerEvent) => {
     h.pointer_up(e.pointerId);

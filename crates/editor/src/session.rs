@@ -6,11 +6,18 @@
 //!   "mesh": {"name": "...", "hash": "...", "builtin": true},       // optional
 //!   "region": "all" | {"seed": [x,y,z], "geodesic_radius": r} | {"seed": [x,y,z], "rings": n}
 //!           | {"faces": [i, ...]},
-//!   "strokes": [ {"family": "u" | "v", "points": [[x,y,z], ...]} ],
+//!   "strokes": [ {"family": "u" | "v", "points": [[x,y,z], ...], "input": INPUT} ],
 //!   "features": [ {"stroke": [[x,y,z], ...], "family": "u" | "v" | "auto",
 //!                  "direction": "normal" | [x,y,z], "across": "bump" | ... | [[t,h], ...],
-//!                  "width": w, "uv_scale": [a,b], "uv_offset": [c,d], "enabled": true} ] }
+//!                  "width": w, "uv_scale": [a,b], "uv_offset": [c,d], "enabled": true,
+//!                  "input": INPUT} ] }
+//! INPUT (optional; how the stroke was drawn on the page, see [`PointerInput`]):
+//!   {"device": "mouse" | "pen" | "touch", "samples": [[x, y, pressure, t_ms], ...],
+//!    "view": {"yaw": a, "pitch": b, "distance": d, "target": [x,y,z]},
+//!    "fov_y": radians, "viewport": [width, height]}
 //! ```
+//! `points` (the surface samples) are what the design is computed from, so a session replays
+//! exactly; `input` records the drawing itself.
 //! Parsing validates shapes and numbers and says where a file is wrong; the solver validates the
 //! geometry.
 
@@ -51,6 +58,114 @@ pub struct Session {
     pub features: Vec<FeatureSpec>,
     /// The camera the session was seen with, when recorded.
     pub view: Option<View>,
+    /// How each stroke was drawn, by stroke index (`None` or missing at the end: not drawn on
+    /// the page, e.g. from a file, the CLI or a mirror image). Kept without trailing `None`s
+    /// (see [`trim_inputs`]), so equal documents compare equal.
+    pub stroke_inputs: Vec<Option<PointerInput>>,
+    /// How each feature's editing stroke was drawn, by feature index (the same convention).
+    pub feature_inputs: Vec<Option<PointerInput>>,
+}
+
+/// A stroke as the pointer drew it: its samples on the canvas and the camera that saw them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointerInput {
+    /// The pointer's kind as the browser reported it: "mouse", "pen" or "touch".
+    pub device: String,
+    /// Per pointer event: x and y in pixels of the canvas's drawing buffer, pressure in [0, 1]
+    /// (browsers report 0.5 for a pressed mouse button), milliseconds since the first sample.
+    pub samples: Vec<[f64; 4]>,
+    /// The orbit camera while drawing (it does not move during a stroke).
+    pub view: View,
+    /// Vertical field of view, radians.
+    pub fov_y: f64,
+    /// Size of the canvas's drawing buffer in pixels.
+    pub viewport: [f64; 2],
+}
+
+impl PointerInput {
+    fn to_value(&self) -> Value {
+        json!({"device": self.device, "samples": self.samples, "view": self.view.to_value(),
+               "fov_y": self.fov_y, "viewport": self.viewport})
+    }
+
+    fn from_value(v: &Value, what: &str) -> Result<Self, String> {
+        let bad = |m: &str| format!("{what}: input {m}");
+        let device = match v.get("device").and_then(Value::as_str) {
+            Some(d @ ("mouse" | "pen" | "touch")) => d.to_string(),
+            _ => return Err(bad("device must be \"mouse\", \"pen\" or \"touch\"")),
+        };
+        let list = v
+            .get("samples")
+            .and_then(Value::as_array)
+            .ok_or_else(|| bad("samples must be an array"))?;
+        if list.len() > MAX_POINTS {
+            return Err(bad("has too many samples"));
+        }
+        let samples = list
+            .iter()
+            .map(|s| {
+                let a = s.as_array().filter(|a| a.len() == 4)?;
+                let mut out = [0.0; 4];
+                for (o, x) in out.iter_mut().zip(a) {
+                    *o = x.as_f64().filter(|x| x.is_finite())?;
+                }
+                (0.0..=1.0).contains(&out[2]).then_some(out)
+            })
+            .collect::<Option<Vec<_>>>()
+            .ok_or_else(|| bad("samples must be [x, y, pressure in [0, 1], t], all finite"))?;
+        let view = View::from_value(v.get("view").unwrap_or(&Value::Null))
+            .map_err(|e| format!("{what}: input {e}"))?;
+        let fov_y = v
+            .get("fov_y")
+            .and_then(Value::as_f64)
+            .filter(|f| *f > 0.0 && *f < std::f64::consts::PI)
+            .ok_or_else(|| bad("fov_y must be an angle in (0, pi)"))?;
+        let viewport = pair(v.get("viewport"), [0.0, 0.0], &bad("viewport"))?;
+        if !(viewport[0] > 0.0 && viewport[1] > 0.0) {
+            return Err(bad("viewport must be positive"));
+        }
+        Ok(Self {
+            device,
+            samples,
+            view,
+            fov_y,
+            viewport,
+        })
+    }
+}
+
+impl View {
+    fn to_value(self) -> Value {
+        json!({"yaw": self.yaw, "pitch": self.pitch, "distance": self.distance, "target": self.target})
+    }
+
+    fn from_value(w: &Value) -> Result<Self, String> {
+        let num = |k: &str| w.get(k).and_then(Value::as_f64).filter(|x| x.is_finite());
+        let bad = || "view must hold finite yaw, pitch, distance and target".to_string();
+        let distance = num("distance").filter(|d| *d > 0.0).ok_or_else(bad)?;
+        Ok(View {
+            yaw: num("yaw").ok_or_else(bad)?,
+            pitch: num("pitch").ok_or_else(bad)?.clamp(-1.55, 1.55),
+            distance,
+            target: w.get("target").and_then(point).ok_or_else(bad)?,
+        })
+    }
+}
+
+/// Drops trailing `None`s: the canonical form of a list of drawing records.
+pub fn trim_inputs(mut v: Vec<Option<PointerInput>>) -> Vec<Option<PointerInput>> {
+    while v.last().is_some_and(Option::is_none) {
+        v.pop();
+    }
+    v
+}
+
+/// The optional "input" of a stroke or feature object.
+fn input(o: &Value, what: &str) -> Result<Option<PointerInput>, String> {
+    match o.get("input") {
+        None | Some(Value::Null) => Ok(None),
+        Some(v) => PointerInput::from_value(v, what).map(Some),
+    }
 }
 
 /// An orbit camera's state.
@@ -74,6 +189,8 @@ impl Default for Session {
             strokes: Vec::new(),
             features: Vec::new(),
             view: None,
+            stroke_inputs: Vec::new(),
+            feature_inputs: Vec::new(),
         }
     }
 }
@@ -293,6 +410,7 @@ impl Session {
             return Err(format!("more than {MAX_STROKES} strokes"));
         }
         let mut strokes = Vec::with_capacity(list.len());
+        let mut stroke_inputs = Vec::with_capacity(list.len());
         for (i, s) in list.iter().enumerate() {
             let family = match s.get("family").and_then(Value::as_str) {
                 Some("u") => Family::U,
@@ -301,6 +419,7 @@ impl Session {
             };
             let points = points(s.get("points"), &format!("stroke {i}"))?;
             strokes.push(StrokeInput { family, points });
+            stroke_inputs.push(input(s, &format!("stroke {i}"))?);
         }
         let flist = match v.get("features") {
             None => &Vec::new(),
@@ -314,19 +433,14 @@ impl Session {
             .enumerate()
             .map(|(i, f)| feature(i, f))
             .collect::<Result<Vec<_>, _>>()?;
+        let feature_inputs = flist
+            .iter()
+            .enumerate()
+            .map(|(i, f)| input(f, &format!("feature {i}")))
+            .collect::<Result<Vec<_>, _>>()?;
         let view = match v.get("view") {
             None | Some(Value::Null) => None,
-            Some(w) => {
-                let num = |k: &str| w.get(k).and_then(Value::as_f64).filter(|x| x.is_finite());
-                let bad = || "view must hold finite yaw, pitch, distance and target".to_string();
-                let distance = num("distance").filter(|d| *d > 0.0).ok_or_else(bad)?;
-                Some(View {
-                    yaw: num("yaw").ok_or_else(bad)?,
-                    pitch: num("pitch").ok_or_else(bad)?.clamp(-1.55, 1.55),
-                    distance,
-                    target: w.get("target").and_then(point).ok_or_else(bad)?,
-                })
-            }
+            Some(w) => Some(View::from_value(w)?),
         };
         Ok(Self {
             mesh,
@@ -334,6 +448,8 @@ impl Session {
             strokes,
             features,
             view,
+            stroke_inputs: trim_inputs(stroke_inputs),
+            feature_inputs: trim_inputs(feature_inputs),
         })
     }
 
@@ -347,15 +463,28 @@ impl Session {
             RegionSpec::Rings { seed, rings } => json!({"seed": seed, "rings": rings}),
             RegionSpec::Faces(f) => json!({ "faces": f }),
         };
+        let with_input = |mut o: Value, i: Option<&Option<PointerInput>>| {
+            if let Some(Some(p)) = i {
+                o["input"] = p.to_value();
+            }
+            o
+        };
         let strokes: Vec<Value> = self
             .strokes
             .iter()
-            .map(|s| json!({"family": s.family.name(), "points": s.points}))
+            .enumerate()
+            .map(|(i, s)| {
+                with_input(
+                    json!({"family": s.family.name(), "points": s.points}),
+                    self.stroke_inputs.get(i),
+                )
+            })
             .collect();
         let features: Vec<Value> = self
             .features
             .iter()
-            .map(|f| {
+            .enumerate()
+            .map(|(i, f)| {
                 let mut o = Map::new();
                 o.insert("stroke".into(), json!(f.stroke));
                 o.insert(
@@ -387,7 +516,7 @@ impl Session {
                 o.insert("uv_scale".into(), json!(f.uv_scale));
                 o.insert("uv_offset".into(), json!(f.uv_offset));
                 o.insert("enabled".into(), json!(f.enabled));
-                Value::Object(o)
+                with_input(Value::Object(o), self.feature_inputs.get(i))
             })
             .collect();
         let mut v = json!({
@@ -397,9 +526,8 @@ impl Session {
         if let Some(m) = &self.mesh {
             v["mesh"] = json!({"name": m.name, "hash": m.hash, "builtin": m.builtin});
         }
-        if let Some(w) = &self.view {
-            v["view"] =
-                json!({"yaw": w.yaw, "pitch": w.pitch, "distance": w.distance, "target": w.target});
+        if let Some(w) = self.view {
+            v["view"] = w.to_value();
         }
         v
     }
@@ -460,6 +588,45 @@ mod tests {
         };
         let back = Session::parse(&t.to_value().to_string()).expect("parses");
         assert_eq!(back.strokes[0].points, t.strokes[0].points);
+    }
+
+    #[test]
+    fn drawing_records_round_trip_and_hostile_ones_are_refused() {
+        let input = r#"{"device": "pen", "samples": [[10, 20, 0.3, 0], [12.5, 21, 0.9, 16.7]],
+            "view": {"yaw": 0.5, "pitch": 0.2, "distance": 3, "target": [0, 0.5, 0]},
+            "fov_y": 0.7, "viewport": [800, 600]}"#;
+        let text = format!(
+            r#"{{"strokes": [{{"family": "u", "points": [[0,0,0],[1,0,0]], "input": {input}}},
+                            {{"family": "v", "points": [[0,0,0],[0,1,0]]}}],
+                "features": [{{"stroke": [[0,0,0],[1,0,0]], "input": {input}}}]}}"#
+        );
+        let s = Session::parse(&text).expect("parses");
+        let rec = s.stroke_inputs[0].as_ref().expect("recorded");
+        assert_eq!(rec.device, "pen");
+        assert_eq!(rec.samples[1], [12.5, 21.0, 0.9, 16.7]);
+        assert_eq!(rec.viewport, [800.0, 600.0]);
+        assert_eq!(
+            s.stroke_inputs.len(),
+            1,
+            "trailing strokes without a record are not listed"
+        );
+        assert_eq!(s.feature_inputs[0].as_ref(), Some(rec));
+        assert_eq!(Session::parse(&s.to_value().to_string()).expect("again"), s);
+        let bad = |field: &str, value: &str| {
+            let mut v: Value = serde_json::from_str(input).expect("JSON");
+            v[field] = serde_json::from_str(value).expect("JSON");
+            let text = format!(
+                r#"{{"strokes": [{{"family": "u", "points": [[0,0,0],[1,0,0]], "input": {v}}}]}}"#
+            );
+            Session::parse(&text).expect_err(value)
+        };
+        assert!(bad("device", "\"stylus\"").contains("device"));
+        assert!(bad("samples", "[[1, 2, 3]]").contains("samples"));
+        assert!(bad("samples", "[[1, 2, 1.5, 0]]").contains("pressure"));
+        assert!(bad("samples", "5").contains("samples"));
+        assert!(bad("fov_y", "4").contains("fov_y"));
+        assert!(bad("viewport", "[0, 600]").contains("viewport"));
+        assert!(bad("view", "{\"yaw\": 1}").contains("view"));
     }
 
     #[test]

@@ -12,7 +12,7 @@ use streamform_solver::stroke::{Family, StrokeInput};
 use streamform_solver::TriMesh;
 use thiserror::Error;
 
-use crate::session::Session;
+use crate::session::{trim_inputs, PointerInput, Session};
 
 pub use streamform_solver::geometry::ray_cast;
 
@@ -61,6 +61,14 @@ impl Display {
     }
 }
 
+/// The kept document while an edit changes it.
+struct Kept {
+    strokes: Vec<StrokeInput>,
+    features: Vec<FeatureSpec>,
+    stroke_inputs: Vec<Option<PointerInput>>,
+    feature_inputs: Vec<Option<PointerInput>>,
+}
+
 /// Region + strokes + features, and their solution.
 #[derive(Debug, Default)]
 pub struct Streamlines {
@@ -68,6 +76,9 @@ pub struct Streamlines {
     region: Option<RegionSpec>,
     strokes: Vec<StrokeInput>,
     features: Vec<FeatureSpec>,
+    /// How each stroke / feature was drawn, when it was (parallel to `strokes` / `features`).
+    stroke_inputs: Vec<Option<PointerInput>>,
+    feature_inputs: Vec<Option<PointerInput>>,
     design: Option<Design>,
     /// The strokes `design` was solved for (the kept ones, or a preview's).
     design_strokes: Vec<StrokeInput>,
@@ -89,6 +100,8 @@ impl Streamlines {
         self.region = Some(spec.clone());
         self.strokes.clear();
         self.features.clear();
+        self.stroke_inputs.clear();
+        self.feature_inputs.clear();
         Ok(())
     }
 
@@ -179,22 +192,30 @@ impl Streamlines {
         Ok(())
     }
 
-    /// Commits (and keeps) the strokes and features `change` makes of copies of the current ones.
+    /// Commits (and keeps) the strokes and features `change` makes of copies of the current ones
+    /// (with their drawing records).
     fn change(
         &mut self,
-        change: impl FnOnce(&mut Vec<StrokeInput>, &mut Vec<FeatureSpec>) -> Result<(), EditError>,
+        change: impl FnOnce(&mut Kept) -> Result<(), EditError>,
     ) -> Result<(), EditError> {
-        let (mut strokes, mut features) = (self.strokes.clone(), self.features.clone());
-        change(&mut strokes, &mut features)?;
-        self.commit(strokes, features, true, true)
+        let mut k = Kept {
+            strokes: self.strokes.clone(),
+            features: self.features.clone(),
+            stroke_inputs: trim_inputs(self.stroke_inputs.clone()),
+            feature_inputs: trim_inputs(self.feature_inputs.clone()),
+        };
+        k.stroke_inputs.resize(k.strokes.len(), None);
+        k.feature_inputs.resize(k.features.len(), None);
+        change(&mut k)?;
+        self.commit(k.strokes, k.features, true, true)?;
+        self.stroke_inputs = k.stroke_inputs;
+        self.feature_inputs = k.feature_inputs;
+        Ok(())
     }
 
     /// Solves with the current strokes plus `extra`; keeps them on success. Features re-flow.
     pub fn solve_with(&mut self, extra: Option<StrokeInput>) -> Result<(), EditError> {
-        self.change(|s, _| {
-            s.extend(extra);
-            Ok(())
-        })
+        self.add_drawn_strokes(extra.into_iter().map(|s| (s, None)).collect())
     }
 
     /// Shows the design with a stroke still being drawn (features re-flowed without refinement);
@@ -219,7 +240,7 @@ impl Streamlines {
         if self.solver.is_none() {
             return Ok(());
         }
-        self.change(|_, _| Ok(()))
+        self.change(|_| Ok(()))
     }
 
     /// Removes the last stroke and re-solves.
@@ -227,44 +248,69 @@ impl Streamlines {
         if self.strokes.is_empty() {
             return Ok(());
         }
-        self.change(|s, _| {
-            s.pop();
+        self.change(|k| {
+            k.strokes.pop();
+            k.stroke_inputs.pop();
             Ok(())
         })
     }
 
     /// Adds several strokes at once (a stroke and its mirror image): one solve.
     pub fn add_strokes(&mut self, extra: Vec<StrokeInput>) -> Result<(), EditError> {
-        self.change(|s, _| {
-            s.extend(extra);
+        self.add_drawn_strokes(extra.into_iter().map(|s| (s, None)).collect())
+    }
+
+    /// Adds strokes with the records of how they were drawn: one solve.
+    pub fn add_drawn_strokes(
+        &mut self,
+        extra: Vec<(StrokeInput, Option<PointerInput>)>,
+    ) -> Result<(), EditError> {
+        self.change(|k| {
+            for (s, i) in extra {
+                k.strokes.push(s);
+                k.stroke_inputs.push(i);
+            }
             Ok(())
         })
     }
 
-    /// Replaces stroke `i` (redrawn or smoothed).
+    /// Replaces stroke `i` (redrawn).
     pub fn set_stroke(&mut self, i: usize, stroke: StrokeInput) -> Result<(), EditError> {
-        self.change(|s, _| {
-            *s.get_mut(i).ok_or(EditError::NoStroke(i))? = stroke;
+        self.set_drawn_stroke(i, stroke, None)
+    }
+
+    /// Replaces stroke `i` by a redrawn one and the record of its drawing.
+    pub fn set_drawn_stroke(
+        &mut self,
+        i: usize,
+        stroke: StrokeInput,
+        input: Option<PointerInput>,
+    ) -> Result<(), EditError> {
+        self.change(|k| {
+            *k.strokes.get_mut(i).ok_or(EditError::NoStroke(i))? = stroke;
+            k.stroke_inputs[i] = input;
             Ok(())
         })
     }
 
     /// Removes stroke `i`.
     pub fn remove_stroke(&mut self, i: usize) -> Result<(), EditError> {
-        self.change(|s, _| {
-            if i >= s.len() {
+        self.change(|k| {
+            if i >= k.strokes.len() {
                 return Err(EditError::NoStroke(i));
             }
-            s.remove(i);
+            k.strokes.remove(i);
+            k.stroke_inputs.remove(i);
             Ok(())
         })
     }
 
     /// Smooths stroke `i`: three passes of averaging each inner sample with its neighbours (the
-    /// ends stay); the solver puts the samples back on the surface.
+    /// ends stay); the solver puts the samples back on the surface. The drawing record stays
+    /// (it is what was drawn).
     pub fn smooth_stroke(&mut self, i: usize) -> Result<(), EditError> {
-        self.change(|s, _| {
-            let st = s.get_mut(i).ok_or(EditError::NoStroke(i))?;
+        self.change(|k| {
+            let st = k.strokes.get_mut(i).ok_or(EditError::NoStroke(i))?;
             st.points = smooth_polyline(&st.points, 3);
             Ok(())
         })
@@ -272,8 +318,19 @@ impl Streamlines {
 
     /// Adds several features at once (a feature and its mirror image).
     pub fn add_features(&mut self, extra: Vec<FeatureSpec>) -> Result<(), EditError> {
-        self.change(|_, f| {
-            f.extend(extra);
+        self.add_drawn_features(extra.into_iter().map(|f| (f, None)).collect())
+    }
+
+    /// Adds features with the records of how their editing strokes were drawn.
+    pub fn add_drawn_features(
+        &mut self,
+        extra: Vec<(FeatureSpec, Option<PointerInput>)>,
+    ) -> Result<(), EditError> {
+        self.change(|k| {
+            for (f, i) in extra {
+                k.features.push(f);
+                k.feature_inputs.push(i);
+            }
             Ok(())
         })
     }
@@ -285,31 +342,33 @@ impl Streamlines {
 
     /// Replaces feature `i` (settings changed, toggled).
     pub fn set_feature(&mut self, i: usize, feature: FeatureSpec) -> Result<(), EditError> {
-        self.change(|_, f| {
-            *f.get_mut(i).ok_or(EditError::NoFeature(i))? = feature;
+        self.change(|k| {
+            *k.features.get_mut(i).ok_or(EditError::NoFeature(i))? = feature;
             Ok(())
         })
     }
 
     /// Removes feature `i`.
     pub fn remove_feature(&mut self, i: usize) -> Result<(), EditError> {
-        self.change(|_, f| {
-            if i >= f.len() {
+        self.change(|k| {
+            if i >= k.features.len() {
                 return Err(EditError::NoFeature(i));
             }
-            f.remove(i);
+            k.features.remove(i);
+            k.feature_inputs.remove(i);
             Ok(())
         })
     }
 
     /// Moves feature `i` one place later (`later`) or earlier in the stack.
     pub fn move_feature(&mut self, i: usize, later: bool) -> Result<(), EditError> {
-        self.change(|_, f| {
+        self.change(|k| {
             let j = if later { i + 1 } else { i.wrapping_sub(1) };
-            if i >= f.len() || j >= f.len() {
+            if i >= k.features.len() || j >= k.features.len() {
                 return Err(EditError::NoFeature(i.max(j)));
             }
-            f.swap(i, j);
+            k.features.swap(i, j);
+            k.feature_inputs.swap(i, j);
             Ok(())
         })
     }
@@ -322,6 +381,8 @@ impl Streamlines {
             strokes: self.strokes.clone(),
             features: self.features.clone(),
             view: None,
+            stroke_inputs: trim_inputs(self.stroke_inputs.clone()),
+            feature_inputs: trim_inputs(self.feature_inputs.clone()),
         }
     }
 
@@ -335,6 +396,10 @@ impl Streamlines {
         let mut next = Streamlines::default();
         next.set_region(mesh, &s.region)?;
         next.commit(s.strokes.clone(), s.features.clone(), true, true)?;
+        next.stroke_inputs = s.stroke_inputs.clone();
+        next.stroke_inputs.resize(s.strokes.len(), None);
+        next.feature_inputs = s.feature_inputs.clone();
+        next.feature_inputs.resize(s.features.len(), None);
         *self = next;
         Ok(())
     }

@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::Vec3;
 use streamform_editor::history::History;
-use streamform_editor::session::{mesh_hash, MeshRef, Session, View};
+use streamform_editor::session::{mesh_hash, MeshRef, PointerInput, Session, View};
 use streamform_editor::streamlines::{ray_cast, EditError};
 use streamform_editor::{Document, OrbitCamera, Pointers, RenderMesh, Streamlines};
 use streamform_solver::feature::{FeatureSpec, Profile};
@@ -100,6 +100,12 @@ struct Drawing {
     radius: f64,
     /// Feature mode: the view rays of the pointer samples.
     rays: Vec<(DVec3, DVec3)>,
+    /// Every pointer event of the stroke: x, y, pressure, milliseconds since the first.
+    samples: Vec<[f64; 4]>,
+    /// "mouse", "pen" or "touch".
+    device: String,
+    /// When the stroke started.
+    t0: f64,
 }
 
 impl Default for Handle {
@@ -279,7 +285,20 @@ impl Handle {
     /// Pointer pressed at canvas pixel `(x, y)`. `button`: 0 left, 1 middle, 2 right.
     /// `modifiers`: bit 0 shift, bit 1 ctrl/meta, bit 2 alt. In the region, u and v modes a
     /// plain left press starts a stroke (or a region drag); anything else navigates.
-    pub fn pointer_down(&mut self, id: i32, x: f32, y: f32, button: i32, modifiers: u32) {
+    /// `pressure` and `device` (the event's `pressure` and `pointerType`) are recorded with a
+    /// stroke's samples; they may be left out. (The arguments are the DOM event's fields, passed
+    /// flat across the wasm boundary.)
+    #[allow(clippy::too_many_arguments)]
+    pub fn pointer_down(
+        &mut self,
+        id: i32,
+        x: f32,
+        y: f32,
+        button: i32,
+        modifiers: u32,
+        pressure: Option<f32>,
+        device: Option<String>,
+    ) {
         if self.mode != Mode::Navigate && button == 0 && modifiers == 0 && self.drawing.is_none() {
             let hit = if self.mode == Mode::Feature {
                 self.pick_edited(x, y)
@@ -293,12 +312,19 @@ impl Handle {
             match hit {
                 Some(p) => {
                     let seed = (self.mode == Mode::Region).then_some(p);
+                    let device = match device.as_deref() {
+                        Some(d @ ("pen" | "touch")) => d.to_string(),
+                        _ => "mouse".to_string(),
+                    };
                     self.drawing = Some(Drawing {
                         id,
                         points: vec![p],
                         seed,
                         radius: 0.0,
                         rays: vec![self.ray(x, y)],
+                        samples: vec![sample(x, y, pressure, 0.0)],
+                        device,
+                        t0: now_ms(),
                     });
                 }
                 None => self.message = "Start the stroke on the model.".into(),
@@ -308,8 +334,13 @@ impl Handle {
         self.input.down(id, x, y, button, modifiers);
     }
 
-    /// Pointer moved; returns whether the view changed.
-    pub fn pointer_move(&mut self, id: i32, x: f32, y: f32) -> bool {
+    /// Pointer moved; returns whether the view changed. `pressure` may be left out.
+    pub fn pointer_move(&mut self, id: i32, x: f32, y: f32, pressure: Option<f32>) -> bool {
+        if let Some(d) = self.drawing.as_mut().filter(|d| d.id == id) {
+            if d.samples.len() < MAX_POINTER_SAMPLES && x.is_finite() && y.is_finite() {
+                d.samples.push(sample(x, y, pressure, now_ms() - d.t0));
+            }
+        }
         if self.mode == Mode::Feature && self.drawing.as_ref().is_some_and(|d| d.id == id) {
             self.feature_move(x, y);
             return false;
@@ -379,6 +410,7 @@ impl Handle {
         let Some(d) = self.drawing.take() else { return };
         let t0 = now_ms();
         let before = self.session();
+        let input = self.pointer_input(&d);
         let result = match (self.mode, d.seed) {
             (Mode::Region, Some(seed)) => {
                 let radius = d.radius.max(0.08 * self.doc.mesh().diagonal());
@@ -397,17 +429,18 @@ impl Handle {
                 };
                 match self.redraw.take() {
                     Some(i) if i < self.streamlines.strokes().len() => {
-                        self.streamlines.set_stroke(i, stroke)
+                        self.streamlines.set_drawn_stroke(i, stroke, Some(input))
                     }
-                    _ => match self.mirrored(&stroke.points) {
-                        Some(points) => self
-                            .streamlines
-                            .add_strokes(vec![stroke, StrokeInput { family, points }]),
-                        None => self.streamlines.solve_with(Some(stroke)),
-                    },
+                    _ => {
+                        let mut all = vec![(stroke, Some(input))];
+                        if let Some(points) = self.mirrored(&all[0].0.points) {
+                            all.push((StrokeInput { family, points }, None));
+                        }
+                        self.streamlines.add_drawn_strokes(all)
+                    }
                 }
             }
-            (Mode::Feature, _) => self.finish_feature(&d.rays),
+            (Mode::Feature, _) => self.finish_feature(&d.rays, input),
             (Mode::Paint, _) => self.finish_paint(&d.points),
             _ => Ok(()),
         };
@@ -781,17 +814,36 @@ impl Handle {
     }
 
     /// Feature mode, pointer released: the rays become a feature.
-    fn finish_feature(&mut self, rays: &[(DVec3, DVec3)]) -> Result<(), EditError> {
+    fn finish_feature(
+        &mut self,
+        rays: &[(DVec3, DVec3)],
+        input: PointerInput,
+    ) -> Result<(), EditError> {
         let template = self.new_feature(Vec::new());
         let stroke = self.streamlines.stroke_from_rays(rays, &template)?;
         let mirrored = self.mirrored(&stroke);
-        let f = self.new_feature(stroke);
-        match mirrored {
-            Some(m) => {
-                let g = self.new_feature(m);
-                self.streamlines.add_features(vec![f, g])
-            }
-            None => self.streamlines.add_feature(f),
+        let mut all = vec![(self.new_feature(stroke), Some(input))];
+        if let Some(m) = mirrored {
+            all.push((self.new_feature(m), None));
+        }
+        self.streamlines.add_drawn_features(all)
+    }
+
+    /// The record of how a stroke was drawn: its pointer samples and the camera.
+    fn pointer_input(&self, d: &Drawing) -> PointerInput {
+        let (w, h) = self.renderer.as_ref().map_or((800, 600), |r| r.size());
+        let c = &self.camera;
+        PointerInput {
+            device: d.device.clone(),
+            samples: d.samples.clone(),
+            view: View {
+                yaw: c.yaw as f64,
+                pitch: c.pitch as f64,
+                distance: c.distance as f64,
+                target: c.target.as_dvec3().to_array(),
+            },
+            fov_y: c.fov_y as f64,
+            viewport: [w.max(1) as f64, h.max(1) as f64],
         }
     }
 
@@ -1063,6 +1115,25 @@ fn parse_curve(text: &str) -> Option<Profile> {
         })
         .collect();
     Profile::curve(&pts?).ok()
+}
+
+/// Pointer events kept per stroke (a long pen stroke at 240 Hz for a minute).
+const MAX_POINTER_SAMPLES: usize = 20_000;
+
+/// One recorded pointer sample, rounded to what the devices resolve (1/100 pixel, 1/1000 of
+/// pressure, 1/10 ms) so sessions and share links stay compact. Pressure is in [0, 1]; 0.5 (the
+/// browsers' value for a pressed mouse button) when the device reports none.
+fn sample(x: f32, y: f32, pressure: Option<f32>, t: f64) -> [f64; 4] {
+    let round = |v: f64, step: f64| (v / step).round() * step;
+    let p = pressure
+        .filter(|p| p.is_finite())
+        .map_or(0.5, |p| p.clamp(0.0, 1.0) as f64);
+    [
+        round(x as f64, 0.01),
+        round(y as f64, 0.01),
+        round(p, 0.001),
+        round(t.max(0.0), 0.1),
+    ]
 }
 
 fn now_ms() -> f64 {

@@ -182,9 +182,9 @@ fn strokes_drawn_through_the_handle_are_solved_exactly() {
     // Without a renderer the handle assumes an 800 x 600 view; the fitted plane covers its middle.
     let draw = |h: &mut Handle, mode: &str, pts: &[(f32, f32)]| {
         h.set_mode(mode).expect("mode");
-        h.pointer_down(1, pts[0].0, pts[0].1, 0, 0);
+        h.pointer_down(1, pts[0].0, pts[0].1, 0, 0, None, None);
         for &(x, y) in &pts[1..] {
-            h.pointer_move(1, x, y);
+            h.pointer_move(1, x, y, None);
         }
         h.pointer_up(1);
     };
@@ -206,11 +206,84 @@ fn strokes_drawn_through_the_handle_are_solved_exactly() {
     draw(&mut h, "u", &[(2.0, 2.0), (10.0, 10.0)]);
     assert_eq!(state(&h)["strokes"], 2);
     assert!(!h.message().is_empty());
-    h.pointer_down(2, f32::NAN, f32::NAN, 0, 0);
-    h.pointer_move(2, f32::NAN, 1.0);
+    h.pointer_down(2, f32::NAN, f32::NAN, 0, 0, None, None);
+    h.pointer_move(2, f32::NAN, 1.0, None);
     h.pointer_up(2);
     assert_eq!(state(&h)["strokes"], 2);
     h.remove_last_stroke();
     assert_eq!(state(&h)["strokes"], 1);
+    assert!(!h.has_panicked());
+}
+
+#[wasm_bindgen_test]
+fn a_stroke_records_its_pointer_samples_pressure_and_camera() {
+    let mut h = Handle::new();
+    h.open_file("grid.obj", grid_obj().as_bytes())
+        .expect("grid loads");
+    h.set_mode("v").expect("mode");
+    let pts = [
+        (280.0f32, 310.0f32),
+        (340.0, 305.0),
+        (400.0, 300.0),
+        (520.0, 310.0),
+    ];
+    h.pointer_down(7, pts[0].0, pts[0].1, 0, 0, Some(0.2), Some("pen".into()));
+    for (k, &(x, y)) in pts[1..].iter().enumerate() {
+        h.pointer_move(7, x, y, Some(0.4 + 0.2 * k as f32));
+    }
+    h.pointer_up(7);
+    let session: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    let input = &session["strokes"][0]["input"];
+    assert_eq!(input["device"], "pen", "{session}");
+    let samples = input["samples"].as_array().expect("samples");
+    assert_eq!(samples.len(), pts.len());
+    let pressures: Vec<f64> = samples.iter().map(|s| s[2].as_f64().expect("p")).collect();
+    for (p, q) in pressures.iter().zip([0.2, 0.4, 0.6, 0.8]) {
+        assert!((p - q).abs() < 1e-6, "{pressures:?}");
+    }
+    assert_eq!(samples[3][0].as_f64(), Some(520.0));
+    assert_eq!(input["viewport"], serde_json::json!([800.0, 600.0]));
+    // The recorded camera sees the first sample where the stroke starts on the surface.
+    let view = &input["view"];
+    let cam = streamform_editor::OrbitCamera {
+        yaw: view["yaw"].as_f64().expect("yaw") as f32,
+        pitch: view["pitch"].as_f64().expect("pitch") as f32,
+        distance: view["distance"].as_f64().expect("distance") as f32,
+        target: glam::Vec3::from_array(
+            [0, 1, 2].map(|k| view["target"][k].as_f64().expect("target") as f32),
+        ),
+        fov_y: input["fov_y"].as_f64().expect("fov") as f32,
+        ..streamform_editor::OrbitCamera::default()
+    };
+    let (o, d) = cam.ray(280.0, 310.0, 800.0, 600.0);
+    let first = &session["strokes"][0]["points"][0];
+    // The grid is the plane z = 0: intersect the ray with it.
+    let t = -o.z / d.z;
+    let hit = o + d * t;
+    let got = [0, 1].map(|k| first[k].as_f64().expect("point") as f32);
+    assert!(
+        (hit.x - got[0]).abs() < 1e-4 && (hit.y - got[1]).abs() < 1e-4,
+        "{hit:?} vs {got:?}"
+    );
+    // The record survives a reload of the session and undo/redo.
+    let text = h.session_json();
+    h.load_session(&text).expect("reloads");
+    let again: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    assert_eq!(again["strokes"][0]["input"], *input);
+    h.set_mode("u").expect("mode");
+    h.pointer_down(8, 330.0, 200.0, 0, 0, None, None);
+    h.pointer_move(8, 335.0, 300.0, None);
+    h.pointer_move(8, 330.0, 400.0, None);
+    h.pointer_up(8);
+    let two: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    assert_eq!(two["strokes"][1]["input"]["device"], "mouse");
+    assert_eq!(
+        two["strokes"][1]["input"]["samples"][0][2].as_f64(),
+        Some(0.5)
+    );
+    assert!(h.undo());
+    assert!(h.redo());
+    let redone: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    assert_eq!(redone["strokes"], two["strokes"]);
     assert!(!h.has_panicked());
 }
