@@ -604,6 +604,13 @@ function wireUi(h: Handle): void {
   $("help").addEventListener("click", () => ($("help-overlay").hidden = !$("help-overlay").hidden));
   $("help-close").addEventListener("click", () => ($("help-overlay").hidden = true));
   $<HTMLInputElement>("mirror").addEventListener("change", (e) => h.set_mirror((e.target as HTMLInputElement).checked));
+  $<HTMLSelectElement>("mirror-axis").addEventListener("change", (e) => {
+    try {
+      h.set_mirror_axis((e.target as HTMLSelectElement).value);
+    } catch (err) {
+      showError(errorMessage(err));
+    }
+  });
   wireFeatureSliders(h);
   $<HTMLInputElement>("show-field").addEventListener("change", (e) => h.set_show_field((e.target as HTMLInputElement).checked));
   wireProfileEditor(h);

@@ -57,13 +57,22 @@ pub struct Handle {
     /// Content hash of the base mesh (share links and autosave match on it).
     mesh_hash: String,
     builtin: bool,
-    /// Mirror new strokes and features across the plane x = centre of the model.
-    mirror: bool,
+    /// Mirror new strokes and features across the plane through the model's centre across this
+    /// axis (0 = x, 1 = y, 2 = z); `None`: no mirroring.
+    mirror: Option<usize>,
+    /// The axis the mirror uses when switched on.
+    mirror_axis: usize,
+    /// The mirror plane's section of the model (line segments), and the key it was computed for
+    /// (axis, vertex and face count, first vertex).
+    mirror_section: Option<(SectionKey, Vec<[f32; 3]>)>,
     /// The next constraint stroke replaces this one (redraw).
     redraw: Option<usize>,
     /// Show the guidance field as short segments.
     show_field: bool,
 }
+
+/// What the mirror section was computed for: axis, vertex and face count, first vertex's bits.
+type SectionKey = (usize, usize, usize, [u64; 3]);
 
 /// What a left-button drag on the canvas does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -151,7 +160,9 @@ impl Handle {
             feature_width: 0.03,
             mesh_hash: String::new(),
             builtin: true,
-            mirror: false,
+            mirror: None,
+            mirror_axis: 0,
+            mirror_section: None,
             redraw: None,
             show_field: false,
         };
@@ -493,7 +504,27 @@ impl Handle {
 
     /// Mirror symmetry across the model's centre plane x = const for new strokes and features.
     pub fn set_mirror(&mut self, on: bool) {
-        self.mirror = on;
+        self.mirror = on.then_some(self.mirror_axis);
+        self.upload_lines();
+    }
+
+    /// Chooses the mirror plane: "x", "y" or "z", through the model's centre.
+    pub fn set_mirror_axis(&mut self, axis: &str) -> Result<(), JsError> {
+        self.mirror_axis = match axis {
+            "x" => 0,
+            "y" => 1,
+            "z" => 2,
+            other => {
+                return Err(JsError::new(&format!(
+                    "unknown mirror axis '{other}' (x, y or z)"
+                )))
+            }
+        };
+        if self.mirror.is_some() {
+            self.mirror = Some(self.mirror_axis);
+        }
+        self.upload_lines();
+        Ok(())
     }
 
     /// Constraint strokes as JSON: `[{family, samples}]`; `redraw` is the stroke the next one
@@ -715,6 +746,7 @@ impl Handle {
             "singular_vertices": q.map(|q| q.singular_vertices),
             "flipped_triangles": q.map(|q| q.flipped_triangles),
             "message": self.message,
+            "mirror": self.mirror.map(|a| ["x", "y", "z"][a]),
         })
         .to_string()
     }
@@ -880,15 +912,18 @@ impl Handle {
         self.streamlines.set_region(mesh, &spec)
     }
 
-    /// The mirror image of a polyline across x = the model's centre, when mirroring is on and
-    /// the polyline lies on one side of the plane (one that crosses it is its own mirror).
-    fn mirrored(&self, points: &[[f64; 3]]) -> Option<Vec<[f64; 3]>> {
-        if !self.mirror {
-            return None;
-        }
+    /// The mirror plane: axis and the model's centre along it.
+    fn mirror_plane(&self) -> Option<(usize, f64)> {
+        let a = self.mirror?;
         let (lo, hi) = self.doc.mesh().bounding_box()?;
-        let c = 0.5 * (lo[0] + hi[0]);
-        let side = |p: &[f64; 3]| p[0] > c;
+        Some((a, 0.5 * (lo[a] + hi[a])))
+    }
+
+    /// The mirror image of a polyline across the mirror plane, when mirroring is on and the
+    /// polyline lies on one side of the plane (one that crosses it is its own mirror).
+    fn mirrored(&self, points: &[[f64; 3]]) -> Option<Vec<[f64; 3]>> {
+        let (a, c) = self.mirror_plane()?;
+        let side = |p: &[f64; 3]| p[a] > c;
         let first = side(points.first()?);
         if points.iter().any(|p| side(p) != first) {
             return None;
@@ -896,9 +931,52 @@ impl Handle {
         Some(
             points
                 .iter()
-                .map(|p| [2.0 * c - p[0], p[1], p[2]])
+                .map(|p| {
+                    let mut q = *p;
+                    q[a] = 2.0 * c - p[a];
+                    q
+                })
                 .collect(),
         )
+    }
+
+    /// The mirror plane's section of the base model as line segments (cached per axis and mesh).
+    fn mirror_section(&mut self) -> &[[f32; 3]] {
+        let Some((a, c)) = self.mirror_plane() else {
+            return &[];
+        };
+        let mesh = self.doc.mesh();
+        let first = mesh.positions().first().copied().unwrap_or([0.0; 3]);
+        let key = (
+            a,
+            mesh.vertex_count(),
+            mesh.face_count(),
+            first.map(f64::to_bits),
+        );
+        if self.mirror_section.as_ref().is_none_or(|(k, _)| *k != key) {
+            let p = mesh.positions();
+            let mut segs = Vec::new();
+            for t in mesh.faces() {
+                let mut ends = Vec::with_capacity(2);
+                for k in 0..3 {
+                    let (i, j) = (p[t[k] as usize], p[t[(k + 1) % 3] as usize]);
+                    let (di, dj) = (i[a] - c, j[a] - c);
+                    // Edges that cross the plane (an end exactly on it counts on the + side).
+                    if (di < 0.0) != (dj < 0.0) {
+                        let s = di / (di - dj);
+                        ends.push([0, 1, 2].map(|m| (i[m] + s * (j[m] - i[m])) as f32));
+                    }
+                }
+                if let [e0, e1] = ends[..] {
+                    segs.push(e0);
+                    segs.push(e1);
+                }
+            }
+            self.mirror_section = Some((key, segs));
+        }
+        self.mirror_section
+            .as_ref()
+            .map_or(&[], |(_, s)| s.as_slice())
     }
 
     /// The session with this mesh's reference.
@@ -1047,8 +1125,19 @@ impl Handle {
     /// Stroke polylines: the solved strokes, and the one being drawn (green while in progress).
     fn upload_lines(&mut self) {
         self.dirty = true;
+        if self.renderer.is_none() {
+            return;
+        }
+        // The mirror plane's trace on the model, in a neutral violet.
+        let mut lines: Vec<LineVertex> = self
+            .mirror_section()
+            .iter()
+            .map(|&pos| LineVertex {
+                pos,
+                color: [0.55, 0.35, 0.9],
+            })
+            .collect();
         let Some(r) = &mut self.renderer else { return };
-        let mut lines = Vec::new();
         for (family, pts) in self.streamlines.stroke_lines() {
             let color = if family == Family::U {
                 [0.95, 0.05, 0.03]

@@ -287,3 +287,36 @@ fn a_stroke_records_its_pointer_samples_pressure_and_camera() {
     assert_eq!(redone["strokes"], two["strokes"]);
     assert!(!h.has_panicked());
 }
+
+#[wasm_bindgen_test]
+fn the_mirror_plane_can_be_chosen() {
+    let mut h = Handle::new();
+    h.open_file("grid.obj", grid_obj().as_bytes())
+        .expect("grid loads");
+    assert!(h.set_mirror_axis("w").is_err());
+    h.set_mirror_axis("y").expect("axis");
+    h.set_mirror(true);
+    let state: serde_json::Value = serde_json::from_str(&h.design_state()).expect("JSON");
+    assert_eq!(state["mirror"], "y");
+    h.set_mode("v").expect("mode");
+    // A short v stroke in the upper part of the view, clear of the plane y = centre.
+    h.pointer_down(1, 300.0, 215.0, 0, 0, None, None);
+    h.pointer_move(1, 400.0, 212.0, None);
+    h.pointer_move(1, 500.0, 215.0, None);
+    h.pointer_up(1);
+    let s: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    let strokes = s["strokes"].as_array().expect("strokes");
+    assert_eq!(strokes.len(), 2, "{} / {}", h.message(), s);
+    let (a, b) = (&strokes[0]["points"], &strokes[1]["points"]);
+    let y = |p: &serde_json::Value, k: usize| p[k].as_f64().expect("coordinate");
+    // The grid spans y in [0, 1]: the image has the same x and z and y reflected at 0.5.
+    for k in 0..a.as_array().expect("points").len() {
+        assert!((y(&a[k], 0) - y(&b[k], 0)).abs() < 1e-12);
+        assert!((y(&a[k], 1) + y(&b[k], 1) - 1.0).abs() < 1e-9, "{a} vs {b}");
+    }
+    assert!(
+        s["strokes"][1].get("input").is_none(),
+        "a mirror image was not drawn"
+    );
+    assert!(!h.has_panicked());
+}
