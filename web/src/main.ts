@@ -36,6 +36,8 @@ interface DesignState {
   singular_vertices: number | null;
   flipped_triangles: number | null;
   message: string;
+  solve_ms: number | null;
+  features_ms: number | null;
 }
 
 let handle: Handle | null = null;
@@ -383,6 +385,11 @@ function showDesign(h: Handle): void {
     design.stroke_residual === null ? "–" : design.stroke_residual.toExponential(1);
   $("design-singular").textContent = design.singular_vertices === null ? "–" : String(design.singular_vertices);
   $("design-flipped").textContent = design.flipped_triangles === null ? "–" : String(design.flipped_triangles);
+  const ms = (t: number) => (t < 10 ? t.toFixed(1) : t.toFixed(0));
+  $("design-time").textContent =
+    design.solve_ms === null
+      ? "–"
+      : `${ms(design.solve_ms)} ms` + (design.features > 0 && design.features_ms !== null ? ` + ${ms(design.features_ms)} ms features` : "");
   for (const b of document.querySelectorAll<HTMLButtonElement>("button.mode")) {
     b.classList.toggle("active", b.dataset.mode === design.mode);
   }

@@ -2,7 +2,9 @@
 //! (u,v) and the edited mesh are recomputed from them, so a changed stroke re-flows every feature
 //! and a [`Session`] snapshot restores everything.
 
-use streamform_solver::design::{Design, DesignError, DesignOptions, DesignSolver, Quality};
+use streamform_solver::design::{
+    Design, DesignError, DesignOptions, DesignSolver, Quality, Timings,
+};
 use streamform_solver::feature::{
     self, EditOptions, Edited, FeatureError, FeatureSpec, Resolved, Scaffold, Surface, UvLocator,
 };
@@ -128,6 +130,11 @@ impl Streamlines {
     /// Number of strokes in the design on display (one more than [`Self::strokes`] during a preview).
     pub fn shown_strokes(&self) -> usize {
         self.design.as_ref().map_or(0, |d| d.inserted.strokes.len())
+    }
+
+    /// Time per stage of the streamline design on display (solved when its strokes last changed).
+    pub fn design_timings(&self) -> Option<Timings> {
+        self.design.as_ref().map(|d| d.timings)
     }
 
     /// Quality of the current solution.

@@ -141,6 +141,8 @@ impl Handle {
     #[wasm_bindgen(constructor)]
     pub fn new() -> Handle {
         install_panic_hook();
+        // The solver's stage timings (shown in the panel) read the page's clock.
+        streamform_solver::design::set_clock(now_ms);
         let mut h = Handle {
             doc: Document::demo(),
             camera: OrbitCamera::default(),
@@ -747,6 +749,8 @@ impl Handle {
             "flipped_triangles": q.map(|q| q.flipped_triangles),
             "message": self.message,
             "mirror": self.mirror.map(|a| ["x", "y", "z"][a]),
+            "solve_ms": self.streamlines.design_timings().map(|t| t.total),
+            "features_ms": self.streamlines.edited().map(|e| e.timings.total),
         })
         .to_string()
     }
