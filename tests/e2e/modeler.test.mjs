@@ -310,3 +310,31 @@ test("painting a region, showing the field and drawing a cross-section profile",
   assert.ok(!logs.some((l) => l.startsWith("pageerror")), logs.join("\n"));
   await page.close();
 });
+
+test("a slow solve paints \"Solving…\" first and keeps the order of events", async () => {
+  // slow_solve_ms=0 treats every solve as slow (the demo's are fast).
+  const { page, logs } = await openPage(ctx.browser, ctx.server.url, "backend=gl&slow_solve_ms=0");
+  const { cx, cy } = await demoDesign(page);
+  assert.equal((await state(page)).strokes, 3);
+  await page.evaluate(() => {
+    const p = document.getElementById("progress");
+    window.__shown = [];
+    new MutationObserver(() => {
+      if (!p.hidden) window.__shown.push(document.getElementById("progress-text").textContent);
+    }).observe(p, { attributes: true });
+  });
+  await page.locator("[data-testid=mode-u]").click();
+  await drag(page, [[cx - 110, cy - 30], [cx - 108, cy + 40], [cx - 110, cy + 110]]);
+  await settle(page);
+  await page.waitForFunction(() => document.getElementById("progress").hidden);
+  assert.deepEqual(await page.evaluate(() => window.__shown), ["Solving…"]);
+  assert.equal((await state(page)).strokes, 4, await page.locator("#error-text").innerText());
+  // A key right after a release runs after it: undo takes the new stroke back, not an older one.
+  await drag(page, [[cx + 110, cy - 30], [cx + 108, cy + 40], [cx + 110, cy + 110]]);
+  await page.keyboard.press("Control+z");
+  const s = await state(page);
+  assert.equal(s.strokes, 4, JSON.stringify(s));
+  assert.ok(s.can_redo);
+  assert.deepEqual(logs.filter((l) => l.startsWith("pageerror")), []);
+  await page.close();
+});

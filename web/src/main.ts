@@ -22,6 +22,15 @@ const $ = <T extends HTMLElement>(id: string): T => {
 };
 
 const MAX_FILE_BYTES = 512 * 1024 * 1024;
+/**
+ * A solve slower than this shows "Solving…" before the next one starts (it blocks the page).
+ * `?slow_solve_ms=N` overrides it (tests use 0).
+ */
+const SLOW_SOLVE_MS = ((n) => (Number.isFinite(n) && n >= 0 ? n : 250))(
+  Number(new URLSearchParams(location.search).get("slow_solve_ms") ?? "250"),
+);
+/** Runs a canvas release that waits for "Solving…" to be painted (see `wireCanvas`), if any. */
+let flushPendingRelease: () => void = () => {};
 
 interface DesignState {
   mode: string;
@@ -529,17 +538,34 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
     const s = canvas.width / Math.max(r.width, 1);
     return [(e.clientX - r.left) * s, (e.clientY - r.top) * s];
   };
+  // A release that ends a stroke re-solves the design on this thread. Where the last solve was
+  // slow (a large region) the release waits one frame so "Solving…" is painted first; any later
+  // pointer event runs the waiting release before itself, so the order of events is kept.
+  let pendingUp: PointerEvent | null = null;
+  const flushUp = () => {
+    const e = pendingUp;
+    if (!e) return;
+    pendingUp = null;
+    $("progress").hidden = true;
+    release(e);
+  };
+  flushPendingRelease = flushUp;
+  // Any press or key anywhere on the page (a mode button, Ctrl+Z) comes after the release.
+  document.addEventListener("pointerdown", flushUp, true);
+  document.addEventListener("keydown", flushUp, true);
   canvas.addEventListener("pointerdown", (e) => {
+    flushUp();
     canvas.setPointerCapture(e.pointerId);
     const [x, y] = px(e);
     h.pointer_down(e.pointerId, x, y, e.button, modifiers(e), e.pressure, e.pointerType);
     e.preventDefault();
   });
   canvas.addEventListener("pointermove", (e) => {
+    flushUp();
     const [x, y] = px(e);
     h.pointer_move(e.pointerId, x, y, e.pressure);
   });
-  const up = (e: PointerEvent) => {
+  const release = (e: PointerEvent) => {
     h.pointer_up(e.pointerId);
     const before = `${design?.strokes}/${design?.features}/${design?.has_region}`;
     const featuresBefore = design?.features ?? 0;
@@ -551,6 +577,19 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
     if (msg) showError(msg);
     else if (`${design?.strokes}/${design?.features}/${design?.has_region}` !== before) clearError();
     autosave(h);
+  };
+  const up = (e: PointerEvent) => {
+    flushUp();
+    const drawing = design !== null && design.mode !== "navigate";
+    const lastSolve = (design?.solve_ms ?? 0) + (design?.features_ms ?? 0);
+    if (drawing && lastSolve > SLOW_SOLVE_MS) {
+      pendingUp = e;
+      $("progress-text").textContent = "Solving…";
+      $("progress").hidden = false;
+      requestAnimationFrame(() => setTimeout(flushUp, 0));
+    } else {
+      release(e);
+    }
   };
   canvas.addEventListener("pointerup", up);
   canvas.addEventListener("pointercancel", up);
@@ -752,7 +791,7 @@ async function main(): Promise<void> {
 
 /** Test and automation hook (kept stable; end-to-end tests depend on it). */
 (window as unknown as { streamform: unknown }).streamform = {
-  state: () => ({
+  state: () => (flushPendingRelease(), {
     mode: design?.mode ?? "navigate",
     ready: handle !== null,
     backend: handle?.backend() ?? "none",
