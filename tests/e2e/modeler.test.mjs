@@ -338,3 +338,47 @@ test("a slow solve paints \"Solving…\" first and keeps the order of events", a
   assert.deepEqual(logs.filter((l) => l.startsWith("pageerror")), []);
   await page.close();
 });
+
+test("with browser storage full, autosave keeps the document and the newest undo steps", async () => {
+  const context = await ctx.browser.newContext({ viewport: { width: 1280, height: 800 } });
+  // Storage that refuses values longer than window.__storageLimit (a full quota, made small).
+  await context.addInitScript(() => {
+    const setItem = Storage.prototype.setItem;
+    Storage.prototype.setItem = function (key, value) {
+      if (value.length > (window.__storageLimit ?? Infinity)) throw new DOMException("full", "QuotaExceededError");
+      return setItem.call(this, key, value);
+    };
+  });
+  const page = await context.newPage();
+  const open = async () => {
+    await page.goto(`${ctx.server.url}?backend=gl`);
+    await page.waitForFunction(() => document.body.dataset.ready === "true", null, { timeout: 60_000 });
+  };
+  await open();
+  const { cx, cy } = await demoDesign(page);
+  const stored = () =>
+    page.evaluate(() => {
+      const text = localStorage.getItem("streamform.autosave.v1");
+      const v = JSON.parse(text);
+      return { size: text.length, strokes: JSON.parse(v.session).strokes.length, steps: JSON.parse(v.history).past.length };
+    });
+  const full = await stored();
+  assert.deepEqual([full.strokes, full.steps], [3, 4]);
+  // Room for about what is stored now: the next autosave must leave old undo steps out.
+  await page.evaluate((n) => (window.__storageLimit = n), full.size);
+  await page.locator("[data-testid=mode-u]").click();
+  await drag(page, [[cx - 110, cy - 30], [cx - 108, cy + 40], [cx - 110, cy + 110]]);
+  const trimmed = await stored();
+  assert.equal(trimmed.strokes, 4);
+  assert.ok(trimmed.steps < 5 && trimmed.size <= full.size, JSON.stringify(trimmed));
+  assert.ok(await page.locator("[data-testid=error-banner]").isHidden());
+  await open();
+  assert.equal((await state(page)).strokes, 4, "reload restores the document");
+  // No room even for the document: a message, and the page keeps working.
+  await page.evaluate(() => (window.__storageLimit = 100));
+  await page.locator("[data-testid=mode-u]").click();
+  await drag(page, [[cx + 110, cy - 30], [cx + 108, cy + 40], [cx + 110, cy + 110]]);
+  assert.equal((await state(page)).strokes, 5);
+  assert.match(await page.locator("#error-text").innerText(), /storage is full/);
+  await context.close();
+});

@@ -298,11 +298,38 @@ function afterChange(h: Handle): void {
   autosave(h);
 }
 
+let storageWarned = false;
+
+/**
+ * Saves the session and its history in browser storage. When they do not fit (the storage holds a
+ * few MB), the oldest undo steps (and the farthest redo steps) are left out, halving until they
+ * fit; the document itself is always tried. If not even that fits, a message says so once.
+ */
 function autosave(h: Handle): void {
+  const session = h.session_json();
+  let history: { past: unknown[]; future: unknown[] } = { past: [], future: [] };
   try {
-    localStorage.setItem(AUTOSAVE_KEY, JSON.stringify({ session: h.session_json(), history: h.history_json() }));
+    history = JSON.parse(h.history_json()) as typeof history;
   } catch {
-    // Storage full or disabled: the page keeps working; the session can still be saved as a file.
+    // A history that cannot be read back is not saved.
+  }
+  for (;;) {
+    try {
+      localStorage.setItem(AUTOSAVE_KEY, JSON.stringify({ session, history: JSON.stringify(history) }));
+      storageWarned = false;
+      return;
+    } catch {
+      const steps = history.past.length + history.future.length;
+      if (steps === 0) break;
+      history = {
+        past: history.past.slice(Math.ceil(history.past.length / 2)),
+        future: history.future.slice(Math.ceil(history.future.length / 2)),
+      };
+    }
+  }
+  if (!storageWarned) {
+    storageWarned = true;
+    showError("The browser's storage is full or off: this design is not autosaved. Use Save to keep it in a file.");
   }
 }
 
