@@ -139,12 +139,14 @@ export async function canvasStats(page, file) {
   let covered = 0;
   let red = 0;
   let blue = 0;
+  let amber = 0;
   for (let i = 0; i < d.length; i += 4) {
+    if (d[i] > 200 && d[i + 1] > 150 && d[i + 2] < 0.6 * d[i + 1]) amber++;
     if (Math.abs(d[i] - bg[0]) + Math.abs(d[i + 1] - bg[1]) + Math.abs(d[i + 2] - bg[2]) > 24) covered++;
     if (d[i] > 150 && d[i] > 2 * d[i + 1] && d[i] > 2 * d[i + 2]) red++;
     if (d[i + 2] > 150 && d[i + 2] > 1.6 * d[i] && d[i + 2] > 1.3 * d[i + 1]) blue++;
   }
-  return { width, height, bg, centre: at(width >> 1, height >> 1), coverage: covered / (d.length / 4), red, blue };
+  return { width, height, bg, centre: at(width >> 1, height >> 1), coverage: covered / (d.length / 4), red, blue, amber };
 }
 
 /**

@@ -6,7 +6,7 @@ import assert from "node:assert/strict";
 import fs from "node:fs";
 import path from "node:path";
 import { execFileSync } from "node:child_process";
-import { openPage, settle, useSiteAndBrowser, outPath, ROOT, drag, imageData, demoDesign } from "./helpers.mjs";
+import { openPage, settle, useSiteAndBrowser, outPath, ROOT, drag, imageData, demoDesign, canvasStats } from "./helpers.mjs";
 
 const ctx = useSiteAndBrowser();
 const state = (page) => page.evaluate(() => window.streamform.state());
@@ -206,6 +206,14 @@ test("stroke list, mirror symmetry and feature sliders, one undo step each", asy
   const { page, logs } = await openPage(ctx.browser, ctx.server.url);
   await settle(page);
   const { cx, cy } = await design3(page);
+  // The stroke under the pointer in the list is highlighted (amber) on the model.
+  await page.addStyleTag({ content: ".hint { visibility: hidden; }" });
+  const plain = await canvasStats(page);
+  await page.locator("[data-testid=stroke-1]").hover();
+  await settle(page);
+  const lit = await canvasStats(page);
+  assert.ok(plain.amber < 20 && lit.amber > plain.amber + 50, `amber ${plain.amber} -> ${lit.amber}`);
+  await page.mouse.move(5, 5);
   // Smooth and remove single strokes from the list.
   await page.locator("[data-testid=stroke-1-smooth]").click();
   let s = await state(page);

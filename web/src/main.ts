@@ -180,9 +180,13 @@ function showStrokes(h: Handle): void {
   const list = $("stroke-list");
   list.replaceChildren();
   const strokes = JSON.parse(h.strokes_json()) as StrokeInfo[];
+  h.highlight_stroke(-1);
   strokes.forEach((st, i) => {
     const li = document.createElement("li");
     li.dataset.testid = `stroke-${i}`;
+    // The stroke under the pointer in the list is highlighted on the model.
+    li.addEventListener("mouseenter", () => h.highlight_stroke(i));
+    li.addEventListener("mouseleave", () => h.highlight_stroke(-1));
     li.className = `family-${st.family}${st.redraw ? " redraw" : ""}`;
     const label = document.createElement("span");
     label.textContent = `${i + 1}. ${st.family}${st.redraw ? " · draw its replacement" : ""}`;

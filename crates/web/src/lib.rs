@@ -69,6 +69,8 @@ pub struct Handle {
     redraw: Option<usize>,
     /// Show the guidance field as short segments.
     show_field: bool,
+    /// The constraint stroke the pointer is over in the panel's list, drawn highlighted.
+    highlight: Option<usize>,
 }
 
 /// What the mirror section was computed for: axis, vertex and face count, first vertex's bits.
@@ -162,6 +164,7 @@ impl Handle {
             feature_width: 0.03,
             mesh_hash: String::new(),
             builtin: true,
+            highlight: None,
             mirror: None,
             mirror_axis: 0,
             mirror_section: None,
@@ -508,6 +511,18 @@ impl Handle {
     pub fn set_mirror(&mut self, on: bool) {
         self.mirror = on.then_some(self.mirror_axis);
         self.upload_lines();
+    }
+
+    /// Highlights constraint stroke `i` on the model (the one under the pointer in the stroke
+    /// list); a negative `i` or one past the end highlights none.
+    pub fn highlight_stroke(&mut self, i: i32) {
+        let next = usize::try_from(i)
+            .ok()
+            .filter(|&i| i < self.streamlines.strokes().len());
+        if next != self.highlight {
+            self.highlight = next;
+            self.upload_lines();
+        }
     }
 
     /// Chooses the mirror plane: "x", "y" or "z", through the model's centre.
@@ -1163,6 +1178,24 @@ impl Handle {
                     lines.push(LineVertex {
                         pos: p.map(|c| c as f32),
                         color: [0.95, 0.78, 0.2],
+                    });
+                }
+            }
+        }
+        // The highlighted stroke as drawn, in amber, moved a little towards the eye so it shows
+        // over its red or blue line.
+        if let Some(st) = self
+            .highlight
+            .and_then(|i| self.streamlines.strokes().get(i))
+        {
+            let eye = self.camera.eye();
+            let lift = 0.004 * self.doc.mesh().diagonal() as f32;
+            for w in st.points.windows(2) {
+                for p in w {
+                    let q = Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32);
+                    lines.push(LineVertex {
+                        pos: (q + (eye - q).normalize_or_zero() * lift).to_array(),
+                        color: [1.0, 0.78, 0.15],
                     });
                 }
             }
