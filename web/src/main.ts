@@ -47,6 +47,7 @@ interface DesignState {
   message: string;
   solve_ms: number | null;
   features_ms: number | null;
+  live_preview: boolean;
 }
 
 let handle: Handle | null = null;
@@ -436,7 +437,10 @@ function showDesign(h: Handle): void {
   $<HTMLButtonElement>("undo").disabled = !design.can_undo;
   $<HTMLButtonElement>("redo").disabled = !design.can_redo;
   $("design-features").textContent = String(design.features);
-  $("hint").textContent = HINTS[design.mode] ?? "";
+  const drawing = design.mode === "u" || design.mode === "v" || design.mode === "feature";
+  $("hint").textContent =
+    (HINTS[design.mode] ?? "") +
+    (drawing && !design.live_preview ? " · Large region: the result updates when the stroke ends" : "");
 }
 let info: MeshInfo | null = null;
 let lastError = "";

@@ -376,7 +376,6 @@ impl Handle {
             // Live preview: re-solve with the partial stroke, leaving at least as much time to the
             // pointer as the solve takes. Regions whose solve takes longer than PREVIEW_LIMIT_MS
             // update on release only (the solve runs on the page's thread; no worker yet).
-            const PREVIEW_LIMIT_MS: f64 = 120.0;
             let now = now_ms();
             if matches!(self.mode, Mode::U | Mode::V)
                 && self.preview_cost <= PREVIEW_LIMIT_MS
@@ -765,6 +764,7 @@ impl Handle {
             "message": self.message,
             "mirror": self.mirror.map(|a| ["x", "y", "z"][a]),
             "solve_ms": self.streamlines.design_timings().map(|t| t.total),
+            "live_preview": self.preview_cost <= PREVIEW_LIMIT_MS,
             "features_ms": self.streamlines.edited().map(|e| e.timings.total),
         })
         .to_string()
@@ -842,7 +842,6 @@ impl Handle {
         if let Some(p) = hit {
             d.points.push(p);
         }
-        const PREVIEW_LIMIT_MS: f64 = 120.0;
         let now = now_ms();
         if self.preview_cost <= PREVIEW_LIMIT_MS
             && now - self.last_preview >= self.preview_cost.max(16.0) * 2.0
@@ -1242,6 +1241,10 @@ fn parse_curve(text: &str) -> Option<Profile> {
         .collect();
     Profile::curve(&pts?).ok()
 }
+
+/// A region whose last solve took longer than this updates on release only (no live preview;
+/// solves run on the page's thread).
+const PREVIEW_LIMIT_MS: f64 = 120.0;
 
 /// Pointer events kept per stroke (a long pen stroke at 240 Hz for a minute).
 const MAX_POINTER_SAMPLES: usize = 20_000;
