@@ -88,7 +88,8 @@ pub enum StrokeError {
     /// A stroke crosses or touches itself.
     #[error("stroke {0} crosses itself; an isoline cannot")]
     SelfCross(usize),
-    /// The path could not be traced across the surface (e.g. it leaves the region boundary).
+    /// The path could not be traced across the surface between two samples (a way that leaves
+    /// the region at its boundary is clipped there instead; this is a walk that gets lost).
     #[error("stroke {0} could not be traced across the surface between its samples; keep it inside the region")]
     Trace(usize),
 }
@@ -304,6 +305,19 @@ impl Work {
         (self.pos.len() - 1) as u32
     }
 
+    /// Whether `v` is on the boundary: some edge at `v` has a face on one side only.
+    fn on_boundary(&self, v: u32) -> bool {
+        let mut count: HashMap<u32, u32> = HashMap::new();
+        for &f in &self.vf[v as usize] {
+            for &x in &self.faces[f as usize] {
+                if x != v {
+                    *count.entry(x).or_default() += 1;
+                }
+            }
+        }
+        count.values().any(|&c| c == 1)
+    }
+
     fn has_edge(&self, a: u32, b: u32) -> bool {
         self.vf[a as usize]
             .iter()
@@ -507,7 +521,19 @@ pub fn insert(region: &TriMesh, strokes: &[PreparedStroke]) -> Result<Inserted, 
                         return Err(StrokeError::Trace(si));
                     }
                     let goal = target_vertex.map_or(p, |tv| w.pos[tv as usize]);
-                    let (next, crossing) = w.step(cur, goal).ok_or(StrokeError::Trace(si))?;
+                    let Some((next, crossing)) = w.step(cur, goal) else {
+                        // The way to the next sample leaves the region (it bends round a concave
+                        // stretch of the boundary): the stroke is clipped there, as where a
+                        // sample lies outside, and goes on from that sample.
+                        if !w.on_boundary(cur) {
+                            return Err(StrokeError::Trace(si));
+                        }
+                        chains.push(std::mem::take(&mut chain));
+                        cur = target_vertex.unwrap_or_else(|| w.insert_point(f, p));
+                        chain.push(cur);
+                        label_vertex(&mut w, cur, si, &families)?;
+                        break;
+                    };
                     if let Some(c) = crossing {
                         crossings.push(c);
                     }
@@ -675,6 +701,46 @@ mod tests {
         let bvh = Bvh::new(mesh);
         let prepared = prepare(mesh, &bvh, strokes, &|f| Some(f), mesh, &bvh)?;
         insert(mesh, &prepared)
+    }
+
+    #[test]
+    fn a_way_round_a_notch_in_the_boundary_is_clipped_there() {
+        // A 12 x 12 grid with a notch cut from the top edge (x in [1/3, 2/3], y > 1/2): still a
+        // disc. Two samples either side of the notch: the way between them leaves the region.
+        let g = grid(12);
+        let faces: Vec<[u32; 3]> = g
+            .faces()
+            .iter()
+            .copied()
+            .filter(|t| {
+                let c = t.iter().fold([0.0, 0.0], |acc, &v| {
+                    let p = g.positions()[v as usize];
+                    [acc[0] + p[0] / 3.0, acc[1] + p[1] / 3.0]
+                });
+                !(c[0] > 1.0 / 3.0 && c[0] < 2.0 / 3.0 && c[1] > 0.5)
+            })
+            .collect();
+        let m = TriMesh::new(g.positions().to_vec(), faces).expect("mesh");
+        let bvh = Bvh::new(&m);
+        let at = |x: f64, y: f64| {
+            let p = DVec3::new(x, y, 0.0);
+            let hit = bvh.closest(&m, p).expect("on the mesh");
+            (p, hit.face)
+        };
+        let piece = vec![at(0.2, 0.8), at(0.8, 0.8)];
+        let prepared = [PreparedStroke {
+            family: Family::U,
+            pieces: vec![piece],
+        }];
+        let ins = insert(&m, &prepared).expect("clipped, not refused");
+        let st = &ins.strokes[0];
+        assert_eq!(st.chains.len(), 2, "{:?}", st.chains);
+        // The first piece runs from the first sample to the notch's side, the second is the far
+        // sample; the stroke's vertices all get one value.
+        let x = |v: u32| ins.mesh.positions()[v as usize][0];
+        assert!(st.chains[0].iter().all(|&v| x(v) <= 1.0 / 3.0 + 1e-9));
+        assert!((x(*st.chains[1].last().expect("end")) - 0.8).abs() < 0.05);
+        crate::region::check_disc(&ins.mesh).expect("still a disc");
     }
 
     #[test]
