@@ -390,3 +390,36 @@ test("with browser storage full, autosave keeps the document and the newest undo
   assert.match(await page.locator("#error-text").innerText(), /storage is full/);
   await context.close();
 });
+
+test("a pen stroke records its pressure, device and camera in the session", async () => {
+  const { page } = await openPage(ctx.browser, ctx.server.url);
+  const { cx, cy } = await demoDesign(page);
+  await page.locator("[data-testid=mode-v]").click();
+  // Synthetic pen events (Playwright's mouse has no pressure), at rising pressure.
+  await page.evaluate(({ cx, cy }) => {
+    const canvas = document.getElementById("canvas");
+    const ev = (type, x, y, pressure) =>
+      canvas.dispatchEvent(new PointerEvent(type, {
+        bubbles: true, cancelable: true, pointerId: 9, pointerType: "pen", isPrimary: true,
+        clientX: x, clientY: y, button: type === "pointermove" ? -1 : 0, buttons: type === "pointerup" ? 0 : 1,
+        pressure,
+      }));
+    ev("pointerdown", cx - 90, cy + 90, 0.25);
+    for (let k = 1; k <= 10; k++) ev("pointermove", cx - 90 + 18 * k, cy + 92, 0.25 + 0.05 * k);
+    ev("pointerup", cx + 90, cy + 92, 0);
+  }, { cx, cy });
+  const s = await state(page);
+  assert.equal(s.strokes, 4, await page.locator("#error-text").innerText());
+  const session = JSON.parse(await page.evaluate(() => window.streamform.session()));
+  const input = session.strokes[3].input;
+  assert.equal(input.device, "pen");
+  assert.equal(input.samples.length, 11);
+  assert.ok(Math.abs(input.samples[0][2] - 0.25) < 1e-3 && Math.abs(input.samples[10][2] - 0.75) < 1e-3, JSON.stringify(input.samples));
+  assert.ok(input.samples[10][3] >= input.samples[0][3], "times rise");
+  assert.equal(input.viewport.length, 2);
+  assert.ok(input.view.distance > 0 && input.fov_y > 0);
+  // The mouse-drawn strokes of the demo design record a mouse at 0.5.
+  assert.equal(session.strokes[0].input.device, "mouse");
+  assert.equal(session.strokes[0].input.samples[0][2], 0.5);
+  await page.close();
+});

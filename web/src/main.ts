@@ -110,7 +110,7 @@ function wireProfileEditor(h: Handle): void {
     return [Math.max(-1, Math.min(1, x)), Math.max(-1.5, Math.min(1.5, y))];
   };
   c.addEventListener("pointerdown", (e) => {
-    c.setPointerCapture(e.pointerId);
+    capturePointer(c, e.pointerId);
     pts = [at(e)];
   });
   c.addEventListener("pointermove", (e) => {
@@ -563,6 +563,16 @@ async function exportAs(format: string): Promise<void> {
   }
 }
 
+/** Captures a pointer for an element; one the browser does not consider active (synthetic events)
+ * cannot be captured, and drawing works without the capture. */
+function capturePointer(el: HTMLElement, id: number): void {
+  try {
+    el.setPointerCapture(id);
+  } catch {
+    // Not capturable: events still arrive while the pointer is over the element.
+  }
+}
+
 function modifiers(e: PointerEvent | MouseEvent): number {
   return (e.shiftKey ? 1 : 0) | (e.ctrlKey || e.metaKey ? 2 : 0) | (e.altKey ? 4 : 0);
 }
@@ -590,7 +600,7 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
   document.addEventListener("keydown", flushUp, true);
   canvas.addEventListener("pointerdown", (e) => {
     flushUp();
-    canvas.setPointerCapture(e.pointerId);
+    capturePointer(canvas, e.pointerId);
     const [x, y] = px(e);
     h.pointer_down(e.pointerId, x, y, e.button, modifiers(e), e.pressure, e.pointerType);
     e.preventDefault();
