@@ -427,10 +427,15 @@ function showDesign(h: Handle): void {
   $("design-singular").textContent = design.singular_vertices === null ? "–" : String(design.singular_vertices);
   $("design-flipped").textContent = design.flipped_triangles === null ? "–" : String(design.flipped_triangles);
   const ms = (t: number) => (t < 10 ? t.toFixed(1) : t.toFixed(0));
+  // "design ms", or "design + features ms" (the title says which is which).
+  const withFeatures = design.features > 0 && design.features_ms !== null;
   $("design-time").textContent =
     design.solve_ms === null
       ? "–"
-      : `${ms(design.solve_ms)} ms` + (design.features > 0 && design.features_ms !== null ? ` + ${ms(design.features_ms)} ms features` : "");
+      : withFeatures
+        ? `${ms(design.solve_ms)} + ${ms(design.features_ms ?? 0)} ms`
+        : `${ms(design.solve_ms)} ms`;
+  $("design-time").title = withFeatures ? "streamline design + features" : "streamline design";
   for (const b of document.querySelectorAll<HTMLButtonElement>("button.mode")) {
     b.classList.toggle("active", b.dataset.mode === design.mode);
   }
