@@ -604,7 +604,7 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
   document.addEventListener("pointerdown", flushUp, true);
   document.addEventListener("keydown", flushUp, true);
   canvas.addEventListener("pointerdown", (e) => {
-    flushUp();
+    // (A waiting release has run: the document's capturing listener above comes first.)
     capturePointer(canvas, e.pointerId);
     const [x, y] = px(e);
     h.pointer_down(e.pointerId, x, y, e.button, modifiers(e), e.pressure, e.pointerType);

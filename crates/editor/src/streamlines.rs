@@ -208,8 +208,8 @@ impl Streamlines {
         let mut k = Kept {
             strokes: self.strokes.clone(),
             features: self.features.clone(),
-            stroke_inputs: trim_inputs(self.stroke_inputs.clone()),
-            feature_inputs: trim_inputs(self.feature_inputs.clone()),
+            stroke_inputs: self.stroke_inputs.clone(),
+            feature_inputs: self.feature_inputs.clone(),
         };
         k.stroke_inputs.resize(k.strokes.len(), None);
         k.feature_inputs.resize(k.features.len(), None);

@@ -197,9 +197,9 @@ pub fn now() -> f64 {
     }
 }
 
-/// What the field and the scale need of a region, computed on its first solve: both are solved
-/// on the region's faces (not on the mesh with the strokes inserted), so their matrices and
-/// factorizations do not change when the strokes do.
+/// What the field and the scale need of a region, computed on its first solve: the field's
+/// reference, and the scale's system, which is solved on the region's faces (not on the mesh with
+/// the strokes inserted) so its factorization does not change when the strokes do.
 #[derive(Debug)]
 struct RegionSystems {
     conn: crate::mesh::Connectivity,
@@ -208,6 +208,22 @@ struct RegionSystems {
     reference: Field,
     /// The factored Laplacian of the scale's Poisson problem.
     scale: scale::ScaleSystem,
+}
+
+impl RegionSystems {
+    fn new(mesh: &TriMesh) -> Result<Self, LinalgError> {
+        let conn = mesh.connectivity();
+        let frames = Frames::new(mesh);
+        let duals = field::dual_edges(mesh, &conn, &frames);
+        let reference = field::reference(&frames, &duals)?;
+        let scale = scale::ScaleSystem::new(mesh, &mut SpdSolver::default())?;
+        Ok(Self {
+            conn,
+            frames,
+            reference,
+            scale,
+        })
+    }
 }
 
 /// Stateful solver: keeps what does not change between solves of the same region.
@@ -243,26 +259,6 @@ impl DesignSolver {
             u_solver: SpdSolver::default(),
             v_solver: SpdSolver::default(),
         })
-    }
-
-    fn systems(&mut self) -> Result<&RegionSystems, LinalgError> {
-        if self.systems.is_none() {
-            let mesh = &self.region.mesh;
-            let conn = mesh.connectivity();
-            let frames = Frames::new(mesh);
-            let duals = field::dual_edges(mesh, &conn, &frames);
-            let reference = field::reference(&frames, &duals)?;
-            let scale = scale::ScaleSystem::new(mesh, &mut SpdSolver::default())?;
-            self.systems = Some(RegionSystems {
-                conn,
-                frames,
-                reference,
-                scale,
-            });
-        }
-        self.systems
-            .as_ref()
-            .ok_or_else(|| LinalgError::Build("the region's systems are missing".into()))
     }
 
     /// The full mesh.
@@ -319,10 +315,13 @@ impl DesignSolver {
         .map_err(renumber)?;
         let inserted = stroke::insert(&self.region.mesh, &prepared).map_err(renumber)?;
         let t1 = now();
-        self.systems()?;
-        let Some(sys) = self.systems.as_ref() else {
-            return Err(LinalgError::Build("the region's systems are missing".into()).into());
-        };
+        if self.systems.is_none() {
+            self.systems = Some(RegionSystems::new(&self.region.mesh)?);
+        }
+        let sys = self
+            .systems
+            .as_ref()
+            .ok_or_else(|| LinalgError::Build("the region's systems are missing".into()))?;
         let mesh = &inserted.mesh;
         let frames = Frames::new(mesh);
         // The field is solved on the mesh with the strokes inserted, so the faces beside a
@@ -341,7 +340,6 @@ impl DesignSolver {
             &frames,
             &duals,
             &inserted,
-            None,
             &reference,
             &mut self.field_solver,
         )?;
@@ -351,7 +349,7 @@ impl DesignSolver {
                 &self.region.mesh,
                 &sys.conn,
                 &sys.frames,
-                &region_tau(&field, &inserted, &sys.frames),
+                &region_tau(&field, &inserted, &frames, &sys.frames),
             );
             inserted
                 .source_face
@@ -398,10 +396,10 @@ impl DesignSolver {
 }
 
 /// The field on the region's faces for the scale: per region face, the area-weighted mean of the
-/// field on the inserted faces it contains (their `theta` are in their own frames, so the
-/// vectors are averaged, with the sign of the first one; the field has no sign flips between
-/// neighbouring faces, so this is a proper average).
-fn region_tau(field: &Field, ins: &Inserted, frames: &Frames) -> Vec<DVec3> {
+/// field on the inserted faces it contains (`inserted`: their frames; their `theta` are in their
+/// own frames, so the vectors are averaged, with the sign of the first one; the field has no sign
+/// flips between neighbouring faces, so this is a proper average). `frames`: the region's.
+fn region_tau(field: &Field, ins: &Inserted, inserted: &Frames, frames: &Frames) -> Vec<DVec3> {
     let nf = frames.n.len();
     let mut sum = vec![DVec3::ZERO; nf];
     let mut first = vec![DVec3::ZERO; nf];
@@ -411,9 +409,7 @@ fn region_tau(field: &Field, ins: &Inserted, frames: &Frames) -> Vec<DVec3> {
         if first[s] == DVec3::ZERO {
             first[s] = t;
         }
-        let a = DVec3::from_array(ins.mesh.face_cross(f))
-            .length()
-            .max(1e-300);
+        let a = inserted.area[f].max(1e-300);
         sum[s] += if t.dot(first[s]) < 0.0 { -t * a } else { t * a };
     }
     (0..nf)

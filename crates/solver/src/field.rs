@@ -240,10 +240,8 @@ struct Constraint {
     edge: (u32, u32),
 }
 
-/// The constraints of the inserted strokes on the faces of the mesh the field is solved on:
-/// `ins.mesh` itself (`face_of` None) or the region, whose face `face_of[f]` contains face `f`
-/// of `ins.mesh` in its plane (so a stroke edge's direction is a tangent of that face too).
-fn stroke_constraints(frames: &Frames, ins: &Inserted, face_of: Option<&[u32]>) -> Vec<Constraint> {
+/// The constraints of the inserted strokes on the faces of `ins.mesh` beside stroke edges.
+fn stroke_constraints(frames: &Frames, ins: &Inserted) -> Vec<Constraint> {
     let mesh = &ins.mesh;
     let mut vf: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
     let edge_set: std::collections::HashSet<(u32, u32)> =
@@ -259,26 +257,13 @@ fn stroke_constraints(frames: &Frames, ins: &Inserted, face_of: Option<&[u32]>) 
     let mut out = Vec::new();
     for &(a, b, s) in &ins.stroke_edges {
         let ev = pos(mesh, b) - pos(mesh, a);
-        let mut seen = [u32::MAX; 2];
         for &f in vf.get(&(a, b)).map_or(&[][..], |v| v.as_slice()) {
-            let face = match face_of {
-                None => f,
-                Some(map) => match map.get(f as usize) {
-                    Some(&g) => g,
-                    None => continue,
-                },
-            };
-            // Both sides of an edge inside a region face name the same face: count it once.
-            if seen.contains(&face) || face as usize >= frames.n.len() {
-                continue;
-            }
-            seen[usize::from(seen[0] != u32::MAX)] = face;
-            let mut angle = frames.angle(face as usize, ev);
+            let mut angle = frames.angle(f as usize, ev);
             if ins.strokes[s].family == Family::U {
                 angle += PI / 2.0;
             }
             out.push(Constraint {
-                face,
+                face: f,
                 stroke: s,
                 angle,
                 edge: (a, b),
@@ -293,20 +278,18 @@ fn nearest_mod_pi(a: f64, target: f64) -> f64 {
     a + ((target - a) / PI).round() * PI
 }
 
-/// Computes the guidance field for the strokes inserted in `ins`, on `ins.mesh` (`face_of`
-/// None) or on a coarser mesh whose face `face_of[f]` contains face `f` of `ins.mesh`. `frames`
-/// and `duals` are those of the mesh solved on, `reference` the angles of its smoothest field
-/// ([`reference`], re-expressed by [`unwrap_reference`] on a refinement).
+/// Computes the guidance field on `ins.mesh` for the strokes inserted in it. `frames` and
+/// `duals` are that mesh's, `reference` the angles of the region's smoothest field
+/// ([`reference`]) carried over to it and unwrapped by [`unwrap_reference`].
 pub fn solve(
     frames: &Frames,
     duals: &[DualEdge],
     ins: &Inserted,
-    face_of: Option<&[u32]>,
     reference: &[f64],
     solver: &mut SpdSolver,
 ) -> Result<Field, LinalgError> {
     let nf = frames.n.len();
-    let cons = stroke_constraints(frames, ins, face_of);
+    let cons = stroke_constraints(frames, ins);
     if cons.is_empty() {
         let mut fixed = vec![None; nf];
         if let Some(f) = fixed.first_mut() {

@@ -57,10 +57,9 @@ pub struct Handle {
     /// Content hash of the base mesh (share links and autosave match on it).
     mesh_hash: String,
     builtin: bool,
-    /// Mirror new strokes and features across the plane through the model's centre across this
-    /// axis (0 = x, 1 = y, 2 = z); `None`: no mirroring.
-    mirror: Option<usize>,
-    /// The axis the mirror uses when switched on.
+    /// Mirror new strokes and features across the plane through the model's centre across
+    /// `mirror_axis` (0 = x, 1 = y, 2 = z).
+    mirror: bool,
     mirror_axis: usize,
     /// The mirror plane's section of the model (line segments), and the key it was computed for
     /// (axis, vertex and face count, first vertex).
@@ -165,7 +164,7 @@ impl Handle {
             mesh_hash: String::new(),
             builtin: true,
             highlight: None,
-            mirror: None,
+            mirror: false,
             mirror_axis: 0,
             mirror_section: None,
             redraw: None,
@@ -506,9 +505,10 @@ impl Handle {
         self.upload_lines();
     }
 
-    /// Mirror symmetry across the model's centre plane x = const for new strokes and features.
+    /// Mirror symmetry across the model's centre plane (see `set_mirror_axis`) for new strokes
+    /// and features.
     pub fn set_mirror(&mut self, on: bool) {
-        self.mirror = on.then_some(self.mirror_axis);
+        self.mirror = on;
         self.upload_lines();
     }
 
@@ -536,9 +536,6 @@ impl Handle {
                 )))
             }
         };
-        if self.mirror.is_some() {
-            self.mirror = Some(self.mirror_axis);
-        }
         self.upload_lines();
         Ok(())
     }
@@ -762,7 +759,7 @@ impl Handle {
             "singular_vertices": q.map(|q| q.singular_vertices),
             "flipped_triangles": q.map(|q| q.flipped_triangles),
             "message": self.message,
-            "mirror": self.mirror.map(|a| ["x", "y", "z"][a]),
+            "mirror": self.mirror.then(|| ["x", "y", "z"][self.mirror_axis]),
             "solve_ms": self.streamlines.design_timings().map(|t| t.total),
             "live_preview": self.preview_cost <= PREVIEW_LIMIT_MS,
             "features_ms": self.streamlines.edited().map(|e| e.timings.total),
@@ -932,7 +929,7 @@ impl Handle {
 
     /// The mirror plane: axis and the model's centre along it.
     fn mirror_plane(&self) -> Option<(usize, f64)> {
-        let a = self.mirror?;
+        let a = self.mirror.then_some(self.mirror_axis)?;
         let (lo, hi) = self.doc.mesh().bounding_box()?;
         Some((a, 0.5 * (lo[a] + hi[a])))
     }
@@ -1155,27 +1152,20 @@ impl Handle {
                 color: [0.55, 0.35, 0.9],
             })
             .collect();
-        let Some(r) = &mut self.renderer else { return };
+        let f32s = |p: &[f64; 3]| p.map(|c| c as f32);
         for (family, pts) in self.streamlines.stroke_lines() {
             let color = if family == Family::U {
                 [0.95, 0.05, 0.03]
             } else {
                 [0.05, 0.15, 0.95]
             };
-            for w in pts.windows(2) {
-                for p in w {
-                    lines.push(LineVertex {
-                        pos: p.map(|c| c as f32),
-                        color,
-                    });
-                }
-            }
+            push_polyline(&mut lines, pts.iter().map(f32s), color);
         }
         if self.show_field {
             for (a, b) in self.streamlines.field_lines(400) {
                 for p in [a, b] {
                     lines.push(LineVertex {
-                        pos: p.map(|c| c as f32),
+                        pos: f32s(&p),
                         color: [0.95, 0.78, 0.2],
                     });
                 }
@@ -1189,25 +1179,14 @@ impl Handle {
         {
             let eye = self.camera.eye();
             let lift = 0.004 * self.doc.mesh().diagonal() as f32;
-            for w in st.points.windows(2) {
-                for p in w {
-                    let q = Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32);
-                    lines.push(LineVertex {
-                        pos: (q + (eye - q).normalize_or_zero() * lift).to_array(),
-                        color: [1.0, 0.78, 0.15],
-                    });
-                }
-            }
+            let lifted = st.points.iter().map(|p| {
+                let q = Vec3::from_array(f32s(p));
+                (q + (eye - q).normalize_or_zero() * lift).to_array()
+            });
+            push_polyline(&mut lines, lifted, [1.0, 0.78, 0.15]);
         }
         for pts in self.streamlines.feature_lines() {
-            for w in pts.windows(2) {
-                for p in w {
-                    lines.push(LineVertex {
-                        pos: p.map(|c| c as f32),
-                        color: [0.1, 0.75, 0.25],
-                    });
-                }
-            }
+            push_polyline(&mut lines, pts.iter().map(f32s), [0.1, 0.75, 0.25]);
         }
         if let Some(d) = &self.drawing {
             let color = match self.mode {
@@ -1215,16 +1194,11 @@ impl Handle {
                 Mode::V => [0.3, 0.45, 0.95],
                 _ => [0.2, 0.8, 0.3],
             };
-            for w in d.points.windows(2) {
-                for p in w {
-                    lines.push(LineVertex {
-                        pos: p.map(|c| c as f32),
-                        color,
-                    });
-                }
-            }
+            push_polyline(&mut lines, d.points.iter().map(f32s), color);
         }
-        r.set_lines(&lines);
+        if let Some(r) = &mut self.renderer {
+            r.set_lines(&lines);
+        }
     }
 }
 
@@ -1240,6 +1214,22 @@ fn parse_curve(text: &str) -> Option<Profile> {
         })
         .collect();
     Profile::curve(&pts?).ok()
+}
+
+/// Appends a polyline as line segments (each inner point ends one segment and starts the next).
+fn push_polyline(
+    lines: &mut Vec<LineVertex>,
+    points: impl Iterator<Item = [f32; 3]>,
+    color: [f32; 3],
+) {
+    let mut last: Option<[f32; 3]> = None;
+    for pos in points {
+        if let Some(prev) = last {
+            lines.push(LineVertex { pos: prev, color });
+            lines.push(LineVertex { pos, color });
+        }
+        last = Some(pos);
+    }
 }
 
 /// A region whose last solve took longer than this updates on release only (no live preview;
