@@ -39,6 +39,10 @@ pub enum EditError {
     /// A setting value that is not usable (the message says which).
     #[error("{0}")]
     Setting(String),
+    /// Solves are deferred (see [`Streamlines::set_deferred`]) and this edit needs the design for
+    /// these strokes: solve it elsewhere, [`Streamlines::provide`] it and make the edit again.
+    #[error("the design is being solved")]
+    Deferred(Vec<StrokeInput>),
 }
 
 /// What the display shows: a mesh, per-vertex (u,v) normalized for the grid, and a region flag.
@@ -86,7 +90,24 @@ pub struct Streamlines {
     design_strokes: Vec<StrokeInput>,
     edited: Option<Edited>,
     quality: Option<Quality>,
+    /// When set, an edit that needs a design not at hand fails with [`EditError::Deferred`]
+    /// instead of solving here (the page's worker solves it).
+    defer: bool,
+    /// Designs solved elsewhere or recently on display, with the strokes they were solved for
+    /// and their quality (the newest last).
+    solved: Vec<Solved>,
 }
+
+/// A design with the strokes it was solved for and its quality.
+#[derive(Debug)]
+struct Solved {
+    strokes: Vec<StrokeInput>,
+    design: Design,
+    quality: Quality,
+}
+
+/// How many solved designs are kept beside the one on display.
+const SOLVED_KEPT: usize = 2;
 
 impl Streamlines {
     /// Sets the region on `mesh` (dropping strokes and features); errors leave the previous state.
@@ -99,6 +120,7 @@ impl Streamlines {
         self.design_strokes.clear();
         self.edited = Some(edited);
         self.solver = Some(solver);
+        self.solved.clear();
         self.region = Some(spec.clone());
         self.strokes.clear();
         self.features.clear();
@@ -107,9 +129,46 @@ impl Streamlines {
         Ok(())
     }
 
-    /// Forgets region, strokes and features.
+    /// Forgets region, strokes and features (whether solves are deferred stays).
     pub fn clear(&mut self) {
-        *self = Self::default();
+        *self = Self {
+            defer: self.defer,
+            ..Self::default()
+        };
+    }
+
+    /// Defers solves: an edit whose design is not at hand fails with [`EditError::Deferred`]
+    /// (nothing changes) until the design is [provided](Self::provide).
+    pub fn set_deferred(&mut self, on: bool) {
+        self.defer = on;
+    }
+
+    /// Whether solves are deferred.
+    pub fn deferred(&self) -> bool {
+        self.defer
+    }
+
+    /// The region's solver (the page's worker builds the same from the mesh and the region spec).
+    pub fn region_solver(&self) -> Option<&DesignSolver> {
+        self.solver.as_ref()
+    }
+
+    /// Hands over a design solved elsewhere for `strokes` on this region, with its quality; the
+    /// next edit that needs it uses it instead of solving.
+    pub fn provide(&mut self, strokes: Vec<StrokeInput>, design: Design, quality: Quality) {
+        self.keep_solved(Solved {
+            strokes,
+            design,
+            quality,
+        });
+    }
+
+    fn keep_solved(&mut self, s: Solved) {
+        self.solved.retain(|k| k.strokes != s.strokes);
+        self.solved.push(s);
+        if self.solved.len() > SOLVED_KEPT {
+            self.solved.remove(0);
+        }
     }
 
     /// Whether a region is set.
@@ -162,11 +221,17 @@ impl Streamlines {
         };
         let design = if self.design.is_some() && strokes == self.design_strokes {
             None
+        } else if let Some(i) = self.solved.iter().position(|s| s.strokes == strokes) {
+            let s = self.solved.remove(i);
+            Some((s.design, Some(s.quality)))
+        } else if self.defer {
+            return Err(EditError::Deferred(strokes));
         } else {
-            Some(solver.solve(&strokes, DesignOptions::default())?)
+            Some((solver.solve(&strokes, DesignOptions::default())?, None))
         };
         let d = design
             .as_ref()
+            .map(|d| &d.0)
             .or(self.design.as_ref())
             .ok_or(EditError::NoRegion)?;
         let opts = EditOptions {
@@ -186,8 +251,18 @@ impl Streamlines {
                 &mut self.edited,
             )?
         };
-        if let Some(d) = design {
-            self.quality = Some(d.quality());
+        if let Some((d, q)) = design {
+            let q = q.unwrap_or_else(|| d.quality());
+            // The design that was on display stays at hand (a preview's end puts it back).
+            if let (Some(old), Some(oq)) = (self.design.take(), self.quality.take()) {
+                let old_strokes = std::mem::take(&mut self.design_strokes);
+                self.keep_solved(Solved {
+                    strokes: old_strokes,
+                    design: old,
+                    quality: oq,
+                });
+            }
+            self.quality = Some(q);
             self.design = Some(d);
             self.design_strokes = strokes.clone();
         }
@@ -398,17 +473,33 @@ impl Streamlines {
         self.region.as_ref()
     }
 
-    /// Replaces the state by a session's on `mesh`; on error nothing changes.
+    /// Replaces the state by a session's on `mesh`; on error nothing changes. A session on the
+    /// region already set (undo and redo of strokes and features) keeps the region's solver.
     pub fn load_session(&mut self, mesh: &TriMesh, s: &Session) -> Result<(), EditError> {
+        let same_region = self.region.as_ref() == Some(&s.region)
+            && self.solver.as_ref().is_some_and(|v| v.mesh() == mesh);
+        if same_region {
+            self.commit(s.strokes.clone(), s.features.clone(), true, true)?;
+            self.take_inputs(s);
+            return Ok(());
+        }
+        // Another region: solved here (as a region change is), whether or not solves are deferred
+        // (the worker holds the current region).
         let mut next = Streamlines::default();
         next.set_region(mesh, &s.region)?;
         next.commit(s.strokes.clone(), s.features.clone(), true, true)?;
-        next.stroke_inputs = s.stroke_inputs.clone();
-        next.stroke_inputs.resize(s.strokes.len(), None);
-        next.feature_inputs = s.feature_inputs.clone();
-        next.feature_inputs.resize(s.features.len(), None);
+        next.take_inputs(s);
+        next.defer = self.defer;
         *self = next;
         Ok(())
+    }
+
+    /// The drawing records of a session's strokes and features.
+    fn take_inputs(&mut self, s: &Session) {
+        self.stroke_inputs = s.stroke_inputs.clone();
+        self.stroke_inputs.resize(s.strokes.len(), None);
+        self.feature_inputs = s.feature_inputs.clone();
+        self.feature_inputs.resize(s.features.len(), None);
     }
 
     /// An editing stroke from view rays: the first and last rays that hit the region give the
@@ -651,6 +742,65 @@ mod tests {
         s.remove_stroke(0).expect("remove");
         assert_eq!(s.strokes().len(), 1);
         assert!(s.remove_stroke(5).is_err());
+    }
+
+    #[test]
+    fn deferred_solves_wait_for_a_provided_design_and_then_match_a_local_solve() {
+        let m = disc();
+        let u = StrokeInput {
+            family: Family::U,
+            points: vec![[0.3, 0.1, 0.0], [0.32, 0.9, 0.0]],
+        };
+        let v = StrokeInput {
+            family: Family::V,
+            points: vec![[0.1, 0.5, 0.0], [0.9, 0.52, 0.0]],
+        };
+        let mut local = Streamlines::default();
+        local.set_region(&m, &RegionSpec::All).expect("disc");
+        local
+            .add_strokes(vec![u.clone(), v.clone()])
+            .expect("local");
+
+        let mut s = Streamlines::default();
+        s.set_region(&m, &RegionSpec::All).expect("disc");
+        s.set_deferred(true);
+        let wanted = match s.add_strokes(vec![u.clone(), v.clone()]) {
+            Err(EditError::Deferred(w)) => w,
+            other => panic!("expected a deferred solve, got {other:?}"),
+        };
+        assert_eq!(wanted, vec![u.clone(), v.clone()]);
+        assert!(s.strokes().is_empty(), "nothing changes while it waits");
+        // What the worker does: the same region's solver, the same strokes.
+        let mut elsewhere = DesignSolver::new(m.clone(), &RegionSpec::All).expect("region");
+        let d = elsewhere
+            .solve(&wanted, DesignOptions::default())
+            .expect("solves");
+        let q = d.quality();
+        s.provide(wanted, d, q);
+        s.add_strokes(vec![u.clone(), v.clone()]).expect("uses it");
+        assert_eq!(s.strokes(), local.strokes());
+        let (a, b) = (s.display(&m), local.display(&m));
+        assert_eq!(a.uv, b.uv, "same (u,v) as a local solve");
+        assert_eq!(s.quality(), local.quality());
+        // Undo (a session on the same region) finds the earlier design at hand: no solve needed.
+        let mut before = local.session();
+        before.strokes.pop();
+        before.stroke_inputs.clear();
+        assert!(matches!(
+            s.load_session(&m, &before),
+            Err(EditError::Deferred(_))
+        ));
+        let mut back = DesignSolver::new(m.clone(), &RegionSpec::All).expect("region");
+        let d = back
+            .solve(&before.strokes, DesignOptions::default())
+            .expect("solves");
+        let q = d.quality();
+        s.provide(before.strokes.clone(), d, q);
+        s.load_session(&m, &before).expect("undo");
+        assert_eq!(s.strokes().len(), 1);
+        // Redo: the two-stroke design was kept at hand when the undo replaced it.
+        s.add_strokes(vec![v]).expect("redo without a solve");
+        assert_eq!(s.display(&m).uv, b.uv);
     }
 
     fn ridge_along_y(x: f64, h: f64) -> FeatureSpec {

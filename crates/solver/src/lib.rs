@@ -12,6 +12,7 @@ pub mod geometry;
 pub mod io;
 pub mod linalg;
 pub mod mesh;
+pub mod pack;
 pub mod param;
 pub mod quality;
 pub mod region;

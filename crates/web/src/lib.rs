@@ -5,7 +5,9 @@
 //! `JsError` with a message meant for the designer; the document is never left half-changed.
 
 mod render;
+pub mod worker;
 
+use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::Vec3;
@@ -70,6 +72,48 @@ pub struct Handle {
     show_field: bool,
     /// The constraint stroke the pointer is over in the panel's list, drawn highlighted.
     highlight: Option<usize>,
+    /// Whether the shell runs a solve worker ([`worker::SolveWorker`]).
+    worker: bool,
+    /// Designs whose last solve took longer than this (ms) are solved in the worker.
+    worker_min_ms: f64,
+    /// Design edits in order; the first may wait for the worker's design.
+    queue: VecDeque<Queued>,
+    /// The job the worker is solving.
+    in_flight: Option<InFlight>,
+    /// A job's bytes for the shell to post to the worker.
+    outbox: Option<Vec<u8>>,
+    /// The region key the worker was last sent (it holds that region's solver).
+    worker_key: Option<String>,
+    next_job: u32,
+    /// Points of the stroke being drawn when its last worker preview was asked for.
+    preview_points: usize,
+}
+
+/// A design edit, made again when the design it waits for comes from the worker.
+type EditFn = Box<dyn FnMut(&mut Handle) -> Result<(), EditError>>;
+
+/// A queued design edit; `record`: one undo step when it changes the session.
+struct Queued {
+    edit: EditFn,
+    record: bool,
+}
+
+impl std::fmt::Debug for Queued {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Queued")
+            .field("record", &self.record)
+            .finish_non_exhaustive()
+    }
+}
+
+/// A job sent to the worker.
+#[derive(Debug)]
+struct InFlight {
+    id: u32,
+    key: String,
+    strokes: Vec<StrokeInput>,
+    /// A live preview's stroke in progress (else the job is for the first queued edit).
+    preview: Option<StrokeInput>,
 }
 
 /// What the mirror section was computed for: axis, vertex and face count, first vertex's bits.
@@ -169,6 +213,14 @@ impl Handle {
             mirror_section: None,
             redraw: None,
             show_field: false,
+            worker: false,
+            worker_min_ms: WORKER_SOLVE_MS,
+            queue: VecDeque::new(),
+            in_flight: None,
+            outbox: None,
+            worker_key: None,
+            next_job: 0,
+            preview_points: 0,
         };
         h.mesh_hash = mesh_hash(h.doc.mesh());
         h.fit_view();
@@ -341,6 +393,7 @@ impl Handle {
                         device,
                         t0: now_ms(),
                     });
+                    self.preview_points = 0;
                 }
                 None => self.message = "Start the stroke on the model.".into(),
             }
@@ -372,9 +425,15 @@ impl Handle {
                     d.radius = (DVec3::from_array(p) - DVec3::from_array(seed)).length();
                 }
             }
-            // Live preview: re-solve with the partial stroke, leaving at least as much time to the
-            // pointer as the solve takes. Regions whose solve takes longer than PREVIEW_LIMIT_MS
-            // update on release only (the solve runs on the page's thread; no worker yet).
+            // Live preview. With the worker: the partial stroke goes to it whenever it is free,
+            // and each design that comes back is shown. Without: re-solve here, leaving at least
+            // as much time to the pointer as the solve takes; regions whose solve takes longer
+            // than PREVIEW_LIMIT_MS update on release only.
+            if matches!(self.mode, Mode::U | Mode::V) && self.streamlines.deferred() {
+                self.pump();
+                self.upload_lines();
+                return false;
+            }
             let now = now_ms();
             if matches!(self.mode, Mode::U | Mode::V)
                 && self.preview_cost <= PREVIEW_LIMIT_MS
@@ -415,7 +474,8 @@ impl Handle {
         changed
     }
 
-    /// Pointer released or cancelled: a stroke ends (and is solved) or a region is set.
+    /// Pointer released or cancelled: a stroke ends (and is solved) or a region is set. With the
+    /// worker, the edit waits for its design (the view shows the last result meanwhile).
     pub fn pointer_up(&mut self, id: i32) {
         self.input.up(id);
         if self.drawing.as_ref().is_none_or(|d| d.id != id) {
@@ -423,13 +483,12 @@ impl Handle {
         }
         let Some(d) = self.drawing.take() else { return };
         let t0 = now_ms();
-        let before = self.session();
         let input = self.pointer_input(&d);
-        let result = match (self.mode, d.seed) {
+        let edit: EditFn = match (self.mode, d.seed) {
             (Mode::Region, Some(seed)) => {
                 let radius = d.radius.max(0.08 * self.doc.mesh().diagonal());
-                self.streamlines
-                    .set_region(self.doc.mesh(), &RegionSpec::Geodesic { seed, radius })
+                let spec = RegionSpec::Geodesic { seed, radius };
+                Box::new(move |h| h.streamlines.set_region(h.doc.mesh(), &spec))
             }
             (Mode::U | Mode::V, _) => {
                 let family = if self.mode == Mode::U {
@@ -442,36 +501,39 @@ impl Handle {
                     points: d.points,
                 };
                 match self.redraw.take() {
-                    Some(i) if i < self.streamlines.strokes().len() => {
-                        self.streamlines.set_drawn_stroke(i, stroke, Some(input))
-                    }
-                    _ => {
+                    Some(i) => Box::new(move |h| {
+                        if i < h.streamlines.strokes().len() {
+                            h.streamlines
+                                .set_drawn_stroke(i, stroke.clone(), Some(input.clone()))
+                        } else {
+                            h.streamlines
+                                .add_drawn_strokes(vec![(stroke.clone(), Some(input.clone()))])
+                        }
+                    }),
+                    None => {
                         let mut all = vec![(stroke, Some(input))];
                         if let Some(points) = self.mirrored(&all[0].0.points) {
                             all.push((StrokeInput { family, points }, None));
                         }
-                        self.streamlines.add_drawn_strokes(all)
+                        Box::new(move |h| h.streamlines.add_drawn_strokes(all.clone()))
                     }
                 }
             }
-            (Mode::Feature, _) => self.finish_feature(&d.rays, input),
-            (Mode::Paint, _) => self.finish_paint(&d.points),
-            _ => Ok(()),
+            (Mode::Feature, _) => {
+                let rays = d.rays;
+                Box::new(move |h| h.finish_feature(&rays, input.clone()))
+            }
+            (Mode::Paint, _) => {
+                let points = d.points;
+                Box::new(move |h| h.finish_paint(&points))
+            }
+            _ => return,
         };
-        // The last full solve's time decides whether the next stroke previews live.
-        self.preview_cost = now_ms() - t0;
-        match result {
-            Ok(()) => {
-                self.message.clear();
-                self.history.record(before);
-            }
-            Err(e) => {
-                self.message = e.to_string();
-                // Show the kept design again (a preview may be on display).
-                let _ = self.streamlines.restore();
-            }
+        self.submit(edit, true);
+        // The last full solve's time decides whether the next stroke previews live (here).
+        if self.queue.is_empty() {
+            self.preview_cost = now_ms() - t0;
         }
-        self.upload();
     }
 
     /// Sets what a left drag does: "navigate", "region", "u" or "v".
@@ -562,9 +624,9 @@ impl Handle {
         match what {
             "remove" => {
                 self.redraw = None;
-                self.change(|s| s.remove_stroke(i));
+                self.change(move |s| s.remove_stroke(i));
             }
-            "smooth" => self.change(|s| s.smooth_stroke(i)),
+            "smooth" => self.change(move |s| s.smooth_stroke(i)),
             "redraw" if i < self.streamlines.strokes().len() => {
                 self.redraw = if self.redraw == Some(i) {
                     None
@@ -578,14 +640,84 @@ impl Handle {
         }
     }
 
-    /// Undoes the last step; returns whether something changed.
+    /// Undoes the last step; returns whether there was one (with the worker, the step may be
+    /// shown a moment later).
     pub fn undo(&mut self) -> bool {
-        self.step(true)
+        self.step_queued(true)
     }
 
-    /// Redoes the last undone step; returns whether something changed.
+    /// Redoes the last undone step; returns whether there was one.
     pub fn redo(&mut self) -> bool {
-        self.step(false)
+        self.step_queued(false)
+    }
+
+    /// The shell started a solve worker (`on`), or it failed and solves run here again. Edits
+    /// waiting for a failed worker are made here.
+    pub fn set_worker(&mut self, on: bool) {
+        self.worker = on;
+        if !on {
+            self.in_flight = None;
+            self.outbox = None;
+            self.worker_key = None;
+        }
+        self.pump();
+    }
+
+    /// Solves that took longer than `ms` go to the worker (default: one frame, 16 ms; 0 sends
+    /// every solve there).
+    pub fn set_worker_min_ms(&mut self, ms: f64) {
+        if ms.is_finite() && ms >= 0.0 {
+            self.worker_min_ms = ms;
+        }
+    }
+
+    /// The next job's bytes for the worker, once (`undefined` when there is none).
+    pub fn take_job(&mut self) -> Option<Vec<u8>> {
+        self.outbox.take()
+    }
+
+    /// The worker's reply to a job. A design is put to use: the waiting edit is made, or the
+    /// stroke being drawn is shown with it. A refusal ends the waiting edit with its message.
+    /// Returns whether the document changed (an edit was made or refused).
+    pub fn finish_job(&mut self, reply: &[u8]) -> bool {
+        let (id, outcome) = match worker::decode_reply(reply) {
+            Ok(r) => r,
+            Err(e) => (0, worker::Outcome::Refused(format!("solve reply: {e}"))),
+        };
+        let Some(job) = self.in_flight.take_if(|j| j.id == id || id == 0) else {
+            // A reply to a job cancelled since.
+            return false;
+        };
+        let waiting = self.queue.len();
+        match outcome {
+            worker::Outcome::Solved(b) => {
+                let (design, quality) = *b;
+                if job.key == self.region_key() {
+                    self.streamlines.provide(job.strokes, design, quality);
+                }
+                if let Some(partial) = job.preview {
+                    if self.drawing.is_some() && self.queue.is_empty() {
+                        let _ = self.streamlines.preview(partial);
+                        self.upload();
+                    }
+                }
+            }
+            worker::Outcome::Refused(m) => {
+                // The worker's region may not have been built.
+                self.worker_key = None;
+                if job.preview.is_none() && self.queue.pop_front().is_some() {
+                    self.message = m;
+                    let _ = self.streamlines.restore();
+                    self.upload();
+                }
+            }
+            worker::Outcome::NeedsRegion => {
+                self.worker_key = None;
+                self.preview_points = 0;
+            }
+        }
+        self.pump();
+        self.queue.len() < waiting
     }
 
     /// The session (region, strokes, features, and which mesh) as JSON.
@@ -618,7 +750,7 @@ impl Handle {
     /// with a message naming that mesh unless it is the one open. On error nothing changes.
     pub fn load_session(&mut self, json: &str) -> Result<(), JsError> {
         let s = Session::parse(json).map_err(|e| JsError::new(&format!("session: {e}")))?;
-        self.apply_session(&s, true).map_err(|e| JsError::new(&e))?;
+        self.apply_session_now(&s, true)?;
         self.set_view(s.view);
         Ok(())
     }
@@ -629,8 +761,7 @@ impl Handle {
         let hv: serde_json::Value =
             serde_json::from_str(history).map_err(|e| JsError::new(&format!("autosave: {e}")))?;
         let h = History::from_value(&hv).map_err(|e| JsError::new(&format!("autosave: {e}")))?;
-        self.apply_session(&s, false)
-            .map_err(|e| JsError::new(&e))?;
+        self.apply_session_now(&s, false)?;
         self.history = h;
         self.set_view(s.view);
         Ok(())
@@ -692,7 +823,9 @@ impl Handle {
     /// "width:FRACTION", "offset:A,B" or "scale:A,B". One undo step.
     pub fn edit_feature(&mut self, i: usize, what: &str) {
         let diag = self.doc.mesh().diagonal();
-        self.change(|s| {
+        let what = what.to_string();
+        self.change(move |s| {
+            let what = what.as_str();
             let mut f = s
                 .features()
                 .get(i)
@@ -761,7 +894,9 @@ impl Handle {
             "message": self.message,
             "mirror": self.mirror.then(|| ["x", "y", "z"][self.mirror_axis]),
             "solve_ms": self.streamlines.design_timings().map(|t| t.total),
-            "live_preview": self.preview_cost <= PREVIEW_LIMIT_MS,
+            "live_preview": self.streamlines.deferred() || self.preview_cost <= PREVIEW_LIMIT_MS,
+            "worker": self.worker,
+            "solving": !self.queue.is_empty() || self.in_flight.as_ref().is_some_and(|j| j.preview.is_none()),
             "features_ms": self.streamlines.edited().map(|e| e.timings.total),
         })
         .to_string()
@@ -779,6 +914,8 @@ impl Handle {
 
 impl Handle {
     fn after_load(&mut self) {
+        self.cancel_pending();
+        self.streamlines.set_deferred(false);
         self.streamlines.clear();
         self.history.clear();
         self.mesh_hash = mesh_hash(self.doc.mesh());
@@ -1032,23 +1169,144 @@ impl Handle {
         s
     }
 
-    /// Applies a change to the design as one undo step; a refused change leaves a message.
-    fn change(&mut self, f: impl FnOnce(&mut Streamlines) -> Result<(), EditError>) {
-        let before = self.session();
-        match f(&mut self.streamlines) {
-            Ok(()) => {
-                if self.session() != before {
-                    self.history.record(before);
-                }
-                self.message.clear();
-            }
-            Err(e) => self.message = e.to_string(),
-        }
-        self.upload();
+    /// Applies a change to the design as one undo step; a refused change leaves a message. The
+    /// change is queued behind edits waiting for the worker (and may wait itself).
+    fn change(&mut self, mut f: impl FnMut(&mut Streamlines) -> Result<(), EditError> + 'static) {
+        self.submit(Box::new(move |h| f(&mut h.streamlines)), true);
     }
 
-    /// Undo (`back`) or redo.
-    fn step(&mut self, back: bool) -> bool {
+    /// Queues a design edit and runs what can run.
+    fn submit(&mut self, edit: EditFn, record: bool) {
+        self.queue.push_back(Queued { edit, record });
+        self.pump();
+    }
+
+    /// Runs the queued edits in order until one waits for the worker (its job is then put in the
+    /// outbox); with nothing queued, asks the worker for a live preview of the stroke being drawn.
+    fn pump(&mut self) {
+        let slow = self
+            .streamlines
+            .design_timings()
+            .is_some_and(|t| t.total > self.worker_min_ms);
+        self.streamlines.set_deferred(self.worker && slow);
+        while self.in_flight.is_none() {
+            let Some(mut q) = self.queue.pop_front() else {
+                break;
+            };
+            let before = self.session();
+            match (q.edit)(self) {
+                Ok(()) => {
+                    if q.record && self.session() != before {
+                        self.history.record(before);
+                    }
+                    self.message.clear();
+                }
+                Err(EditError::Deferred(strokes)) => {
+                    self.queue.push_front(q);
+                    self.send_job(strokes, None);
+                }
+                Err(e) => {
+                    self.message = e.to_string();
+                    // Show the kept design again (a preview may be on display).
+                    let _ = self.streamlines.restore();
+                }
+            }
+            self.upload();
+        }
+        if self.in_flight.is_none() && self.queue.is_empty() {
+            self.preview_in_worker();
+        }
+    }
+
+    /// With the worker: previews the stroke being drawn when it grew since the last preview.
+    fn preview_in_worker(&mut self) {
+        if !self.streamlines.deferred() || !matches!(self.mode, Mode::U | Mode::V) {
+            return;
+        }
+        let Some(d) = &self.drawing else { return };
+        if d.points.len() < 2 || d.points.len() == self.preview_points {
+            return;
+        }
+        self.preview_points = d.points.len();
+        let partial = StrokeInput {
+            family: if self.mode == Mode::U {
+                Family::U
+            } else {
+                Family::V
+            },
+            points: d.points.clone(),
+        };
+        match self.streamlines.preview(partial.clone()) {
+            Ok(()) => self.upload(),
+            Err(EditError::Deferred(strokes)) => self.send_job(strokes, Some(partial)),
+            // A partial stroke may be momentarily invalid: the last good preview stays.
+            Err(_) => {}
+        }
+    }
+
+    /// Names the mesh and region the worker must hold for a job.
+    fn region_key(&self) -> String {
+        let spec = self.streamlines.region_spec().cloned();
+        let text = format!("{}/{:?}", self.mesh_hash, spec);
+        // FNV-1a: a painted region's face list is long; the key stays short.
+        let h = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+            (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+        });
+        format!("{}/{h:016x}", self.mesh_hash)
+    }
+
+    /// Puts a job for `strokes` in the outbox (with the mesh and region when the worker may not
+    /// hold them).
+    fn send_job(&mut self, strokes: Vec<StrokeInput>, preview: Option<StrokeInput>) {
+        let Some(solver) = self.streamlines.region_solver() else {
+            return;
+        };
+        let key = self.region_key();
+        let region = (self.worker_key.as_ref() != Some(&key)).then(|| {
+            let spec = self.streamlines.region_spec().cloned();
+            (solver.mesh().clone(), spec.unwrap_or(RegionSpec::All))
+        });
+        self.next_job = self.next_job.wrapping_add(1);
+        let job = worker::Job {
+            id: self.next_job,
+            key: key.clone(),
+            region,
+            strokes,
+        };
+        self.outbox = Some(job.encode());
+        self.worker_key = Some(key.clone());
+        self.in_flight = Some(InFlight {
+            id: job.id,
+            key,
+            strokes: job.strokes,
+            preview,
+        });
+    }
+
+    /// Drops queued edits and any job in flight (a new model or a loaded session replaces the
+    /// document they were made on).
+    fn cancel_pending(&mut self) {
+        self.queue.clear();
+        self.in_flight = None;
+        self.outbox = None;
+    }
+
+    /// Undo (`back`) or redo, queued behind waiting edits.
+    fn step_queued(&mut self, back: bool) -> bool {
+        let possible = if back {
+            self.history.can_undo()
+        } else {
+            self.history.can_redo()
+        };
+        if possible {
+            self.submit(Box::new(move |h| h.step(back)), false);
+        }
+        possible
+    }
+
+    /// Undo (`back`) or redo now; when it is refused (or waits for the worker) the history is
+    /// as it was.
+    fn step(&mut self, back: bool) -> Result<(), EditError> {
         let current = self.session();
         let target = if back {
             self.history.undo(current)
@@ -1056,21 +1314,26 @@ impl Handle {
             self.history.redo(current)
         };
         let Some(target) = target else {
-            return false;
+            return Ok(());
         };
-        match self.apply_session(&target, false) {
-            Ok(()) => true,
-            Err(e) => {
-                self.message = e;
-                self.history.revert(back, target);
-                false
-            }
-        }
+        self.apply_session(&target, false).inspect_err(|_| {
+            self.history.revert(back, target.clone());
+        })
+    }
+
+    /// [`Self::apply_session`] at once, solving here: a loaded file, link or autosave replaces
+    /// the document, so edits still waiting for the worker are dropped.
+    fn apply_session_now(&mut self, s: &Session, record: bool) -> Result<(), JsError> {
+        self.cancel_pending();
+        self.streamlines.set_deferred(false);
+        let r = self.apply_session(s, record);
+        self.pump();
+        r.map_err(|e| JsError::new(&e.to_string()))
     }
 
     /// Puts a session's design on the current mesh (switching to the built-in model when the
     /// session was made on it). `record`: one undo step.
-    fn apply_session(&mut self, s: &Session, record: bool) -> Result<(), String> {
+    fn apply_session(&mut self, s: &Session, record: bool) -> Result<(), EditError> {
         if let Some(m) = &s.mesh {
             if !m.hash.is_empty() && m.hash != self.mesh_hash {
                 let demo = Document::demo();
@@ -1081,7 +1344,7 @@ impl Handle {
                     self.after_load();
                     self.history = history;
                 } else {
-                    return Err(format!(
+                    return Err(EditError::Setting(format!(
                         "This session was made on {} (mesh {}); open that file to continue it.",
                         if m.name.is_empty() {
                             "another mesh"
@@ -1089,7 +1352,7 @@ impl Handle {
                             &m.name
                         },
                         m.hash
-                    ));
+                    )));
                 }
             }
         }
@@ -1105,7 +1368,10 @@ impl Handle {
             self.streamlines.load_session(self.doc.mesh(), s)
         };
         self.upload();
-        result.map_err(|e| format!("could not restore the session: {e}"))?;
+        result.map_err(|e| match e {
+            EditError::Deferred(strokes) => EditError::Deferred(strokes),
+            e => EditError::Setting(format!("could not restore the session: {e}")),
+        })?;
         if record && self.session() != before {
             self.history.record(before);
         }
@@ -1236,6 +1502,9 @@ fn push_polyline(
 /// solves run on the page's thread).
 const PREVIEW_LIMIT_MS: f64 = 120.0;
 
+/// With a worker, designs whose last solve took longer than a frame are solved there.
+const WORKER_SOLVE_MS: f64 = 16.0;
+
 /// Pointer events kept per stroke (a long pen stroke at 240 Hz for a minute).
 const MAX_POINTER_SAMPLES: usize = 20_000;
 
@@ -1255,9 +1524,11 @@ fn sample(x: f32, y: f32, pressure: Option<f32>, t: f64) -> [f64; 4] {
     ]
 }
 
+/// The page's (or the worker's) clock in milliseconds.
 fn now_ms() -> f64 {
-    web_sys::window()
-        .and_then(|w| w.performance())
+    js_sys::Reflect::get(&js_sys::global(), &"performance".into())
+        .ok()
+        .and_then(|p| p.dyn_into::<web_sys::Performance>().ok())
         .map_or(0.0, |p| p.now())
 }
 

@@ -2,6 +2,7 @@
 //! compare; bad files leave the model alone; the WebGL2 renderer draws the model.
 #![cfg(target_arch = "wasm32")]
 
+use streamform_web::worker::SolveWorker;
 use streamform_web::{start, Handle};
 use wasm_bindgen::JsCast;
 use wasm_bindgen_test::*;
@@ -319,4 +320,199 @@ fn the_mirror_plane_can_be_chosen() {
         "a mirror image was not drawn"
     );
     assert!(!h.has_panicked());
+}
+
+/// Runs the worker's side of every job the handle puts out, as the shell does; returns how many.
+fn serve_jobs(h: &mut Handle, w: &mut SolveWorker) -> usize {
+    let mut n = 0;
+    while let Some(job) = h.take_job() {
+        let reply = w.run(&job);
+        h.finish_job(&reply);
+        n += 1;
+    }
+    n
+}
+
+#[wasm_bindgen_test]
+fn with_a_worker_the_design_arrives_later_and_matches_a_local_solve() {
+    let state = |h: &Handle| -> serde_json::Value {
+        serde_json::from_str(&h.design_state()).expect("JSON")
+    };
+    let u_stroke = [
+        (330.0, 200.0),
+        (332.0, 250.0),
+        (335.0, 300.0),
+        (330.0, 400.0),
+    ];
+    let v_stroke = [
+        (280.0, 310.0),
+        (340.0, 305.0),
+        (400.0, 300.0),
+        (520.0, 310.0),
+    ];
+    let crossing_u = [(290.0, 300.0), (400.0, 290.0), (510.0, 300.0)];
+    let mut local = Handle::new();
+    local
+        .open_file("grid.obj", grid_obj().as_bytes())
+        .expect("grid");
+    let mut h = Handle::new();
+    h.open_file("grid.obj", grid_obj().as_bytes())
+        .expect("grid");
+    h.set_worker(true);
+    h.set_worker_min_ms(0.0);
+    let mut w = SolveWorker::new();
+    let mut previews = 0;
+    for (mode, pts) in [("u", &u_stroke), ("v", &v_stroke)] {
+        local.set_mode(mode).expect("mode");
+        local.pointer_down(1, pts[0].0, pts[0].1, 0, 0, None, None);
+        h.set_mode(mode).expect("mode");
+        h.pointer_down(1, pts[0].0, pts[0].1, 0, 0, None, None);
+        let kept = state(&h)["strokes"].as_u64().expect("count");
+        for &(x, y) in &pts[1..] {
+            local.pointer_move(1, x, y, None);
+            h.pointer_move(1, x, y, None);
+            // A live preview comes from the worker: the partial stroke is shown, not kept.
+            if serve_jobs(&mut h, &mut w) > 0 {
+                previews += 1;
+                let s = state(&h);
+                assert_eq!(s["shown_strokes"].as_u64(), Some(kept + 1), "{s}");
+                assert_eq!(s["strokes"].as_u64(), Some(kept));
+            }
+        }
+        local.pointer_up(1);
+        h.pointer_up(1);
+        serve_jobs(&mut h, &mut w);
+        assert_eq!(state(&h)["solving"], false);
+    }
+    assert!(previews >= 2, "previews from the worker: {previews}");
+    let (a, b) = (state(&h), state(&local));
+    assert_eq!(a["strokes"], 2, "{a}");
+    assert_eq!(a["worker"], true);
+    for k in [
+        "stroke_residual",
+        "singular_vertices",
+        "flipped_triangles",
+        "triangles",
+    ] {
+        assert_eq!(a[k], b[k], "{k}");
+    }
+    let (ea, eb) = (
+        h.export("obj").expect("obj"),
+        local.export("obj").expect("obj"),
+    );
+    assert_eq!(ea, eb, "the same mesh and (u,v) as a local solve");
+
+    // A stroke the worker refuses (crossing a u stroke): the message, nothing kept.
+    h.set_mode("u").expect("mode");
+    h.pointer_down(2, crossing_u[0].0, crossing_u[0].1, 0, 0, None, None);
+    for &(x, y) in &crossing_u[1..] {
+        h.pointer_move(2, x, y, None);
+    }
+    h.pointer_up(2);
+    assert_eq!(state(&h)["solving"], true, "the edit waits for the worker");
+    serve_jobs(&mut h, &mut w);
+    let s = state(&h);
+    assert_eq!(s["strokes"], 2, "{s}");
+    assert!(h.message().contains("cross"), "{}", h.message());
+    assert_eq!(
+        h.export("obj").expect("obj"),
+        eb,
+        "the design on display is the kept one"
+    );
+
+    // Undo and redo, and edits queued behind a waiting one run in order.
+    assert!(h.undo());
+    serve_jobs(&mut h, &mut w);
+    assert_eq!(state(&h)["strokes"], 1);
+    assert!(h.redo());
+    h.edit_stroke(0, "smooth");
+    h.remove_last_stroke();
+    serve_jobs(&mut h, &mut w);
+    let s = state(&h);
+    assert_eq!(
+        (s["strokes"].as_u64(), s["solving"].as_bool()),
+        (Some(1), Some(false)),
+        "{s}"
+    );
+    local.edit_stroke(0, "smooth");
+    local.remove_last_stroke();
+    assert_eq!(
+        h.export("obj").expect("obj"),
+        local.export("obj").expect("obj")
+    );
+
+    // A worker that stops: the waiting edit is solved here.
+    let draw_v = |h: &mut Handle, pts: &[(f32, f32)]| {
+        h.set_mode("v").expect("mode");
+        h.pointer_down(3, pts[0].0, pts[0].1, 0, 0, None, None);
+        for &(x, y) in &pts[1..] {
+            h.pointer_move(3, x, y, None);
+        }
+        h.pointer_up(3);
+    };
+    draw_v(&mut h, &v_stroke);
+    assert_eq!(state(&h)["solving"], true);
+    assert!(h.take_job().is_some(), "a job for the worker");
+    h.set_worker(false);
+    let s = state(&h);
+    assert_eq!(
+        (s["strokes"].as_u64(), s["solving"].as_bool()),
+        (Some(2), Some(false)),
+        "{s}"
+    );
+    // A damaged reply (to the preview in flight) is dropped; the edit still completes.
+    h.set_worker(true);
+    draw_v(&mut h, &[(280.0, 380.0), (400.0, 375.0), (520.0, 380.0)]);
+    assert!(h.take_job().is_some());
+    h.finish_job(&[1, 2, 3]);
+    serve_jobs(&mut h, &mut w);
+    let s = state(&h);
+    assert_eq!(
+        (s["strokes"].as_u64(), s["solving"].as_bool()),
+        (Some(3), Some(false)),
+        "{s}"
+    );
+    assert!(!h.has_panicked());
+}
+
+#[wasm_bindgen_test]
+fn worker_jobs_round_trip_and_a_missing_region_is_asked_for() {
+    use streamform_solver::region::RegionSpec;
+    use streamform_solver::stroke::{Family, StrokeInput};
+    use streamform_web::worker::{decode_reply, Job, Outcome};
+    let mesh = streamform_solver::geometry::unit_grid(10, 0.0);
+    let strokes = vec![StrokeInput {
+        family: Family::U,
+        points: vec![[0.3, 0.1, 0.0], [0.32, 0.9, 0.0]],
+    }];
+    let mut w = SolveWorker::new();
+    let mut job = Job {
+        id: 7,
+        key: "k1".into(),
+        region: None,
+        strokes: strokes.clone(),
+    };
+    let mut run = |job: &Job| {
+        assert_eq!(&Job::decode(&job.encode()).expect("job reads back"), job);
+        decode_reply(&w.run(&job.encode())).expect("reply reads back")
+    };
+    assert!(matches!(run(&job), (7, Outcome::NeedsRegion)));
+    job.region = Some((mesh.clone(), RegionSpec::All));
+    let (id, out) = run(&job);
+    assert_eq!(id, 7);
+    let Outcome::Solved(b) = out else {
+        panic!("expected a design")
+    };
+    let mut here =
+        streamform_solver::design::DesignSolver::new(mesh, &RegionSpec::All).expect("region");
+    let d = here.solve(&strokes, Default::default()).expect("solves");
+    assert_eq!((&b.0.u, &b.0.v), (&d.u, &d.v));
+    assert_eq!(b.1, d.quality());
+    job.region = None;
+    job.key = "other".into();
+    assert!(matches!(run(&job).1, Outcome::NeedsRegion));
+    match decode_reply(&w.run(&[1, 2, 3])).expect("reply") {
+        (0, Outcome::Refused(m)) => assert!(m.contains("solve request"), "{m}"),
+        other => panic!("{other:?}"),
+    }
 }

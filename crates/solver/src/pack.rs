@@ -1,0 +1,527 @@
+//! A compact binary form of the solver's data (meshes, strokes, regions, designs, quality), for
+//! handing a solve to another thread (the page's Web Worker) and its result back. Little-endian,
+//! no schema: both ends run the same build. Reading checks every length against what is left, so
+//! damaged bytes give an error, never a panic or a huge allocation.
+
+use thiserror::Error;
+
+use crate::design::{Design, Quality, Timings};
+use crate::field::Field;
+use crate::geometry::DVec3;
+use crate::quality::AngleStats;
+use crate::region::RegionSpec;
+use crate::stroke::{Family, Inserted, InsertedStroke, StrokeInput};
+use crate::TriMesh;
+
+/// Why bytes could not be read back.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum PackError {
+    /// The bytes end early.
+    #[error("packed data ends early")]
+    Truncated,
+    /// A value that is not one of the allowed ones.
+    #[error("packed data is damaged: {0}")]
+    Invalid(&'static str),
+}
+
+/// Appends values to a byte buffer.
+#[derive(Debug, Default)]
+pub struct Writer {
+    bytes: Vec<u8>,
+}
+
+impl Writer {
+    /// An empty buffer.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The bytes written.
+    pub fn finish(self) -> Vec<u8> {
+        self.bytes
+    }
+
+    /// Writes one value.
+    pub fn put<T: Pack>(&mut self, value: &T) -> &mut Self {
+        value.pack(self);
+        self
+    }
+
+    fn raw(&mut self, b: &[u8]) {
+        self.bytes.extend_from_slice(b);
+    }
+}
+
+/// Reads values back from bytes written by [`Writer`].
+#[derive(Debug)]
+pub struct Reader<'a> {
+    bytes: &'a [u8],
+}
+
+impl<'a> Reader<'a> {
+    /// Reads from `bytes`.
+    pub fn new(bytes: &'a [u8]) -> Self {
+        Reader { bytes }
+    }
+
+    /// Reads one value.
+    pub fn get<T: Pack>(&mut self) -> Result<T, PackError> {
+        T::unpack(self)
+    }
+
+    /// Whether everything was read.
+    pub fn is_empty(&self) -> bool {
+        self.bytes.is_empty()
+    }
+
+    fn take<const N: usize>(&mut self) -> Result<[u8; N], PackError> {
+        let (head, rest) = self
+            .bytes
+            .split_first_chunk::<N>()
+            .ok_or(PackError::Truncated)?;
+        self.bytes = rest;
+        Ok(*head)
+    }
+
+    /// A count of items of at least `item_bytes` each, checked against the bytes left.
+    fn count(&mut self, item_bytes: usize) -> Result<usize, PackError> {
+        let n = u64::from_le_bytes(self.take::<8>()?);
+        let n = usize::try_from(n).map_err(|_| PackError::Truncated)?;
+        if n.saturating_mul(item_bytes.max(1)) > self.bytes.len() {
+            return Err(PackError::Truncated);
+        }
+        Ok(n)
+    }
+}
+
+/// A value with a binary form.
+pub trait Pack: Sized {
+    /// Smallest number of bytes one value takes (bounds the counts a reader accepts).
+    const MIN_BYTES: usize = 1;
+    /// Writes the value.
+    fn pack(&self, w: &mut Writer);
+    /// Reads a value.
+    fn unpack(r: &mut Reader) -> Result<Self, PackError>;
+}
+
+macro_rules! pack_number {
+    ($t:ty, $n:literal) => {
+        impl Pack for $t {
+            const MIN_BYTES: usize = $n;
+            fn pack(&self, w: &mut Writer) {
+                w.raw(&self.to_le_bytes());
+            }
+            fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+                Ok(<$t>::from_le_bytes(r.take::<$n>()?))
+            }
+        }
+    };
+}
+
+pack_number!(u8, 1);
+pack_number!(u32, 4);
+pack_number!(u64, 8);
+pack_number!(f64, 8);
+
+impl Pack for usize {
+    const MIN_BYTES: usize = 8;
+    fn pack(&self, w: &mut Writer) {
+        (*self as u64).pack(w);
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        usize::try_from(u64::unpack(r)?).map_err(|_| PackError::Invalid("count too large"))
+    }
+}
+
+impl Pack for bool {
+    fn pack(&self, w: &mut Writer) {
+        u8::from(*self).pack(w);
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        match u8::unpack(r)? {
+            0 => Ok(false),
+            1 => Ok(true),
+            _ => Err(PackError::Invalid("flag")),
+        }
+    }
+}
+
+impl<T: Pack, const N: usize> Pack for [T; N] {
+    const MIN_BYTES: usize = N * T::MIN_BYTES;
+    fn pack(&self, w: &mut Writer) {
+        for x in self {
+            x.pack(w);
+        }
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        let mut v = Vec::with_capacity(N);
+        for _ in 0..N {
+            v.push(T::unpack(r)?);
+        }
+        v.try_into().map_err(|_| PackError::Invalid("array"))
+    }
+}
+
+impl<A: Pack, B: Pack, C: Pack> Pack for (A, B, C) {
+    const MIN_BYTES: usize = A::MIN_BYTES + B::MIN_BYTES + C::MIN_BYTES;
+    fn pack(&self, w: &mut Writer) {
+        w.put(&self.0).put(&self.1).put(&self.2);
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        Ok((r.get()?, r.get()?, r.get()?))
+    }
+}
+
+impl<T: Pack> Pack for Vec<T> {
+    const MIN_BYTES: usize = 8;
+    fn pack(&self, w: &mut Writer) {
+        self.len().pack(w);
+        for x in self {
+            x.pack(w);
+        }
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        let n = r.count(T::MIN_BYTES)?;
+        let mut v = Vec::with_capacity(n);
+        for _ in 0..n {
+            v.push(T::unpack(r)?);
+        }
+        Ok(v)
+    }
+}
+
+impl<T: Pack> Pack for Option<T> {
+    fn pack(&self, w: &mut Writer) {
+        self.is_some().pack(w);
+        if let Some(x) = self {
+            x.pack(w);
+        }
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        Ok(if bool::unpack(r)? {
+            Some(T::unpack(r)?)
+        } else {
+            None
+        })
+    }
+}
+
+impl Pack for String {
+    const MIN_BYTES: usize = 8;
+    fn pack(&self, w: &mut Writer) {
+        self.len().pack(w);
+        w.raw(self.as_bytes());
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        let n = r.count(1)?;
+        let (s, rest) = r.bytes.split_at(n);
+        r.bytes = rest;
+        String::from_utf8(s.to_vec()).map_err(|_| PackError::Invalid("text"))
+    }
+}
+
+impl Pack for DVec3 {
+    const MIN_BYTES: usize = 24;
+    fn pack(&self, w: &mut Writer) {
+        self.to_array().pack(w);
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        Ok(DVec3::from_array(r.get()?))
+    }
+}
+
+impl Pack for Family {
+    fn pack(&self, w: &mut Writer) {
+        u8::from(*self == Family::V).pack(w);
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        match u8::unpack(r)? {
+            0 => Ok(Family::U),
+            1 => Ok(Family::V),
+            _ => Err(PackError::Invalid("stroke family")),
+        }
+    }
+}
+
+impl Pack for TriMesh {
+    const MIN_BYTES: usize = 16;
+    fn pack(&self, w: &mut Writer) {
+        self.positions().len().pack(w);
+        for p in self.positions() {
+            p.pack(w);
+        }
+        self.faces().len().pack(w);
+        for f in self.faces() {
+            f.pack(w);
+        }
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        let positions: Vec<[f64; 3]> = r.get()?;
+        let faces: Vec<[u32; 3]> = r.get()?;
+        TriMesh::new(positions, faces).map_err(|_| PackError::Invalid("mesh"))
+    }
+}
+
+impl Pack for StrokeInput {
+    const MIN_BYTES: usize = 9;
+    fn pack(&self, w: &mut Writer) {
+        w.put(&self.family).put(&self.points);
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        Ok(StrokeInput {
+            family: r.get()?,
+            points: r.get()?,
+        })
+    }
+}
+
+impl Pack for RegionSpec {
+    fn pack(&self, w: &mut Writer) {
+        match self {
+            RegionSpec::All => w.put(&0u8),
+            RegionSpec::Geodesic { seed, radius } => w.put(&1u8).put(seed).put(radius),
+            RegionSpec::Rings { seed, rings } => w.put(&2u8).put(seed).put(rings),
+            RegionSpec::Faces(f) => w.put(&3u8).put(f),
+        };
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        Ok(match u8::unpack(r)? {
+            0 => RegionSpec::All,
+            1 => RegionSpec::Geodesic {
+                seed: r.get()?,
+                radius: r.get()?,
+            },
+            2 => RegionSpec::Rings {
+                seed: r.get()?,
+                rings: r.get()?,
+            },
+            3 => RegionSpec::Faces(r.get()?),
+            _ => return Err(PackError::Invalid("region kind")),
+        })
+    }
+}
+
+impl Pack for InsertedStroke {
+    fn pack(&self, w: &mut Writer) {
+        w.put(&self.family)
+            .put(&self.vertices)
+            .put(&self.chains)
+            .put(&self.crossings)
+            .put(&self.surface_points)
+            .put(&self.length);
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        Ok(InsertedStroke {
+            family: r.get()?,
+            vertices: r.get()?,
+            chains: r.get()?,
+            crossings: r.get()?,
+            surface_points: r.get()?,
+            length: r.get()?,
+        })
+    }
+}
+
+impl Pack for Inserted {
+    fn pack(&self, w: &mut Writer) {
+        w.put(&self.mesh)
+            .put(&self.original_vertices)
+            .put(&self.strokes)
+            .put(&self.stroke_edges)
+            .put(&self.source_face);
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        Ok(Inserted {
+            mesh: r.get()?,
+            original_vertices: r.get()?,
+            strokes: r.get()?,
+            stroke_edges: r.get()?,
+            source_face: r.get()?,
+        })
+    }
+}
+
+impl Pack for Timings {
+    fn pack(&self, w: &mut Writer) {
+        w.put(&[self.strokes, self.field, self.scale, self.param, self.total]);
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        let [strokes, field, scale, param, total] = r.get::<[f64; 5]>()?;
+        Ok(Timings {
+            strokes,
+            field,
+            scale,
+            param,
+            total,
+        })
+    }
+}
+
+impl Pack for Design {
+    fn pack(&self, w: &mut Writer) {
+        w.put(&self.inserted)
+            .put(&self.field.theta)
+            .put(&self.field.tau)
+            .put(&self.field.constrained)
+            .put(&self.scale)
+            .put(&self.u)
+            .put(&self.v)
+            .put(&self.timings);
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        let d = Design {
+            inserted: r.get()?,
+            field: Field {
+                theta: r.get()?,
+                tau: r.get()?,
+                constrained: r.get()?,
+            },
+            scale: r.get()?,
+            u: r.get()?,
+            v: r.get()?,
+            timings: r.get()?,
+        };
+        let (nv, nf) = (d.inserted.mesh.vertex_count(), d.inserted.mesh.face_count());
+        let per_face = [
+            d.field.theta.len(),
+            d.field.tau.len(),
+            d.field.constrained.len(),
+            d.scale.len(),
+            d.inserted.source_face.len(),
+        ];
+        if d.u.len() != nv || d.v.len() != nv || per_face.iter().any(|&n| n != nf) {
+            return Err(PackError::Invalid("design sizes"));
+        }
+        let in_mesh = |v: &u32| (*v as usize) < nv;
+        let strokes_ok = d
+            .inserted
+            .strokes
+            .iter()
+            .all(|s| s.vertices.iter().all(in_mesh) && s.chains.iter().flatten().all(in_mesh));
+        if !strokes_ok {
+            return Err(PackError::Invalid("stroke vertices"));
+        }
+        Ok(d)
+    }
+}
+
+impl Pack for AngleStats {
+    fn pack(&self, w: &mut Writer) {
+        w.put(&self.mean).put(&self.p95).put(&self.histogram);
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        Ok(AngleStats {
+            mean: r.get()?,
+            p95: r.get()?,
+            histogram: r.get()?,
+        })
+    }
+}
+
+impl Pack for Quality {
+    fn pack(&self, w: &mut Writer) {
+        w.put(&self.singular_vertices)
+            .put(&self.stroke_residual)
+            .put(&self.stroke_residual_at_samples)
+            .put(&self.flipped_triangles)
+            .put(&self.angle_u)
+            .put(&self.angle_v)
+            .put(&self.scale_min)
+            .put(&self.scale_max);
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        Ok(Quality {
+            singular_vertices: r.get()?,
+            stroke_residual: r.get()?,
+            stroke_residual_at_samples: r.get()?,
+            flipped_triangles: r.get()?,
+            angle_u: r.get()?,
+            angle_v: r.get()?,
+            scale_min: r.get()?,
+            scale_max: r.get()?,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::design::{DesignOptions, DesignSolver};
+
+    fn roundtrip<T: Pack>(x: &T) -> T {
+        let mut w = Writer::new();
+        w.put(x);
+        let bytes = w.finish();
+        let mut r = Reader::new(&bytes);
+        let y = r.get().expect("reads back");
+        assert!(r.is_empty());
+        y
+    }
+
+    #[test]
+    fn a_solved_design_and_its_quality_come_back_bit_for_bit() {
+        let mesh = crate::mesh::test_meshes::grid(12);
+        let strokes = crate::synthetic::strokes_for(&mesh, 3, true);
+        let mut solver = DesignSolver::new(mesh.clone(), &RegionSpec::All).expect("region");
+        let d = solver
+            .solve(&strokes, DesignOptions::default())
+            .expect("solves");
+        let q = d.quality();
+        let back = roundtrip(&d);
+        assert_eq!(back.mesh().positions(), d.mesh().positions());
+        assert_eq!(back.mesh().faces(), d.mesh().faces());
+        assert_eq!(back.u, d.u);
+        assert_eq!(back.v, d.v);
+        assert_eq!(back.scale, d.scale);
+        assert_eq!(back.field.theta, d.field.theta);
+        assert_eq!(back.field.tau, d.field.tau);
+        assert_eq!(back.field.constrained, d.field.constrained);
+        assert_eq!(back.inserted.strokes, d.inserted.strokes);
+        assert_eq!(back.inserted.stroke_edges, d.inserted.stroke_edges);
+        assert_eq!(back.inserted.source_face, d.inserted.source_face);
+        assert_eq!(back.quality(), q);
+        assert_eq!(roundtrip(&q), q);
+        assert_eq!(roundtrip(&strokes), strokes);
+        let region = RegionSpec::Geodesic {
+            seed: [0.1, 0.2, 0.3],
+            radius: 0.5,
+        };
+        assert_eq!(roundtrip(&region), region);
+        assert_eq!(
+            roundtrip(&RegionSpec::Faces(vec![1, 5])),
+            RegionSpec::Faces(vec![1, 5])
+        );
+    }
+
+    #[test]
+    fn damaged_bytes_are_refused_without_panicking() {
+        let mesh = crate::mesh::test_meshes::grid(6);
+        let mut w = Writer::new();
+        w.put(&mesh);
+        let bytes = w.finish();
+        // Every truncation fails cleanly.
+        for n in 0..bytes.len() {
+            assert!(
+                Reader::new(&bytes[..n]).get::<TriMesh>().is_err(),
+                "cut at {n}"
+            );
+        }
+        // A huge count is refused before allocating.
+        let mut huge = u64::MAX.to_le_bytes().to_vec();
+        huge.extend_from_slice(&[0; 16]);
+        assert_eq!(
+            Reader::new(&huge).get::<Vec<f64>>(),
+            Err(PackError::Truncated)
+        );
+        // A face naming a vertex that does not exist is refused by the mesh check.
+        let mut w = Writer::new();
+        w.put(&vec![[0.0f64; 3]; 3]).put(&vec![[0u32, 1, 7]]);
+        let bad = w.finish();
+        assert_eq!(
+            Reader::new(&bad).get::<TriMesh>(),
+            Err(PackError::Invalid("mesh"))
+        );
+        assert!(Reader::new(&[9]).get::<RegionSpec>().is_err());
+        assert!(Reader::new(&[2]).get::<bool>().is_err());
+    }
+}
