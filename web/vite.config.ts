@@ -11,4 +11,6 @@ export default defineConfig({
   resolve: { alias: { "/@shell": here("./src") } },
   build: { outDir: here("../target/site"), emptyOutDir: true, target: "es2022", chunkSizeWarningLimit: 4096 },
   server: { fs: { allow: [here("..")] } },
+  // The solve worker imports the wasm module's ES glue (import.meta.url finds the .wasm).
+  worker: { format: "es" },
 });

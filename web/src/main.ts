@@ -31,6 +31,11 @@ const SLOW_SOLVE_MS = ((n) => (Number.isFinite(n) && n >= 0 ? n : 250))(
 );
 /** Runs a canvas release that waits for "Solving…" to be painted (see `wireCanvas`), if any. */
 let flushPendingRelease: () => void = () => {};
+/** Posts the handle's next solve job to the worker when it is free (see `startWorker`). */
+let pumpWorker: () => void = () => {};
+/** Whether a solve worker runs (`?worker=0` turns it off), and how many replies it sent. */
+let workerReady = false;
+let workerReplies = 0;
 
 interface DesignState {
   mode: string;
@@ -48,6 +53,8 @@ interface DesignState {
   solve_ms: number | null;
   features_ms: number | null;
   live_preview: boolean;
+  worker: boolean;
+  solving: boolean;
 }
 
 let handle: Handle | null = null;
@@ -295,6 +302,7 @@ function edit(h: Handle, work: () => unknown): void {
 }
 
 function afterChange(h: Handle): void {
+  pumpWorker();
   showDesign(h);
   showFeatures(h);
   showStrokes(h);
@@ -442,6 +450,7 @@ function showDesign(h: Handle): void {
   $<HTMLButtonElement>("undo").disabled = !design.can_undo;
   $<HTMLButtonElement>("redo").disabled = !design.can_redo;
   $("design-features").textContent = String(design.features);
+  $("solving").hidden = !design.solving;
   const drawing = design.mode === "u" || design.mode === "v" || design.mode === "feature";
   $("hint").textContent =
     (HINTS[design.mode] ?? "") +
@@ -614,9 +623,11 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
     flushUp();
     const [x, y] = px(e);
     h.pointer_move(e.pointerId, x, y, e.pressure);
+    pumpWorker();
   });
   const release = (e: PointerEvent) => {
     h.pointer_up(e.pointerId);
+    pumpWorker();
     const before = `${design?.strokes}/${design?.features}/${design?.has_region}`;
     const featuresBefore = design?.features ?? 0;
     showDesign(h);
@@ -632,7 +643,7 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
     flushUp();
     const drawing = design !== null && design.mode !== "navigate";
     const lastSolve = (design?.solve_ms ?? 0) + (design?.features_ms ?? 0);
-    if (drawing && lastSolve > SLOW_SOLVE_MS) {
+    if (drawing && lastSolve > SLOW_SOLVE_MS && !workerReady) {
       pendingUp = e;
       $("progress-text").textContent = "Solving…";
       $("progress").hidden = false;
@@ -784,6 +795,69 @@ function wireUi(h: Handle): void {
   window.addEventListener("drop", (e) => e.preventDefault());
 }
 
+/**
+ * Starts the solve worker: designs that take longer than a frame are solved there while the page
+ * keeps drawing the last result. If the worker cannot start or stops, solves run on the page's
+ * thread again (with a message when it stopped).
+ */
+function startWorker(h: Handle): void {
+  const params = new URLSearchParams(location.search);
+  if (params.get("worker") === "0" || typeof Worker === "undefined") return;
+  const minMs = Number(params.get("worker_ms"));
+  if (params.has("worker_ms") && Number.isFinite(minMs)) h.set_worker_min_ms(minMs);
+  let worker: Worker;
+  try {
+    worker = new Worker(new URL("./worker.ts", import.meta.url), { type: "module" });
+  } catch {
+    return;
+  }
+  let busy = false;
+  const stop = (why: string) => {
+    worker.terminate();
+    pumpWorker = () => {};
+    if (workerReady) showError(`The background solver stopped (${why}); solving on the page instead.`);
+    workerReady = false;
+    h.set_worker(false);
+    afterChange(h);
+  };
+  pumpWorker = () => {
+    if (busy || !workerReady) return;
+    const job = h.take_job();
+    if (!job) return;
+    busy = true;
+    worker.postMessage(job.buffer, [job.buffer]);
+  };
+  worker.onmessage = (e: MessageEvent) => {
+    if (e.data === "ready") {
+      workerReady = true;
+      h.set_worker(true);
+      pumpWorker();
+      return;
+    }
+    if (typeof e.data === "string") {
+      stop(e.data.replace(/^error:\s*/, ""));
+      return;
+    }
+    busy = false;
+    workerReplies++;
+    const featuresBefore = design?.features ?? 0;
+    const changed = h.finish_job(new Uint8Array(e.data as ArrayBuffer));
+    if (changed) {
+      if ((JSON.parse(h.design_state()) as DesignState).features > featuresBefore) {
+        selectedFeature = featuresBefore;
+      }
+      afterChange(h);
+    } else {
+      pumpWorker();
+      showDesign(h);
+    }
+  };
+  worker.onerror = (e: ErrorEvent) => {
+    e.preventDefault();
+    stop(e.message || "it failed to load");
+  };
+}
+
 function loop(h: Handle): void {
   const tick = () => {
     try {
@@ -819,6 +893,7 @@ async function main(): Promise<void> {
   $("backend").textContent = h.backend() === "Gl" ? "WebGL2" : h.backend() === "BrowserWebGpu" ? "WebGPU" : h.backend();
   wireCanvas(canvas, h);
   wireUi(h);
+  startWorker(h);
   showInfo(h.info());
   // A share link wins over the autosave; the autosave restores the last session and its history.
   if (!(await openFragment(h))) {
@@ -859,6 +934,9 @@ async function main(): Promise<void> {
     can_undo: design?.can_undo ?? false,
     can_redo: design?.can_redo ?? false,
     last_error: lastError,
+    solving: design?.solving ?? false,
+    worker: workerReady,
+    worker_replies: workerReplies,
   }),
   /** The session JSON (what Save writes). */
   session: () => handle?.session_json() ?? null,

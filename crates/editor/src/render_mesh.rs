@@ -67,17 +67,22 @@ impl RenderMesh {
         let center = mesh.bounding_box().map_or([0.0; 3], |(lo, hi)| {
             [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]))
         });
+        let face_unit: Vec<[f64; 3]> = face_n.iter().map(|&c| unit(c)).collect();
         let mut out = RenderMesh::default();
-        // Per mesh vertex, the render vertices made so far: (normal, index).
-        let mut made: Vec<Vec<([f64; 3], u32)>> = vec![Vec::new(); nv];
+        // Per mesh vertex, the first render vertex made of it; further ones (split at creases)
+        // are chained through `next_made` (u32::MAX ends a chain). The normals of the chain are
+        // kept in f64 for the comparison.
+        let mut first_made = vec![u32::MAX; nv];
+        let mut next_made: Vec<u32> = Vec::with_capacity(nv);
+        let mut made_normal: Vec<[f64; 3]> = Vec::with_capacity(nv);
         let mut corner_index = vec![[0u32; 3]; faces.len()];
         for (fi, f) in faces.iter().enumerate() {
-            let nf = unit(face_n[fi]);
+            let nf = face_unit[fi];
             for (k, &v) in f.iter().enumerate() {
                 let around = &incident[start[v as usize] as usize..start[v as usize + 1] as usize];
                 let mut sum = [0.0; 3];
                 for &g in around {
-                    let ng = unit(face_n[g as usize]);
+                    let ng = face_unit[g as usize];
                     if g as usize == fi
                         || nf[0] * ng[0] + nf[1] * ng[1] + nf[2] * ng[2] >= cos_limit
                     {
@@ -87,12 +92,16 @@ impl RenderMesh {
                     }
                 }
                 let n = unit(sum);
-                let existing = made[v as usize]
-                    .iter()
-                    .find(|(m, _)| {
-                        (m[0] - n[0]).abs() + (m[1] - n[1]).abs() + (m[2] - n[2]).abs() < 1e-6
-                    })
-                    .map(|&(_, i)| i);
+                let mut existing = None;
+                let mut at = first_made[v as usize];
+                while at != u32::MAX {
+                    let m = made_normal[at as usize];
+                    if (m[0] - n[0]).abs() + (m[1] - n[1]).abs() + (m[2] - n[2]).abs() < 1e-6 {
+                        existing = Some(at);
+                        break;
+                    }
+                    at = next_made[at as usize];
+                }
                 let idx = existing.unwrap_or_else(|| {
                     let p = mesh.positions()[v as usize];
                     let p = if p.iter().all(|c| c.is_finite()) {
@@ -104,24 +113,30 @@ impl RenderMesh {
                     out.normals.push(n.map(|c| c as f32));
                     out.source.push(v);
                     let i = (out.positions.len() - 1) as u32;
-                    made[v as usize].push((n, i));
+                    made_normal.push(n);
+                    next_made.push(first_made[v as usize]);
+                    first_made[v as usize] = i;
                     i
                 });
                 corner_index[fi][k] = idx;
                 out.triangles.push(idx);
             }
         }
-        let conn = mesh.connectivity();
-        for (fi, fe) in conn.face_edges().iter().enumerate() {
+        // Wireframe: each edge once, from the face where it runs from the lower vertex to the
+        // higher; an edge with no face the other way round (boundary, or inconsistent winding) is
+        // drawn from its own face.
+        let has_half_edge = |a: u32, b: u32| {
+            incident[start[a as usize] as usize..start[a as usize + 1] as usize]
+                .iter()
+                .any(|&g| {
+                    let t = faces[g as usize];
+                    (0..3).any(|k| t[k] == a && t[(k + 1) % 3] == b)
+                })
+        };
+        for (fi, f) in faces.iter().enumerate() {
             for k in 0..3 {
-                // Draw each edge once, from the first face that lists it.
-                let e = fe[k] as usize;
-                if conn
-                    .edge_faces(streamform_solver::mesh::EdgeId(e as u32))
-                    .next()
-                    .map(|f| f.0 as usize)
-                    == Some(fi)
-                {
+                let (a, b) = (f[k], f[(k + 1) % 3]);
+                if a < b || !has_half_edge(b, a) {
                     out.edges.push(corner_index[fi][k]);
                     out.edges.push(corner_index[fi][(k + 1) % 3]);
                 }

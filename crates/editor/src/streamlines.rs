@@ -42,7 +42,16 @@ pub enum EditError {
     /// Solves are deferred (see [`Streamlines::set_deferred`]) and this edit needs the design for
     /// these strokes: solve it elsewhere, [`Streamlines::provide`] it and make the edit again.
     #[error("the design is being solved")]
-    Deferred(Vec<StrokeInput>),
+    Deferred(Box<Wanted>),
+}
+
+/// A design an edit waits for: the region and the strokes to solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Wanted {
+    /// The region (the one set, or the one being set).
+    pub region: RegionSpec,
+    /// The strokes.
+    pub strokes: Vec<StrokeInput>,
 }
 
 /// What the display shows: a mesh, per-vertex (u,v) normalized for the grid, and a region flag.
@@ -93,14 +102,19 @@ pub struct Streamlines {
     /// When set, an edit that needs a design not at hand fails with [`EditError::Deferred`]
     /// instead of solving here (the page's worker solves it).
     defer: bool,
+    /// The same for a new region's first design.
+    defer_regions: bool,
     /// Designs solved elsewhere or recently on display, with the strokes they were solved for
     /// and their quality (the newest last).
     solved: Vec<Solved>,
+    /// The solver of a region whose first design is awaited (built once).
+    pending_region: Option<(RegionSpec, DesignSolver)>,
 }
 
-/// A design with the strokes it was solved for and its quality.
+/// A design with the region and strokes it was solved for, and its quality.
 #[derive(Debug)]
 struct Solved {
+    region: RegionSpec,
     strokes: Vec<StrokeInput>,
     design: Design,
     quality: Quality,
@@ -111,16 +125,34 @@ const SOLVED_KEPT: usize = 2;
 
 impl Streamlines {
     /// Sets the region on `mesh` (dropping strokes and features); errors leave the previous state.
+    /// With deferred solves, the region's first design is [`Wanted`] like a stroke's.
     pub fn set_region(&mut self, mesh: &TriMesh, spec: &RegionSpec) -> Result<(), EditError> {
-        let mut solver = DesignSolver::new(mesh.clone(), spec)?;
-        let design = solver.solve(&[], DesignOptions::default())?;
+        let mut solver = match self.pending_region.take() {
+            Some((s, solver)) if s == *spec && solver.mesh() == mesh => solver,
+            _ => DesignSolver::new(mesh.clone(), spec)?,
+        };
+        let (design, quality) = match self.take_solved(spec, &[]) {
+            Some(s) => (s.design, s.quality),
+            None if self.defer || self.defer_regions => {
+                self.pending_region = Some((spec.clone(), solver));
+                return Err(EditError::Deferred(Box::new(Wanted {
+                    region: spec.clone(),
+                    strokes: Vec::new(),
+                })));
+            }
+            None => {
+                let d = solver.solve(&[], DesignOptions::default())?;
+                let q = d.quality();
+                (d, q)
+            }
+        };
         let edited = feature::apply(mesh, solver.region(), &design, &[], EditOptions::default())?;
-        self.quality = Some(design.quality());
+        self.quality = Some(quality);
         self.design = Some(design);
         self.design_strokes.clear();
         self.edited = Some(edited);
         self.solver = Some(solver);
-        self.solved.clear();
+        self.solved.retain(|s| s.region == *spec);
         self.region = Some(spec.clone());
         self.strokes.clear();
         self.features.clear();
@@ -133,6 +165,7 @@ impl Streamlines {
     pub fn clear(&mut self) {
         *self = Self {
             defer: self.defer,
+            defer_regions: self.defer_regions,
             ..Self::default()
         };
     }
@@ -148,23 +181,38 @@ impl Streamlines {
         self.defer
     }
 
+    /// Defers the first design of a new region (see [`Self::set_deferred`]).
+    pub fn set_deferred_regions(&mut self, on: bool) {
+        self.defer_regions = on;
+    }
+
     /// The region's solver (the page's worker builds the same from the mesh and the region spec).
     pub fn region_solver(&self) -> Option<&DesignSolver> {
         self.solver.as_ref()
     }
 
-    /// Hands over a design solved elsewhere for `strokes` on this region, with its quality; the
-    /// next edit that needs it uses it instead of solving.
-    pub fn provide(&mut self, strokes: Vec<StrokeInput>, design: Design, quality: Quality) {
+    /// Hands over a design solved elsewhere (on the same mesh) for what an edit [`Wanted`], with
+    /// its quality; the next edit that needs it uses it instead of solving.
+    pub fn provide(&mut self, wanted: Wanted, design: Design, quality: Quality) {
         self.keep_solved(Solved {
-            strokes,
+            region: wanted.region,
+            strokes: wanted.strokes,
             design,
             quality,
         });
     }
 
+    fn take_solved(&mut self, region: &RegionSpec, strokes: &[StrokeInput]) -> Option<Solved> {
+        let i = self
+            .solved
+            .iter()
+            .position(|s| s.region == *region && s.strokes == strokes)?;
+        Some(self.solved.remove(i))
+    }
+
     fn keep_solved(&mut self, s: Solved) {
-        self.solved.retain(|k| k.strokes != s.strokes);
+        self.solved
+            .retain(|k| !(k.region == s.region && k.strokes == s.strokes));
         self.solved.push(s);
         if self.solved.len() > SOLVED_KEPT {
             self.solved.remove(0);
@@ -216,16 +264,24 @@ impl Streamlines {
         keep: bool,
         refine: bool,
     ) -> Result<(), EditError> {
+        let (Some(region), true) = (self.region.clone(), self.solver.is_some()) else {
+            return Err(EditError::NoRegion);
+        };
+        let reuse = self.design.is_some() && strokes == self.design_strokes;
+        let at_hand = if reuse {
+            None
+        } else {
+            self.take_solved(&region, &strokes)
+        };
         let Some(solver) = &mut self.solver else {
             return Err(EditError::NoRegion);
         };
-        let design = if self.design.is_some() && strokes == self.design_strokes {
+        let design = if reuse {
             None
-        } else if let Some(i) = self.solved.iter().position(|s| s.strokes == strokes) {
-            let s = self.solved.remove(i);
+        } else if let Some(s) = at_hand {
             Some((s.design, Some(s.quality)))
         } else if self.defer {
-            return Err(EditError::Deferred(strokes));
+            return Err(EditError::Deferred(Box::new(Wanted { region, strokes })));
         } else {
             Some((solver.solve(&strokes, DesignOptions::default())?, None))
         };
@@ -257,6 +313,7 @@ impl Streamlines {
             if let (Some(old), Some(oq)) = (self.design.take(), self.quality.take()) {
                 let old_strokes = std::mem::take(&mut self.design_strokes);
                 self.keep_solved(Solved {
+                    region: self.region.clone().unwrap_or(RegionSpec::All),
                     strokes: old_strokes,
                     design: old,
                     quality: oq,
@@ -490,6 +547,7 @@ impl Streamlines {
         next.commit(s.strokes.clone(), s.features.clone(), true, true)?;
         next.take_inputs(s);
         next.defer = self.defer;
+        next.defer_regions = self.defer_regions;
         *self = next;
         Ok(())
     }
@@ -765,15 +823,16 @@ mod tests {
         s.set_region(&m, &RegionSpec::All).expect("disc");
         s.set_deferred(true);
         let wanted = match s.add_strokes(vec![u.clone(), v.clone()]) {
-            Err(EditError::Deferred(w)) => w,
+            Err(EditError::Deferred(w)) => *w,
             other => panic!("expected a deferred solve, got {other:?}"),
         };
-        assert_eq!(wanted, vec![u.clone(), v.clone()]);
+        assert_eq!(wanted.strokes, vec![u.clone(), v.clone()]);
+        assert_eq!(wanted.region, RegionSpec::All);
         assert!(s.strokes().is_empty(), "nothing changes while it waits");
         // What the worker does: the same region's solver, the same strokes.
         let mut elsewhere = DesignSolver::new(m.clone(), &RegionSpec::All).expect("region");
         let d = elsewhere
-            .solve(&wanted, DesignOptions::default())
+            .solve(&wanted.strokes, DesignOptions::default())
             .expect("solves");
         let q = d.quality();
         s.provide(wanted, d, q);
@@ -795,12 +854,30 @@ mod tests {
             .solve(&before.strokes, DesignOptions::default())
             .expect("solves");
         let q = d.quality();
-        s.provide(before.strokes.clone(), d, q);
+        let w = Wanted {
+            region: RegionSpec::All,
+            strokes: before.strokes.clone(),
+        };
+        s.provide(w, d, q);
         s.load_session(&m, &before).expect("undo");
         assert_eq!(s.strokes().len(), 1);
         // Redo: the two-stroke design was kept at hand when the undo replaced it.
         s.add_strokes(vec![v]).expect("redo without a solve");
         assert_eq!(s.display(&m).uv, b.uv);
+        // A new region waits for its first design too, and keeps the old one until it comes.
+        let half = RegionSpec::Faces((0..m.face_count() as u32 / 2).collect());
+        let w = match s.set_region(&m, &half) {
+            Err(EditError::Deferred(w)) => *w,
+            other => panic!("expected a deferred region, got {other:?}"),
+        };
+        assert_eq!((&w.region, w.strokes.len()), (&half, 0));
+        assert_eq!(s.strokes().len(), 2, "the old design stays meanwhile");
+        let mut other = DesignSolver::new(m.clone(), &half).expect("region");
+        let d = other.solve(&[], DesignOptions::default()).expect("solves");
+        let q = d.quality();
+        s.provide(w, d, q);
+        s.set_region(&m, &half).expect("region set");
+        assert_eq!((s.strokes().len(), s.region_spec()), (0, Some(&half)));
     }
 
     fn ridge_along_y(x: f64, h: f64) -> FeatureSpec {

@@ -13,7 +13,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use glam::Vec3;
 use streamform_editor::history::History;
 use streamform_editor::session::{mesh_hash, MeshRef, PointerInput, Session, View};
-use streamform_editor::streamlines::{ray_cast, EditError};
+use streamform_editor::streamlines::{ray_cast, EditError, Wanted};
 use streamform_editor::{Document, OrbitCamera, Pointers, RenderMesh, Streamlines};
 use streamform_solver::feature::{FeatureSpec, Profile};
 use streamform_solver::geometry::DVec3;
@@ -85,6 +85,8 @@ pub struct Handle {
     /// The region key the worker was last sent (it holds that region's solver).
     worker_key: Option<String>,
     next_job: u32,
+    /// The design last provided by the worker (an edit asking for it again is not sent again).
+    last_provided: Option<Wanted>,
     /// Points of the stroke being drawn when its last worker preview was asked for.
     preview_points: usize,
 }
@@ -110,8 +112,7 @@ impl std::fmt::Debug for Queued {
 #[derive(Debug)]
 struct InFlight {
     id: u32,
-    key: String,
-    strokes: Vec<StrokeInput>,
+    wanted: Wanted,
     /// A live preview's stroke in progress (else the job is for the first queued edit).
     preview: Option<StrokeInput>,
 }
@@ -220,6 +221,7 @@ impl Handle {
             outbox: None,
             worker_key: None,
             next_job: 0,
+            last_provided: None,
             preview_points: 0,
         };
         h.mesh_hash = mesh_hash(h.doc.mesh());
@@ -372,7 +374,11 @@ impl Handle {
             } else {
                 self.pick(x, y)
             };
-            if !matches!(self.mode, Mode::Region | Mode::Paint) && !self.streamlines.has_region() {
+            // (A region still being solved counts: the stroke waits for it.)
+            if !matches!(self.mode, Mode::Region | Mode::Paint)
+                && !self.streamlines.has_region()
+                && self.queue.is_empty()
+            {
                 self.message = "Mark a region first: choose Region and drag on the model.".into();
                 return;
             }
@@ -530,8 +536,8 @@ impl Handle {
             _ => return,
         };
         self.submit(edit, true);
-        // The last full solve's time decides whether the next stroke previews live (here).
-        if self.queue.is_empty() {
+        // Solving here: the last full solve's time decides whether the next stroke previews live.
+        if self.queue.is_empty() && !self.streamlines.deferred() {
             self.preview_cost = now_ms() - t0;
         }
     }
@@ -668,6 +674,7 @@ impl Handle {
     pub fn set_worker_min_ms(&mut self, ms: f64) {
         if ms.is_finite() && ms >= 0.0 {
             self.worker_min_ms = ms;
+            self.update_deferral();
         }
     }
 
@@ -692,13 +699,17 @@ impl Handle {
         match outcome {
             worker::Outcome::Solved(b) => {
                 let (design, quality) = *b;
-                if job.key == self.region_key() {
-                    self.streamlines.provide(job.strokes, design, quality);
-                }
+                self.last_provided = Some(job.wanted.clone());
+                self.streamlines.provide(job.wanted, design, quality);
                 if let Some(partial) = job.preview {
                     if self.drawing.is_some() && self.queue.is_empty() {
+                        // Showing it takes this thread's time (features, render buffers): the
+                        // next preview waits as long, so the pointer keeps at least half.
+                        let t0 = now_ms();
                         let _ = self.streamlines.preview(partial);
                         self.upload();
+                        self.last_preview = now_ms();
+                        self.preview_cost = self.last_preview - t0;
                     }
                 }
             }
@@ -914,8 +925,7 @@ impl Handle {
 
 impl Handle {
     fn after_load(&mut self) {
-        self.cancel_pending();
-        self.streamlines.set_deferred(false);
+        self.solve_here();
         self.streamlines.clear();
         self.history.clear();
         self.mesh_hash = mesh_hash(self.doc.mesh());
@@ -1184,11 +1194,7 @@ impl Handle {
     /// Runs the queued edits in order until one waits for the worker (its job is then put in the
     /// outbox); with nothing queued, asks the worker for a live preview of the stroke being drawn.
     fn pump(&mut self) {
-        let slow = self
-            .streamlines
-            .design_timings()
-            .is_some_and(|t| t.total > self.worker_min_ms);
-        self.streamlines.set_deferred(self.worker && slow);
+        self.update_deferral();
         while self.in_flight.is_none() {
             let Some(mut q) = self.queue.pop_front() else {
                 break;
@@ -1200,10 +1206,15 @@ impl Handle {
                         self.history.record(before);
                     }
                     self.message.clear();
+                    self.last_provided = None;
                 }
-                Err(EditError::Deferred(strokes)) => {
+                Err(EditError::Deferred(w)) if self.last_provided.as_ref() != Some(&*w) => {
                     self.queue.push_front(q);
-                    self.send_job(strokes, None);
+                    self.send_job(*w, None);
+                }
+                Err(EditError::Deferred(_)) => {
+                    // The worker's design did not suit the edit after all (it asks again).
+                    self.message = "The background solver's result could not be used.".into();
                 }
                 Err(e) => {
                     self.message = e.to_string();
@@ -1211,11 +1222,32 @@ impl Handle {
                     let _ = self.streamlines.restore();
                 }
             }
+            self.update_deferral();
             self.upload();
         }
         if self.in_flight.is_none() && self.queue.is_empty() {
             self.preview_in_worker();
         }
+    }
+
+    /// Solves go to the worker when there is one and the last design took longer than
+    /// `worker_min_ms` to solve.
+    fn update_deferral(&mut self) {
+        let slow = self
+            .streamlines
+            .design_timings()
+            .is_some_and(|t| t.total > self.worker_min_ms);
+        self.streamlines.set_deferred(self.worker && slow);
+        // A new region's first solve (its size not known before) goes to the worker.
+        self.streamlines.set_deferred_regions(self.worker);
+    }
+
+    /// Solves here until the next edit (a loaded model, file, link or autosave is solved at
+    /// once).
+    fn solve_here(&mut self) {
+        self.cancel_pending();
+        self.streamlines.set_deferred(false);
+        self.streamlines.set_deferred_regions(false);
     }
 
     /// With the worker: previews the stroke being drawn when it grew since the last preview.
@@ -1224,7 +1256,10 @@ impl Handle {
             return;
         }
         let Some(d) = &self.drawing else { return };
-        if d.points.len() < 2 || d.points.len() == self.preview_points {
+        if d.points.len() < 2
+            || d.points.len() == self.preview_points
+            || now_ms() - self.last_preview < self.preview_cost
+        {
             return;
         }
         self.preview_points = d.points.len();
@@ -1238,16 +1273,15 @@ impl Handle {
         };
         match self.streamlines.preview(partial.clone()) {
             Ok(()) => self.upload(),
-            Err(EditError::Deferred(strokes)) => self.send_job(strokes, Some(partial)),
+            Err(EditError::Deferred(w)) => self.send_job(*w, Some(partial)),
             // A partial stroke may be momentarily invalid: the last good preview stays.
             Err(_) => {}
         }
     }
 
     /// Names the mesh and region the worker must hold for a job.
-    fn region_key(&self) -> String {
-        let spec = self.streamlines.region_spec().cloned();
-        let text = format!("{}/{:?}", self.mesh_hash, spec);
+    fn region_key(&self, spec: &RegionSpec) -> String {
+        let text = format!("{spec:?}");
         // FNV-1a: a painted region's face list is long; the key stays short.
         let h = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
             (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
@@ -1255,30 +1289,24 @@ impl Handle {
         format!("{}/{h:016x}", self.mesh_hash)
     }
 
-    /// Puts a job for `strokes` in the outbox (with the mesh and region when the worker may not
-    /// hold them).
-    fn send_job(&mut self, strokes: Vec<StrokeInput>, preview: Option<StrokeInput>) {
-        let Some(solver) = self.streamlines.region_solver() else {
-            return;
-        };
-        let key = self.region_key();
-        let region = (self.worker_key.as_ref() != Some(&key)).then(|| {
-            let spec = self.streamlines.region_spec().cloned();
-            (solver.mesh().clone(), spec.unwrap_or(RegionSpec::All))
-        });
+    /// Puts a job for what an edit wants in the outbox (with the mesh and region when the worker
+    /// may not hold them).
+    fn send_job(&mut self, wanted: Wanted, preview: Option<StrokeInput>) {
+        let key = self.region_key(&wanted.region);
+        let region = (self.worker_key.as_ref() != Some(&key))
+            .then(|| (self.doc.mesh().clone(), wanted.region.clone()));
         self.next_job = self.next_job.wrapping_add(1);
         let job = worker::Job {
             id: self.next_job,
             key: key.clone(),
             region,
-            strokes,
+            strokes: wanted.strokes.clone(),
         };
         self.outbox = Some(job.encode());
-        self.worker_key = Some(key.clone());
+        self.worker_key = Some(key);
         self.in_flight = Some(InFlight {
             id: job.id,
-            key,
-            strokes: job.strokes,
+            wanted,
             preview,
         });
     }
@@ -1324,8 +1352,7 @@ impl Handle {
     /// [`Self::apply_session`] at once, solving here: a loaded file, link or autosave replaces
     /// the document, so edits still waiting for the worker are dropped.
     fn apply_session_now(&mut self, s: &Session, record: bool) -> Result<(), JsError> {
-        self.cancel_pending();
-        self.streamlines.set_deferred(false);
+        self.solve_here();
         let r = self.apply_session(s, record);
         self.pump();
         r.map_err(|e| JsError::new(&e.to_string()))

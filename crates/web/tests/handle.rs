@@ -372,6 +372,8 @@ fn with_a_worker_the_design_arrives_later_and_matches_a_local_solve() {
             local.pointer_move(1, x, y, None);
             h.pointer_move(1, x, y, None);
             // A live preview comes from the worker: the partial stroke is shown, not kept.
+            // (Each preview shown waits as long as showing it took before the next is asked
+            // for, so these instant moves get about one each.)
             if serve_jobs(&mut h, &mut w) > 0 {
                 previews += 1;
                 let s = state(&h);
@@ -472,6 +474,29 @@ fn with_a_worker_the_design_arrives_later_and_matches_a_local_solve() {
         (Some(3), Some(false)),
         "{s}"
     );
+    // A new region's first design comes from the worker too; a stroke drawn meanwhile waits
+    // for it and lands on the new region.
+    h.set_mode("region").expect("mode");
+    h.pointer_down(4, 400.0, 300.0, 0, 0, None, None);
+    h.pointer_move(4, 470.0, 300.0, None);
+    h.pointer_up(4);
+    let s = state(&h);
+    assert_eq!(
+        (s["strokes"].as_u64(), s["solving"].as_bool()),
+        (Some(3), Some(true)),
+        "{s}"
+    );
+    draw_v(&mut h, &[(360.0, 300.0), (400.0, 298.0), (440.0, 300.0)]);
+    serve_jobs(&mut h, &mut w);
+    let s = state(&h);
+    assert_eq!(
+        (s["strokes"].as_u64(), s["solving"].as_bool()),
+        (Some(1), Some(false)),
+        "{s}"
+    );
+    assert!(h.undo());
+    serve_jobs(&mut h, &mut w);
+    assert_eq!(state(&h)["strokes"], 0, "undo keeps the new region");
     assert!(!h.has_panicked());
 }
 
