@@ -68,8 +68,14 @@ export async function openPage(browser, base, query = "backend=gl") {
   return { page, logs };
 }
 
-/** Waits for two animation frames so the canvas shows the latest state. */
+/** Waits until no edit waits for the solve worker. */
+export async function idle(page) {
+  await page.waitForFunction(() => !window.streamform.state().solving, null, { timeout: 60_000 });
+}
+
+/** Waits for the solve worker, then two animation frames, so the canvas shows the latest state. */
 export async function settle(page) {
+  await idle(page);
   await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
 }
 
@@ -84,6 +90,7 @@ export async function drag(page, points, steps = 6) {
   await page.mouse.down();
   for (const p of points.slice(1)) await page.mouse.move(p[0], p[1], { steps });
   await page.mouse.up();
+  await idle(page);
 }
 
 /**

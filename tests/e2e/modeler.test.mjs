@@ -320,8 +320,9 @@ test("painting a region, showing the field and drawing a cross-section profile",
 });
 
 test("a slow solve paints \"Solving…\" first and keeps the order of events", async () => {
-  // slow_solve_ms=0 treats every solve as slow (the demo's are fast).
-  const { page, logs } = await openPage(ctx.browser, ctx.server.url, "backend=gl&slow_solve_ms=0");
+  // slow_solve_ms=0 treats every solve as slow (the demo's are fast); without the worker (which
+  // keeps the page free, so nothing is shown first) solves run on the page's thread.
+  const { page, logs } = await openPage(ctx.browser, ctx.server.url, "backend=gl&slow_solve_ms=0&worker=0");
   const { cx, cy } = await demoDesign(page);
   assert.equal((await state(page)).strokes, 3);
   await page.evaluate(() => {
@@ -422,4 +423,38 @@ test("a pen stroke records its pressure, device and camera in the session", asyn
   assert.equal(session.strokes[0].input.device, "mouse");
   assert.equal(session.strokes[0].input.samples[0][2], 0.5);
   await page.close();
+});
+
+test("with every solve sent to the worker the design is the one a local solve gives", async () => {
+  // worker_ms=0 sends every solve to the worker (the demo's take a few ms); worker=0 solves here.
+  const pages = {};
+  for (const [name, query] of [["worker", "backend=gl&worker_ms=0"], ["local", "backend=gl&worker=0"]]) {
+    const { page, logs } = await openPage(ctx.browser, ctx.server.url, query);
+    if (name === "worker") await page.waitForFunction(() => window.streamform.state().worker, null, { timeout: 30_000 });
+    await demoDesign(page);
+    await settle(page);
+    pages[name] = { page, logs, s: await state(page), png: await shot(page) };
+  }
+  const { worker: w, local: l } = pages;
+  assert.equal(w.s.worker, true);
+  assert.equal(l.s.worker, false);
+  assert.ok(w.s.worker_replies >= 4, `designs from the worker: ${w.s.worker_replies}`);
+  assert.equal(l.s.worker_replies, 0);
+  assert.equal(w.s.strokes, 3, w.logs.join("\n"));
+  assert.ok(w.s.stroke_residual <= 1e-9 && w.s.singular_vertices === 0, JSON.stringify(w.s));
+  for (const k of ["strokes", "edited_triangles", "stroke_residual", "singular_vertices", "flipped_triangles"]) {
+    assert.equal(w.s[k], l.s[k], k);
+  }
+  const strokes = async (p) => JSON.parse(await p.evaluate(() => window.streamform.session())).strokes.map((s) => s.points);
+  assert.deepEqual(await strokes(w.page), await strokes(l.page), "the same strokes");
+  const diff = await pixelDiff(w.page, w.png, l.png);
+  assert.ok(diff < 0.002, `the same image (${(100 * diff).toFixed(3)}% differ)`);
+  // Undo and redo go through the same queue.
+  await w.page.keyboard.press("Control+z");
+  await settle(w.page);
+  assert.equal((await state(w.page)).strokes, 2);
+  await w.page.keyboard.press("Control+y");
+  await settle(w.page);
+  assert.equal((await state(w.page)).strokes, 3);
+  for (const { page } of Object.values(pages)) await page.close();
 });
