@@ -49,8 +49,11 @@ async function design3(page) {
   return centre;
 }
 
-/** A feature drawn from a side view along a u streamline, bulging `dx` pixels sideways. */
-async function feature(page, cx, cy, dx) {
+/**
+ * A feature drawn from a side view along a u streamline, bulging `dx` pixels sideways; with a mouse,
+ * or with a pen at `pressure`.
+ */
+async function feature(page, cx, cy, dx, pressure) {
   await page.evaluate(() => window.streamform.setOrbit(1.1, 0.1));
   await settle(page);
   await page.locator("[data-testid=mode-feature]").click();
@@ -59,7 +62,25 @@ async function feature(page, cx, cy, dx) {
     const t = k / 24;
     pts.push([cx + dx * Math.sin(Math.PI * t) ** 2, cy - 10 + 110 * t]);
   }
-  await drag(page, pts);
+  if (pressure === undefined) await drag(page, pts);
+  else await penStroke(page, pts, pts.map(() => pressure));
+}
+
+/** A stroke of synthetic pen events (Playwright's mouse has no pressure) through page pixels. */
+async function penStroke(page, points, pressures) {
+  await page.evaluate(({ points, pressures }) => {
+    const canvas = document.getElementById("canvas");
+    const ev = (type, [x, y], pressure) =>
+      canvas.dispatchEvent(new PointerEvent(type, {
+        bubbles: true, cancelable: true, pointerId: 9, pointerType: "pen", isPrimary: true,
+        clientX: x, clientY: y, button: type === "pointermove" ? -1 : 0, buttons: type === "pointerup" ? 0 : 1,
+        pressure,
+      }));
+    ev("pointerdown", points[0], pressures[0]);
+    for (let k = 1; k < points.length; k++) ev("pointermove", points[k], pressures[k]);
+    ev("pointerup", points[points.length - 1], 0);
+  }, { points, pressures });
+  await settle(page);
 }
 
 test("features, undo/redo, reload, share links, malformed links and CLI replay", async () => {
@@ -396,19 +417,10 @@ test("a pen stroke records its pressure, device and camera in the session", asyn
   const { page } = await openPage(ctx.browser, ctx.server.url);
   const { cx, cy } = await demoDesign(page);
   await page.locator("[data-testid=mode-v]").click();
-  // Synthetic pen events (Playwright's mouse has no pressure), at rising pressure.
-  await page.evaluate(({ cx, cy }) => {
-    const canvas = document.getElementById("canvas");
-    const ev = (type, x, y, pressure) =>
-      canvas.dispatchEvent(new PointerEvent(type, {
-        bubbles: true, cancelable: true, pointerId: 9, pointerType: "pen", isPrimary: true,
-        clientX: x, clientY: y, button: type === "pointermove" ? -1 : 0, buttons: type === "pointerup" ? 0 : 1,
-        pressure,
-      }));
-    ev("pointerdown", cx - 90, cy + 90, 0.25);
-    for (let k = 1; k <= 10; k++) ev("pointermove", cx - 90 + 18 * k, cy + 92, 0.25 + 0.05 * k);
-    ev("pointerup", cx + 90, cy + 92, 0);
-  }, { cx, cy });
+  // At rising pressure.
+  const pts = [[cx - 90, cy + 90]];
+  for (let k = 1; k <= 10; k++) pts.push([cx - 90 + 18 * k, cy + 92]);
+  await penStroke(page, pts, pts.map((_, k) => 0.25 + 0.05 * k));
   const s = await state(page);
   assert.equal(s.strokes, 4, await page.locator("#error-text").innerText());
   const session = JSON.parse(await page.evaluate(() => window.streamform.session()));
@@ -422,6 +434,15 @@ test("a pen stroke records its pressure, device and camera in the session", asyn
   // The mouse-drawn strokes of the demo design record a mouse at 0.5.
   assert.equal(session.strokes[0].input.device, "mouse");
   assert.equal(session.strokes[0].input.samples[0][2], 0.5);
+  // A pen's pressure sets a feature's width: 0.5 + mean pressure times the panel's width (a mouse
+  // draws at 1x).
+  await feature(page, cx, cy, 70);
+  await feature(page, cx - 20, cy, 50, 0.9);
+  const f = JSON.parse(await page.evaluate(() => window.streamform.session())).features;
+  assert.equal(f.length, 2, await page.locator("#error-text").innerText());
+  assert.equal(f[1].input.device, "pen");
+  const ratio = f[1].width / f[0].width;
+  assert.ok(Math.abs(ratio - 1.4) < 1e-9, `pen width / mouse width = ${ratio}`);
   await page.close();
 });
 

@@ -243,13 +243,14 @@ pub struct DesignSolver {
 impl DesignSolver {
     /// Selects the region on `mesh` and prepares the closest-point trees.
     pub fn new(mesh: TriMesh, spec: &RegionSpec) -> Result<Self, DesignError> {
-        let region = region::select(&mesh, spec)?;
+        let mesh_bvh = Bvh::new(&mesh);
+        let region = region::select_with(&mesh, spec, Some(&mesh_bvh))?;
         let mut region_of_face = vec![u32::MAX; mesh.face_count()];
         for (local, &global) in region.faces.iter().enumerate() {
             region_of_face[global as usize] = local as u32;
         }
         Ok(Self {
-            mesh_bvh: Bvh::new(&mesh),
+            mesh_bvh,
             region_bvh: Bvh::new(&region.mesh),
             mesh,
             region,

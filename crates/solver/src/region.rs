@@ -11,7 +11,7 @@ use std::collections::BinaryHeap;
 use thiserror::Error;
 
 use crate::geometry::{pos, Bvh, DVec3};
-use crate::mesh::{EdgeId, TriMesh};
+use crate::mesh::{Connectivity, EdgeId, TriMesh};
 
 /// How the region is chosen.
 #[derive(Debug, Clone, PartialEq)]
@@ -89,7 +89,19 @@ impl Ord for Item {
 
 /// Selects a region and checks that it is a disc.
 pub fn select(mesh: &TriMesh, spec: &RegionSpec) -> Result<Region, RegionError> {
+    select_with(mesh, spec, None)
+}
+
+/// [`select`], locating the seed with `bvh` (of `mesh`) when one is at hand.
+pub fn select_with(
+    mesh: &TriMesh,
+    spec: &RegionSpec,
+    bvh: Option<&Bvh>,
+) -> Result<Region, RegionError> {
     let nf = mesh.face_count();
+    // One connectivity for the growth, the component and the hole filling.
+    let conn = mesh.connectivity();
+    let nb = face_neighbours(&conn, nf);
     let mut chosen = vec![false; nf];
     match spec {
         RegionSpec::All => chosen.iter_mut().for_each(|c| *c = true),
@@ -104,12 +116,12 @@ pub fn select(mesh: &TriMesh, spec: &RegionSpec) -> Result<Region, RegionError> 
             if !(radius.is_finite() && *radius >= 0.0) {
                 return Err(RegionError::Invalid(format!("radius {radius}")));
             }
-            let sp = seed_point(mesh, *seed)?;
+            let sp = seed_point(mesh, bvh, *seed)?;
             // Edge-path distances overestimate geodesic distance by up to ~40% on regular grids,
             // which makes square-ish regions; the straight-line distance is exact on flat parts.
             // A face is in when its corners are within the radius in space and within 1.5x along
             // edges (the second test stops the ball from reaching across folds).
-            let dist = dijkstra(mesh, sp.face, sp.point);
+            let dist = dijkstra(mesh, &conn, sp.face, sp.point);
             for (f, face) in mesh.faces().iter().enumerate() {
                 chosen[f] = face.iter().all(|&v| {
                     dist[v as usize] <= 1.5 * radius
@@ -117,10 +129,10 @@ pub fn select(mesh: &TriMesh, spec: &RegionSpec) -> Result<Region, RegionError> 
                 });
             }
             chosen[sp.face as usize] = true;
-            keep_component(mesh, &mut chosen, sp.face);
+            keep_component(&nb, &mut chosen, sp.face);
         }
         RegionSpec::Rings { seed, rings } => {
-            let sp = seed_point(mesh, *seed)?;
+            let sp = seed_point(mesh, bvh, *seed)?;
             let mut vf = vec![Vec::new(); mesh.vertex_count()];
             for (f, face) in mesh.faces().iter().enumerate() {
                 for &v in face {
@@ -145,23 +157,27 @@ pub fn select(mesh: &TriMesh, spec: &RegionSpec) -> Result<Region, RegionError> 
             }
         }
     }
-    finish(mesh, chosen)
+    finish(mesh, &conn, &nb, chosen)
 }
 
 fn seed_point(
     mesh: &TriMesh,
+    bvh: Option<&Bvh>,
     seed: [f64; 3],
 ) -> Result<crate::geometry::SurfacePoint, RegionError> {
     let p = DVec3::from_array(seed);
     if !p.is_finite() {
         return Err(RegionError::Invalid(format!("seed {seed:?}")));
     }
-    Bvh::new(mesh).closest(mesh, p).ok_or(RegionError::Empty)
+    let closest = match bvh {
+        Some(b) => b.closest(mesh, p),
+        None => Bvh::new(mesh).closest(mesh, p),
+    };
+    closest.ok_or(RegionError::Empty)
 }
 
 /// Distances along edges from a surface point `point` in `face`.
-fn dijkstra(mesh: &TriMesh, face: u32, point: DVec3) -> Vec<f64> {
-    let conn = mesh.connectivity();
+fn dijkstra(mesh: &TriMesh, conn: &Connectivity, face: u32, point: DVec3) -> Vec<f64> {
     let nv = mesh.vertex_count();
     let mut adj_start = vec![0u32; nv + 1];
     for &[a, b] in conn.edges() {
@@ -204,9 +220,9 @@ fn dijkstra(mesh: &TriMesh, face: u32, point: DVec3) -> Vec<f64> {
 }
 
 /// Face adjacency through manifold edges, as lists per face.
-fn face_neighbours(mesh: &TriMesh) -> (Vec<[u32; 3]>, crate::mesh::Connectivity) {
-    let conn = mesh.connectivity();
-    let mut nb = vec![[u32::MAX; 3]; mesh.face_count()];
+/// The face across each edge of each face (u32::MAX at boundary and non-manifold edges).
+fn face_neighbours(conn: &Connectivity, nf: usize) -> Vec<[u32; 3]> {
+    let mut nb = vec![[u32::MAX; 3]; nf];
     for (f, fe) in conn.face_edges().iter().enumerate() {
         for k in 0..3 {
             let e = EdgeId(fe[k]);
@@ -217,11 +233,10 @@ fn face_neighbours(mesh: &TriMesh) -> (Vec<[u32; 3]>, crate::mesh::Connectivity)
             }
         }
     }
-    (nb, conn)
+    nb
 }
 
-fn keep_component(mesh: &TriMesh, chosen: &mut [bool], seed: u32) {
-    let (nb, _) = face_neighbours(mesh);
+fn keep_component(nb: &[[u32; 3]], chosen: &mut [bool], seed: u32) {
     let mut keep = vec![false; chosen.len()];
     let mut stack = vec![seed];
     keep[seed as usize] = true;
@@ -237,11 +252,15 @@ fn keep_component(mesh: &TriMesh, chosen: &mut [bool], seed: u32) {
 }
 
 /// Fills holes, builds the sub-mesh, and checks it is a disc.
-fn finish(mesh: &TriMesh, mut chosen: Vec<bool>) -> Result<Region, RegionError> {
+fn finish(
+    mesh: &TriMesh,
+    conn: &Connectivity,
+    nb: &[[u32; 3]],
+    mut chosen: Vec<bool>,
+) -> Result<Region, RegionError> {
     if !chosen.iter().any(|&c| c) {
         return Err(RegionError::Empty);
     }
-    let (nb, conn) = face_neighbours(mesh);
     // Components of the unselected faces; the outside is whatever touches the mesh boundary (or,
     // on a closed mesh, the largest by area). Everything else is a hole.
     let nf = mesh.face_count();

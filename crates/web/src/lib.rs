@@ -157,6 +157,8 @@ struct Drawing {
     rays: Vec<(DVec3, DVec3)>,
     /// Every pointer event of the stroke: x, y, pressure, milliseconds since the first.
     samples: Vec<[f64; 4]>,
+    /// Pen pressure at each of `points` (0.5, a pen's mid pressure, for other devices).
+    pressures: Vec<f64>,
     /// "mouse", "pen" or "touch".
     device: String,
     /// When the stroke started.
@@ -396,6 +398,7 @@ impl Handle {
                         radius: 0.0,
                         rays: vec![self.ray(x, y)],
                         samples: vec![sample(x, y, pressure, 0.0)],
+                        pressures: vec![pen_pressure(&device, pressure)],
                         device,
                         t0: now_ms(),
                     });
@@ -426,6 +429,7 @@ impl Handle {
                 let last = DVec3::from_array(*d.points.last().unwrap_or(&p));
                 if (DVec3::from_array(p) - last).length() > spacing {
                     d.points.push(p);
+                    d.pressures.push(pen_pressure(&d.device, pressure));
                 }
                 if let Some(seed) = d.seed {
                     d.radius = (DVec3::from_array(p) - DVec3::from_array(seed)).length();
@@ -530,8 +534,8 @@ impl Handle {
                 Box::new(move |h| h.finish_feature(&rays, input.clone()))
             }
             (Mode::Paint, _) => {
-                let points = d.points;
-                Box::new(move |h| h.finish_paint(&points))
+                let (points, pressures) = (d.points, d.pressures);
+                Box::new(move |h| h.finish_paint(&points, &pressures))
             }
             _ => return,
         };
@@ -969,9 +973,11 @@ impl Handle {
     }
 
     /// A new feature with the current settings for a 3D stroke.
-    fn new_feature(&self, stroke: Vec<[f64; 3]>) -> FeatureSpec {
+    /// A feature of the current profile on an editing stroke; `width_scale` multiplies the
+    /// width set in the panel (pen pressure, see [`width_scale`]).
+    fn new_feature(&self, stroke: Vec<[f64; 3]>, width_scale: f64) -> FeatureSpec {
         let mut f = FeatureSpec::new(stroke, self.feature_profile.clone());
-        f.width = Some(self.feature_width * self.doc.mesh().diagonal());
+        f.width = Some(self.feature_width * width_scale * self.doc.mesh().diagonal());
         f
     }
 
@@ -986,6 +992,7 @@ impl Handle {
         if let Some(p) = hit {
             d.points.push(p);
         }
+        let scale = width_scale(&d.device, &d.samples);
         let now = now_ms();
         if self.preview_cost <= PREVIEW_LIMIT_MS
             && now - self.last_preview >= self.preview_cost.max(16.0) * 2.0
@@ -993,9 +1000,9 @@ impl Handle {
         {
             let rays = d.rays.clone();
             let t0 = now_ms();
-            let template = self.new_feature(Vec::new());
+            let template = self.new_feature(Vec::new(), scale);
             if let Ok(stroke) = self.streamlines.stroke_from_rays(&rays, &template) {
-                let f = self.new_feature(stroke);
+                let f = self.new_feature(stroke, scale);
                 if self.streamlines.preview_feature(f).is_ok() {
                     self.preview_cost = now_ms() - t0;
                     self.last_preview = now_ms();
@@ -1013,12 +1020,13 @@ impl Handle {
         rays: &[(DVec3, DVec3)],
         input: PointerInput,
     ) -> Result<(), EditError> {
-        let template = self.new_feature(Vec::new());
+        let scale = width_scale(&input.device, &input.samples);
+        let template = self.new_feature(Vec::new(), scale);
         let stroke = self.streamlines.stroke_from_rays(rays, &template)?;
         let mirrored = self.mirrored(&stroke);
-        let mut all = vec![(self.new_feature(stroke), Some(input))];
+        let mut all = vec![(self.new_feature(stroke, scale), Some(input))];
         if let Some(m) = mirrored {
-            all.push((self.new_feature(m), None));
+            all.push((self.new_feature(m, scale), None));
         }
         self.streamlines.add_drawn_features(all)
     }
@@ -1043,14 +1051,23 @@ impl Handle {
 
     /// Paint mode, pointer released: the faces within the brush radius of the painted points,
     /// added to a painted region, become the region (holes are filled; a non-disc is refused).
-    fn finish_paint(&mut self, points: &[[f64; 3]]) -> Result<(), EditError> {
+    /// The brush radius is 4% of the model's size, scaled by the pen's pressure at each point
+    /// (0.5x to 1.5x; other devices 1x).
+    fn finish_paint(&mut self, points: &[[f64; 3]], pressures: &[f64]) -> Result<(), EditError> {
         let mesh = self.doc.mesh();
-        let r = 0.04 * mesh.diagonal();
+        let brush = 0.04 * mesh.diagonal();
         let mut faces: Vec<u32> = match self.streamlines.region_spec() {
             Some(streamform_solver::region::RegionSpec::Faces(f)) => f.clone(),
             _ => Vec::new(),
         };
-        let pts: Vec<DVec3> = points.iter().map(|p| DVec3::from_array(*p)).collect();
+        let pts: Vec<(DVec3, f64)> = points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let scale = 0.5 + pressures.get(i).copied().unwrap_or(0.5);
+                (DVec3::from_array(*p), brush * scale)
+            })
+            .collect();
         let mut inside = vec![false; mesh.face_count()];
         for &f in &faces {
             if let Some(x) = inside.get_mut(f as usize) {
@@ -1064,7 +1081,7 @@ impl Handle {
             let c = t.iter().fold(DVec3::ZERO, |s, &v| {
                 s + DVec3::from_array(mesh.positions()[v as usize])
             }) / 3.0;
-            if pts.iter().any(|p| (*p - c).length() <= r) {
+            if pts.iter().any(|(p, r)| (*p - c).length() <= *r) {
                 inside[f] = true;
                 faces.push(f as u32);
             }
@@ -1534,6 +1551,24 @@ const WORKER_SOLVE_MS: f64 = 16.0;
 
 /// Pointer events kept per stroke (a long pen stroke at 240 Hz for a minute).
 const MAX_POINTER_SAMPLES: usize = 20_000;
+
+/// The pressure a stroke uses at one pointer event: the pen's, else 0.5 (mid pressure).
+fn pen_pressure(device: &str, pressure: Option<f32>) -> f64 {
+    match pressure {
+        Some(p) if device == "pen" && p.is_finite() => p.clamp(0.0, 1.0) as f64,
+        _ => 0.5,
+    }
+}
+
+/// A pen's mean pressure over a stroke scales a new feature's width: 0.5 + mean, so from 0.5x
+/// (lightest) to 1.5x (full pressure), and 1x at mid pressure and for a mouse or touch.
+fn width_scale(device: &str, samples: &[[f64; 4]]) -> f64 {
+    if device != "pen" || samples.is_empty() {
+        return 1.0;
+    }
+    let mean = samples.iter().map(|s| s[2]).sum::<f64>() / samples.len() as f64;
+    0.5 + mean.clamp(0.0, 1.0)
+}
 
 /// One recorded pointer sample, rounded to what the devices resolve (1/100 pixel, 1/1000 of
 /// pressure, 1/10 ms) so sessions and share links stay compact. Pressure is in [0, 1]; 0.5 (the

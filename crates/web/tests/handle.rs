@@ -541,3 +541,36 @@ fn worker_jobs_round_trip_and_a_missing_region_is_asked_for() {
         other => panic!("{other:?}"),
     }
 }
+
+#[wasm_bindgen_test]
+fn a_pens_pressure_sizes_the_paint_brush() {
+    let painted = |device: Option<&str>, pressure: f32| -> usize {
+        let mut h = Handle::new();
+        h.open_file("grid.obj", grid_obj().as_bytes())
+            .expect("grid");
+        h.set_mode("paint").expect("mode");
+        let dev = device.map(String::from);
+        h.pointer_down(1, 380.0, 300.0, 0, 0, Some(pressure), dev);
+        for k in 1..=4 {
+            h.pointer_move(1, 380.0 + 10.0 * k as f32, 300.0, Some(pressure));
+        }
+        h.pointer_up(1);
+        let s: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
+        let n = s["region"]["faces"].as_array().map_or(0, |f| f.len());
+        assert!(
+            n > 0,
+            "{device:?} {pressure}: {} {}",
+            h.message(),
+            s["region"]
+        );
+        n
+    };
+    let (light, mouse, full) = (
+        painted(Some("pen"), 0.25),
+        painted(None, 0.5),
+        painted(Some("pen"), 1.0),
+    );
+    assert!(light < mouse && mouse < full, "{light} < {mouse} < {full}");
+    // A mouse reports 0.5 while pressed; a pressure it sends otherwise changes nothing.
+    assert_eq!(painted(Some("mouse"), 1.0), mouse);
+}
