@@ -266,8 +266,19 @@ test("stroke list, mirror symmetry and feature sliders, one undo step each", asy
   assert.deepEqual(after.features[0].uv_offset, [0, 1.5], "a u feature: along is v");
   await page.locator("[data-testid=fe-width]").fill("60");
   await page.locator("[data-testid=fe-width]").dispatchEvent("change");
+  // Height: twice the drawn profile, the feature stands out twice as far.
+  const heightOf = () => page.evaluate(() => window.streamform.features()[0].height);
+  const h1 = await heightOf();
+  await page.locator("[data-testid=fe-height]").fill("2");
+  await page.locator("[data-testid=fe-height]").dispatchEvent("change");
+  await settle(page);
+  assert.equal(JSON.parse(await design(page)).features[0].height_scale, 2);
+  const h2 = await heightOf();
+  assert.ok(Math.abs(h2 / h1 - 2) < 1e-9, `height ${h1} -> ${h2}`);
   await page.keyboard.press("Control+z");
   await page.keyboard.press("Control+z");
+  await page.keyboard.press("Control+z");
+  await settle(page);
   assert.equal(await design(page), before);
   // Screenshots of the modes and the help overlay, to look at.
   await page.screenshot({ path: outPath("modeler-page-feature.png") });

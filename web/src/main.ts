@@ -156,6 +156,7 @@ interface FeatureInfo {
   height: number | null;
   family: string | null;
   uv_scale: [number, number];
+  height_scale: number;
   uv_offset: [number, number];
   samples: number[];
 }
@@ -222,6 +223,7 @@ function showFeatureSliders(h: Handle, features: FeatureInfo[]): void {
   $<HTMLInputElement>("fe-across").value = String(f.uv_offset[f.family === "v" ? 1 : 0]);
   $<HTMLInputElement>("fe-along").value = String(f.uv_offset[f.family === "v" ? 0 : 1]);
   $<HTMLInputElement>("fe-length").value = String(f.uv_scale[f.family === "v" ? 0 : 1]);
+  $<HTMLInputElement>("fe-height").value = String(f.height_scale);
 }
 
 function wireFeatureSliders(h: Handle): void {
@@ -242,6 +244,7 @@ function wireFeatureSliders(h: Handle): void {
   };
   $("fe-across").addEventListener("change", () => apply(offset));
   $("fe-along").addEventListener("change", () => apply(offset));
+  $("fe-height").addEventListener("change", () => apply(() => `height:${num("fe-height")}`));
   $("fe-length").addEventListener("change", () =>
     apply((f) => (f.family === "v" ? `scale:${num("fe-length")},${f.uv_scale[1]}` : `scale:${f.uv_scale[0]},${num("fe-length")}`)),
   );
@@ -938,6 +941,8 @@ async function main(): Promise<void> {
     worker: workerReady,
     worker_replies: workerReplies,
   }),
+  /** The features as the panel lists them (profile, width, height, family, uv box). */
+  features: () => (handle ? (JSON.parse(handle.features_json()) as FeatureInfo[]) : []),
   /** The session JSON (what Save writes). */
   session: () => handle?.session_json() ?? null,
   /** Sets the orbit angles in radians (deterministic views for tests). */

@@ -345,6 +345,16 @@ fn feature(i: usize, f: &Value) -> Result<FeatureSpec, String> {
         [0.0, 0.0],
         &format!("{what}: uv_offset"),
     )?;
+    let height_scale = match f.get("height_scale") {
+        None => 1.0,
+        Some(h) => h
+            .as_f64()
+            .filter(|h| *h > 0.0 && *h <= streamform_solver::feature::MAX_HEIGHT_SCALE)
+            .ok_or(format!(
+                "{what}: height_scale must be a number in (0, {}]",
+                streamform_solver::feature::MAX_HEIGHT_SCALE
+            ))?,
+    };
     let enabled = match f.get("enabled") {
         None => true,
         Some(b) => b
@@ -359,6 +369,7 @@ fn feature(i: usize, f: &Value) -> Result<FeatureSpec, String> {
         width,
         uv_scale,
         uv_offset,
+        height_scale,
         enabled,
     })
 }
@@ -515,6 +526,9 @@ impl Session {
                 }
                 o.insert("uv_scale".into(), json!(f.uv_scale));
                 o.insert("uv_offset".into(), json!(f.uv_offset));
+                if f.height_scale != 1.0 {
+                    o.insert("height_scale".into(), json!(f.height_scale));
+                }
                 o.insert("enabled".into(), json!(f.enabled));
                 with_input(Value::Object(o), self.feature_inputs.get(i))
             })
@@ -566,7 +580,7 @@ mod tests {
             "strokes": [{"family": "u", "points": [[0,0,0],[1,0,0]]}],
             "features": [{"stroke": [[0,0,0],[0.5,0,0.1],[1,0,0]], "across": [[-1,0],[0,2],[1,0]],
                           "family": "v", "direction": [0,0,2], "width": 0.1,
-                          "uv_scale": [1, 2], "uv_offset": [0, 0.5], "enabled": false},
+                          "uv_scale": [1, 2], "uv_offset": [0, 0.5], "height_scale": 2.5, "enabled": false},
                          {"stroke": [[0,0,0],[1,0,0]], "across": "ridge"}],
             "view": {"yaw": 0.5, "pitch": 0.2, "distance": 3, "target": [0, 0.5, 0]}}"#;
         let s = Session::parse(text).expect("parses");
@@ -574,6 +588,10 @@ mod tests {
         assert_eq!(s.features[0].across.eval(0.0), 1.0, "normalized");
         assert!(!s.features[0].enabled);
         assert_eq!(s.features[1].family, FamilyChoice::Auto);
+        assert_eq!(
+            (s.features[0].height_scale, s.features[1].height_scale),
+            (2.5, 1.0)
+        );
         assert_eq!(s.view.map(|w| w.distance), Some(3.0));
         let again = Session::parse(&s.to_value().to_string()).expect("round trip");
         assert_eq!(again, s);
@@ -653,6 +671,10 @@ mod tests {
             (
                 "{\"features\": [{\"stroke\": [[0,0,0]], \"uv_scale\": [0, 1]}]}",
                 "uv_scale",
+            ),
+            (
+                "{\"features\": [{\"stroke\": [[0,0,0]], \"height_scale\": -1}]}",
+                "height_scale",
             ),
             (
                 "{\"features\": [{\"stroke\": [[0,0,0]], \"direction\": [0,0,0]}]}",

@@ -362,6 +362,11 @@ fn bad_features_get_messages() {
     let mut f = ok.clone();
     f.family = feature::FamilyChoice::Fixed(Family::U);
     assert!(apply(f).contains("run across"));
+    for h in [0.0, -1.0, 11.0, f64::NAN] {
+        let mut f = ok.clone();
+        f.height_scale = h;
+        assert!(!apply(f).is_empty(), "height scale {h} refused");
+    }
     let f = bump(
         vec![[0.5, 0.5, 0.0], [0.5, 0.5, 0.1], [0.5, 0.5, 0.0]],
         0.1,
@@ -401,4 +406,28 @@ fn view_rays_project_onto_the_scaffold_seen_from_the_side() {
     assert!(sc
         .project_ray(DVec3::new(0.95, -5.0, 0.1), DVec3::Y)
         .is_none());
+}
+
+#[test]
+fn the_height_scale_multiplies_the_drawn_heights() {
+    let (mesh, solver, design) = plane_design(30);
+    let opts = EditOptions {
+        refine: false,
+        ..EditOptions::default()
+    };
+    let run = |scale: f64| {
+        let mut f = bump(rising(0.2, 0.8, 0.5, 0.08), 0.1, Profile::Bump);
+        f.height_scale = scale;
+        feature::apply(&mesh, solver.region(), &design, &[f], opts).expect("feature")
+    };
+    let (one, two) = (run(1.0), run(2.0));
+    for (a, b) in one.resolved[0].heights.iter().zip(&two.resolved[0].heights) {
+        assert_eq!(a.0, b.0);
+        assert!(
+            (2.0 * a.1 - b.1).abs() <= 1e-15 * a.1.abs().max(1.0),
+            "{a:?} {b:?}"
+        );
+    }
+    let ratio = two.max_displacement / one.max_displacement;
+    assert!((ratio - 2.0).abs() < 1e-9, "displacement ratio {ratio}");
 }

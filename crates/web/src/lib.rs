@@ -806,7 +806,7 @@ impl Handle {
                         r.heights.iter().fold(0.0f64, |m, q| if q.1.abs() > m.abs() { q.1 } else { m })
                     }),
                     "family": resolved.filter(|_| f.enabled).map(|r| r.family.name()),
-                    "uv_scale": f.uv_scale, "uv_offset": f.uv_offset,
+                    "uv_scale": f.uv_scale, "uv_offset": f.uv_offset, "height_scale": f.height_scale,
                     "samples": (0..=40).map(|k| f.across.eval(-1.0 + k as f64 / 20.0)).collect::<Vec<_>>(),
                 })
             })
@@ -835,7 +835,8 @@ impl Handle {
     }
 
     /// Changes feature `i`: `what` is "toggle", "remove", "up", "down", "profile:NAME",
-    /// "width:FRACTION", "offset:A,B" or "scale:A,B". One undo step.
+    /// "width:FRACTION", "offset:A,B", "scale:A,B" or "height:FACTOR" (times the drawn height,
+    /// in (0, 10]). One undo step.
     pub fn edit_feature(&mut self, i: usize, what: &str) {
         let diag = self.doc.mesh().diagonal();
         let what = what.to_string();
@@ -867,6 +868,13 @@ impl Handle {
                     f.width = Some(w.clamp(0.002, 0.3) * diag);
                 }
                 Some(("offset", v)) => f.uv_offset = pair(v).ok_or_else(bad)?,
+                Some(("height", v)) => {
+                    let h: f64 = v.parse().map_err(|_| bad())?;
+                    if !(h > 0.0 && h <= streamform_solver::feature::MAX_HEIGHT_SCALE) {
+                        return Err(bad());
+                    }
+                    f.height_scale = h;
+                }
                 Some(("scale", v)) => {
                     let p = pair(v).filter(|p| p[0] > 0.0 && p[1] > 0.0);
                     f.uv_scale = p.ok_or_else(bad)?;

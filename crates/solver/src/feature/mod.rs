@@ -66,6 +66,8 @@ pub struct FeatureSpec {
     pub uv_scale: [f64; 2],
     /// Shift of the box in (u, v), in units of its half-extents.
     pub uv_offset: [f64; 2],
+    /// Multiplies the drawn heights `d_v` (1: as drawn); in (0, MAX_HEIGHT_SCALE].
+    pub height_scale: f64,
     /// Off: kept in the document, not applied.
     pub enabled: bool,
 }
@@ -81,10 +83,14 @@ impl FeatureSpec {
             width: None,
             uv_scale: [1.0, 1.0],
             uv_offset: [0.0, 0.0],
+            height_scale: 1.0,
             enabled: true,
         }
     }
 }
+
+/// The largest [`FeatureSpec::height_scale`].
+pub const MAX_HEIGHT_SCALE: f64 = 10.0;
 
 /// Why a feature cannot be built. `feature` is its 0-based index.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -642,11 +648,14 @@ pub fn resolve(
             .iter()
             .chain(&spec.uv_offset)
             .all(|x| x.is_finite())
-        && spec.width.is_none_or(f64::is_finite);
+        && spec.width.is_none_or(f64::is_finite)
+        && spec.height_scale.is_finite();
     if !finite {
         return Err(FeatureError::NonFinite(index));
     }
-    if !(spec.uv_scale[0] > 0.0 && spec.uv_scale[1] > 0.0) || spec.width.is_some_and(|w| !(w > 0.0))
+    if !(spec.uv_scale[0] > 0.0 && spec.uv_scale[1] > 0.0)
+        || spec.width.is_some_and(|w| !(w > 0.0))
+        || !(spec.height_scale > 0.0 && spec.height_scale <= MAX_HEIGHT_SCALE)
     {
         return Err(FeatureError::BadSize(index));
     }
@@ -662,7 +671,10 @@ pub fn resolve(
         samples.push((b, h));
         targets.push(t.to_array());
     }
-    let heights = height_profile(samples);
+    let mut heights = height_profile(samples);
+    for q in &mut heights {
+        q.1 *= spec.height_scale;
+    }
     let width = spec.width.unwrap_or(0.15 * sc.chord);
     let (ax, al) = match sc.family {
         Family::U => (0, 1),
