@@ -127,37 +127,57 @@ impl Streamlines {
     /// Sets the region on `mesh` (dropping strokes and features); errors leave the previous state.
     /// With deferred solves, the region's first design is [`Wanted`] like a stroke's.
     pub fn set_region(&mut self, mesh: &TriMesh, spec: &RegionSpec) -> Result<(), EditError> {
+        self.install_region(mesh, spec, Vec::new(), Vec::new())?;
+        self.stroke_inputs.clear();
+        self.feature_inputs.clear();
+        Ok(())
+    }
+
+    /// Puts a region with strokes and features in place (solving it, or finding its design at
+    /// hand, or with deferred region solves asking for it); on error only the designs at hand
+    /// may have changed.
+    fn install_region(
+        &mut self,
+        mesh: &TriMesh,
+        spec: &RegionSpec,
+        strokes: Vec<StrokeInput>,
+        features: Vec<FeatureSpec>,
+    ) -> Result<(), EditError> {
         let mut solver = match self.pending_region.take() {
             Some((s, solver)) if s == *spec && solver.mesh() == mesh => solver,
             _ => DesignSolver::new(mesh.clone(), spec)?,
         };
-        let (design, quality) = match self.take_solved(spec, &[]) {
+        let (design, quality) = match self.take_solved(spec, &strokes) {
             Some(s) => (s.design, s.quality),
             None if self.defer || self.defer_regions => {
                 self.pending_region = Some((spec.clone(), solver));
                 return Err(EditError::Deferred(Box::new(Wanted {
                     region: spec.clone(),
-                    strokes: Vec::new(),
+                    strokes,
                 })));
             }
             None => {
-                let d = solver.solve(&[], DesignOptions::default())?;
+                let d = solver.solve(&strokes, DesignOptions::default())?;
                 let q = d.quality();
                 (d, q)
             }
         };
-        let edited = feature::apply(mesh, solver.region(), &design, &[], EditOptions::default())?;
+        let edited = feature::apply(
+            mesh,
+            solver.region(),
+            &design,
+            &features,
+            EditOptions::default(),
+        )?;
         self.quality = Some(quality);
         self.design = Some(design);
-        self.design_strokes.clear();
+        self.design_strokes = strokes.clone();
         self.edited = Some(edited);
         self.solver = Some(solver);
         self.solved.retain(|s| s.region == *spec);
         self.region = Some(spec.clone());
-        self.strokes.clear();
-        self.features.clear();
-        self.stroke_inputs.clear();
-        self.feature_inputs.clear();
+        self.strokes = strokes;
+        self.features = features;
         Ok(())
     }
 
@@ -540,15 +560,10 @@ impl Streamlines {
             self.take_inputs(s);
             return Ok(());
         }
-        // Another region: solved here (as a region change is), whether or not solves are deferred
-        // (the worker holds the current region).
-        let mut next = Streamlines::default();
-        next.set_region(mesh, &s.region)?;
-        next.commit(s.strokes.clone(), s.features.clone(), true, true)?;
-        next.take_inputs(s);
-        next.defer = self.defer;
-        next.defer_regions = self.defer_regions;
-        *self = next;
+        // Another region (undo of a region change, a loaded file): its design with the session's
+        // strokes, at once or (deferred) from the worker.
+        self.install_region(mesh, &s.region, s.strokes.clone(), s.features.clone())?;
+        self.take_inputs(s);
         Ok(())
     }
 

@@ -497,6 +497,18 @@ fn with_a_worker_the_design_arrives_later_and_matches_a_local_solve() {
     assert!(h.undo());
     serve_jobs(&mut h, &mut w);
     assert_eq!(state(&h)["strokes"], 0, "undo keeps the new region");
+    // Undoing the region change brings the old region and its strokes back, from the worker.
+    assert!(h.undo());
+    assert_eq!(state(&h)["solving"], true);
+    serve_jobs(&mut h, &mut w);
+    let s = state(&h);
+    assert_eq!(
+        (s["strokes"].as_u64(), s["solving"].as_bool()),
+        (Some(3), Some(false)),
+        "{s}"
+    );
+    let region: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    assert_eq!(region["region"], "all");
     assert!(!h.has_panicked());
 }
 
