@@ -338,6 +338,11 @@ fn with_a_worker_the_design_arrives_later_and_matches_a_local_solve() {
     let state = |h: &Handle| -> serde_json::Value {
         serde_json::from_str(&h.design_state()).expect("JSON")
     };
+    // Kept strokes, and whether an edit waits for the worker.
+    let counts = |h: &Handle| {
+        let s = state(h);
+        (s["strokes"].as_u64(), s["solving"].as_bool())
+    };
     let u_stroke = [
         (330.0, 200.0),
         (332.0, 250.0),
@@ -430,12 +435,7 @@ fn with_a_worker_the_design_arrives_later_and_matches_a_local_solve() {
     h.edit_stroke(0, "smooth");
     h.remove_last_stroke();
     serve_jobs(&mut h, &mut w);
-    let s = state(&h);
-    assert_eq!(
-        (s["strokes"].as_u64(), s["solving"].as_bool()),
-        (Some(1), Some(false)),
-        "{s}"
-    );
+    assert_eq!(counts(&h), (Some(1), Some(false)), "{}", h.design_state());
     local.edit_stroke(0, "smooth");
     local.remove_last_stroke();
     assert_eq!(
@@ -456,44 +456,24 @@ fn with_a_worker_the_design_arrives_later_and_matches_a_local_solve() {
     assert_eq!(state(&h)["solving"], true);
     assert!(h.take_job().is_some(), "a job for the worker");
     h.set_worker(false);
-    let s = state(&h);
-    assert_eq!(
-        (s["strokes"].as_u64(), s["solving"].as_bool()),
-        (Some(2), Some(false)),
-        "{s}"
-    );
+    assert_eq!(counts(&h), (Some(2), Some(false)), "{}", h.design_state());
     // A damaged reply (to the preview in flight) is dropped; the edit still completes.
     h.set_worker(true);
     draw_v(&mut h, &[(280.0, 380.0), (400.0, 375.0), (520.0, 380.0)]);
     assert!(h.take_job().is_some());
     h.finish_job(&[1, 2, 3]);
     serve_jobs(&mut h, &mut w);
-    let s = state(&h);
-    assert_eq!(
-        (s["strokes"].as_u64(), s["solving"].as_bool()),
-        (Some(3), Some(false)),
-        "{s}"
-    );
+    assert_eq!(counts(&h), (Some(3), Some(false)), "{}", h.design_state());
     // A new region's first design comes from the worker too; a stroke drawn meanwhile waits
     // for it and lands on the new region.
     h.set_mode("region").expect("mode");
     h.pointer_down(4, 400.0, 300.0, 0, 0, None, None);
     h.pointer_move(4, 470.0, 300.0, None);
     h.pointer_up(4);
-    let s = state(&h);
-    assert_eq!(
-        (s["strokes"].as_u64(), s["solving"].as_bool()),
-        (Some(3), Some(true)),
-        "{s}"
-    );
+    assert_eq!(counts(&h), (Some(3), Some(true)), "{}", h.design_state());
     draw_v(&mut h, &[(360.0, 300.0), (400.0, 298.0), (440.0, 300.0)]);
     serve_jobs(&mut h, &mut w);
-    let s = state(&h);
-    assert_eq!(
-        (s["strokes"].as_u64(), s["solving"].as_bool()),
-        (Some(1), Some(false)),
-        "{s}"
-    );
+    assert_eq!(counts(&h), (Some(1), Some(false)), "{}", h.design_state());
     assert!(h.undo());
     serve_jobs(&mut h, &mut w);
     assert_eq!(state(&h)["strokes"], 0, "undo keeps the new region");
@@ -501,12 +481,7 @@ fn with_a_worker_the_design_arrives_later_and_matches_a_local_solve() {
     assert!(h.undo());
     assert_eq!(state(&h)["solving"], true);
     serve_jobs(&mut h, &mut w);
-    let s = state(&h);
-    assert_eq!(
-        (s["strokes"].as_u64(), s["solving"].as_bool()),
-        (Some(3), Some(false)),
-        "{s}"
-    );
+    assert_eq!(counts(&h), (Some(3), Some(false)), "{}", h.design_state());
     let region: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
     assert_eq!(region["region"], "all");
     assert!(!h.has_panicked());
