@@ -206,11 +206,6 @@ impl Streamlines {
         self.defer_regions = on;
     }
 
-    /// The region's solver (the page's worker builds the same from the mesh and the region spec).
-    pub fn region_solver(&self) -> Option<&DesignSolver> {
-        self.solver.as_ref()
-    }
-
     /// Hands over a design solved elsewhere (on the same mesh) for what an edit [`Wanted`], with
     /// its quality; the next edit that needs it uses it instead of solving.
     pub fn provide(&mut self, wanted: Wanted, design: Design, quality: Quality) {

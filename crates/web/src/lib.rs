@@ -1306,9 +1306,10 @@ impl Handle {
 
     /// Names the mesh and region the worker must hold for a job.
     fn region_key(&self, spec: &RegionSpec) -> String {
-        let text = format!("{spec:?}");
-        // FNV-1a: a painted region's face list is long; the key stays short.
-        let h = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        let mut w = streamform_solver::pack::Writer::new();
+        w.put(spec);
+        // FNV-1a of its bytes: a painted region's face list is long; the key stays short.
+        let h = w.finish().iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
             (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
         });
         format!("{}/{h:016x}", self.mesh_hash)
