@@ -721,6 +721,9 @@ function wireUi(h: Handle): void {
       showError(errorMessage(err));
     }
   });
+  $<HTMLInputElement>("mirror-offset").addEventListener("input", (e) =>
+    h.set_mirror_offset(Number((e.target as HTMLInputElement).value)),
+  );
   wireFeatureSliders(h);
   $<HTMLInputElement>("show-field").addEventListener("change", (e) => h.set_show_field((e.target as HTMLInputElement).checked));
   wireProfileEditor(h);

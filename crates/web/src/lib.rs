@@ -63,6 +63,8 @@ pub struct Handle {
     /// `mirror_axis` (0 = x, 1 = y, 2 = z).
     mirror: bool,
     mirror_axis: usize,
+    /// The plane's shift from the centre along its axis, as a share of the model's extent there.
+    mirror_offset: f64,
     /// The mirror plane's section of the model (line segments), and the key it was computed for
     /// (axis, vertex and face count, first vertex).
     mirror_section: Option<(SectionKey, Vec<[f32; 3]>)>,
@@ -118,7 +120,7 @@ struct InFlight {
 }
 
 /// What the mirror section was computed for: axis, vertex and face count, first vertex's bits.
-type SectionKey = (usize, usize, usize, [u64; 3]);
+type SectionKey = (usize, u64, usize, usize, [u64; 3]);
 
 /// What a left-button drag on the canvas does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -213,6 +215,7 @@ impl Handle {
             highlight: None,
             mirror: false,
             mirror_axis: 0,
+            mirror_offset: 0.0,
             mirror_section: None,
             redraw: None,
             show_field: false,
@@ -596,7 +599,16 @@ impl Handle {
         }
     }
 
-    /// Chooses the mirror plane: "x", "y" or "z", through the model's centre.
+    /// Moves the mirror plane along its axis from the model's centre by `fraction` of the
+    /// model's extent on that axis (clamped to -0.5..0.5: within the model).
+    pub fn set_mirror_offset(&mut self, fraction: f64) {
+        if fraction.is_finite() {
+            self.mirror_offset = fraction.clamp(-0.5, 0.5);
+            self.upload_lines();
+        }
+    }
+
+    /// Chooses the mirror plane: "x", "y" or "z", through the model's centre (and the offset).
     pub fn set_mirror_axis(&mut self, axis: &str) -> Result<(), JsError> {
         self.mirror_axis = match axis {
             "x" => 0,
@@ -916,6 +928,7 @@ impl Handle {
             "flipped_triangles": q.map(|q| q.flipped_triangles),
             "message": self.message,
             "mirror": self.mirror.then(|| ["x", "y", "z"][self.mirror_axis]),
+            "mirror_offset": self.mirror_offset,
             "solve_ms": self.streamlines.design_timings().map(|t| t.total),
             "live_preview": self.streamlines.deferred() || self.preview_cost <= PREVIEW_LIMIT_MS,
             "worker": self.worker,
@@ -1103,7 +1116,10 @@ impl Handle {
     fn mirror_plane(&self) -> Option<(usize, f64)> {
         let a = self.mirror.then_some(self.mirror_axis)?;
         let (lo, hi) = self.doc.mesh().bounding_box()?;
-        Some((a, 0.5 * (lo[a] + hi[a])))
+        Some((
+            a,
+            0.5 * (lo[a] + hi[a]) + self.mirror_offset * (hi[a] - lo[a]),
+        ))
     }
 
     /// The mirror image of a polyline across the mirror plane, when mirroring is on and the
@@ -1136,6 +1152,7 @@ impl Handle {
         let first = mesh.positions().first().copied().unwrap_or([0.0; 3]);
         let key = (
             a,
+            c.to_bits(),
             mesh.vertex_count(),
             mesh.face_count(),
             first.map(f64::to_bits),

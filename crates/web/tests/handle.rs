@@ -319,6 +319,21 @@ fn the_mirror_plane_can_be_chosen() {
         s["strokes"][1].get("input").is_none(),
         "a mirror image was not drawn"
     );
+    // The plane moved by a tenth of the model's size: reflected at y = 0.6.
+    h.undo();
+    h.set_mirror_offset(0.1);
+    h.set_mirror_offset(f64::NAN);
+    h.pointer_down(1, 300.0, 215.0, 0, 0, None, None);
+    h.pointer_move(1, 400.0, 212.0, None);
+    h.pointer_move(1, 500.0, 215.0, None);
+    h.pointer_up(1);
+    let s: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    let strokes = s["strokes"].as_array().expect("strokes");
+    assert_eq!(strokes.len(), 2, "{} / {}", h.message(), s);
+    let (a, b) = (&strokes[0]["points"], &strokes[1]["points"]);
+    for k in 0..a.as_array().expect("points").len() {
+        assert!((y(&a[k], 1) + y(&b[k], 1) - 1.2).abs() < 1e-9, "{a} vs {b}");
+    }
     assert!(!h.has_panicked());
 }
 
