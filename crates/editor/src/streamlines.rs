@@ -579,8 +579,19 @@ impl Streamlines {
         template: &FeatureSpec,
     ) -> Result<Vec<[f64; 3]>, EditError> {
         let e = self.edited.as_ref().ok_or(EditError::NoRegion)?;
-        let locator = UvLocator::new(&e.region_mesh, &e.u, &e.v);
-        let surface = Surface::new(&e.region_mesh, &e.u, &e.v, &locator);
+        // The design's locator serves while features have not refined the region (it depends
+        // on the faces and the (u,v) only, not on the displaced positions).
+        let own;
+        let locator = match &self.design {
+            Some(d) if d.mesh().faces() == e.region_mesh.faces() && d.u == e.u && d.v == e.v => {
+                d.uv_locator()
+            }
+            _ => {
+                own = UvLocator::new(&e.region_mesh, &e.u, &e.v);
+                &own
+            }
+        };
+        let surface = Surface::new(&e.region_mesh, &e.u, &e.v, locator);
         let hits: Vec<Option<DVec3>> = rays
             .iter()
             .map(|(o, d)| ray_cast(&e.region_mesh, *o, *d).map(|h| h.1))

@@ -105,9 +105,17 @@ pub struct Design {
     pub v: Vec<f64>,
     /// Time per stage.
     pub timings: Timings,
+    /// The (u,v) locator over `inserted.mesh`, built on first use (features and previews).
+    pub(crate) locator: std::sync::OnceLock<crate::feature::UvLocator>,
 }
 
 impl Design {
+    /// Finds points by (u,v) in the design's mesh; built once, on first use, from `u` and `v`.
+    pub fn uv_locator(&self) -> &crate::feature::UvLocator {
+        self.locator
+            .get_or_init(|| crate::feature::UvLocator::new(self.mesh(), &self.u, &self.v))
+    }
+
     /// The refined region mesh the (u,v) live on.
     pub fn mesh(&self) -> &TriMesh {
         &self.inserted.mesh
@@ -392,6 +400,7 @@ impl DesignSolver {
             u,
             v,
             timings,
+            locator: Default::default(),
         })
     }
 }

@@ -380,6 +380,7 @@ impl Pack for Design {
             u: r.get()?,
             v: r.get()?,
             timings: r.get()?,
+            locator: Default::default(),
         };
         let (nv, nf) = (d.inserted.mesh.vertex_count(), d.inserted.mesh.face_count());
         let per_face = [

@@ -186,7 +186,9 @@ pub struct UvLocator {
     cell: f64,
     nx: usize,
     ny: usize,
-    cells: Vec<Vec<u32>>,
+    /// Faces per cell (CSR): cell `c` holds `faces[start[c]..start[c + 1]]`.
+    start: Vec<u32>,
+    faces: Vec<u32>,
 }
 
 impl UvLocator {
@@ -210,22 +212,46 @@ impl UvLocator {
             cell,
             nx,
             ny,
-            cells: vec![Vec::new(); nx * ny],
+            start: vec![0; nx * ny + 1],
+            faces: Vec::new(),
         };
         if !lo[0].is_finite() {
             return loc;
         }
-        for (f, t) in mesh.faces().iter().enumerate() {
-            let us = t.map(|i| u[i as usize]);
-            let vs = t.map(|i| v[i as usize]);
-            if !us.iter().chain(&vs).all(|x| x.is_finite()) {
-                continue;
-            }
-            let (i0, j0) = loc.index(us[0].min(us[1]).min(us[2]), vs[0].min(vs[1]).min(vs[2]));
-            let (i1, j1) = loc.index(us[0].max(us[1]).max(us[2]), vs[0].max(vs[1]).max(vs[2]));
+        // Each face's range of cells (its (u,v) bounding box), counted, then filled in order.
+        let ranges: Vec<Option<[usize; 4]>> = mesh
+            .faces()
+            .iter()
+            .map(|t| {
+                let us = t.map(|i| u[i as usize]);
+                let vs = t.map(|i| v[i as usize]);
+                if !us.iter().chain(&vs).all(|x| x.is_finite()) {
+                    return None;
+                }
+                let (i0, j0) = loc.index(us[0].min(us[1]).min(us[2]), vs[0].min(vs[1]).min(vs[2]));
+                let (i1, j1) = loc.index(us[0].max(us[1]).max(us[2]), vs[0].max(vs[1]).max(vs[2]));
+                Some([i0, j0, i1, j1])
+            })
+            .collect();
+        for &[i0, j0, i1, j1] in ranges.iter().flatten() {
             for j in j0..=j1 {
                 for i in i0..=i1 {
-                    loc.cells[j * nx + i].push(f as u32);
+                    loc.start[j * nx + i + 1] += 1;
+                }
+            }
+        }
+        for c in 0..nx * ny {
+            loc.start[c + 1] += loc.start[c];
+        }
+        let mut fill = loc.start.clone();
+        loc.faces = vec![0; loc.start[nx * ny] as usize];
+        for (f, r) in ranges.iter().enumerate() {
+            let Some([i0, j0, i1, j1]) = *r else { continue };
+            for j in j0..=j1 {
+                for i in i0..=i1 {
+                    let c = j * nx + i;
+                    loc.faces[fill[c] as usize] = f as u32;
+                    fill[c] += 1;
                 }
             }
         }
@@ -257,7 +283,8 @@ impl UvLocator {
         }
         let (i, j) = self.index(x, y);
         let mut best: Option<(f64, u32, [f64; 3])> = None;
-        for &f in &self.cells[j * self.nx + i] {
+        let c = j * self.nx + i;
+        for &f in &self.faces[self.start[c] as usize..self.start[c + 1] as usize] {
             let t = mesh.faces()[f as usize];
             let p = t.map(|k| [u[k as usize], v[k as usize]]);
             let det = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
@@ -857,7 +884,7 @@ pub fn apply_reusing(
 ) -> Result<Edited, FeatureError> {
     let t0 = now();
     let dmesh = design.mesh();
-    let locator = UvLocator::new(dmesh, &design.u, &design.v);
+    let locator = design.uv_locator();
     // Resolve in order, each on the surface the earlier features produced.
     let mut current = dmesh.clone();
     let mut moved = vec![false; dmesh.vertex_count()];
@@ -869,7 +896,7 @@ pub fn apply_reusing(
         }
         // The surface's vertex normals are those of `current` before this feature moves it.
         let (r, normals) = {
-            let surface = Surface::new(&current, &design.u, &design.v, &locator);
+            let surface = Surface::new(&current, &design.u, &design.v, locator);
             (resolve(&surface, f, i)?, surface.normals)
         };
         let m = displace(
