@@ -490,3 +490,17 @@ test("with every solve sent to the worker the design is the one a local solve gi
   assert.equal((await state(w.page)).strokes, 3);
   for (const { page } of Object.values(pages)) await page.close();
 });
+
+test("a solve worker that cannot load leaves the page solving on its own thread", async () => {
+  const page = await ctx.browser.newPage({ viewport: { width: 1280, height: 800 } });
+  await page.route(/worker-[^/]*\.js$/, (route) => route.abort());
+  await page.goto(`${ctx.server.url}?backend=gl&worker_ms=0`);
+  await page.waitForFunction(() => document.body.dataset.ready, null, { timeout: 60_000 });
+  await demoDesign(page);
+  const s = await state(page);
+  assert.equal(s.worker, false);
+  assert.equal(s.worker_replies, 0);
+  assert.equal(s.strokes, 3, await page.locator("#error-text").innerText());
+  assert.ok(s.stroke_residual <= 1e-9 && s.singular_vertices === 0, JSON.stringify(s));
+  await page.close();
+});
