@@ -23,8 +23,8 @@ const $ = <T extends HTMLElement>(id: string): T => {
 
 const MAX_FILE_BYTES = 512 * 1024 * 1024;
 /**
- * A solve slower than this shows "Solving…" before the next one starts (it blocks the page).
- * `?slow_solve_ms=N` overrides it (tests use 0).
+ * Without the solve worker, a solve slower than this shows "Solving…" before the next one starts
+ * (it blocks the page). `?slow_solve_ms=N` overrides it (tests use 0).
  */
 const SLOW_SOLVE_MS = ((n) => (Number.isFinite(n) && n >= 0 ? n : 250))(
   Number(new URLSearchParams(location.search).get("slow_solve_ms") ?? "250"),

@@ -1568,8 +1568,8 @@ fn push_polyline(
     }
 }
 
-/// A region whose last solve took longer than this updates on release only (no live preview;
-/// solves run on the page's thread).
+/// Without the worker (solves on the page's thread), a region whose last solve took longer than
+/// this updates on release only (no live preview).
 const PREVIEW_LIMIT_MS: f64 = 120.0;
 
 /// With a worker, designs whose last solve took longer than a frame are solved there.
