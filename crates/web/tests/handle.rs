@@ -300,16 +300,20 @@ fn the_mirror_plane_can_be_chosen() {
     let state: serde_json::Value = serde_json::from_str(&h.design_state()).expect("JSON");
     assert_eq!(state["mirror"], "y");
     h.set_mode("v").expect("mode");
-    // A short v stroke in the upper part of the view, clear of the plane y = centre.
-    h.pointer_down(1, 300.0, 215.0, 0, 0, None, None);
-    h.pointer_move(1, 400.0, 212.0, None);
-    h.pointer_move(1, 500.0, 215.0, None);
-    h.pointer_up(1);
-    let s: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
-    let strokes = s["strokes"].as_array().expect("strokes");
-    assert_eq!(strokes.len(), 2, "{} / {}", h.message(), s);
-    let (a, b) = (&strokes[0]["points"], &strokes[1]["points"]);
+    // A short v stroke in the upper part of the view, clear of the plane; the session after it.
+    let draw = |h: &mut Handle| -> serde_json::Value {
+        h.pointer_down(1, 300.0, 215.0, 0, 0, None, None);
+        h.pointer_move(1, 400.0, 212.0, None);
+        h.pointer_move(1, 500.0, 215.0, None);
+        h.pointer_up(1);
+        let s: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
+        let n = s["strokes"].as_array().map_or(0, Vec::len);
+        assert_eq!(n, 2, "{} / {}", h.message(), s);
+        s
+    };
     let y = |p: &serde_json::Value, k: usize| p[k].as_f64().expect("coordinate");
+    let s = draw(&mut h);
+    let (a, b) = (&s["strokes"][0]["points"], &s["strokes"][1]["points"]);
     // The grid spans y in [0, 1]: the image has the same x and z and y reflected at 0.5.
     for k in 0..a.as_array().expect("points").len() {
         assert!((y(&a[k], 0) - y(&b[k], 0)).abs() < 1e-12);
@@ -323,14 +327,8 @@ fn the_mirror_plane_can_be_chosen() {
     h.undo();
     h.set_mirror_offset(0.1);
     h.set_mirror_offset(f64::NAN);
-    h.pointer_down(1, 300.0, 215.0, 0, 0, None, None);
-    h.pointer_move(1, 400.0, 212.0, None);
-    h.pointer_move(1, 500.0, 215.0, None);
-    h.pointer_up(1);
-    let s: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
-    let strokes = s["strokes"].as_array().expect("strokes");
-    assert_eq!(strokes.len(), 2, "{} / {}", h.message(), s);
-    let (a, b) = (&strokes[0]["points"], &strokes[1]["points"]);
+    let s = draw(&mut h);
+    let (a, b) = (&s["strokes"][0]["points"], &s["strokes"][1]["points"]);
     for k in 0..a.as_array().expect("points").len() {
         assert!((y(&a[k], 1) + y(&b[k], 1) - 1.2).abs() < 1e-9, "{a} vs {b}");
     }
