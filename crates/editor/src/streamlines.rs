@@ -123,6 +123,18 @@ struct Solved {
 /// How many solved designs are kept beside the one on display.
 const SOLVED_KEPT: usize = 2;
 
+/// Takes the design for `strokes` on `region` out of `solved`, when it is there.
+fn take_solved(
+    solved: &mut Vec<Solved>,
+    region: &RegionSpec,
+    strokes: &[StrokeInput],
+) -> Option<Solved> {
+    let i = solved
+        .iter()
+        .position(|s| s.region == *region && s.strokes == strokes)?;
+    Some(solved.remove(i))
+}
+
 impl Streamlines {
     /// Sets the region on `mesh` (dropping strokes and features); errors leave the previous state.
     /// With deferred solves, the region's first design is [`Wanted`] like a stroke's.
@@ -147,7 +159,7 @@ impl Streamlines {
             Some((s, solver)) if s == *spec && solver.mesh() == mesh => solver,
             _ => DesignSolver::new(mesh.clone(), spec)?,
         };
-        let (design, quality) = match self.take_solved(spec, &strokes) {
+        let (design, quality) = match take_solved(&mut self.solved, spec, &strokes) {
             Some(s) => (s.design, s.quality),
             None if self.defer || self.defer_regions => {
                 self.pending_region = Some((spec.clone(), solver));
@@ -217,14 +229,6 @@ impl Streamlines {
         });
     }
 
-    fn take_solved(&mut self, region: &RegionSpec, strokes: &[StrokeInput]) -> Option<Solved> {
-        let i = self
-            .solved
-            .iter()
-            .position(|s| s.region == *region && s.strokes == strokes)?;
-        Some(self.solved.remove(i))
-    }
-
     fn keep_solved(&mut self, s: Solved) {
         self.solved
             .retain(|k| !(k.region == s.region && k.strokes == s.strokes));
@@ -279,24 +283,18 @@ impl Streamlines {
         keep: bool,
         refine: bool,
     ) -> Result<(), EditError> {
-        let (Some(region), true) = (self.region.clone(), self.solver.is_some()) else {
+        let (Some(solver), Some(region)) = (&mut self.solver, &self.region) else {
             return Err(EditError::NoRegion);
         };
-        let reuse = self.design.is_some() && strokes == self.design_strokes;
-        let at_hand = if reuse {
+        let design = if self.design.is_some() && strokes == self.design_strokes {
             None
-        } else {
-            self.take_solved(&region, &strokes)
-        };
-        let Some(solver) = &mut self.solver else {
-            return Err(EditError::NoRegion);
-        };
-        let design = if reuse {
-            None
-        } else if let Some(s) = at_hand {
+        } else if let Some(s) = take_solved(&mut self.solved, region, &strokes) {
             Some((s.design, Some(s.quality)))
         } else if self.defer {
-            return Err(EditError::Deferred(Box::new(Wanted { region, strokes })));
+            return Err(EditError::Deferred(Box::new(Wanted {
+                region: region.clone(),
+                strokes,
+            })));
         } else {
             Some((solver.solve(&strokes, DesignOptions::default())?, None))
         };
@@ -550,14 +548,14 @@ impl Streamlines {
     pub fn load_session(&mut self, mesh: &TriMesh, s: &Session) -> Result<(), EditError> {
         let same_region = self.region.as_ref() == Some(&s.region)
             && self.solver.as_ref().is_some_and(|v| v.mesh() == mesh);
+        let (strokes, features) = (s.strokes.clone(), s.features.clone());
         if same_region {
-            self.commit(s.strokes.clone(), s.features.clone(), true, true)?;
-            self.take_inputs(s);
-            return Ok(());
+            self.commit(strokes, features, true, true)?;
+        } else {
+            // Another region (undo of a region change, a loaded file): its design with the
+            // session's strokes, at once or (deferred) from the worker.
+            self.install_region(mesh, &s.region, strokes, features)?;
         }
-        // Another region (undo of a region change, a loaded file): its design with the session's
-        // strokes, at once or (deferred) from the worker.
-        self.install_region(mesh, &s.region, s.strokes.clone(), s.features.clone())?;
         self.take_inputs(s);
         Ok(())
     }

@@ -66,7 +66,7 @@ pub struct Handle {
     /// The plane's shift from the centre along its axis, as a share of the model's extent there.
     mirror_offset: f64,
     /// The mirror plane's section of the model (line segments), and the key it was computed for
-    /// (axis, vertex and face count, first vertex).
+    /// (axis, plane position, mesh hash).
     mirror_section: Option<(SectionKey, Vec<[f32; 3]>)>,
     /// The next constraint stroke replaces this one (redraw).
     redraw: Option<usize>,
@@ -119,8 +119,8 @@ struct InFlight {
     preview: Option<StrokeInput>,
 }
 
-/// What the mirror section was computed for: axis, vertex and face count, first vertex's bits.
-type SectionKey = (usize, u64, usize, usize, [u64; 3]);
+/// What the mirror section was computed for: axis, the plane's position (bits), the mesh's hash.
+type SectionKey = (usize, u64, String);
 
 /// What a left-button drag on the canvas does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -513,24 +513,22 @@ impl Handle {
                     family,
                     points: d.points,
                 };
-                match self.redraw.take() {
-                    Some(i) => Box::new(move |h| {
-                        if i < h.streamlines.strokes().len() {
-                            h.streamlines
-                                .set_drawn_stroke(i, stroke.clone(), Some(input.clone()))
-                        } else {
-                            h.streamlines
-                                .add_drawn_strokes(vec![(stroke.clone(), Some(input.clone()))])
-                        }
-                    }),
-                    None => {
-                        let mut all = vec![(stroke, Some(input))];
-                        if let Some(points) = self.mirrored(&all[0].0.points) {
-                            all.push((StrokeInput { family, points }, None));
-                        }
-                        Box::new(move |h| h.streamlines.add_drawn_strokes(all.clone()))
-                    }
+                let redraw = self.redraw.take();
+                let mut all = vec![(stroke, Some(input))];
+                if let Some(points) = self.mirrored(&all[0].0.points) {
+                    all.push((StrokeInput { family, points }, None));
                 }
+                // Redrawing replaces the stroke (no mirror image); one that is gone meanwhile
+                // makes it a new stroke.
+                Box::new(
+                    move |h| match redraw.filter(|&i| i < h.streamlines.strokes().len()) {
+                        Some(i) => {
+                            h.streamlines
+                                .set_drawn_stroke(i, all[0].0.clone(), all[0].1.clone())
+                        }
+                        None => h.streamlines.add_drawn_strokes(all.clone()),
+                    },
+                )
             }
             (Mode::Feature, _) => {
                 let rays = d.rays;
@@ -1149,14 +1147,7 @@ impl Handle {
             return &[];
         };
         let mesh = self.doc.mesh();
-        let first = mesh.positions().first().copied().unwrap_or([0.0; 3]);
-        let key = (
-            a,
-            c.to_bits(),
-            mesh.vertex_count(),
-            mesh.face_count(),
-            first.map(f64::to_bits),
-        );
+        let key = (a, c.to_bits(), self.mesh_hash.clone());
         if self.mirror_section.as_ref().is_none_or(|(k, _)| *k != key) {
             let p = mesh.positions();
             let mut segs = Vec::new();
@@ -1251,12 +1242,15 @@ impl Handle {
                     self.last_provided = None;
                 }
                 Err(EditError::Deferred(w)) if self.last_provided.as_ref() != Some(&*w) => {
+                    // Nothing changed: the edit waits for its design.
                     self.queue.push_front(q);
                     self.send_job(*w, None);
+                    continue;
                 }
                 Err(EditError::Deferred(_)) => {
                     // The worker's design did not suit the edit after all (it asks again).
                     self.message = "The background solver's result could not be used.".into();
+                    continue;
                 }
                 Err(e) => {
                     self.message = e.to_string();
@@ -1397,6 +1391,7 @@ impl Handle {
     fn apply_session_now(&mut self, s: &Session, record: bool) -> Result<(), JsError> {
         self.solve_here();
         let r = self.apply_session(s, record);
+        self.upload();
         self.pump();
         r.map_err(|e| JsError::new(&e.to_string()))
     }
@@ -1437,7 +1432,6 @@ impl Handle {
         } else {
             self.streamlines.load_session(self.doc.mesh(), s)
         };
-        self.upload();
         result.map_err(|e| match e {
             EditError::Deferred(strokes) => EditError::Deferred(strokes),
             e => EditError::Setting(format!("could not restore the session: {e}")),
