@@ -216,13 +216,16 @@ struct RegionSystems {
     reference: Field,
     /// The factored Laplacian of the scale's Poisson problem.
     scale: scale::ScaleSystem,
+    /// Corner-angle sum per region vertex (the same on the mesh with the strokes inserted).
+    angle_sums: Vec<f64>,
 }
 
 impl RegionSystems {
     fn new(mesh: &TriMesh) -> Result<Self, LinalgError> {
         let conn = mesh.connectivity();
         let frames = Frames::new(mesh);
-        let duals = field::dual_edges(mesh, &conn, &frames);
+        let angle_sums = field::angle_sums(mesh);
+        let duals = field::dual_edges(mesh, &conn, &frames, Some(&angle_sums));
         let reference = field::reference(&frames, &duals)?;
         let scale = scale::ScaleSystem::new(mesh, &mut SpdSolver::default())?;
         Ok(Self {
@@ -230,6 +233,7 @@ impl RegionSystems {
             frames,
             reference,
             scale,
+            angle_sums,
         })
     }
 }
@@ -338,7 +342,7 @@ impl DesignSolver {
         // but averages a stroke's direction over the region faces it crosses, which flips
         // more triangles on coarse meshes); its reference is the region's, carried over.
         let conn = mesh.connectivity();
-        let duals = field::dual_edges(mesh, &conn, &frames);
+        let duals = field::dual_edges(mesh, &conn, &frames, Some(&sys.angle_sums));
         let carried: Vec<DVec3> = inserted
             .source_face
             .iter()
@@ -351,6 +355,7 @@ impl DesignSolver {
             &inserted,
             &reference,
             &mut self.field_solver,
+            &inserted.source_face,
         )?;
         let t2 = now();
         let s: Vec<f64> = if opts.scale {
@@ -383,8 +388,38 @@ impl DesignSolver {
                 .map(|st| st.vertices.as_slice())
                 .collect()
         };
-        let u = param::solve_coordinate(mesh, &target_u, &groups(Family::U), &mut self.u_solver)?;
-        let v = param::solve_coordinate(mesh, &target_v, &groups(Family::V), &mut self.v_solver)?;
+        // Region vertices anchor the u and v systems' orderings, which carry over from one solve
+        // to the next (AMD is as costly as the numeric factorization).
+        let vertex_anchor: Vec<u32> = (0..mesh.vertex_count() as u32)
+            .map(|v| {
+                if (v as usize) < inserted.original_vertices {
+                    v
+                } else {
+                    u32::MAX
+                }
+            })
+            .collect();
+        let anchors = param::Anchors {
+            vertex: &vertex_anchor,
+            groups_from: inserted.original_vertices as u32,
+        };
+        let grads = crate::fem::all_hat_gradients(mesh);
+        let u = param::solve_coordinate(
+            mesh,
+            &grads,
+            &target_u,
+            &groups(Family::U),
+            &mut self.u_solver,
+            Some(anchors),
+        )?;
+        let v = param::solve_coordinate(
+            mesh,
+            &grads,
+            &target_v,
+            &groups(Family::V),
+            &mut self.v_solver,
+            Some(anchors),
+        )?;
         let t4 = now();
         let timings = Timings {
             strokes: t1 - t0,

@@ -20,6 +20,16 @@ pub fn hat_gradients(mesh: &TriMesh, f: usize) -> ([DVec3; 3], f64) {
     (g, 0.5 * a2)
 }
 
+/// Hat-function gradients and area of every face (for systems assembled more than once).
+pub type FaceGradients = Vec<([DVec3; 3], f64)>;
+
+/// [`hat_gradients`] of every face.
+pub fn all_hat_gradients(mesh: &TriMesh) -> FaceGradients {
+    (0..mesh.face_count())
+        .map(|f| hat_gradients(mesh, f))
+        .collect()
+}
+
 /// Per-face gradient of a vertex function.
 pub fn face_gradient(mesh: &TriMesh, f: usize, values: &[f64]) -> DVec3 {
     let (g, _) = hat_gradients(mesh, f);

@@ -106,9 +106,38 @@ pub struct Field {
     pub constrained: Vec<bool>,
 }
 
+/// Sum of the corner angles at each vertex.
+pub fn angle_sums(mesh: &TriMesh) -> Vec<f64> {
+    let mut sum = vec![0.0; mesh.vertex_count()];
+    for f in mesh.faces() {
+        for k in 0..3 {
+            let (p, q, r) = (
+                pos(mesh, f[k]),
+                pos(mesh, f[(k + 1) % 3]),
+                pos(mesh, f[(k + 2) % 3]),
+            );
+            sum[f[k] as usize] += (q - p).angle_between(r - p);
+        }
+    }
+    sum
+}
+
 /// The dual graph with the trivial connection (index 0 at every interior vertex).
-pub fn dual_edges(mesh: &TriMesh, conn: &Connectivity, frames: &Frames) -> Vec<DualEdge> {
+///
+/// `angle_sums`: the corner-angle sum of each vertex when known (those of the mesh the strokes
+/// were inserted into: insertion splits faces in their plane, so a vertex keeps its sum, and a
+/// vertex it adds inside a face or on an interior edge has 2 pi); computed when `None`.
+pub fn dual_edges(
+    mesh: &TriMesh,
+    conn: &Connectivity,
+    frames: &Frames,
+    angle_sums: Option<&[f64]>,
+) -> Vec<DualEdge> {
     let faces = mesh.faces();
+    let centroid: Vec<DVec3> = faces
+        .iter()
+        .map(|f| f.iter().map(|&v| pos(mesh, v)).sum::<DVec3>() / 3.0)
+        .collect();
     let mut duals = Vec::with_capacity(conn.edge_count());
     let mut dual_of_edge = vec![u32::MAX; conn.edge_count()];
     for (e, &[a, b]) in conn.edges().iter().enumerate() {
@@ -122,9 +151,12 @@ pub fn dual_edges(mesh: &TriMesh, conn: &Connectivity, frames: &Frames) -> Vec<D
         };
         let (i, j) = (i.0 as usize, j.0 as usize);
         let ev = pos(mesh, b) - pos(mesh, a);
-        let rho = wrap(frames.angle(j, ev) - frames.angle(i, ev));
-        let ci = faces[i].iter().map(|&v| pos(mesh, v)).sum::<DVec3>() / 3.0;
-        let cj = faces[j].iter().map(|&v| pos(mesh, v)).sum::<DVec3>() / 3.0;
+        // The angle of ev in j's frame minus its angle in i's, wrapped: one atan2 of the
+        // rotation between the two directions.
+        let (xi, yi) = (ev.dot(frames.e[i]), ev.dot(frames.b[i]));
+        let (xj, yj) = (ev.dot(frames.e[j]), ev.dot(frames.b[j]));
+        let rho = (yj * xi - xj * yi).atan2(xj * xi + yj * yi);
+        let (ci, cj) = (centroid[i], centroid[j]);
         let w = (ev.length() / (ci - cj).length().max(1e-12 * ev.length().max(1e-300)))
             .clamp(1e-6, 1e6);
         dual_of_edge[e] = duals.len() as u32;
@@ -136,7 +168,15 @@ pub fn dual_edges(mesh: &TriMesh, conn: &Connectivity, frames: &Frames) -> Vec<D
             edge: e as u32,
         });
     }
-    fix_holonomy(mesh, conn, &mut duals, &dual_of_edge);
+    let computed;
+    let sums = match angle_sums {
+        Some(s) => s,
+        None => {
+            computed = self::angle_sums(mesh);
+            &computed
+        }
+    };
+    fix_holonomy(mesh, conn, &mut duals, &dual_of_edge, sums);
     duals
 }
 
@@ -155,7 +195,14 @@ fn loop_sign(faces: &[[u32; 3]], d: &DualEdge, v: u32, other: u32) -> f64 {
 
 /// Adds multiples of 2 pi to transport angles so the holonomy around every interior vertex is its
 /// angle defect exactly (zero index), moving the excess to the boundary along a BFS forest.
-fn fix_holonomy(mesh: &TriMesh, conn: &Connectivity, duals: &mut [DualEdge], dual_of_edge: &[u32]) {
+/// `angle_sums[v]` for the vertices it covers; 2 pi beyond (vertices added inside faces).
+fn fix_holonomy(
+    mesh: &TriMesh,
+    conn: &Connectivity,
+    duals: &mut [DualEdge],
+    dual_of_edge: &[u32],
+    angle_sums: &[f64],
+) {
     let nv = mesh.vertex_count();
     let faces = mesh.faces();
     let mut boundary = vec![false; nv];
@@ -165,38 +212,42 @@ fn fix_holonomy(mesh: &TriMesh, conn: &Connectivity, duals: &mut [DualEdge], dua
             boundary[b as usize] = true;
         }
     }
-    // Angle sums and transport sums per vertex.
-    let mut angle_sum = vec![0.0; nv];
-    for f in faces {
-        for k in 0..3 {
-            let (p, q, r) = (
-                pos(mesh, f[k]),
-                pos(mesh, f[(k + 1) % 3]),
-                pos(mesh, f[(k + 2) % 3]),
-            );
-            angle_sum[f[k] as usize] += (q - p).angle_between(r - p);
+    let angle_sum = |v: usize| angle_sums.get(v).copied().unwrap_or(TAU);
+    // Spokes per vertex (dual index, other vertex), in compressed rows.
+    let mut first = vec![0usize; nv + 1];
+    for (e, &[a, b]) in conn.edges().iter().enumerate() {
+        if dual_of_edge[e] != u32::MAX {
+            first[a as usize + 1] += 1;
+            first[b as usize + 1] += 1;
         }
     }
-    let mut spokes: Vec<Vec<(u32, u32)>> = vec![Vec::new(); nv]; // (dual index, other vertex)
+    for v in 0..nv {
+        first[v + 1] += first[v];
+    }
+    let mut next = first.clone();
+    let mut spoke_list = vec![(0u32, 0u32); first[nv]];
     for (e, &[a, b]) in conn.edges().iter().enumerate() {
         let d = dual_of_edge[e];
         if d != u32::MAX {
-            spokes[a as usize].push((d, b));
-            spokes[b as usize].push((d, a));
+            spoke_list[next[a as usize]] = (d, b);
+            next[a as usize] += 1;
+            spoke_list[next[b as usize]] = (d, a);
+            next[b as usize] += 1;
         }
     }
+    let spokes = |v: usize| &spoke_list[first[v]..first[v + 1]];
     let mut charge = vec![0i64; nv];
     for v in 0..nv {
         if boundary[v] {
             continue;
         }
-        let s: f64 = spokes[v]
+        let s: f64 = spokes(v)
             .iter()
             .map(|&(d, o)| {
                 loop_sign(faces, &duals[d as usize], v as u32, o) * duals[d as usize].rho
             })
             .sum();
-        let k = TAU - angle_sum[v];
+        let k = TAU - angle_sum(v);
         charge[v] = ((s - k) / TAU).round() as i64;
     }
     // BFS from the boundary.
@@ -207,7 +258,7 @@ fn fix_holonomy(mesh: &TriMesh, conn: &Connectivity, duals: &mut [DualEdge], dua
     while head < order.len() {
         let v = order[head];
         head += 1;
-        for &(d, o) in &spokes[v as usize] {
+        for &(d, o) in spokes(v as usize) {
             if !seen[o as usize] {
                 seen[o as usize] = true;
                 parent[o as usize] = Some((d, v));
@@ -280,13 +331,16 @@ fn nearest_mod_pi(a: f64, target: f64) -> f64 {
 
 /// Computes the guidance field on `ins.mesh` for the strokes inserted in it. `frames` and
 /// `duals` are that mesh's, `reference` the angles of the region's smoothest field
-/// ([`reference`]) carried over to it and unwrapped by [`unwrap_reference`].
+/// ([`reference`]) carried over to it and unwrapped by [`unwrap_reference`]. `anchors`: per
+/// face, the region face it lies in (orders a new sparsity pattern as the solver's previous one;
+/// see [`SpdSolver::factor_anchored`]), or empty.
 pub fn solve(
     frames: &Frames,
     duals: &[DualEdge],
     ins: &Inserted,
     reference: &[f64],
     solver: &mut SpdSolver,
+    anchors: &[u32],
 ) -> Result<Field, LinalgError> {
     let nf = frames.n.len();
     let cons = stroke_constraints(frames, ins);
@@ -295,7 +349,7 @@ pub fn solve(
         if let Some(f) = fixed.first_mut() {
             *f = Some(0.0);
         }
-        return finish(frames, duals, &fixed, solver);
+        return finish(frames, duals, &fixed, solver, anchors);
     }
     // Canonical stroke: the longest (ties: the first).
     let canon = (0..ins.strokes.len())
@@ -414,7 +468,7 @@ pub fn solve(
             }
         }
     }
-    finish(frames, duals, &fixed_from(&|_| true, &rep), solver)
+    finish(frames, duals, &fixed_from(&|_| true, &rep), solver, anchors)
 }
 
 /// The smoothest field of a region (face 0 fixed at angle 0): the reference of [`solve`].
@@ -423,18 +477,31 @@ pub fn reference(frames: &Frames, duals: &[DualEdge]) -> Result<Field, LinalgErr
     if let Some(f) = fixed.first_mut() {
         *f = Some(0.0);
     }
-    finish(frames, duals, &fixed, &mut SpdSolver::default())
+    finish(frames, duals, &fixed, &mut SpdSolver::default(), &[])
 }
 
 /// Real-valued angles of a smooth field given as vectors: unwrapped along a BFS of the dual graph
 /// against the (trivial-connection) transport, so they are consistent with this mesh's `rho`.
 pub fn unwrap_reference(frames: &Frames, duals: &[DualEdge], field: &[DVec3]) -> Vec<f64> {
     let nf = field.len();
-    let mut adj: Vec<Vec<(u32, f64)>> = vec![Vec::new(); nf];
+    // Dual adjacency in compressed rows: (neighbour, transport angle to it).
+    let mut first = vec![0usize; nf + 1];
     for d in duals {
-        adj[d.i as usize].push((d.j, d.rho));
-        adj[d.j as usize].push((d.i, -d.rho));
+        first[d.i as usize + 1] += 1;
+        first[d.j as usize + 1] += 1;
     }
+    for f in 0..nf {
+        first[f + 1] += first[f];
+    }
+    let mut next = first.clone();
+    let mut list = vec![(0u32, 0.0f64); first[nf]];
+    for d in duals {
+        list[next[d.i as usize]] = (d.j, d.rho);
+        next[d.i as usize] += 1;
+        list[next[d.j as usize]] = (d.i, -d.rho);
+        next[d.j as usize] += 1;
+    }
+    let adj = |f: usize| &list[first[f]..first[f + 1]];
     let raw: Vec<f64> = (0..nf).map(|f| frames.angle(f, field[f])).collect();
     let mut theta = vec![f64::NAN; nf];
     for start in 0..nf {
@@ -444,7 +511,7 @@ pub fn unwrap_reference(frames: &Frames, duals: &[DualEdge], field: &[DVec3]) ->
         theta[start] = raw[start];
         let mut queue = std::collections::VecDeque::from([start as u32]);
         while let Some(f) = queue.pop_front() {
-            for &(g, rho) in &adj[f as usize] {
+            for &(g, rho) in adj(f as usize) {
                 if theta[g as usize].is_nan() {
                     let predicted = theta[f as usize] + rho;
                     theta[g as usize] = predicted + wrap(raw[g as usize] - predicted);
@@ -456,12 +523,14 @@ pub fn unwrap_reference(frames: &Frames, duals: &[DualEdge], field: &[DVec3]) ->
     theta
 }
 
-/// Solves the least-squares problem with the given fixed angles (the unknowns are the free faces).
+/// Solves the least-squares problem with the given fixed angles (the unknowns are the free faces;
+/// `anchors` per face or empty).
 fn finish(
     frames: &Frames,
     duals: &[DualEdge],
     fixed: &[Option<f64>],
     solver: &mut SpdSolver,
+    anchors: &[u32],
 ) -> Result<Field, LinalgError> {
     let nf = fixed.len();
     let mut index = vec![u32::MAX; nf];
@@ -501,7 +570,15 @@ fn finish(
                 }
             }
         }
-        let x = solver.factor(&a)?.solve(&rhs);
+        let free_anchors: Vec<u32> = if anchors.len() == nf {
+            (0..nf)
+                .filter(|&f| index[f] != u32::MAX)
+                .map(|f| anchors[f])
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let x = solver.factor_anchored(&a, &free_anchors)?.solve(&rhs);
         for f in 0..nf {
             if index[f] != u32::MAX {
                 theta[f] = x[index[f] as usize];

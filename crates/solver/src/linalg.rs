@@ -1,7 +1,9 @@
 //! Sparse symmetric positive definite systems behind the project's own types (faer inside).
 //!
-//! [`SpdSolver`] factors a matrix given as triplets and keeps the symbolic factorization (AMD
-//! ordering and elimination tree, 40-60% of the cost) for the next matrix with the same pattern.
+//! [`SpdSolver`] factors a matrix given as triplets and keeps the symbolic factorization (ordering
+//! and elimination tree) for the next matrix with the same pattern. A new pattern is ordered by
+//! AMD (as costly as the numeric factorization on our meshes), or by an elimination order the
+//! caller carries over from a related system ([`SpdSolver::factor_ordered`]), which skips AMD.
 
 use std::sync::Arc;
 
@@ -129,6 +131,15 @@ pub struct Factor {
 }
 
 impl Factor {
+    /// Position of each unknown in the elimination order (the fill-reducing permutation's
+    /// inverse), for carrying the order over to a related system.
+    pub fn elimination_positions(&self) -> Vec<u32> {
+        match self.symbolic.perm() {
+            Some(p) => p.arrays().1.iter().map(|&i| i as u32).collect(),
+            None => (0..self.n as u32).collect(),
+        }
+    }
+
     /// Solves for one right-hand side.
     pub fn solve(&self, b: &[f64]) -> Vec<f64> {
         let mut x = faer::Mat::<f64>::from_fn(self.n, 1, |i, _| b[i]);
@@ -150,14 +161,45 @@ type CachedSymbolic = (Vec<usize>, Vec<usize>, Arc<SymbolicCholesky<usize>>);
 #[derive(Debug, Default)]
 pub struct SpdSolver {
     cached: Option<CachedSymbolic>,
+    /// Elimination position of each anchor in the last new pattern ([`SpdSolver::factor_anchored`]).
+    anchor_pos: Vec<u32>,
+    /// Size of the factor of the last AMD ordering: a carried order that fills more than
+    /// [`CARRIED_FILL`] times as much is dropped for a new AMD ordering.
+    amd_fill: Option<usize>,
     /// How many numeric factorizations reused a cached symbolic one (for tests and benchmarks).
     pub symbolic_reuses: usize,
+    /// How many new patterns were ordered by AMD (the rest by a carried order).
+    pub amd_orderings: usize,
 }
+
+/// How much more fill than AMD's last a carried order may have.
+const CARRIED_FILL: f64 = 1.25;
 
 impl SpdSolver {
     /// Factors the lower triangle of the builder's matrix (sequential, AMD ordering; simplicial
     /// or supernodal as faer's flop heuristic picks).
     pub fn factor(&mut self, a: &SymmetricBuilder) -> Result<Factor, LinalgError> {
+        self.factor_anchored(a, &[])
+    }
+
+    /// As [`SpdSolver::factor`], for a sequence of related systems whose unknowns carry
+    /// `anchors` (one per unknown, `u32::MAX` for none: e.g. the region vertex or face an
+    /// unknown stands for). A new pattern is eliminated in the order the previous one gave the
+    /// same anchors (an unanchored unknown just after its latest anchored neighbour) instead of
+    /// a new AMD ordering, which costs as much as the numeric factorization on our meshes; when
+    /// that order fills much more than AMD did last, AMD orders it again.
+    pub fn factor_anchored(
+        &mut self,
+        a: &SymmetricBuilder,
+        anchors: &[u32],
+    ) -> Result<Factor, LinalgError> {
+        if !anchors.is_empty() && anchors.len() != a.n {
+            return Err(LinalgError::Build(format!(
+                "{} anchors for {} unknowns",
+                anchors.len(),
+                a.n
+            )));
+        }
         let m = a.build()?;
         let sym = m.symbolic();
         let (cp, ri) = (sym.col_ptr(), sym.row_idx());
@@ -167,13 +209,29 @@ impl SpdSolver {
                 s.clone()
             }
             _ => {
-                let params = CholeskySymbolicParams {
-                    supernodal_flop_ratio_threshold: SUPERNODAL,
-                    ..Default::default()
+                let mut chosen = None;
+                if let (false, Some(fill)) = (
+                    self.anchor_pos.is_empty() || anchors.is_empty(),
+                    self.amd_fill,
+                ) {
+                    let key = self.carried_key(a.n, cp, ri, anchors);
+                    let s = symbolic_cholesky(sym, Some(&key))?;
+                    if s.len_val() as f64 <= CARRIED_FILL * fill as f64 {
+                        chosen = Some(s);
+                    }
+                }
+                let s = match chosen {
+                    Some(s) => s,
+                    None => {
+                        let s = symbolic_cholesky(sym, None)?;
+                        self.amd_fill = Some(s.len_val());
+                        self.amd_orderings += 1;
+                        s
+                    }
                 };
-                let s =
-                    factorize_symbolic_cholesky(sym, Side::Lower, SymmetricOrdering::Amd, params)
-                        .map_err(|e| LinalgError::Build(format!("{e:?}")))?;
+                if !anchors.is_empty() {
+                    self.record_anchors(&s, anchors);
+                }
                 let s = Arc::new(s);
                 self.cached = Some((cp.to_vec(), ri.to_vec(), s.clone()));
                 s
@@ -200,6 +258,88 @@ impl SpdSolver {
             n: a.n,
         })
     }
+
+    /// Elimination keys from the previous pattern's anchor positions.
+    fn carried_key(&self, n: usize, cp: &[usize], ri: &[usize], anchors: &[u32]) -> Vec<u64> {
+        let known = |i: usize| {
+            self.anchor_pos
+                .get(anchors[i] as usize)
+                .copied()
+                .filter(|&p| p != u32::MAX)
+        };
+        let mut key: Vec<u64> = (0..n)
+            .map(|i| known(i).map_or(u64::MAX, |p| 2 * u64::from(p)))
+            .collect();
+        let mut after = vec![None::<u64>; n];
+        for c in 0..n {
+            for &r in &ri[cp[c]..cp[c + 1]] {
+                if r == c {
+                    continue;
+                }
+                for (x, y) in [(r, c), (c, r)] {
+                    if known(x).is_none() {
+                        if let Some(p) = known(y) {
+                            let k = 2 * u64::from(p) + 1;
+                            after[x] = Some(after[x].map_or(k, |a| a.max(k)));
+                        }
+                    }
+                }
+            }
+        }
+        for (k, a) in key.iter_mut().zip(after) {
+            if let Some(a) = a {
+                *k = a;
+            }
+        }
+        key
+    }
+
+    fn record_anchors(&mut self, s: &SymbolicCholesky<usize>, anchors: &[u32]) {
+        let size = anchors
+            .iter()
+            .filter(|&&a| a != u32::MAX)
+            .map(|&a| a as usize + 1)
+            .max()
+            .unwrap_or(0);
+        self.anchor_pos.clear();
+        self.anchor_pos.resize(size, u32::MAX);
+        let inv: Vec<u32> = match s.perm() {
+            Some(p) => p.arrays().1.iter().map(|&i| i as u32).collect(),
+            None => (0..anchors.len() as u32).collect(),
+        };
+        for (&a, &p) in anchors.iter().zip(&inv) {
+            if let Some(slot) = self.anchor_pos.get_mut(a as usize) {
+                *slot = if *slot == u32::MAX { p } else { (*slot).max(p) };
+            }
+        }
+    }
+}
+
+/// The symbolic factorization of a lower-triangular pattern: AMD, or the order of `key`
+/// (smallest first, ties by index).
+fn symbolic_cholesky(
+    sym: faer::sparse::SymbolicSparseColMatRef<'_, usize>,
+    key: Option<&[u64]>,
+) -> Result<SymbolicCholesky<usize>, LinalgError> {
+    let params = CholeskySymbolicParams {
+        supernodal_flop_ratio_threshold: SUPERNODAL,
+        ..Default::default()
+    };
+    match key {
+        Some(key) => {
+            let n = key.len();
+            let mut fwd: Vec<usize> = (0..n).collect();
+            fwd.sort_unstable_by_key(|&i| (key[i], i));
+            let mut inv = vec![0usize; n];
+            for (k, &i) in fwd.iter().enumerate() {
+                inv[i] = k;
+            }
+            let perm = faer::perm::PermRef::new_checked(&fwd, &inv, n);
+            factorize_symbolic_cholesky(sym, Side::Lower, SymmetricOrdering::Custom(perm), params)
+        }
+        None => factorize_symbolic_cholesky(sym, Side::Lower, SymmetricOrdering::Amd, params),
+    }
+    .map_err(|e| LinalgError::Build(format!("{e:?}")))
 }
 
 #[cfg(test)]
@@ -289,6 +429,43 @@ mod tests {
         let mut bad = SymmetricBuilder::new(2);
         bad.add_sym(5, 0, 1.0);
         assert!(matches!(bad.build(), Err(LinalgError::Build(_))));
+    }
+
+    #[test]
+    fn a_changed_pattern_is_ordered_as_the_previous_one_and_solved_exactly() {
+        let mut s = SpdSolver::default();
+        let (a, _) = grid_system(16);
+        let anchors: Vec<u32> = (0..a.dim() as u32).collect();
+        s.factor_anchored(&a, &anchors).expect("spd");
+        assert_eq!(s.amd_orderings, 1);
+        // The same grid with one unknown more, tied to two neighbours (a new pattern): ordered by
+        // the carried order, and solved as exactly as with AMD.
+        let (mut b, mut rhs) = grid_system(16);
+        let extra = b.dim();
+        let mut grown = SymmetricBuilder::new(extra + 1);
+        grown.entries = std::mem::take(&mut b.entries);
+        grown.add_edge(extra, 5, 1.0);
+        grown.add_edge(extra, 21, 0.5);
+        rhs.push(1.0);
+        let mut anchors2 = anchors.clone();
+        anchors2.push(u32::MAX);
+        let carried = s.factor_anchored(&grown, &anchors2).expect("spd");
+        assert_eq!((s.amd_orderings, s.symbolic_reuses), (1, 0));
+        let amd = SpdSolver::default().factor(&grown).expect("spd");
+        let (x, y) = (carried.solve(&rhs), amd.solve(&rhs));
+        let worst = x
+            .iter()
+            .zip(&y)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-9, "{worst}");
+        // The new unknown goes just after the later of its anchored neighbours.
+        let pos = carried.elimination_positions();
+        assert_eq!(pos[extra], pos[5].max(pos[21]) + 1);
+        assert!(matches!(
+            s.factor_anchored(&grown, &anchors),
+            Err(LinalgError::Build(_))
+        ));
     }
 
     #[test]

@@ -8,18 +8,33 @@
 //! residual on the stroke is zero by construction, and the reduced matrix is SPD once one value
 //! is pinned (the first stroke of the family, or vertex 0 when the family has none).
 
-use crate::fem::hat_gradients;
 use crate::geometry::DVec3;
 use crate::linalg::{LinalgError, SpdSolver, SymmetricBuilder};
 use crate::mesh::TriMesh;
 
+/// What the unknowns of a coordinate's system stand for, so that the next system (other strokes,
+/// another pattern) is ordered as this one was: `vertex[v]` for each vertex (`u32::MAX`: none,
+/// e.g. a vertex the strokes added), and the `k`-th merged stroke (after the pinned one) is
+/// anchor `groups_from + k`.
+#[derive(Debug, Clone, Copy)]
+pub struct Anchors<'a> {
+    /// Per vertex.
+    pub vertex: &'a [u32],
+    /// First anchor of the merged strokes.
+    pub groups_from: u32,
+}
+
 /// Solves one coordinate: `target` is the per-face desired gradient, `groups` the vertex sets
-/// that must share a value. Returns one value per vertex.
+/// that must share a value, `grads` the mesh's [`crate::fem::all_hat_gradients`]. Returns one
+/// value per vertex. `anchors` (or `None`) order a new
+/// sparsity pattern as the solver's previous one ([`SpdSolver::factor_anchored`]).
 pub fn solve_coordinate(
     mesh: &TriMesh,
+    grads: &[([DVec3; 3], f64)],
     target: &[DVec3],
     groups: &[&[u32]],
     solver: &mut SpdSolver,
+    anchors: Option<Anchors<'_>>,
 ) -> Result<Vec<f64>, LinalgError> {
     let nv = mesh.vertex_count();
     // Unknown of each vertex: merged per group; the first group (or vertex 0) is pinned to 0.
@@ -49,10 +64,32 @@ pub fn solve_coordinate(
         }
     }
     let n = n as usize;
+    // Groups are the first unknowns (the pinned one excluded).
+    let unknown_anchors: Vec<u32> = match anchors {
+        Some(an) => {
+            let mut out = vec![u32::MAX; n];
+            for (k, slot) in out
+                .iter_mut()
+                .enumerate()
+                .take(nonempty.len().saturating_sub(1))
+            {
+                *slot = an.groups_from.saturating_add(k as u32);
+            }
+            for (v, &u) in unknown.iter().enumerate() {
+                if (u as usize) < n && out[u as usize] == u32::MAX {
+                    out[u as usize] = an.vertex.get(v).copied().unwrap_or(u32::MAX);
+                }
+            }
+            out
+        }
+        None => Vec::new(),
+    };
     let mut a = SymmetricBuilder::new(n);
     let mut rhs = vec![0.0; n];
     for (f, t) in mesh.faces().iter().enumerate() {
-        let (g, ar) = hat_gradients(mesh, f);
+        let Some(&(g, ar)) = grads.get(f) else {
+            continue;
+        };
         if ar == 0.0 {
             continue;
         }
@@ -70,7 +107,7 @@ pub fn solve_coordinate(
             }
         }
     }
-    let x = solver.factor(&a)?.solve(&rhs);
+    let x = solver.factor_anchored(&a, &unknown_anchors)?.solve(&rhs);
     Ok(unknown
         .iter()
         .map(|&u| if u == PINNED { 0.0 } else { x[u as usize] })

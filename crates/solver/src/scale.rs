@@ -7,7 +7,7 @@
 //! here with P1 elements (phi per vertex, averaged to faces). `phi` is normalized to area-weighted
 //! mean 0 before clamping.
 
-use crate::fem::hat_gradients;
+use crate::fem::{all_hat_gradients, FaceGradients};
 use crate::field::Frames;
 use crate::geometry::{pos, DVec3};
 use crate::linalg::{Factor, LinalgError, SpdSolver, SymmetricBuilder};
@@ -18,15 +18,20 @@ pub const S_MIN: f64 = 0.2;
 /// Upper bound of s.
 pub const S_MAX: f64 = 5.0;
 
-/// Pointwise divergence of a face vector field at the vertices (including boundary flux).
-pub fn vertex_divergence(mesh: &TriMesh, conn: &Connectivity, x: &[DVec3]) -> Vec<f64> {
+/// Pointwise divergence of a face vector field at the vertices (including boundary flux);
+/// `grads`: the mesh's [`crate::fem::all_hat_gradients`].
+pub fn vertex_divergence(
+    mesh: &TriMesh,
+    conn: &Connectivity,
+    grads: &[([DVec3; 3], f64)],
+    x: &[DVec3],
+) -> Vec<f64> {
     let nv = mesh.vertex_count();
     let mut div = vec![0.0; nv];
     let mut area = vec![0.0; nv];
-    for (f, t) in mesh.faces().iter().enumerate() {
-        let (g, a) = hat_gradients(mesh, f);
+    for (t, (&(g, a), xf)) in mesh.faces().iter().zip(grads.iter().zip(x)) {
         for k in 0..3 {
-            div[t[k] as usize] -= a * x[f].dot(g[k]);
+            div[t[k] as usize] -= a * xf.dot(g[k]);
             area[t[k] as usize] += a / 3.0;
         }
     }
@@ -64,15 +69,16 @@ pub fn vertex_divergence(mesh: &TriMesh, conn: &Connectivity, x: &[DVec3]) -> Ve
 #[derive(Debug)]
 pub struct ScaleSystem {
     factor: Factor,
+    grads: FaceGradients,
 }
 
 impl ScaleSystem {
     /// Factors the mesh's Laplacian.
     pub fn new(mesh: &TriMesh, solver: &mut SpdSolver) -> Result<Self, LinalgError> {
         let faces = mesh.faces();
+        let grads = all_hat_gradients(mesh);
         let mut a = SymmetricBuilder::new(mesh.vertex_count());
-        for (f, t) in faces.iter().enumerate() {
-            let (g, ar) = hat_gradients(mesh, f);
+        for (t, &(g, ar)) in faces.iter().zip(&grads) {
             for i in 0..3 {
                 for j in 0..=i {
                     a.add_sym(t[i] as usize, t[j] as usize, ar * g[i].dot(g[j]));
@@ -83,6 +89,7 @@ impl ScaleSystem {
         a.add_sym(0, 0, 1.0);
         Ok(Self {
             factor: solver.factor(&a)?,
+            grads,
         })
     }
 
@@ -97,9 +104,9 @@ impl ScaleSystem {
         let nf = mesh.face_count();
         let nv = mesh.vertex_count();
         let jtau: Vec<DVec3> = (0..nf).map(|f| frames.n[f].cross(tau[f])).collect();
-        let div = vertex_divergence(mesh, conn, tau);
+        let div = vertex_divergence(mesh, conn, &self.grads, tau);
         // curl tau = -div(J tau).
-        let curl: Vec<f64> = vertex_divergence(mesh, conn, &jtau)
+        let curl: Vec<f64> = vertex_divergence(mesh, conn, &self.grads, &jtau)
             .iter()
             .map(|d| -d)
             .collect();
@@ -107,7 +114,7 @@ impl ScaleSystem {
         let mut rhs = vec![0.0; nv];
         for f in 0..nf {
             let t = faces[f];
-            let (g, ar) = hat_gradients(mesh, f);
+            let (g, ar) = self.grads[f];
             let d = t.iter().map(|&v| div[v as usize]).sum::<f64>() / 3.0;
             let c = t.iter().map(|&v| curl[v as usize]).sum::<f64>() / 3.0;
             let target = tau[f] * (-d) + jtau[f] * c;

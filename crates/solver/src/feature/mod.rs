@@ -1031,17 +1031,22 @@ fn refine_for(
             .map(|(_, g)| g.as_slice())
             .collect()
     };
+    let grads = crate::fem::all_hat_gradients(&refined.mesh);
     let mut u = param::solve_coordinate(
         &refined.mesh,
+        &grads,
         &tu,
         &groups(Family::U),
         &mut SpdSolver::default(),
+        None,
     )?;
     let mut v = param::solve_coordinate(
         &refined.mesh,
+        &grads,
         &tv,
         &groups(Family::V),
         &mut SpdSolver::default(),
+        None,
     )?;
     // The solver pins the first stroke (or vertex 0) to 0, as on the design's mesh; match the
     // design's offset exactly on the vertices both meshes share.

@@ -1,5 +1,5 @@
-//! Undirected edges and edge-face incidence, built by sorting (no hash maps: it is the cost that
-//! dominates loading a 375k-triangle mesh).
+//! Undirected edges and edge-face incidence, built by a counting sort on the lower vertex (no hash
+//! maps, no global sort: it is the cost that dominates loading a 375k-triangle mesh).
 
 use super::{EdgeId, FaceId, TriMesh};
 
@@ -20,32 +20,57 @@ impl Connectivity {
     /// Builds the connectivity of `mesh`.
     pub fn new(mesh: &TriMesh) -> Self {
         let faces = mesh.faces();
-        // Key: (min vertex, max vertex) packed into u64; value: half-edge index 3f + k.
-        let mut keys: Vec<(u64, u32)> = Vec::with_capacity(faces.len() * 3);
-        for (fi, f) in faces.iter().enumerate() {
-            for k in 0..3 {
-                let a = f[k];
-                let b = f[(k + 1) % 3];
-                let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-                keys.push((((lo as u64) << 32) | hi as u64, (fi * 3 + k) as u32));
+        let nv = mesh.vertex_count();
+        // Half-edges (3f + k) bucketed by their lower vertex (a counting sort, stable, so each
+        // bucket lists half-edges in ascending order), then each small bucket sorted by the higher
+        // vertex: edges come out ordered by (lower, higher), their faces ascending.
+        let ends = |he: usize| {
+            let f = &faces[he / 3];
+            let (a, b) = (f[he % 3], f[(he % 3 + 1) % 3]);
+            if a < b {
+                (a, b)
+            } else {
+                (b, a)
+            }
+        };
+        let mut start = vec![0u32; nv + 2];
+        for he in 0..faces.len() * 3 {
+            let lo = ends(he).0 as usize;
+            if lo < nv {
+                start[lo + 2] += 1;
             }
         }
-        keys.sort_unstable();
-        let mut edges = Vec::with_capacity(keys.len() / 2 + 1);
+        for i in 2..start.len() {
+            start[i] += start[i - 1];
+        }
+        let mut bucket: Vec<(u32, u32)> = vec![(0, 0); start[nv + 1] as usize];
+        for he in 0..faces.len() * 3 {
+            let (lo, hi) = ends(he);
+            if (lo as usize) < nv {
+                let slot = &mut start[lo as usize + 1];
+                bucket[*slot as usize] = (hi, he as u32);
+                *slot += 1;
+            }
+        }
+        let mut edges = Vec::with_capacity(bucket.len() / 2 + 1);
         let mut face_edges = vec![[0u32; 3]; faces.len()];
-        let mut edge_face_offsets = Vec::with_capacity(keys.len() / 2 + 2);
-        let mut edge_face_list = Vec::with_capacity(keys.len());
-        let mut i = 0;
-        while i < keys.len() {
-            let key = keys[i].0;
-            let e = edges.len() as u32;
-            edges.push([(key >> 32) as u32, key as u32]);
-            edge_face_offsets.push(edge_face_list.len() as u32);
-            while i < keys.len() && keys[i].0 == key {
-                let he = keys[i].1 as usize;
-                face_edges[he / 3][he % 3] = e;
-                edge_face_list.push((he / 3) as u32);
-                i += 1;
+        let mut edge_face_offsets = Vec::with_capacity(bucket.len() / 2 + 2);
+        let mut edge_face_list = Vec::with_capacity(bucket.len());
+        for lo in 0..nv {
+            let b = &mut bucket[start[lo] as usize..start[lo + 1] as usize];
+            b.sort_unstable();
+            let mut i = 0;
+            while i < b.len() {
+                let hi = b[i].0;
+                let e = edges.len() as u32;
+                edges.push([lo as u32, hi]);
+                edge_face_offsets.push(edge_face_list.len() as u32);
+                while i < b.len() && b[i].0 == hi {
+                    let he = b[i].1 as usize;
+                    face_edges[he / 3][he % 3] = e;
+                    edge_face_list.push((he / 3) as u32);
+                    i += 1;
+                }
             }
         }
         edge_face_offsets.push(edge_face_list.len() as u32);
