@@ -246,6 +246,7 @@ pub struct DesignSolver {
     region: Region,
     region_bvh: Bvh,
     region_of_face: Vec<u32>,
+    stroke_scale: stroke::StrokeScale,
     systems: Option<RegionSystems>,
     field_solver: SpdSolver,
     u_solver: SpdSolver,
@@ -262,6 +263,7 @@ impl DesignSolver {
             region_of_face[global as usize] = local as u32;
         }
         Ok(Self {
+            stroke_scale: stroke::StrokeScale::new(&mesh, &region.mesh),
             mesh_bvh,
             region_bvh: Bvh::new(&region.mesh),
             mesh,
@@ -322,8 +324,8 @@ impl DesignSolver {
             &self.mesh_bvh,
             strokes,
             &in_region,
-            &self.region.mesh,
-            &self.region_bvh,
+            (&self.region.mesh, &self.region_bvh),
+            self.stroke_scale,
         )
         .map_err(renumber)?;
         let inserted = stroke::insert(&self.region.mesh, &prepared).map_err(renumber)?;

@@ -145,19 +145,37 @@ const SNAP_VERTEX_BARY: f64 = 0.7;
 const SNAP_EDGE_BARY: f64 = 0.15;
 const MAX_STEPS: usize = 100_000;
 
-/// Validates, clips to the region and resamples strokes. `inside(face)` says whether a face of
-/// `full` belongs to the region; `to_local(face)` maps it to the region mesh's face.
+/// The lengths strokes are checked and resampled with on a region of a mesh.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StrokeScale {
+    /// Farthest a sample may be from the surface: 5% of the mesh's bounding-box diagonal.
+    pub tolerance: f64,
+    /// Resampling step on the region: 3/4 of its mean edge length.
+    pub spacing: f64,
+}
+
+impl StrokeScale {
+    /// The scale for strokes on `region`, a region of `full`.
+    pub fn new(full: &TriMesh, region: &TriMesh) -> Self {
+        Self {
+            tolerance: 0.05 * full.diagonal().max(1e-300),
+            spacing: 0.75 * crate::geometry::mean_edge_length(region).max(1e-12),
+        }
+    }
+}
+
+/// Validates, clips to the region and resamples strokes. `in_region(face)` maps a face of `full`
+/// to the region mesh's face, if it belongs to the region. `scale`: [`StrokeScale::new`] of the
+/// two meshes.
 pub fn prepare(
     full: &TriMesh,
     full_bvh: &Bvh,
     strokes: &[StrokeInput],
     in_region: &dyn Fn(u32) -> Option<u32>,
-    region: &TriMesh,
-    region_bvh: &Bvh,
+    (region, region_bvh): (&TriMesh, &Bvh),
+    scale: StrokeScale,
 ) -> Result<Vec<PreparedStroke>, StrokeError> {
-    let diag = full.diagonal().max(1e-300);
-    let tolerance = 0.05 * diag;
-    let spacing = 0.75 * crate::geometry::mean_edge_length(region).max(1e-12);
+    let StrokeScale { tolerance, spacing } = scale;
     let mut out = Vec::with_capacity(strokes.len());
     for (si, s) in strokes.iter().enumerate() {
         if s.points.len() < 2 {
@@ -699,7 +717,8 @@ mod tests {
 
     fn run(mesh: &TriMesh, strokes: &[StrokeInput]) -> Result<Inserted, StrokeError> {
         let bvh = Bvh::new(mesh);
-        let prepared = prepare(mesh, &bvh, strokes, &|f| Some(f), mesh, &bvh)?;
+        let scale = StrokeScale::new(mesh, mesh);
+        let prepared = prepare(mesh, &bvh, strokes, &|f| Some(f), (mesh, &bvh), scale)?;
         insert(mesh, &prepared)
     }
 
