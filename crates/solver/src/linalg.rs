@@ -68,7 +68,15 @@ impl SymmetricBuilder {
 
     /// Compressed lower-triangular columns with duplicates summed (a counting sort by column,
     /// then by row within each column: linear in the number of entries, unlike a general sort).
+    #[cfg(test)]
     fn build(&self) -> Result<SparseColMat<usize, f64>, LinalgError> {
+        Ok(self.build_with_slots()?.0)
+    }
+
+    /// [`SymmetricBuilder::build`], and the slot of each entry in the compressed values, so the
+    /// same sequence of entries with other values can be assembled without sorting. Duplicates
+    /// are summed in entry order either way (the same rounding).
+    fn build_with_slots(&self) -> Result<(SparseColMat<usize, f64>, Vec<u32>), LinalgError> {
         let n = self.n;
         if let Some(t) = self
             .entries
@@ -87,38 +95,96 @@ impl SymmetricBuilder {
         for c in 0..n {
             start[c + 1] += start[c];
         }
+        // Entries bucketed by column, in entry order.
         let mut next = start.clone();
-        let mut rows = vec![0usize; self.entries.len()];
-        let mut vals = vec![0.0f64; self.entries.len()];
-        for t in &self.entries {
-            let k = next[t.col];
+        let mut by_col = vec![0u32; self.entries.len()];
+        for (k, t) in self.entries.iter().enumerate() {
+            by_col[next[t.col]] = k as u32;
             next[t.col] += 1;
-            rows[k] = t.row;
-            vals[k] = t.val;
         }
+        let mut slots = vec![0u32; self.entries.len()];
         let mut col_ptr = Vec::with_capacity(n + 1);
         let mut row_idx = Vec::with_capacity(self.entries.len());
         let mut values = Vec::with_capacity(self.entries.len());
-        let mut scratch: Vec<(usize, f64)> = Vec::new();
         col_ptr.push(0);
         for c in 0..n {
-            scratch.clear();
-            scratch.extend((start[c]..start[c + 1]).map(|k| (rows[k], vals[k])));
-            scratch.sort_unstable_by_key(|e| e.0);
-            for &(r, v) in &scratch {
-                if row_idx.len() > col_ptr[c] && row_idx.last() == Some(&r) {
+            let col = &mut by_col[start[c]..start[c + 1]];
+            // Stable: equal rows keep entry order.
+            col.sort_by_key(|&k| self.entries[k as usize].row);
+            for &k in col.iter() {
+                let t = &self.entries[k as usize];
+                if row_idx.len() > col_ptr[c] && row_idx.last() == Some(&t.row) {
                     if let Some(last) = values.last_mut() {
-                        *last += v;
+                        *last += t.val;
                     }
                 } else {
-                    row_idx.push(r);
-                    values.push(v);
+                    row_idx.push(t.row);
+                    values.push(t.val);
                 }
+                slots[k as usize] = (values.len() - 1) as u32;
             }
             col_ptr.push(row_idx.len());
         }
         let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
-        Ok(SparseColMat::new(symbolic, values))
+        Ok((SparseColMat::new(symbolic, values), slots))
+    }
+}
+
+/// A compressed matrix's pattern with the slot of each builder entry: a builder with the same
+/// sequence of (row, column) entries is assembled into it without sorting.
+#[derive(Debug)]
+struct Assembly {
+    n: usize,
+    positions: Vec<(u32, u32)>,
+    slots: Vec<u32>,
+    symbolic: SymbolicSparseColMat<usize>,
+}
+
+impl Assembly {
+    /// The builder's matrix: by the stored slots when its entries sit where the stored ones did,
+    /// else built anew (and stored).
+    fn assemble(
+        cached: &mut Option<Assembly>,
+        a: &SymmetricBuilder,
+    ) -> Result<SparseColMat<usize, f64>, LinalgError> {
+        if let Some(asm) = cached.as_ref() {
+            let same = asm.n == a.n
+                && asm.positions.len() == a.entries.len()
+                && asm
+                    .positions
+                    .iter()
+                    .zip(&a.entries)
+                    .all(|(&(r, c), t)| r as usize == t.row && c as usize == t.col);
+            if same {
+                let mut values = vec![0.0f64; asm.symbolic.row_idx().len()];
+                let mut seen = vec![false; values.len()];
+                for (t, &s) in a.entries.iter().zip(&asm.slots) {
+                    let s = s as usize;
+                    if seen[s] {
+                        values[s] += t.val;
+                    } else {
+                        values[s] = t.val;
+                        seen[s] = true;
+                    }
+                }
+                return Ok(SparseColMat::new(asm.symbolic.clone(), values));
+            }
+        }
+        let (m, slots) = a.build_with_slots()?;
+        *cached = Some(Assembly {
+            n: a.n,
+            positions: a
+                .entries
+                .iter()
+                .map(|t| (t.row as u32, t.col as u32))
+                .collect(),
+            slots,
+            symbolic: m
+                .symbolic()
+                .to_owned()
+                .map_err(|e| LinalgError::Build(format!("{e:?}")))?,
+        });
+        Ok(m)
     }
 }
 
@@ -161,6 +227,7 @@ type CachedSymbolic = (Vec<usize>, Vec<usize>, Arc<SymbolicCholesky<usize>>);
 #[derive(Debug, Default)]
 pub struct SpdSolver {
     cached: Option<CachedSymbolic>,
+    assembly: Option<Assembly>,
     /// Elimination position of each anchor in the last new pattern ([`SpdSolver::factor_anchored`]).
     anchor_pos: Vec<u32>,
     /// Size of the factor of the last AMD ordering: a carried order that fills more than
@@ -200,7 +267,7 @@ impl SpdSolver {
                 a.n
             )));
         }
-        let m = a.build()?;
+        let m = Assembly::assemble(&mut self.assembly, a)?;
         let sym = m.symbolic();
         let (cp, ri) = (sym.col_ptr(), sym.row_idx());
         let symbolic = match &self.cached {
@@ -466,6 +533,28 @@ mod tests {
             s.factor_anchored(&grown, &anchors),
             Err(LinalgError::Build(_))
         ));
+    }
+
+    #[test]
+    fn the_same_entries_with_other_values_are_assembled_by_the_stored_slots() {
+        let (a, _) = grid_system(9);
+        let mut cached = None;
+        let first = Assembly::assemble(&mut cached, &a).expect("valid");
+        assert_eq!(first.val(), a.build().expect("valid").val());
+        let mut b = a.clone();
+        for (k, t) in b.entries.iter_mut().enumerate() {
+            t.val *= 1.0 + (k % 7) as f64 * 0.25;
+        }
+        let by_slots = Assembly::assemble(&mut cached, &b).expect("valid");
+        let fresh = b.build().expect("valid");
+        assert_eq!(by_slots.symbolic().col_ptr(), fresh.symbolic().col_ptr());
+        assert_eq!(by_slots.symbolic().row_idx(), fresh.symbolic().row_idx());
+        assert_eq!(by_slots.val(), fresh.val());
+        // Another pattern is built anew.
+        let mut c = b.clone();
+        c.add_sym(80, 0, 0.5);
+        let other = Assembly::assemble(&mut cached, &c).expect("valid");
+        assert_eq!(other.val().len(), fresh.val().len() + 1);
     }
 
     #[test]
