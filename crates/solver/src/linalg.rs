@@ -16,7 +16,12 @@ use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMat, SymbolicSparseColMat, Triplet};
 use faer::{Par, Side};
 
-const SUPERNODAL: SupernodalThreshold = SupernodalThreshold::AUTO;
+/// faer picks the supernodal factorization above a flops-per-nonzero ratio; half its default
+/// ratio makes the u and v systems of a 20k-triangle region supernodal (the two together, with
+/// their symbolic analysis, 31 -> 25-27 ms in a re-solve after a stroke changed) and leaves the
+/// sparser field system simplicial (it is slower supernodal there); 7k regions stay simplicial,
+/// and from about 100k triangles all three are supernodal with either ratio.
+const SUPERNODAL: SupernodalThreshold = SupernodalThreshold(0.5);
 use thiserror::Error;
 
 /// Why a linear solve failed.
