@@ -97,6 +97,9 @@ pub struct Streamlines {
     design: Option<Design>,
     /// The strokes `design` was solved for (the kept ones, or a preview's).
     design_strokes: Vec<StrokeInput>,
+    /// `design` is a live preview's, solved with carried orderings (equal to a committed solve
+    /// only up to rounding): a commit solves again rather than keep it.
+    design_preview: bool,
     edited: Option<Edited>,
     quality: Option<Quality>,
     /// When set, an edit that needs a design not at hand fails with [`EditError::Deferred`]
@@ -184,6 +187,7 @@ impl Streamlines {
         self.quality = Some(quality);
         self.design = Some(design);
         self.design_strokes = strokes.clone();
+        self.design_preview = false;
         self.edited = Some(edited);
         self.solver = Some(solver);
         self.solved.retain(|s| s.region == *spec);
@@ -286,17 +290,19 @@ impl Streamlines {
         let (Some(solver), Some(region)) = (&mut self.solver, &self.region) else {
             return Err(EditError::NoRegion);
         };
-        let design = if self.design.is_some() && strokes == self.design_strokes {
+        let reusable = !(keep && self.design_preview);
+        let design = if self.design.is_some() && strokes == self.design_strokes && reusable {
             None
         } else if let Some(s) = take_solved(&mut self.solved, region, &strokes) {
-            Some((s.design, Some(s.quality)))
+            Some((s.design, Some(s.quality), false))
         } else if self.defer {
             return Err(EditError::Deferred(Box::new(Wanted {
                 region: region.clone(),
                 strokes,
             })));
         } else {
-            Some((solver.solve(&strokes, DesignOptions::default())?, None))
+            let opts = DesignOptions::default().with_preview(!keep);
+            Some((solver.solve(&strokes, opts)?, None, !keep))
         };
         let d = design
             .as_ref()
@@ -320,21 +326,25 @@ impl Streamlines {
                 &mut self.edited,
             )?
         };
-        if let Some((d, q)) = design {
+        if let Some((d, q, preview)) = design {
             let q = q.unwrap_or_else(|| d.quality());
-            // The design that was on display stays at hand (a preview's end puts it back).
+            // The design that was on display stays at hand (a preview's end puts it back), unless
+            // it was a preview's.
             if let (Some(old), Some(oq)) = (self.design.take(), self.quality.take()) {
                 let old_strokes = std::mem::take(&mut self.design_strokes);
-                self.keep_solved(Solved {
-                    region: self.region.clone().unwrap_or(RegionSpec::All),
-                    strokes: old_strokes,
-                    design: old,
-                    quality: oq,
-                });
+                if !self.design_preview {
+                    self.keep_solved(Solved {
+                        region: self.region.clone().unwrap_or(RegionSpec::All),
+                        strokes: old_strokes,
+                        design: old,
+                        quality: oq,
+                    });
+                }
             }
             self.quality = Some(q);
             self.design = Some(d);
             self.design_strokes = strokes.clone();
+            self.design_preview = preview;
         }
         self.edited = Some(edited);
         if keep {

@@ -22,11 +22,19 @@ use crate::{param, scale};
 pub struct DesignOptions {
     /// Curl reduction (paper eqs. 3-5); `false` uses s = 1.
     pub scale: bool,
+    /// A live preview: the linear systems may be ordered as the previous solve's (see
+    /// [`SpdSolver::factor_anchored`]; ~10 ms less on a 20k-triangle region, and the same
+    /// design up to rounding that depends on what was solved before). Off, a design is a
+    /// function of the region and strokes alone, to the last bit.
+    pub preview: bool,
 }
 
 impl Default for DesignOptions {
     fn default() -> Self {
-        Self { scale: true }
+        Self {
+            scale: true,
+            preview: false,
+        }
     }
 }
 
@@ -34,6 +42,12 @@ impl DesignOptions {
     /// Turns curl reduction on or off.
     pub fn with_scale(mut self, on: bool) -> Self {
         self.scale = on;
+        self
+    }
+
+    /// Marks the solve as a live preview (or not).
+    pub fn with_preview(mut self, on: bool) -> Self {
+        self.preview = on;
         self
     }
 }
@@ -300,6 +314,13 @@ impl DesignSolver {
         opts: DesignOptions,
     ) -> Result<Design, DesignError> {
         let t0 = now();
+        for s in [
+            &mut self.field_solver,
+            &mut self.u_solver,
+            &mut self.v_solver,
+        ] {
+            s.set_carry(opts.preview);
+        }
         // The result must not depend on drawing direction or stroke order, also at the level of
         // insertion (which splits edges in tracing order): strokes are traced in a canonical
         // order and direction, and errors are reported with the caller's stroke numbers.
@@ -390,8 +411,8 @@ impl DesignSolver {
                 .map(|st| st.vertices.as_slice())
                 .collect()
         };
-        // Region vertices anchor the u and v systems' orderings, which carry over from one solve
-        // to the next (AMD is as costly as the numeric factorization).
+        // Region vertices anchor the u and v systems' orderings, which previews carry over from
+        // one solve to the next (AMD is as costly as the numeric factorization).
         let vertex_anchor: Vec<u32> = (0..mesh.vertex_count() as u32)
             .map(|v| {
                 if (v as usize) < inserted.original_vertices {

@@ -225,8 +225,9 @@ impl Factor {
     }
 }
 
-/// Column pointers and row indices of a pattern, with its symbolic factorization.
-type CachedSymbolic = (Vec<usize>, Vec<usize>, Arc<SymbolicCholesky<usize>>);
+/// Column pointers and row indices of a pattern, with its symbolic factorization and whether
+/// AMD ordered it.
+type CachedSymbolic = (Vec<usize>, Vec<usize>, Arc<SymbolicCholesky<usize>>, bool);
 
 /// Factors SPD matrices, reusing the symbolic factorization while the pattern is unchanged.
 #[derive(Debug, Default)]
@@ -242,6 +243,8 @@ pub struct SpdSolver {
     pub symbolic_reuses: usize,
     /// How many new patterns were ordered by AMD (the rest by a carried order).
     pub amd_orderings: usize,
+    /// Whether a new pattern may be ordered by the carried order ([`SpdSolver::set_carry`]).
+    carry: bool,
 }
 
 /// How much more fill than AMD's last a carried order may have.
@@ -254,12 +257,21 @@ impl SpdSolver {
         self.factor_anchored(a, &[])
     }
 
+    /// Lets new patterns be ordered by the carried order (see [`SpdSolver::factor_anchored`]),
+    /// or not (the default: every factorization is then ordered by AMD, a function of the matrix
+    /// alone, so the result does not depend on what was solved before, to the last bit).
+    pub fn set_carry(&mut self, on: bool) {
+        self.carry = on;
+    }
+
     /// As [`SpdSolver::factor`], for a sequence of related systems whose unknowns carry
     /// `anchors` (one per unknown, `u32::MAX` for none: e.g. the region vertex or face an
-    /// unknown stands for). A new pattern is eliminated in the order the previous one gave the
-    /// same anchors (an unanchored unknown just after its latest anchored neighbour) instead of
-    /// a new AMD ordering, which costs as much as the numeric factorization on our meshes; when
-    /// that order fills much more than AMD did last, AMD orders it again.
+    /// unknown stands for). With [`SpdSolver::set_carry`] on, a new pattern is eliminated in the
+    /// order the previous one gave the same anchors (an unanchored unknown just after its latest
+    /// anchored neighbour) instead of a new AMD ordering, which costs as much as the numeric
+    /// factorization on our meshes; when that order fills much more than AMD did last, AMD
+    /// orders it again. A carried order changes the result only by rounding, but it depends on
+    /// the solver's history: for live previews, not for results that must replay bit for bit.
     pub fn factor_anchored(
         &mut self,
         a: &SymmetricBuilder,
@@ -276,14 +288,16 @@ impl SpdSolver {
         let sym = m.symbolic();
         let (cp, ri) = (sym.col_ptr(), sym.row_idx());
         let symbolic = match &self.cached {
-            Some((c, r, s)) if c.as_slice() == cp && r.as_slice() == ri => {
+            Some((c, r, s, amd))
+                if c.as_slice() == cp && r.as_slice() == ri && (*amd || self.carry) =>
+            {
                 self.symbolic_reuses += 1;
                 s.clone()
             }
             _ => {
                 let mut chosen = None;
                 if let (false, Some(fill)) = (
-                    self.anchor_pos.is_empty() || anchors.is_empty(),
+                    !self.carry || self.anchor_pos.is_empty() || anchors.is_empty(),
                     self.amd_fill,
                 ) {
                     let key = self.carried_key(a.n, cp, ri, anchors);
@@ -292,6 +306,7 @@ impl SpdSolver {
                         chosen = Some(s);
                     }
                 }
+                let amd = chosen.is_none();
                 let s = match chosen {
                     Some(s) => s,
                     None => {
@@ -305,7 +320,7 @@ impl SpdSolver {
                     self.record_anchors(&s, anchors);
                 }
                 let s = Arc::new(s);
-                self.cached = Some((cp.to_vec(), ri.to_vec(), s.clone()));
+                self.cached = Some((cp.to_vec(), ri.to_vec(), s.clone(), amd));
                 s
             }
         };
@@ -506,6 +521,7 @@ mod tests {
     #[test]
     fn a_changed_pattern_is_ordered_as_the_previous_one_and_solved_exactly() {
         let mut s = SpdSolver::default();
+        s.set_carry(true);
         let (a, _) = grid_system(16);
         let anchors: Vec<u32> = (0..a.dim() as u32).collect();
         s.factor_anchored(&a, &anchors).expect("spd");
@@ -538,6 +554,13 @@ mod tests {
             s.factor_anchored(&grown, &anchors),
             Err(LinalgError::Build(_))
         ));
+        // Without carrying, the carried symbolic factorization is not reused: AMD orders the
+        // pattern, and the factor is AMD's to the last bit.
+        s.set_carry(false);
+        let again = s.factor_anchored(&grown, &anchors2).expect("spd");
+        assert_eq!(s.amd_orderings, 2);
+        assert_eq!(again.elimination_positions(), amd.elimination_positions());
+        assert_eq!(again.solve(&rhs), y);
     }
 
     #[test]

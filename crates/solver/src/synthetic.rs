@@ -163,7 +163,8 @@ pub type BenchFn =
     fn(&TriMesh, &str, &RegionSpec, usize, &dyn Fn() -> f64) -> Result<serde_json::Value, String>;
 
 /// Runs one design benchmark case: median stage timings of `runs` solves with 3 curved strokes,
-/// and the re-solve after the last stroke grows by one sample. `clock` gives milliseconds.
+/// and the re-solve after the last stroke grows by one sample (as a live preview, and as a
+/// committed solve). `clock` gives milliseconds.
 pub fn design_bench(
     mesh: &TriMesh,
     label: &str,
@@ -185,17 +186,21 @@ pub fn design_bench(
         t.push(d.timings);
         q.get_or_insert_with(|| d.quality());
     }
+    // The re-solve after the last stroke grows by a sample: as a live preview (orderings carried
+    // over) and as a committed solve (each system ordered anew).
     let grown = grow(&strokes);
-    let mut inc = Vec::new();
+    let (mut inc, mut inc_exact) = (Vec::new(), Vec::new());
     for _ in 0..runs {
-        solver
-            .solve(&strokes, DesignOptions::default())
-            .map_err(|e| format!("{label}: {e}"))?;
-        let t0 = clock();
-        solver
-            .solve(&grown, DesignOptions::default())
-            .map_err(|e| format!("{label}: {e}"))?;
-        inc.push(clock() - t0);
+        for (preview, times) in [(true, &mut inc), (false, &mut inc_exact)] {
+            solver
+                .solve(&strokes, DesignOptions::default())
+                .map_err(|e| format!("{label}: {e}"))?;
+            let t0 = clock();
+            solver
+                .solve(&grown, DesignOptions::default().with_preview(preview))
+                .map_err(|e| format!("{label}: {e}"))?;
+            times.push(clock() - t0);
+        }
     }
     let q = q.ok_or("no runs")?;
     let m = |f: fn(&Timings) -> f64| median(t.iter().map(f).collect());
@@ -204,7 +209,7 @@ pub fn design_bench(
         "region_triangles": solver.region().mesh.face_count(), "strokes": strokes.len(),
         "timings_ms": {"strokes": m(|x| x.strokes), "field": m(|x| x.field), "scale": m(|x| x.scale),
                        "param": m(|x| x.param), "total": m(|x| x.total)},
-        "incremental_ms": median(inc),
+        "incremental_ms": median(inc), "incremental_committed_ms": median(inc_exact),
         "stroke_residual": q.stroke_residual, "singular_vertices": q.singular_vertices,
         "flipped_triangles": q.flipped_triangles, "wall_ms": median(wall),
     }))

@@ -22,9 +22,8 @@ use thiserror::Error;
 use crate::design::{now, Design};
 use crate::fem::face_gradient;
 use crate::geometry::{closest_on_triangle, mean_edge_length, pos, DVec3, SurfacePoint};
-use crate::linalg::{LinalgError, SpdSolver};
+use crate::linalg::LinalgError;
 use crate::mesh::TriMesh;
-use crate::param;
 use crate::region::Region;
 use crate::stroke::Family;
 
@@ -967,8 +966,12 @@ pub fn apply_reusing(
     })
 }
 
-/// Refines the design's (undisplaced) mesh where a feature's profile varies within an edge, and
-/// re-solves (u,v) on the refined mesh with the design's field and the strokes' constraints.
+/// Refines the design's (undisplaced) mesh where a feature's profile varies within an edge; the
+/// new vertices take the design's (u,v) interpolated linearly. Every refined face lies in its
+/// parent's plane, so that is the design's (u,v) exactly: committing a feature moves no
+/// streamline, the committed feature is the preview sampled finer, and split triangles keep
+/// their (u,v) orientation. (Re-solving (u,v) on the refined mesh instead cost two
+/// factorizations, 1.2 s of a 1.9 s commit on a 375k-triangle model, and shifted the grid.)
 fn refine_for(
     design: &Design,
     resolved: &[Resolved],
@@ -1010,51 +1013,6 @@ fn refine_for(
     if refined.mesh.face_count() == dmesh.face_count() {
         return Ok((dmesh.clone(), design.u.clone(), design.v.clone()));
     }
-    // The design's target gradients, carried to the refined faces (each lies in its parent).
-    let (tu, tv): (Vec<DVec3>, Vec<DVec3>) = refined
-        .parent
-        .iter()
-        .map(|&p| {
-            let p = p as usize;
-            let n = DVec3::from_array(dmesh.face_cross(p)).normalize_or(DVec3::Z);
-            let t = design.field.tau[p] * design.scale[p];
-            (t, n.cross(t))
-        })
-        .unzip();
-    let groups = |fam: Family| -> Vec<&[u32]> {
-        design
-            .inserted
-            .strokes
-            .iter()
-            .zip(&refined.strokes)
-            .filter(|(s, _)| s.family == fam)
-            .map(|(_, g)| g.as_slice())
-            .collect()
-    };
-    let grads = crate::fem::all_hat_gradients(&refined.mesh);
-    let mut u = param::solve_coordinate(
-        &refined.mesh,
-        &grads,
-        &tu,
-        &groups(Family::U),
-        &mut SpdSolver::default(),
-        None,
-    )?;
-    let mut v = param::solve_coordinate(
-        &refined.mesh,
-        &grads,
-        &tv,
-        &groups(Family::V),
-        &mut SpdSolver::default(),
-        None,
-    )?;
-    // The solver pins the first stroke (or vertex 0) to 0, as on the design's mesh; match the
-    // design's offset exactly on the vertices both meshes share.
-    let shift = |new: &mut [f64], old: &[f64]| {
-        let d = old[0] - new[0];
-        new.iter_mut().for_each(|x| *x += d);
-    };
-    shift(&mut u, &design.u);
-    shift(&mut v, &design.v);
+    let (u, v) = (refined.u, refined.v);
     Ok((refined.mesh, u, v))
 }
