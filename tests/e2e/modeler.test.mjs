@@ -247,7 +247,12 @@ test("stroke list, mirror symmetry and feature sliders, one undo step each", asy
   // Mirror: one stroke drawn on the left adds its mirror image on the right.
   await page.evaluate(() => window.streamform.setOrbit(0, 0.1));
   await settle(page);
+  // The plane's axis and position are greyed out until mirroring is on.
+  const planeControls = () =>
+    page.evaluate(() => ["mirror-axis", "mirror-offset"].map((id) => document.getElementById(id).disabled));
+  assert.deepEqual(await planeControls(), [true, true], "plane controls off without mirroring");
   await page.locator("[data-testid=mirror]").check();
+  assert.deepEqual(await planeControls(), [false, false], "plane controls on with mirroring");
   await page.locator("[data-testid=mode-u]").click();
   await drag(page, [[cx - 110, cy - 20], [cx - 108, cy + 40], [cx - 110, cy + 100]]);
   s = await state(page);
@@ -255,6 +260,7 @@ test("stroke list, mirror symmetry and feature sliders, one undo step each", asy
   await page.keyboard.press("Control+z");
   assert.equal((await state(page)).strokes, 3, "stroke and mirror are one step");
   await page.locator("[data-testid=mirror]").uncheck();
+  assert.deepEqual(await planeControls(), [true, true], "plane controls off again");
   // A feature, then its sliders: shifting it along the streamlines is one step.
   await feature(page, cx, cy, 70);
   assert.equal((await state(page)).features, 1);

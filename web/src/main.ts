@@ -55,6 +55,8 @@ interface DesignState {
   live_preview: boolean;
   worker: boolean;
   solving: boolean;
+  /// The mirror plane's axis while mirroring is on.
+  mirror: string | null;
 }
 
 let handle: Handle | null = null;
@@ -454,6 +456,9 @@ function showDesign(h: Handle): void {
   $<HTMLButtonElement>("redo").disabled = !design.can_redo;
   $("design-features").textContent = String(design.features);
   $("solving").hidden = !design.solving;
+  // The plane's axis and position only matter while mirroring is on.
+  $<HTMLSelectElement>("mirror-axis").disabled = design.mirror === null;
+  $<HTMLInputElement>("mirror-offset").disabled = design.mirror === null;
   const drawing = design.mode === "u" || design.mode === "v" || design.mode === "feature";
   $("hint").textContent =
     (HINTS[design.mode] ?? "") +
@@ -713,7 +718,10 @@ function wireUi(h: Handle): void {
   $("share-close").addEventListener("click", () => ($("share-box").hidden = true));
   $("help").addEventListener("click", () => ($("help-overlay").hidden = !$("help-overlay").hidden));
   $("help-close").addEventListener("click", () => ($("help-overlay").hidden = true));
-  $<HTMLInputElement>("mirror").addEventListener("change", (e) => h.set_mirror((e.target as HTMLInputElement).checked));
+  $<HTMLInputElement>("mirror").addEventListener("change", (e) => {
+    h.set_mirror((e.target as HTMLInputElement).checked);
+    showDesign(h);
+  });
   $<HTMLSelectElement>("mirror-axis").addEventListener("change", (e) => {
     try {
       h.set_mirror_axis((e.target as HTMLSelectElement).value);
