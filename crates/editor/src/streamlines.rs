@@ -121,20 +121,24 @@ struct Solved {
     strokes: Vec<StrokeInput>,
     design: Design,
     quality: Quality,
+    /// A live preview's (see [`Streamlines::design_preview`]): not for commits.
+    preview: bool,
 }
 
 /// How many solved designs are kept beside the one on display.
 const SOLVED_KEPT: usize = 2;
 
-/// Takes the design for `strokes` on `region` out of `solved`, when it is there.
+/// Takes the design for `strokes` on `region` out of `solved`, when it is there (a preview's
+/// only when `previews`).
 fn take_solved(
     solved: &mut Vec<Solved>,
     region: &RegionSpec,
     strokes: &[StrokeInput],
+    previews: bool,
 ) -> Option<Solved> {
     let i = solved
         .iter()
-        .position(|s| s.region == *region && s.strokes == strokes)?;
+        .position(|s| s.region == *region && s.strokes == strokes && (previews || !s.preview))?;
     Some(solved.remove(i))
 }
 
@@ -162,7 +166,7 @@ impl Streamlines {
             Some((s, solver)) if s == *spec && solver.mesh() == mesh => solver,
             _ => DesignSolver::new(mesh.clone(), spec)?,
         };
-        let (design, quality) = match take_solved(&mut self.solved, spec, &strokes) {
+        let (design, quality) = match take_solved(&mut self.solved, spec, &strokes, false) {
             Some(s) => (s.design, s.quality),
             None if self.defer || self.defer_regions => {
                 self.pending_region = Some((spec.clone(), solver));
@@ -223,13 +227,15 @@ impl Streamlines {
     }
 
     /// Hands over a design solved elsewhere (on the same mesh) for what an edit [`Wanted`], with
-    /// its quality; the next edit that needs it uses it instead of solving.
-    pub fn provide(&mut self, wanted: Wanted, design: Design, quality: Quality) {
+    /// its quality; the next edit that needs it uses it instead of solving. A `preview` design
+    /// (solved with [`DesignOptions::preview`]) serves only previews.
+    pub fn provide(&mut self, wanted: Wanted, design: Design, quality: Quality, preview: bool) {
         self.keep_solved(Solved {
             region: wanted.region,
             strokes: wanted.strokes,
             design,
             quality,
+            preview,
         });
     }
 
@@ -293,8 +299,8 @@ impl Streamlines {
         let reusable = !(keep && self.design_preview);
         let design = if self.design.is_some() && strokes == self.design_strokes && reusable {
             None
-        } else if let Some(s) = take_solved(&mut self.solved, region, &strokes) {
-            Some((s.design, Some(s.quality), false))
+        } else if let Some(s) = take_solved(&mut self.solved, region, &strokes, !keep) {
+            Some((s.design, Some(s.quality), s.preview))
         } else if self.defer {
             return Err(EditError::Deferred(Box::new(Wanted {
                 region: region.clone(),
@@ -328,18 +334,16 @@ impl Streamlines {
         };
         if let Some((d, q, preview)) = design {
             let q = q.unwrap_or_else(|| d.quality());
-            // The design that was on display stays at hand (a preview's end puts it back), unless
-            // it was a preview's.
+            // The design that was on display stays at hand (a preview's end puts it back).
             if let (Some(old), Some(oq)) = (self.design.take(), self.quality.take()) {
                 let old_strokes = std::mem::take(&mut self.design_strokes);
-                if !self.design_preview {
-                    self.keep_solved(Solved {
-                        region: self.region.clone().unwrap_or(RegionSpec::All),
-                        strokes: old_strokes,
-                        design: old,
-                        quality: oq,
-                    });
-                }
+                self.keep_solved(Solved {
+                    region: self.region.clone().unwrap_or(RegionSpec::All),
+                    strokes: old_strokes,
+                    design: old,
+                    quality: oq,
+                    preview: self.design_preview,
+                });
             }
             self.quality = Some(q);
             self.design = Some(d);
@@ -864,7 +868,7 @@ mod tests {
             .solve(&wanted.strokes, DesignOptions::default())
             .expect("solves");
         let q = d.quality();
-        s.provide(wanted, d, q);
+        s.provide(wanted, d, q, false);
         s.add_strokes(vec![u.clone(), v.clone()]).expect("uses it");
         assert_eq!(s.strokes(), local.strokes());
         let (a, b) = (s.display(&m), local.display(&m));
@@ -887,7 +891,7 @@ mod tests {
             region: RegionSpec::All,
             strokes: before.strokes.clone(),
         };
-        s.provide(w, d, q);
+        s.provide(w, d, q, false);
         s.load_session(&m, &before).expect("undo");
         assert_eq!(s.strokes().len(), 1);
         // Redo: the two-stroke design was kept at hand when the undo replaced it.
@@ -904,7 +908,7 @@ mod tests {
         let mut other = DesignSolver::new(m.clone(), &half).expect("region");
         let d = other.solve(&[], DesignOptions::default()).expect("solves");
         let q = d.quality();
-        s.provide(w, d, q);
+        s.provide(w, d, q, false);
         s.set_region(&m, &half).expect("region set");
         assert_eq!((s.strokes().len(), s.region_spec()), (0, Some(&half)));
     }

@@ -713,8 +713,13 @@ impl Handle {
         match outcome {
             worker::Outcome::Solved(b) => {
                 let (design, quality) = *b;
-                self.last_provided = Some(job.wanted.clone());
-                self.streamlines.provide(job.wanted, design, quality);
+                // A preview's design serves only previews; a waiting edit asks for its own.
+                let preview = job.preview.is_some();
+                if !preview {
+                    self.last_provided = Some(job.wanted.clone());
+                }
+                self.streamlines
+                    .provide(job.wanted, design, quality, preview);
                 if let Some(partial) = job.preview {
                     if self.drawing.is_some() && self.queue.is_empty() {
                         // Showing it takes this thread's time (features, render buffers): the
@@ -1338,6 +1343,7 @@ impl Handle {
             key: key.clone(),
             region,
             strokes: wanted.strokes.clone(),
+            preview: preview.is_some(),
         };
         self.outbox = Some(job.encode());
         self.worker_key = Some(key);

@@ -24,6 +24,9 @@ pub struct Job {
     pub region: Option<(TriMesh, RegionSpec)>,
     /// The strokes to solve for.
     pub strokes: Vec<StrokeInput>,
+    /// A live preview of a stroke being drawn (solved with carried orderings, see
+    /// [`DesignOptions::preview`]).
+    pub preview: bool,
 }
 
 /// What came of a job.
@@ -37,7 +40,7 @@ pub enum Outcome {
     NeedsRegion,
 }
 
-const JOB_TAG: u32 = 0x5346_4a31; // "SFJ1"
+const JOB_TAG: u32 = 0x5346_4a32; // "SFJ2"
 const REPLY_TAG: u32 = 0x5346_5231; // "SFR1"
 
 impl Job {
@@ -51,7 +54,7 @@ impl Job {
         if let Some((mesh, spec)) = &self.region {
             w.put(mesh).put(spec);
         }
-        w.put(&self.strokes);
+        w.put(&self.strokes).put(&self.preview);
         w.finish()
     }
 
@@ -73,6 +76,7 @@ impl Job {
             key,
             region,
             strokes: r.get()?,
+            preview: r.get()?,
         })
     }
 }
@@ -147,7 +151,8 @@ impl SolveWorker {
         }
         match &mut self.held {
             Some((key, solver)) if *key == job.key => {
-                match solver.solve(&job.strokes, DesignOptions::default()) {
+                let opts = DesignOptions::default().with_preview(job.preview);
+                match solver.solve(&job.strokes, opts) {
                     Ok(d) => {
                         let q = d.quality();
                         Outcome::Solved(Box::new((d, q)))

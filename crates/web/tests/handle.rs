@@ -516,6 +516,7 @@ fn worker_jobs_round_trip_and_a_missing_region_is_asked_for() {
         key: "k1".into(),
         region: None,
         strokes: strokes.clone(),
+        preview: false,
     };
     let mut run = |job: &Job| {
         assert_eq!(&Job::decode(&job.encode()).expect("job reads back"), job);
