@@ -297,7 +297,16 @@ fn stroke_constraints(frames: &Frames, ins: &Inserted) -> Vec<Constraint> {
     let mut vf: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
     let edge_set: std::collections::HashSet<(u32, u32)> =
         ins.stroke_edges.iter().map(|&(a, b, _)| (a, b)).collect();
+    // Only faces with two vertices on strokes can have a stroke edge.
+    let mut on_stroke = vec![false; mesh.vertex_count()];
+    for &(a, b, _) in &ins.stroke_edges {
+        on_stroke[a as usize] = true;
+        on_stroke[b as usize] = true;
+    }
     for (f, t) in mesh.faces().iter().enumerate() {
+        if t.iter().filter(|&&v| on_stroke[v as usize]).count() < 2 {
+            continue;
+        }
         for k in 0..3 {
             let key = (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]));
             if edge_set.contains(&key) {
