@@ -778,10 +778,21 @@ impl Handle {
     /// Replaces the design by a session's (a loaded file or a share link); one undo step. A
     /// session made on the built-in model switches to it; one made on another mesh is refused
     /// with a message naming that mesh unless it is the one open. On error nothing changes.
+    /// With the worker running, the session's design is solved there (the edit waits in the
+    /// queue like any other; edits still waiting are dropped, and a refusal comes as the
+    /// handle's message); without it, here and now.
     pub fn load_session(&mut self, json: &str) -> Result<(), JsError> {
         let s = Session::parse(json).map_err(|e| JsError::new(&format!("session: {e}")))?;
-        self.apply_session_now(&s, true)?;
+        if !self.worker {
+            self.apply_session_now(&s, true)?;
+            self.set_view(s.view);
+            return Ok(());
+        }
+        self.cancel_pending();
+        self.switch_mesh_for(&s)
+            .map_err(|e| JsError::new(&e.to_string()))?;
         self.set_view(s.view);
+        self.submit(Box::new(move |h| h.apply_session(&s, false)), true);
         Ok(())
     }
 
@@ -1405,6 +1416,32 @@ impl Handle {
     /// Puts a session's design on the current mesh (switching to the built-in model when the
     /// session was made on it). `record`: one undo step.
     fn apply_session(&mut self, s: &Session, record: bool) -> Result<(), EditError> {
+        self.switch_mesh_for(s)?;
+        let before = self.session();
+        let empty = s.strokes.is_empty() && s.features.is_empty();
+        let result = if empty
+            && s.region == streamform_solver::region::RegionSpec::All
+            && !self.doc.report().is_disc
+        {
+            self.streamlines.clear();
+            Ok(())
+        } else {
+            self.streamlines.load_session(self.doc.mesh(), s)
+        };
+        result.map_err(|e| match e {
+            EditError::Deferred(strokes) => EditError::Deferred(strokes),
+            e => EditError::Setting(format!("could not restore the session: {e}")),
+        })?;
+        if record && self.session() != before {
+            self.history.record(before);
+        }
+        self.message.clear();
+        Ok(())
+    }
+
+    /// Switches to the built-in model when the session was made on it; refuses a session made
+    /// on another mesh than the one open (naming it).
+    fn switch_mesh_for(&mut self, s: &Session) -> Result<(), EditError> {
         if let Some(m) = &s.mesh {
             if !m.hash.is_empty() && m.hash != self.mesh_hash {
                 let demo = Document::demo();
@@ -1427,25 +1464,6 @@ impl Handle {
                 }
             }
         }
-        let before = self.session();
-        let empty = s.strokes.is_empty() && s.features.is_empty();
-        let result = if empty
-            && s.region == streamform_solver::region::RegionSpec::All
-            && !self.doc.report().is_disc
-        {
-            self.streamlines.clear();
-            Ok(())
-        } else {
-            self.streamlines.load_session(self.doc.mesh(), s)
-        };
-        result.map_err(|e| match e {
-            EditError::Deferred(strokes) => EditError::Deferred(strokes),
-            e => EditError::Setting(format!("could not restore the session: {e}")),
-        })?;
-        if record && self.session() != before {
-            self.history.record(before);
-        }
-        self.message.clear();
         Ok(())
     }
 

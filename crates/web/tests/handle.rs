@@ -497,6 +497,24 @@ fn with_a_worker_the_design_arrives_later_and_matches_a_local_solve() {
     assert_eq!(counts(&h), (Some(3), Some(false)), "{}", h.design_state());
     let region: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
     assert_eq!(region["region"], "all");
+    // A loaded session (a file, or a link once the worker runs) waits for the worker too, is
+    // one undo step, and ends as the same load made here.
+    let saved = local.session_json();
+    h.load_session(&saved).expect("loads");
+    assert_eq!(counts(&h), (Some(3), Some(true)), "{}", h.design_state());
+    serve_jobs(&mut h, &mut w);
+    assert_eq!(counts(&h), (Some(1), Some(false)), "{}", h.design_state());
+    assert_eq!(
+        h.export("obj").expect("obj"),
+        local.export("obj").expect("obj")
+    );
+    assert!(h.undo());
+    serve_jobs(&mut h, &mut w);
+    assert_eq!(
+        state(&h)["strokes"],
+        3,
+        "undo brings back the design before the load"
+    );
     assert!(!h.has_panicked());
 }
 
