@@ -73,9 +73,14 @@ export async function idle(page) {
   await page.waitForFunction(() => !window.streamform.state().solving, null, { timeout: 60_000 });
 }
 
-/** Waits for the solve worker, then two animation frames, so the canvas shows the latest state. */
+/**
+ * Waits for the solve worker and for full-quality frames (after a drag on a slow renderer the
+ * page draws one sample per pixel until the interaction has ended), then two animation frames, so
+ * the canvas shows the latest state.
+ */
 export async function settle(page) {
   await idle(page);
+  await page.waitForFunction(() => !window.streamform.state().fast_frames, null, { timeout: 10_000 });
   await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
 }
 
@@ -139,6 +144,7 @@ export async function imageData(page, png) {
  * corner), the share of pixels that differ from the background, and red / blue pixel counts.
  */
 export async function canvasStats(page, file) {
+  await settle(page);
   const png = await page.locator("#canvas").screenshot({ path: file ? outPath(file) : undefined });
   const { width, height, data: d } = await imageData(page, png);
   const at = (x, y) => Array.from(d.subarray((y * width + x) * 4, (y * width + x) * 4 + 3));

@@ -32,6 +32,7 @@ async function pixelDiff(page, a, b, tol = 24) {
 
 /** The canvas alone: the mode hint drawn over it is hidden for comparisons. */
 async function shot(page, name) {
+  await settle(page);
   await page.addStyleTag({ content: ".hint { visibility: hidden; }" });
   return page.locator("#canvas").screenshot({ path: name ? outPath(name) : undefined });
 }

@@ -34,10 +34,16 @@ test("orbit, zoom and wireframe change the image", async () => {
   await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
   await page.mouse.down();
   await page.mouse.move(box.x + box.width / 2 + 200, box.y + box.height / 2 + 40, { steps: 8 });
+  // Where full-quality frames are slow (this software rasterizer), a drag is drawn with one
+  // sample per pixel; full quality comes back when it ends.
+  for (let k = 0; k < 6; k++) await page.mouse.move(box.x + box.width / 2 + 200 - 10 * k, box.y + box.height / 2 + 40);
+  const during = await page.evaluate(() => window.streamform.state());
+  if (during.full_frame_ms > 40) assert.ok(during.fast_frames, `fast frames while dragging (${during.full_frame_ms} ms)`);
   await page.mouse.up();
   await page.mouse.wheel(0, -400);
   await page.locator("[data-testid=wireframe]").check();
   await settle(page);
+  assert.equal((await page.evaluate(() => window.streamform.state())).fast_frames, false, "full quality after the drag");
   const b = await canvasStats(page, "orbit-wire.png");
   assert.notDeepEqual(a, b);
   assert.ok(b.coverage > a.coverage, `zoomed-in model covers more (${a.coverage} -> ${b.coverage})`);

@@ -55,6 +55,8 @@ interface DesignState {
   live_preview: boolean;
   worker: boolean;
   solving: boolean;
+  /// Frames drawn with one sample per pixel (slow full-quality frames while dragging).
+  fast_frames: boolean;
   /// The mirror plane's axis while mirroring is on.
   mirror: string | null;
 }
@@ -622,6 +624,7 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
   document.addEventListener("keydown", flushUp, true);
   canvas.addEventListener("pointerdown", (e) => {
     // (A waiting release has run: the document's capturing listener above comes first.)
+    noteInteraction(1);
     capturePointer(canvas, e.pointerId);
     const [x, y] = px(e);
     h.pointer_down(e.pointerId, x, y, e.button, modifiers(e), e.pressure, e.pointerType);
@@ -648,6 +651,7 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
     autosave(h);
   };
   const up = (e: PointerEvent) => {
+    noteInteraction(-1);
     flushUp();
     const drawing = design !== null && design.mode !== "navigate";
     const lastSolve = (design?.solve_ms ?? 0) + (design?.features_ms ?? 0);
@@ -666,6 +670,7 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
   canvas.addEventListener(
     "wheel",
     (e) => {
+      noteInteraction(0);
       const scale = e.deltaMode === 1 ? 16 : e.deltaMode === 2 ? 400 : 1;
       h.wheel(e.deltaY * scale);
       e.preventDefault();
@@ -872,10 +877,39 @@ function startWorker(h: Handle): void {
   };
 }
 
+/**
+ * Interaction quality: while the pointer drags (or the wheel turns) and full-quality frames come
+ * slower than FAST_FRAME_MS apart (a software rasterizer takes ~190 ms for a 4x MSAA frame at
+ * 1280x800, ~60 ms with one sample), frames are drawn with one sample per pixel; when the
+ * interaction ends, one full-quality frame follows. `?msaa=always` keeps full quality.
+ */
+const FAST_FRAME_MS = 40;
+/** How long a full-quality frame takes: the wait from a tick that drew one to the next tick. */
+let fullFrame = 0;
+let interactingUntil = 0;
+let dragging = 0;
+function noteInteraction(dragDelta: number): void {
+  dragging = Math.max(0, dragging + dragDelta);
+  interactingUntil = performance.now() + 250;
+}
+
 function loop(h: Handle): void {
+  const keepMsaa = new URLSearchParams(location.search).get("msaa") === "always";
+  let prevTick = 0;
+  let prevDrewFull = false;
+  let fast = false;
   const tick = () => {
     try {
-      h.frame();
+      const now = performance.now();
+      if (prevDrewFull) fullFrame = fullFrame === 0 ? now - prevTick : 0.5 * fullFrame + 0.5 * (now - prevTick);
+      const interacting = dragging > 0 || now < interactingUntil;
+      const wantFast = !keepMsaa && interacting && fullFrame > FAST_FRAME_MS;
+      if (wantFast !== fast) {
+        fast = wantFast;
+        h.set_fast_frames(fast);
+      }
+      prevDrewFull = h.frame() && !fast;
+      prevTick = now;
     } catch (e) {
       showError(`Drawing failed: ${errorMessage(e)}`);
     }
@@ -951,6 +985,8 @@ async function main(): Promise<void> {
     solving: design?.solving ?? false,
     worker: workerReady,
     worker_replies: workerReplies,
+    fast_frames: handle ? (JSON.parse(handle.design_state()) as DesignState).fast_frames : false,
+    full_frame_ms: fullFrame,
   }),
   /** The features as the panel lists them (profile, width, height, family, uv box). */
   features: () => (handle ? (JSON.parse(handle.features_json()) as FeatureInfo[]) : []),

@@ -336,6 +336,17 @@ impl Handle {
         }
     }
 
+    /// Draws with one sample per pixel instead of 4x MSAA (`true`: the shell asks for it while
+    /// the pointer drags and full-quality frames are slow, as with a software rasterizer); back
+    /// to full quality redraws at once.
+    pub fn set_fast_frames(&mut self, on: bool) {
+        if let Some(r) = &mut self.renderer {
+            if r.set_fast(on) {
+                self.dirty = true;
+            }
+        }
+    }
+
     /// Draws if something changed; returns whether a frame was presented.
     pub fn frame(&mut self) -> bool {
         if !self.dirty {
@@ -946,6 +957,7 @@ impl Handle {
             "solve_ms": self.streamlines.design_timings().map(|t| t.total),
             "live_preview": self.streamlines.deferred() || self.preview_cost <= PREVIEW_LIMIT_MS,
             "worker": self.worker,
+            "fast_frames": self.renderer.as_ref().is_some_and(|r| r.fast()),
             "solving": !self.queue.is_empty() || self.in_flight.as_ref().is_some_and(|j| j.preview.is_none()),
             "features_ms": self.streamlines.edited().map(|e| e.timings.total),
         })

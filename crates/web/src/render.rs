@@ -1,4 +1,5 @@
-//! The wgpu renderer: a lit, smooth-shaded mesh with an optional wireframe overlay, 4x MSAA.
+//! The wgpu renderer: a lit, smooth-shaded mesh with an optional wireframe overlay, 4x MSAA (one
+//! sample per pixel in fast frames, while the shell finds frames slow during an interaction).
 //!
 //! It receives plain buffers (positions, normals, (u,v), indices) and never walks connectivity.
 
@@ -60,8 +61,16 @@ impl BackendChoice {
     }
 }
 
+/// Samples per pixel of a full-quality frame; fast frames ([`Renderer::set_fast`]) take 1.
 const SAMPLES: u32 = 4;
 const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth24Plus;
+
+/// The pipelines of one sample count.
+struct Pipelines {
+    mesh: wgpu::RenderPipeline,
+    wire: wgpu::RenderPipeline,
+    line: wgpu::RenderPipeline,
+}
 
 struct MeshBuffers {
     vertices: wgpu::Buffer,
@@ -80,11 +89,14 @@ pub struct Renderer {
     max_dim: u32,
     globals: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
-    mesh_pipeline: wgpu::RenderPipeline,
-    wire_pipeline: wgpu::RenderPipeline,
-    targets: (wgpu::TextureView, wgpu::TextureView),
+    /// 4x MSAA, and 1 sample.
+    full: Pipelines,
+    fast_pipelines: Pipelines,
+    /// The multisampled colour and depth targets, and the single-sampled depth target.
+    targets: (wgpu::TextureView, wgpu::TextureView, wgpu::TextureView),
+    /// Draws with one sample per pixel (a software rasterizer takes 3-4x less time).
+    fast: bool,
     mesh: Option<MeshBuffers>,
-    line_pipeline: wgpu::RenderPipeline,
     lines: Option<(wgpu::Buffer, u32)>,
     backend_name: String,
 }
@@ -192,77 +204,82 @@ impl Renderer {
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: &line_attrs,
         })];
-        let pipeline_with =
-            |vs: &str,
-             fs: &str,
-             topology,
-             blend,
-             write_depth,
-             buffers: &[Option<wgpu::VertexBufferLayout>]| {
-                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some(vs),
-                    layout: Some(&pipeline_layout),
-                    vertex: wgpu::VertexState {
-                        module: &shader,
-                        entry_point: Some(vs),
-                        compilation_options: Default::default(),
-                        buffers,
-                    },
-                    primitive: wgpu::PrimitiveState {
-                        topology,
-                        cull_mode: None,
-                        ..Default::default()
-                    },
-                    depth_stencil: Some(wgpu::DepthStencilState {
-                        format: DEPTH,
-                        depth_write_enabled: Some(write_depth),
-                        depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                        stencil: Default::default(),
-                        bias: Default::default(),
-                    }),
-                    multisample: wgpu::MultisampleState {
-                        count: SAMPLES,
-                        ..Default::default()
-                    },
-                    fragment: Some(wgpu::FragmentState {
-                        module: &shader,
-                        entry_point: Some(fs),
-                        compilation_options: Default::default(),
-                        targets: &[Some(wgpu::ColorTargetState {
-                            format: config.format,
-                            blend,
-                            write_mask: wgpu::ColorWrites::ALL,
-                        })],
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                })
-            };
-        let pipeline = |vs: &str, fs: &str, topology, blend, write_depth| {
-            pipeline_with(vs, fs, topology, blend, write_depth, &vbl)
+        let pipeline_with = |vs: &str,
+                             fs: &str,
+                             topology,
+                             blend,
+                             write_depth,
+                             buffers: &[Option<wgpu::VertexBufferLayout>],
+                             samples: u32| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(vs),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &shader,
+                    entry_point: Some(vs),
+                    compilation_options: Default::default(),
+                    buffers,
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology,
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH,
+                    depth_write_enabled: Some(write_depth),
+                    depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: samples,
+                    ..Default::default()
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &shader,
+                    entry_point: Some(fs),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: config.format,
+                        blend,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
         };
-        let line_pipeline = pipeline_with(
-            "vs_line",
-            "fs_line",
-            wgpu::PrimitiveTopology::LineList,
-            None,
-            true,
-            &line_vbl,
-        );
-        let mesh_pipeline = pipeline(
-            "vs_mesh",
-            "fs_mesh",
-            wgpu::PrimitiveTopology::TriangleList,
-            None,
-            true,
-        );
-        let wire_pipeline = pipeline(
-            "vs_wire",
-            "fs_wire",
-            wgpu::PrimitiveTopology::LineList,
-            Some(wgpu::BlendState::ALPHA_BLENDING),
-            false,
-        );
+        let pipelines = |samples: u32| Pipelines {
+            line: pipeline_with(
+                "vs_line",
+                "fs_line",
+                wgpu::PrimitiveTopology::LineList,
+                None,
+                true,
+                &line_vbl,
+                samples,
+            ),
+            mesh: pipeline_with(
+                "vs_mesh",
+                "fs_mesh",
+                wgpu::PrimitiveTopology::TriangleList,
+                None,
+                true,
+                &vbl,
+                samples,
+            ),
+            wire: pipeline_with(
+                "vs_wire",
+                "fs_wire",
+                wgpu::PrimitiveTopology::LineList,
+                Some(wgpu::BlendState::ALPHA_BLENDING),
+                false,
+                &vbl,
+                samples,
+            ),
+        };
+        let (full, fast_pipelines) = (pipelines(SAMPLES), pipelines(1));
         let targets = make_targets(&device, &config);
         let backend_name = format!("{:?}", info.backend);
         Ok(Self {
@@ -273,11 +290,11 @@ impl Renderer {
             max_dim: limits.max_texture_dimension_2d,
             globals,
             bind_group,
-            mesh_pipeline,
-            wire_pipeline,
+            full,
+            fast_pipelines,
             targets,
+            fast: false,
             mesh: None,
-            line_pipeline,
             lines: None,
             backend_name,
         })
@@ -286,6 +303,18 @@ impl Renderer {
     /// Graphics API in use ("Gl" or "BrowserWebGpu").
     pub fn backend_name(&self) -> &str {
         &self.backend_name
+    }
+
+    /// Draws with one sample per pixel (`true`) or with 4x MSAA; returns whether that changed.
+    pub fn set_fast(&mut self, on: bool) -> bool {
+        let changed = self.fast != on;
+        self.fast = on;
+        changed
+    }
+
+    /// Whether frames are drawn with one sample per pixel.
+    pub fn fast(&self) -> bool {
+        self.fast
     }
 
     /// Reconfigures for a new pixel size (clamped to what the device supports).
@@ -389,13 +418,31 @@ impl Renderer {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("frame"),
             });
+        // Full quality: multisampled, resolved into the frame; fast: straight into the frame.
+        let (color, resolve, depth, store, p) = if self.fast {
+            (
+                &view,
+                None,
+                &self.targets.2,
+                wgpu::StoreOp::Store,
+                &self.fast_pipelines,
+            )
+        } else {
+            (
+                &self.targets.0,
+                Some(&view),
+                &self.targets.1,
+                wgpu::StoreOp::Discard,
+                &self.full,
+            )
+        };
         {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("main"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &self.targets.0,
+                    view: color,
                     depth_slice: None,
-                    resolve_target: Some(&view),
+                    resolve_target: resolve,
                     ops: wgpu::Operations {
                         load: wgpu::LoadOp::Clear(wgpu::Color {
                             r: 0.016,
@@ -403,11 +450,11 @@ impl Renderer {
                             b: 0.024,
                             a: 1.0,
                         }),
-                        store: wgpu::StoreOp::Discard,
+                        store,
                     },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.targets.1,
+                    view: depth,
                     depth_ops: Some(wgpu::Operations {
                         load: wgpu::LoadOp::Clear(1.0),
                         store: wgpu::StoreOp::Discard,
@@ -421,18 +468,18 @@ impl Renderer {
             if let Some(m) = &self.mesh {
                 pass.set_bind_group(0, &self.bind_group, &[]);
                 pass.set_vertex_buffer(0, m.vertices.slice(..));
-                pass.set_pipeline(&self.mesh_pipeline);
+                pass.set_pipeline(&p.mesh);
                 pass.set_index_buffer(m.triangles.slice(..), wgpu::IndexFormat::Uint32);
                 pass.draw_indexed(0..m.triangle_count, 0, 0..1);
                 if wireframe && m.edge_count > 0 {
-                    pass.set_pipeline(&self.wire_pipeline);
+                    pass.set_pipeline(&p.wire);
                     pass.set_index_buffer(m.edges.slice(..), wgpu::IndexFormat::Uint32);
                     pass.draw_indexed(0..m.edge_count, 0, 0..1);
                 }
             }
             if let Some((b, n)) = &self.lines {
                 pass.set_bind_group(0, &self.bind_group, &[]);
-                pass.set_pipeline(&self.line_pipeline);
+                pass.set_pipeline(&p.line);
                 pass.set_vertex_buffer(0, b.slice(..));
                 pass.draw(0..*n, 0..9);
             }
@@ -446,19 +493,19 @@ impl Renderer {
 fn make_targets(
     device: &wgpu::Device,
     config: &wgpu::SurfaceConfiguration,
-) -> (wgpu::TextureView, wgpu::TextureView) {
+) -> (wgpu::TextureView, wgpu::TextureView, wgpu::TextureView) {
     let size = wgpu::Extent3d {
         width: config.width,
         height: config.height,
         depth_or_array_layers: 1,
     };
-    let make = |label, format| {
+    let make = |label, format, samples| {
         device
             .create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
                 size,
                 mip_level_count: 1,
-                sample_count: SAMPLES,
+                sample_count: samples,
                 dimension: wgpu::TextureDimension::D2,
                 format,
                 usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
@@ -466,5 +513,9 @@ fn make_targets(
             })
             .create_view(&wgpu::TextureViewDescriptor::default())
     };
-    (make("msaa", config.format), make("depth", DEPTH))
+    (
+        make("msaa", config.format, SAMPLES),
+        make("depth", DEPTH, SAMPLES),
+        make("depth1", DEPTH, 1),
+    )
 }
