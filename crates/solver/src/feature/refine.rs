@@ -48,9 +48,12 @@ pub fn refine(
         .into_iter()
         .map(|(a, b, s)| (key(a, b), s))
         .collect();
+    // Faces made in the last round (all at first): the others' edges were all looked at and not
+    // split (a face beside a split edge is split too), so only fresh faces are looked at again.
+    let mut fresh = vec![true; faces.len()];
     for _ in 0..max_rounds {
         let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
-        for t in &faces {
+        for (t, _) in faces.iter().zip(&fresh).filter(|(_, &f)| f) {
             for k in 0..3 {
                 let (a, b) = (t[k], t[(k + 1) % 3]);
                 let e = key(a, b);
@@ -80,12 +83,25 @@ pub fn refine(
         if mid.is_empty() {
             break;
         }
+        // A face has a split edge only if two of its corners end split edges.
+        let mut ends_split = vec![false; positions.len()];
+        for &(a, b) in mid.keys() {
+            ends_split[a as usize] = true;
+            ends_split[b as usize] = true;
+        }
         let mut next = Vec::with_capacity(faces.len() + 3 * mid.len());
         let mut next_parent = Vec::with_capacity(next.capacity());
+        let mut next_fresh = Vec::with_capacity(next.capacity());
         let len = |a: u32, b: u32, p: &[[f64; 3]]| {
             (DVec3::from_array(p[a as usize]) - DVec3::from_array(p[b as usize])).length()
         };
         for (t, &par) in faces.iter().zip(&parent) {
+            if t.iter().filter(|&&x| ends_split[x as usize]).count() < 2 {
+                next.push(*t);
+                next_parent.push(par);
+                next_fresh.push(false);
+                continue;
+            }
             let m = [0, 1, 2].map(|k| mid.get(&key(t[k], t[(k + 1) % 3])).copied());
             let count = m.iter().filter(|x| x.is_some()).count();
             // Rotate so the template's first edges are the split ones.
@@ -96,9 +112,11 @@ pub fn refine(
             };
             let c = [t[r], t[(r + 1) % 3], t[(r + 2) % 3]];
             let mm = [m[r], m[(r + 1) % 3], m[(r + 2) % 3]];
+            let split = count > 0;
             let mut push = |f: [u32; 3]| {
                 next.push(f);
                 next_parent.push(par);
+                next_fresh.push(split);
             };
             match (count, mm) {
                 (1, [Some(m0), _, _]) => {
@@ -126,6 +144,7 @@ pub fn refine(
         }
         faces = next;
         parent = next_parent;
+        fresh = next_fresh;
         if faces.len() >= max_faces {
             break;
         }
