@@ -22,7 +22,6 @@ use thiserror::Error;
 use crate::design::{now, Design};
 use crate::fem::face_gradient;
 use crate::geometry::{closest_on_triangle, mean_edge_length, pos, DVec3, SurfacePoint};
-use crate::linalg::LinalgError;
 use crate::mesh::TriMesh;
 use crate::region::Region;
 use crate::stroke::Family;
@@ -127,9 +126,6 @@ pub enum FeatureError {
     /// The scaffold is seen edge-on, so a view ray cannot be projected onto it.
     #[error("the scaffold is seen edge-on from this view; turn the model so the surface is seen from the side")]
     EdgeOn,
-    /// A linear system failed while re-solving (u,v) on the refined mesh.
-    #[error("{0}")]
-    Linalg(#[from] LinalgError),
 }
 
 /// A feature resolved against a design: everything in (u,v) terms.
@@ -971,7 +967,7 @@ pub fn apply_reusing(
 /// parent's plane, so that is the design's (u,v) exactly: committing a feature moves no
 /// streamline, the committed feature is the preview sampled finer, and split triangles keep
 /// their (u,v) orientation. (Re-solving (u,v) on the refined mesh instead cost two
-/// factorizations, 1.2 s of a 1.9 s commit on a 375k-triangle model, and shifted the grid.)
+/// factorizations, about 1.4 s of a 2.0 s commit on a 375k-triangle model, and shifted the grid.)
 fn refine_for(
     design: &Design,
     resolved: &[Resolved],

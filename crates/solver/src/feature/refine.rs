@@ -1,7 +1,7 @@
 //! Adaptive refinement for features: edges where a profile varies are split at their midpoints,
 //! all marked edges of a round at once, each face by the matching 1-, 2- or 4-way template, so the
-//! mesh stays conforming (no T-junctions), manifold, and keeps its boundary. Stroke edges that
-//! are split give their midpoint to the stroke, so the (u,v) re-solve keeps the stroke exact.
+//! mesh stays conforming (no T-junctions), manifold, and keeps its boundary. New vertices take
+//! (u,v) interpolated linearly; stroke edges that are split give their midpoint to the stroke.
 
 use std::collections::HashMap;
 
@@ -17,7 +17,7 @@ pub struct Refined {
     pub parent: Vec<u32>,
     /// Vertices of each stroke (the input's plus midpoints on its edges).
     pub strokes: Vec<Vec<u32>>,
-    /// (u,v) interpolated linearly (used to decide the next round; the caller re-solves).
+    /// u interpolated linearly (the design's u exactly: every face lies in its parent's plane).
     pub u: Vec<f64>,
     /// v, interpolated.
     pub v: Vec<f64>,
