@@ -26,8 +26,8 @@ pub struct Anchors<'a> {
 
 /// Solves one coordinate: `target` is the per-face desired gradient, `groups` the vertex sets
 /// that must share a value, `grads` the mesh's [`crate::fem::all_hat_gradients`]. Returns one
-/// value per vertex. `anchors` (or `None`) order a new
-/// sparsity pattern as the solver's previous one ([`SpdSolver::factor_anchored`]).
+/// value per vertex. `anchors` (or `None`) let a new sparsity pattern be ordered as the solver's
+/// previous one ([`SpdSolver::factor_anchored`]).
 pub fn solve_coordinate(
     mesh: &TriMesh,
     grads: &[([DVec3; 3], f64)],
