@@ -3,7 +3,7 @@
 //! [`SpdSolver`] factors a matrix given as triplets and keeps the symbolic factorization (ordering
 //! and elimination tree) for the next matrix with the same pattern. A new pattern is ordered by
 //! AMD (as costly as the numeric factorization on our meshes), or by an elimination order the
-//! caller carries over from a related system ([`SpdSolver::factor_ordered`]), which skips AMD.
+//! caller carries over from a related system ([`SpdSolver::factor_anchored`]), which skips AMD.
 
 use std::sync::Arc;
 
@@ -205,10 +205,7 @@ impl Factor {
     /// Position of each unknown in the elimination order (the fill-reducing permutation's
     /// inverse), for carrying the order over to a related system.
     pub fn elimination_positions(&self) -> Vec<u32> {
-        match self.symbolic.perm() {
-            Some(p) => p.arrays().1.iter().map(|&i| i as u32).collect(),
-            None => (0..self.n as u32).collect(),
-        }
+        elimination_positions(&self.symbolic, self.n)
     }
 
     /// Solves for one right-hand side.
@@ -296,10 +293,8 @@ impl SpdSolver {
             }
             _ => {
                 let mut chosen = None;
-                if let (false, Some(fill)) = (
-                    !self.carry || self.anchor_pos.is_empty() || anchors.is_empty(),
-                    self.amd_fill,
-                ) {
+                let can_carry = self.carry && !self.anchor_pos.is_empty() && !anchors.is_empty();
+                if let (true, Some(fill)) = (can_carry, self.amd_fill) {
                     let key = self.carried_key(a.n, cp, ri, anchors);
                     let s = symbolic_cholesky(sym, Some(&key))?;
                     if s.len_val() as f64 <= CARRIED_FILL * fill as f64 {
@@ -390,15 +385,19 @@ impl SpdSolver {
             .unwrap_or(0);
         self.anchor_pos.clear();
         self.anchor_pos.resize(size, u32::MAX);
-        let inv: Vec<u32> = match s.perm() {
-            Some(p) => p.arrays().1.iter().map(|&i| i as u32).collect(),
-            None => (0..anchors.len() as u32).collect(),
-        };
-        for (&a, &p) in anchors.iter().zip(&inv) {
+        for (&a, &p) in anchors.iter().zip(&elimination_positions(s, anchors.len())) {
             if let Some(slot) = self.anchor_pos.get_mut(a as usize) {
                 *slot = if *slot == u32::MAX { p } else { (*slot).max(p) };
             }
         }
+    }
+}
+
+/// Position of each of the `n` unknowns in a symbolic factorization's elimination order.
+fn elimination_positions(s: &SymbolicCholesky<usize>, n: usize) -> Vec<u32> {
+    match s.perm() {
+        Some(p) => p.arrays().1.iter().map(|&i| i as u32).collect(),
+        None => (0..n as u32).collect(),
     }
 }
 
