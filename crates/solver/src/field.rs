@@ -106,6 +106,40 @@ pub struct Field {
     pub constrained: Vec<bool>,
 }
 
+/// Items grouped by row in one array (compressed rows), in the order they came.
+struct Rows<T> {
+    first: Vec<usize>,
+    items: Vec<T>,
+}
+
+impl<T: Copy + Default> Rows<T> {
+    /// Rows `0..n` from `(row, item)` pairs (rows outside are dropped).
+    fn new(n: usize, pairs: impl Iterator<Item = (u32, T)> + Clone) -> Self {
+        let mut first = vec![0usize; n + 1];
+        for (r, _) in pairs.clone() {
+            if let Some(c) = first.get_mut(r as usize + 1) {
+                *c += 1;
+            }
+        }
+        for r in 0..n {
+            first[r + 1] += first[r];
+        }
+        let mut next = first.clone();
+        let mut items = vec![T::default(); first[n]];
+        for (r, x) in pairs {
+            if let Some(k) = next.get_mut(r as usize).filter(|_| (r as usize) < n) {
+                items[*k] = x;
+                *k += 1;
+            }
+        }
+        Self { first, items }
+    }
+
+    fn row(&self, r: usize) -> &[T] {
+        &self.items[self.first[r]..self.first[r + 1]]
+    }
+}
+
 /// Sum of the corner angles at each vertex.
 pub fn angle_sums(mesh: &TriMesh) -> Vec<f64> {
     let mut sum = vec![0.0; mesh.vertex_count()];
@@ -213,29 +247,16 @@ fn fix_holonomy(
         }
     }
     let angle_sum = |v: usize| angle_sums.get(v).copied().unwrap_or(TAU);
-    // Spokes per vertex (dual index, other vertex), in compressed rows.
-    let mut first = vec![0usize; nv + 1];
-    for (e, &[a, b]) in conn.edges().iter().enumerate() {
-        if dual_of_edge[e] != u32::MAX {
-            first[a as usize + 1] += 1;
-            first[b as usize + 1] += 1;
-        }
-    }
-    for v in 0..nv {
-        first[v + 1] += first[v];
-    }
-    let mut next = first.clone();
-    let mut spoke_list = vec![(0u32, 0u32); first[nv]];
-    for (e, &[a, b]) in conn.edges().iter().enumerate() {
-        let d = dual_of_edge[e];
-        if d != u32::MAX {
-            spoke_list[next[a as usize]] = (d, b);
-            next[a as usize] += 1;
-            spoke_list[next[b as usize]] = (d, a);
-            next[b as usize] += 1;
-        }
-    }
-    let spokes = |v: usize| &spoke_list[first[v]..first[v + 1]];
+    // Spokes per vertex: (dual index, other vertex).
+    let spokes = Rows::new(
+        nv,
+        conn.edges()
+            .iter()
+            .zip(dual_of_edge)
+            .filter(|(_, &d)| d != u32::MAX)
+            .flat_map(|(&[a, b], &d)| [(a, (d, b)), (b, (d, a))]),
+    );
+    let spokes = |v: usize| spokes.row(v);
     let mut charge = vec![0i64; nv];
     for v in 0..nv {
         if boundary[v] {
@@ -493,24 +514,14 @@ pub fn reference(frames: &Frames, duals: &[DualEdge]) -> Result<Field, LinalgErr
 /// against the (trivial-connection) transport, so they are consistent with this mesh's `rho`.
 pub fn unwrap_reference(frames: &Frames, duals: &[DualEdge], field: &[DVec3]) -> Vec<f64> {
     let nf = field.len();
-    // Dual adjacency in compressed rows: (neighbour, transport angle to it).
-    let mut first = vec![0usize; nf + 1];
-    for d in duals {
-        first[d.i as usize + 1] += 1;
-        first[d.j as usize + 1] += 1;
-    }
-    for f in 0..nf {
-        first[f + 1] += first[f];
-    }
-    let mut next = first.clone();
-    let mut list = vec![(0u32, 0.0f64); first[nf]];
-    for d in duals {
-        list[next[d.i as usize]] = (d.j, d.rho);
-        next[d.i as usize] += 1;
-        list[next[d.j as usize]] = (d.i, -d.rho);
-        next[d.j as usize] += 1;
-    }
-    let adj = |f: usize| &list[first[f]..first[f + 1]];
+    // Dual adjacency: (neighbour, transport angle to it).
+    let adj = Rows::new(
+        nf,
+        duals
+            .iter()
+            .flat_map(|d| [(d.i, (d.j, d.rho)), (d.j, (d.i, -d.rho))]),
+    );
+    let adj = |f: usize| adj.row(f);
     let raw: Vec<f64> = (0..nf).map(|f| frames.angle(f, field[f])).collect();
     let mut theta = vec![f64::NAN; nf];
     for start in 0..nf {
