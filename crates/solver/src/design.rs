@@ -413,18 +413,8 @@ impl DesignSolver {
         };
         // Region vertices anchor the u and v systems' orderings, which previews carry over from
         // one solve to the next (AMD is as costly as the numeric factorization).
-        let vertex_anchor: Vec<u32> = (0..mesh.vertex_count() as u32)
-            .map(|v| {
-                if (v as usize) < inserted.original_vertices {
-                    v
-                } else {
-                    u32::MAX
-                }
-            })
-            .collect();
         let anchors = param::Anchors {
-            vertex: &vertex_anchor,
-            groups_from: inserted.original_vertices as u32,
+            region_vertices: inserted.original_vertices as u32,
         };
         let grads = crate::fem::all_hat_gradients(mesh);
         let u = param::solve_coordinate(

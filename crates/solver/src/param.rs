@@ -13,15 +13,13 @@ use crate::linalg::{LinalgError, SpdSolver, SymmetricBuilder};
 use crate::mesh::TriMesh;
 
 /// What the unknowns of a coordinate's system stand for, so that the next system (other strokes,
-/// another pattern) is ordered as this one was: `vertex[v]` for each vertex (`u32::MAX`: none,
-/// e.g. a vertex the strokes added), and the `k`-th merged stroke (after the pinned one) is
-/// anchor `groups_from + k`.
+/// another pattern) is ordered as this one was: the first `region_vertices` vertices (those of
+/// the mesh the strokes were inserted into) stand for themselves, vertices the strokes added for
+/// nothing, and the `k`-th merged stroke (after the pinned one) is anchor `region_vertices + k`.
 #[derive(Debug, Clone, Copy)]
-pub struct Anchors<'a> {
-    /// Per vertex.
-    pub vertex: &'a [u32],
-    /// First anchor of the merged strokes.
-    pub groups_from: u32,
+pub struct Anchors {
+    /// Vertices `0..region_vertices` are the region's.
+    pub region_vertices: u32,
 }
 
 /// Solves one coordinate: `target` is the per-face desired gradient, `groups` the vertex sets
@@ -34,7 +32,7 @@ pub fn solve_coordinate(
     target: &[DVec3],
     groups: &[&[u32]],
     solver: &mut SpdSolver,
-    anchors: Option<Anchors<'_>>,
+    anchors: Option<Anchors>,
 ) -> Result<Vec<f64>, LinalgError> {
     let nv = mesh.vertex_count();
     // Unknown of each vertex: merged per group; the first group (or vertex 0) is pinned to 0.
@@ -73,11 +71,11 @@ pub fn solve_coordinate(
                 .enumerate()
                 .take(nonempty.len().saturating_sub(1))
             {
-                *slot = an.groups_from.saturating_add(k as u32);
+                *slot = an.region_vertices.saturating_add(k as u32);
             }
-            for (v, &u) in unknown.iter().enumerate() {
+            for (v, &u) in unknown.iter().enumerate().take(an.region_vertices as usize) {
                 if (u as usize) < n && out[u as usize] == u32::MAX {
-                    out[u as usize] = an.vertex.get(v).copied().unwrap_or(u32::MAX);
+                    out[u as usize] = v as u32;
                 }
             }
             out
