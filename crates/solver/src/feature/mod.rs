@@ -908,7 +908,7 @@ pub fn apply_reusing(
     let t1 = now();
     let mut refined_triangles = 0;
     let (mut region_mesh, u, v) = if opts.refine && !resolved.is_empty() {
-        let r = refine_for(design, &resolved, opts.max_rounds)?;
+        let r = refine_for(design, &resolved, opts.max_rounds);
         refined_triangles = r.0.face_count() - dmesh.face_count();
         r
     } else {
@@ -972,7 +972,7 @@ fn refine_for(
     design: &Design,
     resolved: &[Resolved],
     max_rounds: usize,
-) -> Result<(TriMesh, Vec<f64>, Vec<f64>), FeatureError> {
+) -> (TriMesh, Vec<f64>, Vec<f64>) {
     let dmesh = design.mesh();
     let peak = resolved.iter().fold(0.0f64, |m, r| m.max(r.peak()));
     let edge = mean_edge_length(dmesh);
@@ -989,26 +989,17 @@ fn refine_for(
             (dm - 0.5 * (da + db)).abs() > tol
         })
     };
-    let strokes: Vec<Vec<u32>> = design
-        .inserted
-        .strokes
-        .iter()
-        .map(|s| s.vertices.clone())
-        .collect();
-    let stroke_edges: Vec<(u32, u32, usize)> = design.inserted.stroke_edges.clone();
+    // (Which refined vertices lie on strokes is not needed: nothing is solved on the refined
+    // mesh, so no stroke lists are tracked.)
     let refined = refine::refine(
         dmesh,
         &design.u,
         &design.v,
-        strokes,
-        stroke_edges,
+        Vec::new(),
+        Vec::new(),
         &needs_split,
         max_rounds,
         8 * dmesh.face_count() + 1000,
     );
-    if refined.mesh.face_count() == dmesh.face_count() {
-        return Ok((dmesh.clone(), design.u.clone(), design.v.clone()));
-    }
-    let (u, v) = (refined.u, refined.v);
-    Ok((refined.mesh, u, v))
+    (refined.mesh, refined.u, refined.v)
 }
