@@ -431,3 +431,23 @@ fn the_height_scale_multiplies_the_drawn_heights() {
     let ratio = two.max_displacement / one.max_displacement;
     assert!((ratio - 2.0).abs() < 1e-9, "displacement ratio {ratio}");
 }
+
+#[test]
+fn a_commit_whose_refinement_splits_nothing_keeps_the_feature() {
+    let (mesh, solver, design) = plane_design(40);
+    let f = bump(rising(0.2, 0.8, 0.5, 0.1), 0.12, Profile::Bump);
+    let preview = EditOptions {
+        refine: false,
+        ..EditOptions::default()
+    };
+    // Refinement with no rounds splits nothing: the result is the unrefined edit, displaced.
+    let no_rounds = EditOptions {
+        refine: true,
+        max_rounds: 0,
+    };
+    let a = feature::apply(&mesh, solver.region(), &design, &[f.clone()], preview).expect("a");
+    let b = feature::apply(&mesh, solver.region(), &design, &[f], no_rounds).expect("b");
+    assert_eq!(b.refined_triangles, 0);
+    assert!(b.max_displacement > 0.09, "{}", b.max_displacement);
+    assert_eq!(a.mesh.positions(), b.mesh.positions());
+}

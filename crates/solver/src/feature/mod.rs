@@ -907,12 +907,17 @@ pub fn apply_reusing(
     }
     let t1 = now();
     let mut refined_triangles = 0;
-    let (mut region_mesh, u, v) = if opts.refine && !resolved.is_empty() {
-        let r = refine_for(design, &resolved, opts.max_rounds);
-        refined_triangles = r.0.face_count() - dmesh.face_count();
-        r
-    } else {
-        (current.clone(), design.u.clone(), design.v.clone())
+    let refined = (opts.refine && !resolved.is_empty())
+        .then(|| refine_for(design, &resolved, opts.max_rounds))
+        .filter(|r| r.0.face_count() > dmesh.face_count());
+    // Unrefined, the surface the features were resolved on is the result (a refinement that
+    // split nothing used to hand back the undisplaced mesh).
+    let (mut region_mesh, u, v) = match refined {
+        Some(r) => {
+            refined_triangles = r.0.face_count() - dmesh.face_count();
+            r
+        }
+        None => (current.clone(), design.u.clone(), design.v.clone()),
     };
     let t2 = now();
     if refined_triangles > 0 {
