@@ -962,9 +962,9 @@ async function main(): Promise<void> {
   document.body.dataset.ready = "true";
 }
 
-/** Test and automation hook (kept stable; end-to-end tests depend on it). */
-(window as unknown as { streamform: unknown }).streamform = {
-  state: () => (flushPendingRelease(), {
+/** The test hook's state: the panel's design state, and `live`, the handle's at this moment. */
+function stateOf(live: DesignState | null) {
+  return {
     mode: design?.mode ?? "navigate",
     ready: handle !== null,
     backend: handle?.backend() ?? "none",
@@ -978,17 +978,21 @@ async function main(): Promise<void> {
     singular_vertices: design?.singular_vertices ?? null,
     flipped_triangles: design?.flipped_triangles ?? null,
     has_region: design?.has_region ?? false,
-    shown_strokes: handle ? (JSON.parse(handle.design_state()) as DesignState).shown_strokes : 0,
+    shown_strokes: live?.shown_strokes ?? 0,
     can_undo: design?.can_undo ?? false,
     can_redo: design?.can_redo ?? false,
     last_error: lastError,
     solving: design?.solving ?? false,
     worker: workerReady,
     worker_replies: workerReplies,
-    fast_frames: handle ? (JSON.parse(handle.design_state()) as DesignState).fast_frames : false,
+    fast_frames: live?.fast_frames ?? false,
     full_frame_ms: fullFrame,
-  }),
-  /** The features as the panel lists them (profile, width, height, family, uv box). */
+  };
+}
+
+/** Test and automation hook (kept stable; end-to-end tests depend on it). */
+(window as unknown as { streamform: unknown }).streamform = {
+  state: () => (flushPendingRelease(), stateOf(handle ? (JSON.parse(handle.design_state()) as DesignState) : null)),  /** The features as the panel lists them (profile, width, height, family, uv box). */
   features: () => (handle ? (JSON.parse(handle.features_json()) as FeatureInfo[]) : []),
   /** The session JSON (what Save writes). */
   session: () => handle?.session_json() ?? null,
