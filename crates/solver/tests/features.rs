@@ -445,7 +445,14 @@ fn a_commit_whose_refinement_splits_nothing_keeps_the_feature() {
         refine: true,
         max_rounds: 0,
     };
-    let a = feature::apply(&mesh, solver.region(), &design, &[f.clone()], preview).expect("a");
+    let a = feature::apply(
+        &mesh,
+        solver.region(),
+        &design,
+        std::slice::from_ref(&f),
+        preview,
+    )
+    .expect("a");
     let b = feature::apply(&mesh, solver.region(), &design, &[f], no_rounds).expect("b");
     assert_eq!(b.refined_triangles, 0);
     assert!(b.max_displacement > 0.09, "{}", b.max_displacement);
