@@ -135,6 +135,13 @@ impl Design {
         &self.inserted.mesh
     }
 
+    /// Whether this is a live preview solved on the region's own mesh ([`crate::preview`]):
+    /// its strokes were not inserted, so they have no vertices.
+    pub fn on_region_mesh(&self) -> bool {
+        !self.inserted.strokes.is_empty()
+            && self.inserted.strokes.iter().all(|s| s.vertices.is_empty())
+    }
+
     /// (u,v) pairs per vertex.
     pub fn uv(&self) -> Vec<[f64; 2]> {
         self.u.iter().zip(&self.v).map(|(&a, &b)| [a, b]).collect()
@@ -157,6 +164,11 @@ impl Design {
             .strokes
             .iter()
             .map(|s| {
+                if s.vertices.is_empty() {
+                    // A preview on the region's mesh: its strokes have no vertices, the
+                    // drawn samples are what it constrains (one per face crossed).
+                    return s.surface_points.clone();
+                }
                 s.vertices
                     .iter()
                     .map(|&v| mesh.positions()[v as usize])
@@ -241,7 +253,7 @@ impl RegionSystems {
         let angle_sums = field::angle_sums(mesh);
         let duals = field::dual_edges(mesh, &conn, &frames, Some(&angle_sums));
         let reference = field::reference(&frames, &duals)?;
-        let scale = scale::ScaleSystem::new(mesh, &mut SpdSolver::default())?;
+        let scale = scale::ScaleSystem::new(mesh, &mut SpdSolver::for_solves())?;
         Ok(Self {
             conn,
             frames,
@@ -265,6 +277,9 @@ pub struct DesignSolver {
     field_solver: SpdSolver,
     u_solver: SpdSolver,
     v_solver: SpdSolver,
+    /// The live preview's fixed systems and constraint rows (built on the first preview);
+    /// `Err` when they cannot be built for this region (previews then insert the strokes).
+    preview: Option<Result<crate::preview::Preview, LinalgError>>,
 }
 
 impl DesignSolver {
@@ -287,6 +302,7 @@ impl DesignSolver {
             field_solver: SpdSolver::default(),
             u_solver: SpdSolver::default(),
             v_solver: SpdSolver::default(),
+            preview: None,
         })
     }
 
@@ -307,12 +323,19 @@ impl DesignSolver {
             + self.v_solver.symbolic_reuses
     }
 
-    /// Solves the design for these strokes.
+    /// Solves the design for these strokes. A preview ([`DesignOptions::preview`]) is solved on
+    /// the region's own mesh with fixed factorizations ([`crate::preview`]); a committed design
+    /// inserts the strokes into the mesh.
     pub fn solve(
         &mut self,
         strokes: &[StrokeInput],
         opts: DesignOptions,
     ) -> Result<Design, DesignError> {
+        if opts.preview {
+            if let Some(d) = self.solve_preview(strokes, opts)? {
+                return Ok(d);
+            }
+        }
         let t0 = now();
         for s in [
             &mut self.field_solver,
@@ -453,6 +476,97 @@ impl DesignSolver {
     }
 }
 
+impl DesignSolver {
+    /// The live preview on the region's mesh; `None` when its systems cannot be built for this
+    /// region (the caller then inserts the strokes).
+    fn solve_preview(
+        &mut self,
+        strokes: &[StrokeInput],
+        opts: DesignOptions,
+    ) -> Result<Option<Design>, DesignError> {
+        let t0 = now();
+        let map = &self.region_of_face;
+        let in_region = |f: u32| map.get(f as usize).copied().filter(|&l| l != u32::MAX);
+        let prepared = stroke::prepare(
+            &self.mesh,
+            &self.mesh_bvh,
+            strokes,
+            &in_region,
+            (&self.region.mesh, &self.region_bvh),
+            self.stroke_scale,
+        )?;
+        if self.systems.is_none() {
+            self.systems = Some(RegionSystems::new(&self.region.mesh)?);
+        }
+        let sys = self
+            .systems
+            .as_ref()
+            .ok_or_else(|| LinalgError::Build("the region's systems are missing".into()))?;
+        let mesh = &self.region.mesh;
+        let preview = self.preview.get_or_insert_with(|| {
+            crate::preview::Preview::new(mesh, &sys.conn, &sys.frames, &sys.angle_sums)
+        });
+        let Ok(preview) = preview else {
+            return Ok(None);
+        };
+        let t1 = now();
+        let Some(sol) = preview.solve(
+            mesh,
+            &sys.conn,
+            &sys.frames,
+            &sys.reference.theta,
+            &sys.scale,
+            opts.scale,
+            &prepared,
+            &now,
+        ) else {
+            return Ok(None);
+        };
+        let [field_ms, scale_ms, param_ms] = sol.times;
+        let t4 = now();
+        let nf = mesh.face_count();
+        let inserted = Inserted {
+            mesh: mesh.clone(),
+            original_vertices: mesh.vertex_count(),
+            strokes: prepared
+                .iter()
+                .map(|p| {
+                    let points: Vec<DVec3> = p.pieces.iter().flatten().map(|q| q.0).collect();
+                    stroke::InsertedStroke {
+                        family: p.family,
+                        vertices: Vec::new(),
+                        chains: Vec::new(),
+                        crossings: Vec::new(),
+                        length: p
+                            .pieces
+                            .iter()
+                            .flat_map(|q| q.windows(2).map(|w| (w[1].0 - w[0].0).length()))
+                            .sum(),
+                        surface_points: points.iter().map(|q| q.to_array()).collect(),
+                    }
+                })
+                .collect(),
+            stroke_edges: Vec::new(),
+            source_face: (0..nf as u32).collect(),
+        };
+        Ok(Some(Design {
+            inserted,
+            field: sol.field,
+            scale: sol.scale,
+            u: sol.u,
+            v: sol.v,
+            timings: Timings {
+                strokes: t1 - t0,
+                field: field_ms,
+                scale: scale_ms,
+                param: param_ms,
+                total: t4 - t0,
+            },
+            locator: Default::default(),
+        }))
+    }
+}
+
 /// The field on the region's faces for the scale: per region face, the area-weighted mean of the
 /// field on the inserted faces it contains (`inserted`: their frames; their `theta` are in their
 /// own frames, so the vectors are averaged, with the sign of the first one; the field has no sign
@@ -560,6 +674,103 @@ pub fn design(
 mod tests {
     use super::*;
     use crate::mesh::test_meshes::grid;
+
+    fn curved_strokes() -> Vec<StrokeInput> {
+        let arc = |family, f: &dyn Fn(f64) -> [f64; 3]| StrokeInput {
+            family,
+            points: (0..=12).map(|k| f(k as f64 / 12.0)).collect(),
+        };
+        vec![
+            arc(Family::U, &|t| {
+                [0.3 + 0.08 * (3.0 * t).sin(), 0.1 + 0.8 * t, 0.0]
+            }),
+            arc(Family::U, &|t| {
+                [0.7 + 0.05 * (2.0 * t).cos(), 0.15 + 0.7 * t, 0.0]
+            }),
+            arc(Family::V, &|t| {
+                [0.1 + 0.8 * t, 0.45 + 0.1 * (4.0 * t).sin(), 0.0]
+            }),
+        ]
+    }
+
+    #[test]
+    fn a_live_preview_on_the_region_mesh_grows_row_by_row_like_a_fresh_one() {
+        let strokes = curved_strokes();
+        let preview = DesignOptions::default().with_preview(true);
+        let mut live = DesignSolver::new(grid(24), &RegionSpec::All).expect("region");
+        // The last stroke drawn sample by sample, as the page does.
+        let mut partial = strokes.clone();
+        for n in 2..=strokes[2].points.len() {
+            partial[2].points = strokes[2].points[..n].to_vec();
+            let d = live.solve(&partial, preview).expect("preview");
+            assert!(d.on_region_mesh());
+        }
+        let d = live.solve(&strokes, preview).expect("preview");
+        let fresh = DesignSolver::new(grid(24), &RegionSpec::All)
+            .expect("region")
+            .solve(&strokes, preview)
+            .expect("preview");
+        assert!(d.on_region_mesh() && fresh.on_region_mesh());
+        assert_eq!(d.mesh().face_count(), grid(24).face_count());
+        for (a, b) in d.u.iter().zip(&fresh.u).chain(d.v.iter().zip(&fresh.v)) {
+            assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+        }
+        // The preview looks like the committed design: no singularity, no flip, isolines
+        // through the samples within the mesh's resolution, the same alignment.
+        let q = d.quality();
+        let committed = live
+            .solve(&strokes, DesignOptions::default())
+            .expect("committed");
+        let qc = committed.quality();
+        assert!(!committed.on_region_mesh());
+        assert_eq!(q.singular_vertices, 0);
+        assert_eq!(q.flipped_triangles, 0);
+        assert!(q.stroke_residual < 0.01, "{}", q.stroke_residual);
+        assert!(
+            q.angle_u.mean < qc.angle_u.mean + 1.0,
+            "{:?} {:?}",
+            q.angle_u.mean,
+            qc.angle_u.mean
+        );
+        assert!(
+            q.angle_v.mean < qc.angle_v.mean + 1.0,
+            "{:?} {:?}",
+            q.angle_v.mean,
+            qc.angle_v.mean
+        );
+    }
+
+    #[test]
+    fn previews_insert_the_strokes_until_their_rows_are_complete() {
+        let strokes = curved_strokes();
+        let preview = DesignOptions::default().with_preview(true);
+        let mut solver = DesignSolver::new(grid(24), &RegionSpec::All).expect("region");
+        solver.solve(&[], preview).expect("empty preview");
+        let Some(Ok(p)) = solver.preview.as_mut() else {
+            panic!("preview systems missing");
+        };
+        // Ten rows of the field (grid(24): 1152 faces) per preview.
+        p.budget = 10 * 1152;
+        let mut calls = 0;
+        let d = loop {
+            calls += 1;
+            let d = solver.solve(&strokes, preview).expect("preview");
+            if d.on_region_mesh() || calls > 100 {
+                break d;
+            }
+            // Served by insertion meanwhile: the strokes are exact on the refined mesh.
+            assert!(d.quality().stroke_residual < 1e-9);
+        };
+        assert!(d.on_region_mesh());
+        assert!(calls > 3, "{calls}");
+        let fresh = DesignSolver::new(grid(24), &RegionSpec::All)
+            .expect("region")
+            .solve(&strokes, preview)
+            .expect("preview");
+        for (a, b) in d.u.iter().zip(&fresh.u) {
+            assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+        }
+    }
 
     #[test]
     fn a_second_solve_reuses_the_factorizations_and_gives_the_same_result() {

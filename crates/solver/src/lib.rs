@@ -14,6 +14,7 @@ pub mod linalg;
 pub mod mesh;
 pub mod pack;
 pub mod param;
+pub mod preview;
 pub mod quality;
 pub mod region;
 pub mod scale;

@@ -220,6 +220,66 @@ impl Factor {
         );
         (0..self.n).map(|i| x[(i, 0)]).collect()
     }
+
+    /// Solves for several dense right-hand sides at once, in place (`n` values each).
+    pub fn solve_many(&self, cols: &mut [Vec<f64>]) {
+        let n = self.n;
+        let mut x = faer::Mat::<f64>::from_fn(n, cols.len(), |i, c| cols[c][i]);
+        let mut mem = MemBuffer::new(
+            self.symbolic
+                .solve_in_place_scratch::<f64>(cols.len().max(1), Par::Seq),
+        );
+        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
+            faer::Conj::No,
+            x.as_mut(),
+            Par::Seq,
+            MemStack::new(&mut mem),
+        );
+        for (c, col) in cols.iter_mut().enumerate() {
+            for (i, v) in col.iter_mut().enumerate() {
+                *v = x[(i, c)];
+            }
+        }
+    }
+
+    /// The number of unknowns.
+    pub fn dim(&self) -> usize {
+        self.n
+    }
+
+    /// Solves for several sparse right-hand sides at once (`(row, value)` lists; rows out of
+    /// range are ignored). Returns the solutions one after another (`n` values each).
+    pub fn solve_sparse_columns(&self, cols: &[Vec<(u32, f64)>]) -> Vec<f64> {
+        let n = self.n;
+        let mut out = Vec::with_capacity(n * cols.len());
+        // Blocks of columns: the triangular solves run as matrix products, far faster per
+        // column than one by one, without holding every column at once.
+        const BLOCK: usize = 32;
+        let mut mem = MemBuffer::new(
+            self.symbolic
+                .solve_in_place_scratch::<f64>(BLOCK.min(cols.len().max(1)), Par::Seq),
+        );
+        for block in cols.chunks(BLOCK) {
+            let mut x = faer::Mat::<f64>::zeros(n, block.len());
+            for (c, col) in block.iter().enumerate() {
+                for &(r, v) in col {
+                    if (r as usize) < n {
+                        x[(r as usize, c)] += v;
+                    }
+                }
+            }
+            LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
+                faer::Conj::No,
+                x.as_mut(),
+                Par::Seq,
+                MemStack::new(&mut mem),
+            );
+            for c in 0..block.len() {
+                out.extend((0..n).map(|i| x[(i, c)]));
+            }
+        }
+        out
+    }
 }
 
 /// Column pointers and row indices of a pattern, with its symbolic factorization and whether
@@ -242,12 +302,25 @@ pub struct SpdSolver {
     pub amd_orderings: usize,
     /// Whether a new pattern may be ordered by the carried order ([`SpdSolver::set_carry`]).
     carry: bool,
+    /// Always the simplicial factorization ([`SpdSolver::for_solves`]).
+    simplicial: bool,
 }
 
 /// How much more fill than AMD's last a carried order may have.
 const CARRIED_FILL: f64 = 1.25;
 
 impl SpdSolver {
+    /// A solver for factorizations that are solved with many times: always simplicial, whose
+    /// triangular solves are faster on our meshes (20k-triangle region: 0.5 ms instead of
+    /// 0.73 for the cotan Laplacian, 0.7 instead of 1.3 for the field's) though its
+    /// factorization is slower.
+    pub fn for_solves() -> Self {
+        Self {
+            simplicial: true,
+            ..Self::default()
+        }
+    }
+
     /// Factors the lower triangle of the builder's matrix (sequential, AMD ordering; simplicial
     /// or supernodal as faer's flop heuristic picks).
     pub fn factor(&mut self, a: &SymmetricBuilder) -> Result<Factor, LinalgError> {
@@ -296,7 +369,7 @@ impl SpdSolver {
                 let can_carry = self.carry && !self.anchor_pos.is_empty() && !anchors.is_empty();
                 if let (true, Some(fill)) = (can_carry, self.amd_fill) {
                     let key = self.carried_key(a.n, cp, ri, anchors);
-                    let s = symbolic_cholesky(sym, Some(&key))?;
+                    let s = symbolic_cholesky(sym, Some(&key), self.simplicial)?;
                     if s.len_val() as f64 <= CARRIED_FILL * fill as f64 {
                         chosen = Some(s);
                     }
@@ -305,7 +378,7 @@ impl SpdSolver {
                 let s = match chosen {
                     Some(s) => s,
                     None => {
-                        let s = symbolic_cholesky(sym, None)?;
+                        let s = symbolic_cholesky(sym, None, self.simplicial)?;
                         self.amd_fill = Some(s.len_val());
                         self.amd_orderings += 1;
                         s
@@ -406,9 +479,14 @@ fn elimination_positions(s: &SymbolicCholesky<usize>, n: usize) -> Vec<u32> {
 fn symbolic_cholesky(
     sym: faer::sparse::SymbolicSparseColMatRef<'_, usize>,
     key: Option<&[u64]>,
+    simplicial: bool,
 ) -> Result<SymbolicCholesky<usize>, LinalgError> {
     let params = CholeskySymbolicParams {
-        supernodal_flop_ratio_threshold: SUPERNODAL,
+        supernodal_flop_ratio_threshold: if simplicial {
+            SupernodalThreshold::FORCE_SIMPLICIAL
+        } else {
+            SUPERNODAL
+        },
         ..Default::default()
     };
     match key {

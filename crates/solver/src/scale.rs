@@ -93,6 +93,17 @@ impl ScaleSystem {
         })
     }
 
+    /// The factored Laplacian (vertex 0 pinned): the Poisson matrix of u and v too, which the
+    /// live preview ([`crate::preview`]) solves with it.
+    pub fn laplacian(&self) -> &Factor {
+        &self.factor
+    }
+
+    /// The mesh's hat-function gradients.
+    pub fn gradients(&self) -> &FaceGradients {
+        &self.grads
+    }
+
     /// Per-face scale factors for the field `tau` on the mesh this system was built for.
     pub fn solve(
         &self,

@@ -186,21 +186,41 @@ pub fn design_bench(
         t.push(d.timings);
         q.get_or_insert_with(|| d.quality());
     }
-    // The re-solve after the last stroke grows by a sample: as a live preview (orderings carried
-    // over) and as a committed solve (each system ordered anew).
+    // The re-solve after the last stroke grows by a sample: as a live preview after the preview
+    // one sample shorter (what the page does while a stroke is drawn), and as a committed solve
+    // after the committed one. And the first preview on a fresh solver (every constraint row
+    // new, as after opening a session).
     let grown = grow(&strokes);
-    let (mut inc, mut inc_exact) = (Vec::new(), Vec::new());
+    let (mut inc, mut inc_exact, mut cold) = (Vec::new(), Vec::new(), Vec::new());
+    let err = |e: crate::design::DesignError| format!("{label}: {e}");
+    // While the strokes were drawn, previews added their constraint rows as they grew; here
+    // previews of the finished strokes add them (a bounded number per preview, the rest served
+    // by inserting the strokes), counted until the preview path serves.
+    let mut warmup = 0;
+    while warmup < 500 {
+        warmup += 1;
+        let d = solver
+            .solve(&strokes, DesignOptions::default().with_preview(true))
+            .map_err(err)?;
+        if d.on_region_mesh() {
+            break;
+        }
+    }
     for _ in 0..runs {
         for (preview, times) in [(true, &mut inc), (false, &mut inc_exact)] {
-            solver
-                .solve(&strokes, DesignOptions::default())
-                .map_err(|e| format!("{label}: {e}"))?;
+            let opts = DesignOptions::default().with_preview(preview);
+            solver.solve(&strokes, opts).map_err(err)?;
             let t0 = clock();
-            solver
-                .solve(&grown, DesignOptions::default().with_preview(preview))
-                .map_err(|e| format!("{label}: {e}"))?;
+            solver.solve(&grown, opts).map_err(err)?;
             times.push(clock() - t0);
         }
+        let mut fresh =
+            DesignSolver::new(mesh.clone(), spec).map_err(|e| format!("{label}: {e}"))?;
+        let opts = DesignOptions::default().with_preview(true);
+        fresh.solve(&[], opts).map_err(err)?;
+        let t0 = clock();
+        fresh.solve(&grown, opts).map_err(err)?;
+        cold.push(clock() - t0);
     }
     let q = q.ok_or("no runs")?;
     let m = |f: fn(&Timings) -> f64| median(t.iter().map(f).collect());
@@ -210,6 +230,7 @@ pub fn design_bench(
         "timings_ms": {"strokes": m(|x| x.strokes), "field": m(|x| x.field), "scale": m(|x| x.scale),
                        "param": m(|x| x.param), "total": m(|x| x.total)},
         "incremental_ms": median(inc), "incremental_committed_ms": median(inc_exact),
+        "preview_first_ms": median(cold), "previews_to_warm_up": warmup,
         "stroke_residual": q.stroke_residual, "singular_vertices": q.singular_vertices,
         "flipped_triangles": q.flipped_triangles, "wall_ms": median(wall),
     }))
