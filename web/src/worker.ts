@@ -12,12 +12,31 @@ const scope = self as unknown as Scope;
 
 let solver: SolveWorker | null = null;
 
+// After a committed design, idle time prepares the live previews of the next stroke in short
+// steps (a job that arrives meanwhile runs after the current step).
+let warming = false;
+function warmLater(): void {
+  if (warming) return;
+  warming = true;
+  setTimeout(() => {
+    warming = false;
+    if (!solver) return;
+    try {
+      if (solver.warm()) warmLater();
+    } catch (err) {
+      solver = null;
+      scope.postMessage(`error: ${String(err)}`);
+    }
+  }, 0);
+}
+
 scope.onmessage = (e: MessageEvent) => {
   if (!solver) return;
   if (!(e.data instanceof ArrayBuffer)) return;
   try {
     const reply = solver.run(new Uint8Array(e.data));
     scope.postMessage(reply.buffer, [reply.buffer]);
+    warmLater();
   } catch (err) {
     // A trap in the wasm module leaves it unusable.
     solver = null;

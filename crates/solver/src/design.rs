@@ -264,6 +264,13 @@ impl RegionSystems {
     }
 }
 
+/// The region's mesh, its systems and its live preview's.
+type RegionPreview<'a> = (
+    &'a TriMesh,
+    &'a RegionSystems,
+    &'a mut crate::preview::Preview,
+);
+
 /// Stateful solver: keeps what does not change between solves of the same region.
 #[derive(Debug)]
 pub struct DesignSolver {
@@ -477,6 +484,50 @@ impl DesignSolver {
 }
 
 impl DesignSolver {
+    /// Prepares the live previews of these strokes (and of any stroke drawn after them) a
+    /// bounded step at a time, for idle time: adds some of the constraint rows a preview of them
+    /// needs. Returns whether they are complete (further calls then cost little); `false` also
+    /// when previews on the region's mesh are unavailable for it.
+    pub fn warm_preview(&mut self, strokes: &[StrokeInput]) -> Result<bool, DesignError> {
+        let map = &self.region_of_face;
+        let in_region = |f: u32| map.get(f as usize).copied().filter(|&l| l != u32::MAX);
+        let prepared = stroke::prepare(
+            &self.mesh,
+            &self.mesh_bvh,
+            strokes,
+            &in_region,
+            (&self.region.mesh, &self.region_bvh),
+            self.stroke_scale,
+        )?;
+        let Some((mesh, sys, preview)) = self.preview_systems()? else {
+            return Ok(false);
+        };
+        Ok(preview.warm(
+            mesh,
+            &sys.frames,
+            &sys.reference.theta,
+            &sys.scale,
+            &prepared,
+        ))
+    }
+
+    /// The region's systems and the preview's, built on first use (`None`: the preview's
+    /// cannot be built for this region).
+    fn preview_systems(&mut self) -> Result<Option<RegionPreview<'_>>, DesignError> {
+        if self.systems.is_none() {
+            self.systems = Some(RegionSystems::new(&self.region.mesh)?);
+        }
+        let sys = self
+            .systems
+            .as_ref()
+            .ok_or_else(|| LinalgError::Build("the region's systems are missing".into()))?;
+        let mesh = &self.region.mesh;
+        let preview = self.preview.get_or_insert_with(|| {
+            crate::preview::Preview::new(mesh, &sys.conn, &sys.frames, &sys.angle_sums)
+        });
+        Ok(preview.as_mut().ok().map(|p| (mesh, sys, p)))
+    }
+
     /// The live preview on the region's mesh; `None` when its systems cannot be built for this
     /// region (the caller then inserts the strokes).
     fn solve_preview(
@@ -495,18 +546,7 @@ impl DesignSolver {
             (&self.region.mesh, &self.region_bvh),
             self.stroke_scale,
         )?;
-        if self.systems.is_none() {
-            self.systems = Some(RegionSystems::new(&self.region.mesh)?);
-        }
-        let sys = self
-            .systems
-            .as_ref()
-            .ok_or_else(|| LinalgError::Build("the region's systems are missing".into()))?;
-        let mesh = &self.region.mesh;
-        let preview = self.preview.get_or_insert_with(|| {
-            crate::preview::Preview::new(mesh, &sys.conn, &sys.frames, &sys.angle_sums)
-        });
-        let Ok(preview) = preview else {
+        let Some((mesh, sys, preview)) = self.preview_systems()? else {
             return Ok(None);
         };
         let t1 = now();
@@ -763,6 +803,22 @@ mod tests {
         };
         assert!(d.on_region_mesh());
         assert!(calls > 3, "{calls}");
+        // Idle-time warming does the same in steps, without solving.
+        let mut warm = DesignSolver::new(grid(24), &RegionSpec::All).expect("region");
+        warm.solve(&[], preview).expect("empty preview");
+        if let Some(Ok(p)) = warm.preview.as_mut() {
+            p.budget = 10 * 1152;
+        }
+        let mut steps = 1;
+        while !warm.warm_preview(&strokes).expect("warms") {
+            steps += 1;
+            assert!(steps < 100);
+        }
+        assert!(steps > 3, "{steps}");
+        assert!(warm
+            .solve(&strokes, preview)
+            .expect("preview")
+            .on_region_mesh());
         let fresh = DesignSolver::new(grid(24), &RegionSpec::All)
             .expect("region")
             .solve(&strokes, preview)

@@ -48,6 +48,10 @@ const ROWS_PER_DIAGONAL: f64 = 256.0;
 /// its system): 8M is about 400 field rows on a 20k-triangle region, 21 on 370k.
 pub(crate) const ROWS_PER_PREVIEW: usize = 8_000_000;
 
+/// The budget of one idle-time step ([`Preview::warm`]), in unknowns: short steps, so that a
+/// job arriving meanwhile waits little (about 100 field rows at 20k triangles, 70 ms).
+const WARM_ROWS: usize = 2_000_000;
+
 /// Below this fraction of its own Schur diagonal a new row's pivot counts as dependent.
 const PIVOT: f64 = 1e-10;
 
@@ -243,6 +247,16 @@ pub(crate) struct Solution {
     pub times: [f64; 3],
 }
 
+/// The rows strokes ask for, with the field's angle per constrained face and its anchor face.
+struct Wanted {
+    field: Vec<Row>,
+    value: HashMap<u32, f64>,
+    anchor: Option<u32>,
+    u: Vec<Row>,
+    v: Vec<Row>,
+    crossings: Vec<Vec<Crossed>>,
+}
+
 /// The region's factored field matrix and the constraint rows of the last preview.
 #[derive(Debug)]
 pub(crate) struct Preview {
@@ -314,28 +328,17 @@ impl Preview {
     ) -> Option<Solution> {
         let t0 = clock();
         let nf = mesh.face_count();
-        let gap = mesh.diagonal() / ROWS_PER_DIAGONAL;
-        let crossings: Vec<Vec<Crossed>> = strokes.iter().map(|s| crossed(s, gap)).collect();
-        let (field_wanted, value, anchor) = self.field_rows(frames, reference, strokes, &crossings);
-        let u_wanted = coordinate_rows(mesh, strokes, &crossings, Family::U);
-        let v_wanted = coordinate_rows(mesh, strokes, &crossings, Family::V);
         let lap = scale_system.laplacian();
-        // The budget of new rows, counted in unknowns solved for.
-        let mut budget = self.budget;
-        let mut complete = true;
-        for (rows, wanted, a) in [
-            (&mut self.field_rows, &field_wanted, &self.field_factor),
-            (&mut self.u_rows, &u_wanted, lap),
-            (&mut self.v_rows, &v_wanted, lap),
-        ] {
-            let dim = a.dim().max(1);
-            let up = rows.update(a, wanted, budget / dim);
-            budget = budget.saturating_sub(up.added * dim);
-            complete &= up.missing == 0;
-        }
-        if !complete {
+        let wanted = self.wanted(mesh, frames, reference, strokes);
+        if !self.add_rows(lap, &wanted) {
             return None;
         }
+        let Wanted {
+            value,
+            anchor,
+            crossings,
+            ..
+        } = wanted;
         let theta = match anchor {
             Some(anchor) => {
                 let phi0 = value[&anchor];
@@ -397,6 +400,64 @@ impl Preview {
             v,
             times: [t1 - t0, t2 - t1, t3 - t2],
         })
+    }
+
+    /// Adds a bounded number of the rows these strokes need (as a preview does, without
+    /// solving): for idle time after a design is committed, so that the previews of the next
+    /// stroke find the rows of the others. Returns whether the rows are complete.
+    pub fn warm(
+        &mut self,
+        mesh: &TriMesh,
+        frames: &Frames,
+        reference: &[f64],
+        scale_system: &ScaleSystem,
+        strokes: &[PreparedStroke],
+    ) -> bool {
+        let wanted = self.wanted(mesh, frames, reference, strokes);
+        let budget = self.budget;
+        self.budget = budget.min(WARM_ROWS);
+        let complete = self.add_rows(scale_system.laplacian(), &wanted);
+        self.budget = budget;
+        complete
+    }
+
+    /// The rows of all three systems for these strokes.
+    fn wanted(
+        &mut self,
+        mesh: &TriMesh,
+        frames: &Frames,
+        reference: &[f64],
+        strokes: &[PreparedStroke],
+    ) -> Wanted {
+        let gap = mesh.diagonal() / ROWS_PER_DIAGONAL;
+        let crossings: Vec<Vec<Crossed>> = strokes.iter().map(|s| crossed(s, gap)).collect();
+        let (field, value, anchor) = self.field_rows(frames, reference, strokes, &crossings);
+        Wanted {
+            field,
+            value,
+            anchor,
+            u: coordinate_rows(mesh, strokes, &crossings, Family::U),
+            v: coordinate_rows(mesh, strokes, &crossings, Family::V),
+            crossings,
+        }
+    }
+
+    /// Brings the rows of the three systems to `wanted`, within the budget; whether complete.
+    fn add_rows(&mut self, lap: &Factor, wanted: &Wanted) -> bool {
+        // The budget of new rows, counted in unknowns solved for.
+        let mut budget = self.budget;
+        let mut complete = true;
+        for (rows, want, a) in [
+            (&mut self.field_rows, &wanted.field, &self.field_factor),
+            (&mut self.u_rows, &wanted.u, lap),
+            (&mut self.v_rows, &wanted.v, lap),
+        ] {
+            let dim = a.dim().max(1);
+            let up = rows.update(a, want, budget / dim);
+            budget = budget.saturating_sub(up.added * dim);
+            complete &= up.missing == 0;
+        }
+        complete
     }
 
     /// The field's rows for the strokes' directions, each face's angle, and the anchor face

@@ -194,18 +194,16 @@ pub fn design_bench(
     let (mut inc, mut inc_exact, mut cold) = (Vec::new(), Vec::new(), Vec::new());
     let err = |e: crate::design::DesignError| format!("{label}: {e}");
     // While the strokes were drawn, previews added their constraint rows as they grew; here
-    // previews of the finished strokes add them (a bounded number per preview, the rest served
-    // by inserting the strokes), counted until the preview path serves.
-    let mut warmup = 0;
-    while warmup < 500 {
-        warmup += 1;
-        let d = solver
-            .solve(&strokes, DesignOptions::default().with_preview(true))
-            .map_err(err)?;
-        if d.on_region_mesh() {
+    // the idle-time warm-up adds them (a bounded number per step, as the page's worker does
+    // after a commit or when a session is opened): its steps and their total time.
+    let (mut warm_steps, t_warm) = (0, clock());
+    while warm_steps < 1000 {
+        warm_steps += 1;
+        if solver.warm_preview(&strokes).map_err(err)? {
             break;
         }
     }
+    let warm_ms = clock() - t_warm;
     for _ in 0..runs {
         for (preview, times) in [(true, &mut inc), (false, &mut inc_exact)] {
             let opts = DesignOptions::default().with_preview(preview);
@@ -230,7 +228,7 @@ pub fn design_bench(
         "timings_ms": {"strokes": m(|x| x.strokes), "field": m(|x| x.field), "scale": m(|x| x.scale),
                        "param": m(|x| x.param), "total": m(|x| x.total)},
         "incremental_ms": median(inc), "incremental_committed_ms": median(inc_exact),
-        "preview_first_ms": median(cold), "previews_to_warm_up": warmup,
+        "preview_first_ms": median(cold), "warm_up_steps": warm_steps, "warm_up_ms": warm_ms,
         "stroke_residual": q.stroke_residual, "singular_vertices": q.singular_vertices,
         "flipped_triangles": q.flipped_triangles, "wall_ms": median(wall),
     }))

@@ -115,6 +115,9 @@ pub fn decode_reply(bytes: &[u8]) -> Result<(u32, Outcome), PackError> {
 #[derive(Debug, Default)]
 pub struct SolveWorker {
     held: Option<(String, DesignSolver)>,
+    /// The strokes of the last committed design, whose live-preview rows idle time prepares
+    /// ([`SolveWorker::warm`]); `None` when there is nothing to prepare.
+    warm: Option<Vec<StrokeInput>>,
 }
 
 #[wasm_bindgen]
@@ -125,6 +128,20 @@ impl SolveWorker {
         crate::install_panic_hook();
         streamform_solver::design::set_clock(crate::now_ms);
         SolveWorker::default()
+    }
+
+    /// One bounded step of preparing the live previews of the next stroke (the constraint rows
+    /// of the last committed design's strokes), for the worker's idle time. Returns whether
+    /// another step is wanted.
+    pub fn warm(&mut self) -> bool {
+        let (Some((_, solver)), Some(strokes)) = (&mut self.held, &self.warm) else {
+            return false;
+        };
+        let more = matches!(solver.warm_preview(strokes), Ok(false));
+        if !more {
+            self.warm = None;
+        }
+        more
     }
 
     /// Runs one job's bytes; returns the reply's bytes. Bytes that are not a job are answered
@@ -152,8 +169,12 @@ impl SolveWorker {
         match &mut self.held {
             Some((key, solver)) if *key == job.key => {
                 let opts = DesignOptions::default().with_preview(job.preview);
+                self.warm = None;
                 match solver.solve(&job.strokes, opts) {
                     Ok(d) => {
+                        if !job.preview {
+                            self.warm = Some(job.strokes.clone());
+                        }
                         let q = d.quality();
                         Outcome::Solved(Box::new((d, q)))
                     }

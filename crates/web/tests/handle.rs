@@ -536,13 +536,13 @@ fn worker_jobs_round_trip_and_a_missing_region_is_asked_for() {
         strokes: strokes.clone(),
         preview: false,
     };
-    let mut run = |job: &Job| {
+    let run = |w: &mut SolveWorker, job: &Job| {
         assert_eq!(&Job::decode(&job.encode()).expect("job reads back"), job);
         decode_reply(&w.run(&job.encode())).expect("reply reads back")
     };
-    assert!(matches!(run(&job), (7, Outcome::NeedsRegion)));
+    assert!(matches!(run(&mut w, &job), (7, Outcome::NeedsRegion)));
     job.region = Some((mesh.clone(), RegionSpec::All));
-    let (id, out) = run(&job);
+    let (id, out) = run(&mut w, &job);
     assert_eq!(id, 7);
     let Outcome::Solved(b) = out else {
         panic!("expected a design")
@@ -552,9 +552,30 @@ fn worker_jobs_round_trip_and_a_missing_region_is_asked_for() {
     let d = here.solve(&strokes, Default::default()).expect("solves");
     assert_eq!((&b.0.u, &b.0.v), (&d.u, &d.v));
     assert_eq!(b.1, d.quality());
+    // Idle time after the commit prepares the next stroke's live previews, which then solve
+    // on the region's own mesh.
+    let mut steps = 0;
+    while w.warm() {
+        steps += 1;
+        assert!(steps < 100, "warming does not end");
+    }
+    assert!(!w.warm(), "nothing left to prepare");
+    let mut grown = strokes.clone();
+    grown[0].points.push([0.33, 0.95, 0.0]);
+    let preview = Job {
+        id: 8,
+        key: "k1".into(),
+        region: None,
+        strokes: grown,
+        preview: true,
+    };
+    match run(&mut w, &preview) {
+        (8, Outcome::Solved(b)) => assert!(b.0.on_region_mesh()),
+        other => panic!("{other:?}"),
+    }
     job.region = None;
     job.key = "other".into();
-    assert!(matches!(run(&job).1, Outcome::NeedsRegion));
+    assert!(matches!(run(&mut w, &job).1, Outcome::NeedsRegion));
     match decode_reply(&w.run(&[1, 2, 3])).expect("reply") {
         (0, Outcome::Refused(m)) => assert!(m.contains("solve request"), "{m}"),
         other => panic!("{other:?}"),
