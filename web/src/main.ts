@@ -460,6 +460,7 @@ function showDesign(h: Handle): void {
   $("solving").hidden = !design.solving;
   // The plane's axis and position only matter while mirroring is on.
   $<HTMLSelectElement>("mirror-axis").disabled = design.mirror === null;
+  $<HTMLButtonElement>("mirror-from-view").disabled = design.mirror === null;
   $<HTMLInputElement>("mirror-offset").disabled = design.mirror === null;
   const drawing = design.mode === "u" || design.mode === "v" || design.mode === "feature";
   $("hint").textContent =
@@ -733,6 +734,11 @@ function wireUi(h: Handle): void {
     } catch (err) {
       showError(errorMessage(err));
     }
+  });
+  $("mirror-from-view").addEventListener("click", () => {
+    h.set_mirror_axis("view");
+    $<HTMLSelectElement>("mirror-axis").value = "view";
+    showDesign(h);
   });
   $<HTMLInputElement>("mirror-offset").addEventListener("input", (e) =>
     h.set_mirror_offset(Number((e.target as HTMLInputElement).value)),

@@ -287,6 +287,8 @@ pub struct DesignSolver {
     /// The live preview's fixed systems and constraint rows (built on the first preview);
     /// `Err` when they cannot be built for this region (previews then insert the strokes).
     preview: Option<Result<crate::preview::Preview, LinalgError>>,
+    /// The strokes the last [`DesignSolver::warm_preview`] step prepared, kept for the next step.
+    warm_strokes: Option<(Vec<StrokeInput>, Vec<stroke::PreparedStroke>)>,
 }
 
 impl DesignSolver {
@@ -310,6 +312,7 @@ impl DesignSolver {
             u_solver: SpdSolver::default(),
             v_solver: SpdSolver::default(),
             preview: None,
+            warm_strokes: None,
         })
     }
 
@@ -489,26 +492,35 @@ impl DesignSolver {
     /// needs. Returns whether they are complete (further calls then cost little); `false` also
     /// when previews on the region's mesh are unavailable for it.
     pub fn warm_preview(&mut self, strokes: &[StrokeInput]) -> Result<bool, DesignError> {
-        let map = &self.region_of_face;
-        let in_region = |f: u32| map.get(f as usize).copied().filter(|&l| l != u32::MAX);
-        let prepared = stroke::prepare(
-            &self.mesh,
-            &self.mesh_bvh,
-            strokes,
-            &in_region,
-            (&self.region.mesh, &self.region_bvh),
-            self.stroke_scale,
-        )?;
+        let prepared = match self.warm_strokes.take() {
+            Some((s, p)) if s == strokes => p,
+            _ => {
+                let map = &self.region_of_face;
+                let in_region = |f: u32| map.get(f as usize).copied().filter(|&l| l != u32::MAX);
+                stroke::prepare(
+                    &self.mesh,
+                    &self.mesh_bvh,
+                    strokes,
+                    &in_region,
+                    (&self.region.mesh, &self.region_bvh),
+                    self.stroke_scale,
+                )?
+            }
+        };
         let Some((mesh, sys, preview)) = self.preview_systems()? else {
             return Ok(false);
         };
-        Ok(preview.warm(
+        let complete = preview.warm(
             mesh,
             &sys.frames,
             &sys.reference.theta,
             &sys.scale,
             &prepared,
-        ))
+        );
+        if !complete {
+            self.warm_strokes = Some((strokes.to_vec(), prepared));
+        }
+        Ok(complete)
     }
 
     /// The region's systems and the preview's, built on first use (`None`: the preview's

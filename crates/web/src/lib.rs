@@ -60,9 +60,11 @@ pub struct Handle {
     mesh_hash: String,
     builtin: bool,
     /// Mirror new strokes and features across the plane through the model's centre across
-    /// `mirror_axis` (0 = x, 1 = y, 2 = z).
+    /// `mirror_axis` (0 = x, 1 = y, 2 = z, 3 = `mirror_normal`: a plane chosen from a view).
     mirror: bool,
     mirror_axis: usize,
+    /// The unit normal of a plane chosen from a view (`mirror_axis` 3).
+    mirror_normal: [f64; 3],
     /// The plane's shift from the centre along its axis, as a share of the model's extent there.
     mirror_offset: f64,
     /// The mirror plane's section of the model (line segments), and the key it was computed for
@@ -119,8 +121,9 @@ struct InFlight {
     preview: Option<StrokeInput>,
 }
 
-/// What the mirror section was computed for: axis, the plane's position (bits), the mesh's hash.
-type SectionKey = (usize, u64, String);
+/// What the mirror section was computed for: the plane's normal and position (bits), the mesh's
+/// hash.
+type SectionKey = ([u64; 3], u64, String);
 
 /// What a left-button drag on the canvas does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -215,6 +218,7 @@ impl Handle {
             highlight: None,
             mirror: false,
             mirror_axis: 0,
+            mirror_normal: [1.0, 0.0, 0.0],
             mirror_offset: 0.0,
             mirror_section: None,
             redraw: None,
@@ -617,15 +621,23 @@ impl Handle {
         }
     }
 
-    /// Chooses the mirror plane: "x", "y" or "z", through the model's centre (and the offset).
+    /// Chooses the mirror plane: "x", "y" or "z", through the model's centre (and the offset);
+    /// "view": the plane through the centre that looks vertical in the current view (its normal
+    /// is the view's horizontal), for models whose symmetry plane is not across an axis.
     pub fn set_mirror_axis(&mut self, axis: &str) -> Result<(), JsError> {
         self.mirror_axis = match axis {
             "x" => 0,
             "y" => 1,
             "z" => 2,
+            "view" => {
+                let (right, _) = self.camera.right_up();
+                let n = right.as_dvec3().normalize_or(glam::DVec3::X);
+                self.mirror_normal = n.to_array();
+                3
+            }
             other => {
                 return Err(JsError::new(&format!(
-                    "unknown mirror axis '{other}' (x, y or z)"
+                    "unknown mirror axis '{other}' (x, y, z or view)"
                 )))
             }
         };
@@ -952,7 +964,8 @@ impl Handle {
             "singular_vertices": q.map(|q| q.singular_vertices),
             "flipped_triangles": q.map(|q| q.flipped_triangles),
             "message": self.message,
-            "mirror": self.mirror.then(|| ["x", "y", "z"][self.mirror_axis]),
+            "mirror": self.mirror.then(|| ["x", "y", "z", "view"][self.mirror_axis.min(3)]),
+            "mirror_normal": self.mirror_plane().map(|(n, _)| n.to_array()),
             "mirror_offset": self.mirror_offset,
             "solve_ms": self.streamlines.design_timings().map(|t| t.total),
             "live_preview": self.streamlines.deferred() || self.preview_cost <= PREVIEW_LIMIT_MS,
@@ -1138,21 +1151,30 @@ impl Handle {
         self.streamlines.set_region(mesh, &spec)
     }
 
-    /// The mirror plane: axis and the model's centre along it.
-    fn mirror_plane(&self) -> Option<(usize, f64)> {
-        let a = self.mirror.then_some(self.mirror_axis)?;
+    /// The mirror plane `{p : n . p = c}`: unit normal `n` and `c`, through the model's centre
+    /// shifted along `n` by the offset times the model's extent along `n`.
+    fn mirror_plane(&self) -> Option<(glam::DVec3, f64)> {
+        if !self.mirror {
+            return None;
+        }
+        let n = match self.mirror_axis {
+            0 => glam::DVec3::X,
+            1 => glam::DVec3::Y,
+            2 => glam::DVec3::Z,
+            _ => glam::DVec3::from_array(self.mirror_normal).normalize_or(glam::DVec3::X),
+        };
         let (lo, hi) = self.doc.mesh().bounding_box()?;
-        Some((
-            a,
-            0.5 * (lo[a] + hi[a]) + self.mirror_offset * (hi[a] - lo[a]),
-        ))
+        let (lo, hi) = (glam::DVec3::from_array(lo), glam::DVec3::from_array(hi));
+        let extent = (hi - lo).dot(n.abs());
+        Some((n, n.dot(0.5 * (lo + hi)) + self.mirror_offset * extent))
     }
 
     /// The mirror image of a polyline across the mirror plane, when mirroring is on and the
     /// polyline lies on one side of the plane (one that crosses it is its own mirror).
     fn mirrored(&self, points: &[[f64; 3]]) -> Option<Vec<[f64; 3]>> {
-        let (a, c) = self.mirror_plane()?;
-        let side = |p: &[f64; 3]| p[a] > c;
+        let (n, c) = self.mirror_plane()?;
+        let dist = |p: &[f64; 3]| n.dot(glam::DVec3::from_array(*p)) - c;
+        let side = |p: &[f64; 3]| dist(p) > 0.0;
         let first = side(points.first()?);
         if points.iter().any(|p| side(p) != first) {
             return None;
@@ -1161,9 +1183,15 @@ impl Handle {
             points
                 .iter()
                 .map(|p| {
-                    let mut q = *p;
-                    q[a] = 2.0 * c - p[a];
-                    q
+                    let q = glam::DVec3::from_array(*p) - 2.0 * dist(p) * n;
+                    // Across an axis the other coordinates stay exactly as drawn.
+                    if self.mirror_axis < 3 {
+                        let mut r = *p;
+                        r[self.mirror_axis] = q[self.mirror_axis];
+                        r
+                    } else {
+                        q.to_array()
+                    }
                 })
                 .collect(),
         )
@@ -1171,11 +1199,15 @@ impl Handle {
 
     /// The mirror plane's section of the base model as line segments (cached per axis and mesh).
     fn mirror_section(&mut self) -> &[[f32; 3]] {
-        let Some((a, c)) = self.mirror_plane() else {
+        let Some((n, c)) = self.mirror_plane() else {
             return &[];
         };
         let mesh = self.doc.mesh();
-        let key = (a, c.to_bits(), self.mesh_hash.clone());
+        let key = (
+            n.to_array().map(f64::to_bits),
+            c.to_bits(),
+            self.mesh_hash.clone(),
+        );
         if self.mirror_section.as_ref().is_none_or(|(k, _)| *k != key) {
             let p = mesh.positions();
             let mut segs = Vec::new();
@@ -1183,7 +1215,8 @@ impl Handle {
                 let mut ends = Vec::with_capacity(2);
                 for k in 0..3 {
                     let (i, j) = (p[t[k] as usize], p[t[(k + 1) % 3] as usize]);
-                    let (di, dj) = (i[a] - c, j[a] - c);
+                    let d = |p: [f64; 3]| n.dot(glam::DVec3::from_array(p)) - c;
+                    let (di, dj) = (d(i), d(j));
                     // Edges that cross the plane (an end exactly on it counts on the + side).
                     if (di < 0.0) != (dj < 0.0) {
                         let s = di / (di - dj);

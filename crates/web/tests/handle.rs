@@ -332,6 +332,46 @@ fn the_mirror_plane_can_be_chosen() {
     for k in 0..a.as_array().expect("points").len() {
         assert!((y(&a[k], 1) + y(&b[k], 1) - 1.2).abs() < 1e-9, "{a} vs {b}");
     }
+    // A plane from the view: turned by 3 degrees about the vertical (little, so that the image
+    // of a stroke on the flat grid stays near it), its normal is the view's horizontal; the
+    // image is the reflection across it (a point and its image equally far from the plane on
+    // either side, the segment between them along the normal).
+    h.undo();
+    h.set_mirror_offset(0.0);
+    h.set_orbit(0.05, 0.0);
+    h.set_mirror_axis("view").expect("view plane");
+    let state: serde_json::Value = serde_json::from_str(&h.design_state()).expect("JSON");
+    assert_eq!(state["mirror"], "view");
+    let n: Vec<f64> = (0..3)
+        .map(|k| state["mirror_normal"][k].as_f64().expect("normal"))
+        .collect();
+    assert!(
+        n[1].abs() < 1e-6 && (n[2].abs() - 0.05f64.sin()).abs() < 1e-4,
+        "{n:?}"
+    );
+    h.set_orbit(0.0, 0.0);
+    // Left of the plane (its trace on the grid is the line x = 0.5, at the view's centre).
+    h.pointer_down(1, 330.0, 240.0, 0, 0, None, None);
+    h.pointer_move(1, 332.0, 300.0, None);
+    h.pointer_move(1, 330.0, 360.0, None);
+    h.pointer_up(1);
+    let s: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    assert_eq!(
+        s["strokes"].as_array().map_or(0, Vec::len),
+        2,
+        "{} / {s}",
+        h.message()
+    );
+    let (a, b) = (&s["strokes"][0]["points"], &s["strokes"][1]["points"]);
+    let centre = [0.5, 0.5, 0.0];
+    for k in 0..a.as_array().expect("points").len() {
+        let (p, q): (Vec<f64>, Vec<f64>) = (0..3).map(|m| (y(&a[k], m), y(&b[k], m))).unzip();
+        let dist = |x: &[f64]| (0..3).map(|m| (x[m] - centre[m]) * n[m]).sum::<f64>();
+        assert!((dist(&p) + dist(&q)).abs() < 1e-9, "{p:?} {q:?}");
+        let along = (0..3).map(|m| (q[m] - p[m]) * n[m]).sum::<f64>();
+        let len = (0..3).map(|m| (q[m] - p[m]).powi(2)).sum::<f64>().sqrt();
+        assert!((along.abs() - len).abs() < 1e-9, "{p:?} {q:?}");
+    }
     assert!(!h.has_panicked());
 }
 
