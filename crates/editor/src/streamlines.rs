@@ -697,6 +697,12 @@ impl Streamlines {
         }
     }
 
+    /// Whether every point is near enough to the model to be a stroke sample (true without a
+    /// region: nothing to check against yet).
+    pub fn lies_on_surface(&self, points: &[[f64; 3]]) -> bool {
+        self.solver.as_ref().is_none_or(|s| s.near_surface(points))
+    }
+
     /// Stroke polylines for drawing: (family, points on the surface).
     pub fn stroke_lines(&self) -> Vec<(Family, Vec<[f64; 3]>)> {
         match &self.design {

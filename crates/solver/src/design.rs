@@ -321,6 +321,16 @@ impl DesignSolver {
         &self.mesh
     }
 
+    /// Whether every point is within the stroke tolerance of the mesh (what a stroke's samples
+    /// must be, see [`StrokeError::OffSurface`]).
+    pub fn near_surface(&self, points: &[[f64; 3]]) -> bool {
+        points.iter().all(|p| {
+            self.mesh_bvh
+                .closest(&self.mesh, DVec3::from_array(*p))
+                .is_some_and(|h| h.distance <= self.stroke_scale.tolerance)
+        })
+    }
+
     /// The selected region (before strokes are inserted).
     pub fn region(&self) -> &Region {
         &self.region

@@ -102,6 +102,8 @@ type EditFn = Box<dyn FnMut(&mut Handle) -> Result<(), EditError>>;
 struct Queued {
     edit: EditFn,
     record: bool,
+    /// Shown once the edit is done (e.g. that a mirror image was left out).
+    note: Option<String>,
 }
 
 impl std::fmt::Debug for Queued {
@@ -512,6 +514,7 @@ impl Handle {
         let Some(d) = self.drawing.take() else { return };
         let t0 = now_ms();
         let input = self.pointer_input(&d);
+        let mut note = None;
         let edit: EditFn = match (self.mode, d.seed) {
             (Mode::Region, Some(seed)) => {
                 let radius = d.radius.max(0.08 * self.doc.mesh().diagonal());
@@ -531,7 +534,17 @@ impl Handle {
                 let redraw = self.redraw.take();
                 let mut all = vec![(stroke, Some(input))];
                 if let Some(points) = self.mirrored(&all[0].0.points) {
-                    all.push((StrokeInput { family, points }, None));
+                    // On a model that is not symmetric across the plane the image can miss the
+                    // surface: the stroke is kept alone, and the designer told.
+                    if self.streamlines.lies_on_surface(&points) {
+                        all.push((StrokeInput { family, points }, None));
+                    } else if redraw.is_none() {
+                        note = Some(
+                            "The mirror image misses the surface (the model is not symmetric \
+                             across the mirror plane): the stroke was added alone."
+                                .into(),
+                        );
+                    }
                 }
                 // Redrawing replaces the stroke (no mirror image); one that is gone meanwhile
                 // makes it a new stroke.
@@ -555,7 +568,7 @@ impl Handle {
             }
             _ => return,
         };
-        self.submit(edit, true);
+        self.submit_noted(edit, true, note);
         // Solving here: the last full solve's time decides whether the next stroke previews live.
         if self.queue.is_empty() && !self.streamlines.deferred() {
             self.preview_cost = now_ms() - t0;
@@ -1281,7 +1294,12 @@ impl Handle {
 
     /// Queues a design edit and runs what can run.
     fn submit(&mut self, edit: EditFn, record: bool) {
-        self.queue.push_back(Queued { edit, record });
+        self.submit_noted(edit, record, None);
+    }
+
+    /// [`Self::submit`], with a note to show once the edit is done.
+    fn submit_noted(&mut self, edit: EditFn, record: bool, note: Option<String>) {
+        self.queue.push_back(Queued { edit, record, note });
         self.pump();
     }
 
@@ -1299,7 +1317,7 @@ impl Handle {
                     if q.record && self.session() != before {
                         self.history.record(before);
                     }
-                    self.message.clear();
+                    self.message = q.note.take().unwrap_or_default();
                     self.last_provided = None;
                 }
                 Err(EditError::Deferred(w)) if self.last_provided.as_ref() != Some(&*w) => {

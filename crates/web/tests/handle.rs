@@ -372,6 +372,23 @@ fn the_mirror_plane_can_be_chosen() {
         let len = (0..3).map(|m| (q[m] - p[m]).powi(2)).sum::<f64>().sqrt();
         assert!((along.abs() - len).abs() < 1e-9, "{p:?} {q:?}");
     }
+    // Turned by 30 degrees, the plane is no symmetry plane of the flat grid: the image of a
+    // stroke misses the surface, so the stroke is added alone, with a note.
+    h.undo();
+    h.set_orbit(0.5, 0.0);
+    h.set_mirror_axis("view").expect("view plane");
+    h.set_orbit(0.0, 0.0);
+    h.pointer_down(1, 330.0, 240.0, 0, 0, None, None);
+    h.pointer_move(1, 332.0, 300.0, None);
+    h.pointer_move(1, 330.0, 360.0, None);
+    h.pointer_up(1);
+    let s: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    assert_eq!(s["strokes"].as_array().map_or(0, Vec::len), 1, "{s}");
+    assert!(
+        h.message().contains("mirror image misses"),
+        "{}",
+        h.message()
+    );
     assert!(!h.has_panicked());
 }
 
