@@ -247,6 +247,15 @@ struct RegionSystems {
 }
 
 impl RegionSystems {
+    /// The systems in `slot`, built for `mesh` when missing.
+    fn get<'a>(slot: &'a mut Option<Self>, mesh: &TriMesh) -> Result<&'a Self, LinalgError> {
+        if slot.is_none() {
+            *slot = Some(Self::new(mesh)?);
+        }
+        slot.as_ref()
+            .ok_or_else(|| LinalgError::Build("the region's systems are missing".into()))
+    }
+
     fn new(mesh: &TriMesh) -> Result<Self, LinalgError> {
         let conn = mesh.connectivity();
         let frames = Frames::new(mesh);
@@ -381,26 +390,10 @@ impl DesignSolver {
         let strokes = &canonical[..];
         let lens: Vec<usize> = strokes.iter().map(|s| s.points.len()).collect();
         let renumber = |e: StrokeError| renumber_error(e, &order, &lens);
-        let map = &self.region_of_face;
-        let in_region = |f: u32| map.get(f as usize).copied().filter(|&l| l != u32::MAX);
-        let prepared = stroke::prepare(
-            &self.mesh,
-            &self.mesh_bvh,
-            strokes,
-            &in_region,
-            (&self.region.mesh, &self.region_bvh),
-            self.stroke_scale,
-        )
-        .map_err(renumber)?;
+        let prepared = self.prepare(strokes).map_err(renumber)?;
         let inserted = stroke::insert(&self.region.mesh, &prepared).map_err(renumber)?;
         let t1 = now();
-        if self.systems.is_none() {
-            self.systems = Some(RegionSystems::new(&self.region.mesh)?);
-        }
-        let sys = self
-            .systems
-            .as_ref()
-            .ok_or_else(|| LinalgError::Build("the region's systems are missing".into()))?;
+        let sys = RegionSystems::get(&mut self.systems, &self.region.mesh)?;
         let mesh = &inserted.mesh;
         let frames = Frames::new(mesh);
         // The field is solved on the mesh with the strokes inserted, so the faces beside a
@@ -504,18 +497,7 @@ impl DesignSolver {
     pub fn warm_preview(&mut self, strokes: &[StrokeInput]) -> Result<bool, DesignError> {
         let prepared = match self.warm_strokes.take() {
             Some((s, p)) if s == strokes => p,
-            _ => {
-                let map = &self.region_of_face;
-                let in_region = |f: u32| map.get(f as usize).copied().filter(|&l| l != u32::MAX);
-                stroke::prepare(
-                    &self.mesh,
-                    &self.mesh_bvh,
-                    strokes,
-                    &in_region,
-                    (&self.region.mesh, &self.region_bvh),
-                    self.stroke_scale,
-                )?
-            }
+            _ => self.prepare(strokes)?,
         };
         let Some((mesh, sys, preview)) = self.preview_systems()? else {
             return Ok(false);
@@ -533,17 +515,25 @@ impl DesignSolver {
         Ok(complete)
     }
 
+    /// The strokes validated, clipped to the region and located on it ([`stroke::prepare`]).
+    fn prepare(&self, strokes: &[StrokeInput]) -> Result<Vec<stroke::PreparedStroke>, StrokeError> {
+        let map = &self.region_of_face;
+        let in_region = |f: u32| map.get(f as usize).copied().filter(|&l| l != u32::MAX);
+        stroke::prepare(
+            &self.mesh,
+            &self.mesh_bvh,
+            strokes,
+            &in_region,
+            (&self.region.mesh, &self.region_bvh),
+            self.stroke_scale,
+        )
+    }
+
     /// The region's systems and the preview's, built on first use (`None`: the preview's
     /// cannot be built for this region).
     fn preview_systems(&mut self) -> Result<Option<RegionPreview<'_>>, DesignError> {
-        if self.systems.is_none() {
-            self.systems = Some(RegionSystems::new(&self.region.mesh)?);
-        }
-        let sys = self
-            .systems
-            .as_ref()
-            .ok_or_else(|| LinalgError::Build("the region's systems are missing".into()))?;
         let mesh = &self.region.mesh;
+        let sys = RegionSystems::get(&mut self.systems, mesh)?;
         let preview = self.preview.get_or_insert_with(|| {
             crate::preview::Preview::new(mesh, &sys.conn, &sys.frames, &sys.angle_sums)
         });
@@ -558,16 +548,7 @@ impl DesignSolver {
         opts: DesignOptions,
     ) -> Result<Option<Design>, DesignError> {
         let t0 = now();
-        let map = &self.region_of_face;
-        let in_region = |f: u32| map.get(f as usize).copied().filter(|&l| l != u32::MAX);
-        let prepared = stroke::prepare(
-            &self.mesh,
-            &self.mesh_bvh,
-            strokes,
-            &in_region,
-            (&self.region.mesh, &self.region_bvh),
-            self.stroke_scale,
-        )?;
+        let prepared = self.prepare(strokes)?;
         let Some((mesh, sys, preview)) = self.preview_systems()? else {
             return Ok(None);
         };

@@ -349,13 +349,17 @@ fn the_mirror_plane_can_be_chosen() {
         n[1].abs() < 1e-6 && (n[2].abs() - 0.05f64.sin()).abs() < 1e-4,
         "{n:?}"
     );
-    h.set_orbit(0.0, 0.0);
-    // Left of the plane (its trace on the grid is the line x = 0.5, at the view's centre).
-    h.pointer_down(1, 330.0, 240.0, 0, 0, None, None);
-    h.pointer_move(1, 332.0, 300.0, None);
-    h.pointer_move(1, 330.0, 360.0, None);
-    h.pointer_up(1);
-    let s: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    // A stroke left of the plane (its trace on the grid is the line x = 0.5, at the view's
+    // centre), seen from the front; the session after it.
+    let draw_left = |h: &mut Handle| -> serde_json::Value {
+        h.set_orbit(0.0, 0.0);
+        h.pointer_down(1, 330.0, 240.0, 0, 0, None, None);
+        h.pointer_move(1, 332.0, 300.0, None);
+        h.pointer_move(1, 330.0, 360.0, None);
+        h.pointer_up(1);
+        serde_json::from_str(&h.session_json()).expect("JSON")
+    };
+    let s = draw_left(&mut h);
     assert_eq!(
         s["strokes"].as_array().map_or(0, Vec::len),
         2,
@@ -377,12 +381,7 @@ fn the_mirror_plane_can_be_chosen() {
     h.undo();
     h.set_orbit(0.5, 0.0);
     h.set_mirror_axis("view").expect("view plane");
-    h.set_orbit(0.0, 0.0);
-    h.pointer_down(1, 330.0, 240.0, 0, 0, None, None);
-    h.pointer_move(1, 332.0, 300.0, None);
-    h.pointer_move(1, 330.0, 360.0, None);
-    h.pointer_up(1);
-    let s: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    let s = draw_left(&mut h);
     assert_eq!(s["strokes"].as_array().map_or(0, Vec::len), 1, "{s}");
     assert!(
         h.message().contains("mirror image misses"),
