@@ -52,7 +52,7 @@ async function design3(page) {
 
 /**
  * A feature drawn from a side view along a u streamline, bulging `dx` pixels sideways; with a mouse,
- * or with a pen at `pressure`.
+ * or with a pen at `pressure` (a number, or a function of the stroke's fraction 0..1).
  */
 async function feature(page, cx, cy, dx, pressure) {
   await page.evaluate(() => window.streamform.setOrbit(1.1, 0.1));
@@ -64,7 +64,7 @@ async function feature(page, cx, cy, dx, pressure) {
     pts.push([cx + dx * Math.sin(Math.PI * t) ** 2, cy - 10 + 110 * t]);
   }
   if (pressure === undefined) await drag(page, pts);
-  else await penStroke(page, pts, pts.map(() => pressure));
+  else await penStroke(page, pts, pts.map((_, k) => (typeof pressure === "function" ? pressure(k / 24) : pressure)));
 }
 
 /** A stroke of synthetic pen events (Playwright's mouse has no pressure) through page pixels. */
@@ -461,6 +461,17 @@ test("a pen stroke records its pressure, device and camera in the session", asyn
   assert.equal(f[1].input.device, "pen");
   const ratio = f[1].width / f[0].width;
   assert.ok(Math.abs(ratio - 1.4) < 1e-9, `pen width / mouse width = ${ratio}`);
+  // An even pressure leaves the width the same along the feature; a rising one widens it from
+  // the first end to the last (factors of the mean-pressure width).
+  assert.equal(f[0].width_profile, undefined);
+  assert.equal(f[1].width_profile, undefined);
+  await feature(page, cx + 10, cy, 50, (t) => 0.1 + 0.8 * t);
+  const g = JSON.parse(await page.evaluate(() => window.streamform.session())).features;
+  assert.equal(g.length, 3, await page.locator("#error-text").innerText());
+  const w = g[2].width_profile;
+  assert.ok(Array.isArray(w) && w.length === 16, JSON.stringify(g[2]));
+  assert.ok(w[0] < 0.8 && w[15] > 1.2, JSON.stringify(w));
+  for (let k = 1; k < 16; k++) assert.ok(w[k] >= w[k - 1] - 1e-12, JSON.stringify(w));
   await page.close();
 });
 

@@ -336,6 +336,27 @@ fn feature(i: usize, f: &Value) -> Result<FeatureSpec, String> {
                 .ok_or(format!("{what}: width must be a positive number"))?,
         ),
     };
+    use streamform_solver::feature::{MAX_WIDTH_FACTOR, MAX_WIDTH_PROFILE};
+    let width_profile = match f.get("width_profile") {
+        None | Some(Value::Null) => Vec::new(),
+        Some(w) => {
+            let bad = || {
+                format!(
+                    "{what}: width_profile must be a list of at most {MAX_WIDTH_PROFILE} \
+                     numbers in (0, {MAX_WIDTH_FACTOR}]"
+                )
+            };
+            let list = w.as_array().filter(|l| l.len() <= MAX_WIDTH_PROFILE);
+            list.ok_or_else(bad)?
+                .iter()
+                .map(|x| {
+                    x.as_f64()
+                        .filter(|x| *x > 0.0 && *x <= MAX_WIDTH_FACTOR)
+                        .ok_or_else(bad)
+                })
+                .collect::<Result<Vec<f64>, String>>()?
+        }
+    };
     let uv_scale = pair(f.get("uv_scale"), [1.0, 1.0], &format!("{what}: uv_scale"))?;
     if !(uv_scale[0] > 0.0 && uv_scale[1] > 0.0) {
         return Err(format!("{what}: uv_scale must be positive"));
@@ -367,6 +388,7 @@ fn feature(i: usize, f: &Value) -> Result<FeatureSpec, String> {
         direction,
         across,
         width,
+        width_profile,
         uv_scale,
         uv_offset,
         height_scale,
@@ -524,6 +546,9 @@ impl Session {
                 if let Some(w) = f.width {
                     o.insert("width".into(), json!(w));
                 }
+                if !f.width_profile.is_empty() {
+                    o.insert("width_profile".into(), json!(f.width_profile));
+                }
                 o.insert("uv_scale".into(), json!(f.uv_scale));
                 o.insert("uv_offset".into(), json!(f.uv_offset));
                 if f.height_scale != 1.0 {
@@ -580,7 +605,8 @@ mod tests {
             "strokes": [{"family": "u", "points": [[0,0,0],[1,0,0]]}],
             "features": [{"stroke": [[0,0,0],[0.5,0,0.1],[1,0,0]], "across": [[-1,0],[0,2],[1,0]],
                           "family": "v", "direction": [0,0,2], "width": 0.1,
-                          "uv_scale": [1, 2], "uv_offset": [0, 0.5], "height_scale": 2.5, "enabled": false},
+                          "uv_scale": [1, 2], "uv_offset": [0, 0.5], "height_scale": 2.5, "enabled": false,
+                          "width_profile": [0.5, 1.25, 1]},
                          {"stroke": [[0,0,0],[1,0,0]], "across": "ridge"}],
             "view": {"yaw": 0.5, "pitch": 0.2, "distance": 3, "target": [0, 0.5, 0]}}"#;
         let s = Session::parse(text).expect("parses");
@@ -592,6 +618,8 @@ mod tests {
             (s.features[0].height_scale, s.features[1].height_scale),
             (2.5, 1.0)
         );
+        assert_eq!(s.features[0].width_profile, vec![0.5, 1.25, 1.0]);
+        assert!(s.features[1].width_profile.is_empty());
         assert_eq!(s.view.map(|w| w.distance), Some(3.0));
         let again = Session::parse(&s.to_value().to_string()).expect("round trip");
         assert_eq!(again, s);
@@ -675,6 +703,14 @@ mod tests {
             (
                 "{\"features\": [{\"stroke\": [[0,0,0]], \"height_scale\": -1}]}",
                 "height_scale",
+            ),
+            (
+                "{\"features\": [{\"stroke\": [[0,0,0]], \"width_profile\": [1, 0]}]}",
+                "width_profile",
+            ),
+            (
+                "{\"features\": [{\"stroke\": [[0,0,0]], \"width_profile\": 2}]}",
+                "width_profile",
             ),
             (
                 "{\"features\": [{\"stroke\": [[0,0,0]], \"direction\": [0,0,0]}]}",

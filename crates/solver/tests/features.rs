@@ -458,3 +458,45 @@ fn a_commit_whose_refinement_splits_nothing_keeps_the_feature() {
     assert!(b.max_displacement > 0.09, "{}", b.max_displacement);
     assert_eq!(a.mesh.positions(), b.mesh.positions());
 }
+
+#[test]
+fn a_width_profile_narrows_the_feature_along_its_stroke() {
+    let (mesh, solver, design) = plane_design(60);
+    let opts = EditOptions {
+        refine: false,
+        ..EditOptions::default()
+    };
+    // Half-width across the displaced vertices near the stroke's first part (x in 0.3..0.4) and
+    // its second (0.6..0.7); the stroke runs from x = 0.2 to 0.8 along y = 0.5.
+    let spread = |profile: Vec<f64>| -> (f64, f64, Vec<[f64; 3]>) {
+        let mut f = bump(rising(0.2, 0.8, 0.5, 0.1), 0.12, Profile::Bump);
+        f.width_profile = profile;
+        let e = feature::apply(&mesh, solver.region(), &design, &[f], opts).expect("feature");
+        let (before, after) = (design.mesh().positions(), e.region_mesh.positions());
+        let mut half = [0.0f64; 2];
+        for (p, q) in before.iter().zip(after) {
+            if (0..3).map(|k| (p[k] - q[k]).abs()).sum::<f64>() > 1e-9 {
+                let part = match p[0] {
+                    x if (0.3..0.4).contains(&x) => 0,
+                    x if (0.6..0.7).contains(&x) => 1,
+                    _ => continue,
+                };
+                half[part] = half[part].max((p[1] - 0.5).abs());
+            }
+        }
+        (half[0], half[1], after.to_vec())
+    };
+    let (a0, b0, flat) = spread(Vec::new());
+    assert!((a0 - b0).abs() <= 0.02, "constant width: {a0} vs {b0}");
+    // A profile of equal factors is the constant width.
+    let (_, _, same) = spread(vec![1.0, 1.0, 1.0]);
+    assert_eq!(same, flat);
+    // From 0.4 to 1 of the width: narrower where the stroke began (~0.55 vs ~0.85 of it).
+    let (a, b, _) = spread(vec![0.4, 1.0]);
+    assert!(a < 0.8 * b, "{a} vs {b}");
+    assert!((b - b0 * 0.85).abs() < 0.025, "{b} vs {}", b0 * 0.85);
+    // A factor out of range is refused with a message.
+    let mut f = bump(rising(0.2, 0.8, 0.5, 0.1), 0.12, Profile::Bump);
+    f.width_profile = vec![1.0, 0.0];
+    assert!(feature::apply(&mesh, solver.region(), &design, &[f], opts).is_err());
+}

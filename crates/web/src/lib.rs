@@ -1045,12 +1045,14 @@ impl Handle {
         }
     }
 
-    /// A new feature with the current settings for a 3D stroke.
-    /// A feature of the current profile on an editing stroke; `width_scale` multiplies the
-    /// width set in the panel (pen pressure, see [`width_scale`]).
-    fn new_feature(&self, stroke: Vec<[f64; 3]>, width_scale: f64) -> FeatureSpec {
+    /// A feature of the current profile on an editing stroke; `pen` is how it was drawn (a
+    /// pen's mean pressure multiplies the width set in the panel, see [`width_scale`], and its
+    /// pressure along the stroke varies it, see [`width_profile`]).
+    fn new_feature(&self, stroke: Vec<[f64; 3]>, pen: (&str, &[[f64; 4]])) -> FeatureSpec {
         let mut f = FeatureSpec::new(stroke, self.feature_profile.clone());
-        f.width = Some(self.feature_width * width_scale * self.doc.mesh().diagonal());
+        let scale = width_scale(pen.0, pen.1);
+        f.width = Some(self.feature_width * scale * self.doc.mesh().diagonal());
+        f.width_profile = width_profile(pen.0, pen.1);
         f
     }
 
@@ -1065,17 +1067,17 @@ impl Handle {
         if let Some(p) = hit {
             d.points.push(p);
         }
-        let scale = width_scale(&d.device, &d.samples);
         let now = now_ms();
         if self.preview_cost <= PREVIEW_LIMIT_MS
             && now - self.last_preview >= self.preview_cost.max(16.0) * 2.0
             && d.rays.len() >= 3
         {
-            let rays = d.rays.clone();
+            let (rays, device, samples) = (d.rays.clone(), d.device.clone(), d.samples.clone());
+            let pen = (device.as_str(), samples.as_slice());
             let t0 = now_ms();
-            let template = self.new_feature(Vec::new(), scale);
+            let template = self.new_feature(Vec::new(), pen);
             if let Ok(stroke) = self.streamlines.stroke_from_rays(&rays, &template) {
-                let f = self.new_feature(stroke, scale);
+                let f = self.new_feature(stroke, pen);
                 if self.streamlines.preview_feature(f).is_ok() {
                     self.preview_cost = now_ms() - t0;
                     self.last_preview = now_ms();
@@ -1093,14 +1095,15 @@ impl Handle {
         rays: &[(DVec3, DVec3)],
         input: PointerInput,
     ) -> Result<(), EditError> {
-        let scale = width_scale(&input.device, &input.samples);
-        let template = self.new_feature(Vec::new(), scale);
+        let pen = (input.device.as_str(), input.samples.as_slice());
+        let template = self.new_feature(Vec::new(), pen);
         let stroke = self.streamlines.stroke_from_rays(rays, &template)?;
         let mirrored = self.mirrored(&stroke);
-        let mut all = vec![(self.new_feature(stroke, scale), Some(input))];
+        let mut all = vec![(self.new_feature(stroke, pen), None)];
         if let Some(m) = mirrored {
-            all.push((self.new_feature(m, scale), None));
+            all.push((self.new_feature(m, pen), None));
         }
+        all[0].1 = Some(input);
         self.streamlines.add_drawn_features(all)
     }
 
@@ -1675,6 +1678,61 @@ fn width_scale(device: &str, samples: &[[f64; 4]]) -> f64 {
     }
     let mean = samples.iter().map(|s| s[2]).sum::<f64>() / samples.len() as f64;
     0.5 + mean.clamp(0.0, 1.0)
+}
+
+/// How a pen's pressure varies a feature's width along its stroke: factors of the width at the
+/// mean pressure ([`width_scale`]) at 16 points spaced evenly by the stroke's length on screen,
+/// each from the mean pressure over its stretch (a stretch without samples takes its
+/// neighbour's). Empty for other devices, and when the factors stay within 5% of each other.
+fn width_profile(device: &str, samples: &[[f64; 4]]) -> Vec<f64> {
+    const POINTS: usize = 16;
+    if device != "pen" || samples.len() < 2 {
+        return Vec::new();
+    }
+    let mut at = Vec::with_capacity(samples.len());
+    let mut len = 0.0;
+    for (k, s) in samples.iter().enumerate() {
+        if k > 0 {
+            let p = samples[k - 1];
+            len += (s[0] - p[0]).hypot(s[1] - p[1]);
+        }
+        at.push(len);
+    }
+    if !(len > 0.0) {
+        return Vec::new();
+    }
+    let mut sum = [0.0; POINTS];
+    let mut count = [0usize; POINTS];
+    for (s, l) in samples.iter().zip(&at) {
+        let k = ((l / len * POINTS as f64) as usize).min(POINTS - 1);
+        sum[k] += s[2].clamp(0.0, 1.0);
+        count[k] += 1;
+    }
+    let mut mean: Vec<Option<f64>> = (0..POINTS)
+        .map(|k| (count[k] > 0).then(|| sum[k] / count[k] as f64))
+        .collect();
+    for k in 1..POINTS {
+        if mean[k].is_none() {
+            mean[k] = mean[k - 1];
+        }
+    }
+    for k in (0..POINTS - 1).rev() {
+        if mean[k].is_none() {
+            mean[k] = mean[k + 1];
+        }
+    }
+    let base = width_scale(device, samples);
+    let factors: Vec<f64> = mean
+        .iter()
+        .map(|p| (0.5 + p.unwrap_or(0.5)) / base)
+        .collect();
+    let (lo, hi) = factors
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |m, &f| (m.0.min(f), m.1.max(f)));
+    if hi <= 1.05 * lo {
+        return Vec::new();
+    }
+    factors
 }
 
 /// One recorded pointer sample, rounded to what the devices resolve (1/100 pixel, 1/1000 of

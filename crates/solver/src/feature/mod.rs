@@ -60,6 +60,11 @@ pub struct FeatureSpec {
     pub across: Profile,
     /// Half-width across the streamlines in model units; `None`: 15% of the chord.
     pub width: Option<f64>,
+    /// How the half-width varies along the feature (e.g. with a pen's pressure): factors of
+    /// `width` at evenly spaced points from the stroke's first end to its last, linear between;
+    /// empty: the same everywhere. Each in (0, [`MAX_WIDTH_FACTOR`]], at most
+    /// [`MAX_WIDTH_PROFILE`] of them.
+    pub width_profile: Vec<f64>,
     /// Scale of the box in (u, v).
     pub uv_scale: [f64; 2],
     /// Shift of the box in (u, v), in units of its half-extents.
@@ -79,6 +84,7 @@ impl FeatureSpec {
             direction: Direction::Normal,
             across,
             width: None,
+            width_profile: Vec::new(),
             uv_scale: [1.0, 1.0],
             uv_offset: [0.0, 0.0],
             height_scale: 1.0,
@@ -86,6 +92,12 @@ impl FeatureSpec {
         }
     }
 }
+
+/// The largest factor in a [`FeatureSpec::width_profile`].
+pub const MAX_WIDTH_FACTOR: f64 = 10.0;
+
+/// The most points in a [`FeatureSpec::width_profile`].
+pub const MAX_WIDTH_PROFILE: usize = 64;
 
 /// The largest [`FeatureSpec::height_scale`].
 pub const MAX_HEIGHT_SCALE: f64 = 10.0;
@@ -137,6 +149,9 @@ pub struct Resolved {
     pub center: [f64; 2],
     /// Box half-extents (across > 0, along signed: -1 is the stroke's first end).
     pub half: [f64; 2],
+    /// The half-width along the box as `(b, factor)` with factors in (0, 1] of `half[0]` (its
+    /// widest point), linear between; empty: `half[0]` everywhere.
+    pub widths: Vec<(f64, f64)>,
     /// `d_u`.
     pub across: Profile,
     /// `d_v`: `(b, height)` along the box, model units, end offsets removed.
@@ -156,10 +171,16 @@ impl Resolved {
             Family::U => (u, v),
             Family::V => (v, u),
         };
-        let a = (x - self.center[0]) / self.half[0];
         let b = (y - self.center[1]) / self.half[1];
+        let mut a = (x - self.center[0]) / self.half[0];
         if !(a.abs() <= 1.0 && b.abs() <= 1.0) {
             return 0.0;
+        }
+        if !self.widths.is_empty() {
+            a /= profile::piecewise_linear(&self.widths, b);
+            if !(a.abs() <= 1.0) {
+                return 0.0;
+            }
         }
         let h = profile::piecewise_linear(&self.heights, b);
         if h == 0.0 {
@@ -671,12 +692,18 @@ pub fn resolve(
             .chain(&spec.uv_offset)
             .all(|x| x.is_finite())
         && spec.width.is_none_or(f64::is_finite)
+        && spec.width_profile.iter().all(|w| w.is_finite())
         && spec.height_scale.is_finite();
     if !finite {
         return Err(FeatureError::NonFinite(index));
     }
     if !(spec.uv_scale[0] > 0.0 && spec.uv_scale[1] > 0.0)
         || spec.width.is_some_and(|w| !(w > 0.0))
+        || spec.width_profile.len() > MAX_WIDTH_PROFILE
+        || spec
+            .width_profile
+            .iter()
+            .any(|&w| !(w > 0.0 && w <= MAX_WIDTH_FACTOR))
         || !(spec.height_scale > 0.0 && spec.height_scale <= MAX_HEIGHT_SCALE)
     {
         return Err(FeatureError::BadSize(index));
@@ -708,7 +735,23 @@ pub fn resolve(
         center0[0] + spec.uv_offset[ax] * half0[0],
         center0[1] + spec.uv_offset[al] * half0[1],
     ];
-    let half = [half0[0] * spec.uv_scale[ax], half0[1] * spec.uv_scale[al]];
+    // The box is as wide as the widest point; the profile is relative to it.
+    let widest = spec.width_profile.iter().copied().fold(0.0, f64::max);
+    let widths: Vec<(f64, f64)> = match spec.width_profile.len() {
+        0 => Vec::new(),
+        1 => vec![(-1.0, 1.0), (1.0, 1.0)],
+        n => spec
+            .width_profile
+            .iter()
+            .enumerate()
+            .map(|(k, &w)| (-1.0 + 2.0 * k as f64 / (n - 1) as f64, w / widest))
+            .collect(),
+    };
+    let grow = if widths.is_empty() { 1.0 } else { widest };
+    let half = [
+        half0[0] * spec.uv_scale[ax] * grow,
+        half0[1] * spec.uv_scale[al],
+    ];
     if !(half[0] > 0.0) || !half.iter().all(|x| x.is_finite()) {
         return Err(FeatureError::BadSize(index));
     }
@@ -716,6 +759,7 @@ pub fn resolve(
         family: sc.family,
         center,
         half,
+        widths,
         across: spec.across.clone(),
         heights,
         direction: spec.direction,
