@@ -552,6 +552,16 @@ impl DesignSolver {
         let Some((mesh, sys, preview)) = self.preview_systems()? else {
             return Ok(None);
         };
+        // Insertion refuses same-family strokes that cross; the preview does as well, so the
+        // designer sees it while drawing.
+        if let Some((a, b)) = crate::preview::same_family_cross(&prepared) {
+            return Err(StrokeError::SameFamilyCross {
+                a,
+                b,
+                family: prepared[a].family.name(),
+            }
+            .into());
+        }
         let t1 = now();
         let Some(sol) = preview.solve(
             mesh,
@@ -781,6 +791,45 @@ mod tests {
             q.angle_v.mean,
             qc.angle_v.mean
         );
+    }
+
+    #[test]
+    fn a_preview_refuses_crossing_strokes_of_one_family_as_a_commit_does() {
+        let cross = vec![
+            StrokeInput {
+                family: Family::U,
+                points: vec![[0.2, 0.2, 0.0], [0.8, 0.8, 0.0]],
+            },
+            StrokeInput {
+                family: Family::U,
+                points: vec![[0.2, 0.8, 0.0], [0.8, 0.2, 0.0]],
+            },
+        ];
+        let mut solver = DesignSolver::new(grid(24), &RegionSpec::All).expect("region");
+        for preview in [true, false] {
+            let e = solver
+                .solve(&cross, DesignOptions::default().with_preview(preview))
+                .expect_err("crossing u strokes");
+            assert!(
+                matches!(
+                    e,
+                    DesignError::Stroke(StrokeError::SameFamilyCross { a: 0, b: 1, .. })
+                ),
+                "{preview}: {e}"
+            );
+        }
+        // Of different families they may cross; side by side they are fine.
+        let mut mixed = cross.clone();
+        mixed[1].family = Family::V;
+        let d = solver
+            .solve(&mixed, DesignOptions::default().with_preview(true))
+            .expect("u and v may cross");
+        assert!(d.on_region_mesh());
+        let mut apart = cross.clone();
+        apart[1].points = vec![[0.3, 0.1, 0.0], [0.9, 0.7, 0.0]];
+        assert!(solver
+            .solve(&apart, DesignOptions::default().with_preview(true))
+            .is_ok());
     }
 
     #[test]

@@ -211,6 +211,73 @@ fn crossed(stroke: &PreparedStroke, gap: f64) -> Vec<Crossed> {
     out
 }
 
+/// The first pair of same-family strokes whose paths cross (what inserting them would refuse),
+/// `(a, b)` with `a < b`: segments between consecutive surface samples are bucketed in a grid
+/// of cells as large as the longest segment, and two segments of different strokes in one cell
+/// cross when the closest points of their lines lie on both and within a tenth of that length
+/// (the samples lie on the surface, so crossing paths meet there). Strokes that touch side by
+/// side are not found here (insertion, on release, still refuses them).
+pub(crate) fn same_family_cross(strokes: &[PreparedStroke]) -> Option<(usize, usize)> {
+    let segs: Vec<(usize, DVec3, DVec3)> = strokes
+        .iter()
+        .enumerate()
+        .flat_map(|(s, st)| {
+            st.pieces
+                .iter()
+                .flat_map(move |piece| piece.windows(2).map(move |w| (s, w[0].0, w[1].0)))
+        })
+        .collect();
+    let len = segs
+        .iter()
+        .map(|(_, p, q)| (*q - *p).length())
+        .fold(0.0, f64::max);
+    if !(len > 0.0) || !len.is_finite() {
+        return None;
+    }
+    let cell = |x: DVec3| (x / len).floor().as_ivec3().to_array();
+    let mut grid: HashMap<[i32; 3], Vec<usize>> = HashMap::new();
+    for (i, (_, p, q)) in segs.iter().enumerate() {
+        let (lo, hi) = (cell(p.min(*q)), cell(p.max(*q)));
+        for x in lo[0]..=hi[0] {
+            for y in lo[1]..=hi[1] {
+                for z in lo[2]..=hi[2] {
+                    grid.entry([x, y, z]).or_default().push(i);
+                }
+            }
+        }
+    }
+    let crosses = |(p, q): (DVec3, DVec3), (r, w): (DVec3, DVec3)| {
+        let (d1, d2, d0) = (q - p, w - r, p - r);
+        let (a, b, c) = (d1.dot(d1), d1.dot(d2), d2.dot(d2));
+        let (d, e) = (d1.dot(d0), d2.dot(d0));
+        let den = a * c - b * b;
+        // Nearly parallel segments do not cross (side by side is a touch, not a crossing).
+        if !(den > 1e-6 * a * c) {
+            return false;
+        }
+        let (s, t) = ((b * e - c * d) / den, (a * e - b * d) / den);
+        // Ends included: strokes meeting at a sample touch, which insertion refuses too.
+        let inside = |x: f64| (-1e-9..=1.0 + 1e-9).contains(&x);
+        inside(s) && inside(t) && ((p + d1 * s) - (r + d2 * t)).length() <= 0.1 * len
+    };
+    let mut found: Option<(usize, usize)> = None;
+    for list in grid.values() {
+        for (k, &i) in list.iter().enumerate() {
+            for &j in &list[k + 1..] {
+                let (s, t) = (segs[i].0, segs[j].0);
+                if s == t || strokes[s].family != strokes[t].family {
+                    continue;
+                }
+                if crosses((segs[i].1, segs[i].2), (segs[j].1, segs[j].2)) {
+                    let pair = (s.min(t), s.max(t));
+                    found = Some(found.map_or(pair, |f| f.min(pair)));
+                }
+            }
+        }
+    }
+    found
+}
+
 /// Barycentric coordinates of `p` (on the face's plane) in face `f`.
 fn barycentric(mesh: &TriMesh, f: u32, p: DVec3) -> [f64; 3] {
     let t = mesh.faces()[f as usize];
