@@ -199,106 +199,9 @@ pub struct Factor {
     symbolic: Arc<SymbolicCholesky<usize>>,
     values: Vec<f64>,
     n: usize,
-    /// The simplicial factor's pattern in 32-bit form, for factors solved with many times
-    /// ([`SpdSolver::for_solves`]): our own triangular solves, about twice as fast as faer's
-    /// general ones on these meshes.
-    fast: Option<FastPattern>,
-}
-
-/// A simplicial `L` (columns with the diagonal first) with 32-bit indices, and the elimination
-/// order: `y[i] = b[order[i]]`.
-#[derive(Debug)]
-struct FastPattern {
-    col: Vec<u32>,
-    row: Vec<u32>,
-    order: Vec<u32>,
-}
-
-impl FastPattern {
-    fn new(symbolic: &SymbolicCholesky<usize>, n: usize) -> Option<Self> {
-        let faer::sparse::linalg::cholesky::SymbolicCholeskyRaw::Simplicial(simp) = symbolic.raw()
-        else {
-            return None;
-        };
-        let (cp, ri) = (simp.col_ptr(), simp.row_idx());
-        if ri.len() > u32::MAX as usize || cp.len() != n + 1 {
-            return None;
-        }
-        // Each column must start with its diagonal.
-        if (0..n).any(|j| cp[j] >= cp[j + 1] || ri[cp[j]] != j) {
-            return None;
-        }
-        let order = match symbolic.perm() {
-            Some(p) => p.arrays().0.iter().map(|&i| i as u32).collect(),
-            None => (0..n as u32).collect(),
-        };
-        Some(Self {
-            col: cp.iter().map(|&c| c as u32).collect(),
-            row: ri.iter().map(|&r| r as u32).collect(),
-            order,
-        })
-    }
-
-    /// Solves `L L^T y = y` for `K` right-hand sides interleaved per unknown.
-    fn solve<const K: usize>(&self, values: &[f64], y: &mut [[f64; K]]) {
-        let n = self.order.len();
-        for j in 0..n {
-            let (s, e) = (self.col[j] as usize, self.col[j + 1] as usize);
-            let d = values[s];
-            let yj = y[j].map(|x| x / d);
-            y[j] = yj;
-            for p in s + 1..e {
-                let (r, l) = (self.row[p] as usize, values[p]);
-                for k in 0..K {
-                    y[r][k] -= l * yj[k];
-                }
-            }
-        }
-        for j in (0..n).rev() {
-            let (s, e) = (self.col[j] as usize, self.col[j + 1] as usize);
-            let mut acc = y[j];
-            for p in s + 1..e {
-                let (r, l) = (self.row[p] as usize, values[p]);
-                for k in 0..K {
-                    acc[k] -= l * y[r][k];
-                }
-            }
-            let d = values[s];
-            y[j] = acc.map(|x| x / d);
-        }
-    }
-
-    /// `x = A^-1 b` for `K` columns of `cols` at once.
-    fn solve_columns<const K: usize>(&self, values: &[f64], cols: &mut [&mut [f64]]) {
-        let mut y: Vec<[f64; K]> = self
-            .order
-            .iter()
-            .map(|&i| std::array::from_fn(|k| cols[k][i as usize]))
-            .collect();
-        self.solve(values, &mut y);
-        for (yi, &i) in y.iter().zip(&self.order) {
-            for k in 0..K {
-                cols[k][i as usize] = yi[k];
-            }
-        }
-    }
 }
 
 impl Factor {
-    /// Solves in place with the fast path, two columns at a time; `false` when it does not apply.
-    fn solve_fast(&self, cols: &mut [&mut [f64]]) -> bool {
-        let Some(f) = &self.fast else {
-            return false;
-        };
-        for pair in cols.chunks_mut(2) {
-            match pair {
-                [_, _] => f.solve_columns::<2>(&self.values, pair),
-                _ => f.solve_columns::<1>(&self.values, pair),
-            }
-        }
-        true
-    }
-
     /// Position of each unknown in the elimination order (the fill-reducing permutation's
     /// inverse), for carrying the order over to a related system.
     pub fn elimination_positions(&self) -> Vec<u32> {
@@ -307,10 +210,6 @@ impl Factor {
 
     /// Solves for one right-hand side.
     pub fn solve(&self, b: &[f64]) -> Vec<f64> {
-        let mut fast = b.to_vec();
-        if self.solve_fast(&mut [&mut fast[..]]) {
-            return fast;
-        }
         let mut x = faer::Mat::<f64>::from_fn(self.n, 1, |i, _| b[i]);
         let mut mem = MemBuffer::new(self.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
         LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
@@ -324,10 +223,6 @@ impl Factor {
 
     /// Solves for several dense right-hand sides at once, in place (`n` values each).
     pub fn solve_many(&self, cols: &mut [Vec<f64>]) {
-        let mut refs: Vec<&mut [f64]> = cols.iter_mut().map(|c| c.as_mut_slice()).collect();
-        if self.solve_fast(&mut refs) {
-            return;
-        }
         let n = self.n;
         let mut x = faer::Mat::<f64>::from_fn(n, cols.len(), |i, c| cols[c][i]);
         let mut mem = MemBuffer::new(
@@ -356,19 +251,6 @@ impl Factor {
     /// range are ignored). Returns the solutions one after another (`n` values each).
     pub fn solve_sparse_columns(&self, cols: &[Vec<(u32, f64)>]) -> Vec<f64> {
         let n = self.n;
-        if self.fast.is_some() {
-            let mut out = vec![0.0; n * cols.len()];
-            for (c, col) in cols.iter().enumerate() {
-                for &(r, v) in col {
-                    if (r as usize) < n {
-                        out[c * n + r as usize] += v;
-                    }
-                }
-            }
-            let mut refs: Vec<&mut [f64]> = out.chunks_mut(n.max(1)).collect();
-            self.solve_fast(&mut refs);
-            return out;
-        }
         let mut out = Vec::with_capacity(n * cols.len());
         // Blocks of columns: the triangular solves run as matrix products, far faster per
         // column than one by one, without holding every column at once.
@@ -525,16 +407,10 @@ impl SpdSolver {
                 Default::default(),
             )
             .map_err(|e| LinalgError::NotPositiveDefinite(format!("{e:?}")))?;
-        let fast = if self.simplicial {
-            FastPattern::new(&symbolic, a.n)
-        } else {
-            None
-        };
         Ok(Factor {
             symbolic,
             values,
             n: a.n,
-            fast,
         })
     }
 
@@ -633,46 +509,6 @@ fn symbolic_cholesky(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_fast_simplicial_solves_equal_faers() {
-        // A grid Laplacian (AMD permutes it), vertex 0 pinned.
-        let m = crate::mesh::test_meshes::grid(12);
-        let n = m.vertex_count();
-        let mut a = SymmetricBuilder::new(n);
-        for t in m.faces() {
-            for k in 0..3 {
-                let (i, j) = (t[k] as usize, t[(k + 1) % 3] as usize);
-                a.add_edge(i, j, 1.0 + 0.1 * ((i + j) % 7) as f64);
-            }
-        }
-        a.add_sym(0, 0, 1.0);
-        let slow = SpdSolver::default().factor(&a).expect("spd");
-        let fast = SpdSolver::for_solves().factor(&a).expect("spd");
-        assert!(fast.fast.is_some() && slow.fast.is_none());
-        let b: Vec<Vec<f64>> = (0..3)
-            .map(|c| {
-                (0..n)
-                    .map(|i| ((i * 7 + c * 3) % 11) as f64 - 5.0)
-                    .collect()
-            })
-            .collect();
-        let close = |x: &[f64], y: &[f64]| x.iter().zip(y).all(|(p, q)| (p - q).abs() < 1e-10);
-        for col in &b {
-            assert!(close(&fast.solve(col), &slow.solve(col)));
-        }
-        let (mut f3, mut s3) = (b.clone(), b.clone());
-        fast.solve_many(&mut f3);
-        slow.solve_many(&mut s3);
-        for (x, y) in f3.iter().zip(&s3) {
-            assert!(close(x, y));
-        }
-        let sparse = vec![vec![(3, 1.0), (40, -1.0)], vec![(100, 2.0)], vec![(7, 0.5)]];
-        assert!(close(
-            &fast.solve_sparse_columns(&sparse),
-            &slow.solve_sparse_columns(&sparse)
-        ));
-    }
 
     #[test]
     fn solves_a_path_laplacian_and_reuses_symbolic() {
