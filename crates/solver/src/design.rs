@@ -583,20 +583,17 @@ impl DesignSolver {
             original_vertices: mesh.vertex_count(),
             strokes: prepared
                 .iter()
-                .map(|p| {
-                    let points: Vec<DVec3> = p.pieces.iter().flatten().map(|q| q.0).collect();
-                    stroke::InsertedStroke {
-                        family: p.family,
-                        vertices: Vec::new(),
-                        chains: Vec::new(),
-                        crossings: Vec::new(),
-                        length: p
-                            .pieces
-                            .iter()
-                            .flat_map(|q| q.windows(2).map(|w| (w[1].0 - w[0].0).length()))
-                            .sum(),
-                        surface_points: points.iter().map(|q| q.to_array()).collect(),
-                    }
+                .map(|p| stroke::InsertedStroke {
+                    family: p.family,
+                    vertices: Vec::new(),
+                    chains: Vec::new(),
+                    crossings: Vec::new(),
+                    length: p
+                        .pieces
+                        .iter()
+                        .flat_map(|q| q.windows(2).map(|w| (w[1].0 - w[0].0).length()))
+                        .sum(),
+                    surface_points: p.pieces.iter().flatten().map(|q| q.0.to_array()).collect(),
                 })
                 .collect(),
             stroke_edges: Vec::new(),

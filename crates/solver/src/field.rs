@@ -355,7 +355,7 @@ fn stroke_constraints(frames: &Frames, ins: &Inserted) -> Vec<Constraint> {
 }
 
 /// Nearest value to `target` among `a + k pi`.
-fn nearest_mod_pi(a: f64, target: f64) -> f64 {
+pub(crate) fn nearest_mod_pi(a: f64, target: f64) -> f64 {
     a + ((target - a) / PI).round() * PI
 }
 

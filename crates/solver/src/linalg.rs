@@ -208,16 +208,29 @@ impl Factor {
         elimination_positions(&self.symbolic, self.n)
     }
 
+    /// Solves in place for the columns of `x` (`mem` from [`Factor::scratch`] for at least as
+    /// many columns).
+    fn solve_in_place(&self, x: faer::MatMut<'_, f64>, mem: &mut MemBuffer) {
+        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
+            faer::Conj::No,
+            x,
+            Par::Seq,
+            MemStack::new(mem),
+        );
+    }
+
+    /// Scratch for solving `cols` columns at once.
+    fn scratch(&self, cols: usize) -> MemBuffer {
+        MemBuffer::new(
+            self.symbolic
+                .solve_in_place_scratch::<f64>(cols.max(1), Par::Seq),
+        )
+    }
+
     /// Solves for one right-hand side.
     pub fn solve(&self, b: &[f64]) -> Vec<f64> {
         let mut x = faer::Mat::<f64>::from_fn(self.n, 1, |i, _| b[i]);
-        let mut mem = MemBuffer::new(self.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
-        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
-            faer::Conj::No,
-            x.as_mut(),
-            Par::Seq,
-            MemStack::new(&mut mem),
-        );
+        self.solve_in_place(x.as_mut(), &mut self.scratch(1));
         (0..self.n).map(|i| x[(i, 0)]).collect()
     }
 
@@ -225,16 +238,7 @@ impl Factor {
     pub fn solve_many(&self, cols: &mut [Vec<f64>]) {
         let n = self.n;
         let mut x = faer::Mat::<f64>::from_fn(n, cols.len(), |i, c| cols[c][i]);
-        let mut mem = MemBuffer::new(
-            self.symbolic
-                .solve_in_place_scratch::<f64>(cols.len().max(1), Par::Seq),
-        );
-        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
-            faer::Conj::No,
-            x.as_mut(),
-            Par::Seq,
-            MemStack::new(&mut mem),
-        );
+        self.solve_in_place(x.as_mut(), &mut self.scratch(cols.len()));
         for (c, col) in cols.iter_mut().enumerate() {
             for (i, v) in col.iter_mut().enumerate() {
                 *v = x[(i, c)];
@@ -255,10 +259,7 @@ impl Factor {
         // Blocks of columns: the triangular solves run as matrix products, far faster per
         // column than one by one, without holding every column at once.
         const BLOCK: usize = 32;
-        let mut mem = MemBuffer::new(
-            self.symbolic
-                .solve_in_place_scratch::<f64>(BLOCK.min(cols.len().max(1)), Par::Seq),
-        );
+        let mut mem = self.scratch(BLOCK.min(cols.len()));
         for block in cols.chunks(BLOCK) {
             let mut x = faer::Mat::<f64>::zeros(n, block.len());
             for (c, col) in block.iter().enumerate() {
@@ -268,12 +269,7 @@ impl Factor {
                     }
                 }
             }
-            LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
-                faer::Conj::No,
-                x.as_mut(),
-                Par::Seq,
-                MemStack::new(&mut mem),
-            );
+            self.solve_in_place(x.as_mut(), &mut mem);
             for c in 0..block.len() {
                 out.extend((0..n).map(|i| x[(i, c)]));
             }

@@ -23,8 +23,8 @@
 use std::collections::{HashMap, HashSet};
 use std::f64::consts::PI;
 
-use crate::field::{self, Field, Frames};
-use crate::geometry::{pos, DVec3};
+use crate::field::{self, nearest_mod_pi, Field, Frames};
+use crate::geometry::{closest_on_triangle, pos, DVec3};
 use crate::linalg::{Factor, LinalgError, SpdSolver, SymmetricBuilder};
 use crate::mesh::{Connectivity, TriMesh};
 use crate::scale::ScaleSystem;
@@ -46,7 +46,7 @@ const ROWS_PER_DIAGONAL: f64 = 256.0;
 
 /// How many new rows one preview may add, in unknowns solved for (a row costs one solve of
 /// its system): 8M is about 400 field rows on a 20k-triangle region, 21 on 370k.
-pub(crate) const ROWS_PER_PREVIEW: usize = 8_000_000;
+const ROWS_PER_PREVIEW: usize = 8_000_000;
 
 /// The budget of one idle-time step ([`Preview::warm`]), in unknowns: short steps, so that a
 /// job arriving meanwhile waits little (about 100 field rows at 20k triangles, 70 ms).
@@ -103,15 +103,9 @@ impl Constraints {
         let mut added = 0;
         for (c, row) in new.iter().enumerate() {
             let zc = &z[c * n..(c + 1) * n];
-            let k = self.rows.len();
             let mut l: Vec<f64> = self.rows.iter().map(|r| dot(&r.entries, zc)).collect();
             let diag = dot(&row.entries, zc);
-            for i in 0..k {
-                let start = i * (i + 1) / 2;
-                let li = &self.chol[start..start + i + 1];
-                let s: f64 = li[..i].iter().zip(&l[..i]).map(|(a, b)| a * b).sum();
-                l[i] = (l[i] - s) / li[i];
-            }
+            self.forward(&mut l);
             let pivot = diag - l.iter().map(|x| x * x).sum::<f64>();
             if !(pivot > PIVOT * diag) || !pivot.is_finite() {
                 self.rejected.insert(row.key);
@@ -123,6 +117,16 @@ impl Constraints {
             added += 1;
         }
         Update { added, missing }
+    }
+
+    /// Solves `L y' = y` in place with the factor's leading `y.len()` rows.
+    fn forward(&self, y: &mut [f64]) {
+        for i in 0..y.len() {
+            let start = i * (i + 1) / 2;
+            let li = &self.chol[start..start + i + 1];
+            let s: f64 = li[..i].iter().zip(&y[..i]).map(|(a, b)| a * b).sum();
+            y[i] = (y[i] - s) / li[i];
+        }
     }
 
     /// The minimizer under the rows: `x0 = A^-1 b` is the unconstrained one, `value(key)` the
@@ -145,12 +149,7 @@ impl Constraints {
             .iter()
             .map(|r| dot(&r.entries, x0) - value(&r.key))
             .collect();
-        for i in 0..k {
-            let start = i * (i + 1) / 2;
-            let li = &self.chol[start..start + i + 1];
-            let s: f64 = li[..i].iter().zip(&y[..i]).map(|(a, b)| a * b).sum();
-            y[i] = (y[i] - s) / li[i];
-        }
+        self.forward(&mut y);
         for i in (0..k).rev() {
             let start = i * (i + 1) / 2;
             let li = &self.chol[start..start + i + 1];
@@ -278,29 +277,14 @@ pub(crate) fn same_family_cross(strokes: &[PreparedStroke]) -> Option<(usize, us
     found
 }
 
-/// Barycentric coordinates of `p` (on the face's plane) in face `f`.
+/// Barycentric coordinates of `p` (a surface sample on face `f`) in that face.
 fn barycentric(mesh: &TriMesh, f: u32, p: DVec3) -> [f64; 3] {
-    let t = mesh.faces()[f as usize];
-    let [a, b, c] = t.map(|v| pos(mesh, v));
-    let (e0, e1, e2) = (b - a, c - a, p - a);
-    let (d00, d01, d11) = (e0.dot(e0), e0.dot(e1), e1.dot(e1));
-    let (d20, d21) = (e2.dot(e0), e2.dot(e1));
-    let den = d00 * d11 - d01 * d01;
-    if !(den.abs() > 0.0) {
-        return [1.0 / 3.0; 3];
-    }
-    let y = (d11 * d20 - d01 * d21) / den;
-    let z = (d00 * d21 - d01 * d20) / den;
-    [1.0 - y - z, y, z]
+    let [a, b, c] = mesh.faces()[f as usize].map(|v| pos(mesh, v));
+    closest_on_triangle(p, a, b, c)
 }
 
 fn bits(p: DVec3) -> [u64; 3] {
     [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]
-}
-
-/// Nearest value to `target` among `a + k pi`.
-fn nearest_mod_pi(a: f64, target: f64) -> f64 {
-    a + ((target - a) / PI).round() * PI
 }
 
 /// What a preview produces on the region's faces and vertices.
@@ -397,7 +381,7 @@ impl Preview {
         let nf = mesh.face_count();
         let lap = scale_system.laplacian();
         let wanted = self.wanted(mesh, frames, reference, strokes);
-        if !self.add_rows(lap, &wanted) {
+        if !self.add_rows(lap, &wanted, self.budget) {
             return None;
         }
         let Wanted {
@@ -481,11 +465,11 @@ impl Preview {
         strokes: &[PreparedStroke],
     ) -> bool {
         let wanted = self.wanted(mesh, frames, reference, strokes);
-        let budget = self.budget;
-        self.budget = budget.min(WARM_ROWS);
-        let complete = self.add_rows(scale_system.laplacian(), &wanted);
-        self.budget = budget;
-        complete
+        self.add_rows(
+            scale_system.laplacian(),
+            &wanted,
+            self.budget.min(WARM_ROWS),
+        )
     }
 
     /// The rows of all three systems for these strokes.
@@ -509,10 +493,9 @@ impl Preview {
         }
     }
 
-    /// Brings the rows of the three systems to `wanted`, within the budget; whether complete.
-    fn add_rows(&mut self, lap: &Factor, wanted: &Wanted) -> bool {
-        // The budget of new rows, counted in unknowns solved for.
-        let mut budget = self.budget;
+    /// Brings the rows of the three systems to `wanted`, adding rows for at most `budget`
+    /// unknowns solved for; whether complete.
+    fn add_rows(&mut self, lap: &Factor, wanted: &Wanted, mut budget: usize) -> bool {
         let mut complete = true;
         for (rows, want, a) in [
             (&mut self.field_rows, &wanted.field, &self.field_factor),

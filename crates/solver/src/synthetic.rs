@@ -212,8 +212,7 @@ pub fn design_bench(
             solver.solve(&grown, opts).map_err(err)?;
             times.push(clock() - t0);
         }
-        let mut fresh =
-            DesignSolver::new(mesh.clone(), spec).map_err(|e| format!("{label}: {e}"))?;
+        let mut fresh = DesignSolver::new(mesh.clone(), spec).map_err(err)?;
         let opts = DesignOptions::default().with_preview(true);
         fresh.solve(&[], opts).map_err(err)?;
         let t0 = clock();
