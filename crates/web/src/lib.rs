@@ -1098,12 +1098,10 @@ impl Handle {
         let pen = (input.device.as_str(), input.samples.as_slice());
         let template = self.new_feature(Vec::new(), pen);
         let stroke = self.streamlines.stroke_from_rays(rays, &template)?;
-        let mirrored = self.mirrored(&stroke);
-        let mut all = vec![(self.new_feature(stroke, pen), None)];
-        if let Some(m) = mirrored {
-            all.push((self.new_feature(m, pen), None));
-        }
-        all[0].1 = Some(input);
+        let image = self.mirrored(&stroke).map(|m| self.new_feature(m, pen));
+        let drawn = self.new_feature(stroke, pen);
+        let mut all = vec![(drawn, Some(input))];
+        all.extend(image.map(|f| (f, None)));
         self.streamlines.add_drawn_features(all)
     }
 
@@ -1189,7 +1187,7 @@ impl Handle {
     /// polyline lies on one side of the plane (one that crosses it is its own mirror).
     fn mirrored(&self, points: &[[f64; 3]]) -> Option<Vec<[f64; 3]>> {
         let (n, c) = self.mirror_plane()?;
-        let dist = |p: &[f64; 3]| n.dot(glam::DVec3::from_array(*p)) - c;
+        let dist = |p: &[f64; 3]| plane_distance((n, c), *p);
         let side = |p: &[f64; 3]| dist(p) > 0.0;
         let first = side(points.first()?);
         if points.iter().any(|p| side(p) != first) {
@@ -1231,8 +1229,7 @@ impl Handle {
                 let mut ends = Vec::with_capacity(2);
                 for k in 0..3 {
                     let (i, j) = (p[t[k] as usize], p[t[(k + 1) % 3] as usize]);
-                    let d = |p: [f64; 3]| n.dot(glam::DVec3::from_array(p)) - c;
-                    let (di, dj) = (d(i), d(j));
+                    let (di, dj) = (plane_distance((n, c), i), plane_distance((n, c), j));
                     // Edges that cross the plane (an end exactly on it counts on the + side).
                     if (di < 0.0) != (dj < 0.0) {
                         let s = di / (di - dj);
@@ -1678,6 +1675,11 @@ fn width_scale(device: &str, samples: &[[f64; 4]]) -> f64 {
     }
     let mean = samples.iter().map(|s| s[2]).sum::<f64>() / samples.len() as f64;
     0.5 + mean.clamp(0.0, 1.0)
+}
+
+/// Signed distance of `p` from the plane `{x : n . x = c}` (`n` a unit normal).
+fn plane_distance((n, c): (DVec3, f64), p: [f64; 3]) -> f64 {
+    n.dot(DVec3::from_array(p)) - c
 }
 
 /// How a pen's pressure varies a feature's width along its stroke: factors of the width at the
