@@ -481,9 +481,9 @@ test("with every solve sent to the worker the design is the one a local solve gi
   for (const [name, query] of [["worker", "backend=gl&worker_ms=0"], ["local", "backend=gl&worker=0"]]) {
     const { page, logs } = await openPage(ctx.browser, ctx.server.url, query);
     if (name === "worker") await page.waitForFunction(() => window.streamform.state().worker, null, { timeout: 30_000 });
-    await demoDesign(page);
+    const centre = await demoDesign(page);
     await settle(page);
-    pages[name] = { page, logs, s: await state(page), png: await shot(page) };
+    pages[name] = { page, logs, centre, s: await state(page), png: await shot(page) };
   }
   const { worker: w, local: l } = pages;
   assert.equal(w.s.worker, true);
@@ -499,7 +499,22 @@ test("with every solve sent to the worker the design is the one a local solve gi
   assert.deepEqual(await strokes(w.page), await strokes(l.page), "the same strokes");
   const diff = await pixelDiff(w.page, w.png, l.png);
   assert.ok(diff < 0.002, `the same image (${(100 * diff).toFixed(3)}% differ)`);
+  // A feature: previewed here while drawn, applied (refined) by the worker, as here.
+  for (const p of [w, l]) {
+    await feature(p.page, p.centre.cx, p.centre.cy, 70);
+    await settle(p.page);
+    p.f = await state(p.page);
+    p.fpng = await shot(p.page);
+  }
+  assert.equal(w.f.features, 1, w.logs.join("\n"));
+  assert.ok(w.f.worker_replies > w.s.worker_replies, "the feature's commit came from the worker");
+  for (const k of ["features", "edited_triangles", "triangles"]) assert.equal(w.f[k], l.f[k], k);
+  const fdiff = await pixelDiff(w.page, w.fpng, l.fpng);
+  assert.ok(fdiff < 0.002, `the same feature (${(100 * fdiff).toFixed(3)}% differ)`);
   // Undo and redo go through the same queue.
+  await w.page.keyboard.press("Control+z");
+  await settle(w.page);
+  assert.equal((await state(w.page)).features, 0);
   await w.page.keyboard.press("Control+z");
   await settle(w.page);
   assert.equal((await state(w.page)).strokes, 2);

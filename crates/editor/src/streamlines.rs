@@ -45,13 +45,20 @@ pub enum EditError {
     Deferred(Box<Wanted>),
 }
 
-/// A design an edit waits for: the region and the strokes to solve.
+/// A design an edit waits for: the region and the strokes to solve, and the features to apply
+/// to it there (with deferred solves the edited mesh is made where the design is solved).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Wanted {
     /// The region (the one set, or the one being set).
     pub region: RegionSpec,
     /// The strokes.
     pub strokes: Vec<StrokeInput>,
+    /// The features to apply to the design ([`feature::apply`]); empty: the design alone (the
+    /// edit applies its features itself).
+    pub features: Vec<FeatureSpec>,
+    /// Whether the features are applied with refinement (a commit) or without (a preview,
+    /// [`feature::apply_reusing`]); only commits have their features applied elsewhere.
+    pub refine: bool,
 }
 
 /// What the display shows: a mesh, per-vertex (u,v) normalized for the grid, and a region flag.
@@ -112,6 +119,8 @@ pub struct Streamlines {
     solved: Vec<Solved>,
     /// The solver of a region whose first design is awaited (built once).
     pending_region: Option<(RegionSpec, DesignSolver)>,
+    /// The last edited mesh made elsewhere, with what it was made of.
+    provided_edit: Option<(Wanted, Edited)>,
 }
 
 /// A design with the region and strokes it was solved for, and its quality.
@@ -127,6 +136,26 @@ struct Solved {
 
 /// How many solved designs are kept beside the one on display.
 const SOLVED_KEPT: usize = 2;
+
+/// The features a deferred edit has applied where its design is solved: all of them when solves
+/// are deferred and one is on, else none (they are applied here). Only commits (with refinement)
+/// defer them: a preview applies them here, reusing the full mesh on display (cheaper than
+/// receiving a new one).
+fn remote_features(deferred: bool, features: &[FeatureSpec]) -> Vec<FeatureSpec> {
+    if deferred && features.iter().any(|f| f.enabled) {
+        features.to_vec()
+    } else {
+        Vec::new()
+    }
+}
+
+/// The edited mesh made elsewhere for exactly `wanted`, taken out of `slot`, if it is there.
+fn take_provided(slot: &mut Option<(Wanted, Edited)>, wanted: &Wanted) -> Option<Edited> {
+    if wanted.features.is_empty() {
+        return None;
+    }
+    slot.take_if(|(w, _)| w == wanted).map(|(_, e)| e)
+}
 
 /// Takes the design for `strokes` on `region` out of `solved`, when it is there (a preview's
 /// only when `previews`).
@@ -166,28 +195,43 @@ impl Streamlines {
             Some((s, solver)) if s == *spec && solver.mesh() == mesh => solver,
             _ => DesignSolver::new(mesh.clone(), spec)?,
         };
-        let (design, quality) = match take_solved(&mut self.solved, spec, &strokes, false) {
+        let deferring = self.defer || self.defer_regions;
+        let wanted = Wanted {
+            region: spec.clone(),
+            features: remote_features(deferring, &features),
+            strokes,
+            refine: true,
+        };
+        let provided = take_provided(&mut self.provided_edit, &wanted);
+        // Features made elsewhere come with their design.
+        let solved = if wanted.features.is_empty() || provided.is_some() {
+            take_solved(&mut self.solved, spec, &wanted.strokes, false)
+        } else {
+            None
+        };
+        let (design, quality) = match solved {
             Some(s) => (s.design, s.quality),
-            None if self.defer || self.defer_regions => {
+            None if deferring => {
                 self.pending_region = Some((spec.clone(), solver));
-                return Err(EditError::Deferred(Box::new(Wanted {
-                    region: spec.clone(),
-                    strokes,
-                })));
+                return Err(EditError::Deferred(Box::new(wanted)));
             }
             None => {
-                let d = solver.solve(&strokes, DesignOptions::default())?;
+                let d = solver.solve(&wanted.strokes, DesignOptions::default())?;
                 let q = d.quality();
                 (d, q)
             }
         };
-        let edited = feature::apply(
-            mesh,
-            solver.region(),
-            &design,
-            &features,
-            EditOptions::default(),
-        )?;
+        let strokes = wanted.strokes;
+        let edited = match provided {
+            Some(e) => e,
+            None => feature::apply(
+                mesh,
+                solver.region(),
+                &design,
+                &features,
+                EditOptions::default(),
+            )?,
+        };
         self.quality = Some(quality);
         self.design = Some(design);
         self.design_strokes = strokes.clone();
@@ -227,9 +271,20 @@ impl Streamlines {
     }
 
     /// Hands over a design solved elsewhere (on the same mesh) for what an edit [`Wanted`], with
-    /// its quality; the next edit that needs it uses it instead of solving. A `preview` design
-    /// (solved with [`DesignOptions::preview`]) serves only previews.
-    pub fn provide(&mut self, wanted: Wanted, design: Design, quality: Quality, preview: bool) {
+    /// its quality and, when features were wanted, the edited mesh; the next edit that needs them
+    /// uses them instead of solving. A `preview` design (solved with
+    /// [`DesignOptions::preview`]) serves only previews.
+    pub fn provide(
+        &mut self,
+        wanted: Wanted,
+        design: Design,
+        quality: Quality,
+        preview: bool,
+        edited: Option<Edited>,
+    ) {
+        if let Some(e) = edited {
+            self.provided_edit = Some((wanted.clone(), e));
+        }
         self.keep_solved(Solved {
             region: wanted.region,
             strokes: wanted.strokes,
@@ -297,18 +352,26 @@ impl Streamlines {
             return Err(EditError::NoRegion);
         };
         let reusable = !(keep && self.design_preview);
-        let design = if self.design.is_some() && strokes == self.design_strokes && reusable {
+        let wanted = Wanted {
+            region: region.clone(),
+            features: remote_features(self.defer && refine, &features),
+            strokes,
+            refine,
+        };
+        let provided = take_provided(&mut self.provided_edit, &wanted);
+        if provided.is_none() && !wanted.features.is_empty() {
+            return Err(EditError::Deferred(Box::new(wanted)));
+        }
+        let strokes = &wanted.strokes;
+        let design = if self.design.is_some() && *strokes == self.design_strokes && reusable {
             None
-        } else if let Some(s) = take_solved(&mut self.solved, region, &strokes, !keep) {
+        } else if let Some(s) = take_solved(&mut self.solved, region, strokes, !keep) {
             Some((s.design, Some(s.quality), s.preview))
         } else if self.defer {
-            return Err(EditError::Deferred(Box::new(Wanted {
-                region: region.clone(),
-                strokes,
-            })));
+            return Err(EditError::Deferred(Box::new(wanted)));
         } else {
             let opts = DesignOptions::default().with_preview(!keep);
-            Some((solver.solve(&strokes, opts)?, None, !keep))
+            Some((solver.solve(strokes, opts)?, None, !keep))
         };
         let d = design
             .as_ref()
@@ -320,18 +383,19 @@ impl Streamlines {
             ..EditOptions::default()
         };
         // A preview reuses the full mesh on display when the region's triangles are unchanged.
-        let edited = if refine {
-            feature::apply(solver.mesh(), solver.region(), d, &features, opts)?
-        } else {
-            feature::apply_reusing(
+        let edited = match provided {
+            Some(e) => e,
+            None if refine => feature::apply(solver.mesh(), solver.region(), d, &features, opts)?,
+            None => feature::apply_reusing(
                 solver.mesh(),
                 solver.region(),
                 d,
                 &features,
                 opts,
                 &mut self.edited,
-            )?
+            )?,
         };
+        let strokes = wanted.strokes;
         if let Some((d, q, preview)) = design {
             let q = q.unwrap_or_else(|| d.quality());
             // The design that was on display stays at hand (a preview's end puts it back).
@@ -874,7 +938,7 @@ mod tests {
             .solve(&wanted.strokes, DesignOptions::default())
             .expect("solves");
         let q = d.quality();
-        s.provide(wanted, d, q, false);
+        s.provide(wanted, d, q, false, None);
         s.add_strokes(vec![u.clone(), v.clone()]).expect("uses it");
         assert_eq!(s.strokes(), local.strokes());
         let (a, b) = (s.display(&m), local.display(&m));
@@ -896,8 +960,10 @@ mod tests {
         let w = Wanted {
             region: RegionSpec::All,
             strokes: before.strokes.clone(),
+            features: Vec::new(),
+            refine: true,
         };
-        s.provide(w, d, q, false);
+        s.provide(w, d, q, false, None);
         s.load_session(&m, &before).expect("undo");
         assert_eq!(s.strokes().len(), 1);
         // Redo: the two-stroke design was kept at hand when the undo replaced it.
@@ -914,7 +980,7 @@ mod tests {
         let mut other = DesignSolver::new(m.clone(), &half).expect("region");
         let d = other.solve(&[], DesignOptions::default()).expect("solves");
         let q = d.quality();
-        s.provide(w, d, q, false);
+        s.provide(w, d, q, false, None);
         s.set_region(&m, &half).expect("region set");
         assert_eq!((s.strokes().len(), s.region_spec()), (0, Some(&half)));
     }
@@ -930,6 +996,75 @@ mod tests {
         let mut f = FeatureSpec::new(stroke, Profile::Ridge);
         f.width = Some(0.1);
         f
+    }
+
+    #[test]
+    fn deferred_features_wait_for_the_edited_mesh_made_where_the_design_is_solved() {
+        let m = streamform_solver::geometry::unit_grid(24, 0.1);
+        let u = StrokeInput {
+            family: Family::U,
+            points: (0..=10)
+                .map(|k| [0.5, 0.05 + 0.09 * k as f64, 0.0])
+                .collect(),
+        };
+        let ridge = ridge_along_y(0.5, 0.08);
+        let mut local = Streamlines::default();
+        local.set_region(&m, &RegionSpec::All).expect("disc");
+        local.solve_with(Some(u.clone())).expect("stroke");
+        local.add_feature(ridge.clone()).expect("feature");
+
+        let mut s = Streamlines::default();
+        s.set_region(&m, &RegionSpec::All).expect("disc");
+        s.solve_with(Some(u.clone())).expect("stroke");
+        s.set_deferred(true);
+        // The design is at hand, but with solves deferred the feature is applied elsewhere too.
+        let wanted = match s.add_feature(ridge.clone()) {
+            Err(EditError::Deferred(w)) => *w,
+            other => panic!("expected a deferred feature, got {other:?}"),
+        };
+        assert_eq!(
+            (&wanted.strokes, &wanted.features, wanted.refine),
+            (&vec![u.clone()], &vec![ridge.clone()], true)
+        );
+        assert!(s.features().is_empty(), "nothing changes while it waits");
+        // A preview of the feature is made here at once (no refinement, the full mesh reused).
+        s.preview_feature(ridge.clone()).expect("previewed here");
+        assert!(s.edited().expect("edited").max_displacement > 0.07);
+        assert!(s.features().is_empty(), "a preview keeps nothing");
+        // What the worker does: solve, apply.
+        let mut elsewhere = DesignSolver::new(m.clone(), &RegionSpec::All).expect("region");
+        let d = elsewhere
+            .solve(&wanted.strokes, DesignOptions::default())
+            .expect("solves");
+        let e = feature::apply(
+            &m,
+            elsewhere.region(),
+            &d,
+            &wanted.features,
+            EditOptions::default(),
+        )
+        .expect("applies");
+        let q = d.quality();
+        // An edited mesh for other features does not serve the edit.
+        let mut other = wanted.clone();
+        other.features[0].height_scale = 0.5;
+        s.provide(other, d.clone(), q.clone(), false, Some(e.clone()));
+        assert!(matches!(
+            s.add_feature(ridge.clone()),
+            Err(EditError::Deferred(_))
+        ));
+        s.provide(wanted, d, q, false, Some(e));
+        s.add_feature(ridge.clone()).expect("uses it");
+        assert_eq!(s.features(), local.features());
+        let (a, b) = (s.edited().expect("edited"), local.edited().expect("edited"));
+        assert_eq!(a.mesh.positions(), b.mesh.positions());
+        assert_eq!(a.mesh.faces(), b.mesh.faces());
+        assert!(a.max_displacement > 0.07, "{}", a.max_displacement);
+        // A disabled feature needs nothing from elsewhere: it is applied here at once.
+        let mut off = ridge;
+        off.enabled = false;
+        s.set_feature(0, off).expect("toggled here");
+        assert_eq!(s.edited().expect("edited").displaced_vertices, 0);
     }
 
     #[test]

@@ -1,4 +1,5 @@
-//! A compact binary form of the solver's data (meshes, strokes, regions, designs, quality), for
+//! A compact binary form of the solver's data (meshes, strokes, regions, designs, quality,
+//! features and edited meshes), for
 //! handing a solve to another thread (the page's Web Worker) and its result back. Little-endian,
 //! no schema: both ends run the same build. Reading checks every length against what is left, so
 //! damaged bytes give an error, never a panic or a huge allocation.
@@ -6,6 +7,9 @@
 use thiserror::Error;
 
 use crate::design::{Design, Quality, Timings};
+use crate::feature::{
+    Direction, Edited, FamilyChoice, FeatureSpec, FeatureTimings, Profile, Resolved,
+};
 use crate::field::Field;
 use crate::geometry::DVec3;
 use crate::quality::AngleStats;
@@ -159,6 +163,16 @@ impl<T: Pack, const N: usize> Pack for [T; N] {
             v.push(T::unpack(r)?);
         }
         v.try_into().map_err(|_| PackError::Invalid("array"))
+    }
+}
+
+impl<A: Pack, B: Pack> Pack for (A, B) {
+    const MIN_BYTES: usize = A::MIN_BYTES + B::MIN_BYTES;
+    fn pack(&self, w: &mut Writer) {
+        w.put(&self.0).put(&self.1);
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        Ok((r.get()?, r.get()?))
     }
 }
 
@@ -444,6 +458,179 @@ impl Pack for Quality {
     }
 }
 
+impl Pack for Profile {
+    fn pack(&self, w: &mut Writer) {
+        match self {
+            Profile::Bump => w.put(&0u8),
+            Profile::Cosine => w.put(&1u8),
+            Profile::Ridge => w.put(&2u8),
+            Profile::Plateau => w.put(&3u8),
+            Profile::Step => w.put(&4u8),
+            Profile::Curve(points) => w.put(&5u8).put(points),
+        };
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        Ok(match u8::unpack(r)? {
+            0 => Profile::Bump,
+            1 => Profile::Cosine,
+            2 => Profile::Ridge,
+            3 => Profile::Plateau,
+            4 => Profile::Step,
+            5 => Profile::Curve(r.get()?),
+            _ => return Err(PackError::Invalid("profile")),
+        })
+    }
+}
+
+impl Pack for FamilyChoice {
+    fn pack(&self, w: &mut Writer) {
+        match self {
+            FamilyChoice::Auto => w.put(&0u8),
+            FamilyChoice::Fixed(f) => w.put(&1u8).put(f),
+        };
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        Ok(match u8::unpack(r)? {
+            0 => FamilyChoice::Auto,
+            1 => FamilyChoice::Fixed(r.get()?),
+            _ => return Err(PackError::Invalid("feature family")),
+        })
+    }
+}
+
+impl Pack for Direction {
+    fn pack(&self, w: &mut Writer) {
+        match self {
+            Direction::Normal => w.put(&0u8),
+            Direction::Fixed(d) => w.put(&1u8).put(d),
+        };
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        Ok(match u8::unpack(r)? {
+            0 => Direction::Normal,
+            1 => Direction::Fixed(r.get()?),
+            _ => return Err(PackError::Invalid("feature direction")),
+        })
+    }
+}
+
+impl Pack for FeatureSpec {
+    fn pack(&self, w: &mut Writer) {
+        w.put(&self.stroke)
+            .put(&self.family)
+            .put(&self.direction)
+            .put(&self.across)
+            .put(&self.width)
+            .put(&self.width_profile)
+            .put(&self.uv_scale)
+            .put(&self.uv_offset)
+            .put(&self.height_scale)
+            .put(&self.enabled);
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        Ok(FeatureSpec {
+            stroke: r.get()?,
+            family: r.get()?,
+            direction: r.get()?,
+            across: r.get()?,
+            width: r.get()?,
+            width_profile: r.get()?,
+            uv_scale: r.get()?,
+            uv_offset: r.get()?,
+            height_scale: r.get()?,
+            enabled: r.get()?,
+        })
+    }
+}
+
+impl Pack for Resolved {
+    fn pack(&self, w: &mut Writer) {
+        w.put(&self.family)
+            .put(&self.center)
+            .put(&self.half)
+            .put(&self.widths)
+            .put(&self.across)
+            .put(&self.heights)
+            .put(&self.direction)
+            .put(&self.source)
+            .put(&self.targets);
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        Ok(Resolved {
+            family: r.get()?,
+            center: r.get()?,
+            half: r.get()?,
+            widths: r.get()?,
+            across: r.get()?,
+            heights: r.get()?,
+            direction: r.get()?,
+            source: r.get()?,
+            targets: r.get()?,
+        })
+    }
+}
+
+impl Pack for FeatureTimings {
+    fn pack(&self, w: &mut Writer) {
+        w.put(&[
+            self.resolve,
+            self.refine,
+            self.displace,
+            self.compose,
+            self.total,
+        ]);
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        let [resolve, refine, displace, compose, total] = r.get::<[f64; 5]>()?;
+        Ok(FeatureTimings {
+            resolve,
+            refine,
+            displace,
+            compose,
+            total,
+        })
+    }
+}
+
+impl Pack for Edited {
+    fn pack(&self, w: &mut Writer) {
+        w.put(&self.region_mesh)
+            .put(&self.u)
+            .put(&self.v)
+            .put(&self.mesh)
+            .put(&self.region_to_full)
+            .put(&self.resolved)
+            .put(&self.displaced_vertices)
+            .put(&self.max_displacement)
+            .put(&self.refined_triangles)
+            .put(&self.timings);
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        let e = Edited {
+            region_mesh: r.get()?,
+            u: r.get()?,
+            v: r.get()?,
+            mesh: r.get()?,
+            region_to_full: r.get()?,
+            resolved: r.get()?,
+            displaced_vertices: r.get()?,
+            max_displacement: r.get()?,
+            refined_triangles: r.get()?,
+            timings: r.get()?,
+        };
+        let nv = e.region_mesh.vertex_count();
+        let full = e.mesh.vertex_count();
+        if e.u.len() != nv
+            || e.v.len() != nv
+            || e.region_to_full.len() != nv
+            || e.region_to_full.iter().any(|&g| g as usize >= full)
+        {
+            return Err(PackError::Invalid("edited mesh sizes"));
+        }
+        Ok(e)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -491,6 +678,63 @@ mod tests {
         assert_eq!(
             roundtrip(&RegionSpec::Faces(vec![1, 5])),
             RegionSpec::Faces(vec![1, 5])
+        );
+    }
+
+    #[test]
+    fn features_and_an_edited_mesh_come_back_bit_for_bit() {
+        use crate::feature::{self, EditOptions};
+        let mesh = crate::mesh::test_meshes::grid(12);
+        let strokes = crate::synthetic::strokes_for(&mesh, 2, false);
+        let mut solver = DesignSolver::new(mesh.clone(), &RegionSpec::All).expect("region");
+        let d = solver
+            .solve(&strokes, DesignOptions::default())
+            .expect("solves");
+        let src = &d.inserted.strokes[0].surface_points;
+        let (a, b) = (src[1], src[src.len() - 2]);
+        let mid = [0, 1, 2].map(|k| 0.5 * (a[k] + b[k]));
+        let size = mesh.diagonal();
+        let mut f = FeatureSpec::new(
+            vec![a, [mid[0], mid[1], mid[2] + 0.05 * size], b],
+            Profile::Curve(vec![(-1.0, 0.0), (0.0, 1.0), (1.0, 0.0)]),
+        );
+        f.width = Some(0.05 * size);
+        f.width_profile = vec![0.5, 1.0];
+        f.direction = Direction::Fixed([0.0, 0.0, 1.0]);
+        f.family = FamilyChoice::Fixed(Family::U);
+        let g = FeatureSpec::new(f.stroke.clone(), Profile::Ridge);
+        let features = vec![f, g];
+        assert_eq!(roundtrip(&features), features);
+        let e = feature::apply(
+            &mesh,
+            solver.region(),
+            &d,
+            &features,
+            EditOptions::default(),
+        )
+        .expect("applies");
+        assert!(e.displaced_vertices > 0);
+        let back = roundtrip(&e);
+        assert_eq!(back.mesh.positions(), e.mesh.positions());
+        assert_eq!(back.mesh.faces(), e.mesh.faces());
+        assert_eq!(back.region_mesh.positions(), e.region_mesh.positions());
+        assert_eq!((&back.u, &back.v), (&e.u, &e.v));
+        assert_eq!(back.region_to_full, e.region_to_full);
+        assert_eq!(back.resolved, e.resolved);
+        assert_eq!(
+            (back.displaced_vertices, back.refined_triangles),
+            (e.displaced_vertices, e.refined_triangles)
+        );
+        assert_eq!(back.max_displacement, e.max_displacement);
+        assert_eq!(back.timings, e.timings);
+        // A region vertex mapped past the full mesh is refused.
+        let mut bad = e.clone();
+        bad.region_to_full[0] = e.mesh.vertex_count() as u32;
+        let mut w = Writer::new();
+        w.put(&bad);
+        assert_eq!(
+            Reader::new(&w.finish()).get::<Edited>().err(),
+            Some(PackError::Invalid("edited mesh sizes"))
         );
     }
 

@@ -748,14 +748,14 @@ impl Handle {
         let waiting = self.queue.len();
         match outcome {
             worker::Outcome::Solved(b) => {
-                let (design, quality) = *b;
+                let (design, quality, edited) = *b;
                 // A preview's design serves only previews; a waiting edit asks for its own.
                 let preview = job.preview.is_some();
                 if !preview {
                     self.last_provided = Some(job.wanted.clone());
                 }
                 self.streamlines
-                    .provide(job.wanted, design, quality, preview);
+                    .provide(job.wanted, design, quality, preview, edited);
                 if let Some(partial) = job.preview {
                     if self.drawing.is_some() && self.queue.is_empty() {
                         // Showing it takes this thread's time (features, render buffers): the
@@ -1351,7 +1351,11 @@ impl Handle {
         let slow = self
             .streamlines
             .design_timings()
-            .is_some_and(|t| t.total > self.worker_min_ms);
+            .is_some_and(|t| t.total > self.worker_min_ms)
+            || self
+                .streamlines
+                .edited()
+                .is_some_and(|e| e.timings.total > self.worker_min_ms);
         self.streamlines.set_deferred(self.worker && slow);
         // A new region's first solve (its size not known before) goes to the worker.
         self.streamlines.set_deferred_regions(self.worker);
@@ -1418,6 +1422,8 @@ impl Handle {
             region,
             strokes: wanted.strokes.clone(),
             preview: preview.is_some(),
+            features: wanted.features.clone(),
+            refine: wanted.refine,
         };
         self.outbox = Some(job.encode());
         self.worker_key = Some(key);

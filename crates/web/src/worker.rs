@@ -3,10 +3,12 @@
 //! and sends the design back; the page keeps drawing the last result meanwhile.
 //!
 //! Messages are [`streamform_solver::pack`] bytes. A job: id, the region's key, the mesh and
-//! region spec when the worker may not have them yet, the strokes. A reply: id, then the design
-//! and its quality, or the reason the strokes were refused, or a request for the region.
+//! region spec when the worker may not have them yet, the strokes, and the features to apply to
+//! the design. A reply: id, then the design, its quality and the edited mesh (when features were
+//! asked for), or the reason the strokes or features were refused, or a request for the region.
 
 use streamform_solver::design::{Design, DesignOptions, DesignSolver, Quality};
+use streamform_solver::feature::{self, EditOptions, Edited, FeatureSpec};
 use streamform_solver::pack::{PackError, Reader, Writer};
 use streamform_solver::region::RegionSpec;
 use streamform_solver::stroke::StrokeInput;
@@ -24,24 +26,27 @@ pub struct Job {
     pub region: Option<(TriMesh, RegionSpec)>,
     /// The strokes to solve for.
     pub strokes: Vec<StrokeInput>,
-    /// A live preview of a stroke being drawn (solved with carried orderings, see
-    /// [`DesignOptions::preview`]).
+    /// A live preview of a stroke or feature being drawn (see [`DesignOptions::preview`]).
     pub preview: bool,
+    /// The features to apply to the design (none: the design alone).
+    pub features: Vec<FeatureSpec>,
+    /// Apply them with refinement (a commit) or without (a preview).
+    pub refine: bool,
 }
 
 /// What came of a job.
 #[derive(Debug)]
 pub enum Outcome {
-    /// The design and its quality.
-    Solved(Box<(Design, Quality)>),
+    /// The design, its quality, and the edited mesh when features were asked for.
+    Solved(Box<(Design, Quality, Option<Edited>)>),
     /// The strokes were refused (the message says why).
     Refused(String),
     /// The worker does not hold the job's region: send it again with the region.
     NeedsRegion,
 }
 
-const JOB_TAG: u32 = 0x5346_4a32; // "SFJ2"
-const REPLY_TAG: u32 = 0x5346_5231; // "SFR1"
+const JOB_TAG: u32 = 0x5346_4a33; // "SFJ3"
+const REPLY_TAG: u32 = 0x5346_5232; // "SFR2"
 
 impl Job {
     /// The job's bytes.
@@ -54,7 +59,10 @@ impl Job {
         if let Some((mesh, spec)) = &self.region {
             w.put(mesh).put(spec);
         }
-        w.put(&self.strokes).put(&self.preview);
+        w.put(&self.strokes)
+            .put(&self.preview)
+            .put(&self.features)
+            .put(&self.refine);
         w.finish()
     }
 
@@ -77,19 +85,44 @@ impl Job {
             region,
             strokes: r.get()?,
             preview: r.get()?,
+            features: r.get()?,
+            refine: r.get()?,
         })
     }
 }
 
 /// A reply's bytes.
 pub fn encode_reply(id: u32, outcome: &Outcome) -> Vec<u8> {
+    match outcome {
+        Outcome::Solved(b) => encode_solved(id, &b.0, &b.1, b.2.as_ref()),
+        Outcome::Refused(m) => encode_refusal(id, m),
+        Outcome::NeedsRegion => {
+            let mut w = reply_head(id);
+            w.put(&2u8);
+            w.finish()
+        }
+    }
+}
+
+fn reply_head(id: u32) -> Writer {
     let mut w = Writer::new();
     w.put(&REPLY_TAG).put(&id);
-    match outcome {
-        Outcome::Solved(b) => w.put(&0u8).put(&b.0).put(&b.1),
-        Outcome::Refused(m) => w.put(&1u8).put(m),
-        Outcome::NeedsRegion => w.put(&2u8),
-    };
+    w
+}
+
+/// A solved reply's bytes, from borrowed parts (the worker keeps them for the next job).
+fn encode_solved(id: u32, design: &Design, quality: &Quality, edited: Option<&Edited>) -> Vec<u8> {
+    let mut w = reply_head(id);
+    w.put(&0u8).put(design).put(quality).put(&edited.is_some());
+    if let Some(e) = edited {
+        w.put(e);
+    }
+    w.finish()
+}
+
+fn encode_refusal(id: u32, message: &String) -> Vec<u8> {
+    let mut w = reply_head(id);
+    w.put(&1u8).put(message);
     w.finish()
 }
 
@@ -101,7 +134,7 @@ pub fn decode_reply(bytes: &[u8]) -> Result<(u32, Outcome), PackError> {
     }
     let id = r.get()?;
     let outcome = match r.get::<u8>()? {
-        0 => Outcome::Solved(Box::new((r.get()?, r.get()?))),
+        0 => Outcome::Solved(Box::new((r.get()?, r.get()?, r.get()?))),
         1 => Outcome::Refused(r.get()?),
         2 => Outcome::NeedsRegion,
         _ => return Err(PackError::Invalid("reply kind")),
@@ -110,7 +143,8 @@ pub fn decode_reply(bytes: &[u8]) -> Result<(u32, Outcome), PackError> {
 }
 
 /// The solver side, living in the worker: one region's solver (kept between jobs, so its
-/// matrices and symbolic factorizations are reused) and the key it was built for.
+/// matrices and symbolic factorizations are reused) and the key it was built for, with the last
+/// design and edited mesh it sent.
 #[wasm_bindgen]
 #[derive(Debug, Default)]
 pub struct SolveWorker {
@@ -118,6 +152,11 @@ pub struct SolveWorker {
     /// The strokes of the last committed design, whose live-preview rows idle time prepares
     /// ([`SolveWorker::warm`]); `None` when there is nothing to prepare.
     warm: Option<Vec<StrokeInput>>,
+    /// The last design sent: its strokes, whether a preview's, the design and its quality. A job
+    /// for the same strokes (its features changed) reuses it.
+    design: Option<(Vec<StrokeInput>, bool, Design, Quality)>,
+    /// The last edited mesh sent (a preview of features reuses its full mesh).
+    edited: Option<Edited>,
 }
 
 #[wasm_bindgen]
@@ -147,41 +186,77 @@ impl SolveWorker {
     /// Runs one job's bytes; returns the reply's bytes. Bytes that are not a job are answered
     /// with id 0 and the reason.
     pub fn run(&mut self, job: &[u8]) -> Vec<u8> {
-        match Job::decode(job) {
-            Ok(j) => encode_reply(j.id, &self.solve(j)),
-            Err(e) => encode_reply(0, &Outcome::Refused(format!("solve request: {e}"))),
+        let j = match Job::decode(job) {
+            Ok(j) => j,
+            Err(e) => return encode_refusal(0, &format!("solve request: {e}")),
+        };
+        let id = j.id;
+        match self.answer(j) {
+            Ok(with_edit) => match &self.design {
+                Some((_, _, d, q)) => {
+                    encode_solved(id, d, q, self.edited.as_ref().filter(|_| with_edit))
+                }
+                None => encode_refusal(id, &"no design".to_string()),
+            },
+            Err(outcome) => encode_reply(id, &outcome),
         }
     }
 }
 
 impl SolveWorker {
-    /// Solves a job (also used natively by the tests).
-    pub fn solve(&mut self, job: Job) -> Outcome {
+    /// Makes what a job asks for: the design (kept in `self.design`) and, when it names
+    /// features, the edited mesh (kept in `self.edited`; returns `true` then). An `Err` is the
+    /// reply.
+    fn answer(&mut self, job: Job) -> Result<bool, Outcome> {
         if let Some((mesh, spec)) = job.region {
+            self.design = None;
+            self.edited = None;
             match DesignSolver::new(mesh, &spec) {
                 Ok(s) => self.held = Some((job.key.clone(), s)),
                 Err(e) => {
                     self.held = None;
-                    return Outcome::Refused(e.to_string());
+                    return Err(Outcome::Refused(e.to_string()));
                 }
             }
         }
-        match &mut self.held {
-            Some((key, solver)) if *key == job.key => {
-                let opts = DesignOptions::default().with_preview(job.preview);
-                self.warm = None;
-                match solver.solve(&job.strokes, opts) {
-                    Ok(d) => {
-                        if !job.preview {
-                            self.warm = Some(job.strokes.clone());
-                        }
-                        let q = d.quality();
-                        Outcome::Solved(Box::new((d, q)))
-                    }
-                    Err(e) => Outcome::Refused(e.to_string()),
-                }
+        let solver = match &mut self.held {
+            Some((key, solver)) if *key == job.key => solver,
+            _ => return Err(Outcome::NeedsRegion),
+        };
+        // The design at hand serves a job for the same strokes (a preview's only previews).
+        let at_hand = matches!(&self.design,
+            Some((s, preview, _, _)) if *s == job.strokes && (!preview || job.preview));
+        if !at_hand {
+            self.warm = None;
+            let opts = DesignOptions::default().with_preview(job.preview);
+            let d = solver
+                .solve(&job.strokes, opts)
+                .map_err(|e| Outcome::Refused(e.to_string()))?;
+            if !job.preview {
+                self.warm = Some(job.strokes.clone());
             }
-            _ => Outcome::NeedsRegion,
+            let q = d.quality();
+            self.design = Some((job.strokes, job.preview, d, q));
         }
+        if job.features.is_empty() {
+            return Ok(false);
+        }
+        let Some((_, _, d, _)) = &self.design else {
+            return Err(Outcome::Refused("no design".into()));
+        };
+        let opts = EditOptions {
+            refine: job.refine,
+            ..EditOptions::default()
+        };
+        let (mesh, region) = (solver.mesh(), solver.region());
+        let edited = if job.refine {
+            feature::apply(mesh, region, d, &job.features, opts)
+        } else {
+            // A preview reuses the full mesh of the last one when the region is unchanged.
+            feature::apply_reusing(mesh, region, d, &job.features, opts, &mut self.edited)
+        }
+        .map_err(|e| Outcome::Refused(e.to_string()))?;
+        self.edited = Some(edited);
+        Ok(true)
     }
 }

@@ -575,6 +575,85 @@ fn with_a_worker_the_design_arrives_later_and_matches_a_local_solve() {
 }
 
 #[wasm_bindgen_test]
+fn with_a_worker_features_are_applied_there_and_match_local_edits() {
+    let state = |h: &Handle| -> serde_json::Value {
+        serde_json::from_str(&h.design_state()).expect("JSON")
+    };
+    // A u stroke along y at x = 0.5 and a bump feature drawn above it.
+    let session = serde_json::json!({
+        "version": 1, "region": "all",
+        "strokes": [{"family": "u", "points": (0..=10).map(|k| [0.5, 0.05 + 0.09 * k as f64, 0.0])
+            .collect::<Vec<_>>()}],
+        "features": [{"stroke": (0..=20).map(|k| {
+            let t = k as f64 / 20.0;
+            let s = (std::f64::consts::PI * t).sin();
+            [0.5, 0.2 + 0.6 * t, 0.08 * s * s]
+        }).collect::<Vec<_>>(), "across": "bump", "width": 0.1}],
+    })
+    .to_string();
+    let mut local = Handle::new();
+    local
+        .open_file("grid.obj", grid_obj().as_bytes())
+        .expect("grid");
+    local.load_session(&session).expect("loads here");
+    let mut h = Handle::new();
+    h.open_file("grid.obj", grid_obj().as_bytes())
+        .expect("grid");
+    h.set_worker(true);
+    h.set_worker_min_ms(0.0);
+    let mut w = SolveWorker::new();
+    h.load_session(&session).expect("loads");
+    assert_eq!(state(&h)["solving"], true, "the load waits for the worker");
+    assert!(serve_jobs(&mut h, &mut w) > 0);
+    let (a, b) = (state(&h), state(&local));
+    assert_eq!(
+        (a["features"].as_u64(), a["solving"].as_bool()),
+        (Some(1), Some(false)),
+        "{a}"
+    );
+    assert_eq!(a["triangles"], b["triangles"], "refined alike");
+    let here = local.export("obj").expect("obj");
+    assert_eq!(
+        h.export("obj").expect("obj"),
+        here,
+        "the worker's edited mesh"
+    );
+    let flat = {
+        let mut flat = Handle::new();
+        flat.open_file("grid.obj", grid_obj().as_bytes())
+            .expect("grid");
+        flat.export("obj").expect("obj")
+    };
+    assert_ne!(here, flat, "the feature moved the surface");
+    // Feature edits (a slider, a toggle) go to the worker too, but for switching the only
+    // feature off (nothing to apply); undo comes back alike.
+    for (what, jobs) in [
+        ("height:2", 1),
+        ("toggle", 0),
+        ("toggle", 1),
+        ("width:0.05", 1),
+    ] {
+        h.edit_feature(0, what);
+        assert_eq!(state(&h)["solving"], jobs > 0, "{what}");
+        assert_eq!(serve_jobs(&mut h, &mut w), jobs, "{what}");
+        local.edit_feature(0, what);
+        assert_eq!(
+            h.export("obj").expect("obj"),
+            local.export("obj").expect("obj"),
+            "{what}"
+        );
+    }
+    assert!(h.undo() && local.undo());
+    serve_jobs(&mut h, &mut w);
+    assert_eq!(
+        h.export("obj").expect("obj"),
+        local.export("obj").expect("obj")
+    );
+    assert!(h.message().is_empty(), "{}", h.message());
+    assert!(!h.has_panicked());
+}
+
+#[wasm_bindgen_test]
 fn worker_jobs_round_trip_and_a_missing_region_is_asked_for() {
     use streamform_solver::region::RegionSpec;
     use streamform_solver::stroke::{Family, StrokeInput};
@@ -591,6 +670,8 @@ fn worker_jobs_round_trip_and_a_missing_region_is_asked_for() {
         region: None,
         strokes: strokes.clone(),
         preview: false,
+        features: Vec::new(),
+        refine: true,
     };
     let run = |w: &mut SolveWorker, job: &Job| {
         assert_eq!(&Job::decode(&job.encode()).expect("job reads back"), job);
@@ -624,6 +705,8 @@ fn worker_jobs_round_trip_and_a_missing_region_is_asked_for() {
         region: None,
         strokes: grown,
         preview: true,
+        features: Vec::new(),
+        refine: false,
     };
     match run(&mut w, &preview) {
         (8, Outcome::Solved(b)) => assert!(b.0.on_region_mesh()),
