@@ -16,7 +16,7 @@ use thiserror::Error;
 
 use crate::session::{trim_inputs, PointerInput, Session};
 
-pub use streamform_solver::geometry::ray_cast;
+use streamform_solver::geometry::ray_cast;
 
 /// Why an edit was refused; the state is unchanged.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -668,16 +668,18 @@ impl Streamlines {
             }
         };
         let surface = Surface::new(&e.region_mesh, &e.u, &e.v, locator);
-        let hits: Vec<Option<DVec3>> = rays
-            .iter()
-            .map(|(o, d)| ray_cast(&e.region_mesh, *o, *d).map(|h| h.1))
-            .collect();
-        let first = hits.iter().position(Option::is_some);
-        let last = hits.iter().rposition(Option::is_some);
-        let (Some(a), Some(b)) = (first, last) else {
+        // The first and the last ray that hit the region (cast from each end inwards: the rays
+        // in between are not cast at all).
+        let hit = |k: usize| {
+            let (o, d) = rays[k];
+            ray_cast(&e.region_mesh, o, d).map(|h| (k, h.1))
+        };
+        let first = (0..rays.len()).find_map(hit);
+        let last =
+            first.and_then(|(a, pa)| (a + 1..rays.len()).rev().find_map(hit).or(Some((a, pa))));
+        let (Some((a, pa)), Some((b, pb))) = (first, last) else {
             return Err(FeatureError::TooShort(self.features.len()).into());
         };
-        let (pa, pb) = (hits[a].unwrap_or_default(), hits[b].unwrap_or_default());
         let sc = Scaffold::new(
             &surface,
             [pa, pb],

@@ -13,10 +13,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use glam::Vec3;
 use streamform_editor::history::History;
 use streamform_editor::session::{mesh_hash, MeshRef, PointerInput, Session, View};
-use streamform_editor::streamlines::{ray_cast, EditError, Wanted};
+use streamform_editor::streamlines::{EditError, Wanted};
 use streamform_editor::{Document, OrbitCamera, Pointers, RenderMesh, Streamlines};
 use streamform_solver::feature::{FeatureSpec, Profile};
-use streamform_solver::geometry::DVec3;
+use streamform_solver::geometry::{Bvh, DVec3};
 use streamform_solver::region::RegionSpec;
 use streamform_solver::stroke::{Family, StrokeInput};
 use wasm_bindgen::prelude::*;
@@ -93,6 +93,10 @@ pub struct Handle {
     last_provided: Option<Wanted>,
     /// Points of the stroke being drawn when its last worker preview was asked for.
     preview_points: usize,
+    /// Ray queries on the base mesh (regions and constraint strokes are drawn on it).
+    base_bvh: Bvh,
+    /// The edited region as it was when the feature being drawn began, for its ray queries.
+    feature_surface: Option<(streamform_solver::TriMesh, Bvh)>,
 }
 
 /// A design edit, made again when the design it waits for comes from the worker.
@@ -198,8 +202,10 @@ impl Handle {
         install_panic_hook();
         // The solver's stage timings (shown in the panel) read the page's clock.
         streamform_solver::design::set_clock(now_ms);
+        let doc = Document::demo();
+        let base_bvh = Bvh::new(doc.mesh());
         let mut h = Handle {
-            doc: Document::demo(),
+            doc,
             camera: OrbitCamera::default(),
             input: Pointers::default(),
             renderer: None,
@@ -234,6 +240,8 @@ impl Handle {
             next_job: 0,
             last_provided: None,
             preview_points: 0,
+            base_bvh,
+            feature_surface: None,
         };
         h.mesh_hash = mesh_hash(h.doc.mesh());
         h.fit_view();
@@ -392,6 +400,12 @@ impl Handle {
     ) {
         if self.mode != Mode::Navigate && button == 0 && modifiers == 0 && self.drawing.is_none() {
             let hit = if self.mode == Mode::Feature {
+                // The stroke is drawn over the surface as it is now (previews change it).
+                self.feature_surface = self.streamlines.edited().map(|e| {
+                    let m = e.region_mesh.clone();
+                    let b = Bvh::new(&m);
+                    (m, b)
+                });
                 self.pick_edited(x, y)
             } else {
                 self.pick(x, y)
@@ -512,6 +526,7 @@ impl Handle {
             return;
         }
         let Some(d) = self.drawing.take() else { return };
+        self.feature_surface = None;
         let t0 = now_ms();
         let input = self.pointer_input(&d);
         let mut note = None;
@@ -1006,8 +1021,10 @@ impl Handle {
         self.streamlines.clear();
         self.history.clear();
         self.mesh_hash = mesh_hash(self.doc.mesh());
+        self.base_bvh = Bvh::new(self.doc.mesh());
         self.preview_cost = 0.0;
         self.drawing = None;
+        self.feature_surface = None;
         self.message.clear();
         // A disc starts with the whole mesh as its region.
         if self.doc.report().is_disc {
@@ -1033,16 +1050,17 @@ impl Handle {
     /// The point under canvas pixel `(x, y)` on the base mesh (regions and constraint strokes).
     fn pick(&self, x: f32, y: f32) -> Option<[f64; 3]> {
         let (o, d) = self.ray(x, y);
-        ray_cast(self.doc.mesh(), o, d).map(|(_, p)| p.to_array())
+        self.base_bvh
+            .ray(self.doc.mesh(), o, d)
+            .map(|(_, p)| p.to_array())
     }
 
-    /// The point under `(x, y)` on the edited region (where features are drawn).
+    /// The point under `(x, y)` on the edited region (where features are drawn) as it was when
+    /// the feature being drawn began.
     fn pick_edited(&self, x: f32, y: f32) -> Option<[f64; 3]> {
         let (o, d) = self.ray(x, y);
-        match self.streamlines.edited() {
-            Some(e) => ray_cast(&e.region_mesh, o, d).map(|(_, p)| p.to_array()),
-            None => None,
-        }
+        let (mesh, bvh) = self.feature_surface.as_ref()?;
+        bvh.ray(mesh, o, d).map(|(_, p)| p.to_array())
     }
 
     /// A feature of the current profile on an editing stroke; `pen` is how it was drawn (a

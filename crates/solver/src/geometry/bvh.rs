@@ -1,8 +1,8 @@
-//! Axis-aligned bounding-volume hierarchy over triangles, for closest-point queries.
+//! Axis-aligned bounding-volume hierarchy over triangles, for closest-point and ray queries.
 
 use glam::DVec3;
 
-use super::{closest_on_triangle, pos};
+use super::{closest_on_triangle, pos, ray_triangle};
 use crate::mesh::TriMesh;
 
 /// A point on the surface: face and barycentric coordinates.
@@ -176,10 +176,115 @@ impl Bvh {
     }
 }
 
+impl Bvh {
+    /// Nearest intersection in front of `origin` of the ray along `dir` with the indexed faces:
+    /// `(distance along dir, point)`, as [`super::ray_cast`] finds it over all faces.
+    pub fn ray(&self, mesh: &TriMesh, origin: DVec3, dir: DVec3) -> Option<(f64, DVec3)> {
+        if self.order.is_empty() || !origin.is_finite() || !dir.is_finite() {
+            return None;
+        }
+        // Slab distances; a zero direction component becomes a tiny one (no 0 * inf).
+        let inv = dir.map(|c| 1.0 / if c.abs() < 1e-300 { 1e-300 } else { c });
+        let enter = |n: &Node| -> Option<f64> {
+            // A little slack: ray_triangle accepts hits just outside a triangle's edges.
+            let pad = DVec3::splat(1e-9 * (1.0 + n.lo.abs().max(n.hi.abs()).max_element()));
+            let t1 = (n.lo - pad - origin) * inv;
+            let t2 = (n.hi + pad - origin) * inv;
+            let near = t1.min(t2).max_element();
+            let far = t1.max(t2).min_element();
+            (near <= far && far > 0.0).then_some(near)
+        };
+        let mut best: Option<(f64, DVec3)> = None;
+        let mut stack = vec![(0usize, enter(&self.nodes[0])?)];
+        while let Some((i, near)) = stack.pop() {
+            if best.is_some_and(|b| near > b.0) {
+                continue;
+            }
+            let n = self.nodes[i];
+            if n.count > 0 {
+                for &f in &self.order[n.start as usize..(n.start + n.count) as usize] {
+                    let [a, b, c] = mesh.faces()[f as usize].map(|v| pos(mesh, v));
+                    if let Some(d) = ray_triangle(origin, dir, a, b, c) {
+                        if d > 0.0 && best.is_none_or(|b| d < b.0) {
+                            best = Some((d, origin + dir * d));
+                        }
+                    }
+                }
+                continue;
+            }
+            let (l, r) = (n.start as usize, n.start as usize + 1);
+            // The nearer child is visited first (pushed last).
+            let mut kids: Vec<(usize, f64)> = [l, r]
+                .into_iter()
+                .filter_map(|k| enter(&self.nodes[k]).map(|t| (k, t)))
+                .collect();
+            kids.sort_by(|a, b| b.1.total_cmp(&a.1));
+            stack.extend(kids);
+        }
+        best
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::mesh::test_meshes::grid;
+
+    #[test]
+    fn rays_hit_what_a_cast_through_every_face_hits() {
+        // A wavy grid seen from many directions: front, grazing, from below, and rays that miss.
+        let mut m = grid(16);
+        let wavy: Vec<[f64; 3]> = m
+            .positions()
+            .iter()
+            .map(|p| [p[0], p[1], 0.15 * (6.0 * p[0]).sin() * (4.0 * p[1]).cos()])
+            .collect();
+        m = TriMesh::new(wavy, m.faces().to_vec()).expect("mesh");
+        let bvh = Bvh::new(&m);
+        let (mut hits, mut misses) = (0, 0);
+        for k in 0..400 {
+            let t = k as f64 * 0.173;
+            let origin = DVec3::new(
+                0.5 + 1.5 * t.sin(),
+                0.5 + 1.5 * (0.7 * t).cos(),
+                1.0 + (1.3 * t).sin(),
+            );
+            let target = DVec3::new(
+                0.5 + 0.6 * (2.1 * t).cos(),
+                0.5 + 0.6 * (1.7 * t).sin(),
+                0.0,
+            );
+            let mut dir = target - origin;
+            if k % 10 == 0 {
+                dir.z = 0.0; // parallel to the grid's plane
+            }
+            let got = bvh.ray(&m, origin, dir);
+            let brute = crate::geometry::ray_cast(&m, origin, dir);
+            match (got, brute) {
+                (Some(a), Some(b)) => {
+                    assert!(
+                        (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).length() < 1e-12,
+                        "{k}"
+                    );
+                    hits += 1;
+                }
+                (None, None) => misses += 1,
+                other => panic!("ray {k}: {other:?}"),
+            }
+        }
+        assert!(hits > 100 && misses > 20, "{hits} hits, {misses} misses");
+        // Axis-aligned rays (zero direction components), and bad input.
+        let down = bvh
+            .ray(&m, DVec3::new(0.3, 0.6, 2.0), DVec3::NEG_Z)
+            .expect("hit");
+        let brute = crate::geometry::ray_cast(&m, DVec3::new(0.3, 0.6, 2.0), DVec3::NEG_Z);
+        assert_eq!(Some(down.0), brute.map(|b| b.0));
+        assert!(bvh.ray(&m, DVec3::NAN, DVec3::Z).is_none());
+        assert!(
+            bvh.ray(&m, DVec3::new(0.3, 0.6, 2.0), DVec3::Z).is_none(),
+            "pointing away"
+        );
+    }
 
     #[test]
     fn matches_brute_force() {
