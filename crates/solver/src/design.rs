@@ -298,6 +298,9 @@ pub struct DesignSolver {
     preview: Option<Result<crate::preview::Preview, LinalgError>>,
     /// The strokes the last [`DesignSolver::warm_preview`] step prepared, kept for the next step.
     warm_strokes: Option<(Vec<StrokeInput>, Vec<stroke::PreparedStroke>)>,
+    /// The strokes the last preview prepared: the next one prepares only those that changed
+    /// (while a stroke is drawn, the others stay as they are).
+    preview_strokes: Vec<(StrokeInput, stroke::PreparedStroke)>,
 }
 
 impl DesignSolver {
@@ -322,6 +325,7 @@ impl DesignSolver {
             v_solver: SpdSolver::default(),
             preview: None,
             warm_strokes: None,
+            preview_strokes: Vec::new(),
         })
     }
 
@@ -529,6 +533,28 @@ impl DesignSolver {
         )
     }
 
+    /// [`Self::prepare`], taking the strokes the last call prepared from it.
+    fn prepare_reusing(
+        &mut self,
+        strokes: &[StrokeInput],
+    ) -> Result<Vec<stroke::PreparedStroke>, StrokeError> {
+        let kept = std::mem::take(&mut self.preview_strokes);
+        let mut out = Vec::with_capacity(strokes.len());
+        for (i, s) in strokes.iter().enumerate() {
+            let p = match kept.iter().find(|(k, _)| k == s) {
+                Some((_, p)) => p.clone(),
+                None => self
+                    .prepare(std::slice::from_ref(s))
+                    .map_err(|e| renumber_error(e, &[(i, false)], &[s.points.len()]))?
+                    .pop()
+                    .ok_or(StrokeError::TooShort(i))?,
+            };
+            out.push(p);
+        }
+        self.preview_strokes = strokes.iter().cloned().zip(out.iter().cloned()).collect();
+        Ok(out)
+    }
+
     /// The region's systems and the preview's, built on first use (`None`: the preview's
     /// cannot be built for this region).
     fn preview_systems(&mut self) -> Result<Option<RegionPreview<'_>>, DesignError> {
@@ -548,7 +574,7 @@ impl DesignSolver {
         opts: DesignOptions,
     ) -> Result<Option<Design>, DesignError> {
         let t0 = now();
-        let prepared = self.prepare(strokes)?;
+        let prepared = self.prepare_reusing(strokes)?;
         let Some((mesh, sys, preview)) = self.preview_systems()? else {
             return Ok(None);
         };
@@ -920,8 +946,13 @@ mod tests {
             family: Family::U,
             points: vec![[f64::NAN, 0.2, 0.0], [0.5, 0.5, 0.0], [0.5, 0.8, 0.0]],
         };
-        let err =
-            design(m, &RegionSpec::All, &[ok, bad], DesignOptions::default()).expect_err("NaN");
+        let err = design(
+            m.clone(),
+            &RegionSpec::All,
+            &[ok.clone(), bad.clone()],
+            DesignOptions::default(),
+        )
+        .expect_err("NaN");
         assert_eq!(
             err,
             DesignError::Stroke(StrokeError::NonFinite {
@@ -929,5 +960,34 @@ mod tests {
                 sample: 0
             })
         );
+        // Previews prepare only the strokes that changed since the last one: the error still
+        // names the caller's stroke and sample, and a good preview after it is as a fresh one's.
+        let mut solver = DesignSolver::new(m.clone(), &RegionSpec::All).expect("region");
+        let preview = DesignOptions::default().with_preview(true);
+        let u = StrokeInput {
+            family: Family::U,
+            points: vec![[0.5, 0.1, 0.0], [0.5, 0.5, 0.0], [0.52, 0.9, 0.0]],
+        };
+        solver
+            .solve(&[ok.clone(), u.clone()], preview)
+            .expect("preview");
+        let mut far = u.clone();
+        far.points[2][2] = 5.0;
+        assert!(matches!(
+            solver.solve(&[ok.clone(), far], preview),
+            Err(DesignError::Stroke(StrokeError::OffSurface {
+                stroke: 1,
+                sample: 2,
+                ..
+            }))
+        ));
+        let again = solver
+            .solve(&[ok.clone(), u.clone()], preview)
+            .expect("preview");
+        let fresh = DesignSolver::new(m, &RegionSpec::All)
+            .expect("region")
+            .solve(&[ok, u], preview)
+            .expect("preview");
+        assert_eq!((&again.u, &again.v), (&fresh.u, &fresh.v));
     }
 }
