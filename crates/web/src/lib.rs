@@ -95,8 +95,13 @@ pub struct Handle {
     preview_points: usize,
     /// Ray queries on the base mesh (regions and constraint strokes are drawn on it).
     base_bvh: Bvh,
+    /// The base mesh's bounding-box diagonal (sizes of brushes, widths, spacings).
+    diagonal: f64,
     /// The edited region as it was when the feature being drawn began, for its ray queries.
     feature_surface: Option<(streamform_solver::TriMesh, Bvh)>,
+    /// The mesh on display and its render buffers: an upload of the same positions and
+    /// triangles (a live preview of a stroke changes only the (u,v)) rewrites the vertices only.
+    shown: Option<(streamform_solver::TriMesh, RenderMesh)>,
 }
 
 /// A design edit, made again when the design it waits for comes from the worker.
@@ -204,6 +209,7 @@ impl Handle {
         streamform_solver::design::set_clock(now_ms);
         let doc = Document::demo();
         let base_bvh = Bvh::new(doc.mesh());
+        let diagonal = doc.mesh().diagonal();
         let mut h = Handle {
             doc,
             camera: OrbitCamera::default(),
@@ -241,7 +247,9 @@ impl Handle {
             last_provided: None,
             preview_points: 0,
             base_bvh,
+            diagonal,
             feature_surface: None,
+            shown: None,
         };
         h.mesh_hash = mesh_hash(h.doc.mesh());
         h.fit_view();
@@ -458,7 +466,7 @@ impl Handle {
         }
         if self.drawing.as_ref().is_some_and(|d| d.id == id) {
             let hit = self.pick(x, y);
-            let spacing = 0.004 * self.doc.mesh().diagonal();
+            let spacing = 0.004 * self.diagonal;
             if let (Some(p), Some(d)) = (hit, self.drawing.as_mut()) {
                 let last = DVec3::from_array(*d.points.last().unwrap_or(&p));
                 if (DVec3::from_array(p) - last).length() > spacing {
@@ -532,7 +540,7 @@ impl Handle {
         let mut note = None;
         let edit: EditFn = match (self.mode, d.seed) {
             (Mode::Region, Some(seed)) => {
-                let radius = d.radius.max(0.08 * self.doc.mesh().diagonal());
+                let radius = d.radius.max(0.08 * self.diagonal);
                 let spec = RegionSpec::Geodesic { seed, radius };
                 Box::new(move |h| h.streamlines.set_region(h.doc.mesh(), &spec))
             }
@@ -612,7 +620,7 @@ impl Handle {
 
     /// The model's bounding-box diagonal (feature widths are fractions of it).
     pub fn model_size(&self) -> f64 {
-        self.doc.mesh().diagonal()
+        self.diagonal
     }
 
     /// Shows or hides the guidance field (short segments along tau on the region).
@@ -915,7 +923,7 @@ impl Handle {
     /// "width:FRACTION", "offset:A,B", "scale:A,B" or "height:FACTOR" (times the drawn height,
     /// in (0, 10]). One undo step.
     pub fn edit_feature(&mut self, i: usize, what: &str) {
-        let diag = self.doc.mesh().diagonal();
+        let diag = self.diagonal;
         let what = what.to_string();
         self.change(move |s| {
             let what = what.as_str();
@@ -1022,6 +1030,7 @@ impl Handle {
         self.history.clear();
         self.mesh_hash = mesh_hash(self.doc.mesh());
         self.base_bvh = Bvh::new(self.doc.mesh());
+        self.diagonal = self.doc.mesh().diagonal();
         self.preview_cost = 0.0;
         self.drawing = None;
         self.feature_surface = None;
@@ -1069,7 +1078,7 @@ impl Handle {
     fn new_feature(&self, stroke: Vec<[f64; 3]>, pen: (&str, &[[f64; 4]])) -> FeatureSpec {
         let mut f = FeatureSpec::new(stroke, self.feature_profile.clone());
         let scale = width_scale(pen.0, pen.1);
-        f.width = Some(self.feature_width * scale * self.doc.mesh().diagonal());
+        f.width = Some(self.feature_width * scale * self.diagonal);
         f.width_profile = width_profile(pen.0, pen.1);
         f
     }
@@ -1558,10 +1567,17 @@ impl Handle {
         self.dirty = true;
         let Some(r) = &mut self.renderer else { return };
         let display = self.streamlines.display(self.doc.mesh());
-        let rm = RenderMesh::new(
-            &display.mesh,
-            streamform_editor::render_mesh::CREASE_ANGLE_DEG,
-        );
+        let same = self.shown.as_ref().is_some_and(|(m, _)| {
+            m.positions() == display.mesh.positions() && m.faces() == display.mesh.faces()
+        });
+        if !same {
+            let rm = RenderMesh::new(
+                &display.mesh,
+                streamform_editor::render_mesh::CREASE_ANGLE_DEG,
+            );
+            self.shown = Some((display.mesh, rm));
+        }
+        let Some((_, rm)) = &self.shown else { return };
         let vertices: Vec<GpuVertex> = rm
             .positions
             .iter()
@@ -1574,7 +1590,9 @@ impl Handle {
                 region: display.in_region[src as usize],
             })
             .collect();
-        r.set_mesh(&vertices, &rm.triangles, &rm.edges);
+        if !(same && r.set_vertices(&vertices)) {
+            r.set_mesh(&vertices, &rm.triangles, &rm.edges);
+        }
         self.upload_lines();
     }
 
@@ -1619,7 +1637,7 @@ impl Handle {
             .and_then(|i| self.streamlines.strokes().get(i))
         {
             let eye = self.camera.eye();
-            let lift = 0.004 * self.doc.mesh().diagonal() as f32;
+            let lift = 0.004 * self.diagonal as f32;
             let lifted = st.points.iter().map(|p| {
                 let q = Vec3::from_array(f32s(p));
                 (q + (eye - q).normalize_or_zero() * lift).to_array()

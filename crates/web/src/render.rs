@@ -348,7 +348,7 @@ impl Renderer {
             vertices: make(
                 "vertices",
                 bytemuck::cast_slice(vertices),
-                wgpu::BufferUsages::VERTEX,
+                wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
             ),
             triangles: make(
                 "triangles",
@@ -363,6 +363,19 @@ impl Renderer {
             ),
             edge_count: edges.len() as u32,
         });
+    }
+
+    /// Rewrites the vertices of the mesh on display in place (same count, same triangles);
+    /// returns `false` (nothing done) when there is no such mesh.
+    pub fn set_vertices(&mut self, vertices: &[GpuVertex]) -> bool {
+        let bytes: &[u8] = bytemuck::cast_slice(vertices);
+        match &self.mesh {
+            Some(m) if m.vertices.size() == bytes.len() as u64 => {
+                self.queue.write_buffer(&m.vertices, 0, bytes);
+                true
+            }
+            _ => false,
+        }
     }
 
     /// Uploads stroke polylines (a line list); empty removes them.

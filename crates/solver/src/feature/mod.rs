@@ -923,8 +923,8 @@ pub fn apply_reusing(
 ) -> Result<Edited, FeatureError> {
     let t0 = now();
     let dmesh = design.mesh();
-    let locator = design.uv_locator();
-    // Resolve in order, each on the surface the earlier features produced.
+    // Resolve in order, each on the surface the earlier features produced (the design's (u,v)
+    // locator is built on the first one: a design without features on needs none).
     let mut current = dmesh.clone();
     let mut moved = vec![false; dmesh.vertex_count()];
     let mut resolved = Vec::new();
@@ -935,7 +935,7 @@ pub fn apply_reusing(
         }
         // The surface's vertex normals are those of `current` before this feature moves it.
         let (r, normals) = {
-            let surface = Surface::new(&current, &design.u, &design.v, locator);
+            let surface = Surface::new(&current, &design.u, &design.v, design.uv_locator());
             (resolve(&surface, f, i)?, surface.normals)
         };
         let m = displace(
