@@ -736,8 +736,10 @@ function wireUi(h: Handle): void {
     }
   });
   $("mirror-from-view").addEventListener("click", () => {
-    h.set_mirror_axis("view");
-    $<HTMLSelectElement>("mirror-axis").value = "view";
+    const select = $<HTMLSelectElement>("mirror-axis");
+    const axis = select.value === "view-horizontal" ? "view-horizontal" : "view";
+    h.set_mirror_axis(axis);
+    select.value = axis;
     showDesign(h);
   });
   $<HTMLInputElement>("mirror-offset").addEventListener("input", (e) =>

@@ -63,8 +63,10 @@ pub struct Handle {
     /// `mirror_axis` (0 = x, 1 = y, 2 = z, 3 = `mirror_normal`: a plane chosen from a view).
     mirror: bool,
     mirror_axis: usize,
-    /// The unit normal of a plane chosen from a view (`mirror_axis` 3).
+    /// The unit normal of a plane chosen from a view (`mirror_axis` 3), and whether it is the
+    /// plane that looked horizontal in that view (else vertical).
     mirror_normal: [f64; 3],
+    mirror_view_horizontal: bool,
     /// The plane's shift from the centre along its axis, as a share of the model's extent there.
     mirror_offset: f64,
     /// The mirror plane's section of the model (line segments), and the key it was computed for
@@ -233,6 +235,7 @@ impl Handle {
             mirror: false,
             mirror_axis: 0,
             mirror_normal: [1.0, 0.0, 0.0],
+            mirror_view_horizontal: false,
             mirror_offset: 0.0,
             mirror_section: None,
             redraw: None,
@@ -659,21 +662,27 @@ impl Handle {
 
     /// Chooses the mirror plane: "x", "y" or "z", through the model's centre (and the offset);
     /// "view": the plane through the centre that looks vertical in the current view (its normal
-    /// is the view's horizontal), for models whose symmetry plane is not across an axis.
+    /// is the view's horizontal), "view-horizontal" the one that looks horizontal (its normal is
+    /// the view's up: tilted when the view looks down or up), for models whose symmetry plane is
+    /// not across an axis.
     pub fn set_mirror_axis(&mut self, axis: &str) -> Result<(), JsError> {
         self.mirror_axis = match axis {
             "x" => 0,
             "y" => 1,
             "z" => 2,
-            "view" => {
-                let (right, _) = self.camera.right_up();
-                let n = right.as_dvec3().normalize_or(glam::DVec3::X);
-                self.mirror_normal = n.to_array();
+            "view" | "view-horizontal" => {
+                // The plane through the view direction that looks vertical on screen (normal:
+                // the view's right), or horizontal (normal: the view's up, tilted with the
+                // view's pitch).
+                let (right, up) = self.camera.right_up();
+                let n = if axis == "view" { right } else { up };
+                self.mirror_normal = n.as_dvec3().normalize_or(glam::DVec3::X).to_array();
+                self.mirror_view_horizontal = axis != "view";
                 3
             }
             other => {
                 return Err(JsError::new(&format!(
-                    "unknown mirror axis '{other}' (x, y, z or view)"
+                    "unknown mirror axis '{other}' (x, y, z, view or view-horizontal)"
                 )))
             }
         };
@@ -1000,7 +1009,10 @@ impl Handle {
             "singular_vertices": q.map(|q| q.singular_vertices),
             "flipped_triangles": q.map(|q| q.flipped_triangles),
             "message": self.message,
-            "mirror": self.mirror.then(|| ["x", "y", "z", "view"][self.mirror_axis.min(3)]),
+            "mirror": self.mirror.then(|| match self.mirror_axis {
+                3 if self.mirror_view_horizontal => "view-horizontal",
+                a => ["x", "y", "z", "view"][a.min(3)],
+            }),
             "mirror_normal": self.mirror_plane().map(|(n, _)| n.to_array()),
             "mirror_offset": self.mirror_offset,
             "solve_ms": self.streamlines.design_timings().map(|t| t.total),

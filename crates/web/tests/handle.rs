@@ -376,6 +376,41 @@ fn the_mirror_plane_can_be_chosen() {
         let len = (0..3).map(|m| (q[m] - p[m]).powi(2)).sum::<f64>().sqrt();
         assert!((along.abs() - len).abs() < 1e-9, "{p:?} {q:?}");
     }
+    // The plane that looks horizontal in a view tilted by 3 degrees (looking a little down):
+    // its normal is the view's up, tilted out of the grid's plane; a stroke below the centre is
+    // reflected across it.
+    h.undo();
+    h.set_orbit(0.0, 0.05);
+    h.set_mirror_axis("view-horizontal").expect("view plane");
+    let state: serde_json::Value = serde_json::from_str(&h.design_state()).expect("JSON");
+    assert_eq!(state["mirror"], "view-horizontal");
+    let n: Vec<f64> = (0..3)
+        .map(|k| state["mirror_normal"][k].as_f64().expect("normal"))
+        .collect();
+    assert!(
+        n[0].abs() < 1e-6 && (n[2].abs() - 0.05f64.sin()).abs() < 1e-4,
+        "{n:?}"
+    );
+    h.set_orbit(0.0, 0.0);
+    h.pointer_down(1, 300.0, 340.0, 0, 0, None, None);
+    h.pointer_move(1, 400.0, 345.0, None);
+    h.pointer_move(1, 500.0, 340.0, None);
+    h.pointer_up(1);
+    let s: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    assert_eq!(
+        s["strokes"].as_array().map_or(0, Vec::len),
+        2,
+        "{} / {s}",
+        h.message()
+    );
+    let (a, b) = (&s["strokes"][0]["points"], &s["strokes"][1]["points"]);
+    for k in 0..a.as_array().expect("points").len() {
+        let (p, q): (Vec<f64>, Vec<f64>) = (0..3).map(|m| (y(&a[k], m), y(&b[k], m))).unzip();
+        let dist = |x: &[f64]| (0..3).map(|m| (x[m] - centre[m]) * n[m]).sum::<f64>();
+        assert!((dist(&p) + dist(&q)).abs() < 1e-9, "{p:?} {q:?}");
+        assert!(dist(&p) < 0.0 && q[1] > 0.5, "{p:?} {q:?}");
+    }
+    h.set_mirror_axis("view").expect("view plane");
     // Turned by 30 degrees, the plane is no symmetry plane of the flat grid: the image of a
     // stroke misses the surface, so the stroke is added alone, with a note.
     h.undo();
