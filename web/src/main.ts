@@ -463,9 +463,22 @@ function showDesign(h: Handle): void {
   $<HTMLButtonElement>("mirror-from-view").disabled = design.mirror === null;
   $<HTMLInputElement>("mirror-offset").disabled = design.mirror === null;
   const drawing = design.mode === "u" || design.mode === "v" || design.mode === "feature";
+  $("hint").classList.remove("warn");
   $("hint").textContent =
     (HINTS[design.mode] ?? "") +
     (drawing && !design.live_preview ? " · Large region: the result updates when the stroke ends" : "");
+}
+
+/** While a constraint stroke is drawn: says in the hint line when it would be refused on release. */
+function showDrawingProblem(h: Handle): void {
+  const problem = h.drawing_problem();
+  const hint = $("hint");
+  if (problem) {
+    hint.textContent = `This stroke will not be kept: ${problem}`;
+    hint.classList.add("warn");
+  } else if (hint.classList.contains("warn")) {
+    showDesign(h);
+  }
 }
 let info: MeshInfo | null = null;
 let lastError = "";
@@ -636,6 +649,7 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
     const [x, y] = px(e);
     h.pointer_move(e.pointerId, x, y, e.pressure);
     pumpWorker();
+    showDrawingProblem(h);
   });
   const release = (e: PointerEvent) => {
     h.pointer_up(e.pointerId);

@@ -283,7 +283,7 @@ fn region(v: Option<&Value>) -> Result<RegionSpec, String> {
 }
 
 fn feature(i: usize, f: &Value) -> Result<FeatureSpec, String> {
-    let what = format!("feature {i}");
+    let what = format!("feature {}", i + 1);
     if !f.is_object() {
         return Err(format!("{what} must be an object"));
     }
@@ -448,11 +448,11 @@ impl Session {
             let family = match s.get("family").and_then(Value::as_str) {
                 Some("u") => Family::U,
                 Some("v") => Family::V,
-                _ => return Err(format!("stroke {i}: family must be \"u\" or \"v\"")),
+                _ => return Err(format!("stroke {}: family must be \"u\" or \"v\"", i + 1)),
             };
-            let points = points(s.get("points"), &format!("stroke {i}"))?;
+            let points = points(s.get("points"), &format!("stroke {}", i + 1))?;
             strokes.push(StrokeInput { family, points });
-            stroke_inputs.push(input(s, &format!("stroke {i}"))?);
+            stroke_inputs.push(input(s, &format!("stroke {}", i + 1))?);
         }
         let flist = match v.get("features") {
             None => &Vec::new(),
@@ -469,7 +469,7 @@ impl Session {
         let feature_inputs = flist
             .iter()
             .enumerate()
-            .map(|(i, f)| input(f, &format!("feature {i}")))
+            .map(|(i, f)| input(f, &format!("feature {}", i + 1)))
             .collect::<Result<Vec<_>, _>>()?;
         let view = match v.get("view") {
             None | Some(Value::Null) => None,

@@ -10,7 +10,7 @@ use streamform_solver::feature::{
 };
 use streamform_solver::geometry::DVec3;
 use streamform_solver::region::RegionSpec;
-use streamform_solver::stroke::{Family, StrokeInput};
+use streamform_solver::stroke::{Family, StrokeError, StrokeInput};
 use streamform_solver::TriMesh;
 use thiserror::Error;
 
@@ -31,10 +31,10 @@ pub enum EditError {
     #[error("mark a region first")]
     NoRegion,
     /// A feature index that does not exist.
-    #[error("there is no feature {0}")]
+    #[error("there is no feature {}", .0 + 1)]
     NoFeature(usize),
     /// A stroke index that does not exist.
-    #[error("there is no stroke {0}")]
+    #[error("there is no stroke {}", .0 + 1)]
     NoStroke(usize),
     /// A setting value that is not usable (the message says which).
     #[error("{0}")]
@@ -455,6 +455,21 @@ impl Streamlines {
         all.push(drawing);
         let features = self.features.clone();
         self.commit(all, features, false, false)
+    }
+
+    /// Why the stroke being drawn would be refused on release as far as a live preview can tell
+    /// (it crosses or meets a stroke of its family), or `None`; cheap (see
+    /// [`DesignSolver::check`]), and solved nothing.
+    pub fn drawing_problem(&mut self, drawing: StrokeInput) -> Option<String> {
+        let solver = self.solver.as_mut()?;
+        let mut all = self.strokes.clone();
+        all.push(drawing);
+        match solver.check(&all) {
+            Err(e @ DesignError::Stroke(StrokeError::SameFamilyCross { .. })) => {
+                Some(e.to_string())
+            }
+            _ => None,
+        }
     }
 
     /// Shows the current design with one more feature (no refinement); nothing is kept.

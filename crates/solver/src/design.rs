@@ -533,6 +533,15 @@ impl DesignSolver {
         )
     }
 
+    /// Whether these strokes (e.g. with one still being drawn) can be inserted as far as a live
+    /// preview can tell: same-family strokes that cross or meet are refused
+    /// ([`StrokeError::SameFamilyCross`]), as on release; so are strokes that cannot be
+    /// prepared. Cheap: only strokes that changed since the last preview or check are prepared.
+    pub fn check(&mut self, strokes: &[StrokeInput]) -> Result<(), DesignError> {
+        let prepared = self.prepare_reusing(strokes)?;
+        Ok(refuse_crossing(&prepared)?)
+    }
+
     /// [`Self::prepare`], taking the strokes the last call prepared from it.
     fn prepare_reusing(
         &mut self,
@@ -580,14 +589,7 @@ impl DesignSolver {
         };
         // Insertion refuses same-family strokes that cross; the preview does as well, so the
         // designer sees it while drawing.
-        if let Some((a, b)) = crate::preview::same_family_cross(&prepared) {
-            return Err(StrokeError::SameFamilyCross {
-                a,
-                b,
-                family: prepared[a].family.name(),
-            }
-            .into());
-        }
+        refuse_crossing(&prepared)?;
         let t1 = now();
         let Some(sol) = preview.solve(
             mesh,
@@ -640,6 +642,19 @@ impl DesignSolver {
             },
             locator: Default::default(),
         }))
+    }
+}
+
+/// Same-family strokes that cross or meet, found on their samples as a live preview does
+/// ([`crate::preview::same_family_cross`]): the error insertion gives them.
+fn refuse_crossing(prepared: &[stroke::PreparedStroke]) -> Result<(), StrokeError> {
+    match crate::preview::same_family_cross(prepared) {
+        Some((a, b)) => Err(StrokeError::SameFamilyCross {
+            a,
+            b,
+            family: prepared[a].family.name(),
+        }),
+        None => Ok(()),
     }
 }
 
@@ -960,6 +975,8 @@ mod tests {
                 sample: 0
             })
         );
+        // Messages count from 1, as the page lists strokes.
+        assert!(err.to_string().starts_with("stroke 2: sample 1 "), "{err}");
         // Previews prepare only the strokes that changed since the last one: the error still
         // names the caller's stroke and sample, and a good preview after it is as a fresh one's.
         let mut solver = DesignSolver::new(m.clone(), &RegionSpec::All).expect("region");

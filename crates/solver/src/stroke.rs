@@ -48,7 +48,7 @@ pub struct StrokeInput {
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum StrokeError {
     /// A sample has a NaN or infinite coordinate.
-    #[error("stroke {stroke}: sample {sample} has a non-finite coordinate")]
+    #[error("stroke {}: sample {} has a non-finite coordinate", .stroke + 1, .sample + 1)]
     NonFinite {
         /// Stroke index.
         stroke: usize,
@@ -57,11 +57,12 @@ pub enum StrokeError {
     },
     /// Fewer than two samples lie on the region, so there is no curve to follow.
     #[error(
-        "stroke {0} has fewer than 2 samples on the region; draw it longer or inside the region"
+        "stroke {} has fewer than 2 samples on the region; draw it longer or inside the region",
+        .0 + 1
     )]
     TooShort(usize),
     /// A sample is far from the surface (more than the tolerance).
-    #[error("stroke {stroke}: sample {sample} is {distance:.3} away from the surface (tolerance {tolerance:.3})")]
+    #[error("stroke {}: sample {} is {distance:.3} away from the surface (tolerance {tolerance:.3})", .stroke + 1, .sample + 1)]
     OffSurface {
         /// Stroke index.
         stroke: usize,
@@ -73,10 +74,10 @@ pub enum StrokeError {
         tolerance: f64,
     },
     /// The stroke lies entirely outside the region of interest.
-    #[error("stroke {0} lies outside the region of interest")]
+    #[error("stroke {} lies outside the region of interest", .0 + 1)]
     OutsideRegion(usize),
     /// Two strokes of the same family cross or touch: their isolines would have to be equal.
-    #[error("strokes {a} and {b} are both {family} strokes and cross or touch; same-family strokes must stay apart")]
+    #[error("strokes {} and {} are both {family} strokes and cross or touch; same-family strokes must stay apart", .a + 1, .b + 1)]
     SameFamilyCross {
         /// First stroke.
         a: usize,
@@ -86,11 +87,11 @@ pub enum StrokeError {
         family: &'static str,
     },
     /// A stroke crosses or touches itself.
-    #[error("stroke {0} crosses itself; an isoline cannot")]
+    #[error("stroke {} crosses itself; an isoline cannot", .0 + 1)]
     SelfCross(usize),
     /// The path could not be traced across the surface between two samples (a way that leaves
     /// the region at its boundary is clipped there instead; this is a walk that gets lost).
-    #[error("stroke {0} could not be traced across the surface between its samples; keep it inside the region")]
+    #[error("stroke {} could not be traced across the surface between its samples; keep it inside the region", .0 + 1)]
     Trace(usize),
 }
 

@@ -101,6 +101,10 @@ pub struct Handle {
     diagonal: f64,
     /// The edited region as it was when the feature being drawn began, for its ray queries.
     feature_surface: Option<(streamform_solver::TriMesh, Bvh)>,
+    /// Why the constraint stroke being drawn would be refused on release, found while it is
+    /// drawn ([`Handle::check_drawing`]), and how many points it had then.
+    drawing_problem: Option<String>,
+    checked_points: usize,
     /// The mesh on display and its render buffers: an upload of the same positions and
     /// triangles (a live preview of a stroke changes only the (u,v)) rewrites the vertices only.
     shown: Option<(streamform_solver::TriMesh, RenderMesh)>,
@@ -253,6 +257,8 @@ impl Handle {
             diagonal,
             feature_surface: None,
             shown: None,
+            drawing_problem: None,
+            checked_points: 0,
         };
         h.mesh_hash = mesh_hash(h.doc.mesh());
         h.fit_view();
@@ -448,6 +454,8 @@ impl Handle {
                         t0: now_ms(),
                     });
                     self.preview_points = 0;
+                    self.checked_points = 0;
+                    self.drawing_problem = None;
                 }
                 None => self.message = "Start the stroke on the model.".into(),
             }
@@ -480,6 +488,7 @@ impl Handle {
                     d.radius = (DVec3::from_array(p) - DVec3::from_array(seed)).length();
                 }
             }
+            self.check_drawing();
             // Live preview. With the worker: the partial stroke goes to it whenever it is free,
             // and each design that comes back is shown. Without: re-solve here, leaving at least
             // as much time to the pointer as the solve takes; regions whose solve takes longer
@@ -538,6 +547,7 @@ impl Handle {
         }
         let Some(d) = self.drawing.take() else { return };
         self.feature_surface = None;
+        self.drawing_problem = None;
         let t0 = now_ms();
         let input = self.pointer_input(&d);
         let mut note = None;
@@ -724,7 +734,7 @@ impl Handle {
                 let fam = self.streamlines.strokes()[i].family;
                 self.mode = if fam == Family::U { Mode::U } else { Mode::V };
             }
-            _ => self.message = format!("there is no stroke {i}"),
+            _ => self.message = format!("there is no stroke {}", i + 1),
         }
     }
 
@@ -737,6 +747,12 @@ impl Handle {
     /// Redoes the last undone step; returns whether there was one.
     pub fn redo(&mut self) -> bool {
         self.step_queued(false)
+    }
+
+    /// Why the constraint stroke being drawn would be refused on release (it crosses or meets a
+    /// stroke of its family), or "" (drawn in grey on the model while so).
+    pub fn drawing_problem(&self) -> String {
+        self.drawing_problem.clone().unwrap_or_default()
     }
 
     /// The shell started a solve worker (`on`), or it failed and solves run here again. Edits
@@ -946,7 +962,8 @@ impl Handle {
                 let p = [a.trim().parse().ok()?, b.trim().parse().ok()?];
                 p.iter().all(|x: &f64| x.is_finite()).then_some(p)
             };
-            let bad = || EditError::Setting(format!("feature {i}: '{what}' is not a valid change"));
+            let bad =
+                || EditError::Setting(format!("feature {}: '{what}' is not a valid change", i + 1));
             match what.split_once(':') {
                 None if what == "toggle" => f.enabled = !f.enabled,
                 None if what == "remove" => return s.remove_feature(i),
@@ -1017,6 +1034,7 @@ impl Handle {
             "mirror_offset": self.mirror_offset,
             "solve_ms": self.streamlines.design_timings().map(|t| t.total),
             "live_preview": self.streamlines.deferred() || self.preview_cost <= PREVIEW_LIMIT_MS,
+            "drawing_problem": self.drawing_problem,
             "worker": self.worker,
             "fast_frames": self.renderer.as_ref().is_some_and(|r| r.fast()),
             "solving": !self.queue.is_empty() || self.in_flight.as_ref().is_some_and(|j| j.preview.is_none()),
@@ -1408,6 +1426,29 @@ impl Handle {
         self.streamlines.set_deferred_regions(false);
     }
 
+    /// Whether the constraint stroke being drawn would be refused on release (it crosses or
+    /// meets a stroke of its family): kept for the page to say so while it is drawn.
+    fn check_drawing(&mut self) {
+        let family = match self.mode {
+            Mode::U => Family::U,
+            Mode::V => Family::V,
+            _ => return,
+        };
+        let Some(d) = &self.drawing else { return };
+        if d.points.len() < 2 || d.points.len() == self.checked_points {
+            return;
+        }
+        self.checked_points = d.points.len();
+        let was = self.drawing_problem.is_some();
+        self.drawing_problem = self.streamlines.drawing_problem(StrokeInput {
+            family,
+            points: d.points.clone(),
+        });
+        if was != self.drawing_problem.is_some() {
+            self.upload_lines();
+        }
+    }
+
     /// With the worker: previews the stroke being drawn when it grew since the last preview.
     fn preview_in_worker(&mut self) {
         if !self.streamlines.deferred() || !matches!(self.mode, Mode::U | Mode::V) {
@@ -1661,6 +1702,8 @@ impl Handle {
         }
         if let Some(d) = &self.drawing {
             let color = match self.mode {
+                // Grey: this stroke would be refused on release.
+                _ if self.drawing_problem.is_some() => [0.55, 0.55, 0.58],
                 Mode::U => [0.95, 0.3, 0.25],
                 Mode::V => [0.3, 0.45, 0.95],
                 _ => [0.2, 0.8, 0.3],

@@ -689,6 +689,42 @@ fn with_a_worker_features_are_applied_there_and_match_local_edits() {
 }
 
 #[wasm_bindgen_test]
+fn a_stroke_crossing_one_of_its_family_is_flagged_while_drawn() {
+    let mut h = Handle::new();
+    h.open_file("grid.obj", grid_obj().as_bytes())
+        .expect("grid");
+    h.set_mode("u").expect("mode");
+    let stroke = |h: &mut Handle, id: i32, pts: &[(f32, f32)]| -> Vec<String> {
+        h.pointer_down(id, pts[0].0, pts[0].1, 0, 0, None, None);
+        let mut seen = Vec::new();
+        for &(x, y) in &pts[1..] {
+            h.pointer_move(id, x, y, None);
+            seen.push(h.drawing_problem());
+        }
+        h.pointer_up(id);
+        seen
+    };
+    let first = stroke(&mut h, 1, &[(400.0, 200.0), (402.0, 300.0), (400.0, 400.0)]);
+    assert!(first.iter().all(String::is_empty), "{first:?}");
+    // A second u stroke from the left across the first: fine until it reaches it.
+    let pts: Vec<(f32, f32)> = (0..=12).map(|k| (300.0 + 17.0 * k as f32, 300.0)).collect();
+    let seen = stroke(&mut h, 2, &pts);
+    assert!(seen[0].is_empty() && seen[1].is_empty(), "{seen:?}");
+    let last = seen.last().expect("moves");
+    assert!(last.contains("cross"), "{seen:?}");
+    assert!(h.drawing_problem().is_empty(), "cleared on release");
+    // On release it is refused with the same reason.
+    let state: serde_json::Value = serde_json::from_str(&h.design_state()).expect("JSON");
+    assert_eq!(state["strokes"], 1);
+    assert!(h.message().contains("cross"), "{}", h.message());
+    // A v stroke across it is fine all along.
+    h.set_mode("v").expect("mode");
+    let seen = stroke(&mut h, 3, &pts);
+    assert!(seen.iter().all(String::is_empty), "{seen:?}");
+    assert!(!h.has_panicked());
+}
+
+#[wasm_bindgen_test]
 fn worker_jobs_round_trip_and_a_missing_region_is_asked_for() {
     use streamform_solver::region::RegionSpec;
     use streamform_solver::stroke::{Family, StrokeInput};

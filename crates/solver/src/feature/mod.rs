@@ -106,13 +106,13 @@ pub const MAX_HEIGHT_SCALE: f64 = 10.0;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum FeatureError {
     /// Fewer than two usable points.
-    #[error("feature {0}: the editing stroke needs at least 2 points")]
+    #[error("feature {}: the editing stroke needs at least 2 points", .0 + 1)]
     TooShort(usize),
     /// NaN or infinite input.
-    #[error("feature {0}: a stroke point or setting is not a finite number")]
+    #[error("feature {}: a stroke point or setting is not a finite number", .0 + 1)]
     NonFinite(usize),
     /// An end point is far from the region.
-    #[error("feature {feature}: the stroke's {end} end is {distance:.3} from the region (at most {tolerance:.3}); start and end it on the surface")]
+    #[error("feature {}: the stroke's {end} end is {distance:.3} from the region (at most {tolerance:.3}); start and end it on the surface", .feature + 1)]
     EndOffSurface {
         /// Feature index.
         feature: usize,
@@ -124,16 +124,16 @@ pub enum FeatureError {
         tolerance: f64,
     },
     /// The ends lie on one streamline of the other family: the source curve has no length.
-    #[error("feature {0}: the stroke's ends lie on one {1} streamline, so the source curve has no length; draw along the streamlines or choose the other family")]
+    #[error("feature {}: the stroke's ends lie on one {} streamline, so the source curve has no length; draw along the streamlines or choose the other family", .0 + 1, .1)]
     Degenerate(usize, &'static str),
     /// The chosen family's streamlines run across the stroke.
-    #[error("feature {0}: the {1} streamlines run across this stroke, not along it; choose the other family or auto")]
+    #[error("feature {}: the {} streamlines run across this stroke, not along it; choose the other family or auto", .0 + 1, .1)]
     WrongFamily(usize, &'static str),
     /// The source streamline leaves the region between the ends.
-    #[error("feature {0}: the source streamline leaves the region between the stroke's ends")]
+    #[error("feature {}: the source streamline leaves the region between the stroke's ends", .0 + 1)]
     LeavesRegion(usize),
     /// Width or uv scale not positive.
-    #[error("feature {0}: width and uv scale must be positive")]
+    #[error("feature {}: width and uv scale must be positive", .0 + 1)]
     BadSize(usize),
     /// The scaffold is seen edge-on, so a view ray cannot be projected onto it.
     #[error("the scaffold is seen edge-on from this view; turn the model so the surface is seen from the side")]
