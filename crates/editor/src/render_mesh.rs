@@ -19,6 +19,11 @@ pub struct RenderMesh {
     pub triangles: Vec<u32>,
     /// Line list of the mesh edges (wireframe), indices into the render vertices.
     pub edges: Vec<u32>,
+    /// Vertex -> incident faces (CSR, faces in increasing order), for [`RenderMesh::update`].
+    start: Vec<u32>,
+    incident: Vec<u32>,
+    /// The crease limit the normals were split at.
+    crease_deg: f64,
 }
 
 impl RenderMesh {
@@ -26,25 +31,7 @@ impl RenderMesh {
     pub fn new(mesh: &TriMesh, crease_deg: f64) -> Self {
         let nv = mesh.vertex_count();
         let faces = mesh.faces();
-        let face_n: Vec<[f64; 3]> = (0..faces.len())
-            .map(|f| {
-                let c = mesh.face_cross(f);
-                let l = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
-                if l > 0.0 && l.is_finite() {
-                    c
-                } else {
-                    [0.0; 3]
-                }
-            })
-            .collect();
-        let unit = |c: [f64; 3]| {
-            let l = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
-            if l > 0.0 && l.is_finite() {
-                [c[0] / l, c[1] / l, c[2] / l]
-            } else {
-                [0.0, 0.0, 1.0]
-            }
-        };
+        let face_n: Vec<[f64; 3]> = (0..faces.len()).map(|f| face_normal(mesh, f)).collect();
         // Vertex -> incident faces (CSR).
         let mut start = vec![0u32; nv + 1];
         for f in faces {
@@ -68,7 +55,10 @@ impl RenderMesh {
             [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]))
         });
         let face_unit: Vec<[f64; 3]> = face_n.iter().map(|&c| unit(c)).collect();
-        let mut out = RenderMesh::default();
+        let mut out = RenderMesh {
+            crease_deg,
+            ..RenderMesh::default()
+        };
         // Per mesh vertex, the first render vertex made of it; further ones (split at creases)
         // are chained through `next_made` (u32::MAX ends a chain). The normals of the chain are
         // kept in f64 for the comparison.
@@ -77,21 +67,9 @@ impl RenderMesh {
         let mut made_normal: Vec<[f64; 3]> = Vec::with_capacity(nv);
         let mut corner_index = vec![[0u32; 3]; faces.len()];
         for (fi, f) in faces.iter().enumerate() {
-            let nf = face_unit[fi];
             for (k, &v) in f.iter().enumerate() {
                 let around = &incident[start[v as usize] as usize..start[v as usize + 1] as usize];
-                let mut sum = [0.0; 3];
-                for &g in around {
-                    let ng = face_unit[g as usize];
-                    if g as usize == fi
-                        || nf[0] * ng[0] + nf[1] * ng[1] + nf[2] * ng[2] >= cos_limit
-                    {
-                        for c in 0..3 {
-                            sum[c] += face_n[g as usize][c];
-                        }
-                    }
-                }
-                let n = unit(sum);
+                let n = corner_normal(fi, around, &face_n, &face_unit, cos_limit);
                 let mut existing = None;
                 let mut at = first_made[v as usize];
                 while at != u32::MAX {
@@ -142,8 +120,139 @@ impl RenderMesh {
                 }
             }
         }
+        out.start = start;
+        out.incident = incident;
         out
     }
+
+    /// Brings the buffers from `old` (the mesh they were built from) to `new`, a mesh with the
+    /// same triangles and some vertices moved (a feature preview), recomputing only the normals
+    /// around the moved vertices. Returns whether that gives exactly what [`RenderMesh::new`]
+    /// gives for `new`; `false` (the buffers then are to be rebuilt) when the triangles differ,
+    /// a position is not finite, or a moved vertex's normals split at creases differently.
+    pub fn update(&mut self, old: &TriMesh, new: &TriMesh) -> bool {
+        let (faces, nv) = (new.faces(), new.vertex_count());
+        if old.faces() != faces
+            || old.vertex_count() != nv
+            || self.triangles.len() != faces.len() * 3
+            || self.start.len() != nv + 1
+            || new
+                .positions()
+                .iter()
+                .any(|p| !p.iter().all(|c| c.is_finite()))
+        {
+            return false;
+        }
+        let moved: Vec<usize> = (0..nv)
+            .filter(|&v| old.positions()[v] != new.positions()[v])
+            .collect();
+        let around = |v: usize| &self.incident[self.start[v] as usize..self.start[v + 1] as usize];
+        // Faces that moved, and the vertices whose normals they enter.
+        let mut face_moved = vec![false; faces.len()];
+        let mut vertex_hit = vec![false; nv];
+        let mut hit = Vec::new();
+        for &v in &moved {
+            for &g in around(v) {
+                if !std::mem::replace(&mut face_moved[g as usize], true) {
+                    for &w in &faces[g as usize] {
+                        if !std::mem::replace(&mut vertex_hit[w as usize], true) {
+                            hit.push(w as usize);
+                        }
+                    }
+                }
+            }
+        }
+        // Normals of the faces around the hit vertices (new positions).
+        let mut face_n = vec![[0.0; 3]; faces.len()];
+        let mut face_unit = vec![[0.0; 3]; faces.len()];
+        let mut known = vec![false; faces.len()];
+        for &v in &hit {
+            for &g in around(v) {
+                let g = g as usize;
+                if !std::mem::replace(&mut known[g], true) {
+                    face_n[g] = face_normal(new, g);
+                    face_unit[g] = unit(face_n[g]);
+                }
+            }
+        }
+        // Each hit vertex's corners, in the order `new` visits them, must split into the render
+        // vertices they had; the first corner of each gives its normal.
+        let cos_limit = self.crease_deg.to_radians().cos();
+        let mut updates: Vec<(u32, [f64; 3])> = Vec::new();
+        for &v in &hit {
+            let ring = around(v);
+            let mut made: Vec<(u32, [f64; 3])> = Vec::new();
+            for &fi in ring {
+                let fi = fi as usize;
+                let Some(k) = faces[fi].iter().position(|&w| w as usize == v) else {
+                    return false;
+                };
+                let n = corner_normal(fi, ring, &face_n, &face_unit, cos_limit);
+                let had = self.triangles[3 * fi + k];
+                let same = |m: &[f64; 3]| {
+                    (m[0] - n[0]).abs() + (m[1] - n[1]).abs() + (m[2] - n[2]).abs() < 1e-6
+                };
+                match made.iter().rev().find(|(_, m)| same(m)) {
+                    Some(&(r, _)) if r == had => {}
+                    Some(_) => return false,
+                    None if made.iter().any(|&(r, _)| r == had) => return false,
+                    None => made.push((had, n)),
+                }
+            }
+            updates.extend(made);
+        }
+        for (r, n) in updates {
+            self.normals[r as usize] = n.map(|c| c as f32);
+        }
+        for (r, &v) in self.source.iter().enumerate() {
+            if vertex_hit[v as usize] {
+                self.positions[r] = new.positions()[v as usize].map(|c| c as f32);
+            }
+        }
+        true
+    }
+}
+
+/// A face's cross product (twice its area along its normal); zero when degenerate.
+fn face_normal(mesh: &TriMesh, f: usize) -> [f64; 3] {
+    let c = mesh.face_cross(f);
+    let l = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+    if l > 0.0 && l.is_finite() {
+        c
+    } else {
+        [0.0; 3]
+    }
+}
+
+fn unit(c: [f64; 3]) -> [f64; 3] {
+    let l = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+    if l > 0.0 && l.is_finite() {
+        [c[0] / l, c[1] / l, c[2] / l]
+    } else {
+        [0.0, 0.0, 1.0]
+    }
+}
+
+/// The normal of face `fi`'s corner at a vertex with incident faces `around`: the sum of the
+/// faces around it whose normals are within the crease limit of `fi`'s.
+fn corner_normal(
+    fi: usize,
+    around: &[u32],
+    face_n: &[[f64; 3]],
+    face_unit: &[[f64; 3]],
+    cos_limit: f64,
+) -> [f64; 3] {
+    let nf = face_unit[fi];
+    let mut sum = [0.0; 3];
+    for &g in around {
+        let ng = face_unit[g as usize];
+        if g as usize == fi || nf[0] * ng[0] + nf[1] * ng[1] + nf[2] * ng[2] >= cos_limit {
+            for c in 0..3 {
+                sum[c] += face_n[g as usize][c];
+            }
+        }
+    }
+    unit(sum)
 }
 
 #[cfg(test)]
@@ -180,6 +289,62 @@ mod tests {
         }
         // Without a crease limit every vertex has one smooth normal.
         assert_eq!(RenderMesh::new(&cube(), 180.0).positions.len(), 8);
+    }
+
+    /// The demo bottle with the vertices near `c` moved outward by a bump of height `h`.
+    fn bumped(m: &TriMesh, c: [f64; 3], r: f64, h: f64) -> TriMesh {
+        let pos: Vec<[f64; 3]> = m
+            .positions()
+            .iter()
+            .map(|p| {
+                let d =
+                    ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt();
+                let w = if d < r {
+                    (1.0 - (d / r).powi(2)).powi(2)
+                } else {
+                    0.0
+                };
+                [p[0] * (1.0 + h * w), p[1], p[2] * (1.0 + h * w)]
+            })
+            .collect();
+        TriMesh::new(pos, m.faces().to_vec()).expect("mesh")
+    }
+
+    #[test]
+    fn moving_some_vertices_updates_the_buffers_as_a_rebuild_would() {
+        let m = streamform_solver::demo::bottle();
+        let c = m.positions()[m.vertex_count() / 2];
+        let d = m.diagonal();
+        // A smooth bump: updated in place, equal to a rebuild in every buffer.
+        let smooth = bumped(&m, c, 0.1 * d, 0.05);
+        let moved = (0..m.vertex_count())
+            .filter(|&v| m.positions()[v] != smooth.positions()[v])
+            .count();
+        assert!(moved > 20 && moved < m.vertex_count() / 4, "{moved}");
+        let mut r = RenderMesh::new(&m, CREASE_ANGLE_DEG);
+        assert!(r.update(&m, &smooth));
+        assert_eq!(r, RenderMesh::new(&smooth, CREASE_ANGLE_DEG));
+        assert_ne!(r, RenderMesh::new(&m, CREASE_ANGLE_DEG));
+        // Nothing moved: nothing to do.
+        assert!(r.update(&smooth, &smooth));
+        assert_eq!(r, RenderMesh::new(&smooth, CREASE_ANGLE_DEG));
+        // A spike sharp enough to split normals at new creases is refused (the caller rebuilds);
+        // so are other triangles and non-finite positions.
+        let mut spike = smooth.positions().to_vec();
+        spike[m.vertex_count() / 2][0] += 0.2 * d;
+        let spike = TriMesh::new(spike, m.faces().to_vec()).expect("mesh");
+        let before = r.clone();
+        assert!(!r.update(&smooth, &spike));
+        assert_eq!(r, before, "unchanged when refused");
+        assert!(RenderMesh::new(&spike, CREASE_ANGLE_DEG).positions.len() > before.positions.len());
+        let mut fewer = m.faces().to_vec();
+        fewer.pop();
+        let other = TriMesh::new(m.positions().to_vec(), fewer).expect("mesh");
+        assert!(!r.update(&smooth, &other));
+        let mut nan = smooth.positions().to_vec();
+        nan[3][1] = f64::NAN;
+        let nan = TriMesh::new(nan, m.faces().to_vec()).expect("mesh");
+        assert!(!r.update(&smooth, &nan));
     }
 
     #[test]

@@ -105,8 +105,9 @@ pub struct Handle {
     /// drawn ([`Handle::check_drawing`]), and how many points it had then.
     drawing_problem: Option<String>,
     checked_points: usize,
-    /// The mesh on display and its render buffers: an upload of the same positions and
-    /// triangles (a live preview of a stroke changes only the (u,v)) rewrites the vertices only.
+    /// The mesh on display and its render buffers: an upload of the same triangles (a live
+    /// preview: a stroke's changes only the (u,v), a feature's moves some vertices) updates
+    /// them in place and rewrites the vertex buffer only.
     shown: Option<(streamform_solver::TriMesh, RenderMesh)>,
 }
 
@@ -1620,16 +1621,26 @@ impl Handle {
         self.dirty = true;
         let Some(r) = &mut self.renderer else { return };
         let display = self.streamlines.display(self.doc.mesh());
-        let same = self.shown.as_ref().is_some_and(|(m, _)| {
-            m.positions() == display.mesh.positions() && m.faces() == display.mesh.faces()
-        });
-        if !same {
-            let rm = RenderMesh::new(
-                &display.mesh,
-                streamform_editor::render_mesh::CREASE_ANGLE_DEG,
-            );
-            self.shown = Some((display.mesh, rm));
-        }
+        // The same triangles (a live preview): the buffers are updated around the vertices that
+        // moved, if any, and only the vertex buffer is written.
+        let updated = self
+            .shown
+            .as_mut()
+            .is_some_and(|(m, rm)| rm.update(m, &display.mesh));
+        let same = match &mut self.shown {
+            Some((m, _)) if updated => {
+                *m = display.mesh;
+                true
+            }
+            _ => {
+                let rm = RenderMesh::new(
+                    &display.mesh,
+                    streamform_editor::render_mesh::CREASE_ANGLE_DEG,
+                );
+                self.shown = Some((display.mesh, rm));
+                false
+            }
+        };
         let Some((_, rm)) = &self.shown else { return };
         let vertices: Vec<GpuVertex> = rm
             .positions
