@@ -1,7 +1,7 @@
 //! Sparse symmetric positive definite systems behind the project's own types (faer inside).
 //!
-//! [`SpdSolver`] factors a matrix given as triplets and keeps the symbolic factorization (ordering
-//! and elimination tree) for the next matrix with the same pattern. A new pattern is ordered by
+//! [`SpdSolver`] factors a matrix given as triplets and keeps the symbolic factorizations (ordering
+//! and elimination tree) of its recent patterns for the next matrix with one of them. A new pattern is ordered by
 //! AMD (as costly as the numeric factorization on our meshes), or by an elimination order the
 //! caller carries over from a related system ([`SpdSolver::factor_anchored`]), which skips AMD.
 
@@ -282,10 +282,15 @@ impl Factor {
 /// AMD ordered it.
 type CachedSymbolic = (Vec<usize>, Vec<usize>, Arc<SymbolicCholesky<usize>>, bool);
 
-/// Factors SPD matrices, reusing the symbolic factorization while the pattern is unchanged.
+/// How many recent patterns' symbolic factorizations a solver keeps (an undo, a redo or a
+/// stroke drawn back finds its pattern there).
+const SYMBOLIC_KEPT: usize = 4;
+
+/// Factors SPD matrices, reusing the symbolic factorization of a recent pattern.
 #[derive(Debug, Default)]
 pub struct SpdSolver {
-    cached: Option<CachedSymbolic>,
+    /// The symbolic factorizations of the last [`SYMBOLIC_KEPT`] patterns, the latest first.
+    cached: std::collections::VecDeque<CachedSymbolic>,
     assembly: Option<Assembly>,
     /// Elimination position of each anchor in the last new pattern ([`SpdSolver::factor_anchored`]).
     anchor_pos: Vec<u32>,
@@ -353,14 +358,17 @@ impl SpdSolver {
         let m = Assembly::assemble(&mut self.assembly, a)?;
         let sym = m.symbolic();
         let (cp, ri) = (sym.col_ptr(), sym.row_idx());
-        let symbolic = match &self.cached {
-            Some((c, r, s, amd))
-                if c.as_slice() == cp && r.as_slice() == ri && (*amd || self.carry) =>
-            {
+        let hit = self.cached.iter().position(|(c, r, _, amd)| {
+            c.as_slice() == cp && r.as_slice() == ri && (*amd || self.carry)
+        });
+        let symbolic = match hit.and_then(|i| self.cached.remove(i)) {
+            Some(entry) => {
                 self.symbolic_reuses += 1;
-                s.clone()
+                let s = entry.2.clone();
+                self.cached.push_front(entry);
+                s
             }
-            _ => {
+            None => {
                 let mut chosen = None;
                 let can_carry = self.carry && !self.anchor_pos.is_empty() && !anchors.is_empty();
                 if let (true, Some(fill)) = (can_carry, self.amd_fill) {
@@ -384,7 +392,9 @@ impl SpdSolver {
                     self.record_anchors(&s, anchors);
                 }
                 let s = Arc::new(s);
-                self.cached = Some((cp.to_vec(), ri.to_vec(), s.clone(), amd));
+                self.cached
+                    .push_front((cp.to_vec(), ri.to_vec(), s.clone(), amd));
+                self.cached.truncate(SYMBOLIC_KEPT);
                 s
             }
         };
@@ -634,6 +644,37 @@ mod tests {
         assert_eq!(s.amd_orderings, 2);
         assert_eq!(again.elimination_positions(), amd.elimination_positions());
         assert_eq!(again.solve(&rhs), y);
+    }
+
+    #[test]
+    fn recent_patterns_keep_their_symbolic_factorization() {
+        let mut s = SpdSolver::default();
+        let systems: Vec<(SymmetricBuilder, Vec<f64>)> = (4..10).map(grid_system).collect();
+        let fresh: Vec<Vec<f64>> = systems
+            .iter()
+            .map(|(a, b)| SpdSolver::default().factor(a).expect("spd").solve(b))
+            .collect();
+        // Three patterns, then the first again (an undo): its symbolic factorization is reused,
+        // and the solution is a fresh factorization's to the last bit.
+        for (a, b) in &systems[..3] {
+            s.factor(a).expect("spd").solve(b);
+        }
+        assert_eq!((s.amd_orderings, s.symbolic_reuses), (3, 0));
+        assert_eq!(
+            s.factor(&systems[0].0).expect("spd").solve(&systems[0].1),
+            fresh[0]
+        );
+        assert_eq!((s.amd_orderings, s.symbolic_reuses), (3, 1));
+        // Once SYMBOLIC_KEPT newer patterns came, the oldest is ordered anew.
+        for (a, _) in &systems[2..] {
+            s.factor(a).expect("spd");
+        }
+        let before = s.amd_orderings;
+        assert_eq!(
+            s.factor(&systems[1].0).expect("spd").solve(&systems[1].1),
+            fresh[1]
+        );
+        assert_eq!(s.amd_orderings, before + 1);
     }
 
     #[test]

@@ -204,14 +204,19 @@ pub fn design_bench(
         }
     }
     let warm_ms = clock() - t_warm;
+    // Each run grows the stroke by one more sample, so every committed re-solve meets a new
+    // sparsity pattern (solvers keep the symbolic factorizations of recent ones).
+    let mut shorter = strokes.clone();
     for _ in 0..runs {
+        let longer = grow(&shorter);
         for (preview, times) in [(true, &mut inc), (false, &mut inc_exact)] {
             let opts = DesignOptions::default().with_preview(preview);
-            solver.solve(&strokes, opts).map_err(err)?;
+            solver.solve(&shorter, opts).map_err(err)?;
             let t0 = clock();
-            solver.solve(&grown, opts).map_err(err)?;
+            solver.solve(&longer, opts).map_err(err)?;
             times.push(clock() - t0);
         }
+        shorter = longer;
         let mut fresh = DesignSolver::new(mesh.clone(), spec).map_err(err)?;
         let opts = DesignOptions::default().with_preview(true);
         fresh.solve(&[], opts).map_err(err)?;
