@@ -204,11 +204,22 @@ pub fn design_bench(
         }
     }
     let warm_ms = clock() - t_warm;
-    // Each run grows the stroke by one more sample, so every committed re-solve meets a new
-    // sparsity pattern (solvers keep the symbolic factorizations of recent ones).
-    let mut shorter = strokes.clone();
-    for _ in 0..runs {
-        let longer = grow(&shorter);
+    // The last stroke drawn again sample by sample over its last `runs` samples (all inside
+    // the region; growing it past its end soon leaves the region, and the clipped stroke would
+    // not change): each run's timed solve adds one sample the solver has not seen, so every
+    // committed re-solve meets a new sparsity pattern (solvers keep the symbolic factorizations
+    // of recent ones).
+    let upto = |k: usize| {
+        let mut s = strokes.clone();
+        if let Some(last) = s.last_mut() {
+            last.points.truncate(k.max(2));
+        }
+        s
+    };
+    let n = strokes.last().map_or(0, |s| s.points.len());
+    for r in 0..runs {
+        let k = (n - 1).saturating_sub(runs - r);
+        let (shorter, longer) = (upto(k), upto(k + 1));
         for (preview, times) in [(true, &mut inc), (false, &mut inc_exact)] {
             let opts = DesignOptions::default().with_preview(preview);
             solver.solve(&shorter, opts).map_err(err)?;
@@ -216,7 +227,6 @@ pub fn design_bench(
             solver.solve(&longer, opts).map_err(err)?;
             times.push(clock() - t0);
         }
-        shorter = longer;
         let mut fresh = DesignSolver::new(mesh.clone(), spec).map_err(err)?;
         let opts = DesignOptions::default().with_preview(true);
         fresh.solve(&[], opts).map_err(err)?;
