@@ -140,6 +140,14 @@ async fn the_webgl2_renderer_draws_the_demo_model() {
     );
 }
 
+/// A handle with the grid of [`grid_obj`] open.
+fn grid_handle() -> Handle {
+    let mut h = Handle::new();
+    h.open_file("grid.obj", grid_obj().as_bytes())
+        .expect("grid loads");
+    h
+}
+
 /// A flat 20 x 20 grid disc as OBJ text (the page starts a disc with the whole mesh as region).
 fn grid_obj() -> String {
     let n = 20;
@@ -172,9 +180,7 @@ fn grid_obj() -> String {
 
 #[wasm_bindgen_test]
 fn strokes_drawn_through_the_handle_are_solved_exactly() {
-    let mut h = Handle::new();
-    h.open_file("grid.obj", grid_obj().as_bytes())
-        .expect("grid loads");
+    let mut h = grid_handle();
     let state = |h: &Handle| -> serde_json::Value {
         serde_json::from_str(&h.design_state()).expect("JSON")
     };
@@ -218,9 +224,7 @@ fn strokes_drawn_through_the_handle_are_solved_exactly() {
 
 #[wasm_bindgen_test]
 fn a_stroke_records_its_pointer_samples_pressure_and_camera() {
-    let mut h = Handle::new();
-    h.open_file("grid.obj", grid_obj().as_bytes())
-        .expect("grid loads");
+    let mut h = grid_handle();
     h.set_mode("v").expect("mode");
     let pts = [
         (280.0f32, 310.0f32),
@@ -291,9 +295,7 @@ fn a_stroke_records_its_pointer_samples_pressure_and_camera() {
 
 #[wasm_bindgen_test]
 fn the_mirror_plane_can_be_chosen() {
-    let mut h = Handle::new();
-    h.open_file("grid.obj", grid_obj().as_bytes())
-        .expect("grid loads");
+    let mut h = grid_handle();
     assert!(h.set_mirror_axis("w").is_err());
     h.set_mirror_axis("y").expect("axis");
     h.set_mirror(true);
@@ -339,12 +341,31 @@ fn the_mirror_plane_can_be_chosen() {
     h.undo();
     h.set_mirror_offset(0.0);
     h.set_orbit(0.05, 0.0);
-    h.set_mirror_axis("view").expect("view plane");
-    let state: serde_json::Value = serde_json::from_str(&h.design_state()).expect("JSON");
-    assert_eq!(state["mirror"], "view");
-    let n: Vec<f64> = (0..3)
-        .map(|k| state["mirror_normal"][k].as_f64().expect("normal"))
-        .collect();
+    // The plane's normal (from the page's state) after choosing a plane from the view.
+    let view_plane = |h: &mut Handle, axis: &str| -> Vec<f64> {
+        h.set_mirror_axis(axis).expect("view plane");
+        let state: serde_json::Value = serde_json::from_str(&h.design_state()).expect("JSON");
+        assert_eq!(state["mirror"], axis);
+        (0..3)
+            .map(|k| state["mirror_normal"][k].as_f64().expect("normal"))
+            .collect()
+    };
+    // The first two strokes' points, pairwise, and their signed distances to the plane with
+    // normal `n` through the grid's centre (a point and its image: equal and opposite).
+    let centre = [0.5, 0.5, 0.0];
+    let dist = |x: &[f64], n: &[f64]| (0..3).map(|m| (x[m] - centre[m]) * n[m]).sum::<f64>();
+    let pairs = |s: &serde_json::Value, n: &[f64]| -> Vec<(Vec<f64>, Vec<f64>)> {
+        let (a, b) = (&s["strokes"][0]["points"], &s["strokes"][1]["points"]);
+        (0..a.as_array().expect("points").len())
+            .map(|k| {
+                let (p, q): (Vec<f64>, Vec<f64>) =
+                    (0..3).map(|m| (y(&a[k], m), y(&b[k], m))).unzip();
+                assert!((dist(&p, n) + dist(&q, n)).abs() < 1e-9, "{p:?} {q:?}");
+                (p, q)
+            })
+            .collect()
+    };
+    let n = view_plane(&mut h, "view");
     assert!(
         n[1].abs() < 1e-6 && (n[2].abs() - 0.05f64.sin()).abs() < 1e-4,
         "{n:?}"
@@ -366,12 +387,7 @@ fn the_mirror_plane_can_be_chosen() {
         "{} / {s}",
         h.message()
     );
-    let (a, b) = (&s["strokes"][0]["points"], &s["strokes"][1]["points"]);
-    let centre = [0.5, 0.5, 0.0];
-    for k in 0..a.as_array().expect("points").len() {
-        let (p, q): (Vec<f64>, Vec<f64>) = (0..3).map(|m| (y(&a[k], m), y(&b[k], m))).unzip();
-        let dist = |x: &[f64]| (0..3).map(|m| (x[m] - centre[m]) * n[m]).sum::<f64>();
-        assert!((dist(&p) + dist(&q)).abs() < 1e-9, "{p:?} {q:?}");
+    for (p, q) in pairs(&s, &n) {
         let along = (0..3).map(|m| (q[m] - p[m]) * n[m]).sum::<f64>();
         let len = (0..3).map(|m| (q[m] - p[m]).powi(2)).sum::<f64>().sqrt();
         assert!((along.abs() - len).abs() < 1e-9, "{p:?} {q:?}");
@@ -381,12 +397,7 @@ fn the_mirror_plane_can_be_chosen() {
     // reflected across it.
     h.undo();
     h.set_orbit(0.0, 0.05);
-    h.set_mirror_axis("view-horizontal").expect("view plane");
-    let state: serde_json::Value = serde_json::from_str(&h.design_state()).expect("JSON");
-    assert_eq!(state["mirror"], "view-horizontal");
-    let n: Vec<f64> = (0..3)
-        .map(|k| state["mirror_normal"][k].as_f64().expect("normal"))
-        .collect();
+    let n = view_plane(&mut h, "view-horizontal");
     assert!(
         n[0].abs() < 1e-6 && (n[2].abs() - 0.05f64.sin()).abs() < 1e-4,
         "{n:?}"
@@ -403,12 +414,8 @@ fn the_mirror_plane_can_be_chosen() {
         "{} / {s}",
         h.message()
     );
-    let (a, b) = (&s["strokes"][0]["points"], &s["strokes"][1]["points"]);
-    for k in 0..a.as_array().expect("points").len() {
-        let (p, q): (Vec<f64>, Vec<f64>) = (0..3).map(|m| (y(&a[k], m), y(&b[k], m))).unzip();
-        let dist = |x: &[f64]| (0..3).map(|m| (x[m] - centre[m]) * n[m]).sum::<f64>();
-        assert!((dist(&p) + dist(&q)).abs() < 1e-9, "{p:?} {q:?}");
-        assert!(dist(&p) < 0.0 && q[1] > 0.5, "{p:?} {q:?}");
+    for (p, q) in pairs(&s, &n) {
+        assert!(dist(&p, &n) < 0.0 && q[1] > 0.5, "{p:?} {q:?}");
     }
     h.set_mirror_axis("view").expect("view plane");
     // Turned by 30 degrees, the plane is no symmetry plane of the flat grid: the image of a
@@ -460,13 +467,8 @@ fn with_a_worker_the_design_arrives_later_and_matches_a_local_solve() {
         (520.0, 310.0),
     ];
     let crossing_u = [(290.0, 300.0), (400.0, 290.0), (510.0, 300.0)];
-    let mut local = Handle::new();
-    local
-        .open_file("grid.obj", grid_obj().as_bytes())
-        .expect("grid");
-    let mut h = Handle::new();
-    h.open_file("grid.obj", grid_obj().as_bytes())
-        .expect("grid");
+    let mut local = grid_handle();
+    let mut h = grid_handle();
     h.set_worker(true);
     h.set_worker_min_ms(0.0);
     let mut w = SolveWorker::new();
@@ -626,14 +628,9 @@ fn with_a_worker_features_are_applied_there_and_match_local_edits() {
         }).collect::<Vec<_>>(), "across": "bump", "width": 0.1}],
     })
     .to_string();
-    let mut local = Handle::new();
-    local
-        .open_file("grid.obj", grid_obj().as_bytes())
-        .expect("grid");
+    let mut local = grid_handle();
     local.load_session(&session).expect("loads here");
-    let mut h = Handle::new();
-    h.open_file("grid.obj", grid_obj().as_bytes())
-        .expect("grid");
+    let mut h = grid_handle();
     h.set_worker(true);
     h.set_worker_min_ms(0.0);
     let mut w = SolveWorker::new();
@@ -690,9 +687,7 @@ fn with_a_worker_features_are_applied_there_and_match_local_edits() {
 
 #[wasm_bindgen_test]
 fn a_stroke_crossing_one_of_its_family_is_flagged_while_drawn() {
-    let mut h = Handle::new();
-    h.open_file("grid.obj", grid_obj().as_bytes())
-        .expect("grid");
+    let mut h = grid_handle();
     h.set_mode("u").expect("mode");
     let stroke = |h: &mut Handle, id: i32, pts: &[(f32, f32)]| -> Vec<String> {
         h.pointer_down(id, pts[0].0, pts[0].1, 0, 0, None, None);
