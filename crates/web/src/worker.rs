@@ -26,11 +26,12 @@ pub struct Job {
     pub region: Option<(TriMesh, RegionSpec)>,
     /// The strokes to solve for.
     pub strokes: Vec<StrokeInput>,
-    /// A live preview of a stroke or feature being drawn (see [`DesignOptions::preview`]).
+    /// A live preview of a stroke being drawn (see [`DesignOptions::preview`]).
     pub preview: bool,
-    /// The features to apply to the design (none: the design alone).
+    /// The features to apply to the design (none: the design alone; the page sends them for
+    /// committed edits, see `streamform_editor::streamlines::Wanted`).
     pub features: Vec<FeatureSpec>,
-    /// Apply them with refinement (a commit) or without (a preview).
+    /// Apply them with refinement.
     pub refine: bool,
 }
 
@@ -155,7 +156,7 @@ pub struct SolveWorker {
     /// The last design sent: its strokes, whether a preview's, the design and its quality. A job
     /// for the same strokes (its features changed) reuses it.
     design: Option<(Vec<StrokeInput>, bool, Design, Quality)>,
-    /// The last edited mesh sent (a preview of features reuses its full mesh).
+    /// The last edited mesh sent.
     edited: Option<Edited>,
 }
 
@@ -248,14 +249,8 @@ impl SolveWorker {
             refine: job.refine,
             ..EditOptions::default()
         };
-        let (mesh, region) = (solver.mesh(), solver.region());
-        let edited = if job.refine {
-            feature::apply(mesh, region, d, &job.features, opts)
-        } else {
-            // A preview reuses the full mesh of the last one when the region is unchanged.
-            feature::apply_reusing(mesh, region, d, &job.features, opts, &mut self.edited)
-        }
-        .map_err(|e| Outcome::Refused(e.to_string()))?;
+        let edited = feature::apply(solver.mesh(), solver.region(), d, &job.features, opts)
+            .map_err(|e| Outcome::Refused(e.to_string()))?;
         self.edited = Some(edited);
         Ok(true)
     }
