@@ -296,10 +296,8 @@ pub struct DesignSolver {
     /// The live preview's fixed systems and constraint rows (built on the first preview);
     /// `Err` when they cannot be built for this region (previews then insert the strokes).
     preview: Option<Result<crate::preview::Preview, LinalgError>>,
-    /// The strokes the last [`DesignSolver::warm_preview`] step prepared, kept for the next step.
-    warm_strokes: Option<(Vec<StrokeInput>, Vec<stroke::PreparedStroke>)>,
-    /// The strokes the last preview prepared: the next one prepares only those that changed
-    /// (while a stroke is drawn, the others stay as they are).
+    /// The strokes the last preview, check or warm-up step prepared: the next one prepares only
+    /// those that changed (while a stroke is drawn, the others stay as they are).
     preview_strokes: Vec<(StrokeInput, stroke::PreparedStroke)>,
 }
 
@@ -324,7 +322,6 @@ impl DesignSolver {
             u_solver: SpdSolver::default(),
             v_solver: SpdSolver::default(),
             preview: None,
-            warm_strokes: None,
             preview_strokes: Vec::new(),
         })
     }
@@ -499,24 +496,17 @@ impl DesignSolver {
     /// needs. Returns whether they are complete (further calls then cost little); `false` also
     /// when previews on the region's mesh are unavailable for it.
     pub fn warm_preview(&mut self, strokes: &[StrokeInput]) -> Result<bool, DesignError> {
-        let prepared = match self.warm_strokes.take() {
-            Some((s, p)) if s == strokes => p,
-            _ => self.prepare(strokes)?,
-        };
+        let prepared = self.prepare_reusing(strokes)?;
         let Some((mesh, sys, preview)) = self.preview_systems()? else {
             return Ok(false);
         };
-        let complete = preview.warm(
+        Ok(preview.warm(
             mesh,
             &sys.frames,
             &sys.reference.theta,
             &sys.scale,
             &prepared,
-        );
-        if !complete {
-            self.warm_strokes = Some((strokes.to_vec(), prepared));
-        }
-        Ok(complete)
+        ))
     }
 
     /// The strokes validated, clipped to the region and located on it ([`stroke::prepare`]).
@@ -542,7 +532,8 @@ impl DesignSolver {
         Ok(refuse_crossing(&prepared)?)
     }
 
-    /// [`Self::prepare`], taking the strokes the last call prepared from it.
+    /// [`Self::prepare`], taking the strokes the last call (a preview, check or warm-up step)
+    /// prepared from it.
     fn prepare_reusing(
         &mut self,
         strokes: &[StrokeInput],

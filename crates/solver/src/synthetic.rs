@@ -218,7 +218,7 @@ pub fn design_bench(
     };
     let n = strokes.last().map_or(0, |s| s.points.len());
     for r in 0..runs {
-        let k = (n - 1).saturating_sub(runs - r);
+        let k = n.saturating_sub(1 + runs - r);
         let (shorter, longer) = (upto(k), upto(k + 1));
         for (preview, times) in [(true, &mut inc), (false, &mut inc_exact)] {
             let opts = DesignOptions::default().with_preview(preview);
