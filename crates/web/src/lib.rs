@@ -60,13 +60,12 @@ pub struct Handle {
     mesh_hash: String,
     builtin: bool,
     /// Mirror new strokes and features across the plane through the model's centre across
-    /// `mirror_axis` (0 = x, 1 = y, 2 = z, 3 = `mirror_normal`: a plane chosen from a view).
+    /// `mirror_axis` (an index of [`MIRROR_AXES`]: 0-2 x, y, z; 3 and 4 `mirror_normal`, a plane
+    /// chosen from a view, the one that looked vertical / horizontal in it).
     mirror: bool,
     mirror_axis: usize,
-    /// The unit normal of a plane chosen from a view (`mirror_axis` 3), and whether it is the
-    /// plane that looked horizontal in that view (else vertical).
+    /// The unit normal of a plane chosen from a view (`mirror_axis` 3 or 4).
     mirror_normal: [f64; 3],
-    mirror_view_horizontal: bool,
     /// The plane's shift from the centre along its axis, as a share of the model's extent there.
     mirror_offset: f64,
     /// The mirror plane's section of the model (line segments), and the key it was computed for
@@ -240,7 +239,6 @@ impl Handle {
             mirror: false,
             mirror_axis: 0,
             mirror_normal: [1.0, 0.0, 0.0],
-            mirror_view_horizontal: false,
             mirror_offset: 0.0,
             mirror_section: None,
             redraw: None,
@@ -677,26 +675,20 @@ impl Handle {
     /// the view's up: tilted when the view looks down or up), for models whose symmetry plane is
     /// not across an axis.
     pub fn set_mirror_axis(&mut self, axis: &str) -> Result<(), JsError> {
-        self.mirror_axis = match axis {
-            "x" => 0,
-            "y" => 1,
-            "z" => 2,
-            "view" | "view-horizontal" => {
-                // The plane through the view direction that looks vertical on screen (normal:
-                // the view's right), or horizontal (normal: the view's up, tilted with the
-                // view's pitch).
-                let (right, up) = self.camera.right_up();
-                let n = if axis == "view" { right } else { up };
-                self.mirror_normal = n.as_dvec3().normalize_or(glam::DVec3::X).to_array();
-                self.mirror_view_horizontal = axis != "view";
-                3
-            }
-            other => {
-                return Err(JsError::new(&format!(
-                    "unknown mirror axis '{other}' (x, y, z, view or view-horizontal)"
-                )))
-            }
+        let Some(a) = MIRROR_AXES.iter().position(|&n| n == axis) else {
+            return Err(JsError::new(&format!(
+                "unknown mirror axis '{axis}' ({})",
+                MIRROR_AXES.join(", ")
+            )));
         };
+        if a >= 3 {
+            // The plane through the view direction that looks vertical on screen (normal: the
+            // view's right), or horizontal (normal: the view's up, tilted with the view's pitch).
+            let (right, up) = self.camera.right_up();
+            let n = if a == 3 { right } else { up };
+            self.mirror_normal = n.as_dvec3().normalize_or(glam::DVec3::X).to_array();
+        }
+        self.mirror_axis = a;
         self.upload_lines();
         Ok(())
     }
@@ -1027,10 +1019,7 @@ impl Handle {
             "singular_vertices": q.map(|q| q.singular_vertices),
             "flipped_triangles": q.map(|q| q.flipped_triangles),
             "message": self.message,
-            "mirror": self.mirror.then(|| match self.mirror_axis {
-                3 if self.mirror_view_horizontal => "view-horizontal",
-                a => ["x", "y", "z", "view"][a.min(3)],
-            }),
+            "mirror": self.mirror.then(|| MIRROR_AXES[self.mirror_axis.min(4)]),
             "mirror_normal": self.mirror_plane().map(|(n, _)| n.to_array()),
             "mirror_offset": self.mirror_offset,
             "solve_ms": self.streamlines.design_timings().map(|t| t.total),
@@ -1620,27 +1609,23 @@ impl Handle {
     fn upload(&mut self) {
         self.dirty = true;
         let Some(r) = &mut self.renderer else { return };
-        let display = self.streamlines.display(self.doc.mesh());
+        let mut display = self.streamlines.display(self.doc.mesh());
         // The same triangles (a live preview): the buffers are updated around the vertices that
         // moved, if any, and only the vertex buffer is written.
-        let updated = self
-            .shown
-            .as_mut()
-            .is_some_and(|(m, rm)| rm.update(m, &display.mesh));
-        let same = match &mut self.shown {
-            Some((m, _)) if updated => {
-                *m = display.mesh;
-                true
+        let same = self.shown.as_mut().is_some_and(|(m, rm)| {
+            let updated = rm.update(m, &display.mesh);
+            if updated {
+                *m = std::mem::take(&mut display.mesh);
             }
-            _ => {
-                let rm = RenderMesh::new(
-                    &display.mesh,
-                    streamform_editor::render_mesh::CREASE_ANGLE_DEG,
-                );
-                self.shown = Some((display.mesh, rm));
-                false
-            }
-        };
+            updated
+        });
+        if !same {
+            let rm = RenderMesh::new(
+                &display.mesh,
+                streamform_editor::render_mesh::CREASE_ANGLE_DEG,
+            );
+            self.shown = Some((display.mesh, rm));
+        }
         let Some((_, rm)) = &self.shown else { return };
         let vertices: Vec<GpuVertex> = rm
             .positions
@@ -1760,6 +1745,9 @@ fn push_polyline(
 /// Without the worker (solves on the page's thread), a region whose last solve took longer than
 /// this updates on release only (no live preview).
 const PREVIEW_LIMIT_MS: f64 = 120.0;
+
+/// The mirror planes [`Handle::set_mirror_axis`] takes, by `Handle::mirror_axis`.
+const MIRROR_AXES: [&str; 5] = ["x", "y", "z", "view", "view-horizontal"];
 
 /// With a worker, designs whose last solve took longer than a frame are solved there.
 const WORKER_SOLVE_MS: f64 = 16.0;

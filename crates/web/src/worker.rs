@@ -145,7 +145,7 @@ pub fn decode_reply(bytes: &[u8]) -> Result<(u32, Outcome), PackError> {
 
 /// The solver side, living in the worker: one region's solver (kept between jobs, so its
 /// matrices and symbolic factorizations are reused) and the key it was built for, with the last
-/// design and edited mesh it sent.
+/// design it sent.
 #[wasm_bindgen]
 #[derive(Debug, Default)]
 pub struct SolveWorker {
@@ -156,8 +156,6 @@ pub struct SolveWorker {
     /// The last design sent: its strokes, whether a preview's, the design and its quality. A job
     /// for the same strokes (its features changed) reuses it.
     design: Option<(Vec<StrokeInput>, bool, Design, Quality)>,
-    /// The last edited mesh sent.
-    edited: Option<Edited>,
 }
 
 #[wasm_bindgen]
@@ -193,10 +191,8 @@ impl SolveWorker {
         };
         let id = j.id;
         match self.answer(j) {
-            Ok(with_edit) => match &self.design {
-                Some((_, _, d, q)) => {
-                    encode_solved(id, d, q, self.edited.as_ref().filter(|_| with_edit))
-                }
+            Ok(edited) => match &self.design {
+                Some((_, _, d, q)) => encode_solved(id, d, q, edited.as_ref()),
                 None => encode_refusal(id, &"no design".to_string()),
             },
             Err(outcome) => encode_reply(id, &outcome),
@@ -206,12 +202,10 @@ impl SolveWorker {
 
 impl SolveWorker {
     /// Makes what a job asks for: the design (kept in `self.design`) and, when it names
-    /// features, the edited mesh (kept in `self.edited`; returns `true` then). An `Err` is the
-    /// reply.
-    fn answer(&mut self, job: Job) -> Result<bool, Outcome> {
+    /// features, the edited mesh (returned). An `Err` is the reply.
+    fn answer(&mut self, job: Job) -> Result<Option<Edited>, Outcome> {
         if let Some((mesh, spec)) = job.region {
             self.design = None;
-            self.edited = None;
             match DesignSolver::new(mesh, &spec) {
                 Ok(s) => self.held = Some((job.key.clone(), s)),
                 Err(e) => {
@@ -240,7 +234,7 @@ impl SolveWorker {
             self.design = Some((job.strokes, job.preview, d, q));
         }
         if job.features.is_empty() {
-            return Ok(false);
+            return Ok(None);
         }
         let Some((_, _, d, _)) = &self.design else {
             return Err(Outcome::Refused("no design".into()));
@@ -249,9 +243,8 @@ impl SolveWorker {
             refine: job.refine,
             ..EditOptions::default()
         };
-        let edited = feature::apply(solver.mesh(), solver.region(), d, &job.features, opts)
-            .map_err(|e| Outcome::Refused(e.to_string()))?;
-        self.edited = Some(edited);
-        Ok(true)
+        feature::apply(solver.mesh(), solver.region(), d, &job.features, opts)
+            .map(Some)
+            .map_err(|e| Outcome::Refused(e.to_string()))
     }
 }
