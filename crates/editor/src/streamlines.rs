@@ -458,16 +458,18 @@ impl Streamlines {
     }
 
     /// Why the stroke being drawn would be refused on release as far as a live preview can tell
-    /// (it crosses or meets a stroke of its family), or `None`; cheap (see
+    /// (it crosses or meets a stroke of its family, or crosses itself), or `None`; cheap (see
     /// [`DesignSolver::check`]), and solved nothing.
     pub fn drawing_problem(&mut self, drawing: StrokeInput) -> Option<String> {
         let solver = self.solver.as_mut()?;
         let mut all = self.strokes.clone();
         all.push(drawing);
         match solver.check(&all) {
-            Err(e @ DesignError::Stroke(StrokeError::SameFamilyCross { .. })) => {
-                Some(e.to_string())
-            }
+            Err(
+                e @ DesignError::Stroke(
+                    StrokeError::SameFamilyCross { .. } | StrokeError::SelfCross(_),
+                ),
+            ) => Some(e.to_string()),
             _ => None,
         }
     }
@@ -797,29 +799,65 @@ impl Streamlines {
         }
     }
 
-    /// The guidance field as short segments through face centroids (about `max` of them, spread
-    /// over the region), for showing it as arrows: `(tail, head)`.
+    /// The guidance field as arrows spread evenly over the region (about `max` of them): the
+    /// region is cut into cubes of the spacing that `max` arrows need, and the face whose
+    /// centroid is nearest a cube's centre carries that cube's arrow. Each arrow is three
+    /// segments `(from, to)`: a shaft along tau through the centroid and two barbs at its head
+    /// (tau points where u grows).
     pub fn field_lines(&self, max: usize) -> Vec<([f64; 3], [f64; 3])> {
         let Some(d) = &self.design else {
             return Vec::new();
         };
         let m = d.mesh();
-        let nf = m.face_count();
+        let (p, faces) = (m.positions(), m.faces());
+        let nf = faces.len().min(d.field.tau.len());
         if nf == 0 || max == 0 {
             return Vec::new();
         }
-        let step = nf.div_ceil(max).max(1);
-        let len = 0.8 * streamform_solver::geometry::mean_edge_length(m) * (step as f64).sqrt();
-        (0..nf)
-            .step_by(step)
-            .map(|f| {
-                let c = m.faces()[f].iter().fold(DVec3::ZERO, |s, &v| {
-                    s + DVec3::from_array(m.positions()[v as usize])
-                }) / 3.0;
-                let t = d.field.tau[f] * (0.5 * len);
-                ((c - t).to_array(), (c + t).to_array())
-            })
-            .collect()
+        let corner = |f: usize, k: usize| DVec3::from_array(p[faces[f][k] as usize]);
+        let centroid = |f: usize| (corner(f, 0) + corner(f, 1) + corner(f, 2)) / 3.0;
+        let area: f64 = (0..nf)
+            .map(|f| streamform_solver::geometry::area(corner(f, 0), corner(f, 1), corner(f, 2)))
+            .sum();
+        let spacing = (area / max as f64).sqrt();
+        if !(spacing.is_finite() && spacing > 0.0) {
+            return Vec::new();
+        }
+        // Cube -> (distance of the nearest centroid to the cube's centre, its face).
+        let mut nearest: std::collections::HashMap<[i64; 3], (f64, usize)> =
+            std::collections::HashMap::new();
+        for f in 0..nf {
+            let c = centroid(f) / spacing;
+            let cell = c.to_array().map(|x| x.floor() as i64);
+            let centre = DVec3::from_array(cell.map(|x| x as f64 + 0.5));
+            let dist = (c - centre).length_squared();
+            let slot = nearest.entry(cell).or_insert((f64::INFINITY, f));
+            if dist < slot.0 {
+                *slot = (dist, f);
+            }
+        }
+        let mut chosen: Vec<usize> = nearest.into_values().map(|(_, f)| f).collect();
+        chosen.sort_unstable();
+        let len = 0.7 * spacing;
+        let mut out = Vec::with_capacity(3 * chosen.len());
+        for f in chosen {
+            let t = d.field.tau[f];
+            let n = (corner(f, 1) - corner(f, 0))
+                .cross(corner(f, 2) - corner(f, 0))
+                .normalize_or_zero();
+            if !t.is_finite() || t.length_squared() == 0.0 {
+                continue;
+            }
+            let c = centroid(f);
+            let (tail, head) = (c - t * (0.5 * len), c + t * (0.5 * len));
+            let side = n.cross(t);
+            out.push((tail.to_array(), head.to_array()));
+            for sign in [-1.0, 1.0] {
+                let barb = head - t * (0.3 * len) + side * (sign * 0.15 * len);
+                out.push((head.to_array(), barb.to_array()));
+            }
+        }
+        out
     }
 
     /// The resolved features' editing strokes (targets on their scaffolds), for drawing in green.

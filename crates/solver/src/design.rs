@@ -636,10 +636,12 @@ impl DesignSolver {
     }
 }
 
-/// Same-family strokes that cross or meet, found on their samples as a live preview does
-/// ([`crate::preview::same_family_cross`]): the error insertion gives them.
+/// Same-family strokes that cross or meet, and strokes that cross themselves, found on their
+/// samples as a live preview does ([`crate::preview::same_family_cross`]): the error insertion
+/// gives them.
 fn refuse_crossing(prepared: &[stroke::PreparedStroke]) -> Result<(), StrokeError> {
     match crate::preview::same_family_cross(prepared) {
+        Some((a, b)) if a == b => Err(StrokeError::SelfCross(a)),
         Some((a, b)) => Err(StrokeError::SameFamilyCross {
             a,
             b,
@@ -858,6 +860,49 @@ mod tests {
         apart[1].points = vec![[0.3, 0.1, 0.0], [0.9, 0.7, 0.0]];
         assert!(solver
             .solve(&apart, DesignOptions::default().with_preview(true))
+            .is_ok());
+    }
+
+    #[test]
+    fn a_stroke_crossing_itself_is_refused_while_drawn_as_on_release() {
+        let looped = vec![
+            StrokeInput {
+                family: Family::V,
+                points: vec![[0.1, 0.5, 0.0], [0.9, 0.5, 0.0]],
+            },
+            StrokeInput {
+                family: Family::U,
+                points: vec![
+                    [0.2, 0.2, 0.0],
+                    [0.8, 0.2, 0.0],
+                    [0.8, 0.8, 0.0],
+                    [0.5, 0.1, 0.0],
+                ],
+            },
+        ];
+        let mut solver = DesignSolver::new(grid(24), &RegionSpec::All).expect("region");
+        for preview in [true, false] {
+            let e = solver
+                .solve(&looped, DesignOptions::default().with_preview(preview))
+                .expect_err("a loop");
+            assert!(
+                matches!(e, DesignError::Stroke(StrokeError::SelfCross(1))),
+                "{preview}: {e}"
+            );
+        }
+        let e = solver.check(&looped).expect_err("checked while drawn");
+        assert!(
+            matches!(e, DesignError::Stroke(StrokeError::SelfCross(1))),
+            "{e}"
+        );
+        // The same stroke before it turns back is fine, and so is a sharp turn.
+        let mut open = looped.clone();
+        open[1].points.truncate(3);
+        assert!(solver.check(&open).is_ok());
+        open[1].points = vec![[0.2, 0.2, 0.0], [0.8, 0.3, 0.0], [0.25, 0.35, 0.0]];
+        assert!(solver.check(&open).is_ok());
+        assert!(solver
+            .solve(&open, DesignOptions::default().with_preview(true))
             .is_ok());
     }
 

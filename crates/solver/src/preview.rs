@@ -211,31 +211,36 @@ fn crossed(stroke: &PreparedStroke, gap: f64) -> Vec<Crossed> {
 }
 
 /// The first pair of same-family strokes whose paths cross (what inserting them would refuse),
-/// `(a, b)` with `a < b`: segments between consecutive surface samples are bucketed in a grid
-/// of cells as large as the longest segment, and two segments of different strokes in one cell
+/// `(a, b)` with `a < b`, or `(a, a)` for a stroke that crosses itself: segments between
+/// consecutive surface samples are bucketed in a grid of cells as large as the longest segment,
+/// and two segments (of different strokes, or of one stroke but not consecutive) in one cell
 /// cross when the closest points of their lines lie on both and within a tenth of that length
 /// (the samples lie on the surface, so crossing paths meet there). Strokes that touch side by
 /// side are not found here (insertion, on release, still refuses them).
 pub(crate) fn same_family_cross(strokes: &[PreparedStroke]) -> Option<(usize, usize)> {
-    let segs: Vec<(usize, DVec3, DVec3)> = strokes
+    // (stroke, piece, segment index in the piece, from, to)
+    let segs: Vec<(usize, usize, usize, DVec3, DVec3)> = strokes
         .iter()
         .enumerate()
         .flat_map(|(s, st)| {
-            st.pieces
-                .iter()
-                .flat_map(move |piece| piece.windows(2).map(move |w| (s, w[0].0, w[1].0)))
+            st.pieces.iter().enumerate().flat_map(move |(k, piece)| {
+                piece
+                    .windows(2)
+                    .enumerate()
+                    .map(move |(i, w)| (s, k, i, w[0].0, w[1].0))
+            })
         })
         .collect();
     let len = segs
         .iter()
-        .map(|(_, p, q)| (*q - *p).length())
+        .map(|(_, _, _, p, q)| (*q - *p).length())
         .fold(0.0, f64::max);
     if !(len > 0.0) || !len.is_finite() {
         return None;
     }
     let cell = |x: DVec3| (x / len).floor().as_ivec3().to_array();
     let mut grid: HashMap<[i32; 3], Vec<usize>> = HashMap::new();
-    for (i, (_, p, q)) in segs.iter().enumerate() {
+    for (i, (_, _, _, p, q)) in segs.iter().enumerate() {
         let (lo, hi) = (cell(p.min(*q)), cell(p.max(*q)));
         for x in lo[0]..=hi[0] {
             for y in lo[1]..=hi[1] {
@@ -263,11 +268,14 @@ pub(crate) fn same_family_cross(strokes: &[PreparedStroke]) -> Option<(usize, us
     for list in grid.values() {
         for (k, &i) in list.iter().enumerate() {
             for &j in &list[k + 1..] {
-                let (s, t) = (segs[i].0, segs[j].0);
-                if s == t || strokes[s].family != strokes[t].family {
+                let (a, b) = (&segs[i], &segs[j]);
+                let (s, t) = (a.0, b.0);
+                // Consecutive segments of a stroke meet at their common sample.
+                let consecutive = s == t && a.1 == b.1 && a.2.abs_diff(b.2) == 1;
+                if consecutive || strokes[s].family != strokes[t].family {
                     continue;
                 }
-                if crosses((segs[i].1, segs[i].2), (segs[j].1, segs[j].2)) {
+                if crosses((a.3, a.4), (b.3, b.4)) {
                     let pair = (s.min(t), s.max(t));
                     found = Some(found.map_or(pair, |f| f.min(pair)));
                 }

@@ -1669,16 +1669,6 @@ impl Handle {
             };
             push_polyline(&mut lines, pts.iter().map(f32s), color);
         }
-        if self.show_field {
-            for (a, b) in self.streamlines.field_lines(400) {
-                for p in [a, b] {
-                    lines.push(LineVertex {
-                        pos: f32s(&p),
-                        color: [0.95, 0.78, 0.2],
-                    });
-                }
-            }
-        }
         // The highlighted stroke as drawn, in amber, moved a little towards the eye so it shows
         // over its red or blue line.
         if let Some(st) = self
@@ -1706,8 +1696,20 @@ impl Handle {
             };
             push_polyline(&mut lines, d.points.iter().map(f32s), color);
         }
+        // The field's arrows last: they are drawn thin.
+        let bold = lines.len();
+        if self.show_field {
+            for (a, b) in self.streamlines.field_lines(FIELD_ARROWS) {
+                for p in [a, b] {
+                    lines.push(LineVertex {
+                        pos: f32s(&p),
+                        color: [0.85, 0.42, 0.01],
+                    });
+                }
+            }
+        }
         if let Some(r) = &mut self.renderer {
-            r.set_lines(&lines);
+            r.set_lines(&lines, bold);
         }
     }
 }
@@ -1741,6 +1743,9 @@ fn push_polyline(
         last = Some(pos);
     }
 }
+
+/// About how many arrows show the guidance field over the region.
+const FIELD_ARROWS: usize = 300;
 
 /// Without the worker (solves on the page's thread), a region whose last solve took longer than
 /// this updates on release only (no live preview).

@@ -97,7 +97,8 @@ pub struct Renderer {
     /// Draws with one sample per pixel (a software rasterizer takes 3-4x less time).
     fast: bool,
     mesh: Option<MeshBuffers>,
-    lines: Option<(wgpu::Buffer, u32)>,
+    /// The line list, how many of its vertices are drawn bold, and its length.
+    lines: Option<(wgpu::Buffer, u32, u32)>,
     backend_name: String,
 }
 
@@ -378,8 +379,10 @@ impl Renderer {
         }
     }
 
-    /// Uploads stroke polylines (a line list); empty removes them.
-    pub fn set_lines(&mut self, lines: &[LineVertex]) {
+    /// Uploads stroke polylines (a line list; empty removes them): the first `bold` vertices
+    /// are drawn bold (strokes), the rest one pixel wide (the field's arrows).
+    pub fn set_lines(&mut self, lines: &[LineVertex], bold: usize) {
+        let bold = bold.min(lines.len()) as u32;
         self.lines = (!lines.is_empty()).then(|| {
             let b = self
                 .device
@@ -388,7 +391,7 @@ impl Renderer {
                     contents: bytemuck::cast_slice(lines),
                     usage: wgpu::BufferUsages::VERTEX,
                 });
-            (b, lines.len() as u32)
+            (b, bold, lines.len() as u32)
         });
     }
 
@@ -490,11 +493,13 @@ impl Renderer {
                     pass.draw_indexed(0..m.edge_count, 0, 0..1);
                 }
             }
-            if let Some((b, n)) = &self.lines {
+            if let Some((b, bold, n)) = &self.lines {
                 pass.set_bind_group(0, &self.bind_group, &[]);
                 pass.set_pipeline(&p.line);
                 pass.set_vertex_buffer(0, b.slice(..));
-                pass.draw(0..*n, 0..9);
+                pass.draw(0..*bold, 0..9);
+                // Instance 4 of the 3 x 3 offsets is the unshifted one.
+                pass.draw(*bold..*n, 4..5);
             }
         }
         self.queue.submit(Some(enc.finish()));

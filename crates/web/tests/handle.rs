@@ -716,6 +716,20 @@ fn a_stroke_crossing_one_of_its_family_is_flagged_while_drawn() {
     h.set_mode("v").expect("mode");
     let seen = stroke(&mut h, 3, &pts);
     assert!(seen.iter().all(String::is_empty), "{seen:?}");
+    // A v stroke that loops back across itself is flagged once it does, and refused on release.
+    let looped = [
+        (300.0, 420.0),
+        (500.0, 420.0),
+        (500.0, 470.0),
+        (420.0, 470.0),
+        (420.0, 380.0),
+    ];
+    let seen = stroke(&mut h, 4, &looped);
+    assert!(seen[..3].iter().all(String::is_empty), "{seen:?}");
+    assert!(seen[3].contains("crosses itself"), "{seen:?}");
+    assert!(h.message().contains("crosses itself"), "{}", h.message());
+    let state: serde_json::Value = serde_json::from_str(&h.design_state()).expect("JSON");
+    assert_eq!(state["strokes"], 2);
     assert!(!h.has_panicked());
 }
 
