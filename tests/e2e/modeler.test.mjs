@@ -537,3 +537,80 @@ test("a solve worker that cannot load leaves the page solving on its own thread"
   assert.ok(s.stroke_residual <= 1e-9 && s.singular_vertices === 0, JSON.stringify(s));
   await page.close();
 });
+
+test("a cross-section drawn across a feature on the model becomes its profile and width", async () => {
+  const { page, logs } = await openPage(ctx.browser, ctx.server.url);
+  // A flat 40 x 40 grid in z = 0 (a disc: the whole mesh is the region).
+  let obj = "";
+  const n = 40;
+  for (let j = 0; j <= n; j++) for (let i = 0; i <= n; i++) obj += `v ${i / n} ${j / n} 0\n`;
+  for (let j = 0; j < n; j++) {
+    for (let i = 0; i < n; i++) {
+      const a = j * (n + 1) + i + 1;
+      obj += `f ${a} ${a + 1} ${a + n + 2}\nf ${a} ${a + n + 2} ${a + n + 1}\n`;
+    }
+  }
+  await page.locator("[data-testid=file-input]").setInputFiles({ name: "plane.obj", mimeType: "text/plain", buffer: Buffer.from(obj) });
+  await settle(page);
+  const box = await page.locator("#canvas").boundingBox();
+  // Page pixel of a world point: the page's orbit camera (fitted to the unit square) rebuilt.
+  const px = (yaw, pitch, p) => {
+    const fov = 0.7;
+    const dist = (Math.SQRT1_2 / Math.sin(fov / 2)) * 1.05;
+    const back = [Math.cos(pitch) * Math.sin(yaw), Math.sin(pitch), Math.cos(pitch) * Math.cos(yaw)];
+    const eye = [0.5, 0.5, 0].map((c, i) => c + back[i] * dist);
+    const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+    const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    const r0 = cross([0, 1, 0], back);
+    const right = r0.map((x) => x / Math.hypot(...r0));
+    const up = cross(back, right);
+    const v = p.map((c, i) => c - eye[i]);
+    const z = -dot(v, back) * Math.tan(fov / 2);
+    return [box.x + ((dot(v, right) / (z * (box.width / box.height)) + 1) / 2) * box.width,
+      box.y + ((1 - dot(v, up) / z) / 2) * box.height];
+  };
+  const view = async (yaw, pitch) => {
+    await page.evaluate(([a, b]) => window.streamform.setOrbit(a, b), [yaw, pitch]);
+    await settle(page);
+  };
+  await view(0, 0);
+  await page.locator("[data-testid=mode-u]").click();
+  await drag(page, [0.1, 0.3, 0.5, 0.7, 0.9].map((y) => px(0, 0, [0.5, y, 0])));
+  // A bump along the u stroke, drawn seen from the side (along x).
+  await view(Math.PI / 2, 0);
+  await page.locator("[data-testid=mode-feature]").click();
+  const outline = [];
+  for (let k = 0; k <= 30; k++) {
+    const t = k / 30;
+    outline.push(px(Math.PI / 2, 0, [0.5, 0.2 + 0.6 * t, 0.08 * Math.sin(Math.PI * t) ** 2]));
+  }
+  await drag(page, outline);
+  const feature = async () => JSON.parse(await page.evaluate(() => window.streamform.session())).features[0];
+  const before = await feature();
+  assert.equal(before.across, "bump", JSON.stringify(before));
+  // Looking along the feature (from +y, a little above), a tent across it from x = 0.3 to 0.7.
+  const [yaw, pitch] = [0, 1.5];
+  await view(yaw, pitch);
+  await page.locator("[data-testid=mode-section]").click();
+  const tent = [];
+  for (let k = 0; k <= 40; k++) {
+    const x = 0.3 + (0.4 * k) / 40;
+    tent.push(px(yaw, pitch, [x, 0.5, 0.06 * (1 - Math.abs(x - 0.5) / 0.2)]));
+  }
+  await drag(page, tent);
+  const after = await feature();
+  assert.ok(Array.isArray(after.across), `a drawn profile: ${JSON.stringify(after.across)} (${await page.locator("#error-text").innerText()})`);
+  const peak = after.across.reduce((m, q) => (q[1] > m[1] ? q : m));
+  assert.ok(Math.abs(peak[0]) < 0.05 && Math.abs(peak[1] - 1) < 1e-9, `tent peak ${peak}`);
+  // The section reaches 0.2 from the feature's source on either side: its new half-width.
+  assert.ok(Math.abs(after.width - 0.2) < 0.01, `width ${before.width} -> ${after.width}`);
+  assert.match(await page.locator("[data-testid=feature-list]").innerText(), /1\. drawn/);
+  await view(0.5, 0.6);
+  await page.screenshot({ path: outPath("modeler-section.png") });
+  // One undo step.
+  await page.locator("[data-testid=undo]").click();
+  await settle(page);
+  assert.deepEqual(await feature(), before);
+  assert.equal(logs.filter((l) => l.startsWith("pageerror")).length, 0, logs.join("\n"));
+  await page.close();
+});

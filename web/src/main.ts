@@ -71,6 +71,8 @@ const HINTS: Record<string, string> = {
   v: "Draw a v streamline (blue) on the region · Right-drag: pan · Wheel: zoom",
   feature:
     "Feature: start on a streamline, draw the profile above (or below) it as seen from the side, end on the surface",
+  section:
+    "Cross-section: look along a feature, start on the surface beside it, draw its section over it, end on the other side",
   paint: "Paint the region of interest with the brush (each drag adds to it) · Right-drag: pan",
 };
 
@@ -270,7 +272,7 @@ function showFeatures(h: Handle): void {
     });
     if (i === selectedFeature) li.classList.add("selected");
     const height = f.height === null ? "" : ` ${f.height >= 0 ? "+" : ""}${f.height.toPrecision(2)}`;
-    label.textContent = `${i + 1}. ${f.profile}${height}${f.family ? ` · ${f.family}` : ""}`;
+    label.textContent = `${i + 1}. ${f.profile === "curve" ? "drawn" : f.profile}${height}${f.family ? ` · ${f.family}` : ""}`;
     const sel = document.createElement("select");
     sel.dataset.testid = `feature-${i}-profile`;
     for (const p of PROFILES) {
@@ -278,6 +280,15 @@ function showFeatures(h: Handle): void {
       o.value = p;
       o.textContent = p;
       o.selected = p === f.profile;
+      sel.append(o);
+    }
+    if (f.profile === "curve") {
+      // A drawn profile (the curve editor or a cross-section on the model): shown, not chosen.
+      const o = document.createElement("option");
+      o.value = "curve";
+      o.textContent = "drawn";
+      o.selected = true;
+      o.disabled = true;
       sel.append(o);
     }
     sel.addEventListener("change", () => edit(h, () => h.edit_feature(i, `profile:${sel.value}`)));
@@ -462,7 +473,7 @@ function showDesign(h: Handle): void {
   $<HTMLSelectElement>("mirror-axis").disabled = design.mirror === null;
   $<HTMLButtonElement>("mirror-from-view").disabled = design.mirror === null;
   $<HTMLInputElement>("mirror-offset").disabled = design.mirror === null;
-  const drawing = design.mode === "u" || design.mode === "v" || design.mode === "feature";
+  const drawing = ["u", "v", "feature", "section"].includes(design.mode);
   $("hint").classList.remove("warn");
   $("hint").textContent =
     (HINTS[design.mode] ?? "") +
@@ -808,7 +819,7 @@ function wireUi(h: Handle): void {
     if (e.key === "f" || e.key === "F") h.fit_view();
     if (e.key === "?" || e.key === "h") $("help-overlay").hidden = !$("help-overlay").hidden;
     if (e.key === "Escape") $("help-overlay").hidden = true;
-    const modes: Record<string, string> = { n: "navigate", r: "region", p: "paint", u: "u", v: "v", e: "feature" };
+    const modes: Record<string, string> = { n: "navigate", r: "region", p: "paint", u: "u", v: "v", e: "feature", x: "section" };
     const m = modes[e.key.toLowerCase()];
     if (m) setMode(m);
     if (e.key === "Backspace") edit(h, () => h.remove_last_stroke());

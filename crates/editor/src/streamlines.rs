@@ -6,7 +6,8 @@ use streamform_solver::design::{
     Design, DesignError, DesignOptions, DesignSolver, Quality, Timings,
 };
 use streamform_solver::feature::{
-    self, EditOptions, Edited, FeatureError, FeatureSpec, Resolved, Scaffold, Surface, UvLocator,
+    self, EditOptions, Edited, FamilyChoice, FeatureError, FeatureSpec, Resolved, Scaffold,
+    Surface, UvLocator,
 };
 use streamform_solver::geometry::DVec3;
 use streamform_solver::region::RegionSpec;
@@ -482,6 +483,14 @@ impl Streamlines {
         self.commit(strokes, features, false, false)
     }
 
+    /// Shows the current design with feature `i` replaced (no refinement); nothing is kept.
+    pub fn preview_changed_feature(&mut self, i: usize, f: FeatureSpec) -> Result<(), EditError> {
+        let mut features = self.features.clone();
+        *features.get_mut(i).ok_or(EditError::NoFeature(i))? = f;
+        let strokes = self.strokes.clone();
+        self.commit(strokes, features, false, false)
+    }
+
     /// Puts the kept state back on display (after a preview).
     pub fn restore(&mut self) -> Result<(), EditError> {
         if self.solver.is_none() {
@@ -685,52 +694,66 @@ impl Streamlines {
             }
         };
         let surface = Surface::new(&e.region_mesh, &e.u, &e.v, locator);
-        // The first and the last ray that hit the region (cast from each end inwards: the rays
-        // in between are not cast at all).
-        let hit = |k: usize| {
-            let (o, d) = rays[k];
-            ray_cast(&e.region_mesh, o, d).map(|h| (k, h.1))
+        rays_onto_scaffold(&surface, rays, template, self.features.len())
+    }
+
+    /// A cross-section drawn across a feature (view rays, drawn as an editing stroke is: from
+    /// the surface on one side of the feature, over it, to the surface on the other side):
+    /// which feature it crosses (the last enabled one it fits, see
+    /// [`streamform_solver::feature::section_profile`]) and that feature with the section as its
+    /// across profile and its width changed so that it spans the section. The section is
+    /// measured on the design's surface (without features), so it gives the feature's whole
+    /// silhouette. `resolved`: the enabled features as resolved when the section began (the
+    /// kept edited mesh's, not a preview's: [`Streamlines::edited`] then).
+    pub fn section_from_rays(
+        &self,
+        rays: &[(DVec3, DVec3)],
+        resolved: &[Resolved],
+    ) -> Result<(usize, FeatureSpec), EditError> {
+        let Some(d) = &self.design else {
+            return Err(EditError::NoRegion);
         };
-        let first = (0..rays.len()).find_map(hit);
-        let last =
-            first.and_then(|(a, pa)| (a + 1..rays.len()).rev().find_map(hit).or(Some((a, pa))));
-        let (Some((a, pa)), Some((b, pb))) = (first, last) else {
-            return Err(FeatureError::TooShort(self.features.len()).into());
-        };
-        let sc = Scaffold::new(
-            &surface,
-            [pa, pb],
-            template.family,
-            template.direction,
-            self.features.len(),
-        )?;
-        let view = rays[a].1;
-        if sc.edge_on(view) {
-            return Err(FeatureError::EdgeOn.into());
+        let surface = Surface::new(d.mesh(), &d.u, &d.v, d.uv_locator());
+        let mut resolved = resolved.iter();
+        let enabled: Vec<(usize, &Resolved)> = self
+            .features
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| f.enabled)
+            .filter_map(|(i, _)| resolved.next().map(|r| (i, r)))
+            .collect();
+        let mut first_error = None;
+        for &(i, target) in enabled.iter().rev() {
+            let mut template = self.features[i].clone();
+            template.family = FamilyChoice::Fixed(target.family.other());
+            let tried = rays_onto_scaffold(&surface, rays, &template, i).and_then(|stroke| {
+                Ok(streamform_solver::feature::section_profile(
+                    &surface, target, &stroke, i,
+                )?)
+            });
+            match tried {
+                Ok((profile, grow)) => {
+                    let mut f = self.features[i].clone();
+                    let width = match f.width {
+                        Some(w) => w,
+                        None => {
+                            let [a, b] = [0, f.stroke.len().saturating_sub(1)]
+                                .map(|k| DVec3::from_array(f.stroke[k]));
+                            Scaffold::new(&surface, [a, b], f.family, f.direction, i)?.chord * 0.15
+                        }
+                    };
+                    f.across = profile;
+                    f.width = Some(width * grow);
+                    return Ok((i, f));
+                }
+                Err(err) => {
+                    first_error.get_or_insert(err);
+                }
+            }
         }
-        // The end rays are projected onto the strip too, like the others: the surface points
-        // they hit lie a little across the source streamline (it runs through the mean of the
-        // ends' values), which seen from the side is a height; taking them from the strip keeps
-        // the ends consistent with their neighbours, and the end-offset removal then flattens it.
-        // A strip crossing far from the surface point (a ray grazing a curved strip) is not used.
-        let near = 0.02 * e.region_mesh.diagonal();
-        let end = |ray: &(DVec3, DVec3), hit: DVec3| -> [f64; 3] {
-            sc.ray_hits(ray.0, ray.1)
-                .into_iter()
-                .map(|h| h.3)
-                .filter(|t| (*t - hit).length() <= near)
-                .min_by(|x, y| (*x - hit).length().total_cmp(&(*y - hit).length()))
-                .unwrap_or(hit)
-                .to_array()
-        };
-        let mut out = vec![end(&rays[a], pa)];
-        out.extend(
-            sc.project_rays(&rays[a + 1..b])
-                .iter()
-                .map(|h| h.2.to_array()),
-        );
-        out.push(end(&rays[b], pb));
-        Ok(out)
+        Err(first_error.unwrap_or(EditError::Setting(
+            "draw a feature first; a cross-section is drawn across one".into(),
+        )))
     }
 
     /// The display mesh: the edited full mesh, with the region's boundary vertices copied for the
@@ -869,6 +892,63 @@ impl Streamlines {
                 .collect()
         })
     }
+}
+
+/// The first and last rays that hit the surface give a stroke's end points, the others are
+/// projected onto the scaffold between them (extruded in the view plane); `index` numbers the
+/// feature in messages.
+fn rays_onto_scaffold(
+    surface: &Surface<'_>,
+    rays: &[(DVec3, DVec3)],
+    template: &FeatureSpec,
+    index: usize,
+) -> Result<Vec<[f64; 3]>, EditError> {
+    let mesh = surface.mesh();
+    // The first and the last ray that hit the region (cast from each end inwards: the rays
+    // in between are not cast at all).
+    let hit = |k: usize| {
+        let (o, d) = rays[k];
+        ray_cast(mesh, o, d).map(|h| (k, h.1))
+    };
+    let first = (0..rays.len()).find_map(hit);
+    let last = first.and_then(|(a, pa)| (a + 1..rays.len()).rev().find_map(hit).or(Some((a, pa))));
+    let (Some((a, pa)), Some((b, pb))) = (first, last) else {
+        return Err(FeatureError::TooShort(index).into());
+    };
+    let sc = Scaffold::new(
+        surface,
+        [pa, pb],
+        template.family,
+        template.direction,
+        index,
+    )?;
+    let view = rays[a].1;
+    if sc.edge_on(view) {
+        return Err(FeatureError::EdgeOn.into());
+    }
+    // The end rays are projected onto the strip too, like the others: the surface points
+    // they hit lie a little across the source streamline (it runs through the mean of the
+    // ends' values), which seen from the side is a height; taking them from the strip keeps
+    // the ends consistent with their neighbours, and the end-offset removal then flattens it.
+    // A strip crossing far from the surface point (a ray grazing a curved strip) is not used.
+    let near = 0.02 * mesh.diagonal();
+    let end = |ray: &(DVec3, DVec3), hit: DVec3| -> [f64; 3] {
+        sc.ray_hits(ray.0, ray.1)
+            .into_iter()
+            .map(|h| h.3)
+            .filter(|t| (*t - hit).length() <= near)
+            .min_by(|x, y| (*x - hit).length().total_cmp(&(*y - hit).length()))
+            .unwrap_or(hit)
+            .to_array()
+    };
+    let mut out = vec![end(&rays[a], pa)];
+    out.extend(
+        sc.project_rays(&rays[a + 1..b])
+            .iter()
+            .map(|h| h.2.to_array()),
+    );
+    out.push(end(&rays[b], pb));
+    Ok(out)
 }
 
 /// `passes` rounds of replacing each inner point by the mean of itself and its two neighbours.
@@ -1051,6 +1131,51 @@ mod tests {
         let mut f = FeatureSpec::new(stroke, Profile::Ridge);
         f.width = Some(0.1);
         f
+    }
+
+    #[test]
+    fn a_cross_section_seen_from_the_side_reshapes_the_feature_it_crosses() {
+        let m = streamform_solver::geometry::unit_grid(24, 0.1);
+        let u = StrokeInput {
+            family: Family::U,
+            points: (0..=10)
+                .map(|k| [0.5, 0.05 + 0.09 * k as f64, 0.0])
+                .collect(),
+        };
+        let mut s = Streamlines::default();
+        s.set_region(&m, &RegionSpec::All).expect("disc");
+        s.solve_with(Some(u)).expect("stroke");
+        s.add_feature(ridge_along_y(0.5, 0.08)).expect("feature");
+        // Seen from +y (a little above the plane), a tent from x = 0.3 to 0.7 at y = y0.
+        let eye = DVec3::new(0.5, 30.0, 0.6);
+        let rays = |y0: f64| -> Vec<(DVec3, DVec3)> {
+            (0..=40)
+                .map(|k| {
+                    let x = 0.3 + 0.4 * k as f64 / 40.0;
+                    let p = DVec3::new(x, y0, 0.06 * (1.0 - (x - 0.5).abs() / 0.2));
+                    (eye, (p - eye).normalize())
+                })
+                .collect()
+        };
+        let kept = s.edited().expect("edited").resolved.clone();
+        let (i, f) = s
+            .section_from_rays(&rays(0.5), &kept)
+            .expect("across the feature");
+        assert_eq!(i, 0);
+        let w = f.width.expect("width");
+        assert!((w - 0.2).abs() < 0.01, "width {w}");
+        assert!((f.across.eval(0.0) - 1.0).abs() < 0.05);
+        assert!((f.across.eval(0.5) - 0.5).abs() < 0.06);
+        assert!((f.across.eval(-0.5) - 0.5).abs() < 0.06);
+        // A preview shows it and keeps nothing, and the section measured against the boxes as
+        // they were gives the same; outside the feature it is refused.
+        s.preview_changed_feature(i, f.clone()).expect("preview");
+        assert_eq!(s.features()[0].across, Profile::Ridge);
+        assert_eq!(s.section_from_rays(&rays(0.5), &kept).expect("again").1, f);
+        assert!(matches!(
+            s.section_from_rays(&rays(0.93), &kept),
+            Err(EditError::Feature(FeatureError::SectionOutside(0)))
+        ));
     }
 
     #[test]

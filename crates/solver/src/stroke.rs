@@ -33,6 +33,14 @@ impl Family {
             Family::V => "v",
         }
     }
+
+    /// The other family.
+    pub fn other(self) -> Self {
+        match self {
+            Family::U => Family::V,
+            Family::V => Family::U,
+        }
+    }
 }
 
 /// A stroke as drawn: ordered 3D samples near the surface.

@@ -500,3 +500,99 @@ fn a_width_profile_narrows_the_feature_along_its_stroke() {
     f.width_profile = vec![1.0, 0.0];
     assert!(feature::apply(&mesh, solver.region(), &design, &[f], opts).is_err());
 }
+
+#[test]
+fn a_cross_section_drawn_across_a_feature_becomes_its_profile_and_width() {
+    let (mesh, solver, design) = plane_design(40);
+    let w = 0.1;
+    let f = bump(rising(0.2, 0.8, 0.5, 0.1), w, Profile::Bump);
+    let opts = EditOptions {
+        refine: false,
+        ..EditOptions::default()
+    };
+    let e = feature::apply(&mesh, solver.region(), &design, &[f], opts).expect("feature");
+    let target = &e.resolved[0];
+    assert_eq!(target.family, Family::V);
+    let m = design.mesh();
+    let loc = feature::UvLocator::new(m, &design.u, &design.v);
+    let surface = feature::Surface::new(m, &design.u, &design.v, &loc);
+    // A ridge (a tent) across the feature at x = 0.5, from y = 0.3 to 0.7: twice the width of the
+    // box (half-width 0.1 about y = 0.5), peak 0.05 off centre at y = 0.55.
+    let tent: Vec<[f64; 3]> = (0..=80)
+        .map(|k| {
+            let y = 0.3 + 0.4 * k as f64 / 80.0;
+            let z = if y < 0.55 {
+                0.04 * (y - 0.3) / 0.25
+            } else {
+                0.04 * (0.7 - y) / 0.15
+            };
+            [0.5, y, z]
+        })
+        .collect();
+    let (profile, grow) =
+        feature::section_profile(&surface, target, &tent, 0).expect("a section across it");
+    // The section reaches 0.2 from the source on both sides: the half-width doubles.
+    assert!((grow - 2.0).abs() < 0.02, "grow {grow}");
+    // The profile across the widened box: 0 at the edges, 1 at the peak (y = 0.55, t = +-0.25:
+    // which side is t > 0 follows the sign of v's gradient), linear between.
+    let expect = |y: f64| {
+        if y < 0.55 {
+            (y - 0.3) / 0.25
+        } else {
+            (0.7 - y) / 0.15
+        }
+    };
+    let sign = if (profile.eval(0.25) - 1.0).abs() < 0.05 {
+        1.0
+    } else {
+        -1.0
+    };
+    for y in [0.32, 0.4, 0.5, 0.55, 0.6, 0.68] {
+        let got = profile.eval(sign * (y - 0.5) / 0.2);
+        assert!(
+            (got - expect(y)).abs() < 0.03,
+            "d_u at y = {y}: {got:.4} (expected {:.4})",
+            expect(y)
+        );
+    }
+    // Applying it: the vertex nearest (0.5, 0.55) rises by the feature's height, the one near
+    // (0.5, 0.35) (outside the old box, inside the new one) by 0.2 of it.
+    let g = bump(rising(0.2, 0.8, 0.5, 0.1), w * grow, profile);
+    let e2 = feature::apply(&mesh, solver.region(), &design, &[g], opts).expect("applied");
+    let rise = |x: f64, y: f64| {
+        let (i, _) = m
+            .positions()
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (i, (p[0] - x).hypot(p[1] - y)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("vertices");
+        (e2.region_mesh.positions()[i][2], m.positions()[i])
+    };
+    let (z_peak, p_peak) = rise(0.5, 0.55);
+    let (z_side, p_side) = rise(0.5, 0.35);
+    let want_peak = 0.1 * expect(p_peak[1]);
+    let want_side = 0.1 * expect(p_side[1]);
+    assert!(
+        (z_peak - want_peak).abs() < 0.006,
+        "peak {z_peak} vs {want_peak}"
+    );
+    assert!(
+        (z_side - want_side).abs() < 0.006,
+        "side {z_side} vs {want_side}"
+    );
+    // A section beside the feature (past its end) or not across it is refused.
+    let beside: Vec<[f64; 3]> = tent.iter().map(|p| [0.9, p[1], p[2]]).collect();
+    assert!(matches!(
+        feature::section_profile(&surface, target, &beside, 0),
+        Err(feature::FeatureError::SectionOutside(0))
+    ));
+    let one_side: Vec<[f64; 3]> = tent
+        .iter()
+        .map(|p| [0.5, 0.52 + 0.5 * (p[1] - 0.3), p[2]])
+        .collect();
+    assert!(matches!(
+        feature::section_profile(&surface, target, &one_side, 0),
+        Err(feature::FeatureError::SectionNotAcross(0))
+    ));
+}

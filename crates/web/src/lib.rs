@@ -100,6 +100,8 @@ pub struct Handle {
     diagonal: f64,
     /// The edited region as it was when the feature being drawn began, for its ray queries.
     feature_surface: Option<(streamform_solver::TriMesh, Bvh)>,
+    /// The features as resolved when the cross-section being drawn began.
+    section_targets: Option<Vec<streamform_solver::feature::Resolved>>,
     /// Why the constraint stroke being drawn would be refused on release, found while it is
     /// drawn ([`Handle::check_drawing`]), and how many points it had then.
     drawing_problem: Option<String>,
@@ -150,6 +152,8 @@ enum Mode {
     U,
     V,
     Feature,
+    /// A cross-section drawn across a feature replaces its profile and width.
+    Section,
     Paint,
 }
 
@@ -161,6 +165,7 @@ impl Mode {
             Mode::U => "u",
             Mode::V => "v",
             Mode::Feature => "feature",
+            Mode::Section => "section",
             Mode::Paint => "paint",
         }
     }
@@ -255,6 +260,7 @@ impl Handle {
             base_bvh,
             diagonal,
             feature_surface: None,
+            section_targets: None,
             shown: None,
             drawing_problem: None,
             checked_points: 0,
@@ -415,7 +421,11 @@ impl Handle {
         device: Option<String>,
     ) {
         if self.mode != Mode::Navigate && button == 0 && modifiers == 0 && self.drawing.is_none() {
-            let hit = if self.mode == Mode::Feature {
+            // A section is measured against the features as they are now (previews change them).
+            self.section_targets = (self.mode == Mode::Section)
+                .then(|| self.streamlines.edited().map(|e| e.resolved.clone()))
+                .flatten();
+            let hit = if matches!(self.mode, Mode::Feature | Mode::Section) {
                 // The stroke is drawn over the surface as it is now (previews change it).
                 self.feature_surface = self.streamlines.edited().map(|e| {
                     let m = e.region_mesh.clone();
@@ -470,7 +480,9 @@ impl Handle {
                 d.samples.push(sample(x, y, pressure, now_ms() - d.t0));
             }
         }
-        if self.mode == Mode::Feature && self.drawing.as_ref().is_some_and(|d| d.id == id) {
+        if matches!(self.mode, Mode::Feature | Mode::Section)
+            && self.drawing.as_ref().is_some_and(|d| d.id == id)
+        {
             self.feature_move(x, y);
             return false;
         }
@@ -597,6 +609,14 @@ impl Handle {
                 let rays = d.rays;
                 Box::new(move |h| h.finish_feature(&rays, input.clone()))
             }
+            (Mode::Section, _) => {
+                let rays = d.rays;
+                let targets = self.section_targets.take().unwrap_or_default();
+                Box::new(move |h| {
+                    let (i, f) = h.streamlines.section_from_rays(&rays, &targets)?;
+                    h.streamlines.set_feature(i, f)
+                })
+            }
             (Mode::Paint, _) => {
                 let (points, pressures) = (d.points, d.pressures);
                 Box::new(move |h| h.finish_paint(&points, &pressures))
@@ -618,6 +638,7 @@ impl Handle {
             "u" => Mode::U,
             "v" => Mode::V,
             "feature" => Mode::Feature,
+            "section" => Mode::Section,
             "paint" => Mode::Paint,
             other => return Err(JsError::new(&format!("unknown mode '{other}'"))),
         };
@@ -1122,6 +1143,21 @@ impl Handle {
             let (rays, device, samples) = (d.rays.clone(), d.device.clone(), d.samples.clone());
             let pen = (device.as_str(), samples.as_slice());
             let t0 = now_ms();
+            if self.mode == Mode::Section {
+                let targets = self.section_targets.as_deref().unwrap_or_default();
+                let shown = self
+                    .streamlines
+                    .section_from_rays(&rays, targets)
+                    .and_then(|(i, f)| self.streamlines.preview_changed_feature(i, f));
+                if shown.is_ok() {
+                    self.preview_cost = now_ms() - t0;
+                    self.last_preview = now_ms();
+                    self.upload();
+                    return;
+                }
+                self.upload_lines();
+                return;
+            }
             let template = self.new_feature(Vec::new(), pen);
             if let Ok(stroke) = self.streamlines.stroke_from_rays(&rays, &template) {
                 let f = self.new_feature(stroke, pen);

@@ -833,3 +833,91 @@ fn a_pens_pressure_sizes_the_paint_brush() {
     // A mouse reports 0.5 while pressed; a pressure it sends otherwise changes nothing.
     assert_eq!(painted(Some("mouse"), 1.0), mouse);
 }
+
+/// Canvas pixel of a world point for a handle on the 20 x 20 grid (800 x 600 without a renderer),
+/// seen at `(yaw, pitch)`: the handle's camera, rebuilt.
+fn grid_pixel(yaw: f32, pitch: f32, p: [f64; 3]) -> (f32, f32) {
+    let mut c = streamform_editor::camera::OrbitCamera::default();
+    c.fit(glam::Vec3::ZERO, glam::Vec3::new(1.0, 1.0, 0.0));
+    (c.yaw, c.pitch) = (yaw, pitch);
+    let q = c
+        .clip_from_world(800.0 / 600.0)
+        .project_point3(glam::Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32));
+    ((q.x + 1.0) * 400.0, (1.0 - q.y) * 300.0)
+}
+
+#[wasm_bindgen_test]
+fn a_cross_section_drawn_across_a_feature_sets_its_profile_and_width() {
+    // A u stroke along y at x = 0.5 and a bump feature above it, half-width 0.1.
+    let session = serde_json::json!({
+        "version": 1, "region": "all",
+        "strokes": [{"family": "u", "points": (0..=10).map(|k| [0.5, 0.05 + 0.09 * k as f64, 0.0])
+            .collect::<Vec<_>>()}],
+        "features": [{"stroke": (0..=20).map(|k| {
+            let t = k as f64 / 20.0;
+            let s = (std::f64::consts::PI * t).sin();
+            [0.5, 0.2 + 0.6 * t, 0.08 * s * s]
+        }).collect::<Vec<_>>(), "across": "bump", "width": 0.1}],
+    })
+    .to_string();
+    let mut h = grid_handle();
+    h.load_session(&session).expect("loads");
+    let features = |h: &Handle| -> serde_json::Value {
+        serde_json::from_str(&h.features_json()).expect("JSON")
+    };
+    assert_eq!(features(&h)[0]["profile"], "bump");
+    // Seen along y, a tent across the feature at y = y0 from x = 0.3 to 0.7: twice its width.
+    let (yaw, pitch) = (0.0, 1.55);
+    h.set_orbit(yaw, pitch);
+    h.set_mode("section").expect("mode");
+    let section = |h: &mut Handle, y0: f64| {
+        let pts: Vec<(f32, f32)> = (0..=40)
+            .map(|k| {
+                let x = 0.3 + 0.4 * k as f64 / 40.0;
+                let z = 0.06 * (1.0 - (x - 0.5).abs() / 0.2);
+                grid_pixel(yaw, pitch, [x, y0, z])
+            })
+            .collect();
+        h.pointer_down(7, pts[0].0, pts[0].1, 0, 0, None, None);
+        for &(x, y) in &pts[1..] {
+            h.pointer_move(7, x, y, None);
+        }
+        h.pointer_up(7);
+    };
+    section(&mut h, 0.5);
+    assert!(h.message().is_empty(), "{}", h.message());
+    let f = features(&h);
+    assert_eq!(f[0]["profile"], "curve", "{f}");
+    let width = f[0]["width"].as_f64().expect("width");
+    assert!(
+        (width - 0.2).abs() < 0.01,
+        "the width follows the section: {width}"
+    );
+    // The tent's peak in the middle, half height halfway out.
+    let samples: Vec<f64> = f[0]["samples"]
+        .as_array()
+        .expect("samples")
+        .iter()
+        .map(|s| s.as_f64().expect("number"))
+        .collect();
+    assert!((samples[20] - 1.0).abs() < 0.05, "{samples:?}");
+    assert!(
+        (samples[10] - 0.5).abs() < 0.06 && (samples[30] - 0.5).abs() < 0.06,
+        "{samples:?}"
+    );
+    // One undo step; redo brings it back.
+    assert!(h.undo());
+    assert_eq!(features(&h)[0]["profile"], "bump");
+    assert!(h.redo());
+    assert_eq!(features(&h)[0]["profile"], "curve");
+    // Past the feature's end it is refused with a message and changes nothing.
+    let before = h.features_json();
+    section(&mut h, 0.93);
+    assert!(
+        h.message().contains("between the feature's ends"),
+        "{}",
+        h.message()
+    );
+    assert_eq!(h.features_json(), before);
+    assert!(!h.has_panicked());
+}

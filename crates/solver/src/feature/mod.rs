@@ -138,6 +138,12 @@ pub enum FeatureError {
     /// The scaffold is seen edge-on, so a view ray cannot be projected onto it.
     #[error("the scaffold is seen edge-on from this view; turn the model so the surface is seen from the side")]
     EdgeOn,
+    /// A cross-section stroke that does not lie between a feature's ends.
+    #[error("feature {}: draw its cross-section between the feature's ends, across it", .0 + 1)]
+    SectionOutside(usize),
+    /// A cross-section stroke that does not run from one side of a feature to the other.
+    #[error("feature {}: the cross-section must start on the surface on one side of the feature and end on the other", .0 + 1)]
+    SectionNotAcross(usize),
 }
 
 /// A feature resolved against a design: everything in (u,v) terms.
@@ -344,6 +350,11 @@ impl<'a> Surface<'a> {
             v,
             locator,
         }
+    }
+
+    /// The mesh it is on.
+    pub fn mesh(&self) -> &'a TriMesh {
+        self.mesh
     }
 
     /// Closest surface point by a scan over the faces: two queries per feature do not pay for
@@ -766,6 +777,56 @@ pub fn resolve(
         source: sc.source.iter().map(|p| p.to_array()).collect(),
         targets,
     })
+}
+
+/// A cross-section drawn across a feature (paper section 4: the optional second stroke, across
+/// the streamlines, that gives `d_u`): `stroke` is drawn like an editing stroke, with its ends on
+/// the surface on either side of the feature `target` (resolved; its number `index`) and its
+/// heights above the surface between them. It is resolved as an editing stroke along the other
+/// family's streamline through its ends, so its heights (end offsets removed) are a function
+/// of the target's across coordinate. Returns that function as the new across profile (peak
+/// height 1, so a section drawn upward keeps an outline's sign) and the factor by which the
+/// feature's half-width must grow (or shrink) so the box spans the section exactly: the farther
+/// of its two ends is at the box edge.
+pub fn section_profile(
+    surface: &Surface<'_>,
+    target: &Resolved,
+    stroke: &[[f64; 3]],
+    index: usize,
+) -> Result<(Profile, f64), FeatureError> {
+    let mut spec = FeatureSpec::new(stroke.to_vec(), Profile::Bump);
+    spec.family = FamilyChoice::Fixed(target.family.other());
+    spec.direction = target.direction;
+    let section = resolve(surface, &spec, index)?;
+    // The section's iso value is a value of the target's along coordinate, and its along
+    // coordinate runs across the target.
+    let along = (section.center[0] - target.center[1]) / target.half[1];
+    if !(along.abs() <= 1.0) {
+        return Err(FeatureError::SectionOutside(index));
+    }
+    let across =
+        |b: f64| (section.center[1] + b * section.half[1] - target.center[0]) / target.half[0];
+    let (a0, a1) = (across(-1.0), across(1.0));
+    if !(a0 * a1 < 0.0) {
+        return Err(FeatureError::SectionNotAcross(index));
+    }
+    let grow = a0.abs().max(a1.abs());
+    let peak =
+        section
+            .heights
+            .iter()
+            .map(|q| q.1)
+            .fold(0.0f64, |m, h| if h.abs() > m.abs() { h } else { m });
+    if !(grow.is_finite() && grow > 0.0 && peak != 0.0 && peak.is_finite()) {
+        return Err(FeatureError::BadSize(index));
+    }
+    let points: Vec<(f64, f64)> = section
+        .heights
+        .iter()
+        .map(|&(b, h)| ((across(b) / grow).clamp(-1.0, 1.0), h / peak))
+        .collect();
+    let profile = Profile::curve(&points).map_err(|_| FeatureError::BadSize(index))?;
+    Ok((profile, grow))
 }
 
 /// `(b, h)` samples of the stroke on the strip -> `d_v`: sorted by b, the straight line through
