@@ -751,9 +751,21 @@ impl Streamlines {
                 }
             }
         }
-        Err(first_error.unwrap_or(EditError::Setting(
-            "draw a feature first; a cross-section is drawn across one".into(),
-        )))
+        Err(match first_error {
+            // No ray hit the surface (or only one did).
+            Some(EditError::Feature(FeatureError::TooShort(_))) => EditError::Setting(
+                "start the cross-section on the surface beside a feature and end it on the \
+                 surface on its other side"
+                    .into(),
+            ),
+            Some(e) => e,
+            None if self.features.is_empty() => EditError::Setting(
+                "draw a feature first; a cross-section is drawn across one".into(),
+            ),
+            None => EditError::Setting(
+                "every feature is off; turn one on to draw its cross-section".into(),
+            ),
+        })
     }
 
     /// The display mesh: the edited full mesh, with the region's boundary vertices copied for the
@@ -1176,6 +1188,16 @@ mod tests {
             s.section_from_rays(&rays(0.93), &kept),
             Err(EditError::Feature(FeatureError::SectionOutside(0)))
         ));
+        // Rays that miss the model, and no feature that is on, get messages.
+        let away: Vec<(DVec3, DVec3)> = rays(0.5).iter().map(|&(o, _)| (o, DVec3::Y)).collect();
+        let e = s.section_from_rays(&away, &kept).expect_err("missed");
+        assert!(
+            e.to_string()
+                .contains("start the cross-section on the surface"),
+            "{e}"
+        );
+        let e = s.section_from_rays(&rays(0.5), &[]).expect_err("none on");
+        assert!(e.to_string().contains("turn one on"), "{e}");
     }
 
     #[test]
