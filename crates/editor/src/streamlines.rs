@@ -1132,6 +1132,16 @@ mod tests {
         assert_eq!((s.strokes().len(), s.region_spec()), (0, Some(&half)));
     }
 
+    /// A u stroke along y at x = 0.5.
+    fn u_along_y() -> StrokeInput {
+        StrokeInput {
+            family: Family::U,
+            points: (0..=10)
+                .map(|k| [0.5, 0.05 + 0.09 * k as f64, 0.0])
+                .collect(),
+        }
+    }
+
     fn ridge_along_y(x: f64, h: f64) -> FeatureSpec {
         let stroke = (0..=30)
             .map(|k| {
@@ -1148,12 +1158,7 @@ mod tests {
     #[test]
     fn a_cross_section_seen_from_the_side_reshapes_the_feature_it_crosses() {
         let m = streamform_solver::geometry::unit_grid(24, 0.1);
-        let u = StrokeInput {
-            family: Family::U,
-            points: (0..=10)
-                .map(|k| [0.5, 0.05 + 0.09 * k as f64, 0.0])
-                .collect(),
-        };
+        let u = u_along_y();
         let mut s = Streamlines::default();
         s.set_region(&m, &RegionSpec::All).expect("disc");
         s.solve_with(Some(u)).expect("stroke");
@@ -1203,12 +1208,7 @@ mod tests {
     #[test]
     fn deferred_features_wait_for_the_edited_mesh_made_where_the_design_is_solved() {
         let m = streamform_solver::geometry::unit_grid(24, 0.1);
-        let u = StrokeInput {
-            family: Family::U,
-            points: (0..=10)
-                .map(|k| [0.5, 0.05 + 0.09 * k as f64, 0.0])
-                .collect(),
-        };
+        let u = u_along_y();
         let ridge = ridge_along_y(0.5, 0.08);
         let mut local = Streamlines::default();
         local.set_region(&m, &RegionSpec::All).expect("disc");

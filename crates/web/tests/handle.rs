@@ -611,13 +611,10 @@ fn with_a_worker_the_design_arrives_later_and_matches_a_local_solve() {
     assert!(!h.has_panicked());
 }
 
-#[wasm_bindgen_test]
-fn with_a_worker_features_are_applied_there_and_match_local_edits() {
-    let state = |h: &Handle| -> serde_json::Value {
-        serde_json::from_str(&h.design_state()).expect("JSON")
-    };
-    // A u stroke along y at x = 0.5 and a bump feature drawn above it.
-    let session = serde_json::json!({
+/// For the grid: a u stroke along y at x = 0.5 and a bump feature drawn above it (height 0.08,
+/// half-width 0.1).
+fn bump_session() -> String {
+    serde_json::json!({
         "version": 1, "region": "all",
         "strokes": [{"family": "u", "points": (0..=10).map(|k| [0.5, 0.05 + 0.09 * k as f64, 0.0])
             .collect::<Vec<_>>()}],
@@ -627,7 +624,15 @@ fn with_a_worker_features_are_applied_there_and_match_local_edits() {
             [0.5, 0.2 + 0.6 * t, 0.08 * s * s]
         }).collect::<Vec<_>>(), "across": "bump", "width": 0.1}],
     })
-    .to_string();
+    .to_string()
+}
+
+#[wasm_bindgen_test]
+fn with_a_worker_features_are_applied_there_and_match_local_edits() {
+    let state = |h: &Handle| -> serde_json::Value {
+        serde_json::from_str(&h.design_state()).expect("JSON")
+    };
+    let session = bump_session();
     let mut local = grid_handle();
     local.load_session(&session).expect("loads here");
     let mut h = grid_handle();
@@ -848,18 +853,7 @@ fn grid_pixel(yaw: f32, pitch: f32, p: [f64; 3]) -> (f32, f32) {
 
 #[wasm_bindgen_test]
 fn a_cross_section_drawn_across_a_feature_sets_its_profile_and_width() {
-    // A u stroke along y at x = 0.5 and a bump feature above it, half-width 0.1.
-    let session = serde_json::json!({
-        "version": 1, "region": "all",
-        "strokes": [{"family": "u", "points": (0..=10).map(|k| [0.5, 0.05 + 0.09 * k as f64, 0.0])
-            .collect::<Vec<_>>()}],
-        "features": [{"stroke": (0..=20).map(|k| {
-            let t = k as f64 / 20.0;
-            let s = (std::f64::consts::PI * t).sin();
-            [0.5, 0.2 + 0.6 * t, 0.08 * s * s]
-        }).collect::<Vec<_>>(), "across": "bump", "width": 0.1}],
-    })
-    .to_string();
+    let session = bump_session();
     let mut h = grid_handle();
     h.load_session(&session).expect("loads");
     let features = |h: &Handle| -> serde_json::Value {
