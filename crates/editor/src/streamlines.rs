@@ -483,12 +483,24 @@ impl Streamlines {
         self.commit(strokes, features, false, false)
     }
 
-    /// Shows the current design with feature `i` replaced (no refinement); nothing is kept.
-    pub fn preview_changed_feature(&mut self, i: usize, f: FeatureSpec) -> Result<(), EditError> {
+    /// Shows the current design with these features replaced (no refinement); nothing is kept.
+    pub fn preview_changed_features(
+        &mut self,
+        changed: Vec<(usize, FeatureSpec)>,
+    ) -> Result<(), EditError> {
         let mut features = self.features.clone();
-        *features.get_mut(i).ok_or(EditError::NoFeature(i))? = f;
+        for (i, f) in changed {
+            *features.get_mut(i).ok_or(EditError::NoFeature(i))? = f;
+        }
         let strokes = self.strokes.clone();
         self.commit(strokes, features, false, false)
+    }
+
+    /// Where feature `i` is among the enabled ones (its place in [`Edited::resolved`]), if on.
+    pub fn enabled_rank(&self, i: usize) -> Option<usize> {
+        let f = self.features.get(i)?;
+        f.enabled
+            .then(|| self.features[..i].iter().filter(|g| g.enabled).count())
     }
 
     /// Puts the kept state back on display (after a preview).
@@ -604,6 +616,16 @@ impl Streamlines {
         })
     }
 
+    /// Replaces several features at once (one commit).
+    pub fn set_features(&mut self, changed: Vec<(usize, FeatureSpec)>) -> Result<(), EditError> {
+        self.change(|k| {
+            for (i, f) in changed {
+                *k.features.get_mut(i).ok_or(EditError::NoFeature(i))? = f;
+            }
+            Ok(())
+        })
+    }
+
     /// Removes feature `i`.
     pub fn remove_feature(&mut self, i: usize) -> Result<(), EditError> {
         self.change(|k| {
@@ -697,6 +719,45 @@ impl Streamlines {
         rays_onto_scaffold(&surface, rays, template, self.features.len())
     }
 
+    /// [`Streamlines::section_from_rays`] for feature `i` (its `resolved` box as the section
+    /// began): e.g. a mirrored section for the feature's mirror image.
+    pub fn section_for(
+        &self,
+        i: usize,
+        rays: &[(DVec3, DVec3)],
+        resolved: &Resolved,
+    ) -> Result<FeatureSpec, EditError> {
+        let d = self.design.as_ref().ok_or(EditError::NoRegion)?;
+        let surface = Surface::new(d.mesh(), &d.u, &d.v, d.uv_locator());
+        self.section_on(&surface, i, resolved, rays)
+    }
+
+    fn section_on(
+        &self,
+        surface: &Surface<'_>,
+        i: usize,
+        target: &Resolved,
+        rays: &[(DVec3, DVec3)],
+    ) -> Result<FeatureSpec, EditError> {
+        let mut f = self.features.get(i).ok_or(EditError::NoFeature(i))?.clone();
+        let mut template = f.clone();
+        template.family = FamilyChoice::Fixed(target.family.other());
+        let stroke = rays_onto_scaffold(surface, rays, &template, i)?;
+        let (profile, grow) =
+            streamform_solver::feature::section_profile(surface, target, &stroke, i)?;
+        let width = match f.width {
+            Some(w) => w,
+            None => {
+                let [a, b] =
+                    [0, f.stroke.len().saturating_sub(1)].map(|k| DVec3::from_array(f.stroke[k]));
+                Scaffold::new(surface, [a, b], f.family, f.direction, i)?.chord * 0.15
+            }
+        };
+        f.across = profile;
+        f.width = Some(width * grow);
+        Ok(f)
+    }
+
     /// A cross-section drawn across a feature (view rays, drawn as an editing stroke is: from
     /// the surface on one side of the feature, over it, to the surface on the other side):
     /// which feature it crosses (the last enabled one it fits, see
@@ -724,28 +785,8 @@ impl Streamlines {
             .collect();
         let mut first_error = None;
         for &(i, target) in enabled.iter().rev() {
-            let mut template = self.features[i].clone();
-            template.family = FamilyChoice::Fixed(target.family.other());
-            let tried = rays_onto_scaffold(&surface, rays, &template, i).and_then(|stroke| {
-                Ok(streamform_solver::feature::section_profile(
-                    &surface, target, &stroke, i,
-                )?)
-            });
-            match tried {
-                Ok((profile, grow)) => {
-                    let mut f = self.features[i].clone();
-                    let width = match f.width {
-                        Some(w) => w,
-                        None => {
-                            let [a, b] = [0, f.stroke.len().saturating_sub(1)]
-                                .map(|k| DVec3::from_array(f.stroke[k]));
-                            Scaffold::new(&surface, [a, b], f.family, f.direction, i)?.chord * 0.15
-                        }
-                    };
-                    f.across = profile;
-                    f.width = Some(width * grow);
-                    return Ok((i, f));
-                }
+            match self.section_on(&surface, i, target, rays) {
+                Ok(f) => return Ok((i, f)),
                 Err(err) => {
                     first_error.get_or_insert(err);
                 }
@@ -1186,7 +1227,8 @@ mod tests {
         assert!((f.across.eval(-0.5) - 0.5).abs() < 0.06);
         // A preview shows it and keeps nothing, and the section measured against the boxes as
         // they were gives the same; outside the feature it is refused.
-        s.preview_changed_feature(i, f.clone()).expect("preview");
+        s.preview_changed_features(vec![(i, f.clone())])
+            .expect("preview");
         assert_eq!(s.features()[0].across, Profile::Ridge);
         assert_eq!(s.section_from_rays(&rays(0.5), &kept).expect("again").1, f);
         assert!(matches!(

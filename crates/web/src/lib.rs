@@ -613,8 +613,8 @@ impl Handle {
                 let rays = d.rays;
                 let targets = self.section_targets.take().unwrap_or_default();
                 Box::new(move |h| {
-                    let (i, f) = h.streamlines.section_from_rays(&rays, &targets)?;
-                    h.streamlines.set_feature(i, f)
+                    let changed = h.section_changes(&rays, &targets)?;
+                    h.streamlines.set_features(changed)
                 })
             }
             (Mode::Paint, _) => {
@@ -915,21 +915,16 @@ impl Handle {
             .enumerate()
             .map(|(i, f)| {
                 let resolved = self.streamlines.edited().and_then(|e| {
-                    e.resolved.get(
-                        self.streamlines.features()[..i]
-                            .iter()
-                            .filter(|g| g.enabled)
-                            .count(),
-                    )
+                    e.resolved.get(self.streamlines.enabled_rank(i)?)
                 });
                 serde_json::json!({
                     "profile": f.across.name(),
                     "width": f.width,
                     "enabled": f.enabled,
-                    "height": resolved.filter(|_| f.enabled).map(|r| {
+                    "height": resolved.map(|r| {
                         r.heights.iter().fold(0.0f64, |m, q| if q.1.abs() > m.abs() { q.1 } else { m })
                     }),
-                    "family": resolved.filter(|_| f.enabled).map(|r| r.family.name()),
+                    "family": resolved.map(|r| r.family.name()),
                     "uv_scale": f.uv_scale, "uv_offset": f.uv_offset, "height_scale": f.height_scale,
                     "samples": (0..=40).map(|k| f.across.eval(-1.0 + k as f64 / 20.0)).collect::<Vec<_>>(),
                 })
@@ -1144,11 +1139,10 @@ impl Handle {
             let pen = (device.as_str(), samples.as_slice());
             let t0 = now_ms();
             if self.mode == Mode::Section {
-                let targets = self.section_targets.as_deref().unwrap_or_default();
+                let targets = self.section_targets.clone().unwrap_or_default();
                 let shown = self
-                    .streamlines
-                    .section_from_rays(&rays, targets)
-                    .and_then(|(i, f)| self.streamlines.preview_changed_feature(i, f));
+                    .section_changes(&rays, &targets)
+                    .and_then(|changed| self.streamlines.preview_changed_features(changed));
                 if shown.is_ok() {
                     self.preview_cost = now_ms() - t0;
                     self.last_preview = now_ms();
@@ -1268,6 +1262,47 @@ impl Handle {
 
     /// The mirror image of a polyline across the mirror plane, when mirroring is on and the
     /// polyline lies on one side of the plane (one that crosses it is its own mirror).
+    /// A cross-section's edit: the feature it crosses with its new profile and width, and with
+    /// mirroring on, the feature's mirror image (the feature whose stroke is its stroke's
+    /// image) with the section's image. `targets`: the features as resolved when it began.
+    fn section_changes(
+        &self,
+        rays: &[(DVec3, DVec3)],
+        targets: &[streamform_solver::feature::Resolved],
+    ) -> Result<Vec<(usize, FeatureSpec)>, EditError> {
+        let (i, f) = self.streamlines.section_from_rays(rays, targets)?;
+        let mut changed = vec![(i, f)];
+        let features = self.streamlines.features();
+        let tol = 1e-6 * self.diagonal;
+        let partner = self.mirrored(&features[i].stroke).and_then(|image| {
+            features.iter().enumerate().position(|(j, g)| {
+                j != i
+                    && g.stroke.len() == image.len()
+                    && g.stroke.iter().zip(&image).all(|(a, b)| {
+                        (DVec3::from_array(*a) - DVec3::from_array(*b)).length() <= tol
+                    })
+            })
+        });
+        let image = |(o, d): (DVec3, DVec3)| {
+            let (n, c) = self.mirror_plane()?;
+            Some((o - 2.0 * (n.dot(o) - c) * n, d - 2.0 * d.dot(n) * n))
+        };
+        if let Some(j) = partner {
+            let rays: Option<Vec<_>> = rays.iter().map(|&r| image(r)).collect();
+            let target = self
+                .streamlines
+                .enabled_rank(j)
+                .and_then(|k| targets.get(k));
+            if let (Some(rays), Some(target)) = (rays, target) {
+                // The image's section may not fit it (the model is not symmetric): it stays.
+                if let Ok(g) = self.streamlines.section_for(j, &rays, target) {
+                    changed.push((j, g));
+                }
+            }
+        }
+        Ok(changed)
+    }
+
     fn mirrored(&self, points: &[[f64; 3]]) -> Option<Vec<[f64; 3]>> {
         let (n, c) = self.mirror_plane()?;
         let dist = |p: &[f64; 3]| plane_distance((n, c), *p);

@@ -851,6 +851,83 @@ fn grid_pixel(yaw: f32, pitch: f32, p: [f64; 3]) -> (f32, f32) {
     ((q.x + 1.0) * 400.0, (1.0 - q.y) * 300.0)
 }
 
+/// Draws a tent seen at `view` across x = `x0` +- `reach` at y = `y0` (peak 0.06 at x0) with the
+/// handle's pointer.
+fn draw_tent(h: &mut Handle, view: (f32, f32), x0: f64, reach: f64, y0: f64) {
+    let pts: Vec<(f32, f32)> = (0..=40)
+        .map(|k| {
+            let x = x0 - reach + 2.0 * reach * k as f64 / 40.0;
+            let z = 0.06 * (1.0 - (x - x0).abs() / reach);
+            grid_pixel(view.0, view.1, [x, y0, z])
+        })
+        .collect();
+    h.pointer_down(7, pts[0].0, pts[0].1, 0, 0, None, None);
+    for &(x, y) in &pts[1..] {
+        h.pointer_move(7, x, y, None);
+    }
+    h.pointer_up(7);
+}
+
+#[wasm_bindgen_test]
+fn with_mirroring_a_cross_section_reshapes_the_features_mirror_image_too() {
+    // Bumps along y at x = 0.3 and at its image across the plane x = 0.5, half-width 0.05.
+    let bump_at = |x: f64| {
+        let stroke: Vec<[f64; 3]> = (0..=20)
+            .map(|k| {
+                let t = k as f64 / 20.0;
+                let s = (std::f64::consts::PI * t).sin();
+                [x, 0.2 + 0.6 * t, 0.05 * s * s]
+            })
+            .collect();
+        serde_json::json!({"stroke": stroke, "across": "bump", "width": 0.05})
+    };
+    let session = serde_json::json!({
+        "version": 1, "region": "all",
+        "strokes": [{"family": "u", "points": (0..=10).map(|k| [0.5, 0.05 + 0.09 * k as f64, 0.0])
+            .collect::<Vec<_>>()}],
+        "features": [bump_at(0.3), bump_at(1.0 - 0.3)],
+    })
+    .to_string();
+    let mut h = grid_handle();
+    h.load_session(&session).expect("loads");
+    h.set_mirror(true);
+    h.set_mirror_axis("x").expect("axis");
+    let view = (0.0, 1.55);
+    h.set_orbit(view.0, view.1);
+    h.set_mode("section").expect("mode");
+    draw_tent(&mut h, view, 0.3, 0.12, 0.5);
+    assert!(h.message().is_empty(), "{}", h.message());
+    let f: serde_json::Value = serde_json::from_str(&h.features_json()).expect("JSON");
+    for k in 0..2 {
+        assert_eq!(f[k]["profile"], "curve", "feature {k}: {f}");
+        let w = f[k]["width"].as_f64().expect("width");
+        assert!((w - 0.12).abs() < 0.01, "feature {k}: width {w}");
+    }
+    let samples = |k: usize| -> Vec<f64> {
+        f[k]["samples"]
+            .as_array()
+            .expect("samples")
+            .iter()
+            .map(|s| s.as_f64().expect("number"))
+            .collect()
+    };
+    let (a, b) = (samples(0), samples(1));
+    assert!((a[20] - 1.0).abs() < 0.05, "a tent: {a:?}");
+    // The same symmetric tent on both (the mirrored view rays are not pixel rays, so up to the
+    // sampling of the section).
+    assert!(
+        a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 0.02),
+        "{a:?} vs {b:?}"
+    );
+    assert!(h.undo(), "one step for both");
+    let f: serde_json::Value = serde_json::from_str(&h.features_json()).expect("JSON");
+    assert_eq!(
+        (&f[0]["profile"], &f[1]["profile"]),
+        (&"bump".into(), &"bump".into())
+    );
+    assert!(!h.has_panicked());
+}
+
 #[wasm_bindgen_test]
 fn a_cross_section_drawn_across_a_feature_sets_its_profile_and_width() {
     let session = bump_session();
@@ -864,20 +941,7 @@ fn a_cross_section_drawn_across_a_feature_sets_its_profile_and_width() {
     let (yaw, pitch) = (0.0, 1.55);
     h.set_orbit(yaw, pitch);
     h.set_mode("section").expect("mode");
-    let section = |h: &mut Handle, y0: f64| {
-        let pts: Vec<(f32, f32)> = (0..=40)
-            .map(|k| {
-                let x = 0.3 + 0.4 * k as f64 / 40.0;
-                let z = 0.06 * (1.0 - (x - 0.5).abs() / 0.2);
-                grid_pixel(yaw, pitch, [x, y0, z])
-            })
-            .collect();
-        h.pointer_down(7, pts[0].0, pts[0].1, 0, 0, None, None);
-        for &(x, y) in &pts[1..] {
-            h.pointer_move(7, x, y, None);
-        }
-        h.pointer_up(7);
-    };
+    let section = |h: &mut Handle, y0: f64| draw_tent(h, (yaw, pitch), 0.5, 0.2, y0);
     section(&mut h, 0.5);
     assert!(h.message().is_empty(), "{}", h.message());
     let f = features(&h);
