@@ -19,9 +19,15 @@ use faer::{Par, Side};
 /// faer picks the supernodal factorization above a flops-per-nonzero ratio; half its default
 /// ratio makes the u and v systems of a 20k-triangle region supernodal (the two together, with
 /// their symbolic analysis, 31 -> 25-27 ms in a re-solve after a stroke changed) and leaves the
-/// sparser field system simplicial (it is slower supernodal there); 7k regions stay simplicial,
-/// and from about 100k triangles all three are supernodal with either ratio.
+/// sparser field system simplicial (it is slower supernodal there); from about 100k triangles
+/// all three are supernodal with either ratio. Below [`SMALL`] unknowns faer's default ratio
+/// is kept: there (the u and v systems of a 7k region, 3.6k unknowns) half of it made them
+/// supernodal and slower (committed re-solve at 7k, 10th percentile of 12 runs: 13.0 / 12.8 ms
+/// with the default, 13.6 / 13.6 with half).
 const SUPERNODAL: SupernodalThreshold = SupernodalThreshold(0.5);
+
+/// Systems smaller than this keep faer's default supernodal threshold.
+const SMALL: usize = 6000;
 use thiserror::Error;
 
 /// Why a linear solve failed.
@@ -490,6 +496,8 @@ fn symbolic_cholesky(
     let params = CholeskySymbolicParams {
         supernodal_flop_ratio_threshold: if simplicial {
             SupernodalThreshold::FORCE_SIMPLICIAL
+        } else if sym.nrows() < SMALL {
+            SupernodalThreshold::default()
         } else {
             SUPERNODAL
         },
