@@ -968,6 +968,10 @@ fn rays_onto_scaffold(
     let (Some((a, pa)), Some((b, pb))) = (first, last) else {
         return Err(FeatureError::TooShort(index).into());
     };
+    // One ray that hits is not a stroke.
+    if b <= a {
+        return Err(FeatureError::TooShort(index).into());
+    }
     let sc = Scaffold::new(
         surface,
         [pa, pb],
@@ -1242,6 +1246,15 @@ mod tests {
             e.to_string()
                 .contains("start the cross-section on the surface"),
             "{e}"
+        );
+        let one = &rays(0.5)[..1];
+        assert!(
+            s.section_from_rays(one, &kept).is_err(),
+            "one ray is no section"
+        );
+        assert!(
+            s.stroke_from_rays(one, &s.features()[0]).is_err(),
+            "nor a feature"
         );
         let e = s.section_from_rays(&rays(0.5), &[]).expect_err("none on");
         assert!(e.to_string().contains("turn one on"), "{e}");

@@ -1816,7 +1816,7 @@ fn push_polyline(
 }
 
 /// About how many arrows show the guidance field over the region.
-const FIELD_ARROWS: usize = 300;
+const FIELD_ARROWS: usize = 150;
 
 /// Without the worker (solves on the page's thread), a region whose last solve took longer than
 /// this updates on release only (no live preview).
