@@ -489,9 +489,7 @@ impl Streamlines {
         changed: Vec<(usize, FeatureSpec)>,
     ) -> Result<(), EditError> {
         let mut features = self.features.clone();
-        for (i, f) in changed {
-            *features.get_mut(i).ok_or(EditError::NoFeature(i))? = f;
-        }
+        replace_features(&mut features, changed)?;
         let strokes = self.strokes.clone();
         self.commit(strokes, features, false, false)
     }
@@ -610,20 +608,12 @@ impl Streamlines {
 
     /// Replaces feature `i` (settings changed, toggled).
     pub fn set_feature(&mut self, i: usize, feature: FeatureSpec) -> Result<(), EditError> {
-        self.change(|k| {
-            *k.features.get_mut(i).ok_or(EditError::NoFeature(i))? = feature;
-            Ok(())
-        })
+        self.set_features(vec![(i, feature)])
     }
 
     /// Replaces several features at once (one commit).
     pub fn set_features(&mut self, changed: Vec<(usize, FeatureSpec)>) -> Result<(), EditError> {
-        self.change(|k| {
-            for (i, f) in changed {
-                *k.features.get_mut(i).ok_or(EditError::NoFeature(i))? = f;
-            }
-            Ok(())
-        })
+        self.change(|k| replace_features(&mut k.features, changed))
     }
 
     /// Removes feature `i`.
@@ -750,7 +740,8 @@ impl Streamlines {
             None => {
                 let [a, b] =
                     [0, f.stroke.len().saturating_sub(1)].map(|k| DVec3::from_array(f.stroke[k]));
-                Scaffold::new(surface, [a, b], f.family, f.direction, i)?.chord * 0.15
+                Scaffold::new(surface, [a, b], f.family, f.direction, i)?.chord
+                    * feature::DEFAULT_WIDTH
             }
         };
         f.across = profile;
@@ -775,16 +766,11 @@ impl Streamlines {
             return Err(EditError::NoRegion);
         };
         let surface = Surface::new(d.mesh(), &d.u, &d.v, d.uv_locator());
-        let mut resolved = resolved.iter();
-        let enabled: Vec<(usize, &Resolved)> = self
-            .features
-            .iter()
-            .enumerate()
-            .filter(|(_, f)| f.enabled)
-            .filter_map(|(i, _)| resolved.next().map(|r| (i, r)))
-            .collect();
         let mut first_error = None;
-        for &(i, target) in enabled.iter().rev() {
+        let enabled = (0..self.features.len())
+            .rev()
+            .filter_map(|i| Some((i, resolved.get(self.enabled_rank(i)?)?)));
+        for (i, target) in enabled {
             match self.section_on(&surface, i, target, rays) {
                 Ok(f) => return Ok((i, f)),
                 Err(err) => {
@@ -945,6 +931,17 @@ impl Streamlines {
                 .collect()
         })
     }
+}
+
+/// Replaces the features at the given indices.
+fn replace_features(
+    features: &mut [FeatureSpec],
+    changed: Vec<(usize, FeatureSpec)>,
+) -> Result<(), EditError> {
+    for (i, f) in changed {
+        *features.get_mut(i).ok_or(EditError::NoFeature(i))? = f;
+    }
+    Ok(())
 }
 
 /// The first and last rays that hit the surface give a stroke's end points, the others are

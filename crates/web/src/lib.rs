@@ -1136,31 +1136,26 @@ impl Handle {
             && d.rays.len() >= 3
         {
             let (rays, device, samples) = (d.rays.clone(), d.device.clone(), d.samples.clone());
-            let pen = (device.as_str(), samples.as_slice());
             let t0 = now_ms();
-            if self.mode == Mode::Section {
-                let targets = self.section_targets.clone().unwrap_or_default();
-                let shown = self
-                    .section_changes(&rays, &targets)
-                    .and_then(|changed| self.streamlines.preview_changed_features(changed));
-                if shown.is_ok() {
-                    self.preview_cost = now_ms() - t0;
-                    self.last_preview = now_ms();
-                    self.upload();
-                    return;
-                }
-                self.upload_lines();
+            let shown = if self.mode == Mode::Section {
+                let targets = self.section_targets.as_deref().unwrap_or_default();
+                self.section_changes(&rays, targets)
+                    .and_then(|changed| self.streamlines.preview_changed_features(changed))
+            } else {
+                let pen = (device.as_str(), samples.as_slice());
+                let template = self.new_feature(Vec::new(), pen);
+                self.streamlines
+                    .stroke_from_rays(&rays, &template)
+                    .and_then(|stroke| {
+                        let f = self.new_feature(stroke, pen);
+                        self.streamlines.preview_feature(f)
+                    })
+            };
+            if shown.is_ok() {
+                self.preview_cost = now_ms() - t0;
+                self.last_preview = now_ms();
+                self.upload();
                 return;
-            }
-            let template = self.new_feature(Vec::new(), pen);
-            if let Ok(stroke) = self.streamlines.stroke_from_rays(&rays, &template) {
-                let f = self.new_feature(stroke, pen);
-                if self.streamlines.preview_feature(f).is_ok() {
-                    self.preview_cost = now_ms() - t0;
-                    self.last_preview = now_ms();
-                    self.upload();
-                    return;
-                }
             }
         }
         self.upload_lines();

@@ -58,7 +58,7 @@ pub struct FeatureSpec {
     pub direction: Direction,
     /// Cross-section fall-off `d_u`.
     pub across: Profile,
-    /// Half-width across the streamlines in model units; `None`: 15% of the chord.
+    /// Half-width across the streamlines in model units; `None`: [`DEFAULT_WIDTH`] of the chord.
     pub width: Option<f64>,
     /// How the half-width varies along the feature (e.g. with a pen's pressure): factors of
     /// `width` at evenly spaced points from the stroke's first end to its last, linear between;
@@ -92,6 +92,9 @@ impl FeatureSpec {
         }
     }
 }
+
+/// A feature's half-width when [`FeatureSpec::width`] is `None`, as a fraction of its chord.
+pub const DEFAULT_WIDTH: f64 = 0.15;
 
 /// The largest factor in a [`FeatureSpec::width_profile`].
 pub const MAX_WIDTH_FACTOR: f64 = 10.0;
@@ -497,7 +500,7 @@ impl Scaffold {
         } else {
             (dv, du)
         };
-        let other = if family == Family::U { "v" } else { "u" };
+        let other = family.other().name();
         if d_iso > 2.0 * d_along && d_iso > 0.5 * surface.edge {
             return Err(FeatureError::WrongFamily(index, family.name()));
         }
@@ -735,7 +738,7 @@ pub fn resolve(
     for q in &mut heights {
         q.1 *= spec.height_scale;
     }
-    let width = spec.width.unwrap_or(0.15 * sc.chord);
+    let width = spec.width.unwrap_or(DEFAULT_WIDTH * sc.chord);
     let (ax, al) = match sc.family {
         Family::U => (0, 1),
         Family::V => (1, 0),
