@@ -127,10 +127,14 @@ impl RenderMesh {
 
     /// Brings the buffers from `old` (the mesh they were built from) to `new`, a mesh with the
     /// same triangles and some vertices moved (a feature preview), recomputing only the normals
-    /// around the moved vertices. Returns whether that gives exactly what [`RenderMesh::new`]
-    /// gives for `new`; `false` (the buffers then are to be rebuilt) when the triangles differ,
-    /// a position is not finite, or a moved vertex's normals split at creases differently.
-    pub fn update(&mut self, old: &TriMesh, new: &TriMesh) -> bool {
+    /// around the moved vertices. Where a moved vertex's normals now split at creases differently
+    /// its corners are regrouped: render vertices are reused or appended (a render vertex no
+    /// triangle uses any more stays, following its mesh vertex, for the wireframe), so the
+    /// triangles change but every corner gets the position and normal [`RenderMesh::new`] gives
+    /// it. [`Update::Rebuild`] (nothing changed) when the triangles differ, a position is not
+    /// finite, or regrouping would leave more than half again as many render vertices as a
+    /// rebuild would need.
+    pub fn update(&mut self, old: &TriMesh, new: &TriMesh) -> Update {
         let (faces, nv) = (new.faces(), new.vertex_count());
         if old.faces() != faces
             || old.vertex_count() != nv
@@ -141,12 +145,13 @@ impl RenderMesh {
                 .iter()
                 .any(|p| !p.iter().all(|c| c.is_finite()))
         {
-            return false;
+            return Update::Rebuild;
         }
         let moved: Vec<usize> = (0..nv)
             .filter(|&v| old.positions()[v] != new.positions()[v])
             .collect();
-        let around = |v: usize| &self.incident[self.start[v] as usize..self.start[v + 1] as usize];
+        let (start, incident) = (&self.start, &self.incident);
+        let around = |v: usize| &incident[start[v] as usize..start[v + 1] as usize];
         // Faces that moved, and the vertices whose normals they enter.
         let mut face_moved = vec![false; faces.len()];
         let mut vertex_hit = vec![false; nv];
@@ -175,33 +180,102 @@ impl RenderMesh {
                 }
             }
         }
-        // Each hit vertex's corners, in the order `new` visits them, must split into the render
-        // vertices they had; the first corner of each gives its normal.
+        // Each hit vertex's corners, grouped by normal in the order `new` visits them (as
+        // `new` groups them); a group keeps the render vertex its corners had when they all had
+        // the same one and no other group has it, else it is regrouped.
         let cos_limit = self.crease_deg.to_radians().cos();
-        let mut updates: Vec<(u32, [f64; 3])> = Vec::new();
+        let mut normals: Vec<(u32, [f64; 3])> = Vec::new();
+        let mut corners: Vec<(usize, usize)> = Vec::new();
+        let mut groups: Vec<[f64; 3]> = Vec::new();
+        let mut group_of: Vec<usize> = Vec::new();
+        let mut regrouped = false;
+        // Regrouping's changes, made once it is known the buffers are kept: render vertices
+        // appended (their mesh vertex) and triangle corners given another render vertex.
+        let mut added: Vec<u32> = Vec::new();
+        let mut retriangled: Vec<(usize, u32)> = Vec::new();
         for &v in &hit {
             let ring = around(v);
-            let mut made: Vec<(u32, [f64; 3])> = Vec::new();
+            corners.clear();
+            groups.clear();
+            group_of.clear();
             for &fi in ring {
                 let fi = fi as usize;
                 let Some(k) = faces[fi].iter().position(|&w| w as usize == v) else {
-                    return false;
+                    return Update::Rebuild;
                 };
                 let n = corner_normal(fi, ring, &face_n, &face_unit, cos_limit);
-                let had = self.triangles[3 * fi + k];
                 let same = |m: &[f64; 3]| {
                     (m[0] - n[0]).abs() + (m[1] - n[1]).abs() + (m[2] - n[2]).abs() < 1e-6
                 };
-                match made.iter().rev().find(|(_, m)| same(m)) {
-                    Some(&(r, _)) if r == had => {}
-                    Some(_) => return false,
-                    None if made.iter().any(|&(r, _)| r == had) => return false,
-                    None => made.push((had, n)),
+                let g = match groups.iter().rposition(same) {
+                    Some(g) => g,
+                    None => {
+                        groups.push(n);
+                        groups.len() - 1
+                    }
+                };
+                corners.push((fi, k));
+                group_of.push(g);
+            }
+            let had = |c: usize| self.triangles[3 * corners[c].0 + corners[c].1];
+            // The render vertex of each group, when its corners agree on one.
+            let mut kept: Vec<Option<u32>> = vec![None; groups.len()];
+            let mut agree = true;
+            for (c, &g) in group_of.iter().enumerate() {
+                match kept[g] {
+                    None => kept[g] = Some(had(c)),
+                    Some(r) if r == had(c) => {}
+                    Some(_) => agree = false,
                 }
             }
-            updates.extend(made);
+            let distinct = (0..kept.len()).all(|a| (0..a).all(|b| kept[a] != kept[b]));
+            if agree && distinct {
+                normals.extend(
+                    kept.iter()
+                        .zip(&groups)
+                        .filter_map(|(r, n)| Some(((*r)?, *n))),
+                );
+                continue;
+            }
+            // Regroup: each group takes its first corner's render vertex if still free, else any
+            // free one of this vertex, else a new one.
+            regrouped = true;
+            let mut free: Vec<u32> = Vec::new();
+            for c in 0..corners.len() {
+                if !free.contains(&had(c)) {
+                    free.push(had(c));
+                }
+            }
+            let mut chosen: Vec<u32> = Vec::with_capacity(groups.len());
+            for g in 0..groups.len() {
+                let first = group_of.iter().position(|&x| x == g).map(had);
+                let r = match first.and_then(|r| free.iter().position(|&x| x == r)) {
+                    Some(i) => free.remove(i),
+                    None if !free.is_empty() => free.remove(0),
+                    None => {
+                        added.push(v as u32);
+                        (self.positions.len() + added.len() - 1) as u32
+                    }
+                };
+                chosen.push(r);
+                normals.push((r, groups[g]));
+            }
+            for (c, &(fi, k)) in corners.iter().enumerate() {
+                retriangled.push((3 * fi + k, chosen[group_of[c]]));
+            }
         }
-        for (r, n) in updates {
+        if self.positions.len() + added.len() > nv + nv / 2 + 16 {
+            return Update::Rebuild;
+        }
+        for v in added {
+            self.positions.push([0.0; 3]);
+            self.normals.push([0.0; 3]);
+            self.source.push(v);
+        }
+        for (slot, r) in retriangled {
+            self.triangles[slot] = r;
+        }
+        for (r, n) in normals {
             self.normals[r as usize] = n.map(|c| c as f32);
         }
         for (r, &v) in self.source.iter().enumerate() {
@@ -209,8 +283,24 @@ impl RenderMesh {
                 self.positions[r] = new.positions()[v as usize].map(|c| c as f32);
             }
         }
-        true
+        if regrouped {
+            Update::Regrouped
+        } else {
+            Update::Vertices
+        }
     }
+}
+
+/// What [`RenderMesh::update`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Update {
+    /// Nothing: the buffers are to be rebuilt with [`RenderMesh::new`].
+    Rebuild,
+    /// Positions and normals changed: the buffers are what [`RenderMesh::new`] would give.
+    Vertices,
+    /// Some corners changed render vertex as well (vertices may have been appended): the
+    /// triangles are to be written again too.
+    Regrouped,
 }
 
 /// A face's cross product (twice its area along its normal); zero when degenerate.
@@ -322,29 +412,61 @@ mod tests {
             .count();
         assert!(moved > 20 && moved < m.vertex_count() / 4, "{moved}");
         let mut r = RenderMesh::new(&m, CREASE_ANGLE_DEG);
-        assert!(r.update(&m, &smooth));
+        assert_eq!(r.update(&m, &smooth), Update::Vertices);
         assert_eq!(r, RenderMesh::new(&smooth, CREASE_ANGLE_DEG));
         assert_ne!(r, RenderMesh::new(&m, CREASE_ANGLE_DEG));
         // Nothing moved: nothing to do.
-        assert!(r.update(&smooth, &smooth));
+        assert_eq!(r.update(&smooth, &smooth), Update::Vertices);
         assert_eq!(r, RenderMesh::new(&smooth, CREASE_ANGLE_DEG));
-        // A spike sharp enough to split normals at new creases is refused (the caller rebuilds);
-        // so are other triangles and non-finite positions.
+        // A spike sharp enough to split normals at new creases regroups the corners around it:
+        // render vertices are appended, and every corner and wireframe end shows what a rebuild
+        // shows.
         let mut spike = smooth.positions().to_vec();
         spike[m.vertex_count() / 2][0] += 0.2 * d;
         let spike = TriMesh::new(spike, m.faces().to_vec()).expect("mesh");
         let before = r.clone();
-        assert!(!r.update(&smooth, &spike));
-        assert_eq!(r, before, "unchanged when refused");
-        assert!(RenderMesh::new(&spike, CREASE_ANGLE_DEG).positions.len() > before.positions.len());
+        assert_eq!(r.update(&smooth, &spike), Update::Regrouped);
+        let rebuilt = RenderMesh::new(&spike, CREASE_ANGLE_DEG);
+        assert!(rebuilt.positions.len() > before.positions.len());
+        assert!(r.positions.len() > before.positions.len());
+        assert_shows_the_same(&r, &rebuilt);
+        // And back: the spike's corners merge again (its extra render vertices stay unused).
+        assert_eq!(r.update(&spike, &smooth), Update::Regrouped);
+        assert_shows_the_same(&r, &RenderMesh::new(&smooth, CREASE_ANGLE_DEG));
+        assert_eq!(r.update(&smooth, &spike), Update::Regrouped);
+        assert_shows_the_same(&r, &rebuilt);
+        // Other triangles and non-finite positions are refused (the caller rebuilds), leaving
+        // the buffers as they were.
+        let kept = r.clone();
         let mut fewer = m.faces().to_vec();
         fewer.pop();
         let other = TriMesh::new(m.positions().to_vec(), fewer).expect("mesh");
-        assert!(!r.update(&smooth, &other));
-        let mut nan = smooth.positions().to_vec();
+        assert_eq!(r.update(&spike, &other), Update::Rebuild);
+        let mut nan = spike.positions().to_vec();
         nan[3][1] = f64::NAN;
         let nan = TriMesh::new(nan, m.faces().to_vec()).expect("mesh");
-        assert!(!r.update(&smooth, &nan));
+        assert_eq!(r.update(&spike, &nan), Update::Rebuild);
+        assert_eq!(r, kept);
+    }
+
+    /// Every triangle corner and wireframe end of `a` has the position and normal it has in `b`.
+    fn assert_shows_the_same(a: &RenderMesh, b: &RenderMesh) {
+        assert_eq!(a.triangles.len(), b.triangles.len());
+        for (i, (&x, &y)) in a.triangles.iter().zip(&b.triangles).enumerate() {
+            let (x, y) = (x as usize, y as usize);
+            assert_eq!(a.positions[x], b.positions[y], "corner {i}");
+            assert_eq!(a.normals[x], b.normals[y], "corner {i}");
+            assert_eq!(a.source[x], b.source[y], "corner {i}");
+        }
+        assert_eq!(a.edges.len(), b.edges.len());
+        for (&x, &y) in a.edges.iter().zip(&b.edges) {
+            assert_eq!(a.positions[x as usize], b.positions[y as usize]);
+        }
+        // Corners that share a render vertex in `b` share one in `a` (smooth where `b` is).
+        let mut seen = std::collections::HashMap::new();
+        for (&x, &y) in a.triangles.iter().zip(&b.triangles) {
+            assert_eq!(*seen.entry(y).or_insert(x), x);
+        }
     }
 
     #[test]

@@ -12,6 +12,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::Vec3;
 use streamform_editor::history::History;
+use streamform_editor::render_mesh::Update;
 use streamform_editor::session::{mesh_hash, MeshRef, PointerInput, Session, View};
 use streamform_editor::streamlines::{EditError, Wanted};
 use streamform_editor::{Document, OrbitCamera, Pointers, RenderMesh, Streamlines};
@@ -1677,15 +1678,19 @@ impl Handle {
         let Some(r) = &mut self.renderer else { return };
         let mut display = self.streamlines.display(self.doc.mesh());
         // The same triangles (a live preview): the buffers are updated around the vertices that
-        // moved, if any, and only the vertex buffer is written.
-        let same = self.shown.as_mut().is_some_and(|(m, rm)| {
-            let updated = rm.update(m, &display.mesh);
-            if updated {
-                *m = std::mem::take(&mut display.mesh);
+        // moved, if any; only the vertex buffer is written, and the triangles too where creases
+        // split differently.
+        let update = match &mut self.shown {
+            Some((m, rm)) => {
+                let u = rm.update(m, &display.mesh);
+                if u != Update::Rebuild {
+                    *m = std::mem::take(&mut display.mesh);
+                }
+                u
             }
-            updated
-        });
-        if !same {
+            None => Update::Rebuild,
+        };
+        if update == Update::Rebuild {
             let rm = RenderMesh::new(
                 &display.mesh,
                 streamform_editor::render_mesh::CREASE_ANGLE_DEG,
@@ -1705,7 +1710,12 @@ impl Handle {
                 region: display.in_region[src as usize],
             })
             .collect();
-        if !(same && r.set_vertices(&vertices)) {
+        let written = match update {
+            Update::Vertices => r.set_vertices(&vertices),
+            Update::Regrouped => r.set_vertices_and_triangles(&vertices, &rm.triangles),
+            Update::Rebuild => false,
+        };
+        if !written {
             r.set_mesh(&vertices, &rm.triangles, &rm.edges);
         }
         self.upload_lines();

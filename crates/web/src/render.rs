@@ -74,10 +74,50 @@ struct Pipelines {
 
 struct MeshBuffers {
     vertices: wgpu::Buffer,
+    /// What `vertices` and `triangles` hold (so a rewrite sends only the range that changed).
+    vertex_copy: Vec<GpuVertex>,
+    triangle_copy: Vec<u32>,
     triangles: wgpu::Buffer,
     triangle_count: u32,
     edges: wgpu::Buffer,
     edge_count: u32,
+}
+
+const VERTEX_USAGE: wgpu::BufferUsages =
+    wgpu::BufferUsages::VERTEX.union(wgpu::BufferUsages::COPY_DST);
+const INDEX_USAGE: wgpu::BufferUsages =
+    wgpu::BufferUsages::INDEX.union(wgpu::BufferUsages::COPY_DST);
+
+/// Brings a GPU buffer and its copy to `new`: the same length sends only the range from the
+/// first to the last element that differs (bitwise); another length makes a new buffer.
+fn rewrite<T: Pod>(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    (buffer, copy): (&mut wgpu::Buffer, &mut Vec<T>),
+    new: &[T],
+    usage: wgpu::BufferUsages,
+) {
+    if copy.len() != new.len() {
+        *buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: None,
+            contents: bytemuck::cast_slice(new),
+            usage,
+        });
+        *copy = new.to_vec();
+        return;
+    }
+    let differs = |i: &usize| bytemuck::bytes_of(&copy[*i]) != bytemuck::bytes_of(&new[*i]);
+    let Some(first) = (0..new.len()).find(differs) else {
+        return;
+    };
+    let last = (first..new.len()).rev().find(differs).unwrap_or(first);
+    let size = std::mem::size_of::<T>();
+    queue.write_buffer(
+        buffer,
+        (first * size) as u64,
+        bytemuck::cast_slice(&new[first..=last]),
+    );
+    copy[first..=last].copy_from_slice(&new[first..=last]);
 }
 
 /// GPU state for one canvas.
@@ -346,16 +386,10 @@ impl Renderer {
                 })
         };
         self.mesh = Some(MeshBuffers {
-            vertices: make(
-                "vertices",
-                bytemuck::cast_slice(vertices),
-                wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-            ),
-            triangles: make(
-                "triangles",
-                bytemuck::cast_slice(triangles),
-                wgpu::BufferUsages::INDEX,
-            ),
+            vertices: make("vertices", bytemuck::cast_slice(vertices), VERTEX_USAGE),
+            vertex_copy: vertices.to_vec(),
+            triangle_copy: triangles.to_vec(),
+            triangles: make("triangles", bytemuck::cast_slice(triangles), INDEX_USAGE),
             triangle_count: triangles.len() as u32,
             edges: make(
                 "edges",
@@ -366,17 +400,53 @@ impl Renderer {
         });
     }
 
-    /// Rewrites the vertices of the mesh on display in place (same count, same triangles);
-    /// returns `false` (nothing done) when there is no such mesh.
+    /// Rewrites the vertices of the mesh on display in place (same count, same triangles),
+    /// sending only the range that changed; returns `false` (nothing done) when there is no such
+    /// mesh.
     pub fn set_vertices(&mut self, vertices: &[GpuVertex]) -> bool {
-        let bytes: &[u8] = bytemuck::cast_slice(vertices);
-        match &self.mesh {
-            Some(m) if m.vertices.size() == bytes.len() as u64 => {
-                self.queue.write_buffer(&m.vertices, 0, bytes);
+        match &mut self.mesh {
+            Some(m) if m.vertex_copy.len() == vertices.len() => {
+                rewrite(
+                    &self.device,
+                    &self.queue,
+                    (&mut m.vertices, &mut m.vertex_copy),
+                    vertices,
+                    VERTEX_USAGE,
+                );
                 true
             }
             _ => false,
         }
+    }
+
+    /// Replaces the vertices and triangles of the mesh on display, keeping its wireframe (whose
+    /// indices must still be valid), sending only what changed; returns `false` (nothing done)
+    /// when there is no mesh.
+    pub fn set_vertices_and_triangles(
+        &mut self,
+        vertices: &[GpuVertex],
+        triangles: &[u32],
+    ) -> bool {
+        let Some(m) = &mut self.mesh else {
+            return false;
+        };
+        let (d, q) = (&self.device, &self.queue);
+        rewrite(
+            d,
+            q,
+            (&mut m.vertices, &mut m.vertex_copy),
+            vertices,
+            VERTEX_USAGE,
+        );
+        rewrite(
+            d,
+            q,
+            (&mut m.triangles, &mut m.triangle_copy),
+            triangles,
+            INDEX_USAGE,
+        );
+        m.triangle_count = triangles.len() as u32;
+        true
     }
 
     /// Uploads stroke polylines (a line list; empty removes them): the first `bold` vertices
