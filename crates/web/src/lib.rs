@@ -183,6 +183,8 @@ struct Drawing {
     radius: f64,
     /// Feature mode: the view rays of the pointer samples.
     rays: Vec<(DVec3, DVec3)>,
+    /// Feature mode: where each ray is shown ([`Handle::air_point`]).
+    air: Vec<[f64; 3]>,
     /// Every pointer event of the stroke: x, y, pressure, milliseconds since the first.
     samples: Vec<[f64; 4]>,
     /// Pen pressure at each of `points` (0.5, a pen's mid pressure, for other devices).
@@ -191,6 +193,18 @@ struct Drawing {
     device: String,
     /// When the stroke started.
     t0: f64,
+}
+
+impl Drawing {
+    /// The points the stroke is shown by: the rays' points off the surface too for a feature or
+    /// a section, else the surface points.
+    fn shown(&self) -> &[[f64; 3]] {
+        if self.air.is_empty() {
+            &self.points
+        } else {
+            &self.air
+        }
+    }
 }
 
 impl Default for Handle {
@@ -458,6 +472,11 @@ impl Handle {
                         seed,
                         radius: 0.0,
                         rays: vec![self.ray(x, y)],
+                        air: if matches!(self.mode, Mode::Feature | Mode::Section) {
+                            vec![self.air_point(p, self.ray(x, y), Some(p))]
+                        } else {
+                            Vec::new()
+                        },
                         samples: vec![sample(x, y, pressure, 0.0)],
                         pressures: vec![pen_pressure(&device, pressure)],
                         device,
@@ -768,6 +787,14 @@ impl Handle {
     /// stroke of its family), or "" (drawn in grey on the model while so).
     pub fn drawing_problem(&self) -> String {
         self.drawing_problem.clone().unwrap_or_default()
+    }
+
+    /// The stroke being drawn as it is shown on the model, as JSON `[[x, y, z], ...]` (empty
+    /// when none): a feature's or section's as the pointer went, also off the surface
+    /// ([`Handle::air_point`]); other strokes' where they meet the surface.
+    pub fn drawing_json(&self) -> String {
+        let shown = self.drawing.as_ref().map_or(&[][..], Drawing::shown);
+        serde_json::json!(shown).to_string()
     }
 
     /// The shell started a solve worker (`on`), or it failed and solves run here again. Edits
@@ -1124,10 +1151,24 @@ impl Handle {
     fn feature_move(&mut self, x: f32, y: f32) {
         let ray = self.ray(x, y);
         let hit = self.pick_edited(x, y);
+        let Some(start) = self
+            .drawing
+            .as_ref()
+            .and_then(|d| d.points.first().copied())
+        else {
+            return;
+        };
+        // Shown in front of the model outside the region too.
+        let nearest = [hit, self.pick(x, y)].into_iter().flatten().min_by(|a, b| {
+            let depth = |p: &[f64; 3]| (DVec3::from_array(*p) - ray.0).dot(ray.1);
+            depth(a).total_cmp(&depth(b))
+        });
+        let shown = self.air_point(start, ray, nearest);
         let Some(d) = self.drawing.as_mut() else {
             return;
         };
         d.rays.push(ray);
+        d.air.push(shown);
         if let Some(p) = hit {
             d.points.push(p);
         }
@@ -1160,6 +1201,30 @@ impl Handle {
             }
         }
         self.upload_lines();
+    }
+
+    /// Where a feature's or section's pointer ray is shown while it is drawn: where it meets the
+    /// surface in front of the plane facing the eye through the stroke's first point `start`,
+    /// else where it meets that plane (an outline is drawn above the surface as seen from the
+    /// side), a little towards the eye so that it shows over the surface.
+    fn air_point(
+        &self,
+        start: [f64; 3],
+        (o, dir): (DVec3, DVec3),
+        hit: Option<[f64; 3]>,
+    ) -> [f64; 3] {
+        let start = DVec3::from_array(start);
+        let eye = self.camera.eye().as_dvec3();
+        let forward = (start - eye).try_normalize().unwrap_or(dir);
+        let along = dir.dot(forward);
+        let plane = (along > 1e-9).then(|| (start - o).dot(forward) / along);
+        let on_surface = hit.map(|h| (DVec3::from_array(h) - o).dot(dir) / dir.length_squared());
+        let t = match (on_surface, plane) {
+            (Some(a), Some(b)) => a.min(b),
+            (a, b) => a.or(b).unwrap_or(0.0),
+        };
+        let p = o + dir * t;
+        (p + (eye - p).normalize_or_zero() * (0.004 * self.diagonal)).to_array()
     }
 
     /// Feature mode, pointer released: the rays become a feature.
@@ -1770,7 +1835,8 @@ impl Handle {
                 Mode::V => [0.3, 0.45, 0.95],
                 _ => [0.2, 0.8, 0.3],
             };
-            push_polyline(&mut lines, d.points.iter().map(f32s), color);
+            // A feature's or section's stroke is drawn as the pointer went, also off the surface.
+            push_polyline(&mut lines, d.shown().iter().map(f32s), color);
         }
         // The field's arrows last: they are drawn thin.
         let bold = lines.len();

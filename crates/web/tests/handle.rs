@@ -979,3 +979,53 @@ fn a_cross_section_drawn_across_a_feature_sets_its_profile_and_width() {
     assert_eq!(h.features_json(), before);
     assert!(!h.has_panicked());
 }
+
+#[wasm_bindgen_test]
+fn a_feature_outline_drawn_above_the_surface_is_shown_where_the_pointer_went() {
+    let session = serde_json::json!({
+        "version": 1, "region": "all",
+        "strokes": [{"family": "u", "points": (0..=10).map(|k| [0.5, 0.05 + 0.09 * k as f64, 0.0])
+            .collect::<Vec<_>>()}],
+    })
+    .to_string();
+    let mut h = grid_handle();
+    h.load_session(&session).expect("loads");
+    let view = (0.0, 1.2);
+    h.set_orbit(view.0, view.1);
+    h.set_mode("feature").expect("mode");
+    // From a point on the surface up into the air and down again, across the u stroke.
+    let path: Vec<[f64; 3]> = (0..=20)
+        .map(|k| {
+            let x = 0.3 + 0.4 * k as f64 / 20.0;
+            [
+                x,
+                0.5,
+                0.15 * (std::f64::consts::PI * k as f64 / 20.0).sin(),
+            ]
+        })
+        .collect();
+    let pixels: Vec<(f32, f32)> = path
+        .iter()
+        .map(|&p| grid_pixel(view.0, view.1, p))
+        .collect();
+    h.pointer_down(3, pixels[0].0, pixels[0].1, 0, 0, None, None);
+    for &(x, y) in &pixels[1..] {
+        h.pointer_move(3, x, y, None);
+    }
+    let shown: Vec<[f64; 3]> = serde_json::from_str(&h.drawing_json()).expect("JSON");
+    assert_eq!(shown.len(), pixels.len(), "one point per pointer event");
+    // Each shown point is seen at its pointer's pixel (up to the small lift towards the eye)...
+    for (p, &(x, y)) in shown.iter().zip(&pixels) {
+        let (px, py) = grid_pixel(view.0, view.1, *p);
+        assert!(
+            (px - x).abs() < 3.0 && (py - y).abs() < 3.0,
+            "{p:?}: ({px}, {py}) vs ({x}, {y})"
+        );
+    }
+    // ...and the outline's middle is shown above the surface, not on the plane behind it.
+    let top = shown.iter().map(|p| p[2]).fold(f64::NEG_INFINITY, f64::max);
+    assert!(top > 0.05, "highest shown point at z = {top}");
+    h.pointer_up(3);
+    assert_eq!(h.drawing_json(), "[]");
+    assert!(!h.has_panicked());
+}
