@@ -337,6 +337,9 @@ let storageWarned = false;
  * fit; the document itself is always tried. If not even that fits, a message says so once.
  */
 function autosave(h: Handle): void {
+  // While an edit waits for the worker the document is still the one before it (and a restored
+  // autosave's history goes with the restored document): it is saved once the edit is done.
+  if ((JSON.parse(h.design_state()) as DesignState).solving) return;
   const session = h.session_json();
   let history: { past: unknown[]; future: unknown[] } = { past: [], future: [] };
   try {

@@ -922,15 +922,34 @@ impl Handle {
         Ok(())
     }
 
-    /// Restores an autosave (session + history) without adding an undo step.
+    /// Restores an autosave (session + history) without adding an undo step; with the worker,
+    /// once its design arrives (see [`Handle::load_session`]).
     pub fn restore_autosave(&mut self, session: &str, history: &str) -> Result<(), JsError> {
         let s = Session::parse(session).map_err(|e| JsError::new(&format!("autosave: {e}")))?;
         let hv: serde_json::Value =
             serde_json::from_str(history).map_err(|e| JsError::new(&format!("autosave: {e}")))?;
         let h = History::from_value(&hv).map_err(|e| JsError::new(&format!("autosave: {e}")))?;
-        self.apply_session_now(&s, false)?;
-        self.history = h;
+        if !self.worker {
+            self.apply_session_now(&s, false)?;
+            self.history = h;
+            self.set_view(s.view);
+            return Ok(());
+        }
+        // With the worker (an autosave made on the user's own mesh, restored once it is opened
+        // again), the design is solved there like a loaded session's, and the history becomes
+        // the autosave's with it (an undo pressed meanwhile waits behind the restore).
+        self.cancel_pending();
+        self.switch_mesh_for(&s)
+            .map_err(|e| JsError::new(&e.to_string()))?;
         self.set_view(s.view);
+        self.submit(
+            Box::new(move |handle| {
+                handle.apply_session(&s, false)?;
+                handle.history = h.clone();
+                Ok(())
+            }),
+            false,
+        );
         Ok(())
     }
 

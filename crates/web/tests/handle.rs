@@ -1029,3 +1029,59 @@ fn a_feature_outline_drawn_above_the_surface_is_shown_where_the_pointer_went() {
     assert_eq!(h.drawing_json(), "[]");
     assert!(!h.has_panicked());
 }
+
+#[wasm_bindgen_test]
+fn with_a_worker_an_autosave_is_restored_there_with_its_history() {
+    let state = |h: &Handle| -> serde_json::Value {
+        serde_json::from_str(&h.design_state()).expect("JSON")
+    };
+    // The autosave of a page that loaded a stroke and then the bump on it (two undo steps).
+    let one_stroke = serde_json::json!({
+        "version": 1, "region": "all",
+        "strokes": [{"family": "u", "points": (0..=10).map(|k| [0.5, 0.05 + 0.09 * k as f64, 0.0])
+            .collect::<Vec<_>>()}],
+    })
+    .to_string();
+    let mut made = grid_handle();
+    made.load_session(&one_stroke).expect("loads");
+    made.load_session(&bump_session()).expect("loads");
+    let (session, history) = (made.session_json(), made.history_json());
+    assert_eq!(state(&made)["features"], 1);
+
+    let mut h = grid_handle();
+    h.set_worker(true);
+    h.set_worker_min_ms(0.0);
+    let mut w = SolveWorker::new();
+    h.restore_autosave(&session, &history).expect("restores");
+    let s = state(&h);
+    assert_eq!(
+        (&s["solving"], &s["features"], &s["can_undo"]),
+        (&true.into(), &0.into(), &false.into()),
+        "waits for the worker: {s}"
+    );
+    assert!(serve_jobs(&mut h, &mut w) > 0);
+    let s = state(&h);
+    assert_eq!(
+        (&s["solving"], &s["strokes"], &s["features"], &s["can_undo"]),
+        (&false.into(), &1.into(), &1.into(), &true.into()),
+        "{s}"
+    );
+    assert_eq!(h.history_json(), history, "the autosave's history");
+    assert_eq!(
+        h.export("obj").expect("obj"),
+        made.export("obj").expect("obj")
+    );
+    // Its steps undo as they did on the page that made it.
+    assert!(h.undo());
+    serve_jobs(&mut h, &mut w);
+    let s = state(&h);
+    assert_eq!(
+        (&s["strokes"], &s["features"]),
+        (&1.into(), &0.into()),
+        "{s}"
+    );
+    // A broken autosave is refused at once, leaving the document.
+    assert!(h.restore_autosave("{", &history).is_err());
+    assert_eq!(state(&h)["strokes"], 1);
+    assert!(!h.has_panicked());
+}
