@@ -611,6 +611,13 @@ fn with_a_worker_the_design_arrives_later_and_matches_a_local_solve() {
     assert!(!h.has_panicked());
 }
 
+/// For the grid: the u stroke of [`bump_session`] alone.
+fn u_stroke_session() -> String {
+    let mut s: serde_json::Value = serde_json::from_str(&bump_session()).expect("JSON");
+    s["features"] = serde_json::json!([]);
+    s.to_string()
+}
+
 /// For the grid: a u stroke along y at x = 0.5 and a bump feature drawn above it (height 0.08,
 /// half-width 0.1).
 fn bump_session() -> String {
@@ -982,14 +989,8 @@ fn a_cross_section_drawn_across_a_feature_sets_its_profile_and_width() {
 
 #[wasm_bindgen_test]
 fn a_feature_outline_drawn_above_the_surface_is_shown_where_the_pointer_went() {
-    let session = serde_json::json!({
-        "version": 1, "region": "all",
-        "strokes": [{"family": "u", "points": (0..=10).map(|k| [0.5, 0.05 + 0.09 * k as f64, 0.0])
-            .collect::<Vec<_>>()}],
-    })
-    .to_string();
     let mut h = grid_handle();
-    h.load_session(&session).expect("loads");
+    h.load_session(&u_stroke_session()).expect("loads");
     let view = (0.0, 1.2);
     h.set_orbit(view.0, view.1);
     h.set_mode("feature").expect("mode");
@@ -1036,14 +1037,8 @@ fn with_a_worker_an_autosave_is_restored_there_with_its_history() {
         serde_json::from_str(&h.design_state()).expect("JSON")
     };
     // The autosave of a page that loaded a stroke and then the bump on it (two undo steps).
-    let one_stroke = serde_json::json!({
-        "version": 1, "region": "all",
-        "strokes": [{"family": "u", "points": (0..=10).map(|k| [0.5, 0.05 + 0.09 * k as f64, 0.0])
-            .collect::<Vec<_>>()}],
-    })
-    .to_string();
     let mut made = grid_handle();
-    made.load_session(&one_stroke).expect("loads");
+    made.load_session(&u_stroke_session()).expect("loads");
     made.load_session(&bump_session()).expect("loads");
     let (session, history) = (made.session_json(), made.history_json());
     assert_eq!(state(&made)["features"], 1);
