@@ -311,17 +311,22 @@ test("painting a region, showing the field and drawing a cross-section profile",
   await drag(page, [[cx - 20, cy + 5], [cx - 18, cy + 60], [cx - 20, cy + 115]]);
   assert.equal((await state(page)).strokes, 1);
   await settle(page);
-  const countYellow = async () => {
+  // The arrows are near-black over the grey surface and its red/blue grid (the page's dark
+  // background counts too, the same before and after).
+  const countDark = async () => {
     const { data: d } = await imageData(page, await shot(page));
     let n = 0;
-    for (let i = 0; i < d.length; i += 4) if (d[i] > 180 && d[i + 1] > 150 && d[i] - d[i + 2] > 70) n++;
+    for (let i = 0; i < d.length; i += 4) {
+      const hi = Math.max(d[i], d[i + 1], d[i + 2]);
+      if (hi < 90 && hi - Math.min(d[i], d[i + 1], d[i + 2]) < 25) n++;
+    }
     return n;
   };
-  const before = await countYellow();
+  const before = await countDark();
   await page.locator("[data-testid=show-field]").check();
   await settle(page);
-  const after = await countYellow();
-  assert.ok(after > before + 200, `field segments drawn (${before} -> ${after} yellow pixels)`);
+  const after = await countDark();
+  assert.ok(after > before + 200, `field arrows drawn (${before} -> ${after} dark pixels)`);
   await page.screenshot({ path: outPath("modeler-paint-field.png") });
   await page.locator("[data-testid=show-field]").uncheck();
   // A session file with a feature along the u stroke, opened like a mesh file (Open... accepts

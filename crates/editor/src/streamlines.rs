@@ -900,7 +900,7 @@ impl Streamlines {
         }
         let mut chosen: Vec<usize> = nearest.into_values().map(|(_, f)| f).collect();
         chosen.sort_unstable();
-        let len = 0.7 * spacing;
+        let len = 0.6 * spacing;
         let mut out = Vec::with_capacity(3 * chosen.len());
         for f in chosen {
             let t = d.field.tau[f];
@@ -915,7 +915,7 @@ impl Streamlines {
             let side = n.cross(t);
             out.push((tail.to_array(), head.to_array()));
             for sign in [-1.0, 1.0] {
-                let barb = head - t * (0.3 * len) + side * (sign * 0.15 * len);
+                let barb = head - t * (0.3 * len) + side * (sign * 0.18 * len);
                 out.push((head.to_array(), barb.to_array()));
             }
         }
@@ -1181,6 +1181,41 @@ mod tests {
             points: (0..=10)
                 .map(|k| [0.5, 0.05 + 0.09 * k as f64, 0.0])
                 .collect(),
+        }
+    }
+
+    #[test]
+    fn the_field_shows_as_evenly_spread_arrows_across_a_u_stroke() {
+        let mut s = Streamlines::default();
+        assert!(s.field_lines(50).is_empty(), "no design, no arrows");
+        s.set_region(&disc(), &RegionSpec::All).expect("disc");
+        s.solve_with(Some(u_along_y())).expect("solves");
+        let lines = s.field_lines(50);
+        // Shaft, then its two barbs, per arrow.
+        assert_eq!(lines.len() % 3, 0);
+        let arrows: Vec<_> = lines.chunks(3).collect();
+        assert!((25..=70).contains(&arrows.len()), "{} arrows", arrows.len());
+        let spacing = (1.0f64 / 50.0).sqrt();
+        let mut centres = Vec::new();
+        for a in &arrows {
+            let (tail, head) = (DVec3::from_array(a[0].0), DVec3::from_array(a[0].1));
+            let shaft = head - tail;
+            assert!((shaft.length() - 0.6 * spacing).abs() < 1e-9, "{shaft}");
+            // On the plane, across the u stroke (along x: where u grows), the barbs at the head.
+            assert!(tail.z.abs() < 1e-12 && head.z.abs() < 1e-12);
+            assert!(shaft.x.abs() > 0.95 * shaft.length(), "{shaft}");
+            assert!(a[1].0 == a[0].1 && a[2].0 == a[0].1);
+            centres.push((tail + head) / 2.0);
+        }
+        // All arrows point the same way, and no two are much closer than the spacing.
+        let sign = (arrows[0][0].1[0] - arrows[0][0].0[0]).signum();
+        assert!(arrows
+            .iter()
+            .all(|a| (a[0].1[0] - a[0].0[0]).signum() == sign));
+        for (i, a) in centres.iter().enumerate() {
+            for b in &centres[..i] {
+                assert!(a.distance(*b) > 0.3 * spacing, "{a} and {b}");
+            }
         }
     }
 

@@ -1857,14 +1857,14 @@ impl Handle {
             // A feature's or section's stroke is drawn as the pointer went, also off the surface.
             push_polyline(&mut lines, d.shown().iter().map(f32s), color);
         }
-        // The field's arrows last: they are drawn thin.
+        // The field's arrows last: they are drawn of medium weight, dark over the grid.
         let bold = lines.len();
         if self.show_field {
             for (a, b) in self.streamlines.field_lines(FIELD_ARROWS) {
                 for p in [a, b] {
                     lines.push(LineVertex {
                         pos: f32s(&p),
-                        color: [0.85, 0.42, 0.01],
+                        color: [0.03, 0.03, 0.035],
                     });
                 }
             }
@@ -1906,7 +1906,7 @@ fn push_polyline(
 }
 
 /// About how many arrows show the guidance field over the region.
-const FIELD_ARROWS: usize = 150;
+const FIELD_ARROWS: usize = 64;
 
 /// Without the worker (solves on the page's thread), a region whose last solve took longer than
 /// this updates on release only (no live preview).

@@ -450,7 +450,7 @@ impl Renderer {
     }
 
     /// Uploads stroke polylines (a line list; empty removes them): the first `bold` vertices
-    /// are drawn bold (strokes), the rest one pixel wide (the field's arrows).
+    /// are drawn bold (strokes), the rest of medium weight (the field's arrows).
     pub fn set_lines(&mut self, lines: &[LineVertex], bold: usize) {
         let bold = bold.min(lines.len()) as u32;
         self.lines = (!lines.is_empty()).then(|| {
@@ -568,8 +568,10 @@ impl Renderer {
                 pass.set_pipeline(&p.line);
                 pass.set_vertex_buffer(0, b.slice(..));
                 pass.draw(0..*bold, 0..9);
-                // Instance 4 of the 3 x 3 offsets is the unshifted one.
-                pass.draw(*bold..*n, 4..5);
+                // The rest medium: the middle row and column of the 3 x 3 offsets (a plus).
+                pass.draw(*bold..*n, 3..6);
+                pass.draw(*bold..*n, 1..2);
+                pass.draw(*bold..*n, 7..8);
             }
         }
         self.queue.submit(Some(enc.finish()));
