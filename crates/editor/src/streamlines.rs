@@ -17,8 +17,6 @@ use thiserror::Error;
 
 use crate::session::{trim_inputs, PointerInput, Session};
 
-use streamform_solver::geometry::ray_cast;
-
 /// Why an edit was refused; the state is unchanged.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum EditError {
@@ -693,19 +691,26 @@ impl Streamlines {
         template: &FeatureSpec,
     ) -> Result<Vec<[f64; 3]>, EditError> {
         let e = self.edited.as_ref().ok_or(EditError::NoRegion)?;
-        // The design's locator serves while features have not refined the region (it depends
-        // on the faces and the (u,v) only, not on the displaced positions).
+        // The design's locator and face tree serve while features have not refined the region
+        // (they depend on the faces and the (u,v), and the tree's boxes grow by how far the
+        // features moved the vertices).
         let own;
-        let locator = match &self.design {
+        let surface = match &self.design {
             Some(d) if d.mesh().faces() == e.region_mesh.faces() && d.u == e.u && d.v == e.v => {
-                d.uv_locator()
+                let moved = d
+                    .mesh()
+                    .positions()
+                    .iter()
+                    .zip(e.region_mesh.positions())
+                    .map(|(a, b)| DVec3::from_array(*a).distance(DVec3::from_array(*b)))
+                    .fold(0.0, f64::max);
+                Surface::on_design(&e.region_mesh, d, moved)
             }
             _ => {
                 own = UvLocator::new(&e.region_mesh, &e.u, &e.v);
-                &own
+                Surface::new(&e.region_mesh, &e.u, &e.v, &own)
             }
         };
-        let surface = Surface::new(&e.region_mesh, &e.u, &e.v, locator);
         rays_onto_scaffold(&surface, rays, template, self.features.len())
     }
 
@@ -718,7 +723,7 @@ impl Streamlines {
         resolved: &Resolved,
     ) -> Result<FeatureSpec, EditError> {
         let d = self.design.as_ref().ok_or(EditError::NoRegion)?;
-        let surface = Surface::new(d.mesh(), &d.u, &d.v, d.uv_locator());
+        let surface = Surface::on_design(d.mesh(), d, 0.0);
         self.section_on(&surface, i, resolved, rays)
     }
 
@@ -765,7 +770,7 @@ impl Streamlines {
         let Some(d) = &self.design else {
             return Err(EditError::NoRegion);
         };
-        let surface = Surface::new(d.mesh(), &d.u, &d.v, d.uv_locator());
+        let surface = Surface::on_design(d.mesh(), d, 0.0);
         let mut first_error = None;
         let enabled = (0..self.features.len())
             .rev()
@@ -953,12 +958,11 @@ fn rays_onto_scaffold(
     template: &FeatureSpec,
     index: usize,
 ) -> Result<Vec<[f64; 3]>, EditError> {
-    let mesh = surface.mesh();
     // The first and the last ray that hit the region (cast from each end inwards: the rays
     // in between are not cast at all).
     let hit = |k: usize| {
         let (o, d) = rays[k];
-        ray_cast(mesh, o, d).map(|h| (k, h.1))
+        surface.ray(o, d).map(|h| (k, h.1))
     };
     let first = (0..rays.len()).find_map(hit);
     let last = first.and_then(|(a, pa)| (a + 1..rays.len()).rev().find_map(hit).or(Some((a, pa))));
@@ -985,7 +989,7 @@ fn rays_onto_scaffold(
     // ends' values), which seen from the side is a height; taking them from the strip keeps
     // the ends consistent with their neighbours, and the end-offset removal then flattens it.
     // A strip crossing far from the surface point (a ray grazing a curved strip) is not used.
-    let near = 0.02 * mesh.diagonal();
+    let near = 0.02 * surface.diagonal();
     let end = |ray: &(DVec3, DVec3), hit: DVec3| -> [f64; 3] {
         sc.ray_hits(ray.0, ray.1)
             .into_iter()
@@ -1030,6 +1034,7 @@ fn range(x: &[f64]) -> (f64, f64) {
 mod tests {
     use super::*;
     use streamform_solver::feature::Profile;
+    use streamform_solver::geometry::ray_cast;
 
     fn disc() -> TriMesh {
         streamform_solver::geometry::unit_grid(12, 0.0)

@@ -121,6 +121,20 @@ pub struct Design {
     pub timings: Timings,
     /// The (u,v) locator over `inserted.mesh`, built on first use (features and previews).
     pub(crate) locator: std::sync::OnceLock<crate::feature::UvLocator>,
+    /// A face tree over `inserted.mesh` with its mean edge length and diagonal, built on first
+    /// use (features' closest-point queries, [`crate::feature::Surface::on_design`]).
+    pub(crate) faces: std::sync::OnceLock<DesignIndex>,
+}
+
+/// A design mesh's face tree and lengths ([`Design::index`]).
+#[derive(Debug, Clone)]
+pub struct DesignIndex {
+    /// Over the design mesh's faces.
+    pub bvh: crate::geometry::Bvh,
+    /// Mean edge length.
+    pub edge: f64,
+    /// Bounding-box diagonal.
+    pub diagonal: f64,
 }
 
 impl Design {
@@ -128,6 +142,18 @@ impl Design {
     pub fn uv_locator(&self) -> &crate::feature::UvLocator {
         self.locator
             .get_or_init(|| crate::feature::UvLocator::new(self.mesh(), &self.u, &self.v))
+    }
+
+    /// The design mesh's face tree and lengths; built once, on first use.
+    pub fn index(&self) -> &DesignIndex {
+        self.faces.get_or_init(|| {
+            let m = self.mesh();
+            DesignIndex {
+                bvh: crate::geometry::Bvh::new(m),
+                edge: crate::geometry::mean_edge_length(m),
+                diagonal: m.diagonal(),
+            }
+        })
     }
 
     /// The refined region mesh the (u,v) live on.
@@ -486,6 +512,7 @@ impl DesignSolver {
             v,
             timings,
             locator: Default::default(),
+            faces: Default::default(),
         })
     }
 }
@@ -632,6 +659,7 @@ impl DesignSolver {
                 total: t4 - t0,
             },
             locator: Default::default(),
+            faces: Default::default(),
         }))
     }
 }

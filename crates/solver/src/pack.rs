@@ -395,6 +395,7 @@ impl Pack for Design {
             v: r.get()?,
             timings: r.get()?,
             locator: Default::default(),
+            faces: Default::default(),
         };
         let (nv, nf) = (d.inserted.mesh.vertex_count(), d.inserted.mesh.face_count());
         let per_face = [

@@ -21,7 +21,7 @@ use thiserror::Error;
 
 use crate::design::{now, Design};
 use crate::fem::face_gradient;
-use crate::geometry::{closest_on_triangle, mean_edge_length, pos, DVec3, SurfacePoint};
+use crate::geometry::{closest_on_triangle, mean_edge_length, pos, Bvh, DVec3, SurfacePoint};
 use crate::mesh::TriMesh;
 use crate::region::Region;
 use crate::stroke::Family;
@@ -340,6 +340,9 @@ pub struct Surface<'a> {
     locator: &'a UvLocator,
     normals: Vec<[f64; 3]>,
     edge: f64,
+    diagonal: f64,
+    /// A face tree built on `mesh`'s faces at positions at most this far from `mesh`'s.
+    tree: Option<(&'a Bvh, f64)>,
 }
 
 impl<'a> Surface<'a> {
@@ -348,10 +351,30 @@ impl<'a> Surface<'a> {
         Self {
             normals: mesh.vertex_normals(),
             edge: mean_edge_length(mesh),
+            diagonal: mesh.diagonal(),
+            tree: None,
             mesh,
             u,
             v,
             locator,
+        }
+    }
+
+    /// The surface of `mesh`, the design's mesh with its vertices moved by at most `slack`
+    /// (features displacing it; the same faces): closest points come from the design's face
+    /// tree ([`Design::index`]) and lengths are the design mesh's, built once per design,
+    /// instead of a scan of every face each time.
+    pub fn on_design(mesh: &'a TriMesh, design: &'a Design, slack: f64) -> Self {
+        let index = design.index();
+        Self {
+            normals: mesh.vertex_normals(),
+            edge: index.edge,
+            diagonal: index.diagonal,
+            tree: Some((&index.bvh, slack)),
+            mesh,
+            u: &design.u,
+            v: &design.v,
+            locator: design.uv_locator(),
         }
     }
 
@@ -360,9 +383,26 @@ impl<'a> Surface<'a> {
         self.mesh
     }
 
-    /// Closest surface point by a scan over the faces: two queries per feature do not pay for
-    /// building a tree.
+    /// The mesh's bounding-box diagonal (the design mesh's on [`Surface::on_design`]).
+    pub fn diagonal(&self) -> f64 {
+        self.diagonal
+    }
+
+    /// Nearest hit in front of `origin` of the ray along `dir` on the surface: `(distance along
+    /// dir, point)`, from the design's face tree when there is one.
+    pub fn ray(&self, origin: DVec3, dir: DVec3) -> Option<(f64, DVec3)> {
+        match self.tree {
+            Some((tree, slack)) => tree.ray_within(self.mesh, origin, dir, slack),
+            None => crate::geometry::ray_cast(self.mesh, origin, dir),
+        }
+    }
+
+    /// Closest surface point: from the design's face tree when there is one, else by a scan
+    /// over the faces (two queries per feature do not pay for building a tree).
     fn closest(&self, p: DVec3) -> Option<SurfacePoint> {
+        if let Some((tree, slack)) = self.tree {
+            return tree.closest_within(self.mesh, p, slack);
+        }
         let mut best: Option<SurfacePoint> = None;
         for (f, t) in self.mesh.faces().iter().enumerate() {
             let [a, b, c] = t.map(|i| pos(self.mesh, i));
@@ -452,8 +492,7 @@ impl Scaffold {
         direction: Direction,
         index: usize,
     ) -> Result<Self, FeatureError> {
-        let diag = surface.mesh.diagonal();
-        let tolerance = (0.05 * diag).max(2.0 * surface.edge);
+        let tolerance = (0.05 * surface.diagonal).max(2.0 * surface.edge);
         let mut hits = Vec::with_capacity(2);
         for (k, e) in ends.iter().enumerate() {
             let sp = surface.closest(*e).ok_or(FeatureError::TooShort(index))?;
@@ -993,13 +1032,16 @@ pub fn apply_reusing(
     let mut moved = vec![false; dmesh.vertex_count()];
     let mut resolved = Vec::new();
     let mut max_displacement: f64 = 0.0;
+    // How far `current` may have moved from the design mesh (each feature moves a vertex by at
+    // most its largest displacement).
+    let mut slack = 0.0;
     for (i, f) in features.iter().enumerate() {
         if !f.enabled {
             continue;
         }
         // The surface's vertex normals are those of `current` before this feature moves it.
         let (r, normals) = {
-            let surface = Surface::new(&current, &design.u, &design.v, design.uv_locator());
+            let surface = Surface::on_design(&current, design, slack);
             (resolve(&surface, f, i)?, surface.normals)
         };
         let m = displace(
@@ -1011,6 +1053,7 @@ pub fn apply_reusing(
             Some(normals),
         );
         max_displacement = max_displacement.max(m);
+        slack += m * (1.0 + 1e-9);
         resolved.push(r);
     }
     let t1 = now();

@@ -130,16 +130,27 @@ impl Bvh {
 
     /// Closest point on the indexed faces to `p`; `None` when the BVH is empty or `p` is not finite.
     pub fn closest(&self, mesh: &TriMesh, p: DVec3) -> Option<SurfacePoint> {
-        if self.order.is_empty() || !p.is_finite() {
+        self.closest_within(mesh, p, 0.0)
+    }
+
+    /// [`Bvh::closest`] on `mesh`, a mesh with the faces the BVH was built on whose vertices have
+    /// moved by at most `slack` since (a feature's displacement): each box, grown by `slack`,
+    /// still holds its faces, so the answer is exact on `mesh`.
+    pub fn closest_within(&self, mesh: &TriMesh, p: DVec3, slack: f64) -> Option<SurfacePoint> {
+        if self.order.is_empty() || !p.is_finite() || !(slack >= 0.0) {
             return None;
         }
         let mut best: Option<SurfacePoint> = None;
         let mut best_d2 = f64::INFINITY;
         let mut stack = vec![0usize];
+        // Squared distance from `p` to a box grown by `slack`.
+        let reach = |lo: DVec3, hi: DVec3| {
+            let d = ((p.clamp(lo, hi) - p).length() - slack).max(0.0);
+            d * d
+        };
         while let Some(i) = stack.pop() {
             let n = self.nodes[i];
-            let q = p.clamp(n.lo, n.hi);
-            if (q - p).length_squared() > best_d2 {
+            if reach(n.lo, n.hi) > best_d2 {
                 continue;
             }
             if n.count > 0 {
@@ -161,8 +172,8 @@ impl Bvh {
             } else {
                 let (l, r) = (n.start as usize, n.start as usize + 1);
                 // Visit the nearer child first.
-                let dl = (p.clamp(self.nodes[l].lo, self.nodes[l].hi) - p).length_squared();
-                let dr = (p.clamp(self.nodes[r].lo, self.nodes[r].hi) - p).length_squared();
+                let dl = reach(self.nodes[l].lo, self.nodes[l].hi);
+                let dr = reach(self.nodes[r].lo, self.nodes[r].hi);
                 if dl < dr {
                     stack.push(r);
                     stack.push(l);
@@ -180,14 +191,26 @@ impl Bvh {
     /// Nearest intersection in front of `origin` of the ray along `dir` with the indexed faces:
     /// `(distance along dir, point)`, as [`super::ray_cast`] finds it over all faces.
     pub fn ray(&self, mesh: &TriMesh, origin: DVec3, dir: DVec3) -> Option<(f64, DVec3)> {
-        if self.order.is_empty() || !origin.is_finite() || !dir.is_finite() {
+        self.ray_within(mesh, origin, dir, 0.0)
+    }
+
+    /// [`Bvh::ray`] on `mesh`, whose vertices have moved by at most `slack` since the BVH was
+    /// built on its faces (see [`Bvh::closest_within`]).
+    pub fn ray_within(
+        &self,
+        mesh: &TriMesh,
+        origin: DVec3,
+        dir: DVec3,
+        slack: f64,
+    ) -> Option<(f64, DVec3)> {
+        if self.order.is_empty() || !origin.is_finite() || !dir.is_finite() || !(slack >= 0.0) {
             return None;
         }
         // Slab distances; a zero direction component becomes a tiny one (no 0 * inf).
         let inv = dir.map(|c| 1.0 / if c.abs() < 1e-300 { 1e-300 } else { c });
         let enter = |n: &Node| -> Option<f64> {
             // A little slack: ray_triangle accepts hits just outside a triangle's edges.
-            let pad = DVec3::splat(1e-9 * (1.0 + n.lo.abs().max(n.hi.abs()).max_element()));
+            let pad = DVec3::splat(1e-9 * (1.0 + n.lo.abs().max(n.hi.abs()).max_element()) + slack);
             let t1 = (n.lo - pad - origin) * inv;
             let t2 = (n.hi + pad - origin) * inv;
             let near = t1.min(t2).max_element();
@@ -229,6 +252,69 @@ impl Bvh {
 mod tests {
     use super::*;
     use crate::mesh::test_meshes::grid;
+
+    /// The closest point by a scan over every face.
+    fn scanned(m: &TriMesh, p: DVec3) -> f64 {
+        m.faces()
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|v| pos(m, v));
+                let w = closest_on_triangle(p, a, b, c);
+                (a * w[0] + b * w[1] + c * w[2] - p).length()
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn a_tree_grown_by_the_slack_finds_the_closest_point_on_a_displaced_mesh() {
+        // Built on a flat grid, queried on the grid with a bump of height 0.2 pushed out of it.
+        let flat = grid(16);
+        let bvh = Bvh::new(&flat);
+        let bumped: Vec<[f64; 3]> = flat
+            .positions()
+            .iter()
+            .map(|p| {
+                let r2 = (p[0] - 0.5).powi(2) + (p[1] - 0.5).powi(2);
+                [p[0], p[1], 0.2 * (-r2 / 0.02).exp()]
+            })
+            .collect();
+        let moved = TriMesh::new(bumped, flat.faces().to_vec()).expect("mesh");
+        let mut wrong_without_slack = 0;
+        for k in 0..300 {
+            let t = k as f64 * 0.37;
+            let p = DVec3::new(
+                0.5 + 0.4 * t.sin(),
+                0.5 + 0.4 * (0.8 * t).cos(),
+                0.3 * (1.9 * t).sin(),
+            );
+            let exact = scanned(&moved, p);
+            let found = bvh.closest_within(&moved, p, 0.2).expect("found");
+            assert!(
+                (found.distance - exact).abs() < 1e-12,
+                "{p}: {} vs {exact}",
+                found.distance
+            );
+            let q = moved.faces()[found.face as usize].map(|v| pos(&moved, v));
+            let at = q[0] * found.bary[0] + q[1] * found.bary[1] + q[2] * found.bary[2];
+            assert!((at - found.point).length() < 1e-12);
+            let plain = bvh.closest_within(&moved, p, 0.0).expect("found");
+            if plain.distance > exact + 1e-9 {
+                wrong_without_slack += 1;
+            }
+        }
+        // The boxes of the flat grid miss the bump: without the slack some answers are wrong.
+        assert!(wrong_without_slack > 0);
+        // Rays from above onto the bump: the first hit a cast through every face finds.
+        for k in 0..100 {
+            let t = k as f64 * 0.29;
+            let o = DVec3::new(0.5 + 0.3 * t.sin(), 0.5 + 0.3 * t.cos(), 1.0);
+            let d = DVec3::new(0.2 * (1.3 * t).cos(), 0.2 * (0.7 * t).sin(), -1.0);
+            let brute = crate::geometry::ray_cast(&moved, o, d).expect("hits").0;
+            let tree = bvh.ray_within(&moved, o, d, 0.2).expect("hits").0;
+            assert!((brute - tree).abs() < 1e-12, "{o} {d}: {brute} vs {tree}");
+        }
+        assert!(bvh.closest_within(&moved, DVec3::ZERO, f64::NAN).is_none());
+    }
 
     #[test]
     fn rays_hit_what_a_cast_through_every_face_hits() {
