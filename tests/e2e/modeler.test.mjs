@@ -359,6 +359,28 @@ test("painting a region, showing the field and drawing a cross-section profile",
   await page.keyboard.press("Control+z");
   const g = JSON.parse(await page.evaluate(() => window.streamform.session())).features[0];
   assert.equal(g.across, "bump", "undo restores the preset");
+  // The height along the selected feature, redrawn on its own curve editor: high near the
+  // stroke's first end, low near its last; one undo step; "as drawn" goes back to the stroke.
+  const sessionFeature = async () => JSON.parse(await page.evaluate(() => window.streamform.session())).features[0];
+  const along = page.locator("[data-testid=along-editor]");
+  await along.scrollIntoViewIfNeeded();
+  const ae = await along.boundingBox();
+  const ramp = [];
+  for (let k = 0; k <= 20; k++) ramp.push([ae.x + 10 + ((ae.width - 20) * k) / 20, ae.y + ae.height * (k < 10 ? 0.2 : 0.65)]);
+  await drag(page, ramp);
+  const r = await sessionFeature();
+  assert.ok(Array.isArray(r.along), `the redrawn height along (${await page.locator("#error-text").innerText()})`);
+  const info = (await page.evaluate(() => window.streamform.features()))[0];
+  const mean = (xs) => xs.reduce((a, b) => a + b, 0) / xs.length;
+  assert.ok(mean(info.along.slice(3, 18)) > 2 * mean(info.along.slice(23, 38)), `high then low: ${info.along}`);
+  assert.equal(info.along_drawn, false);
+  await page.screenshot({ path: outPath("modeler-along.png") });
+  await page.keyboard.press("Control+z");
+  assert.equal((await sessionFeature()).along, undefined, "undo: the heights as drawn");
+  await page.keyboard.press("Control+Shift+z");
+  assert.deepEqual((await sessionFeature()).along, r.along, "redo");
+  await page.locator("[data-testid=along-reset]").click();
+  assert.equal((await sessionFeature()).along, undefined, "as drawn");
   assert.ok(!logs.some((l) => l.startsWith("pageerror")), logs.join("\n"));
   await page.close();
 });

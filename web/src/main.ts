@@ -76,9 +76,12 @@ const HINTS: Record<string, string> = {
   paint: "Paint the region of interest with the brush (each drag adds to it) · Right-drag: pan",
 };
 
-/** The cross-section editor: shows the selected feature's d_u; drawing on it sets a new curve. */
-function drawProfile(samples: number[] | null): void {
-  const c = $<HTMLCanvasElement>("profile-editor");
+/**
+ * A curve editor (the cross-section d_u, or the height along the selected feature d_v): shows
+ * `samples` (peak 1 at the upper line, over -1..1 left to right) or the `empty` hint.
+ */
+function drawCurve(id: string, samples: number[] | null, empty: string): void {
+  const c = $<HTMLCanvasElement>(id);
   const g = c.getContext("2d");
   if (!g) return;
   const { width: w, height: hgt } = c;
@@ -92,10 +95,10 @@ function drawProfile(samples: number[] | null): void {
   g.moveTo(w / 2, 0);
   g.lineTo(w / 2, hgt);
   g.stroke();
-  if (!samples) {
+  if (!samples || samples.length < 2) {
     g.fillStyle = "#9aa0ab";
     g.font = "11px system-ui";
-    g.fillText("draw a cross-section here", 8, 16);
+    g.fillText(empty, 8, 16);
     return;
   }
   g.strokeStyle = "#7ee08f";
@@ -111,8 +114,16 @@ function drawProfile(samples: number[] | null): void {
   g.lineWidth = 1;
 }
 
-function wireProfileEditor(h: Handle): void {
-  const c = $<HTMLCanvasElement>("profile-editor");
+function drawProfile(samples: number[] | null): void {
+  drawCurve("profile-editor", samples, "draw a cross-section here");
+}
+
+/**
+ * Drawing on a curve editor: the points drawn, ended at 0 on both sides (so the feature meets
+ * the surface), go to `use` as "t,h;t,h;..." when the pointer is released.
+ */
+function wireCurveEditor(h: Handle, id: string, use: (curve: string) => void): void {
+  const c = $<HTMLCanvasElement>(id);
   let pts: [number, number][] | null = null;
   const at = (e: PointerEvent): [number, number] => {
     const r = c.getBoundingClientRect();
@@ -131,27 +142,37 @@ function wireProfileEditor(h: Handle): void {
     pts.push(at(e));
     const g = c.getContext("2d");
     if (!g) return;
-    const r = c.getBoundingClientRect();
     const [t, v] = pts[pts.length - 1];
     g.fillStyle = "#7ee08f";
     g.fillRect(((t + 1) / 2) * c.width - 1, (0.8 - v * 0.68) * c.height - 1, 3, 3);
-    void r;
   });
   c.addEventListener("pointerup", () => {
     const drawn = pts;
     pts = null;
     if (!drawn || drawn.length < 2) return;
-    // End the curve at 0 on both sides so the feature meets the surface.
     const sorted = [...drawn].sort((a, b) => a[0] - b[0]);
     const curve = [[-1, 0], ...sorted, [1, 0]].map(([t, v]) => `${t.toFixed(4)},${v.toFixed(4)}`).join(";");
     try {
-      h.set_feature_curve(curve);
-      $<HTMLSelectElement>("feature-profile").value = "curve";
-      if (selectedFeature >= 0) h.edit_feature(selectedFeature, `curve:${curve}`);
+      use(curve);
     } catch (err) {
       showError(errorMessage(err));
     }
     afterChange(h);
+  });
+}
+
+function wireProfileEditor(h: Handle): void {
+  wireCurveEditor(h, "profile-editor", (curve) => {
+    h.set_feature_curve(curve);
+    $<HTMLSelectElement>("feature-profile").value = "curve";
+    if (selectedFeature >= 0) h.edit_feature(selectedFeature, `curve:${curve}`);
+  });
+  // The selected feature's height along it: redrawn here, or back to the stroke as drawn.
+  wireCurveEditor(h, "along-editor", (curve) => {
+    if (selectedFeature >= 0) h.edit_feature(selectedFeature, `along:${curve}`);
+  });
+  $("along-reset").addEventListener("click", () => {
+    if (selectedFeature >= 0) edit(h, () => h.edit_feature(selectedFeature, "along:drawn"));
   });
 }
 
@@ -165,6 +186,8 @@ interface FeatureInfo {
   height_scale: number;
   uv_offset: [number, number];
   samples: number[];
+  along: number[];
+  along_drawn: boolean;
 }
 
 const PROFILES = ["bump", "cosine", "ridge", "plateau", "step"];
@@ -230,6 +253,8 @@ function showFeatureSliders(h: Handle, features: FeatureInfo[]): void {
   $<HTMLInputElement>("fe-along").value = String(f.uv_offset[f.family === "v" ? 0 : 1]);
   $<HTMLInputElement>("fe-length").value = String(f.uv_scale[f.family === "v" ? 0 : 1]);
   $<HTMLInputElement>("fe-height").value = String(f.height_scale);
+  drawCurve("along-editor", f.along, "draw the height along the feature");
+  $<HTMLButtonElement>("along-reset").disabled = f.along_drawn;
 }
 
 function wireFeatureSliders(h: Handle): void {

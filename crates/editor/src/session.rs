@@ -376,6 +376,25 @@ fn feature(i: usize, f: &Value) -> Result<FeatureSpec, String> {
                 streamform_solver::feature::MAX_HEIGHT_SCALE
             ))?,
     };
+    let along = match f.get("along") {
+        None | Some(Value::Null) => Vec::new(),
+        Some(a) => {
+            let pts = a
+                .as_array()
+                .filter(|l| l.len() <= streamform_solver::feature::MAX_ALONG_POINTS)
+                .and_then(|l| {
+                    l.iter()
+                        .map(|q| {
+                            let q = q.as_array().filter(|q| q.len() == 2)?;
+                            Some((q[0].as_f64()?, q[1].as_f64()?))
+                        })
+                        .collect::<Option<Vec<_>>>()
+                })
+                .ok_or(format!("{what}: along must be [[b, h], ...]"))?;
+            streamform_solver::feature::along_curve(&pts)
+                .map_err(|e| format!("{what}: along: {e}"))?
+        }
+    };
     let enabled = match f.get("enabled") {
         None => true,
         Some(b) => b
@@ -392,6 +411,7 @@ fn feature(i: usize, f: &Value) -> Result<FeatureSpec, String> {
         uv_scale,
         uv_offset,
         height_scale,
+        along,
         enabled,
     })
 }
@@ -554,6 +574,12 @@ impl Session {
                 if f.height_scale != 1.0 {
                     o.insert("height_scale".into(), json!(f.height_scale));
                 }
+                if !f.along.is_empty() {
+                    o.insert(
+                        "along".into(),
+                        json!(f.along.iter().map(|q| [q.0, q.1]).collect::<Vec<_>>()),
+                    );
+                }
                 o.insert("enabled".into(), json!(f.enabled));
                 with_input(Value::Object(o), self.feature_inputs.get(i))
             })
@@ -606,7 +632,7 @@ mod tests {
             "features": [{"stroke": [[0,0,0],[0.5,0,0.1],[1,0,0]], "across": [[-1,0],[0,2],[1,0]],
                           "family": "v", "direction": [0,0,2], "width": 0.1,
                           "uv_scale": [1, 2], "uv_offset": [0, 0.5], "height_scale": 2.5, "enabled": false,
-                          "width_profile": [0.5, 1.25, 1]},
+                          "width_profile": [0.5, 1.25, 1], "along": [[0.5, 2], [-0.5, 4]]},
                          {"stroke": [[0,0,0],[1,0,0]], "across": "ridge"}],
             "view": {"yaw": 0.5, "pitch": 0.2, "distance": 3, "target": [0, 0.5, 0]}}"#;
         let s = Session::parse(text).expect("parses");
@@ -620,6 +646,12 @@ mod tests {
         );
         assert_eq!(s.features[0].width_profile, vec![0.5, 1.25, 1.0]);
         assert!(s.features[1].width_profile.is_empty());
+        assert_eq!(
+            s.features[0].along,
+            vec![(-1.0, 0.0), (-0.5, 1.0), (0.5, 0.5), (1.0, 0.0)],
+            "sorted and normalized"
+        );
+        assert!(s.features[1].along.is_empty());
         assert_eq!(s.view.map(|w| w.distance), Some(3.0));
         let again = Session::parse(&s.to_value().to_string()).expect("round trip");
         assert_eq!(again, s);
@@ -711,6 +743,14 @@ mod tests {
             (
                 "{\"features\": [{\"stroke\": [[0,0,0]], \"width_profile\": 2}]}",
                 "width_profile",
+            ),
+            (
+                "{\"features\": [{\"stroke\": [[0,0,0]], \"along\": [[0, 0]]}]}",
+                "along",
+            ),
+            (
+                "{\"features\": [{\"stroke\": [[0,0,0]], \"along\": [[0, 1, 2]]}]}",
+                "along",
             ),
             (
                 "{\"features\": [{\"stroke\": [[0,0,0]], \"direction\": [0,0,0]}]}",

@@ -526,6 +526,7 @@ impl Pack for FeatureSpec {
             .put(&self.uv_scale)
             .put(&self.uv_offset)
             .put(&self.height_scale)
+            .put(&self.along)
             .put(&self.enabled);
     }
     fn unpack(r: &mut Reader) -> Result<Self, PackError> {
@@ -539,6 +540,7 @@ impl Pack for FeatureSpec {
             uv_scale: r.get()?,
             uv_offset: r.get()?,
             height_scale: r.get()?,
+            along: r.get()?,
             enabled: r.get()?,
         })
     }

@@ -596,3 +596,81 @@ fn a_cross_section_drawn_across_a_feature_becomes_its_profile_and_width() {
         Err(feature::FeatureError::SectionNotAcross(0))
     ));
 }
+
+#[test]
+fn a_redrawn_height_profile_along_the_feature_reshapes_it_at_the_drawn_peak() {
+    let (mesh, solver, design) = plane_design(40);
+    let h = 0.1;
+    let opts = EditOptions {
+        refine: false,
+        ..EditOptions::default()
+    };
+    // Drawn: a symmetric rise and fall along x = 0.2 .. 0.8. Redrawn: high near the first end,
+    // falling to a quarter towards the last.
+    let drawn = bump(rising(0.2, 0.8, 0.5, h), 0.12, Profile::Bump);
+    let mut redrawn = drawn.clone();
+    redrawn.along =
+        feature::along_curve(&[(0.6, 0.5), (-0.6, 2.0), (0.0, 1.0), (1.0, 7.0)]).expect("curve");
+    assert_eq!(
+        redrawn.along,
+        vec![
+            (-1.0, 0.0),
+            (-0.6, 1.0),
+            (0.0, 0.5),
+            (0.6, 0.25),
+            (1.0, 0.0)
+        ],
+        "sorted, ends at 0 (the point drawn at the end dropped), peak 1"
+    );
+    // Height near the centre line at x, for each version.
+    let height_at = |f: &FeatureSpec, x: f64| -> f64 {
+        let e = feature::apply(
+            &mesh,
+            solver.region(),
+            &design,
+            std::slice::from_ref(f),
+            opts,
+        )
+        .expect("feature");
+        let (before, after) = (design.mesh().positions(), e.region_mesh.positions());
+        (0..before.len())
+            .filter(|&i| (before[i][0] - x).abs() < 0.02 && (before[i][1] - 0.5).abs() < 0.015)
+            .map(|i| after[i][2] - before[i][2])
+            .fold(0.0, f64::max)
+    };
+    // b = -0.6 and 0.6 lie at x = 0.32 and 0.68.
+    let (a0, a1) = (height_at(&drawn, 0.32), height_at(&drawn, 0.68));
+    assert!(
+        (a0 - a1).abs() < 0.15 * a0,
+        "drawn: symmetric ({a0:.4} vs {a1:.4})"
+    );
+    let (b0, b1) = (height_at(&redrawn, 0.32), height_at(&redrawn, 0.68));
+    assert!(
+        (b0 - h).abs() < 0.12 * h,
+        "redrawn: the drawn peak near the first end ({b0:.4})"
+    );
+    assert!(
+        (b1 - 0.25 * h).abs() < 0.06 * h,
+        "redrawn: a quarter near the last ({b1:.4})"
+    );
+    // The resolved heights are the curve times the drawn peak.
+    let e = feature::apply(&mesh, solver.region(), &design, &[redrawn], opts).expect("feature");
+    let r = &e.resolved[0];
+    assert_eq!(r.heights.len(), 5);
+    for (q, want) in r.heights.iter().zip([0.0, 1.0, 0.5, 0.25, 0.0]) {
+        assert!((q.1 - want * r.peak()).abs() < 1e-12, "{:?}", r.heights);
+    }
+    assert!((r.peak() - h).abs() < 0.01 * h);
+    // Bad curves are refused with a reason.
+    assert!(
+        feature::along_curve(&[(0.0, 0.0), (0.5, 0.0)]).is_err(),
+        "flat"
+    );
+    assert!(
+        feature::along_curve(&[(1.0, 1.0), (-1.0, 1.0)]).is_err(),
+        "only end points"
+    );
+    assert!(feature::along_curve(&[(0.0, f64::NAN)]).is_err());
+    assert!(feature::along_curve(&[(1.5, 1.0)]).is_err());
+    assert!(feature::along_curve(&vec![(0.0, 1.0); feature::MAX_ALONG_POINTS + 1]).is_err());
+}

@@ -974,6 +974,10 @@ impl Handle {
                     "family": resolved.map(|r| r.family.name()),
                     "uv_scale": f.uv_scale, "uv_offset": f.uv_offset, "height_scale": f.height_scale,
                     "samples": (0..=40).map(|k| f.across.eval(-1.0 + k as f64 / 20.0)).collect::<Vec<_>>(),
+                    // The height along the feature (first end to last), peak 1: as resolved,
+                    // else the redrawn curve; and whether it is the stroke as drawn.
+                    "along": along_samples(resolved.map(|r| r.heights.as_slice()).unwrap_or(&f.along)),
+                    "along_drawn": f.along.is_empty(),
                 })
             })
             .collect();
@@ -1027,6 +1031,13 @@ impl Handle {
                 None if what == "down" => return s.move_feature(i, true),
                 Some(("profile", n)) => f.across = Profile::preset(n).map_err(|_| bad())?,
                 Some(("curve", c)) => f.across = parse_curve(c).ok_or_else(bad)?,
+                // The height along the feature redrawn, or back to the stroke as drawn.
+                Some(("along", "drawn")) => f.along.clear(),
+                Some(("along", c)) => {
+                    f.along = parse_points(c)
+                        .and_then(|p| streamform_solver::feature::along_curve(&p).ok())
+                        .ok_or_else(bad)?
+                }
                 Some(("width", w)) => {
                     let w: f64 = w.parse().map_err(|_| bad())?;
                     if !(w.is_finite() && w > 0.0) {
@@ -1875,18 +1886,38 @@ impl Handle {
     }
 }
 
-/// `"t,h;t,h;..."` -> a normalized drawn profile (at most 4096 points).
-fn parse_curve(text: &str) -> Option<Profile> {
-    let pts: Option<Vec<(f64, f64)>> = text
-        .split(';')
+/// 41 samples of a height profile `(b, h)` over b in [-1, 1], scaled to peak 1 (empty when
+/// there is none).
+fn along_samples(heights: &[(f64, f64)]) -> Vec<f64> {
+    let peak = heights
+        .iter()
+        .fold(0.0f64, |m, q| if q.1.abs() > m.abs() { q.1 } else { m });
+    if heights.is_empty() || peak == 0.0 {
+        return Vec::new();
+    }
+    (0..=40)
+        .map(|k| {
+            let b = -1.0 + k as f64 / 20.0;
+            streamform_solver::feature::profile::piecewise_linear(heights, b) / peak
+        })
+        .collect()
+}
+
+/// `"t,h;t,h;..."` -> the points (at most 4096).
+fn parse_points(text: &str) -> Option<Vec<(f64, f64)>> {
+    text.split(';')
         .filter(|p| !p.trim().is_empty())
         .take(4096)
         .map(|p| {
             let (a, b) = p.split_once(',')?;
             Some((a.trim().parse().ok()?, b.trim().parse().ok()?))
         })
-        .collect();
-    Profile::curve(&pts?).ok()
+        .collect()
+}
+
+/// `"t,h;t,h;..."` -> a normalized drawn profile (at most 4096 points).
+fn parse_curve(text: &str) -> Option<Profile> {
+    Profile::curve(&parse_points(text)?).ok()
 }
 
 /// Appends a polyline as line segments (each inner point ends one segment and starts the next).

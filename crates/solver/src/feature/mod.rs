@@ -71,6 +71,10 @@ pub struct FeatureSpec {
     pub uv_offset: [f64; 2],
     /// Multiplies the drawn heights `d_v` (1: as drawn); in (0, MAX_HEIGHT_SCALE].
     pub height_scale: f64,
+    /// The shape of `d_v` along the feature, redrawn: `(b, h)` with b from -1 (the stroke's first
+    /// end) to 1, as [`along_curve`] normalizes it (ends 0, largest |h| 1); the feature keeps the
+    /// drawn stroke's peak height. Empty: the heights as the stroke was drawn.
+    pub along: Vec<(f64, f64)>,
     /// Off: kept in the document, not applied.
     pub enabled: bool,
 }
@@ -88,9 +92,47 @@ impl FeatureSpec {
             uv_scale: [1.0, 1.0],
             uv_offset: [0.0, 0.0],
             height_scale: 1.0,
+            along: Vec::new(),
             enabled: true,
         }
     }
+}
+
+/// The most points in a [`FeatureSpec::along`] curve.
+pub const MAX_ALONG_POINTS: usize = 4096;
+
+/// A redrawn height profile along a feature ([`FeatureSpec::along`]): points `(b, h)` with
+/// finite values and b in [-1, 1] (at most [`MAX_ALONG_POINTS`], one at least strictly inside),
+/// sorted by b, ending at 0 at b = -1 and b = 1 (so the feature meets the surface; points drawn
+/// at the very ends are dropped), scaled so that its largest |h| is 1 and positive (the drawn
+/// stroke's peak then sets height and side).
+pub fn along_curve(points: &[(f64, f64)]) -> Result<Vec<(f64, f64)>, ProfileError> {
+    if points.len() > MAX_ALONG_POINTS {
+        return Err(ProfileError::TooMany(MAX_ALONG_POINTS));
+    }
+    for (i, &(b, h)) in points.iter().enumerate() {
+        if !b.is_finite() || !h.is_finite() || b.abs() > 1.0 {
+            return Err(ProfileError::BadPoint(i));
+        }
+    }
+    let mut p: Vec<(f64, f64)> = points.to_vec();
+    p.sort_by(|a, b| a.0.total_cmp(&b.0));
+    p.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-9);
+    p.retain(|q| q.0.abs() < 1.0 - 1e-9);
+    if p.is_empty() {
+        return Err(ProfileError::TooShort);
+    }
+    let peak = p
+        .iter()
+        .fold(0.0f64, |m, q| if q.1.abs() > m.abs() { q.1 } else { m });
+    if !(peak.abs() > 0.0) {
+        return Err(ProfileError::Flat);
+    }
+    let mut out = Vec::with_capacity(p.len() + 2);
+    out.push((-1.0, 0.0));
+    out.extend(p.iter().map(|&(b, h)| (b, h / peak)));
+    out.push((1.0, 0.0));
+    Ok(out)
 }
 
 /// A feature's half-width when [`FeatureSpec::width`] is `None`, as a fraction of its chord.
@@ -774,6 +816,13 @@ pub fn resolve(
         targets.push(t.to_array());
     }
     let mut heights = height_profile(samples);
+    if !spec.along.is_empty() {
+        // A redrawn shape along the feature, at the drawn peak height.
+        let peak = heights
+            .iter()
+            .fold(0.0f64, |m, q| if q.1.abs() > m.abs() { q.1 } else { m });
+        heights = spec.along.iter().map(|&(b, a)| (b, a * peak)).collect();
+    }
     for q in &mut heights {
         q.1 *= spec.height_scale;
     }

@@ -36,6 +36,9 @@ pub enum ProfileError {
     /// All heights are zero: nothing would move.
     #[error("a profile curve must not be zero everywhere")]
     Flat,
+    /// More points than a curve may have.
+    #[error("a profile curve may have at most {0} points")]
+    TooMany(usize),
 }
 
 impl Profile {
