@@ -244,6 +244,7 @@ function showFeatureSliders(h: Handle, features: FeatureInfo[]): void {
   const box = $("feature-edit");
   if (selectedFeature >= features.length || selectedFeature < 0) selectedFeature = features.length - 1;
   box.hidden = selectedFeature < 0;
+  h.select_feature(selectedFeature);
   if (selectedFeature < 0) return;
   const f = features[selectedFeature];
   $("feature-edit-title").textContent = `Feature ${selectedFeature + 1}`;

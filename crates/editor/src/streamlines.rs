@@ -927,6 +927,68 @@ impl Streamlines {
         out
     }
 
+    /// The outline of feature `i`'s box on the surface (its sides at the half-width, as the
+    /// width varies along it, and its two ends), as polylines broken where the box leaves the
+    /// region; empty when the feature is off or not resolved. Where features have not refined
+    /// the region it lies on the edited surface, else on the design's.
+    pub fn feature_box_lines(&self, i: usize) -> Vec<Vec<[f64; 3]>> {
+        let (Some(d), Some(e)) = (&self.design, &self.edited) else {
+            return Vec::new();
+        };
+        let Some(r) = self.enabled_rank(i).and_then(|k| e.resolved.get(k)) else {
+            return Vec::new();
+        };
+        let on = if e.region_mesh.faces() == d.mesh().faces() {
+            &e.region_mesh
+        } else {
+            d.mesh()
+        };
+        let locator = d.uv_locator();
+        let width = |b: f64| {
+            if r.widths.is_empty() {
+                1.0
+            } else {
+                streamform_solver::feature::profile::piecewise_linear(&r.widths, b)
+            }
+        };
+        // Box coordinates (a across, b along, both in [-1, 1]) -> the surface.
+        let point = |a: f64, b: f64| -> Option<[f64; 3]> {
+            let x = r.center[0] + a * r.half[0] * width(b);
+            let y = r.center[1] + b * r.half[1];
+            let (u, v) = match r.family {
+                Family::U => (x, y),
+                Family::V => (y, x),
+            };
+            let (f, w) = locator.locate(d.mesh(), &d.u, &d.v, u, v)?;
+            let t = on.faces()[f as usize];
+            let p = t.map(|k| DVec3::from_array(on.positions()[k as usize]));
+            Some((p[0] * w[0] + p[1] * w[1] + p[2] * w[2]).to_array())
+        };
+        let mut out = Vec::new();
+        let mut trace = |pts: &mut dyn Iterator<Item = (f64, f64)>| {
+            let mut run = Vec::new();
+            for (a, b) in pts {
+                match point(a, b) {
+                    Some(p) => run.push(p),
+                    None if run.len() >= 2 => out.push(std::mem::take(&mut run)),
+                    None => run.clear(),
+                }
+            }
+            if run.len() >= 2 {
+                out.push(run);
+            }
+        };
+        const SIDE: usize = 48;
+        const END: usize = 16;
+        for a in [-1.0, 1.0] {
+            trace(&mut (0..=SIDE).map(|k| (a, -1.0 + 2.0 * k as f64 / SIDE as f64)));
+        }
+        for b in [-1.0, 1.0] {
+            trace(&mut (0..=END).map(|k| (-1.0 + 2.0 * k as f64 / END as f64, b)));
+        }
+        out
+    }
+
     /// The resolved features' editing strokes (targets on their scaffolds), for drawing in green.
     pub fn feature_lines(&self) -> Vec<Vec<[f64; 3]>> {
         self.edited.as_ref().map_or(Vec::new(), |e| {
@@ -1222,6 +1284,35 @@ mod tests {
                 assert!(a.distance(*b) > 0.3 * spacing, "{a} and {b}");
             }
         }
+    }
+
+    #[test]
+    fn a_features_box_outline_lies_at_its_half_width_and_ends() {
+        let mut s = Streamlines::default();
+        s.set_region(&disc(), &RegionSpec::All).expect("disc");
+        s.solve_with(Some(u_along_y())).expect("solves");
+        assert!(s.feature_box_lines(0).is_empty(), "no feature");
+        s.add_feature(ridge_along_y(0.5, 0.05)).expect("feature");
+        let lines = s.feature_box_lines(0);
+        assert_eq!(lines.len(), 4, "two sides, two ends");
+        // The ridge along y at x = 0.5, half-width 0.1, from y = 0.2 to 0.8: on the plane (the
+        // box edges are where the ridge falls to 0).
+        let pts: Vec<&[f64; 3]> = lines.iter().flatten().collect();
+        for p in &pts {
+            let on_side = ((p[0] - 0.5).abs() - 0.1).abs() < 0.01;
+            let on_end = (p[1] - 0.2).abs() < 0.01 || (p[1] - 0.8).abs() < 0.01;
+            assert!(on_side || on_end, "{p:?}");
+            assert!(p[2].abs() < 1e-3, "{p:?}");
+        }
+        for side in &lines[..2] {
+            let ys: Vec<f64> = side.iter().map(|p| p[1]).collect();
+            assert!(ys[0] < 0.21 && ys[ys.len() - 1] > 0.79, "{ys:?}");
+        }
+        // Off: no outline.
+        let mut f = s.features()[0].clone();
+        f.enabled = false;
+        s.set_feature(0, f).expect("off");
+        assert!(s.feature_box_lines(0).is_empty());
     }
 
     fn ridge_along_y(x: f64, h: f64) -> FeatureSpec {

@@ -76,6 +76,8 @@ pub struct Handle {
     redraw: Option<usize>,
     /// Show the guidance field as short segments.
     show_field: bool,
+    /// The feature selected in the panel, whose box is outlined on the model.
+    selected_feature: Option<usize>,
     /// The constraint stroke the pointer is over in the panel's list, drawn highlighted.
     highlight: Option<usize>,
     /// Whether the shell runs a solve worker ([`worker::SolveWorker`]).
@@ -263,6 +265,7 @@ impl Handle {
             mirror_section: None,
             redraw: None,
             show_field: false,
+            selected_feature: None,
             worker: false,
             worker_min_ms: WORKER_SOLVE_MS,
             queue: VecDeque::new(),
@@ -680,6 +683,15 @@ impl Handle {
     pub fn set_show_field(&mut self, on: bool) {
         self.show_field = on;
         self.upload_lines();
+    }
+
+    /// The feature selected in the panel (negative: none): its box is outlined on the model.
+    pub fn select_feature(&mut self, i: i32) {
+        let i = usize::try_from(i).ok();
+        if i != self.selected_feature {
+            self.selected_feature = i;
+            self.upload_lines();
+        }
     }
 
     /// Mirror symmetry across the model's centre plane (see `set_mirror_axis`) for new strokes
@@ -1868,8 +1880,22 @@ impl Handle {
             // A feature's or section's stroke is drawn as the pointer went, also off the surface.
             push_polyline(&mut lines, d.shown().iter().map(f32s), color);
         }
-        // The field's arrows last: they are drawn of medium weight, dark over the grid.
+        // The rest of medium weight: the selected feature's box in pale green (lifted towards the
+        // eye so it shows over the surface), then the field's arrows, dark over the grid.
         let bold = lines.len();
+        if let Some(i) = self.selected_feature {
+            let eye = self.camera.eye().as_dvec3();
+            let lift = 0.002 * self.diagonal;
+            for run in self.streamlines.feature_box_lines(i) {
+                let lifted = run.iter().map(|p| {
+                    let q = DVec3::from_array(*p);
+                    (q + (eye - q).normalize_or_zero() * lift)
+                        .as_vec3()
+                        .to_array()
+                });
+                push_polyline(&mut lines, lifted, [0.62, 0.92, 0.66]);
+            }
+        }
         if self.show_field {
             for (a, b) in self.streamlines.field_lines(FIELD_ARROWS) {
                 for p in [a, b] {
