@@ -90,6 +90,15 @@ struct Kept {
     feature_inputs: Vec<Option<PointerInput>>,
 }
 
+/// Which edge of a feature's box a polyline of [`Streamlines::feature_box_lines`] runs along.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BoxEdge {
+    /// One of the two sides, at the half-width (dragging it sets the width).
+    Side,
+    /// One of the two ends (dragging it sets the length).
+    End,
+}
+
 /// Region + strokes + features, and their solution.
 #[derive(Debug, Default)]
 pub struct Streamlines {
@@ -931,7 +940,7 @@ impl Streamlines {
     /// width varies along it, and its two ends), as polylines broken where the box leaves the
     /// region; empty when the feature is off or not resolved. Where features have not refined
     /// the region it lies on the edited surface, else on the design's.
-    pub fn feature_box_lines(&self, i: usize) -> Vec<Vec<[f64; 3]>> {
+    pub fn feature_box_lines(&self, i: usize) -> Vec<(BoxEdge, Vec<[f64; 3]>)> {
         let (Some(d), Some(e)) = (&self.design, &self.edited) else {
             return Vec::new();
         };
@@ -965,28 +974,81 @@ impl Streamlines {
             Some((p[0] * w[0] + p[1] * w[1] + p[2] * w[2]).to_array())
         };
         let mut out = Vec::new();
-        let mut trace = |pts: &mut dyn Iterator<Item = (f64, f64)>| {
+        let mut trace = |edge: BoxEdge, pts: &mut dyn Iterator<Item = (f64, f64)>| {
             let mut run = Vec::new();
             for (a, b) in pts {
                 match point(a, b) {
                     Some(p) => run.push(p),
-                    None if run.len() >= 2 => out.push(std::mem::take(&mut run)),
+                    None if run.len() >= 2 => out.push((edge, std::mem::take(&mut run))),
                     None => run.clear(),
                 }
             }
             if run.len() >= 2 {
-                out.push(run);
+                out.push((edge, run));
             }
         };
         const SIDE: usize = 48;
         const END: usize = 16;
         for a in [-1.0, 1.0] {
-            trace(&mut (0..=SIDE).map(|k| (a, -1.0 + 2.0 * k as f64 / SIDE as f64)));
+            let side = (0..=SIDE).map(|k| (a, -1.0 + 2.0 * k as f64 / SIDE as f64));
+            trace(BoxEdge::Side, &mut side.into_iter());
         }
         for b in [-1.0, 1.0] {
-            trace(&mut (0..=END).map(|k| (-1.0 + 2.0 * k as f64 / END as f64, b)));
+            let end = (0..=END).map(|k| (-1.0 + 2.0 * k as f64 / END as f64, b));
+            trace(BoxEdge::End, &mut end.into_iter());
         }
         out
+    }
+
+    /// Feature `spec` (resolved as `r` when the drag began) with the `edge` of its box dragged to
+    /// where `ray` meets the design's surface: a side sets the half-width there (the width, or
+    /// the box's scale across when the width is the default), an end the length (the box's scale
+    /// along, about its centre). `None` where the ray misses the region.
+    pub fn box_dragged(
+        &self,
+        spec: &FeatureSpec,
+        r: &Resolved,
+        edge: BoxEdge,
+        (origin, dir): (DVec3, DVec3),
+    ) -> Option<FeatureSpec> {
+        let d = self.design.as_ref()?;
+        let index = d.index();
+        let (_, p) = index.bvh.ray(d.mesh(), origin, dir)?;
+        let at = index.bvh.closest(d.mesh(), p)?;
+        let t = d.mesh().faces()[at.face as usize];
+        let interp = |x: &[f64]| (0..3).map(|k| x[t[k] as usize] * at.bary[k]).sum::<f64>();
+        let (u, v) = (interp(&d.u), interp(&d.v));
+        let ((x, y), (ax, al)) = match r.family {
+            Family::U => ((u, v), (0, 1)),
+            Family::V => ((v, u), (1, 0)),
+        };
+        let mut f = spec.clone();
+        match edge {
+            BoxEdge::Side => {
+                let b = ((y - r.center[1]) / r.half[1]).clamp(-1.0, 1.0);
+                let w = if r.widths.is_empty() {
+                    1.0
+                } else {
+                    streamform_solver::feature::profile::piecewise_linear(&r.widths, b)
+                };
+                let factor = ((x - r.center[0]).abs() / (r.half[0] * w)).clamp(0.05, 20.0);
+                if !factor.is_finite() {
+                    return None;
+                }
+                match &mut f.width {
+                    Some(width) => *width *= factor,
+                    None => f.uv_scale[ax] *= factor,
+                }
+            }
+            BoxEdge::End => {
+                let factor = ((y - r.center[1]).abs() / r.half[1].abs()).clamp(0.05, 20.0);
+                if !factor.is_finite() {
+                    return None;
+                }
+                f.uv_scale[al] *= factor;
+            }
+        }
+        Some(f)
     }
 
     /// The resolved features' editing strokes (targets on their scaffolds), for drawing in green.
@@ -1297,6 +1359,12 @@ mod tests {
         assert_eq!(lines.len(), 4, "two sides, two ends");
         // The ridge along y at x = 0.5, half-width 0.1, from y = 0.2 to 0.8: on the plane (the
         // box edges are where the ridge falls to 0).
+        let edges: Vec<BoxEdge> = lines.iter().map(|l| l.0).collect();
+        assert_eq!(
+            edges,
+            [BoxEdge::Side, BoxEdge::Side, BoxEdge::End, BoxEdge::End]
+        );
+        let lines: Vec<Vec<[f64; 3]>> = lines.into_iter().map(|l| l.1).collect();
         let pts: Vec<&[f64; 3]> = lines.iter().flatten().collect();
         for p in &pts {
             let on_side = ((p[0] - 0.5).abs() - 0.1).abs() < 0.01;
@@ -1308,6 +1376,44 @@ mod tests {
             let ys: Vec<f64> = side.iter().map(|p| p[1]).collect();
             assert!(ys[0] < 0.21 && ys[ys.len() - 1] > 0.79, "{ys:?}");
         }
+        // Dragging a side out to x = 0.65 widens the half-width to 0.15; dragging an end from
+        // y = 0.8 to 0.9 lengthens the box about its centre by 4/3.
+        let r = s.edited().expect("edited").resolved[0].clone();
+        let f0 = s.features()[0].clone();
+        let down = |x: f64, y: f64| (DVec3::new(x, y, 1.0), DVec3::NEG_Z);
+        let wider = s
+            .box_dragged(&f0, &r, BoxEdge::Side, down(0.65, 0.5))
+            .expect("on the region");
+        assert!(
+            (wider.width.expect("width") - 0.15).abs() < 0.003,
+            "{:?}",
+            wider.width
+        );
+        assert_eq!(wider.uv_scale, f0.uv_scale);
+        let longer = s
+            .box_dragged(&f0, &r, BoxEdge::End, down(0.5, 0.9))
+            .expect("on the region");
+        let along = longer.uv_scale[1];
+        assert!((along - 4.0 / 3.0).abs() < 0.02, "{:?}", longer.uv_scale);
+        assert_eq!(longer.width, f0.width);
+        assert!(
+            s.box_dragged(&f0, &r, BoxEdge::Side, down(3.0, 3.0))
+                .is_none(),
+            "off the model"
+        );
+        s.set_feature(0, wider).expect("wider");
+        let sides: Vec<[f64; 3]> = s
+            .feature_box_lines(0)
+            .into_iter()
+            .filter(|l| l.0 == BoxEdge::Side)
+            .flat_map(|l| l.1)
+            .collect();
+        assert!(
+            sides
+                .iter()
+                .all(|p| ((p[0] - 0.5).abs() - 0.15).abs() < 0.01),
+            "{sides:?}"
+        );
         // Off: no outline.
         let mut f = s.features()[0].clone();
         f.enabled = false;

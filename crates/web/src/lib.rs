@@ -14,7 +14,7 @@ use glam::Vec3;
 use streamform_editor::history::History;
 use streamform_editor::render_mesh::Update;
 use streamform_editor::session::{mesh_hash, MeshRef, PointerInput, Session, View};
-use streamform_editor::streamlines::{EditError, Wanted};
+use streamform_editor::streamlines::{BoxEdge, EditError, Wanted};
 use streamform_editor::{Document, OrbitCamera, Pointers, RenderMesh, Streamlines};
 use streamform_solver::feature::{FeatureSpec, Profile};
 use streamform_solver::geometry::{Bvh, DVec3};
@@ -49,6 +49,8 @@ pub struct Handle {
     mode: Mode,
     streamlines: Streamlines,
     drawing: Option<Drawing>,
+    /// The selected feature's box being dragged by a side or an end (Navigate mode).
+    box_drag: Option<BoxDrag>,
     message: String,
     grid_density: f32,
     last_preview: f64,
@@ -174,6 +176,21 @@ impl Mode {
     }
 }
 
+/// A drag of a feature's box edge on the model: the feature and its box when the drag began,
+/// which edge, and the feature as last previewed.
+#[derive(Debug)]
+struct BoxDrag {
+    id: i32,
+    feature: usize,
+    edge: BoxEdge,
+    spec: FeatureSpec,
+    resolved: streamform_solver::feature::Resolved,
+    shown: Option<FeatureSpec>,
+}
+
+/// How close (pixels) a press must come to a feature's box outline to drag it.
+const BOX_GRAB_PX: f32 = 9.0;
+
 /// A drag in progress in a drawing mode.
 #[derive(Debug)]
 struct Drawing {
@@ -248,6 +265,7 @@ impl Handle {
             mode: Mode::Navigate,
             streamlines: Streamlines::default(),
             drawing: None,
+            box_drag: None,
             message: String::new(),
             grid_density: 24.0,
             last_preview: 0.0,
@@ -438,6 +456,12 @@ impl Handle {
         pressure: Option<f32>,
         device: Option<String>,
     ) {
+        if self.mode == Mode::Navigate && button == 0 && modifiers == 0 && self.box_drag.is_none() {
+            if let Some(grab) = self.box_edge_at(x, y) {
+                self.box_drag = Some(BoxDrag { id, ..grab });
+                return;
+            }
+        }
         if self.mode != Mode::Navigate && button == 0 && modifiers == 0 && self.drawing.is_none() {
             // A section is measured against the features as they are now (previews change them).
             self.section_targets = (self.mode == Mode::Section)
@@ -498,6 +522,10 @@ impl Handle {
 
     /// Pointer moved; returns whether the view changed. `pressure` may be left out.
     pub fn pointer_move(&mut self, id: i32, x: f32, y: f32, pressure: Option<f32>) -> bool {
+        if self.box_drag.as_ref().is_some_and(|b| b.id == id) {
+            self.box_move(x, y);
+            return false;
+        }
         if let Some(d) = self.drawing.as_mut().filter(|d| d.id == id) {
             if d.samples.len() < MAX_POINTER_SAMPLES && x.is_finite() && y.is_finite() {
                 d.samples.push(sample(x, y, pressure, now_ms() - d.t0));
@@ -575,6 +603,20 @@ impl Handle {
     /// Pointer released or cancelled: a stroke ends (and is solved) or a region is set. With the
     /// worker, the edit waits for its design (the view shows the last result meanwhile).
     pub fn pointer_up(&mut self, id: i32) {
+        if let Some(b) = self.box_drag.take_if(|b| b.id == id) {
+            // One undo step for the drag; a drag that changed nothing restores the display.
+            match b.shown {
+                Some(f) => {
+                    let i = b.feature;
+                    self.change(move |s| s.set_features(vec![(i, f.clone())]));
+                }
+                None => {
+                    let _ = self.streamlines.restore();
+                    self.upload();
+                }
+            }
+            return;
+        }
         self.input.up(id);
         if self.drawing.as_ref().is_none_or(|d| d.id != id) {
             return;
@@ -1245,6 +1287,66 @@ impl Handle {
         self.upload_lines();
     }
 
+    /// The selected feature's box edge within [`BOX_GRAB_PX`] of canvas pixel `(x, y)`, as a drag
+    /// to begin (its `id` still to set).
+    fn box_edge_at(&self, x: f32, y: f32) -> Option<BoxDrag> {
+        let i = self.selected_feature?;
+        let (w, h) = self.renderer.as_ref().map_or((800, 600), |r| r.size());
+        let (w, h) = (w.max(1) as f32, h.max(1) as f32);
+        let m = self.camera.clip_from_world(w / h);
+        let pixel = |p: &[f64; 3]| -> Option<glam::Vec2> {
+            let c = m * glam::Vec4::new(p[0] as f32, p[1] as f32, p[2] as f32, 1.0);
+            (c.w > 0.0)
+                .then(|| glam::Vec2::new((c.x / c.w + 1.0) * 0.5 * w, (1.0 - c.y / c.w) * 0.5 * h))
+        };
+        let at = glam::Vec2::new(x, y);
+        let mut best: Option<(f32, BoxEdge)> = None;
+        for (edge, run) in self.streamlines.feature_box_lines(i) {
+            let px: Vec<glam::Vec2> = run.iter().filter_map(pixel).collect();
+            for s in px.windows(2) {
+                let d = s[1] - s[0];
+                let t = ((at - s[0]).dot(d) / d.length_squared().max(1e-12)).clamp(0.0, 1.0);
+                let dist = (s[0] + d * t).distance(at);
+                if dist <= BOX_GRAB_PX && best.is_none_or(|b| dist < b.0) {
+                    best = Some((dist, edge));
+                }
+            }
+        }
+        let (_, edge) = best?;
+        let e = self.streamlines.edited()?;
+        Some(BoxDrag {
+            id: 0,
+            feature: i,
+            edge,
+            spec: self.streamlines.features().get(i)?.clone(),
+            resolved: e.resolved.get(self.streamlines.enabled_rank(i)?)?.clone(),
+            shown: None,
+        })
+    }
+
+    /// A box edge dragged to `(x, y)`: the feature previews with its new width or length.
+    fn box_move(&mut self, x: f32, y: f32) {
+        let ray = self.ray(x, y);
+        let Some(b) = &self.box_drag else { return };
+        let Some(f) = self
+            .streamlines
+            .box_dragged(&b.spec, &b.resolved, b.edge, ray)
+        else {
+            return;
+        };
+        let i = b.feature;
+        if self
+            .streamlines
+            .preview_changed_features(vec![(i, f.clone())])
+            .is_ok()
+        {
+            if let Some(b) = &mut self.box_drag {
+                b.shown = Some(f);
+            }
+            self.upload();
+        }
+    }
+
     /// Where a feature's or section's pointer ray is shown while it is drawn: where it meets the
     /// surface in front of the plane facing the eye through the stroke's first point `start`,
     /// else where it meets that plane (an outline is drawn above the surface as seen from the
@@ -1886,7 +1988,7 @@ impl Handle {
         if let Some(i) = self.selected_feature {
             let eye = self.camera.eye().as_dvec3();
             let lift = 0.002 * self.diagonal;
-            for run in self.streamlines.feature_box_lines(i) {
+            for (_, run) in self.streamlines.feature_box_lines(i) {
                 let lifted = run.iter().map(|p| {
                     let q = DVec3::from_array(*p);
                     (q + (eye - q).normalize_or_zero() * lift)

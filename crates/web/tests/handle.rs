@@ -1080,3 +1080,40 @@ fn with_a_worker_an_autosave_is_restored_there_with_its_history() {
     assert_eq!(state(&h)["strokes"], 1);
     assert!(!h.has_panicked());
 }
+
+#[wasm_bindgen_test]
+fn dragging_the_selected_features_box_side_sets_its_width_in_one_step() {
+    let mut h = grid_handle();
+    h.load_session(&bump_session()).expect("loads");
+    let view = (0.0, 0.0);
+    h.set_orbit(view.0, view.1);
+    let width = |h: &Handle| -> f64 {
+        let f: serde_json::Value = serde_json::from_str(&h.features_json()).expect("JSON");
+        f[0]["width"].as_f64().expect("width")
+    };
+    assert!((width(&h) - 0.1).abs() < 1e-12);
+    // Not selected: a press on the box's side orbits.
+    let (x0, y0) = grid_pixel(view.0, view.1, [0.6, 0.5, 0.0]);
+    let (x1, y1) = grid_pixel(view.0, view.1, [0.7, 0.5, 0.0]);
+    h.pointer_down(5, x0, y0, 0, 0, None, None);
+    assert!(h.pointer_move(5, x1, y1, None), "the view turns");
+    h.pointer_up(5);
+    assert!((width(&h) - 0.1).abs() < 1e-12);
+    h.set_orbit(view.0, view.1);
+    // Selected: its side follows the pointer out to x = 0.7 (half-width 0.2), one undo step.
+    h.select_feature(0);
+    h.pointer_down(6, x0, y0, 0, 0, None, None);
+    for k in 1..=10 {
+        let t = k as f32 / 10.0;
+        assert!(
+            !h.pointer_move(6, x0 + t * (x1 - x0), y0 + t * (y1 - y0), None),
+            "no orbit"
+        );
+    }
+    h.pointer_up(6);
+    assert!(h.message().is_empty(), "{}", h.message());
+    assert!((width(&h) - 0.2).abs() < 0.01, "width {}", width(&h));
+    assert!(h.undo());
+    assert!((width(&h) - 0.1).abs() < 1e-12, "undo: {}", width(&h));
+    assert!(!h.has_panicked());
+}
