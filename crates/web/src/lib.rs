@@ -1299,11 +1299,26 @@ impl Handle {
             (c.w > 0.0)
                 .then(|| glam::Vec2::new((c.x / c.w + 1.0) * 0.5 * w, (1.0 - c.y / c.w) * 0.5 * h))
         };
+        // An outline point hidden behind the model (seen from the eye) is not grabbed.
+        let eye = self.camera.eye().as_dvec3();
+        let visible = |p: &[f64; 3]| {
+            let to = DVec3::from_array(*p) - eye;
+            self.base_bvh
+                .ray(self.doc.mesh(), eye, to)
+                .is_none_or(|(t, _)| t >= 0.98)
+        };
         let at = glam::Vec2::new(x, y);
         let mut best: Option<(f32, BoxEdge)> = None;
         for (edge, run) in self.streamlines.feature_box_lines(i) {
-            let px: Vec<glam::Vec2> = run.iter().filter_map(pixel).collect();
+            let px: Vec<Option<glam::Vec2>> = run
+                .iter()
+                .map(|p| pixel(p).filter(|_| visible(p)))
+                .collect();
             for s in px.windows(2) {
+                let (Some(a), Some(b)) = (s[0], s[1]) else {
+                    continue;
+                };
+                let s = [a, b];
                 let d = s[1] - s[0];
                 let t = ((at - s[0]).dot(d) / d.length_squared().max(1e-12)).clamp(0.0, 1.0);
                 let dist = (s[0] + d * t).distance(at);

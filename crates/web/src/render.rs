@@ -88,8 +88,10 @@ const VERTEX_USAGE: wgpu::BufferUsages =
 const INDEX_USAGE: wgpu::BufferUsages =
     wgpu::BufferUsages::INDEX.union(wgpu::BufferUsages::COPY_DST);
 
-/// Brings a GPU buffer and its copy to `new`: the same length sends only the range from the
-/// first to the last element that differs (bitwise); another length makes a new buffer.
+/// Brings a GPU buffer and its copy to `new`, sending only the range from the first to the last
+/// element that differs (bitwise, the elements past the old length counting as different). A
+/// buffer too small for `new` is made anew with a quarter more room, so a mesh that keeps
+/// growing a little (corners regrouped at creases) is not reallocated at every preview.
 fn rewrite<T: Pod>(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
@@ -97,27 +99,40 @@ fn rewrite<T: Pod>(
     new: &[T],
     usage: wgpu::BufferUsages,
 ) {
-    if copy.len() != new.len() {
+    let size = std::mem::size_of::<T>();
+    if std::mem::size_of_val(new) as u64 > buffer.size() {
+        let mut room: Vec<T> = Vec::with_capacity(new.len() + new.len() / 4);
+        room.extend_from_slice(new);
+        room.resize(new.len() + new.len() / 4, T::zeroed());
         *buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: None,
-            contents: bytemuck::cast_slice(new),
+            contents: bytemuck::cast_slice(&room),
             usage,
         });
         *copy = new.to_vec();
         return;
     }
+    let kept = copy.len().min(new.len());
     let differs = |i: &usize| bytemuck::bytes_of(&copy[*i]) != bytemuck::bytes_of(&new[*i]);
-    let Some(first) = (0..new.len()).find(differs) else {
-        return;
+    let first = (0..kept).find(differs).unwrap_or(kept);
+    let last = if new.len() > kept {
+        new.len() - 1
+    } else {
+        match (first..kept).rev().find(differs) {
+            Some(l) => l,
+            None => {
+                copy.truncate(new.len());
+                return;
+            }
+        }
     };
-    let last = (first..new.len()).rev().find(differs).unwrap_or(first);
-    let size = std::mem::size_of::<T>();
     queue.write_buffer(
         buffer,
         (first * size) as u64,
         bytemuck::cast_slice(&new[first..=last]),
     );
-    copy[first..=last].copy_from_slice(&new[first..=last]);
+    copy.truncate(first);
+    copy.extend_from_slice(&new[first..]);
 }
 
 /// GPU state for one canvas.
