@@ -504,8 +504,11 @@ function showDesign(h: Handle): void {
   $<HTMLInputElement>("mirror-offset").disabled = design.mirror === null;
   const drawing = ["u", "v", "feature", "section"].includes(design.mode);
   $("hint").classList.remove("warn");
+  // In Navigate with a feature selected, its box outline can be dragged.
+  const boxDrag = design.mode === "navigate" && selectedFeature >= 0 && design.features > 0;
   $("hint").textContent =
     (HINTS[design.mode] ?? "") +
+    (boxDrag ? " · Drag the green box's side or end: width or length" : "") +
     (drawing && !design.live_preview ? " · Large region: the result updates when the stroke ends" : "");
 }
 
