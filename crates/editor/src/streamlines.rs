@@ -953,21 +953,11 @@ impl Streamlines {
             d.mesh()
         };
         let locator = d.uv_locator();
-        let width = |b: f64| {
-            if r.widths.is_empty() {
-                1.0
-            } else {
-                streamform_solver::feature::profile::piecewise_linear(&r.widths, b)
-            }
-        };
         // Box coordinates (a across, b along, both in [-1, 1]) -> the surface.
         let point = |a: f64, b: f64| -> Option<[f64; 3]> {
-            let x = r.center[0] + a * r.half[0] * width(b);
+            let x = r.center[0] + a * r.half[0] * r.width_at(b);
             let y = r.center[1] + b * r.half[1];
-            let (u, v) = match r.family {
-                Family::U => (x, y),
-                Family::V => (y, x),
-            };
+            let (u, v) = feature::coords(r.family, x, y);
             let (f, w) = locator.locate(d.mesh(), &d.u, &d.v, u, v)?;
             let t = on.faces()[f as usize];
             let p = t.map(|k| DVec3::from_array(on.positions()[k as usize]));
@@ -1017,21 +1007,15 @@ impl Streamlines {
         let at = index.bvh.closest(d.mesh(), p)?;
         let t = d.mesh().faces()[at.face as usize];
         let interp = |x: &[f64]| (0..3).map(|k| x[t[k] as usize] * at.bary[k]).sum::<f64>();
-        let (u, v) = (interp(&d.u), interp(&d.v));
-        let ((x, y), (ax, al)) = match r.family {
-            Family::U => ((u, v), (0, 1)),
-            Family::V => ((v, u), (1, 0)),
-        };
+        let (x, y) = feature::coords(r.family, interp(&d.u), interp(&d.v));
+        // The box's across and along entries of the feature's uv scale.
+        let (ax, al) = feature::coords(r.family, 0, 1);
         let mut f = spec.clone();
         match edge {
             BoxEdge::Side => {
                 let b = ((y - r.center[1]) / r.half[1]).clamp(-1.0, 1.0);
-                let w = if r.widths.is_empty() {
-                    1.0
-                } else {
-                    streamform_solver::feature::profile::piecewise_linear(&r.widths, b)
-                };
-                let factor = ((x - r.center[0]).abs() / (r.half[0] * w)).clamp(0.05, 20.0);
+                let w = r.half[0] * r.width_at(b);
+                let factor = ((x - r.center[0]).abs() / w).clamp(0.05, 20.0);
                 if !factor.is_finite() {
                     return None;
                 }

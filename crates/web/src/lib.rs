@@ -16,6 +16,7 @@ use streamform_editor::render_mesh::Update;
 use streamform_editor::session::{mesh_hash, MeshRef, PointerInput, Session, View};
 use streamform_editor::streamlines::{BoxEdge, EditError, Wanted};
 use streamform_editor::{Document, OrbitCamera, Pointers, RenderMesh, Streamlines};
+use streamform_solver::feature::profile::{piecewise_linear, signed_peak};
 use streamform_solver::feature::{FeatureSpec, Profile};
 use streamform_solver::geometry::{Bvh, DVec3};
 use streamform_solver::region::RegionSpec;
@@ -963,17 +964,7 @@ impl Handle {
     /// handle's message); without it, here and now.
     pub fn load_session(&mut self, json: &str) -> Result<(), JsError> {
         let s = Session::parse(json).map_err(|e| JsError::new(&format!("session: {e}")))?;
-        if !self.worker {
-            self.apply_session_now(&s, true)?;
-            self.set_view(s.view);
-            return Ok(());
-        }
-        self.cancel_pending();
-        self.switch_mesh_for(&s)
-            .map_err(|e| JsError::new(&e.to_string()))?;
-        self.set_view(s.view);
-        self.submit(Box::new(move |h| h.apply_session(&s, false)), true);
-        Ok(())
+        self.open_session(s, true, None)
     }
 
     /// Restores an autosave (session + history) without adding an undo step; with the worker,
@@ -983,15 +974,28 @@ impl Handle {
         let hv: serde_json::Value =
             serde_json::from_str(history).map_err(|e| JsError::new(&format!("autosave: {e}")))?;
         let h = History::from_value(&hv).map_err(|e| JsError::new(&format!("autosave: {e}")))?;
+        self.open_session(s, false, Some(h))
+    }
+
+    /// Puts a session's design in place of the document (`record`: as one undo step), and then
+    /// `history` in place of the undo history when given (an autosave's). Without the worker
+    /// here and now; with it, the design is solved there (an autosave made on the user's own
+    /// mesh, restored once it is opened again, too): edits still waiting are dropped, and one
+    /// pressed meanwhile (an undo) waits behind this one.
+    fn open_session(
+        &mut self,
+        s: Session,
+        record: bool,
+        history: Option<History>,
+    ) -> Result<(), JsError> {
         if !self.worker {
-            self.apply_session_now(&s, false)?;
-            self.history = h;
+            self.apply_session_now(&s, record)?;
+            if let Some(h) = history {
+                self.history = h;
+            }
             self.set_view(s.view);
             return Ok(());
         }
-        // With the worker (an autosave made on the user's own mesh, restored once it is opened
-        // again), the design is solved there like a loaded session's, and the history becomes
-        // the autosave's with it (an undo pressed meanwhile waits behind the restore).
         self.cancel_pending();
         self.switch_mesh_for(&s)
             .map_err(|e| JsError::new(&e.to_string()))?;
@@ -999,10 +1003,12 @@ impl Handle {
         self.submit(
             Box::new(move |handle| {
                 handle.apply_session(&s, false)?;
-                handle.history = h.clone();
+                if let Some(h) = &history {
+                    handle.history = h.clone();
+                }
                 Ok(())
             }),
-            false,
+            record,
         );
         Ok(())
     }
@@ -1022,9 +1028,7 @@ impl Handle {
                     "profile": f.across.name(),
                     "width": f.width,
                     "enabled": f.enabled,
-                    "height": resolved.map(|r| {
-                        r.heights.iter().fold(0.0f64, |m, q| if q.1.abs() > m.abs() { q.1 } else { m })
-                    }),
+                    "height": resolved.map(|r| signed_peak(&r.heights)),
                     "family": resolved.map(|r| r.family.name()),
                     "uv_scale": f.uv_scale, "uv_offset": f.uv_offset, "height_scale": f.height_scale,
                     "samples": (0..=40).map(|k| f.across.eval(-1.0 + k as f64 / 20.0)).collect::<Vec<_>>(),
@@ -1382,8 +1386,14 @@ impl Handle {
             (Some(a), Some(b)) => a.min(b),
             (a, b) => a.or(b).unwrap_or(0.0),
         };
-        let p = o + dir * t;
-        (p + (eye - p).normalize_or_zero() * (0.004 * self.diagonal)).to_array()
+        self.toward_eye(o + dir * t, 0.004).to_array()
+    }
+
+    /// `p` moved towards the eye by `share` of the model's size, so that a line drawn there shows
+    /// over the surface it lies on.
+    fn toward_eye(&self, p: DVec3, share: f64) -> DVec3 {
+        let eye = self.camera.eye().as_dvec3();
+        p + (eye - p).normalize_or_zero() * (share * self.diagonal)
     }
 
     /// Feature mode, pointer released: the rays become a feature.
@@ -1975,11 +1985,9 @@ impl Handle {
             .highlight
             .and_then(|i| self.streamlines.strokes().get(i))
         {
-            let eye = self.camera.eye();
-            let lift = 0.004 * self.diagonal as f32;
             let lifted = st.points.iter().map(|p| {
-                let q = Vec3::from_array(f32s(p));
-                (q + (eye - q).normalize_or_zero() * lift).to_array()
+                let q = self.toward_eye(DVec3::from_array(*p), 0.004);
+                q.as_vec3().to_array()
             });
             push_polyline(&mut lines, lifted, [1.0, 0.78, 0.15]);
         }
@@ -2001,14 +2009,10 @@ impl Handle {
         // eye so it shows over the surface), then the field's arrows, dark over the grid.
         let bold = lines.len();
         if let Some(i) = self.selected_feature {
-            let eye = self.camera.eye().as_dvec3();
-            let lift = 0.002 * self.diagonal;
             for (_, run) in self.streamlines.feature_box_lines(i) {
                 let lifted = run.iter().map(|p| {
-                    let q = DVec3::from_array(*p);
-                    (q + (eye - q).normalize_or_zero() * lift)
-                        .as_vec3()
-                        .to_array()
+                    let q = self.toward_eye(DVec3::from_array(*p), 0.002);
+                    q.as_vec3().to_array()
                 });
                 push_polyline(&mut lines, lifted, [0.62, 0.92, 0.66]);
             }
@@ -2032,16 +2036,14 @@ impl Handle {
 /// 41 samples of a height profile `(b, h)` over b in [-1, 1], scaled to peak 1 (empty when
 /// there is none).
 fn along_samples(heights: &[(f64, f64)]) -> Vec<f64> {
-    let peak = heights
-        .iter()
-        .fold(0.0f64, |m, q| if q.1.abs() > m.abs() { q.1 } else { m });
+    let peak = signed_peak(heights);
     if heights.is_empty() || peak == 0.0 {
         return Vec::new();
     }
     (0..=40)
         .map(|k| {
             let b = -1.0 + k as f64 / 20.0;
-            streamform_solver::feature::profile::piecewise_linear(heights, b) / peak
+            piecewise_linear(heights, b) / peak
         })
         .collect()
 }

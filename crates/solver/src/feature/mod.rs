@@ -122,9 +122,7 @@ pub fn along_curve(points: &[(f64, f64)]) -> Result<Vec<(f64, f64)>, ProfileErro
     if p.is_empty() {
         return Err(ProfileError::TooShort);
     }
-    let peak = p
-        .iter()
-        .fold(0.0f64, |m, q| if q.1.abs() > m.abs() { q.1 } else { m });
+    let peak = profile::signed_peak(&p);
     if !(peak.abs() > 0.0) {
         return Err(ProfileError::Flat);
     }
@@ -218,17 +216,14 @@ pub struct Resolved {
 impl Resolved {
     /// The scalar `d(u, v)`: 0 outside the box.
     pub fn displacement(&self, u: f64, v: f64) -> f64 {
-        let (x, y) = match self.family {
-            Family::U => (u, v),
-            Family::V => (v, u),
-        };
+        let (x, y) = coords(self.family, u, v);
         let b = (y - self.center[1]) / self.half[1];
         let mut a = (x - self.center[0]) / self.half[0];
         if !(a.abs() <= 1.0 && b.abs() <= 1.0) {
             return 0.0;
         }
         if !self.widths.is_empty() {
-            a /= profile::piecewise_linear(&self.widths, b);
+            a /= self.width_at(b);
             if !(a.abs() <= 1.0) {
                 return 0.0;
             }
@@ -238,6 +233,15 @@ impl Resolved {
             return 0.0;
         }
         self.across.eval(a) * h
+    }
+
+    /// The half-width at `b` along the box, as a factor of `half[0]` (1 without a width profile).
+    pub fn width_at(&self, b: f64) -> f64 {
+        if self.widths.is_empty() {
+            1.0
+        } else {
+            profile::piecewise_linear(&self.widths, b)
+        }
     }
 
     /// Largest |height| of the feature.
@@ -518,7 +522,9 @@ pub struct Scaffold {
     pub chord: f64,
 }
 
-fn coords(family: Family, u: f64, v: f64) -> (f64, f64) {
+/// `(u, v)` as (the coordinate constant along `family`'s streamlines, the other); the same swap
+/// maps such a pair back to `(u, v)`.
+pub fn coords<T>(family: Family, u: T, v: T) -> (T, T) {
     match family {
         Family::U => (u, v),
         Family::V => (v, u),
@@ -818,19 +824,14 @@ pub fn resolve(
     let mut heights = height_profile(samples);
     if !spec.along.is_empty() {
         // A redrawn shape along the feature, at the drawn peak height.
-        let peak = heights
-            .iter()
-            .fold(0.0f64, |m, q| if q.1.abs() > m.abs() { q.1 } else { m });
+        let peak = profile::signed_peak(&heights);
         heights = spec.along.iter().map(|&(b, a)| (b, a * peak)).collect();
     }
     for q in &mut heights {
         q.1 *= spec.height_scale;
     }
     let width = spec.width.unwrap_or(DEFAULT_WIDTH * sc.chord);
-    let (ax, al) = match sc.family {
-        Family::U => (0, 1),
-        Family::V => (1, 0),
-    };
+    let (ax, al) = coords(sc.family, 0, 1);
     let half0 = [width * sc.grad, 0.5 * (sc.along[1] - sc.along[0])];
     let center0 = [sc.iso, 0.5 * (sc.along[0] + sc.along[1])];
     let center = [
@@ -902,12 +903,7 @@ pub fn section_profile(
         return Err(FeatureError::SectionNotAcross(index));
     }
     let grow = a0.abs().max(a1.abs());
-    let peak =
-        section
-            .heights
-            .iter()
-            .map(|q| q.1)
-            .fold(0.0f64, |m, h| if h.abs() > m.abs() { h } else { m });
+    let peak = profile::signed_peak(&section.heights);
     if !(grow.is_finite() && grow > 0.0 && peak != 0.0 && peak.is_finite()) {
         return Err(FeatureError::BadSize(index));
     }

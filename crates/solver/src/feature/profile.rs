@@ -123,6 +123,12 @@ impl Profile {
     }
 }
 
+/// The `y` of largest magnitude among `(x, y)` points, with its sign (0 when there are none).
+pub fn signed_peak(p: &[(f64, f64)]) -> f64 {
+    p.iter()
+        .fold(0.0f64, |m, q| if q.1.abs() > m.abs() { q.1 } else { m })
+}
+
 /// Piecewise-linear interpolation through sorted `(x, y)` points; 0 outside their span.
 pub fn piecewise_linear(p: &[(f64, f64)], x: f64) -> f64 {
     let (Some(first), Some(last)) = (p.first(), p.last()) else {
