@@ -480,10 +480,18 @@ impl DesignSolver {
             region_vertices: inserted.original_vertices as u32,
         };
         let grads = crate::fem::all_hat_gradients(mesh);
+        let chains = |fam: Family| {
+            inserted
+                .strokes
+                .iter()
+                .filter(move |st| st.family == fam)
+                .flat_map(|st| st.chains.iter().map(Vec::as_slice))
+        };
         let u = param::solve_coordinate(
             mesh,
             &grads,
             &target_u,
+            &param::tip_weights(mesh, &conn, chains(Family::U)),
             &groups(Family::U),
             &mut self.u_solver,
             Some(anchors),
@@ -492,6 +500,7 @@ impl DesignSolver {
             mesh,
             &grads,
             &target_v,
+            &param::tip_weights(mesh, &conn, chains(Family::V)),
             &groups(Family::V),
             &mut self.v_solver,
             Some(anchors),

@@ -7,10 +7,55 @@
 //! the equality constraints exactly (the KKT system's solution, without its saddle point), the
 //! residual on the stroke is zero by construction, and the reduced matrix is SPD once one value
 //! is pinned (the first stroke of the family, or vertex 0 when the family has none).
+//!
+//! One departure from eq. (2), measured on the test meshes (ARCHITECTURE.md, "Known traps"):
+//! the faces around a stroke's end inside the region count [`TIP_FACTOR`] times. A stroke is a
+//! slit on which u is constant; where the target's isolines do not continue the stroke exactly,
+//! u - c grows like the square root of the distance from the end, its gradient turns round the
+//! end, and a triangle or two beside the end flip. Stiffening the end's ring makes u follow the
+//! target there instead: 18 test cases with 1-3 triangles flipped beside a stroke end have none.
 
 use crate::geometry::DVec3;
 use crate::linalg::{LinalgError, SpdSolver, SymmetricBuilder};
-use crate::mesh::TriMesh;
+use crate::mesh::{Connectivity, EdgeId, TriMesh};
+
+/// The weight in eq. (2) of a face with a corner at a stroke end inside the region (others
+/// weigh 1). Measured on the design test cases (28 of them flipped triangles with weight 1): 2
+/// and 3 left 11 and 10, 5 and 9 left 13 and 14 (a stiff ring makes its own kink at its rim).
+pub const TIP_FACTOR: f64 = 3.0;
+
+/// Per-face weights for one coordinate's system: [`TIP_FACTOR`] on the faces around the ends of
+/// `chains` (its family's strokes, as chains of vertices) that are not on the mesh boundary (a
+/// stroke clipped by the boundary has no free end there), 1 elsewhere.
+pub fn tip_weights<'a>(
+    mesh: &TriMesh,
+    conn: &Connectivity,
+    chains: impl IntoIterator<Item = &'a [u32]>,
+) -> Vec<f64> {
+    let mut tip = vec![false; mesh.vertex_count()];
+    for c in chains {
+        for &v in [c.first(), c.last()].into_iter().flatten() {
+            tip[v as usize] = true;
+        }
+    }
+    for (e, ends) in conn.edges().iter().enumerate() {
+        if conn.is_boundary_edge(EdgeId(e as u32)) {
+            for &v in ends {
+                tip[v as usize] = false;
+            }
+        }
+    }
+    mesh.faces()
+        .iter()
+        .map(|f| {
+            if f.iter().any(|&v| tip[v as usize]) {
+                TIP_FACTOR
+            } else {
+                1.0
+            }
+        })
+        .collect()
+}
 
 /// What the unknowns of a coordinate's system stand for, so that the next system (other strokes,
 /// another pattern) is ordered as this one was: the first `region_vertices` vertices (those of
@@ -22,14 +67,16 @@ pub struct Anchors {
     pub region_vertices: u32,
 }
 
-/// Solves one coordinate: `target` is the per-face desired gradient, `groups` the vertex sets
-/// that must share a value, `grads` the mesh's [`crate::fem::all_hat_gradients`]. Returns one
+/// Solves one coordinate: `target` is the per-face desired gradient, `weight` the per-face
+/// weight of its term ([`tip_weights`]), `groups` the vertex sets that must share a value,
+/// `grads` the mesh's [`crate::fem::all_hat_gradients`]. Returns one
 /// value per vertex. `anchors` (or `None`) let a new sparsity pattern be ordered as the solver's
 /// previous one ([`SpdSolver::factor_anchored`]).
 pub fn solve_coordinate(
     mesh: &TriMesh,
     grads: &[([DVec3; 3], f64)],
     target: &[DVec3],
+    weight: &[f64],
     groups: &[&[u32]],
     solver: &mut SpdSolver,
     anchors: Option<Anchors>,
@@ -91,6 +138,7 @@ pub fn solve_coordinate(
         if ar == 0.0 {
             continue;
         }
+        let ar = ar * weight[f];
         let m = t.map(|v| unknown[v as usize]);
         for i in 0..3 {
             if m[i] == PINNED {
@@ -110,4 +158,29 @@ pub fn solve_coordinate(
         .iter()
         .map(|&u| if u == PINNED { 0.0 } else { x[u as usize] })
         .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::test_meshes::grid;
+
+    #[test]
+    fn tip_weights_stiffen_the_ring_of_an_interior_end_only() {
+        let m = grid(6);
+        let row = 7;
+        let at = |x: usize, y: usize| (y * row + x) as u32;
+        // A chain from the left boundary to an interior vertex, and one wholly inside.
+        let clipped = [at(0, 3), at(1, 3), at(2, 3)];
+        let inside = [at(4, 1), at(4, 2)];
+        let w = tip_weights(&m, &m.connectivity(), [&clipped[..], &inside[..]]);
+        for (f, t) in m.faces().iter().enumerate() {
+            let tip = t
+                .iter()
+                .any(|&v| [at(2, 3), at(4, 1), at(4, 2)].contains(&v));
+            assert_eq!(w[f], if tip { TIP_FACTOR } else { 1.0 }, "face {f} {t:?}");
+        }
+        assert!(m.positions()[at(0, 3) as usize][0] == 0.0);
+        assert!(w.iter().filter(|&&x| x > 1.0).count() >= 12);
+    }
 }

@@ -78,38 +78,25 @@ const KNOWN_SOLVE_FAILURES: &[(&str, usize, bool)] = &[
 /// the Spot patch with four curved strokes (see KNOWN_FLIPS).
 const KNOWN_CURL: &[(&str, usize, bool)] = &[("spot_disc_patch.obj", 4, true)];
 
-/// Flipped-triangle counts above zero: (mesh, strokes, curved, most flips allowed).
+/// Flipped-triangle counts above zero: (mesh, strokes, curved, most flips allowed). The Spot
+/// patch's curved designs fold where the scale reaches its clamp; on the Spot region with three
+/// straight strokes a v stroke's trace zigzags (it steps back at a crossing) and the two
+/// triangles inside the zigzag flip; on the fandisk a straight stroke's end leaves a sliver.
+/// (Before the faces around stroke ends were stiffened, `param::TIP_FACTOR`, 18 more cases
+/// flipped 1-3 triangles beside a stroke end.)
 const KNOWN_FLIPS: &[(&str, usize, bool, usize)] = &[
-    ("Concerthall.off", 4, true, 3),
-    ("Concerthall.off", 5, true, 3),
-    ("Concerthall.off", 6, true, 3),
-    ("lilium.obj", 4, true, 1),
-    ("lilium.obj", 5, true, 2),
-    ("lilium.obj", 6, true, 1),
-    ("bump-domain.obj", 4, true, 1),
-    ("bump-domain.obj", 5, true, 1),
-    ("bump-domain.obj", 6, true, 1),
     ("spot_disc_patch.obj", 2, true, 8),
     // The long curved fourth stroke (a v stroke) folds the design on this strongly curved patch,
     // like the camel head: 6-8% of the triangles, away from the strokes.
     ("spot_disc_patch.obj", 3, true, 7),
-    ("spot_disc_patch.obj", 4, true, 1282),
-    ("spot_disc_patch.obj", 5, true, 1084),
-    ("spot_disc_patch.obj", 6, true, 1096),
-    ("spot_disc_patch.obj", 4, false, 1),
-    ("spot_disc_patch.obj", 5, false, 1),
-    ("spot_disc_patch.obj", 6, false, 1),
+    ("spot_disc_patch.obj", 4, true, 1291),
+    ("spot_disc_patch.obj", 5, true, 1095),
+    ("spot_disc_patch.obj", 6, true, 1109),
     ("spot_triangulated.obj", 3, false, 2),
     ("spot_triangulated.obj", 4, true, 25),
     ("spot_triangulated.obj", 5, true, 25),
-    ("spot_triangulated.obj", 6, true, 21),
+    ("spot_triangulated.obj", 6, true, 18),
     ("fandisk.obj", 3, false, 1),
-    ("fandisk.obj", 3, true, 1),
-    ("fandisk.obj", 5, false, 1),
-    ("fandisk.obj", 6, false, 1),
-    ("bob_loop3.obj", 4, true, 1),
-    ("bob_loop3.obj", 5, true, 1),
-    ("bob_loop3.obj", 6, true, 1),
 ];
 
 /// The camel head (a strongly curved, nearly closed disc) flips and, in one case, gets singular
