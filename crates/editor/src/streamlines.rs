@@ -625,12 +625,23 @@ impl Streamlines {
 
     /// Removes feature `i`.
     pub fn remove_feature(&mut self, i: usize) -> Result<(), EditError> {
+        self.remove_features(&[i])
+    }
+
+    /// Removes several features at once (a feature and its mirror image): one solve.
+    pub fn remove_features(&mut self, which: &[usize]) -> Result<(), EditError> {
+        let mut which = which.to_vec();
+        which.sort_unstable();
+        which.dedup();
         self.change(|k| {
-            if i >= k.features.len() {
-                return Err(EditError::NoFeature(i));
+            // The later ones first, so that the earlier keep their indices.
+            for &i in which.iter().rev() {
+                if i >= k.features.len() {
+                    return Err(EditError::NoFeature(i));
+                }
+                k.features.remove(i);
+                k.feature_inputs.remove(i);
             }
-            k.features.remove(i);
-            k.feature_inputs.remove(i);
             Ok(())
         })
     }
@@ -807,6 +818,42 @@ impl Streamlines {
                 "every feature is off; turn one on to draw its cross-section".into(),
             ),
         })
+    }
+
+    /// Whether feature `b`, the mirror image of feature `a` (`reflect` maps a point to its
+    /// image), runs across the other way: its across coordinate grows where the image of `a`'s
+    /// falls, so that what is copied from `a` to `b` across the streamlines (a drawn profile, an
+    /// across offset) must be mirrored (t -> -t) to keep the pair symmetric. Measured on the
+    /// design at the middle of `a`'s source curve and at its image; with the two features'
+    /// source families. `None` without a design, or when either feature does not resolve there.
+    pub fn mirror_reverses_across(
+        &self,
+        a: &FeatureSpec,
+        b: &FeatureSpec,
+        reflect: &dyn Fn(DVec3) -> DVec3,
+    ) -> Option<(bool, Family, Family)> {
+        let d = self.design.as_ref()?;
+        let surface = Surface::on_design(d.mesh(), d, 0.0);
+        let (ra, rb) = (
+            feature::resolve(&surface, a, 0).ok()?,
+            feature::resolve(&surface, b, 1).ok()?,
+        );
+        let across = |family: Family, p: DVec3| -> Option<DVec3> {
+            let hit = d.index().bvh.closest(d.mesh(), p)?;
+            let values = if feature::coords(family, 0, 1).0 == 0 {
+                &d.u
+            } else {
+                &d.v
+            };
+            let g = streamform_solver::fem::face_gradient(d.mesh(), hit.face as usize, values);
+            g.is_finite().then_some(g)
+        };
+        let pa = DVec3::from_array(*ra.source.get(ra.source.len() / 2)?);
+        let ga = across(ra.family, pa)?;
+        let gb = across(rb.family, reflect(pa))?;
+        // The image of a's gradient (the reflection's linear part).
+        let image = reflect(pa + ga) - reflect(pa);
+        Some((gb.dot(image) < 0.0, ra.family, rb.family))
     }
 
     /// The display mesh: the edited full mesh, with the region's boundary vertices copied for the

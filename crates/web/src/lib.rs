@@ -608,8 +608,12 @@ impl Handle {
             // One undo step for the drag; a drag that changed nothing restores the display.
             match b.shown {
                 Some(f) => {
-                    let i = b.feature;
-                    self.change(move |s| s.set_features(vec![(i, f.clone())]));
+                    let (i, old) = (b.feature, b.spec);
+                    let mirror = self.mirror();
+                    self.change(move |s| {
+                        let image = mirror.and_then(|m| m.follow(s, i, &old, &f));
+                        s.set_features(std::iter::once((i, f.clone())).chain(image).collect())
+                    });
                 }
                 None => {
                     let _ = self.streamlines.restore();
@@ -646,7 +650,7 @@ impl Handle {
                 };
                 let redraw = self.redraw.take();
                 let mut all = vec![(stroke, Some(input))];
-                if let Some(points) = self.mirrored(&all[0].0.points) {
+                if let Some(points) = self.mirror().and_then(|m| m.image(&all[0].0.points)) {
                     // On a model that is not symmetric across the plane the image can miss the
                     // surface: the stroke is kept alone, and the designer told.
                     if self.streamlines.lies_on_surface(&points) {
@@ -1065,16 +1069,21 @@ impl Handle {
     /// Changes feature `i`: `what` is "toggle", "remove", "up", "down", "profile:NAME",
     /// "width:FRACTION", "offset:A,B", "scale:A,B" or "height:FACTOR" (times the drawn height,
     /// in (0, 10]). One undo step.
+    /// With mirroring on, the feature's mirror image (the feature whose stroke is its stroke's
+    /// image) changes with it, mirrored; "remove" removes both, "up" and "down" move this one.
     pub fn edit_feature(&mut self, i: usize, what: &str) {
         let diag = self.diagonal;
         let what = what.to_string();
+        let mirror = self.mirror();
         self.change(move |s| {
             let what = what.as_str();
-            let mut f = s
+            let old = s
                 .features()
                 .get(i)
                 .cloned()
                 .ok_or(EditError::NoFeature(i))?;
+            let mut f = old.clone();
+            let partner = mirror.and_then(|m| m.partner(s.features(), i));
             let pair = |v: &str| -> Option<[f64; 2]> {
                 let (a, b) = v.split_once(',')?;
                 let p = [a.trim().parse().ok()?, b.trim().parse().ok()?];
@@ -1084,7 +1093,10 @@ impl Handle {
                 || EditError::Setting(format!("feature {}: '{what}' is not a valid change", i + 1));
             match what.split_once(':') {
                 None if what == "toggle" => f.enabled = !f.enabled,
-                None if what == "remove" => return s.remove_feature(i),
+                None if what == "remove" => {
+                    let both: Vec<usize> = std::iter::once(i).chain(partner).collect();
+                    return s.remove_features(&both);
+                }
                 None if what == "up" => return s.move_feature(i, false),
                 None if what == "down" => return s.move_feature(i, true),
                 Some(("profile", n)) => f.across = Profile::preset(n).map_err(|_| bad())?,
@@ -1117,7 +1129,8 @@ impl Handle {
                 }
                 _ => return Err(bad()),
             }
-            s.set_feature(i, f)
+            let image = mirror.and_then(|m| m.follow(s, i, &old, &f));
+            s.set_features(std::iter::once((i, f)).chain(image).collect())
         });
     }
 
@@ -1354,11 +1367,12 @@ impl Handle {
             return;
         };
         let i = b.feature;
-        if self
-            .streamlines
-            .preview_changed_features(vec![(i, f.clone())])
-            .is_ok()
-        {
+        // The mirror image follows (see `edit_feature`).
+        let image = self
+            .mirror()
+            .and_then(|m| m.follow(&self.streamlines, i, &b.spec, &f));
+        let changed = std::iter::once((i, f.clone())).chain(image).collect();
+        if self.streamlines.preview_changed_features(changed).is_ok() {
             if let Some(b) = &mut self.box_drag {
                 b.shown = Some(f);
             }
@@ -1405,8 +1419,19 @@ impl Handle {
         let pen = (input.device.as_str(), input.samples.as_slice());
         let template = self.new_feature(Vec::new(), pen);
         let stroke = self.streamlines.stroke_from_rays(rays, &template)?;
-        let image = self.mirrored(&stroke).map(|m| self.new_feature(m, pen));
+        let mirror = self.mirror();
         let drawn = self.new_feature(stroke, pen);
+        let image = mirror.as_ref().and_then(|m| {
+            let mut image = self.new_feature(m.image(&drawn.stroke)?, pen);
+            // A drawn (asymmetric) profile is mirrored where the image runs across the other way.
+            if let Some((true, _, _)) =
+                self.streamlines
+                    .mirror_reverses_across(&drawn, &image, &|p| m.reflect(p))
+            {
+                image.across = image.across.mirrored();
+            }
+            Some(image)
+        });
         let mut all = vec![(drawn, Some(input))];
         all.extend(image.map(|f| (f, None)));
         self.streamlines.add_drawn_features(all)
@@ -1502,28 +1527,16 @@ impl Handle {
     ) -> Result<Vec<(usize, FeatureSpec)>, EditError> {
         let (i, f) = self.streamlines.section_from_rays(rays, targets)?;
         let mut changed = vec![(i, f)];
-        let features = self.streamlines.features();
-        let tol = 1e-6 * self.diagonal;
-        let partner = self.mirrored(&features[i].stroke).and_then(|image| {
-            features.iter().enumerate().position(|(j, g)| {
-                j != i
-                    && g.stroke.len() == image.len()
-                    && g.stroke.iter().zip(&image).all(|(a, b)| {
-                        (DVec3::from_array(*a) - DVec3::from_array(*b)).length() <= tol
-                    })
-            })
-        });
-        let image = |(o, d): (DVec3, DVec3)| {
-            let (n, c) = self.mirror_plane()?;
-            Some((o - 2.0 * (n.dot(o) - c) * n, d - 2.0 * d.dot(n) * n))
+        let Some(m) = self.mirror() else {
+            return Ok(changed);
         };
-        if let Some(j) = partner {
-            let rays: Option<Vec<_>> = rays.iter().map(|&r| image(r)).collect();
+        if let Some(j) = m.partner(self.streamlines.features(), i) {
+            let rays: Vec<_> = rays.iter().map(|&r| m.ray(r)).collect();
             let target = self
                 .streamlines
                 .enabled_rank(j)
                 .and_then(|k| targets.get(k));
-            if let (Some(rays), Some(target)) = (rays, target) {
+            if let Some(target) = target {
                 // The image's section may not fit it (the model is not symmetric): it stays.
                 if let Ok(g) = self.streamlines.section_for(j, &rays, target) {
                     changed.push((j, g));
@@ -1533,30 +1546,15 @@ impl Handle {
         Ok(changed)
     }
 
-    fn mirrored(&self, points: &[[f64; 3]]) -> Option<Vec<[f64; 3]>> {
+    /// The mirror plane with mirroring on.
+    fn mirror(&self) -> Option<Mirror> {
         let (n, c) = self.mirror_plane()?;
-        let dist = |p: &[f64; 3]| plane_distance((n, c), *p);
-        let side = |p: &[f64; 3]| dist(p) > 0.0;
-        let first = side(points.first()?);
-        if points.iter().any(|p| side(p) != first) {
-            return None;
-        }
-        Some(
-            points
-                .iter()
-                .map(|p| {
-                    let q = glam::DVec3::from_array(*p) - 2.0 * dist(p) * n;
-                    // Across an axis the other coordinates stay exactly as drawn.
-                    if self.mirror_axis < 3 {
-                        let mut r = *p;
-                        r[self.mirror_axis] = q[self.mirror_axis];
-                        r
-                    } else {
-                        q.to_array()
-                    }
-                })
-                .collect(),
-        )
+        Some(Mirror {
+            n,
+            c,
+            axis: (self.mirror_axis < 3).then_some(self.mirror_axis),
+            tol: 1e-6 * self.diagonal,
+        })
     }
 
     /// The mirror plane's section of the base model as line segments (cached per axis and mesh).
@@ -2116,6 +2114,128 @@ fn width_scale(device: &str, samples: &[[f64; 4]]) -> f64 {
 }
 
 /// Signed distance of `p` from the plane `{x : n . x = c}` (`n` a unit normal).
+/// A mirror plane `{p : n . p = c}` (unit `n`) and how it maps strokes and features.
+#[derive(Debug, Clone, Copy)]
+struct Mirror {
+    n: DVec3,
+    c: f64,
+    /// Across a coordinate axis: the other coordinates stay exactly as drawn.
+    axis: Option<usize>,
+    /// How near a point must be to another's image to count as it.
+    tol: f64,
+}
+
+impl Mirror {
+    fn reflect(&self, p: DVec3) -> DVec3 {
+        p - 2.0 * (self.n.dot(p) - self.c) * self.n
+    }
+
+    /// A view ray's image.
+    fn ray(&self, (o, d): (DVec3, DVec3)) -> (DVec3, DVec3) {
+        (self.reflect(o), d - 2.0 * d.dot(self.n) * self.n)
+    }
+
+    /// The image of a polyline that lies on one side of the plane (one that crosses it is its
+    /// own mirror: `None`).
+    fn image(&self, points: &[[f64; 3]]) -> Option<Vec<[f64; 3]>> {
+        let side = |p: &[f64; 3]| plane_distance((self.n, self.c), *p) > 0.0;
+        let first = side(points.first()?);
+        if points.iter().any(|p| side(p) != first) {
+            return None;
+        }
+        Some(
+            points
+                .iter()
+                .map(|p| {
+                    let q = self.reflect(DVec3::from_array(*p));
+                    match self.axis {
+                        Some(k) => {
+                            let mut r = *p;
+                            r[k] = q[k];
+                            r
+                        }
+                        None => q.to_array(),
+                    }
+                })
+                .collect(),
+        )
+    }
+
+    /// The feature whose stroke is the image of feature `i`'s (its mirror image, made when it
+    /// was drawn with mirroring on).
+    fn partner(&self, features: &[FeatureSpec], i: usize) -> Option<usize> {
+        let image = self.image(&features.get(i)?.stroke)?;
+        features.iter().enumerate().position(|(j, g)| {
+            j != i
+                && g.stroke.len() == image.len()
+                && g.stroke.iter().zip(&image).all(|(a, b)| {
+                    (DVec3::from_array(*a) - DVec3::from_array(*b)).length() <= self.tol
+                })
+        })
+    }
+
+    /// Feature `i`'s change from `old` to `new` made to its partner `j` too, mirrored: each
+    /// setting that changed is copied (the others keep the partner's own), a drawn profile and
+    /// the across offset turned round where the partner runs across the other way. `None`
+    /// without a partner.
+    fn follow(
+        &self,
+        s: &Streamlines,
+        i: usize,
+        old: &FeatureSpec,
+        new: &FeatureSpec,
+    ) -> Option<(usize, FeatureSpec)> {
+        let j = self.partner(s.features(), i)?;
+        let mut g = s.features()[j].clone();
+        let turn = (old.across != new.across
+            || old.uv_offset != new.uv_offset
+            || old.uv_scale != new.uv_scale)
+            .then(|| s.mirror_reverses_across(new, &g, &|p| self.reflect(p)))
+            .flatten();
+        let reversed = turn.is_some_and(|t| t.0);
+        if old.across != new.across {
+            g.across = if reversed {
+                new.across.mirrored()
+            } else {
+                new.across.clone()
+            };
+        }
+        if old.width != new.width {
+            g.width = new.width;
+        }
+        if old.width_profile != new.width_profile {
+            g.width_profile = new.width_profile.clone();
+        }
+        if old.height_scale != new.height_scale {
+            g.height_scale = new.height_scale;
+        }
+        if old.along != new.along {
+            g.along = new.along.clone();
+        }
+        if old.enabled != new.enabled {
+            g.enabled = new.enabled;
+        }
+        // Offsets and scales are per (u, v) component: the partner's across component is the
+        // one of its own source family (a mirror may swap the families).
+        let across = |f: Family| streamform_solver::feature::coords(f, 0, 1).0;
+        let (ai, aj) = turn.map_or((0, 0), |t| (across(t.1), across(t.2)));
+        for k in 0..2 {
+            let kj = if k == ai { aj } else { 1 - aj };
+            if old.uv_scale[k] != new.uv_scale[k] {
+                g.uv_scale[kj] = new.uv_scale[k];
+            }
+            if old.uv_offset[k] != new.uv_offset[k] {
+                g.uv_offset[kj] = if k == ai && reversed {
+                    -new.uv_offset[k]
+                } else {
+                    new.uv_offset[k]
+                };
+            }
+        }
+        Some((j, g))
+    }
+}
+
 fn plane_distance((n, c): (DVec3, f64), p: [f64; 3]) -> f64 {
     n.dot(DVec3::from_array(p)) - c
 }

@@ -1117,3 +1117,123 @@ fn dragging_the_selected_features_box_side_sets_its_width_in_one_step() {
     assert!((width(&h) - 0.1).abs() < 1e-12, "undo: {}", width(&h));
     assert!(!h.has_panicked());
 }
+
+/// The height of the exported model at each grid point `(i/20, j/20)`, by position (the flat
+/// grid is displaced along z only).
+fn grid_heights(h: &Handle) -> std::collections::HashMap<(i64, i64), f64> {
+    let obj = h.export("obj").expect("obj export");
+    let m = streamform_solver::io::import("x.obj", &obj).expect("re-export parses");
+    let mut out = std::collections::HashMap::new();
+    for p in m.positions() {
+        let (i, j) = ((p[0] * 20.0).round(), (p[1] * 20.0).round());
+        if (p[0] * 20.0 - i).abs() < 1e-9 && (p[1] * 20.0 - j).abs() < 1e-9 {
+            out.insert((i as i64, j as i64), p[2]);
+        }
+    }
+    out
+}
+
+/// Largest |z(x, y) - z(1 - x, y)| over the grid points, and the largest |z|.
+fn mirror_gap(h: &Handle) -> (f64, f64) {
+    let z = grid_heights(h);
+    let (mut gap, mut top) = (0.0f64, 0.0f64);
+    for (&(i, j), &a) in &z {
+        let b = z[&(20 - i, j)];
+        gap = gap.max((a - b).abs());
+        top = top.max(a.abs());
+    }
+    (gap, top)
+}
+
+#[wasm_bindgen_test]
+fn with_mirroring_a_features_edits_reach_its_mirror_image_mirrored() {
+    let bump_at = |x: f64| {
+        let stroke: Vec<[f64; 3]> = (0..=20)
+            .map(|k| {
+                let t = k as f64 / 20.0;
+                let s = (std::f64::consts::PI * t).sin();
+                [x, 0.2 + 0.6 * t, 0.05 * s * s]
+            })
+            .collect();
+        serde_json::json!({"stroke": stroke, "across": "bump", "width": 0.05})
+    };
+    let session = serde_json::json!({
+        "version": 1, "region": "all",
+        "strokes": [{"family": "u", "points": (0..=10).map(|k| [0.5, 0.05 + 0.09 * k as f64, 0.0])
+            .collect::<Vec<_>>()}],
+        "features": [bump_at(0.3), bump_at(0.7)],
+    })
+    .to_string();
+    let mut h = grid_handle();
+    h.load_session(&session).expect("loads");
+    let features = |h: &Handle| -> serde_json::Value {
+        serde_json::from_str(&h.features_json()).expect("JSON")
+    };
+    let (gap, top) = mirror_gap(&h);
+    assert!(
+        gap < 1e-6 && top > 0.04,
+        "symmetric to start: gap {gap}, top {top}"
+    );
+    // Without mirroring an edit changes one feature.
+    h.edit_feature(0, "width:0.04");
+    let f = features(&h);
+    assert!(f[0]["width"] != f[1]["width"], "{f}");
+    assert!(h.undo());
+    h.set_mirror(true);
+    h.set_mirror_axis("x").expect("axis");
+    // A lopsided drawn profile (its peak left of the middle): the image gets it mirrored, as the
+    // image's u runs the other way across the plane, and the model stays symmetric.
+    h.edit_feature(0, "curve:-1,0;-0.5,1;0.2,0.4;1,0");
+    assert!(h.message().is_empty(), "{}", h.message());
+    let f = features(&h);
+    assert_eq!(
+        (&f[0]["profile"], &f[1]["profile"]),
+        (&"curve".into(), &"curve".into())
+    );
+    let samples = |f: &serde_json::Value, k: usize| -> Vec<f64> {
+        f[k]["samples"]
+            .as_array()
+            .expect("samples")
+            .iter()
+            .map(|s| s.as_f64().expect("number"))
+            .collect()
+    };
+    let (a, b) = (samples(&f, 0), samples(&f, 1));
+    assert!(
+        (a[10] - 1.0).abs() < 1e-9 && (b[30] - 1.0).abs() < 1e-9,
+        "{a:?} / {b:?}"
+    );
+    let (gap, top) = mirror_gap(&h);
+    assert!(gap < 1e-3 * top, "curve: gap {gap}, top {top}");
+    // Width, height and an offset across (turned round for the image) too, one step each.
+    for (what, key) in [
+        ("width:0.04", "width"),
+        ("height:1.5", "height_scale"),
+        ("offset:0.4,0.1", "uv_offset"),
+    ] {
+        h.edit_feature(0, what);
+        assert!(h.message().is_empty(), "{what}: {}", h.message());
+        let f = features(&h);
+        assert!(f[0][key] != serde_json::Value::Null, "{what}: {f}");
+        let (gap, top) = mirror_gap(&h);
+        assert!(gap < 1e-3 * top, "{what}: gap {gap}, top {top}");
+    }
+    let f = features(&h);
+    assert_eq!(f[0]["width"], f[1]["width"]);
+    assert_eq!(f[0]["height_scale"], f[1]["height_scale"]);
+    assert_eq!(
+        f[0]["uv_offset"][0].as_f64(),
+        f[1]["uv_offset"][0].as_f64().map(|x| -x)
+    );
+    assert_eq!(f[0]["uv_offset"][1], f[1]["uv_offset"][1]);
+    // Undo takes back both at once.
+    assert!(h.undo());
+    let f = features(&h);
+    assert_eq!(f[0]["uv_offset"], f[1]["uv_offset"]);
+    // Removing one removes its image; one undo brings both back.
+    h.edit_feature(1, "remove");
+    assert_eq!(features(&h).as_array().map(Vec::len), Some(0));
+    assert!(h.undo());
+    assert_eq!(features(&h).as_array().map(Vec::len), Some(2));
+    assert!(!h.has_panicked());
+}

@@ -42,6 +42,14 @@ pub enum ProfileError {
 }
 
 impl Profile {
+    /// The profile seen from the other side, `t -> -t` (the presets are symmetric).
+    pub fn mirrored(&self) -> Self {
+        match self {
+            Profile::Curve(p) => Profile::Curve(p.iter().rev().map(|&(t, h)| (-t, h)).collect()),
+            other => other.clone(),
+        }
+    }
+
     /// The preset of this name.
     pub fn preset(name: &str) -> Result<Self, ProfileError> {
         Ok(match name {
@@ -156,6 +164,20 @@ pub fn piecewise_linear(p: &[(f64, f64)], x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_mirrored_profile_is_the_same_seen_from_the_other_side() {
+        let c = Profile::curve(&[(-1.0, 0.0), (-0.2, 1.0), (0.6, 0.3), (1.0, 0.0)])
+            .expect("a valid curve");
+        let m = c.mirrored();
+        assert_ne!(m, c);
+        for k in 0..=40 {
+            let t = -1.0 + k as f64 / 20.0;
+            assert!((m.eval(t) - c.eval(-t)).abs() < 1e-12, "t {t}");
+        }
+        assert_eq!(m.mirrored(), c);
+        assert_eq!(Profile::Plateau.mirrored(), Profile::Plateau);
+    }
 
     #[test]
     fn presets_peak_at_one_and_vanish_outside() {
