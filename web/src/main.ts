@@ -188,6 +188,8 @@ interface FeatureInfo {
   samples: number[];
   along: number[];
   along_drawn: boolean;
+  /** With mirroring on, the index of the feature's mirror image (edits reach both). */
+  mirror: number | null;
 }
 
 const PROFILES = ["bump", "cosine", "ridge", "plateau", "step"];
@@ -298,7 +300,9 @@ function showFeatures(h: Handle): void {
     });
     if (i === selectedFeature) li.classList.add("selected");
     const height = f.height === null ? "" : ` ${f.height >= 0 ? "+" : ""}${f.height.toPrecision(2)}`;
-    label.textContent = `${i + 1}. ${f.profile === "curve" ? "drawn" : f.profile}${height}${f.family ? ` · ${f.family}` : ""}`;
+    const pair = f.mirror === null ? "" : ` ⇆ ${f.mirror + 1}`;
+    label.textContent = `${i + 1}. ${f.profile === "curve" ? "drawn" : f.profile}${height}${f.family ? ` · ${f.family}` : ""}${pair}`;
+    if (f.mirror !== null) label.title = `Select for the sliders below; mirror image of ${f.mirror + 1}: edits change both`;
     const sel = document.createElement("select");
     sel.dataset.testid = `feature-${i}-profile`;
     for (const p of PROFILES) {
@@ -326,7 +330,7 @@ function showFeatures(h: Handle): void {
       button(f.enabled ? "on" : "off", "toggle", "Turn the feature on or off"),
       button("↑", "up", "Apply earlier"),
       button("↓", "down", "Apply later"),
-      button("×", "remove", "Delete the feature"),
+      button("×", "remove", f.mirror === null ? "Delete the feature" : "Delete the feature and its mirror image"),
     );
     list.append(li);
   });
@@ -784,10 +788,12 @@ function wireUi(h: Handle): void {
   $<HTMLInputElement>("mirror").addEventListener("change", (e) => {
     h.set_mirror((e.target as HTMLInputElement).checked);
     showDesign(h);
+    showFeatures(h);
   });
   $<HTMLSelectElement>("mirror-axis").addEventListener("change", (e) => {
     try {
       h.set_mirror_axis((e.target as HTMLSelectElement).value);
+      showFeatures(h);
     } catch (err) {
       showError(errorMessage(err));
     }

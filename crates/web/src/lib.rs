@@ -1017,8 +1017,10 @@ impl Handle {
         Ok(())
     }
 
-    /// Features as JSON: `[{profile, width, enabled, family}]`.
+    /// Features as JSON: `[{profile, width, enabled, family, mirror, ...}]` (`mirror`: with
+    /// mirroring on, the index of the feature's mirror image, whose edits follow its own).
     pub fn features_json(&self) -> String {
+        let mirror = self.mirror();
         let list: Vec<serde_json::Value> = self
             .streamlines
             .features()
@@ -1040,6 +1042,7 @@ impl Handle {
                     // else the redrawn curve; and whether it is the stroke as drawn.
                     "along": along_samples(resolved.map(|r| r.heights.as_slice()).unwrap_or(&f.along)),
                     "along_drawn": f.along.is_empty(),
+                    "mirror": mirror.and_then(|m| m.partner(self.streamlines.features(), i)),
                 })
             })
             .collect();

@@ -1178,9 +1178,16 @@ fn with_mirroring_a_features_edits_reach_its_mirror_image_mirrored() {
     h.edit_feature(0, "width:0.04");
     let f = features(&h);
     assert!(f[0]["width"] != f[1]["width"], "{f}");
+    assert_eq!(f[0]["mirror"], serde_json::Value::Null);
     assert!(h.undo());
     h.set_mirror(true);
     h.set_mirror_axis("x").expect("axis");
+    // The list shows the pairs.
+    let f = features(&h);
+    assert_eq!(
+        (f[0]["mirror"].as_u64(), f[1]["mirror"].as_u64()),
+        (Some(1), Some(0))
+    );
     // A lopsided drawn profile (its peak left of the middle): the image gets it mirrored, as the
     // image's u runs the other way across the plane, and the model stays symmetric.
     h.edit_feature(0, "curve:-1,0;-0.5,1;0.2,0.4;1,0");
