@@ -875,9 +875,9 @@ fn draw_tent(h: &mut Handle, view: (f32, f32), x0: f64, reach: f64, y0: f64) {
     h.pointer_up(7);
 }
 
-#[wasm_bindgen_test]
-fn with_mirroring_a_cross_section_reshapes_the_features_mirror_image_too() {
-    // Bumps along y at x = 0.3 and at its image across the plane x = 0.5, half-width 0.05.
+/// On the grid: a u stroke along x = 0.5, and bumps along y at x = 0.3 and at its image across
+/// the plane x = 0.5 (drawn the same way, half-width 0.05).
+fn mirrored_bumps_session() -> String {
     let bump_at = |x: f64| {
         let stroke: Vec<[f64; 3]> = (0..=20)
             .map(|k| {
@@ -888,15 +888,19 @@ fn with_mirroring_a_cross_section_reshapes_the_features_mirror_image_too() {
             .collect();
         serde_json::json!({"stroke": stroke, "across": "bump", "width": 0.05})
     };
-    let session = serde_json::json!({
+    serde_json::json!({
         "version": 1, "region": "all",
         "strokes": [{"family": "u", "points": (0..=10).map(|k| [0.5, 0.05 + 0.09 * k as f64, 0.0])
             .collect::<Vec<_>>()}],
-        "features": [bump_at(0.3), bump_at(1.0 - 0.3)],
+        "features": [bump_at(0.3), bump_at(0.7)],
     })
-    .to_string();
+    .to_string()
+}
+
+#[wasm_bindgen_test]
+fn with_mirroring_a_cross_section_reshapes_the_features_mirror_image_too() {
     let mut h = grid_handle();
-    h.load_session(&session).expect("loads");
+    h.load_session(&mirrored_bumps_session()).expect("loads");
     h.set_mirror(true);
     h.set_mirror_axis("x").expect("axis");
     let view = (0.0, 1.55);
@@ -1147,25 +1151,8 @@ fn mirror_gap(h: &Handle) -> (f64, f64) {
 
 #[wasm_bindgen_test]
 fn with_mirroring_a_features_edits_reach_its_mirror_image_mirrored() {
-    let bump_at = |x: f64| {
-        let stroke: Vec<[f64; 3]> = (0..=20)
-            .map(|k| {
-                let t = k as f64 / 20.0;
-                let s = (std::f64::consts::PI * t).sin();
-                [x, 0.2 + 0.6 * t, 0.05 * s * s]
-            })
-            .collect();
-        serde_json::json!({"stroke": stroke, "across": "bump", "width": 0.05})
-    };
-    let session = serde_json::json!({
-        "version": 1, "region": "all",
-        "strokes": [{"family": "u", "points": (0..=10).map(|k| [0.5, 0.05 + 0.09 * k as f64, 0.0])
-            .collect::<Vec<_>>()}],
-        "features": [bump_at(0.3), bump_at(0.7)],
-    })
-    .to_string();
     let mut h = grid_handle();
-    h.load_session(&session).expect("loads");
+    h.load_session(&mirrored_bumps_session()).expect("loads");
     let features = |h: &Handle| -> serde_json::Value {
         serde_json::from_str(&h.features_json()).expect("JSON")
     };
