@@ -875,6 +875,16 @@ fn draw_tent(h: &mut Handle, view: (f32, f32), x0: f64, reach: f64, y0: f64) {
     h.pointer_up(7);
 }
 
+/// Feature `k`'s across profile as `features_json` samples it (41 values over t in [-1, 1]).
+fn profile_samples(f: &serde_json::Value, k: usize) -> Vec<f64> {
+    f[k]["samples"]
+        .as_array()
+        .expect("samples")
+        .iter()
+        .map(|s| s.as_f64().expect("number"))
+        .collect()
+}
+
 /// On the grid: a u stroke along x = 0.5, and bumps along y at x = 0.3 and at its image across
 /// the plane x = 0.5 (drawn the same way, half-width 0.05).
 fn mirrored_bumps_session() -> String {
@@ -914,15 +924,7 @@ fn with_mirroring_a_cross_section_reshapes_the_features_mirror_image_too() {
         let w = f[k]["width"].as_f64().expect("width");
         assert!((w - 0.12).abs() < 0.01, "feature {k}: width {w}");
     }
-    let samples = |k: usize| -> Vec<f64> {
-        f[k]["samples"]
-            .as_array()
-            .expect("samples")
-            .iter()
-            .map(|s| s.as_f64().expect("number"))
-            .collect()
-    };
-    let (a, b) = (samples(0), samples(1));
+    let (a, b) = (profile_samples(&f, 0), profile_samples(&f, 1));
     assert!((a[20] - 1.0).abs() < 0.05, "a tent: {a:?}");
     // The same symmetric tent on both (the mirrored view rays are not pixel rays, so up to the
     // sampling of the section).
@@ -1184,15 +1186,7 @@ fn with_mirroring_a_features_edits_reach_its_mirror_image_mirrored() {
         (&f[0]["profile"], &f[1]["profile"]),
         (&"curve".into(), &"curve".into())
     );
-    let samples = |f: &serde_json::Value, k: usize| -> Vec<f64> {
-        f[k]["samples"]
-            .as_array()
-            .expect("samples")
-            .iter()
-            .map(|s| s.as_f64().expect("number"))
-            .collect()
-    };
-    let (a, b) = (samples(&f, 0), samples(&f, 1));
+    let (a, b) = (profile_samples(&f, 0), profile_samples(&f, 1));
     assert!(
         (a[10] - 1.0).abs() < 1e-9 && (b[30] - 1.0).abs() < 1e-9,
         "{a:?} / {b:?}"
