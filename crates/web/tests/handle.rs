@@ -1223,5 +1223,36 @@ fn with_mirroring_a_features_edits_reach_its_mirror_image_mirrored() {
     assert_eq!(features(&h).as_array().map(Vec::len), Some(0));
     assert!(h.undo());
     assert_eq!(features(&h).as_array().map(Vec::len), Some(2));
+    // Dragging the selected feature's box side (Navigate, seen from above) widens both.
+    let w0 = features(&h)[0]["width"].as_f64().expect("width");
+    let view = (0.0, 0.0);
+    h.set_mode("navigate").expect("mode");
+    h.set_orbit(view.0, view.1);
+    h.select_feature(0);
+    let (x0, y0) = grid_pixel(view.0, view.1, [0.3 + w0, 0.5, 0.0]);
+    let (x1, y1) = grid_pixel(view.0, view.1, [0.45, 0.5, 0.0]);
+    h.pointer_down(6, x0, y0, 0, 0, None, None);
+    for k in 1..=10 {
+        let t = k as f32 / 10.0;
+        assert!(
+            !h.pointer_move(6, x0 + t * (x1 - x0), y0 + t * (y1 - y0), None),
+            "no orbit"
+        );
+    }
+    h.pointer_up(6);
+    assert!(h.message().is_empty(), "{}", h.message());
+    let f = features(&h);
+    for k in 0..2 {
+        let w = f[k]["width"].as_f64().expect("width");
+        assert!((w - 0.15).abs() < 0.01, "feature {k}: width {w} (was {w0})");
+    }
+    let (gap, top) = mirror_gap(&h);
+    assert!(gap < 1e-3 * top, "box drag: gap {gap}, top {top}");
+    assert!(h.undo(), "one step for both");
+    let f = features(&h);
+    assert_eq!(
+        (f[0]["width"].as_f64(), f[1]["width"].as_f64()),
+        (Some(w0), Some(w0))
+    );
     assert!(!h.has_panicked());
 }
