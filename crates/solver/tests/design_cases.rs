@@ -74,7 +74,7 @@ const KNOWN_SOLVE_FAILURES: &[(&str, usize, bool)] = &[
     ("camelhead.off", 6, true),
 ];
 
-/// Curl reduction raises the mean mismatch here (17.18 vs 16.68 degrees): the folded design of
+/// Curl reduction raises the mean mismatch here (17.39 vs 16.84 degrees): the folded design of
 /// the Spot patch with four curved strokes (see KNOWN_FLIPS).
 const KNOWN_CURL: &[(&str, usize, bool)] = &[("spot_disc_patch.obj", 4, true)];
 
