@@ -13,7 +13,8 @@
 //! slit on which u is constant; where the target's isolines do not continue the stroke exactly,
 //! u - c grows like the square root of the distance from the end, its gradient turns round the
 //! end, and a triangle or two beside the end flip. Stiffening the end's ring makes u follow the
-//! target there instead: 18 test cases with 1-3 triangles flipped beside a stroke end have none.
+//! target there instead: 18 test cases with 1-3 triangles flipped beside a stroke end have none
+//! (28 cases flipped before; with `stroke::flip_slivers` too, 8 are left).
 
 use crate::geometry::DVec3;
 use crate::linalg::{LinalgError, SpdSolver, SymmetricBuilder};

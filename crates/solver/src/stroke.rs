@@ -277,6 +277,8 @@ struct Work {
     vf: Vec<Vec<u32>>,
     edge_strokes: HashMap<(u32, u32), Vec<usize>>,
     vertex_strokes: Vec<Vec<usize>>,
+    /// The input face each face lies in.
+    root: Vec<u32>,
 }
 
 fn key(a: u32, b: u32) -> (u32, u32) {
@@ -303,6 +305,7 @@ impl Work {
             vf,
             edge_strokes: HashMap::new(),
             vertex_strokes: vec![Vec::new(); mesh.vertex_count()],
+            root: (0..mesh.face_count() as u32).collect(),
         }
     }
 
@@ -311,6 +314,7 @@ impl Work {
         self.faces.push(t);
         self.alive.push(true);
         self.children.push(Vec::new());
+        self.root.push(u32::MAX);
         for &v in &t {
             self.vf[v as usize].push(id);
         }
@@ -319,6 +323,9 @@ impl Work {
 
     fn kill_face(&mut self, f: u32, kids: Vec<u32>) {
         self.alive[f as usize] = false;
+        for &k in &kids {
+            self.root[k as usize] = self.root[f as usize];
+        }
         for &v in &self.faces[f as usize] {
             self.vf[v as usize].retain(|&g| g != f);
         }
@@ -579,6 +586,7 @@ pub fn insert(region: &TriMesh, strokes: &[PreparedStroke]) -> Result<Inserted, 
         });
     }
     release_flat_faces(&mut w, &mut result);
+    flip_slivers(&mut w, region.vertex_count());
     for (v, labels) in w.vertex_strokes.iter().enumerate() {
         for &s in labels {
             result[s].vertices.push(v as u32);
@@ -657,6 +665,86 @@ fn advance(
         chain.remove(n - 2);
     }
     Ok(())
+}
+
+/// Shape quality of a triangle: 1 equilateral, 0 degenerate.
+fn shape(p: [DVec3; 3]) -> f64 {
+    let e2 = (p[1] - p[0]).length_squared()
+        + (p[2] - p[1]).length_squared()
+        + (p[0] - p[2]).length_squared();
+    if !(e2 > 0.0) {
+        return 0.0;
+    }
+    2.0 * 3f64.sqrt() * (p[1] - p[0]).cross(p[2] - p[0]).length() / e2
+}
+
+/// Splitting faces at crossings and stroke ends leaves slivers, whose (u,v) flip at the slightest
+/// mismatch. Within one input face (a plane) the triangulation is free: an edge on no stroke,
+/// between two faces in the same input face, is flipped where that makes the worse of the two
+/// triangles better (for faces with an inserted corner and a shape below 0.5; measured on the
+/// design test cases, ARCHITECTURE.md "Known traps"). The surface does not change.
+fn flip_slivers(w: &mut Work, region_vertices: usize) {
+    const SLIVER: f64 = 0.5;
+    for _ in 0..4 {
+        let mut changed = false;
+        for f in 0..w.faces.len() as u32 {
+            if !w.alive[f as usize] {
+                continue;
+            }
+            let t = w.faces[f as usize];
+            if t.iter().all(|&v| (v as usize) < region_vertices) || shape(w.tri(f)) >= SLIVER {
+                continue;
+            }
+            for k in 0..3 {
+                let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+                if w.edge_strokes.contains_key(&key(a, b)) {
+                    continue;
+                }
+                let Some(g) = w.vf[a as usize]
+                    .iter()
+                    .copied()
+                    .find(|&g| g != f && w.faces[g as usize].contains(&b))
+                else {
+                    continue;
+                };
+                if w.root[g as usize] != w.root[f as usize] {
+                    continue;
+                }
+                let tg = w.faces[g as usize];
+                let Some(&d) = tg.iter().find(|&&x| x != a && x != b) else {
+                    continue;
+                };
+                let (n1, n2) = ([a, d, c], [d, b, c]);
+                let p = |q: [u32; 3]| q.map(|v| w.pos[v as usize]);
+                let normal = |q: [DVec3; 3]| (q[1] - q[0]).cross(q[2] - q[0]);
+                let nf = normal(w.tri(f));
+                if !(normal(p(n1)).dot(nf) > 0.0 && normal(p(n2)).dot(nf) > 0.0) {
+                    continue;
+                }
+                let before = shape(w.tri(f)).min(shape(w.tri(g)));
+                let after = shape(p(n1)).min(shape(p(n2)));
+                // A face with all three corners on one stroke would have no gradient there.
+                let flat = |q: [u32; 3]| {
+                    w.vertex_strokes[q[0] as usize].iter().any(|s| {
+                        q[1..]
+                            .iter()
+                            .all(|&v| w.vertex_strokes[v as usize].contains(s))
+                    })
+                };
+                if after <= before || flat(n1) || flat(n2) {
+                    continue;
+                }
+                let (i1, i2) = (w.add_face(n1), w.add_face(n2));
+                w.kill_face(f, vec![i1, i2]);
+                w.kill_face(g, vec![i1, i2]);
+                changed = true;
+                break;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
 }
 
 /// Runs stroke `s` along a-c instead of a-b-c and releases b from it (b keeps other strokes).

@@ -74,29 +74,26 @@ const KNOWN_SOLVE_FAILURES: &[(&str, usize, bool)] = &[
     ("camelhead.off", 6, true),
 ];
 
-/// Curl reduction raises the mean mismatch here (17.39 vs 16.84 degrees): the folded design of
+/// Curl reduction raises the mean mismatch here (17.37 vs 16.82 degrees): the folded design of
 /// the Spot patch with four curved strokes (see KNOWN_FLIPS).
 const KNOWN_CURL: &[(&str, usize, bool)] = &[("spot_disc_patch.obj", 4, true)];
 
 /// Flipped-triangle counts above zero: (mesh, strokes, curved, most flips allowed). The Spot
-/// patch's curved designs fold where the scale reaches its clamp; on the Spot region with three
-/// straight strokes a v stroke's trace zigzags (it steps back at a crossing) and the two
-/// triangles inside the zigzag flip; on the fandisk a straight stroke's end leaves a sliver.
-/// (Before the faces around stroke ends were stiffened, `param::TIP_FACTOR`, 18 more cases
-/// flipped 1-3 triangles beside a stroke end.)
+/// patch's curved designs fold where the scale reaches its clamp, and on the Spot region with
+/// curved strokes a u and a v stroke cross obliquely. (Before the faces around stroke ends were
+/// stiffened, `param::TIP_FACTOR`, and slivers left by insertion flipped away,
+/// `stroke::flip_slivers`, 20 more cases flipped 1-3 triangles beside a stroke end or a sliver.)
 const KNOWN_FLIPS: &[(&str, usize, bool, usize)] = &[
-    ("spot_disc_patch.obj", 2, true, 8),
+    ("spot_disc_patch.obj", 2, true, 6),
     // The long curved fourth stroke (a v stroke) folds the design on this strongly curved patch,
     // like the camel head: 6-8% of the triangles, away from the strokes.
-    ("spot_disc_patch.obj", 3, true, 7),
-    ("spot_disc_patch.obj", 4, true, 1291),
-    ("spot_disc_patch.obj", 5, true, 1095),
-    ("spot_disc_patch.obj", 6, true, 1109),
-    ("spot_triangulated.obj", 3, false, 2),
-    ("spot_triangulated.obj", 4, true, 25),
-    ("spot_triangulated.obj", 5, true, 25),
-    ("spot_triangulated.obj", 6, true, 18),
-    ("fandisk.obj", 3, false, 1),
+    ("spot_disc_patch.obj", 3, true, 3),
+    ("spot_disc_patch.obj", 4, true, 1305),
+    ("spot_disc_patch.obj", 5, true, 1099),
+    ("spot_disc_patch.obj", 6, true, 1115),
+    ("spot_triangulated.obj", 4, true, 22),
+    ("spot_triangulated.obj", 5, true, 22),
+    ("spot_triangulated.obj", 6, true, 13),
 ];
 
 /// The camel head (a strongly curved, nearly closed disc) flips and, in one case, gets singular
