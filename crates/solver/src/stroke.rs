@@ -586,7 +586,7 @@ pub fn insert(region: &TriMesh, strokes: &[PreparedStroke]) -> Result<Inserted, 
         });
     }
     release_flat_faces(&mut w, &mut result);
-    flip_slivers(&mut w, region.vertex_count());
+    flip_slivers(&mut w, region);
     for (v, labels) in w.vertex_strokes.iter().enumerate() {
         for &s in labels {
             result[s].vertices.push(v as u32);
@@ -683,11 +683,13 @@ fn shape(p: [DVec3; 3]) -> f64 {
 /// between two faces in the same input face, is flipped where that makes the worse of the two
 /// triangles better (for faces with an inserted corner and a shape below 0.5; measured on the
 /// design test cases, ARCHITECTURE.md "Known traps"). The surface does not change.
-fn flip_slivers(w: &mut Work, region_vertices: usize) {
+fn flip_slivers(w: &mut Work, region: &TriMesh) {
     const SLIVER: f64 = 0.5;
+    let region_vertices = region.vertex_count();
     for _ in 0..4 {
         let mut changed = false;
-        for f in 0..w.faces.len() as u32 {
+        // Faces the insertion made come after the region's own.
+        for f in region.face_count() as u32..w.faces.len() as u32 {
             if !w.alive[f as usize] {
                 continue;
             }
