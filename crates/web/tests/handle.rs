@@ -1087,6 +1087,20 @@ fn with_a_worker_an_autosave_is_restored_there_with_its_history() {
     assert!(!h.has_panicked());
 }
 
+/// A press at `from` dragged to `to` in ten moves, none of which may turn the view (a box
+/// edge of the selected feature is grabbed).
+fn drag_box_edge(h: &mut Handle, (x0, y0): (f32, f32), (x1, y1): (f32, f32)) {
+    h.pointer_down(6, x0, y0, 0, 0, None, None);
+    for k in 1..=10 {
+        let t = k as f32 / 10.0;
+        assert!(
+            !h.pointer_move(6, x0 + t * (x1 - x0), y0 + t * (y1 - y0), None),
+            "no orbit"
+        );
+    }
+    h.pointer_up(6);
+}
+
 #[wasm_bindgen_test]
 fn dragging_the_selected_features_box_side_sets_its_width_in_one_step() {
     let mut h = grid_handle();
@@ -1108,15 +1122,7 @@ fn dragging_the_selected_features_box_side_sets_its_width_in_one_step() {
     h.set_orbit(view.0, view.1);
     // Selected: its side follows the pointer out to x = 0.7 (half-width 0.2), one undo step.
     h.select_feature(0);
-    h.pointer_down(6, x0, y0, 0, 0, None, None);
-    for k in 1..=10 {
-        let t = k as f32 / 10.0;
-        assert!(
-            !h.pointer_move(6, x0 + t * (x1 - x0), y0 + t * (y1 - y0), None),
-            "no orbit"
-        );
-    }
-    h.pointer_up(6);
+    drag_box_edge(&mut h, (x0, y0), (x1, y1));
     assert!(h.message().is_empty(), "{}", h.message());
     assert!((width(&h) - 0.2).abs() < 0.01, "width {}", width(&h));
     assert!(h.undo());
@@ -1231,15 +1237,7 @@ fn with_mirroring_a_features_edits_reach_its_mirror_image_mirrored() {
     h.select_feature(0);
     let (x0, y0) = grid_pixel(view.0, view.1, [0.3 + w0, 0.5, 0.0]);
     let (x1, y1) = grid_pixel(view.0, view.1, [0.45, 0.5, 0.0]);
-    h.pointer_down(6, x0, y0, 0, 0, None, None);
-    for k in 1..=10 {
-        let t = k as f32 / 10.0;
-        assert!(
-            !h.pointer_move(6, x0 + t * (x1 - x0), y0 + t * (y1 - y0), None),
-            "no orbit"
-        );
-    }
-    h.pointer_up(6);
+    drag_box_edge(&mut h, (x0, y0), (x1, y1));
     assert!(h.message().is_empty(), "{}", h.message());
     let f = features(&h);
     for k in 0..2 {
