@@ -480,6 +480,7 @@ impl DesignSolver {
             region_vertices: inserted.original_vertices as u32,
         };
         let grads = crate::fem::all_hat_gradients(mesh);
+        let boundary = conn.boundary_vertices(mesh.vertex_count());
         let chains = |fam: Family| {
             inserted
                 .strokes
@@ -491,7 +492,7 @@ impl DesignSolver {
             mesh,
             &grads,
             &target_u,
-            &param::tip_weights(mesh, &conn, chains(Family::U)),
+            &param::tip_weights(mesh, &boundary, chains(Family::U)),
             &groups(Family::U),
             &mut self.u_solver,
             Some(anchors),
@@ -500,7 +501,7 @@ impl DesignSolver {
             mesh,
             &grads,
             &target_v,
-            &param::tip_weights(mesh, &conn, chains(Family::V)),
+            &param::tip_weights(mesh, &boundary, chains(Family::V)),
             &groups(Family::V),
             &mut self.v_solver,
             Some(anchors),

@@ -18,7 +18,7 @@
 
 use crate::geometry::DVec3;
 use crate::linalg::{LinalgError, SpdSolver, SymmetricBuilder};
-use crate::mesh::{Connectivity, EdgeId, TriMesh};
+use crate::mesh::TriMesh;
 
 /// The weight in eq. (2) of a face with a corner at a stroke end inside the region (others
 /// weigh 1). Measured on the design test cases (28 of them flipped triangles with weight 1): 2
@@ -26,24 +26,18 @@ use crate::mesh::{Connectivity, EdgeId, TriMesh};
 pub const TIP_FACTOR: f64 = 3.0;
 
 /// Per-face weights for one coordinate's system: [`TIP_FACTOR`] on the faces around the ends of
-/// `chains` (its family's strokes, as chains of vertices) that are not on the mesh boundary (a
-/// stroke clipped by the boundary has no free end there), 1 elsewhere.
+/// `chains` (its family's strokes, as chains of vertices) that are not on the mesh boundary
+/// (`boundary`: [`crate::mesh::Connectivity::boundary_vertices`]; a stroke clipped by the
+/// boundary has no free end there), 1 elsewhere.
 pub fn tip_weights<'a>(
     mesh: &TriMesh,
-    conn: &Connectivity,
+    boundary: &[bool],
     chains: impl IntoIterator<Item = &'a [u32]>,
 ) -> Vec<f64> {
     let mut tip = vec![false; mesh.vertex_count()];
     for c in chains {
         for &v in [c.first(), c.last()].into_iter().flatten() {
-            tip[v as usize] = true;
-        }
-    }
-    for (e, ends) in conn.edges().iter().enumerate() {
-        if conn.is_boundary_edge(EdgeId(e as u32)) {
-            for &v in ends {
-                tip[v as usize] = false;
-            }
+            tip[v as usize] = !boundary[v as usize];
         }
     }
     mesh.faces()
@@ -174,7 +168,8 @@ mod tests {
         // A chain from the left boundary to an interior vertex, and one wholly inside.
         let clipped = [at(0, 3), at(1, 3), at(2, 3)];
         let inside = [at(4, 1), at(4, 2)];
-        let w = tip_weights(&m, &m.connectivity(), [&clipped[..], &inside[..]]);
+        let boundary = m.connectivity().boundary_vertices(m.vertex_count());
+        let w = tip_weights(&m, &boundary, [&clipped[..], &inside[..]]);
         for (f, t) in m.faces().iter().enumerate() {
             let tip = t
                 .iter()

@@ -694,7 +694,8 @@ fn flip_slivers(w: &mut Work, region: &TriMesh) {
                 continue;
             }
             let t = w.faces[f as usize];
-            if t.iter().all(|&v| (v as usize) < region_vertices) || shape(w.tri(f)) >= SLIVER {
+            let sf = shape(w.tri(f));
+            if t.iter().all(|&v| (v as usize) < region_vertices) || sf >= SLIVER {
                 continue;
             }
             for k in 0..3 {
@@ -723,7 +724,7 @@ fn flip_slivers(w: &mut Work, region: &TriMesh) {
                 if !(normal(p(n1)).dot(nf) > 0.0 && normal(p(n2)).dot(nf) > 0.0) {
                     continue;
                 }
-                let before = shape(w.tri(f)).min(shape(w.tri(g)));
+                let before = sf.min(shape(w.tri(g)));
                 let after = shape(p(n1)).min(shape(p(n2)));
                 // A face with all three corners on one stroke would have no gradient there.
                 let flat = |q: [u32; 3]| {

@@ -1086,7 +1086,6 @@ impl Handle {
                 .cloned()
                 .ok_or(EditError::NoFeature(i))?;
             let mut f = old.clone();
-            let partner = mirror.and_then(|m| m.partner(s.features(), i));
             let pair = |v: &str| -> Option<[f64; 2]> {
                 let (a, b) = v.split_once(',')?;
                 let p = [a.trim().parse().ok()?, b.trim().parse().ok()?];
@@ -1097,6 +1096,7 @@ impl Handle {
             match what.split_once(':') {
                 None if what == "toggle" => f.enabled = !f.enabled,
                 None if what == "remove" => {
+                    let partner = mirror.and_then(|m| m.partner(s.features(), i));
                     let both: Vec<usize> = std::iter::once(i).chain(partner).collect();
                     return s.remove_features(&both);
                 }

@@ -114,6 +114,19 @@ impl Connectivity {
     pub fn is_boundary_edge(&self, e: EdgeId) -> bool {
         self.edge_valence(e) == 1
     }
+
+    /// Per vertex (of `vertex_count`), whether it ends a boundary edge.
+    pub fn boundary_vertices(&self, vertex_count: usize) -> Vec<bool> {
+        let mut out = vec![false; vertex_count];
+        for (e, ends) in self.edges.iter().enumerate() {
+            if self.is_boundary_edge(EdgeId(e as u32)) {
+                for &v in ends {
+                    out[v as usize] = true;
+                }
+            }
+        }
+        out
+    }
 }
 
 #[cfg(test)]
