@@ -691,9 +691,22 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
     h.pointer_down(e.pointerId, x, y, e.button, modifiers(e), e.pressure, e.pointerType);
     e.preventDefault();
   });
+  // Over the selected feature's box (Navigate mode) the cursor says what a drag does: resize
+  // at an edge, move inside. Looked up once per frame at most.
+  let hoverAt: [number, number] | null = null;
+  const hover = () => {
+    if (!hoverAt) return;
+    const [x, y] = hoverAt;
+    hoverAt = null;
+    canvas.style.cursor = h.hover_cursor(x, y);
+  };
   canvas.addEventListener("pointermove", (e) => {
     flushUp();
     const [x, y] = px(e);
+    if (e.buttons === 0 && e.pointerType === "mouse") {
+      if (!hoverAt) requestAnimationFrame(hover);
+      hoverAt = [x, y];
+    }
     h.pointer_move(e.pointerId, x, y, e.pressure);
     pumpWorker();
     showDrawingProblem(h);

@@ -90,6 +90,17 @@ struct Kept {
     feature_inputs: Vec<Option<PointerInput>>,
 }
 
+/// How far a box drag moves a feature, in box half-extents ([`FeatureSpec::uv_offset`]): as far
+/// as the panel's offset sliders go.
+pub const MAX_BOX_OFFSET: f64 = 3.0;
+
+/// Whether box point `p` ([`Streamlines::box_point`]) lies inside the box of a feature resolved
+/// as `r`, with its width profile.
+pub fn box_contains(r: &Resolved, p: [f64; 2]) -> bool {
+    let b = (p[1] - r.center[1]) / r.half[1];
+    (-1.0..=1.0).contains(&b) && (p[0] - r.center[0]).abs() <= (r.half[0] * r.width_at(b)).abs()
+}
+
 /// Which edge of a feature's box a polyline of [`Streamlines::feature_box_lines`] runs along.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BoxEdge {
@@ -1048,13 +1059,7 @@ impl Streamlines {
         edge: BoxEdge,
         (origin, dir): (DVec3, DVec3),
     ) -> Option<FeatureSpec> {
-        let d = self.design.as_ref()?;
-        let index = d.index();
-        let (_, p) = index.bvh.ray(d.mesh(), origin, dir)?;
-        let at = index.bvh.closest(d.mesh(), p)?;
-        let t = d.mesh().faces()[at.face as usize];
-        let interp = |x: &[f64]| (0..3).map(|k| x[t[k] as usize] * at.bary[k]).sum::<f64>();
-        let (x, y) = feature::coords(r.family, interp(&d.u), interp(&d.v));
+        let [x, y] = self.box_point(r, (origin, dir))?;
         // The box's across and along entries of the feature's uv scale.
         let (ax, al) = feature::coords(r.family, 0, 1);
         let mut f = spec.clone();
@@ -1078,6 +1083,46 @@ impl Streamlines {
                 }
                 f.uv_scale[al] *= factor;
             }
+        }
+        Some(f)
+    }
+
+    /// Where `ray` meets the design's surface, in the (across, along) coordinates of the box of
+    /// a feature resolved as `r` (its family's (u, v), across first). `None` where the ray misses
+    /// the region.
+    pub fn box_point(&self, r: &Resolved, (origin, dir): (DVec3, DVec3)) -> Option<[f64; 2]> {
+        let d = self.design.as_ref()?;
+        let index = d.index();
+        let (_, p) = index.bvh.ray(d.mesh(), origin, dir)?;
+        let at = index.bvh.closest(d.mesh(), p)?;
+        let t = d.mesh().faces()[at.face as usize];
+        let interp = |x: &[f64]| (0..3).map(|k| x[t[k] as usize] * at.bary[k]).sum::<f64>();
+        let (x, y) = feature::coords(r.family, interp(&d.u), interp(&d.v));
+        Some([x, y])
+    }
+
+    /// Feature `spec` (resolved as `r` when the drag began) with its box moved by a drag from box
+    /// point `from` ([`Streamlines::box_point`]) to where `ray` meets the surface: its uv offset
+    /// shifts by the drag (kept within [`MAX_BOX_OFFSET`] box half-extents). `None` where the ray
+    /// misses the region.
+    pub fn box_moved(
+        &self,
+        spec: &FeatureSpec,
+        r: &Resolved,
+        from: [f64; 2],
+        ray: (DVec3, DVec3),
+    ) -> Option<FeatureSpec> {
+        let to = self.box_point(r, ray)?;
+        let unit = feature::offset_unit(spec, r);
+        let (ax, al) = feature::coords(r.family, 0, 1);
+        let mut f = spec.clone();
+        for (k, slot) in [ax, al].into_iter().enumerate() {
+            let shift = (to[k] - from[k]) / unit[k];
+            if !shift.is_finite() {
+                return None;
+            }
+            f.uv_offset[slot] =
+                (spec.uv_offset[slot] + shift).clamp(-MAX_BOX_OFFSET, MAX_BOX_OFFSET);
         }
         Some(f)
     }
@@ -1432,6 +1477,40 @@ mod tests {
                 .is_none(),
             "off the model"
         );
+        // Pressing inside the box at (0.5, 0.4) and dragging to (0.6, 0.45) moves it by
+        // (0.1, 0.05); a press outside is not inside.
+        let from = s.box_point(&r, down(0.5, 0.4)).expect("on the region");
+        assert!(box_contains(&r, from));
+        for outside in [down(0.65, 0.5), down(0.5, 0.85)] {
+            assert!(!box_contains(&r, s.box_point(&r, outside).expect("on")));
+        }
+        let moved = s
+            .box_moved(&f0, &r, from, down(0.6, 0.45))
+            .expect("on the region");
+        assert_eq!((moved.width, moved.uv_scale), (f0.width, f0.uv_scale));
+        s.set_feature(0, moved).expect("moved");
+        for (edge, run) in s.feature_box_lines(0) {
+            for p in run {
+                let ok = match edge {
+                    BoxEdge::Side => ((p[0] - 0.6).abs() - 0.1).abs() < 0.01,
+                    BoxEdge::End => (p[1] - 0.25).abs() < 0.01 || (p[1] - 0.85).abs() < 0.01,
+                };
+                assert!(ok, "{edge:?} {p:?}");
+            }
+        }
+        // As far as the sliders go, no further.
+        let r = s.edited().expect("edited").resolved[0].clone();
+        let f1 = s.features()[0].clone();
+        let far = s
+            .box_moved(&f1, &r, from, down(0.95, 0.4))
+            .expect("on the region");
+        assert!(far.uv_offset.iter().all(|o| o.abs() <= MAX_BOX_OFFSET));
+        assert!(
+            far.uv_offset.iter().any(|o| o.abs() == MAX_BOX_OFFSET),
+            "{:?}",
+            far.uv_offset
+        );
+        s.set_feature(0, f0.clone()).expect("back");
         s.set_feature(0, wider).expect("wider");
         let sides: Vec<[f64; 3]> = s
             .feature_box_lines(0)

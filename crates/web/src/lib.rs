@@ -50,7 +50,7 @@ pub struct Handle {
     mode: Mode,
     streamlines: Streamlines,
     drawing: Option<Drawing>,
-    /// The selected feature's box being dragged by a side or an end (Navigate mode).
+    /// The selected feature's box being dragged by a side or an end, or moved (Navigate mode).
     box_drag: Option<BoxDrag>,
     message: String,
     grid_density: f32,
@@ -177,13 +177,42 @@ impl Mode {
     }
 }
 
-/// A drag of a feature's box edge on the model: the feature and its box when the drag began,
-/// which edge, and the feature as last previewed.
+/// What a press on a feature's box grabbed.
+#[derive(Debug, Clone, Copy)]
+enum Grab {
+    /// A side or an end, with the direction across it on screen (pixels, unit length).
+    Edge(BoxEdge, glam::Vec2),
+    /// The inside, at this box point ([`Streamlines::box_point`]): the drag moves the box.
+    Move([f64; 2]),
+}
+
+impl Grab {
+    /// The CSS cursor over it: a resize arrow across the edge as seen, or a move cross.
+    fn cursor(self) -> &'static str {
+        match self {
+            Grab::Move(_) => "move",
+            Grab::Edge(_, d) => {
+                // The screen direction folded into [0, 180) degrees, in 45-degree sectors (y
+                // grows downwards: 45 degrees points down-right).
+                let a = d.y.atan2(d.x).to_degrees().rem_euclid(180.0);
+                match ((a + 22.5) / 45.0) as u32 % 4 {
+                    0 => "ew-resize",
+                    1 => "nwse-resize",
+                    2 => "ns-resize",
+                    _ => "nesw-resize",
+                }
+            }
+        }
+    }
+}
+
+/// A drag of a feature's box on the model (an edge resizes it, the inside moves it): the
+/// feature and its box when the drag began, what was grabbed, and the feature as last previewed.
 #[derive(Debug)]
 struct BoxDrag {
     id: i32,
     feature: usize,
-    edge: BoxEdge,
+    grab: Grab,
     spec: FeatureSpec,
     resolved: streamform_solver::feature::Resolved,
     shown: Option<FeatureSpec>,
@@ -458,7 +487,7 @@ impl Handle {
         device: Option<String>,
     ) {
         if self.mode == Mode::Navigate && button == 0 && modifiers == 0 && self.box_drag.is_none() {
-            if let Some(grab) = self.box_edge_at(x, y) {
+            if let Some(grab) = self.box_grab_at(x, y) {
                 self.box_drag = Some(BoxDrag { id, ..grab });
                 return;
             }
@@ -519,6 +548,20 @@ impl Handle {
             return;
         }
         self.input.down(id, x, y, button, modifiers);
+    }
+
+    /// The CSS cursor for the pointer hovering at canvas pixel `(x, y)` with no button down:
+    /// over the selected feature's box (Navigate mode) a resize arrow at an edge or a move
+    /// cross inside, else empty (the page's default).
+    pub fn hover_cursor(&self, x: f32, y: f32) -> String {
+        if self.mode != Mode::Navigate
+            || self.box_drag.is_some()
+            || !(x.is_finite() && y.is_finite())
+        {
+            return String::new();
+        }
+        self.box_grab_at(x, y)
+            .map_or(String::new(), |b| b.grab.cursor().to_string())
     }
 
     /// Pointer moved; returns whether the view changed. `pressure` may be left out.
@@ -1307,9 +1350,9 @@ impl Handle {
         self.upload_lines();
     }
 
-    /// The selected feature's box edge within [`BOX_GRAB_PX`] of canvas pixel `(x, y)`, as a drag
-    /// to begin (its `id` still to set).
-    fn box_edge_at(&self, x: f32, y: f32) -> Option<BoxDrag> {
+    /// The selected feature's box edge within [`BOX_GRAB_PX`] of canvas pixel `(x, y)`, else its
+    /// inside under the pixel, as a drag to begin (its `id` still to set).
+    fn box_grab_at(&self, x: f32, y: f32) -> Option<BoxDrag> {
         let i = self.selected_feature?;
         let (w, h) = self.renderer.as_ref().map_or((800, 600), |r| r.size());
         let (w, h) = (w.max(1) as f32, h.max(1) as f32);
@@ -1328,7 +1371,7 @@ impl Handle {
                 .is_none_or(|(t, _)| t >= 0.98)
         };
         let at = glam::Vec2::new(x, y);
-        let mut best: Option<(f32, BoxEdge)> = None;
+        let mut best: Option<(f32, Grab)> = None;
         for (edge, run) in self.streamlines.feature_box_lines(i) {
             let px: Vec<Option<glam::Vec2>> = run
                 .iter()
@@ -1343,18 +1386,27 @@ impl Handle {
                 let t = ((at - s[0]).dot(d) / d.length_squared().max(1e-12)).clamp(0.0, 1.0);
                 let dist = (s[0] + d * t).distance(at);
                 if dist <= BOX_GRAB_PX && best.is_none_or(|b| dist < b.0) {
-                    best = Some((dist, edge));
+                    let across = glam::Vec2::new(-d.y, d.x).normalize_or_zero();
+                    best = Some((dist, Grab::Edge(edge, across)));
                 }
             }
         }
-        let (_, edge) = best?;
         let e = self.streamlines.edited()?;
+        let resolved = e.resolved.get(self.streamlines.enabled_rank(i)?)?.clone();
+        let grab = match best {
+            Some((_, g)) => g,
+            None => {
+                let p = self.streamlines.box_point(&resolved, self.ray(x, y))?;
+                streamform_editor::streamlines::box_contains(&resolved, p)
+                    .then_some(Grab::Move(p))?
+            }
+        };
         Some(BoxDrag {
             id: 0,
             feature: i,
-            edge,
+            grab,
             spec: self.streamlines.features().get(i)?.clone(),
-            resolved: e.resolved.get(self.streamlines.enabled_rank(i)?)?.clone(),
+            resolved,
             shown: None,
         })
     }
@@ -1363,10 +1415,13 @@ impl Handle {
     fn box_move(&mut self, x: f32, y: f32) {
         let ray = self.ray(x, y);
         let Some(b) = &self.box_drag else { return };
-        let Some(f) = self
-            .streamlines
-            .box_dragged(&b.spec, &b.resolved, b.edge, ray)
-        else {
+        let f = match b.grab {
+            Grab::Edge(edge, _) => self
+                .streamlines
+                .box_dragged(&b.spec, &b.resolved, edge, ray),
+            Grab::Move(from) => self.streamlines.box_moved(&b.spec, &b.resolved, from, ray),
+        };
+        let Some(f) = f else {
             return;
         };
         let i = b.feature;

@@ -1087,9 +1087,9 @@ fn with_a_worker_an_autosave_is_restored_there_with_its_history() {
     assert!(!h.has_panicked());
 }
 
-/// A press at `from` dragged to `to` in ten moves, none of which may turn the view (a box
-/// edge of the selected feature is grabbed).
-fn drag_box_edge(h: &mut Handle, (x0, y0): (f32, f32), (x1, y1): (f32, f32)) {
+/// A press at `from` dragged to `to` in ten moves, none of which may turn the view (the box
+/// of the selected feature is grabbed).
+fn drag_box(h: &mut Handle, (x0, y0): (f32, f32), (x1, y1): (f32, f32)) {
     h.pointer_down(6, x0, y0, 0, 0, None, None);
     for k in 1..=10 {
         let t = k as f32 / 10.0;
@@ -1122,11 +1122,50 @@ fn dragging_the_selected_features_box_side_sets_its_width_in_one_step() {
     h.set_orbit(view.0, view.1);
     // Selected: its side follows the pointer out to x = 0.7 (half-width 0.2), one undo step.
     h.select_feature(0);
-    drag_box_edge(&mut h, (x0, y0), (x1, y1));
+    drag_box(&mut h, (x0, y0), (x1, y1));
     assert!(h.message().is_empty(), "{}", h.message());
     assert!((width(&h) - 0.2).abs() < 0.01, "width {}", width(&h));
     assert!(h.undo());
     assert!((width(&h) - 0.1).abs() < 1e-12, "undo: {}", width(&h));
+    assert!(!h.has_panicked());
+}
+
+#[wasm_bindgen_test]
+fn dragging_inside_the_selected_features_box_moves_it_and_the_cursor_says_so() {
+    let mut h = grid_handle();
+    h.load_session(&bump_session()).expect("loads");
+    let view = (0.0, 0.0);
+    h.set_orbit(view.0, view.1);
+    let at = |p: [f64; 3]| grid_pixel(view.0, view.1, p);
+    let (side, inside, outside) = (
+        at([0.6, 0.5, 0.0]),
+        at([0.5, 0.45, 0.0]),
+        at([0.85, 0.5, 0.0]),
+    );
+    // Nothing selected: no box to grab.
+    assert_eq!(h.hover_cursor(inside.0, inside.1), "");
+    h.select_feature(0);
+    // Seen from above the box runs along y: its sides are resized left-right.
+    assert_eq!(h.hover_cursor(side.0, side.1), "ew-resize");
+    assert_eq!(h.hover_cursor(inside.0, inside.1), "move");
+    assert_eq!(h.hover_cursor(outside.0, outside.1), "");
+    // The bump's crest (x = 0.5) follows a drag from inside by +0.1 in x, in one undo step.
+    let crest = |h: &Handle| -> f64 {
+        let z = grid_heights(h);
+        let top = (0..=20).max_by(|&a, &b| z[&(a, 10)].total_cmp(&z[&(b, 10)]));
+        top.expect("grid") as f64 / 20.0
+    };
+    assert!((crest(&h) - 0.5).abs() < 1e-9);
+    let before = h.features_json();
+    let to = at([0.6, 0.45, 0.0]);
+    drag_box(&mut h, inside, to);
+    assert!(h.message().is_empty(), "{}", h.message());
+    assert!((crest(&h) - 0.6).abs() < 1e-9, "crest at {}", crest(&h));
+    let f: serde_json::Value = serde_json::from_str(&h.features_json()).expect("JSON");
+    assert_eq!(f[0]["width"], 0.1, "moved, not resized: {f}");
+    assert!(h.undo());
+    assert_eq!(h.features_json(), before);
+    assert!((crest(&h) - 0.5).abs() < 1e-9);
     assert!(!h.has_panicked());
 }
 
@@ -1237,7 +1276,7 @@ fn with_mirroring_a_features_edits_reach_its_mirror_image_mirrored() {
     h.select_feature(0);
     let (x0, y0) = grid_pixel(view.0, view.1, [0.3 + w0, 0.5, 0.0]);
     let (x1, y1) = grid_pixel(view.0, view.1, [0.45, 0.5, 0.0]);
-    drag_box_edge(&mut h, (x0, y0), (x1, y1));
+    drag_box(&mut h, (x0, y0), (x1, y1));
     assert!(h.message().is_empty(), "{}", h.message());
     let f = features(&h);
     for k in 0..2 {

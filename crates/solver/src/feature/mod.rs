@@ -777,6 +777,26 @@ fn finite3(p: &[f64; 3]) -> bool {
     p.iter().all(|x| x.is_finite())
 }
 
+/// How much wider than `spec.width` its box is: the widest factor of its width profile (1
+/// without one).
+fn width_growth(spec: &FeatureSpec) -> f64 {
+    if spec.width_profile.is_empty() {
+        1.0
+    } else {
+        spec.width_profile.iter().copied().fold(0.0, f64::max)
+    }
+}
+
+/// How far the box of `spec` (resolved as `r`) moves, in its (across, along) coordinates, per
+/// unit of [`FeatureSpec::uv_offset`]: its half-extents before `uv_scale` and the width profile.
+pub fn offset_unit(spec: &FeatureSpec, r: &Resolved) -> [f64; 2] {
+    let (ax, al) = coords(r.family, 0, 1);
+    [
+        r.half[0] / (spec.uv_scale[ax] * width_growth(spec)),
+        r.half[1] / spec.uv_scale[al],
+    ]
+}
+
 /// Resolves feature `index` on `surface`.
 pub fn resolve(
     surface: &Surface<'_>,
@@ -839,7 +859,7 @@ pub fn resolve(
         center0[1] + spec.uv_offset[al] * half0[1],
     ];
     // The box is as wide as the widest point; the profile is relative to it.
-    let widest = spec.width_profile.iter().copied().fold(0.0, f64::max);
+    let widest = width_growth(spec);
     let widths: Vec<(f64, f64)> = match spec.width_profile.len() {
         0 => Vec::new(),
         1 => vec![(-1.0, 1.0), (1.0, 1.0)],
@@ -850,9 +870,8 @@ pub fn resolve(
             .map(|(k, &w)| (-1.0 + 2.0 * k as f64 / (n - 1) as f64, w / widest))
             .collect(),
     };
-    let grow = if widths.is_empty() { 1.0 } else { widest };
     let half = [
-        half0[0] * spec.uv_scale[ax] * grow,
+        half0[0] * spec.uv_scale[ax] * widest,
         half0[1] * spec.uv_scale[al],
     ];
     if !(half[0] > 0.0) || !half.iter().all(|x| x.is_finite()) {
