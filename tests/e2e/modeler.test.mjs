@@ -6,7 +6,7 @@ import assert from "node:assert/strict";
 import fs from "node:fs";
 import path from "node:path";
 import { execFileSync } from "node:child_process";
-import { openPage, settle, useSiteAndBrowser, outPath, ROOT, drag, imageData, demoDesign, canvasStats } from "./helpers.mjs";
+import { openPage, settle, useSiteAndBrowser, outPath, ROOT, drag, imageData, demoDesign, canvasStats, idle } from "./helpers.mjs";
 
 const ctx = useSiteAndBrowser();
 const state = (page) => page.evaluate(() => window.streamform.state());
@@ -120,9 +120,12 @@ test("features, undo/redo, reload, share links, malformed links and CLI replay",
   assert.equal(await design(page), designAfter, "redo");
   await settle(page);
   assert.equal(await pixelDiff(page, withFeature, await shot(page), 0), 0, "redo restores the image exactly");
+  // (A step that waits for the solve worker shows in the history once it is made.)
   await page.keyboard.press("Control+Shift+z");
+  await idle(page);
   assert.equal((await state(page)).features, 2);
   await page.keyboard.press("Control+z");
+  await idle(page);
   s = await state(page);
   assert.equal(s.can_redo, true);
 

@@ -21,7 +21,9 @@ test("a region, two u strokes and one v stroke give an exact singularity-free re
   assert.match(await page.locator("#error-text").innerText(), /region/i);
   assert.equal((await state(page)).strokes, 0);
 
+  // The refusal's message goes with the mode it was drawn in.
   await page.locator("[data-testid=mode-region]").click();
+  assert.ok(await page.locator("[data-testid=error-banner]").isHidden(), "cleared by the mode change");
   await drag(page, [[cx, cy + 40], [cx + 60, cy + 40], [cx + 120, cy + 40]]);
   let s = await state(page);
   assert.equal(s.has_region, true);

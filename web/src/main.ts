@@ -530,13 +530,18 @@ function showDrawingProblem(h: Handle): void {
 let info: MeshInfo | null = null;
 let lastError = "";
 
-function showError(message: string): void {
+/** Whether the banner shows why a stroke just drawn was refused (cleared by a mode change). */
+let strokeError = false;
+
+function showError(message: string, fromStroke = false): void {
   lastError = message;
+  strokeError = fromStroke;
   $("error-text").textContent = message;
   $("error-banner").hidden = false;
 }
 
 function clearError(): void {
+  strokeError = false;
   $("error-banner").hidden = true;
 }
 
@@ -721,7 +726,7 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
     showFeatures(h);
     showStrokes(h);
     const msg = h.message();
-    if (msg) showError(msg);
+    if (msg) showError(msg, true);
     else if (`${design?.strokes}/${design?.features}/${design?.has_region}` !== before) clearError();
     autosave(h);
   };
@@ -833,6 +838,9 @@ function wireUi(h: Handle): void {
   h.set_feature_width(Number(width.value) / 1000);
   const setMode = (m: string) => {
     h.set_mode(m);
+    // A refused stroke's message belongs to the mode it was drawn in; other messages (a file,
+    // a share link) stay until dismissed.
+    if (strokeError) clearError();
     showDesign(h);
   };
   for (const b of document.querySelectorAll<HTMLButtonElement>("button.mode")) {
