@@ -1,8 +1,9 @@
 //! glTF 2.0 / GLB import (all triangle primitives of the scene, node transforms applied) and GLB
 //! export with POSITION, NORMAL and optional TEXCOORD_0.
 //!
-//! The `gltf` crate parses and validates the JSON; accessor data are read here with checked bounds
-//! and types, so a malformed accessor is an error rather than a panic.
+//! The `gltf` crate parses and validates the JSON (after one check of ours that its validation
+//! needs); accessor data are read here with checked bounds and types, so a malformed accessor is
+//! an error rather than a panic.
 
 use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
@@ -17,7 +18,13 @@ const MAX_DEPTH: usize = 64;
 type Mat4 = [[f64; 4]; 4];
 
 pub(super) fn read(bytes: &[u8]) -> Result<TriMesh, ImportError> {
-    let g = gltf::Gltf::from_slice(bytes).map_err(|e| ImportError::syntax(F, 0, e.to_string()))?;
+    let syntax = |e: gltf::Error| ImportError::syntax(F, 0, e.to_string());
+    let g = gltf::Gltf::from_slice_without_validation(bytes).map_err(syntax)?;
+    check_position_accessors(g.document.as_json())?;
+    let g = gltf::Gltf {
+        document: gltf::Document::from_json(g.document.into_json()).map_err(syntax)?,
+        blob: g.blob,
+    };
     let mut buffers: Vec<Vec<u8>> = Vec::new();
     for b in g.document.buffers() {
         let data = match b.source() {
@@ -68,6 +75,32 @@ pub(super) fn read(bytes: &[u8]) -> Result<TriMesh, ImportError> {
         }
     }
     Ok(TriMesh::new(out.positions, out.faces)?)
+}
+
+/// gltf-json's validation (1.4.1) looks up each primitive's POSITION accessor without checking
+/// that it exists, and panics on a file whose index is out of range (found by
+/// `tests/mutated_files.rs`): such a file is refused here, before validation.
+fn check_position_accessors(json: &gltf::json::Root) -> Result<(), ImportError> {
+    let key = gltf::json::validation::Checked::Valid(gltf::Semantic::Positions);
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            let Some(i) = prim.attributes.get(&key) else {
+                continue;
+            };
+            if i.value() >= json.accessors.len() {
+                return Err(ImportError::syntax(
+                    F,
+                    0,
+                    format!(
+                        "mesh {m} primitive {p}: POSITION refers to accessor {}, but there are {}",
+                        i.value(),
+                        json.accessors.len()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn short(uri: &str) -> &str {
@@ -448,6 +481,12 @@ mod tests {
         for c in &cases {
             assert!(read(c).is_err(), "{:?}", String::from_utf8_lossy(c));
         }
+        // POSITION refers to an accessor that does not exist (gltf-json's validation would
+        // panic on it): a message.
+        let dangling = String::from_utf8_lossy(&gltf_json(&uri, 36, 3, ""))
+            .replace("\"POSITION\":0", "\"POSITION\":7");
+        let e = read(dangling.as_bytes()).expect_err("refused");
+        assert!(e.to_string().contains("accessor 7"), "{e}");
     }
 
     #[test]
