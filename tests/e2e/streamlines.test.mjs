@@ -14,8 +14,13 @@ test("a region, two u strokes and one v stroke give an exact singularity-free re
   const box = await page.locator("#canvas").boundingBox();
   const cx = box.x + box.width / 2;
   const cy = box.y + box.height / 2;
-  // Strokes need a region on the closed demo bottle: a refused stroke says so.
+  // Strokes need a region on the closed demo bottle: a refused stroke says so. The cursor says
+  // what a drag does: turn the view, or draw.
+  const cursor = () => page.evaluate(() => document.getElementById("canvas").style.cursor);
+  await page.mouse.move(cx, cy);
+  await page.waitForFunction(() => document.getElementById("canvas").style.cursor === "grab");
   await page.locator("[data-testid=mode-u]").click();
+  assert.equal(await cursor(), "crosshair");
   await drag(page, [[cx - 60, cy], [cx - 55, cy + 60]]);
   await page.locator("[data-testid=error-banner]").waitFor({ state: "visible" });
   assert.match(await page.locator("#error-text").innerText(), /region/i);

@@ -31,6 +31,8 @@ const SLOW_SOLVE_MS = ((n) => (Number.isFinite(n) && n >= 0 ? n : 250))(
 );
 /** Runs a canvas release that waits for "Solving…" to be painted (see `wireCanvas`), if any. */
 let flushPendingRelease: () => void = () => {};
+/** Sets the canvas cursor for the pointer's last position (after a mode change or a release). */
+let setCursor: () => void = () => {};
 /** Posts the handle's next solve job to the worker when it is free (see `startWorker`). */
 let pumpWorker: () => void = () => {};
 /** Whether a solve worker runs (`?worker=0` turns it off), and how many replies it sent. */
@@ -694,20 +696,30 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
     capturePointer(canvas, e.pointerId);
     const [x, y] = px(e);
     h.pointer_down(e.pointerId, x, y, e.button, modifiers(e), e.pressure, e.pointerType);
+    lastAt = [x, y];
+    const c = h.hover_cursor(x, y);
+    canvas.style.cursor = c === "grab" ? "grabbing" : c;
     e.preventDefault();
   });
-  // Over the selected feature's box (Navigate mode) the cursor says what a drag does: resize
-  // at an edge, move inside. Looked up once per frame at most.
+  // The cursor says what a drag does: draw (crosshair), turn the view (hand), or over the
+  // selected feature's box resize it at an edge or move it. Looked up once per frame at most
+  // while no button is down, and at each press and release.
   let hoverAt: [number, number] | null = null;
+  let lastAt: [number, number] = [NaN, NaN];
   const hover = () => {
     if (!hoverAt) return;
     const [x, y] = hoverAt;
     hoverAt = null;
     canvas.style.cursor = h.hover_cursor(x, y);
   };
+  setCursor = () => {
+    hoverAt = lastAt;
+    hover();
+  };
   canvas.addEventListener("pointermove", (e) => {
     flushUp();
     const [x, y] = px(e);
+    lastAt = [x, y];
     if (e.buttons === 0 && e.pointerType === "mouse") {
       if (!hoverAt) requestAnimationFrame(hover);
       hoverAt = [x, y];
@@ -718,6 +730,7 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
   });
   const release = (e: PointerEvent) => {
     h.pointer_up(e.pointerId);
+    setCursor();
     pumpWorker();
     const before = `${design?.strokes}/${design?.features}/${design?.has_region}`;
     const featuresBefore = design?.features ?? 0;
@@ -838,6 +851,7 @@ function wireUi(h: Handle): void {
   h.set_feature_width(Number(width.value) / 1000);
   const setMode = (m: string) => {
     h.set_mode(m);
+    setCursor();
     // A refused stroke's message belongs to the mode it was drawn in; other messages (a file,
     // a share link) stay until dismissed.
     if (strokeError) clearError();

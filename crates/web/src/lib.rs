@@ -550,18 +550,20 @@ impl Handle {
         self.input.down(id, x, y, button, modifiers);
     }
 
-    /// The CSS cursor for the pointer hovering at canvas pixel `(x, y)` with no button down:
-    /// over the selected feature's box (Navigate mode) a resize arrow at an edge or a move
-    /// cross inside, else empty (the page's default).
+    /// The CSS cursor for the pointer at canvas pixel `(x, y)`: a crosshair in the drawing
+    /// modes; in Navigate, over the selected feature's box a resize arrow across an edge or a
+    /// move cross inside (also while that drag lasts), else an open hand.
     pub fn hover_cursor(&self, x: f32, y: f32) -> String {
-        if self.mode != Mode::Navigate
-            || self.box_drag.is_some()
-            || !(x.is_finite() && y.is_finite())
-        {
-            return String::new();
+        if self.mode != Mode::Navigate {
+            return "crosshair".into();
         }
-        self.box_grab_at(x, y)
-            .map_or(String::new(), |b| b.grab.cursor().to_string())
+        if let Some(b) = &self.box_drag {
+            return b.grab.cursor().into();
+        }
+        let over_box = (x.is_finite() && y.is_finite())
+            .then(|| self.box_grab_at(x, y))
+            .flatten();
+        over_box.map_or("grab", |b| b.grab.cursor()).into()
     }
 
     /// Pointer moved; returns whether the view changed. `pressure` may be left out.

@@ -1142,13 +1142,16 @@ fn dragging_inside_the_selected_features_box_moves_it_and_the_cursor_says_so() {
         at([0.5, 0.45, 0.0]),
         at([0.85, 0.5, 0.0]),
     );
-    // Nothing selected: no box to grab.
-    assert_eq!(h.hover_cursor(inside.0, inside.1), "");
+    // Nothing selected: no box to grab, the view turns.
+    assert_eq!(h.hover_cursor(inside.0, inside.1), "grab");
     h.select_feature(0);
     // Seen from above the box runs along y: its sides are resized left-right.
     assert_eq!(h.hover_cursor(side.0, side.1), "ew-resize");
     assert_eq!(h.hover_cursor(inside.0, inside.1), "move");
-    assert_eq!(h.hover_cursor(outside.0, outside.1), "");
+    assert_eq!(h.hover_cursor(outside.0, outside.1), "grab");
+    h.set_mode("u").expect("mode");
+    assert_eq!(h.hover_cursor(inside.0, inside.1), "crosshair");
+    h.set_mode("navigate").expect("mode");
     // The bump's crest (x = 0.5) follows a drag from inside by +0.1 in x, in one undo step.
     let crest = |h: &Handle| -> f64 {
         let z = grid_heights(h);
