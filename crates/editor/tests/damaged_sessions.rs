@@ -7,19 +7,7 @@ use streamform_solver::TriMesh;
 
 /// A flat 21 x 21 vertex grid on the unit square.
 fn grid() -> TriMesh {
-    let n = 21u32;
-    let p = (0..n * n)
-        .map(|k| [(k % n) as f64 / 20.0, (k / n) as f64 / 20.0, 0.0])
-        .collect();
-    let mut f = Vec::new();
-    for j in 0..n - 1 {
-        for i in 0..n - 1 {
-            let a = j * n + i;
-            f.push([a, a + 1, a + n + 1]);
-            f.push([a, a + n + 1, a + n]);
-        }
-    }
-    TriMesh::new(p, f).expect("valid grid")
+    streamform_solver::geometry::unit_grid(20, 0.0)
 }
 
 /// A u stroke, a v stroke and a bump along the u stroke.

@@ -5,25 +5,9 @@
 use streamform_solver::io::{self, Format};
 use streamform_solver::TriMesh;
 
-/// A 6 x 6 vertex grid, slightly bent (a few hundred bytes in every format).
+/// A 6 x 6 vertex grid (a few hundred bytes in every format).
 fn grid() -> TriMesh {
-    let n = 6u32;
-    let mut p = Vec::new();
-    for j in 0..n {
-        for i in 0..n {
-            let (x, y) = (i as f64 / 5.0, j as f64 / 5.0);
-            p.push([x, y, 0.1 * (x * y).sin()]);
-        }
-    }
-    let mut f = Vec::new();
-    for j in 0..n - 1 {
-        for i in 0..n - 1 {
-            let a = j * n + i;
-            f.push([a, a + 1, a + n + 1]);
-            f.push([a, a + n + 1, a + n]);
-        }
-    }
-    TriMesh::new(p, f).expect("valid grid")
+    streamform_solver::geometry::unit_grid(5, 0.0)
 }
 
 /// The grid in every format the exporter writes, and as ASCII STL, ASCII and binary PLY and OFF
