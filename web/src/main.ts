@@ -514,7 +514,7 @@ function showDesign(h: Handle): void {
   const boxDrag = design.mode === "navigate" && selectedFeature >= 0 && design.features > 0;
   $("hint").textContent =
     (HINTS[design.mode] ?? "") +
-    (boxDrag ? " · Drag the green box's side or end: width or length" : "") +
+    (boxDrag ? " · Drag the green box: a side or end sets width or length, inside moves it, the stem sets height" : "") +
     (drawing && !design.live_preview ? " · Large region: the result updates when the stroke ends" : "");
 }
 

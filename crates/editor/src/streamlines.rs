@@ -94,6 +94,53 @@ struct Kept {
 /// as the panel's offset sliders go.
 pub const MAX_BOX_OFFSET: f64 = 3.0;
 
+/// Where a feature's height handle stands: on the design's surface at the middle of its box
+/// across, where its height along peaks (`b`), along the surface normal there, as high as the
+/// feature displaces that point (before other features).
+struct HeightHandle {
+    base: DVec3,
+    normal: DVec3,
+    height: f64,
+    /// The ends of the bar across the top, on the surface (a quarter of the half-width out).
+    bar: [DVec3; 2],
+}
+
+/// The height handle of a feature resolved as `r` on design `d`; `None` for a flat feature.
+fn height_handle(d: &Design, r: &Resolved) -> Option<HeightHandle> {
+    let &(b, _) = r
+        .heights
+        .iter()
+        .max_by(|p, q| p.1.abs().total_cmp(&q.1.abs()))?;
+    let y = r.center[1] + b * r.half[1];
+    let (u, v) = feature::coords(r.family, r.center[0], y);
+    let height = r.displacement(u, v);
+    if !(height.abs() > 1e-9 * d.index().diagonal) {
+        return None;
+    }
+    // The design's surface (not displaced) at box point (x, y), and its face.
+    let m = d.mesh();
+    let at = |x: f64| -> Option<(DVec3, usize)> {
+        let (u, v) = feature::coords(r.family, x, y);
+        let (f, w) = d.uv_locator().locate(m, &d.u, &d.v, u, v)?;
+        let p = m.faces()[f as usize].map(|k| DVec3::from_array(m.positions()[k as usize]));
+        Some((p[0] * w[0] + p[1] * w[1] + p[2] * w[2], f as usize))
+    };
+    let (base, f) = at(r.center[0])?;
+    let normal = match r.direction {
+        feature::Direction::Normal => DVec3::from_array(m.face_cross(f)),
+        feature::Direction::Fixed(n) => DVec3::from_array(n),
+    }
+    .try_normalize()?;
+    let reach = 0.25 * r.half[0] * r.width_at(b);
+    let side = |s: f64| at(r.center[0] + s * reach).map_or(base, |q| q.0);
+    Some(HeightHandle {
+        base,
+        normal,
+        height,
+        bar: [side(-1.0), side(1.0)],
+    })
+}
+
 /// Whether box point `p` ([`Streamlines::box_point`]) lies inside the box of a feature resolved
 /// as `r`, with its width profile.
 pub fn box_contains(r: &Resolved, p: [f64; 2]) -> bool {
@@ -108,6 +155,9 @@ pub enum BoxEdge {
     Side,
     /// One of the two ends (dragging it sets the length).
     End,
+    /// The height handle: a stem from the surface to the feature's height at its peak, with a
+    /// bar across its top (dragging it along the stem sets the height).
+    Height,
 }
 
 /// Region + strokes + features, and their solution.
@@ -997,7 +1047,9 @@ impl Streamlines {
     /// The outline of feature `i`'s box on the surface (its sides at the half-width, as the
     /// width varies along it, and its two ends), as polylines broken where the box leaves the
     /// region; empty when the feature is off or not resolved. Where features have not refined
-    /// the region it lies on the edited surface, else on the design's.
+    /// the region it lies on the edited surface, else on the design's. Last, its height handle
+    /// (a stem from the design's surface to the feature's height at its peak, and a bar across
+    /// the stem's top) when it has a height.
     pub fn feature_box_lines(&self, i: usize) -> Vec<(BoxEdge, Vec<[f64; 3]>)> {
         let (Some(d), Some(e)) = (&self.design, &self.edited) else {
             return Vec::new();
@@ -1045,6 +1097,11 @@ impl Streamlines {
             let end = (0..=END).map(|k| (-1.0 + 2.0 * k as f64 / END as f64, b));
             trace(BoxEdge::End, &mut end.into_iter());
         }
+        if let Some(h) = height_handle(d, r) {
+            let top = |p: DVec3| (p + h.normal * h.height).to_array();
+            out.push((BoxEdge::Height, vec![h.base.to_array(), top(h.base)]));
+            out.push((BoxEdge::Height, h.bar.iter().map(|&p| top(p)).collect()));
+        }
         out
     }
 
@@ -1059,12 +1116,13 @@ impl Streamlines {
         edge: BoxEdge,
         (origin, dir): (DVec3, DVec3),
     ) -> Option<FeatureSpec> {
-        let [x, y] = self.box_point(r, (origin, dir))?;
+        let at = || self.box_point(r, (origin, dir));
         // The box's across and along entries of the feature's uv scale.
         let (ax, al) = feature::coords(r.family, 0, 1);
         let mut f = spec.clone();
         match edge {
             BoxEdge::Side => {
+                let [x, y] = at()?;
                 let b = ((y - r.center[1]) / r.half[1]).clamp(-1.0, 1.0);
                 let w = r.half[0] * r.width_at(b);
                 let factor = ((x - r.center[0]).abs() / w).clamp(0.05, 20.0);
@@ -1077,13 +1135,43 @@ impl Streamlines {
                 }
             }
             BoxEdge::End => {
+                let [_, y] = at()?;
                 let factor = ((y - r.center[1]).abs() / r.half[1].abs()).clamp(0.05, 20.0);
                 if !factor.is_finite() {
                     return None;
                 }
                 f.uv_scale[al] *= factor;
             }
+            BoxEdge::Height => return self.height_dragged(spec, r, (origin, dir)),
         }
+        Some(f)
+    }
+
+    /// Feature `spec` (resolved as `r` when the drag began) with its height handle dragged to
+    /// `ray`: the height scales by how far up the handle's stem the point nearest the ray lies,
+    /// against the height the stem shows (kept within (0, MAX_HEIGHT_SCALE], never turned
+    /// over). `None` when the feature has no handle or the ray runs along the stem.
+    fn height_dragged(
+        &self,
+        spec: &FeatureSpec,
+        r: &Resolved,
+        (origin, dir): (DVec3, DVec3),
+    ) -> Option<FeatureSpec> {
+        let h = height_handle(self.design.as_ref()?, r)?;
+        // The point of the stem's line nearest the ray: base + normal t.
+        let w = h.base - origin;
+        let (b, c) = (h.normal.dot(dir), dir.dot(dir));
+        let denom = c - b * b;
+        if !(denom > 1e-12 * c) {
+            return None;
+        }
+        let t = (b * dir.dot(w) - c * h.normal.dot(w)) / denom;
+        let factor = (t / h.height).clamp(0.02, 50.0);
+        if !factor.is_finite() {
+            return None;
+        }
+        let mut f = spec.clone();
+        f.height_scale = (spec.height_scale * factor).clamp(1e-3, feature::MAX_HEIGHT_SCALE);
         Some(f)
     }
 
@@ -1431,8 +1519,24 @@ mod tests {
         s.solve_with(Some(u_along_y())).expect("solves");
         assert!(s.feature_box_lines(0).is_empty(), "no feature");
         s.add_feature(ridge_along_y(0.5, 0.05)).expect("feature");
-        let lines = s.feature_box_lines(0);
+        let (handle, lines): (Vec<_>, Vec<_>) = s
+            .feature_box_lines(0)
+            .into_iter()
+            .partition(|l| l.0 == BoxEdge::Height);
         assert_eq!(lines.len(), 4, "two sides, two ends");
+        // The height handle: a stem at the ridge's peak (0.5, 0.5) up to its height 0.05, and a
+        // bar across its top.
+        assert_eq!(handle.len(), 2, "{handle:?}");
+        let stem = &handle[0].1;
+        let up = stem[1][2].signum();
+        for (p, z) in stem.iter().zip([0.0, 0.05 * up]) {
+            assert!(
+                (p[0] - 0.5).abs() < 0.01 && (p[1] - 0.5).abs() < 0.01,
+                "{stem:?}"
+            );
+            assert!((p[2] - z).abs() < 1e-3, "{stem:?}");
+        }
+        assert!(handle[1].1.iter().all(|p| (p[2] - 0.05 * up).abs() < 1e-3));
         // The ridge along y at x = 0.5, half-width 0.1, from y = 0.2 to 0.8: on the plane (the
         // box edges are where the ridge falls to 0).
         let edges: Vec<BoxEdge> = lines.iter().map(|l| l.0).collect();
@@ -1472,6 +1576,36 @@ mod tests {
         let along = longer.uv_scale[1];
         assert!((along - 4.0 / 3.0).abs() < 0.02, "{:?}", longer.uv_scale);
         assert_eq!(longer.width, f0.width);
+        // Dragging the handle's top from 0.05 up to 0.1 (a ray across the stem's line there)
+        // doubles the height; down past the surface it stays above it.
+        let across = |z: f64| (DVec3::new(0.5, -1.0, z * up), DVec3::Y);
+        let higher = s
+            .box_dragged(&f0, &r, BoxEdge::Height, across(0.1))
+            .expect("handle");
+        assert!(
+            (higher.height_scale - 2.0).abs() < 0.05,
+            "{}",
+            higher.height_scale
+        );
+        assert_eq!((higher.width, higher.uv_scale), (f0.width, f0.uv_scale));
+        let flat = s
+            .box_dragged(&f0, &r, BoxEdge::Height, across(-0.1))
+            .expect("handle");
+        assert!(
+            flat.height_scale > 0.0 && flat.height_scale < 0.05,
+            "{}",
+            flat.height_scale
+        );
+        assert!(
+            s.box_dragged(
+                &f0,
+                &r,
+                BoxEdge::Height,
+                (DVec3::new(0.5, 0.5, 1.0), DVec3::NEG_Z)
+            )
+            .is_none(),
+            "a ray along the stem"
+        );
         assert!(
             s.box_dragged(&f0, &r, BoxEdge::Side, down(3.0, 3.0))
                 .is_none(),
@@ -1494,6 +1628,8 @@ mod tests {
                 let ok = match edge {
                     BoxEdge::Side => ((p[0] - 0.6).abs() - 0.1).abs() < 0.01,
                     BoxEdge::End => (p[1] - 0.25).abs() < 0.01 || (p[1] - 0.85).abs() < 0.01,
+                    // The handle moves with the box: its peak is at (0.6, 0.55).
+                    BoxEdge::Height => (p[0] - 0.6).abs() < 0.03 && (p[1] - 0.55).abs() < 0.01,
                 };
                 assert!(ok, "{edge:?} {p:?}");
             }

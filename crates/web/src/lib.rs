@@ -180,7 +180,8 @@ impl Mode {
 /// What a press on a feature's box grabbed.
 #[derive(Debug, Clone, Copy)]
 enum Grab {
-    /// A side or an end, with the direction across it on screen (pixels, unit length).
+    /// A side, an end or the height handle, with the direction it is dragged in on screen
+    /// (across a side or an end, along the handle; pixels, unit length).
     Edge(BoxEdge, glam::Vec2),
     /// The inside, at this box point ([`Streamlines::box_point`]): the drag moves the box.
     Move([f64; 2]),
@@ -1388,8 +1389,12 @@ impl Handle {
                 let t = ((at - s[0]).dot(d) / d.length_squared().max(1e-12)).clamp(0.0, 1.0);
                 let dist = (s[0] + d * t).distance(at);
                 if dist <= BOX_GRAB_PX && best.is_none_or(|b| dist < b.0) {
-                    let across = glam::Vec2::new(-d.y, d.x).normalize_or_zero();
-                    best = Some((dist, Grab::Edge(edge, across)));
+                    // The drag runs across a side or an end, along the height handle.
+                    let drag = match edge {
+                        BoxEdge::Height => d,
+                        BoxEdge::Side | BoxEdge::End => glam::Vec2::new(-d.y, d.x),
+                    };
+                    best = Some((dist, Grab::Edge(edge, drag.normalize_or_zero())));
                 }
             }
         }
@@ -2063,16 +2068,22 @@ impl Handle {
             // A feature's or section's stroke is drawn as the pointer went, also off the surface.
             push_polyline(&mut lines, d.shown().iter().map(f32s), color);
         }
-        // The rest of medium weight: the selected feature's box in pale green (lifted towards the
-        // eye so it shows over the surface), then the field's arrows, dark over the grid.
+        // The rest of medium weight: the selected feature's box in pale green and its height
+        // handle nearly white (lifted towards the eye so they show over the surface), then the
+        // field's arrows, dark over the grid.
         let bold = lines.len();
         if let Some(i) = self.selected_feature {
-            for (_, run) in self.streamlines.feature_box_lines(i) {
+            for (edge, run) in self.streamlines.feature_box_lines(i) {
                 let lifted = run.iter().map(|p| {
                     let q = self.toward_eye(DVec3::from_array(*p), 0.002);
                     q.as_vec3().to_array()
                 });
-                push_polyline(&mut lines, lifted, [0.62, 0.92, 0.66]);
+                // The height handle brighter than the outline, so it reads as a handle.
+                let color = match edge {
+                    BoxEdge::Height => [0.9, 1.0, 0.9],
+                    BoxEdge::Side | BoxEdge::End => [0.62, 0.92, 0.66],
+                };
+                push_polyline(&mut lines, lifted, color);
             }
         }
         if self.show_field {

@@ -1172,6 +1172,32 @@ fn dragging_inside_the_selected_features_box_moves_it_and_the_cursor_says_so() {
     assert!(!h.has_panicked());
 }
 
+#[wasm_bindgen_test]
+fn dragging_the_selected_features_height_handle_sets_its_height_in_one_step() {
+    let mut h = grid_handle();
+    h.load_session(&bump_session()).expect("loads");
+    // Seen from the side and above, the handle's stem (at the bump's peak, up to its height
+    // 0.08) stands upright on the screen.
+    let view = (0.0, 0.7);
+    h.set_orbit(view.0, view.1);
+    let at = |p: [f64; 3]| grid_pixel(view.0, view.1, p);
+    let top = |h: &Handle| grid_heights(h).values().fold(0.0f64, |m, &z| m.max(z));
+    assert!((top(&h) - 0.08).abs() < 1e-3, "{}", top(&h));
+    h.select_feature(0);
+    let (from, to) = (at([0.5, 0.5, 0.07]), at([0.5, 0.5, 0.105]));
+    assert_eq!(h.hover_cursor(from.0, from.1), "ns-resize");
+    drag_box(&mut h, from, to);
+    assert!(h.message().is_empty(), "{}", h.message());
+    // The stem grabbed at 0.07 and dragged to 0.105: the top follows the pointer there (as a
+    // box side does).
+    assert!((top(&h) - 0.105).abs() < 0.003, "{}", top(&h));
+    let f: serde_json::Value = serde_json::from_str(&h.features_json()).expect("JSON");
+    assert_eq!(f[0]["width"], 0.1, "only the height: {f}");
+    assert!(h.undo());
+    assert!((top(&h) - 0.08).abs() < 1e-3, "undo: {}", top(&h));
+    assert!(!h.has_panicked());
+}
+
 /// The height of the exported model at each grid point `(i/20, j/20)`, by position (the flat
 /// grid is displaced along z only).
 fn grid_heights(h: &Handle) -> std::collections::HashMap<(i64, i64), f64> {
