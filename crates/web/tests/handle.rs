@@ -1196,6 +1196,26 @@ fn dragging_the_selected_features_height_handle_sets_its_height_in_one_step() {
     assert!(h.undo());
     assert!((top(&h) - 0.08).abs() < 1e-3, "undo: {}", top(&h));
     assert!(!h.has_panicked());
+
+    // With mirroring, the mirror image's height follows: bumps at x = 0.3 and 0.7 (peak 0.05),
+    // the one at 0.3 raised to 0.08, the model stays symmetric.
+    let mut h = grid_handle();
+    h.load_session(&mirrored_bumps_session()).expect("loads");
+    h.set_mirror(true);
+    h.set_mirror_axis("x").expect("axis");
+    h.set_orbit(view.0, view.1);
+    h.select_feature(0);
+    drag_box(&mut h, at([0.3, 0.5, 0.045]), at([0.3, 0.5, 0.08]));
+    assert!(h.message().is_empty(), "{}", h.message());
+    let (gap, peak) = mirror_gap(&h);
+    assert!((peak - 0.08).abs() < 0.003, "peak {peak}");
+    assert!(gap < 1e-3 * peak, "gap {gap}");
+    assert!(h.undo());
+    assert!(
+        (mirror_gap(&h).1 - 0.05).abs() < 1e-3,
+        "one undo step takes back both"
+    );
+    assert!(!h.has_panicked());
 }
 
 /// The height of the exported model at each grid point `(i/20, j/20)`, by position (the flat
