@@ -119,12 +119,7 @@ fn height_handle(d: &Design, r: &Resolved) -> Option<HeightHandle> {
     }
     // The design's surface (not displaced) at box point (x, y), and its face.
     let m = d.mesh();
-    let at = |x: f64| -> Option<(DVec3, usize)> {
-        let (u, v) = feature::coords(r.family, x, y);
-        let (f, w) = d.uv_locator().locate(m, &d.u, &d.v, u, v)?;
-        let p = m.faces()[f as usize].map(|k| DVec3::from_array(m.positions()[k as usize]));
-        Some((p[0] * w[0] + p[1] * w[1] + p[2] * w[2], f as usize))
-    };
+    let at = |x: f64| box_surface_point(d, m, r, x, y);
     let (base, f) = at(r.center[0])?;
     let normal = match r.direction {
         feature::Direction::Normal => DVec3::from_array(m.face_cross(f)),
@@ -139,6 +134,22 @@ fn height_handle(d: &Design, r: &Resolved) -> Option<HeightHandle> {
         height,
         bar: [side(-1.0), side(1.0)],
     })
+}
+
+/// The point at box coordinates `(x, y)` of a feature resolved as `r` on design `d` (found by
+/// its (u, v)), on `on` (the design's mesh, or one with its faces and other positions), and
+/// the design face it lies in.
+fn box_surface_point(
+    d: &Design,
+    on: &TriMesh,
+    r: &Resolved,
+    x: f64,
+    y: f64,
+) -> Option<(DVec3, usize)> {
+    let (u, v) = feature::coords(r.family, x, y);
+    let (f, w) = d.uv_locator().locate(d.mesh(), &d.u, &d.v, u, v)?;
+    let p = on.faces()[f as usize].map(|k| DVec3::from_array(on.positions()[k as usize]));
+    Some((p[0] * w[0] + p[1] * w[1] + p[2] * w[2], f as usize))
 }
 
 /// Whether box point `p` ([`Streamlines::box_point`]) lies inside the box of a feature resolved
@@ -1062,16 +1073,11 @@ impl Streamlines {
         } else {
             d.mesh()
         };
-        let locator = d.uv_locator();
         // Box coordinates (a across, b along, both in [-1, 1]) -> the surface.
         let point = |a: f64, b: f64| -> Option<[f64; 3]> {
             let x = r.center[0] + a * r.half[0] * r.width_at(b);
             let y = r.center[1] + b * r.half[1];
-            let (u, v) = feature::coords(r.family, x, y);
-            let (f, w) = locator.locate(d.mesh(), &d.u, &d.v, u, v)?;
-            let t = on.faces()[f as usize];
-            let p = t.map(|k| DVec3::from_array(on.positions()[k as usize]));
-            Some((p[0] * w[0] + p[1] * w[1] + p[2] * w[2]).to_array())
+            box_surface_point(d, on, r, x, y).map(|(p, _)| p.to_array())
         };
         let mut out = Vec::new();
         let mut trace = |edge: BoxEdge, pts: &mut dyn Iterator<Item = (f64, f64)>| {

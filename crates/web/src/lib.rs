@@ -488,8 +488,11 @@ impl Handle {
         device: Option<String>,
     ) {
         if self.mode == Mode::Navigate && button == 0 && modifiers == 0 && self.box_drag.is_none() {
-            if let Some(grab) = self.box_grab_at(x, y) {
-                self.box_drag = Some(BoxDrag { id, ..grab });
+            if let Some(drag) = self
+                .box_grab_at(x, y)
+                .and_then(|g| self.start_box_drag(id, g))
+            {
+                self.box_drag = Some(drag);
                 return;
             }
         }
@@ -564,7 +567,7 @@ impl Handle {
         let over_box = (x.is_finite() && y.is_finite())
             .then(|| self.box_grab_at(x, y))
             .flatten();
-        over_box.map_or("grab", |b| b.grab.cursor()).into()
+        over_box.map_or("grab", Grab::cursor).into()
     }
 
     /// Pointer moved; returns whether the view changed. `pressure` may be left out.
@@ -1354,8 +1357,8 @@ impl Handle {
     }
 
     /// The selected feature's box edge within [`BOX_GRAB_PX`] of canvas pixel `(x, y)`, else its
-    /// inside under the pixel, as a drag to begin (its `id` still to set).
-    fn box_grab_at(&self, x: f32, y: f32) -> Option<BoxDrag> {
+    /// inside under the pixel.
+    fn box_grab_at(&self, x: f32, y: f32) -> Option<Grab> {
         let i = self.selected_feature?;
         let (w, h) = self.renderer.as_ref().map_or((800, 600), |r| r.size());
         let (w, h) = (w.max(1) as f32, h.max(1) as f32);
@@ -1398,22 +1401,26 @@ impl Handle {
                 }
             }
         }
+        if let Some((_, g)) = best {
+            return Some(g);
+        }
         let e = self.streamlines.edited()?;
-        let resolved = e.resolved.get(self.streamlines.enabled_rank(i)?)?.clone();
-        let grab = match best {
-            Some((_, g)) => g,
-            None => {
-                let p = self.streamlines.box_point(&resolved, self.ray(x, y))?;
-                streamform_editor::streamlines::box_contains(&resolved, p)
-                    .then_some(Grab::Move(p))?
-            }
-        };
+        let resolved = e.resolved.get(self.streamlines.enabled_rank(i)?)?;
+        let p = self.streamlines.box_point(resolved, self.ray(x, y))?;
+        streamform_editor::streamlines::box_contains(resolved, p).then_some(Grab::Move(p))
+    }
+
+    /// A drag of pointer `id` that grabbed the selected feature's box, with the feature and its
+    /// box as they are now.
+    fn start_box_drag(&self, id: i32, grab: Grab) -> Option<BoxDrag> {
+        let i = self.selected_feature?;
+        let e = self.streamlines.edited()?;
         Some(BoxDrag {
-            id: 0,
+            id,
             feature: i,
             grab,
             spec: self.streamlines.features().get(i)?.clone(),
-            resolved,
+            resolved: e.resolved.get(self.streamlines.enabled_rank(i)?)?.clone(),
             shown: None,
         })
     }
