@@ -151,6 +151,8 @@ pub struct Renderer {
     targets: (wgpu::TextureView, wgpu::TextureView, wgpu::TextureView),
     /// Draws with one sample per pixel (a software rasterizer takes 3-4x less time).
     fast: bool,
+    /// Whether the shaders encode their output as sRGB (the surface's format is not sRGB).
+    encode_srgb: bool,
     mesh: Option<MeshBuffers>,
     /// The line list, how many of its vertices are drawn bold, and its length.
     lines: Option<(wgpu::Buffer, u32, u32)>,
@@ -209,6 +211,15 @@ impl Renderer {
             .get_default_config(&adapter, w, h)
             .ok_or_else(|| "the canvas surface is not supported by this adapter".to_string())?;
         config.present_mode = wgpu::PresentMode::Fifo;
+        // The shaders write sRGB-encoded colours into a plain (non-sRGB) surface where there is
+        // one: WebGPU canvases have only plain formats (their default would show the linear
+        // colours unencoded, too dark), and on WebGL2 an sRGB surface costs a full-screen
+        // conversion pass per frame (with SwiftShader about 11 of 43 ms at 1030 x 713).
+        let caps = surface.get_capabilities(&adapter);
+        if let Some(&plain) = caps.formats.iter().find(|f| !f.is_srgb()) {
+            config.format = plain;
+        }
+        let encode_srgb = !config.format.is_srgb();
         surface.configure(&device, &config);
 
         let globals = device.create_buffer(&wgpu::BufferDescriptor {
@@ -350,10 +361,22 @@ impl Renderer {
             fast_pipelines,
             targets,
             fast: false,
+            encode_srgb,
             mesh: None,
             lines: None,
             backend_name,
         })
+    }
+
+    /// The background colour as the surface stores it (linear 0.016, 0.018, 0.024).
+    fn background(&self) -> wgpu::Color {
+        let c = |x: f64| if self.encode_srgb { srgb_encode(x) } else { x };
+        wgpu::Color {
+            r: c(0.016),
+            g: c(0.018),
+            b: c(0.024),
+            a: 1.0,
+        }
     }
 
     /// Graphics API in use ("Gl" or "BrowserWebGpu").
@@ -501,7 +524,12 @@ impl Renderer {
         let g = Globals {
             clip_from_world: clip_from_world.to_cols_array_2d(),
             eye: eye.extend(1.0).to_array(),
-            params: [0.35, 2e-5, grid_density, 0.0],
+            params: [
+                0.35,
+                2e-5,
+                grid_density,
+                if self.encode_srgb { 1.0 } else { 0.0 },
+            ],
             viewport: [
                 self.config.width as f32,
                 self.config.height as f32,
@@ -545,12 +573,7 @@ impl Renderer {
                     depth_slice: None,
                     resolve_target: resolve,
                     ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: 0.016,
-                            g: 0.018,
-                            b: 0.024,
-                            a: 1.0,
-                        }),
+                        load: wgpu::LoadOp::Clear(self.background()),
                         store,
                     },
                 })],
@@ -592,6 +615,16 @@ impl Renderer {
         self.queue.submit(Some(enc.finish()));
         self.queue.present(frame);
         true
+    }
+}
+
+/// The sRGB transfer function (linear 0..1 to encoded 0..1), as the shaders' `output`.
+fn srgb_encode(x: f64) -> f64 {
+    let x = x.clamp(0.0, 1.0);
+    if x <= 0.003_130_8 {
+        12.92 * x
+    } else {
+        1.055 * x.powf(1.0 / 2.4) - 0.055
     }
 }
 

@@ -3,13 +3,25 @@
 struct Globals {
     clip_from_world: mat4x4<f32>,
     eye: vec4<f32>,
-    // x: wireframe alpha, y: depth offset for lines (clip-space z units), z, w: unused
+    // x: wireframe alpha, y: depth offset for lines (clip-space z units), z: grid density,
+    // w: 1 when the output is to be sRGB-encoded (the surface format is not sRGB), else 0
     params: vec4<f32>,
     // x, y: viewport size in pixels
     viewport: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> g: Globals;
+
+// A linear colour as the surface stores it: sRGB-encoded unless the surface encodes itself.
+fn output(c: vec3<f32>, alpha: f32) -> vec4<f32> {
+    if (g.params.w < 0.5) {
+        return vec4<f32>(c, alpha);
+    }
+    let x = clamp(c, vec3<f32>(0.0), vec3<f32>(1.0));
+    let lo = x * 12.92;
+    let hi = 1.055 * pow(x, vec3<f32>(1.0 / 2.4)) - 0.055;
+    return vec4<f32>(select(hi, lo, x <= vec3<f32>(0.0031308)), alpha);
+}
 
 struct MeshOut {
     @builtin(position) clip: vec4<f32>,
@@ -59,16 +71,17 @@ fn fs_mesh(i: MeshOut, @builtin(front_facing) front: bool) -> @location(0) vec4<
     let rim = pow(1.0 - max(dot(n, v), 0.0), 3.0) * 0.06;
     var albedo = base;
     let density = g.params.z;
+    // Derivatives (fwidth) only in uniform control flow: WebGPU refuses the shader otherwise.
+    let lu = isolines(i.uv.x, density);
+    let lv = isolines(i.uv.y, density);
     if (i.region > 0.5 && density > 0.0) {
         // The region is tinted; its streamlines are drawn red (u) and blue (v), as in the paper.
         albedo = mix(base, vec3<f32>(0.62, 0.60, 0.55), 0.5);
-        let lu = isolines(i.uv.x, density);
-        let lv = isolines(i.uv.y, density);
         albedo = mix(albedo, vec3<f32>(0.16, 0.30, 0.85), lv * 0.9);
         albedo = mix(albedo, vec3<f32>(0.85, 0.12, 0.10), lu * 0.9);
     }
     let c = albedo * (hemi + diff) + vec3<f32>(spec + rim);
-    return vec4<f32>(c, 1.0);
+    return output(c, 1.0);
 }
 
 @vertex
@@ -81,7 +94,7 @@ fn vs_wire(@location(0) p: vec3<f32>, @location(1) n: vec3<f32>, @location(2) uv
 
 @fragment
 fn fs_wire() -> @location(0) vec4<f32> {
-    return vec4<f32>(0.12, 0.13, 0.16, g.params.x);
+    return output(vec3<f32>(0.12, 0.13, 0.16), g.params.x);
 }
 
 struct LineOut {
@@ -103,5 +116,5 @@ fn vs_line(@location(0) p: vec3<f32>, @location(1) color: vec3<f32>, @builtin(in
 
 @fragment
 fn fs_line(i: LineOut) -> @location(0) vec4<f32> {
-    return vec4<f32>(i.color, 1.0);
+    return output(i.color, 1.0);
 }
