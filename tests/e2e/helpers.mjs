@@ -8,9 +8,12 @@ import { before, after } from "node:test";
 import { chromium } from "playwright-core";
 
 export const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), "../..");
-export const SITE = path.join(ROOT, "target/site");
+export const SITE = process.env.STREAMFORM_SITE ?? path.join(ROOT, "target/site");
 export const SHARED = path.resolve(ROOT, "../shared");
-export const OUT = path.join(ROOT, "tests/out");
+/** The graphics API the tests' pages use: WebGL2, or WebGPU with `STREAMFORM_E2E_BACKEND=webgpu`. */
+export const BACKEND = process.env.STREAMFORM_E2E_BACKEND === "webgpu" ? "webgpu" : "gl";
+/** Screenshots and files the tests write (those of a WebGPU run in their own folder). */
+export const OUT = path.join(ROOT, BACKEND === "webgpu" ? "tests/out/webgpu" : "tests/out");
 
 const TYPES = {
   ".html": "text/html", ".js": "text/javascript", ".css": "text/css", ".wasm": "application/wasm",
@@ -44,19 +47,30 @@ export function serve(dir = SITE) {
 }
 
 /** Headless Chromium with the flags this machine needs (see ../shared/TOOLCHAIN.md). */
-export async function launch() {
+export async function launch(extraArgs = []) {
   return chromium.launch({
     executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
     headless: true,
     args: [
       "--no-sandbox", "--disable-quic", "--no-first-run", "--disable-background-networking",
       "--disable-component-update", "--disable-sync", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist",
+      ...(BACKEND === "webgpu" ? WEBGPU_ARGS : []),
+      ...extraArgs,
     ],
   });
 }
 
-/** Opens the modeler (WebGL2 forced: headless WebGPU cannot present) and waits until it is ready. */
-export async function openPage(browser, base, query = "backend=gl") {
+/**
+ * Chromium flags that give headless Chromium WebGPU on the CPU (SwiftShader's Vulkan), so the
+ * WebGPU backend, the default wherever a browser offers it, is tested too.
+ */
+export const WEBGPU_ARGS = [
+  "--enable-unsafe-webgpu", "--enable-features=Vulkan,WebGPU", "--use-vulkan=swiftshader",
+  "--use-webgpu-adapter=swiftshader", "--use-angle=swiftshader",
+];
+
+/** Opens the modeler (WebGL2 unless `query` asks otherwise: the default launch has no WebGPU, see WEBGPU_ARGS) and waits until it is ready. */
+export async function openPage(browser, base, query = `backend=${BACKEND}`) {
   const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
   const logs = [];
   page.on("console", (m) => logs.push(`${m.type()}: ${m.text()}`));

@@ -4,7 +4,7 @@ import { test } from "node:test";
 import assert from "node:assert/strict";
 import fs from "node:fs";
 import path from "node:path";
-import { openPage, settle, canvasStats, SHARED, useSiteAndBrowser } from "./helpers.mjs";
+import { openPage, settle, canvasStats, SHARED, useSiteAndBrowser, BACKEND } from "./helpers.mjs";
 
 const ctx = useSiteAndBrowser();
 
@@ -20,7 +20,7 @@ test("the page opens with the lit demo model", async () => {
   assert.equal(await text(page, "info-triangles"), "18,688");
   assert.equal(await text(page, "info-name"), "Demo bottle");
   const state = await page.evaluate(() => window.streamform.state());
-  assert.equal(state.backend, "Gl");
+  assert.equal(state.backend, BACKEND === "webgpu" ? "BrowserWebGpu" : "Gl");
   assert.equal(state.mode, "navigate");
   assert.ok(!logs.some((l) => l.startsWith("pageerror")), logs.join("\n"));
   await page.close();

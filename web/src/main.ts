@@ -993,6 +993,8 @@ const FAST_FRAME_MS = 40;
 /** How long a full-quality frame takes: the wait from a tick that drew one to the next tick. */
 let fullFrame = 0;
 let interactingUntil = 0;
+/** Frames drawn since the page started (for the frame-time benchmark). */
+let drawnFrames = 0;
 let dragging = 0;
 function noteInteraction(dragDelta: number): void {
   dragging = Math.max(0, dragging + dragDelta);
@@ -1014,7 +1016,9 @@ function loop(h: Handle): void {
         fast = wantFast;
         h.set_fast_frames(fast);
       }
-      prevDrewFull = h.frame() && !fast;
+      const drew = h.frame();
+      if (drew) drawnFrames++;
+      prevDrewFull = drew && !fast;
       prevTick = now;
     } catch (e) {
       showError(`Drawing failed: ${errorMessage(e)}`);
@@ -1093,6 +1097,7 @@ function stateOf(live: DesignState | null) {
     worker_replies: workerReplies,
     fast_frames: live?.fast_frames ?? false,
     full_frame_ms: fullFrame,
+    drawn_frames: drawnFrames,
   };
 }
 

@@ -605,11 +605,15 @@ impl Renderer {
                 pass.set_bind_group(0, &self.bind_group, &[]);
                 pass.set_pipeline(&p.line);
                 pass.set_vertex_buffer(0, b.slice(..));
-                pass.draw(0..*bold, 0..9);
+                if *bold > 0 {
+                    pass.draw(0..*bold, 0..9);
+                }
                 // The rest medium: the middle row and column of the 3 x 3 offsets (a plus).
-                pass.draw(*bold..*n, 3..6);
-                pass.draw(*bold..*n, 1..2);
-                pass.draw(*bold..*n, 7..8);
+                if *n > *bold {
+                    pass.draw(*bold..*n, 3..6);
+                    pass.draw(*bold..*n, 1..2);
+                    pass.draw(*bold..*n, 7..8);
+                }
             }
         }
         self.queue.submit(Some(enc.finish()));
