@@ -324,8 +324,13 @@ fn bench() -> Result {
     build_site()?;
     step("browser benchmarks (wasm in headless Chromium)");
     run("node", &["tests/bench/browser.mjs"])?;
-    step("frame times (headless Chromium)");
-    run("node", &["tests/bench/frames.mjs"])
+    step("frame times (headless Chromium, WebGL2 and WebGPU)");
+    run("node", &["tests/bench/frames.mjs"])?;
+    run_env(
+        "node",
+        &["tests/bench/frames.mjs"],
+        &[("STREAMFORM_E2E_BACKEND", "webgpu")],
+    )
 }
 
 /// Minimal static file server for target/site (the site is plain static files).
