@@ -1,7 +1,7 @@
 // The TypeScript shell: file loading (picker and drag-and-drop), export downloads, the info panel,
 // progress and error reporting. All modelling lives in the wasm handle.
 
-import init, { start, bench_load, bench_design, bench_features, Handle } from "./pkg/streamform_web.js";
+import init, { start, graphics, bench_load, bench_design, bench_features, Handle } from "./pkg/streamform_web.js";
 
 interface MeshInfo {
   name: string;
@@ -1005,6 +1005,49 @@ function noteInteraction(dragDelta: number): void {
   interactingUntil = performance.now() + 250;
 }
 
+/**
+ * Whether the view waits for a new renderer: the graphics device was lost (a driver reset, the
+ * GPU process restarting, a phone reclaiming memory). The document and its history are not
+ * touched; only drawing stops until the renderer is made again.
+ */
+let graphicsLost = false;
+const LOST_MESSAGE =
+  "The graphics device was lost (a driver reset or the browser's GPU process restarting). Your design is safe; restoring the view…";
+
+/** Makes a new renderer on `canvas` for `h` after its device was lost; says how that went. */
+async function restoreGraphics(canvas: HTMLCanvasElement, h: Handle): Promise<void> {
+  const backend = h.backend() === "BrowserWebGpu" ? "webgpu" : "gl";
+  try {
+    h.set_graphics(await graphics(canvas, backend));
+    graphicsLost = false;
+    if (lastError === LOST_MESSAGE) clearError();
+  } catch (e) {
+    showError(`The view could not be restored (${errorMessage(e)}). Your design is autosaved: reload the page to go on.`);
+  }
+}
+
+/** Watches for a lost graphics device: WebGL2 says so with events on the canvas, WebGPU through the handle. */
+function watchGraphics(canvas: HTMLCanvasElement, h: Handle): void {
+  canvas.addEventListener("webglcontextlost", (e) => {
+    // Without this the browser never restores the context.
+    e.preventDefault();
+    graphicsLost = true;
+    h.note_graphics_lost();
+    showError(LOST_MESSAGE);
+  });
+  canvas.addEventListener("webglcontextrestored", () => void restoreGraphics(canvas, h));
+  const poll = () => {
+    if (!graphicsLost && h.graphics_lost()) {
+      graphicsLost = true;
+      showError(LOST_MESSAGE);
+      // WebGPU gives a new device at once.
+      void restoreGraphics(canvas, h);
+    }
+    setTimeout(poll, 250);
+  };
+  poll();
+}
+
 function loop(h: Handle): void {
   const keepMsaa = new URLSearchParams(location.search).get("msaa") === "always";
   let prevTick = 0;
@@ -1020,7 +1063,7 @@ function loop(h: Handle): void {
         fast = wantFast;
         h.set_fast_frames(fast);
       }
-      const drew = h.frame();
+      const drew = !graphicsLost && h.frame();
       if (drew) drawnFrames++;
       prevDrewFull = drew && !fast;
       prevTick = now;
@@ -1054,6 +1097,7 @@ async function main(): Promise<void> {
   const h = handle;
   $("backend").textContent = h.backend() === "Gl" ? "WebGL2" : h.backend() === "BrowserWebGpu" ? "WebGPU" : h.backend();
   wireCanvas(canvas, h);
+  watchGraphics(canvas, h);
   wireUi(h);
   startWorker(h);
   showInfo(h.info());
@@ -1111,6 +1155,8 @@ function stateOf(live: DesignState | null) {
   features: () => (handle ? (JSON.parse(handle.features_json()) as FeatureInfo[]) : []),
   /** The session JSON (what Save writes). */
   session: () => handle?.session_json() ?? null,
+  /** Destroys the renderer's graphics device, as a driver reset would lose it (tests of the recovery). */
+  loseGraphics: () => handle?.lose_graphics(),
   /** Sets the orbit angles in radians (deterministic views for tests). */
   setOrbit: (yaw: number, pitch: number) => handle?.set_orbit(yaw, pitch),
   /** Load benchmark (parse + connectivity) on bytes fetched from `url`; JSON result. */

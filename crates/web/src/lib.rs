@@ -275,8 +275,61 @@ pub async fn start(canvas: web_sys::HtmlCanvasElement, backend: String) -> Resul
     Ok(h)
 }
 
+/// A renderer made for a handle whose graphics device was lost ([`Handle::set_graphics`]).
+#[wasm_bindgen]
+#[derive(Debug)]
+pub struct Graphics(Renderer);
+
+/// Makes a renderer for `canvas` (as [`start`] does) to replace a lost one.
+#[wasm_bindgen]
+pub async fn graphics(
+    canvas: web_sys::HtmlCanvasElement,
+    backend: String,
+) -> Result<Graphics, JsError> {
+    Renderer::new(canvas, BackendChoice::parse(&backend))
+        .await
+        .map(Graphics)
+        .map_err(|e| JsError::new(&e))
+}
+
 #[wasm_bindgen]
 impl Handle {
+    /// Draws with `g` from now on, after the graphics device was lost (the WebGL2 context or the
+    /// WebGPU device): document, history, view and drawing state are kept; the view's size and
+    /// the frame kind carry over, and everything is uploaded again.
+    pub fn set_graphics(&mut self, g: Graphics) {
+        let mut r = g.0;
+        if let Some(old) = &self.renderer {
+            let (w, h) = old.size();
+            r.resize(w, h);
+            r.set_fast(old.fast());
+        }
+        self.renderer = Some(r);
+        self.shown = None;
+        self.upload();
+    }
+
+    /// Whether the renderer's device reported that it was lost (WebGPU does; a lost WebGL2
+    /// context is reported to the page by the canvas's `webglcontextlost` event).
+    pub fn graphics_lost(&self) -> bool {
+        self.renderer.as_ref().is_some_and(|r| r.lost())
+    }
+
+    /// The page learnt that the graphics device was lost (a lost WebGL2 context): nothing is
+    /// drawn or uploaded until [`Handle::set_graphics`].
+    pub fn note_graphics_lost(&mut self) {
+        if let Some(r) = &self.renderer {
+            r.set_lost();
+        }
+    }
+
+    /// Test hook: destroys the renderer's device, as a driver reset would lose it.
+    pub fn lose_graphics(&mut self) {
+        if let Some(r) = &self.renderer {
+            r.destroy_device();
+        }
+    }
+
     /// A handle with the demo model and no renderer (headless use and tests).
     #[wasm_bindgen(constructor)]
     pub fn new() -> Handle {
@@ -455,7 +508,7 @@ impl Handle {
 
     /// Draws if something changed; returns whether a frame was presented.
     pub fn frame(&mut self) -> bool {
-        if !self.dirty {
+        if !self.dirty || self.graphics_lost() {
             return false;
         }
         let Some(r) = &mut self.renderer else {
@@ -1982,7 +2035,9 @@ impl Handle {
 
     fn upload(&mut self) {
         self.dirty = true;
-        let Some(r) = &mut self.renderer else { return };
+        let Some(r) = self.renderer.as_mut().filter(|r| !r.lost()) else {
+            return;
+        };
         let mut display = self.streamlines.display(self.doc.mesh());
         // The same triangles (a live preview): the buffers are updated around the vertices that
         // moved, if any; only the vertex buffer is written, and the triangles too where creases
@@ -2031,7 +2086,7 @@ impl Handle {
     /// Stroke polylines: the solved strokes, and the one being drawn (green while in progress).
     fn upload_lines(&mut self) {
         self.dirty = true;
-        if self.renderer.is_none() {
+        if self.renderer.as_ref().is_none_or(|r| r.lost()) {
             return;
         }
         // The mirror plane's trace on the model, in a neutral violet.

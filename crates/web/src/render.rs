@@ -3,6 +3,9 @@
 //!
 //! It receives plain buffers (positions, normals, (u,v), indices) and never walks connectivity.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
@@ -163,6 +166,8 @@ pub struct Renderer {
     /// The line list, how many of its vertices are drawn bold, and its length.
     lines: Option<(wgpu::Buffer, u32, u32)>,
     backend_name: String,
+    /// Set when the device reports that it was lost.
+    lost: Arc<AtomicBool>,
 }
 
 impl std::fmt::Debug for Renderer {
@@ -213,6 +218,20 @@ impl Renderer {
             })
             .await
             .map_err(|e| format!("graphics device unavailable ({e})"))?;
+        // A lost device (a driver reset, the GPU process restarting) is reported to the page,
+        // which makes a new renderer; an error the device does not raise at a call (wgpu's
+        // default handler panics, which would stop the page) is logged instead.
+        let lost = Arc::new(AtomicBool::new(false));
+        let flag = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            web_sys::console::warn_1(
+                &format!("graphics device lost ({reason:?}): {message}").into(),
+            );
+            flag.store(true, Ordering::Relaxed);
+        });
+        device.on_uncaptured_error(Arc::new(|e| {
+            web_sys::console::error_1(&format!("graphics error: {e}").into());
+        }));
         let mut config = surface
             .get_default_config(&adapter, w, h)
             .ok_or_else(|| "the canvas surface is not supported by this adapter".to_string())?;
@@ -373,6 +392,7 @@ impl Renderer {
             mesh: None,
             lines: None,
             backend_name,
+            lost,
         })
     }
 
@@ -385,6 +405,21 @@ impl Renderer {
             b: c(0.024),
             a: 1.0,
         }
+    }
+
+    /// Whether the device reported that it was lost (then nothing more is drawn with it).
+    pub fn lost(&self) -> bool {
+        self.lost.load(Ordering::Relaxed)
+    }
+
+    /// Marks the device lost (the page learnt it from the canvas: a lost WebGL2 context).
+    pub fn set_lost(&self) {
+        self.lost.store(true, Ordering::Relaxed);
+    }
+
+    /// Destroys the device, as a driver reset would lose it (for tests of the recovery).
+    pub fn destroy_device(&self) {
+        self.device.destroy();
     }
 
     /// Graphics API in use ("Gl" or "BrowserWebGpu").

@@ -1,8 +1,9 @@
-// End-to-end on WebGPU, the backend the page picks wherever the browser offers it: the same
-// design as on WebGL2 draws the same picture (shaders WebGPU accepts, colours encoded alike).
+// End-to-end on both graphics APIs: WebGPU, the backend the page picks wherever the browser
+// offers it, draws the same design as WebGL2 (shaders WebGPU accepts, colours encoded alike);
+// and on both a lost graphics device (a driver reset) costs the view for a moment, not the work.
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
-import { serve, launch, openPage, settle, canvasStats, demoDesign, imageData, WEBGPU_ARGS } from "./helpers.mjs";
+import { serve, launch, openPage, settle, canvasStats, demoDesign, imageData, drag, idle, WEBGPU_ARGS } from "./helpers.mjs";
 
 let server;
 let browser;
@@ -68,3 +69,46 @@ test("WebGPU draws the design as WebGL2 does (grid, brightness), without validat
   assert.ok(diff / n < 4, `mean difference ${(diff / n).toFixed(2)} levels`);
   assert.ok(Math.abs(sa - sb) / n < 2, `mean brightness ${(sa / n).toFixed(1)} vs ${(sb / n).toFixed(1)}`);
 });
+
+for (const backend of ["gl", "webgpu"]) {
+  test(`a lost graphics device (${backend}) keeps the design and history, and the view comes back`, async () => {
+    const { page, logs } = await openPage(browser, server.url, `backend=${backend}`);
+    const { cx, cy } = await demoDesign(page, true);
+    const before = await canvasStats(page);
+    await page.locator("[data-testid=mode-u]").click();
+    // Lose the device: WebGL2's context through its test extension, WebGPU's device destroyed.
+    await page.evaluate((gpu) => {
+      if (gpu) {
+        window.streamform.loseGraphics();
+      } else {
+        const ext = document.getElementById("canvas").getContext("webgl2").getExtension("WEBGL_lose_context");
+        window.__lose = ext;
+        ext.loseContext();
+      }
+    }, backend === "webgpu");
+    if (backend === "gl") {
+      // WebGL2 waits for the browser to give the context back: meanwhile the page says so, and
+      // a stroke drawn then is kept.
+      await page.locator("[data-testid=error-banner]").waitFor({ state: "visible" });
+      assert.match(await page.locator("#error-text").innerText(), /graphics device was lost.*design is safe/i);
+      await drag(page, [[cx + 90, cy - 30], [cx + 92, cy + 40], [cx + 90, cy + 110]]);
+      assert.equal((await page.evaluate(() => window.streamform.state())).strokes, 4);
+      await page.evaluate(() => window.__lose.restoreContext());
+    } else {
+      await drag(page, [[cx + 90, cy - 30], [cx + 92, cy + 40], [cx + 90, cy + 110]]);
+      assert.ok(logs.some((l) => /graphics device lost/.test(l)), logs.join("\n"));
+    }
+    await page.waitForFunction(() => document.getElementById("error-banner").hidden, null, { timeout: 10_000 });
+    const s = await page.evaluate(() => window.streamform.state());
+    assert.equal(s.strokes, 4);
+    assert.ok(s.can_undo);
+    const after = await canvasStats(page, `graphics-restored-${backend}.png`);
+    assert.ok(after.coverage > 0.1, `model drawn again (coverage ${after.coverage} against ${before.coverage})`);
+    assert.ok(after.red > 500 && after.blue > 500, `grid drawn again (${after.red} red, ${after.blue} blue)`);
+    await page.keyboard.press("Control+z");
+    await idle(page);
+    assert.equal((await page.evaluate(() => window.streamform.state())).strokes, 3, "the history survived");
+    assert.ok(!logs.some((l) => l.startsWith("pageerror")), logs.join("\n"));
+    await page.close();
+  });
+}
