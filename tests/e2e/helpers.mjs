@@ -70,10 +70,16 @@ export const WEBGPU_ARGS = [
 ];
 
 /** Opens the modeler (WebGL2 unless `query` asks otherwise: the default launch has no WebGPU, see WEBGPU_ARGS) and waits until it is ready. */
+/** Errors the graphics device raised on any page (the renderer logs them as "graphics error: ..."). */
+export const graphicsErrors = [];
+
 export async function openPage(browser, base, query = `backend=${BACKEND}`) {
   const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
   const logs = [];
-  page.on("console", (m) => logs.push(`${m.type()}: ${m.text()}`));
+  page.on("console", (m) => {
+    logs.push(`${m.type()}: ${m.text()}`);
+    if (m.text().startsWith("graphics error")) graphicsErrors.push(m.text());
+  });
   page.on("pageerror", (e) => logs.push(`pageerror: ${e.message}`));
   await page.goto(`${base}?${query}`);
   await page.waitForFunction(() => document.body.dataset.ready, null, { timeout: 60_000 });
@@ -189,6 +195,7 @@ export function useSiteAndBrowser() {
   after(async () => {
     await ctx.browser?.close();
     await ctx.server?.close();
+    if (graphicsErrors.length > 0) throw new Error(`graphics errors:\n${graphicsErrors.join("\n")}`);
   });
   return ctx;
 }
