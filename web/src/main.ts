@@ -79,6 +79,24 @@ const HINTS: Record<string, string> = {
 };
 
 /**
+ * Where a curve editor draws height 0 (`base`) and how much of its height one unit takes
+ * (`unit`), as fractions of its height: 0 at 80% down and 1 at 12% unless the curve dips lower
+ * than fits below the line (a height along that goes below the surface); then its whole range.
+ */
+interface CurveScale {
+  base: number;
+  unit: number;
+}
+const curveScales = new WeakMap<HTMLCanvasElement, CurveScale>();
+function curveScale(samples: number[] | null): CurveScale {
+  const lo = Math.min(0, ...(samples ?? []));
+  const hi = Math.max(1, ...(samples ?? []));
+  if (lo >= -0.25 && hi <= 1.05) return { base: 0.8, unit: 0.68 };
+  const unit = 0.8 / (hi - lo);
+  return { base: 0.12 + hi * unit, unit };
+}
+
+/**
  * A curve editor (the cross-section d_u, or the height along the selected feature d_v): shows
  * `samples` (peak 1 at the upper line, over -1..1 left to right) or the `empty` hint.
  */
@@ -87,8 +105,10 @@ function drawCurve(id: string, samples: number[] | null, empty: string): void {
   const g = c.getContext("2d");
   if (!g) return;
   const { width: w, height: hgt } = c;
-  const base = hgt * 0.8;
-  const top = hgt * 0.12;
+  const scale = curveScale(samples);
+  curveScales.set(c, scale);
+  const base = hgt * scale.base;
+  const top = hgt * (scale.base - scale.unit);
   g.clearRect(0, 0, w, hgt);
   g.strokeStyle = "#4a505c";
   g.beginPath();
@@ -130,9 +150,8 @@ function wireCurveEditor(h: Handle, id: string, use: (curve: string) => void): v
   const at = (e: PointerEvent): [number, number] => {
     const r = c.getBoundingClientRect();
     const x = ((e.clientX - r.left) / r.width) * 2 - 1;
-    const base = 0.8;
-    const top = 0.12;
-    const y = (base - (e.clientY - r.top) / r.height) / (base - top);
+    const { base, unit } = curveScales.get(c) ?? curveScale(null);
+    const y = (base - (e.clientY - r.top) / r.height) / unit;
     return [Math.max(-1, Math.min(1, x)), Math.max(-1.5, Math.min(1.5, y))];
   };
   c.addEventListener("pointerdown", (e) => {
@@ -146,7 +165,8 @@ function wireCurveEditor(h: Handle, id: string, use: (curve: string) => void): v
     if (!g) return;
     const [t, v] = pts[pts.length - 1];
     g.fillStyle = "#7ee08f";
-    g.fillRect(((t + 1) / 2) * c.width - 1, (0.8 - v * 0.68) * c.height - 1, 3, 3);
+    const { base, unit } = curveScales.get(c) ?? curveScale(null);
+    g.fillRect(((t + 1) / 2) * c.width - 1, (base - v * unit) * c.height - 1, 3, 3);
   });
   c.addEventListener("pointerup", () => {
     const drawn = pts;
