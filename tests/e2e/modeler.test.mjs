@@ -109,14 +109,17 @@ test("features, undo/redo, reload, share links, malformed links and CLI replay",
   await feature(page, cx - 20, cy, -50);
   assert.equal((await state(page)).features, 2);
   await page.keyboard.press("Control+z");
+  await idle(page);
   assert.equal(await design(page), designAfter, "undo restores the one-feature state exactly");
   await page.locator("[data-testid=undo]").click();
+  await idle(page);
   assert.equal(await design(page), designBefore, "undo again: no features");
   assert.equal((await state(page)).features, 0);
   await settle(page);
   const undone = await shot(page);
   assert.equal(await pixelDiff(page, beforeFeature, undone, 0), 0, "undo restores the image exactly");
   await page.locator("[data-testid=redo]").click();
+  await idle(page);
   assert.equal(await design(page), designAfter, "redo");
   await settle(page);
   assert.equal(await pixelDiff(page, withFeature, await shot(page), 0), 0, "redo restores the image exactly");
@@ -133,6 +136,7 @@ test("features, undo/redo, reload, share links, malformed links and CLI replay",
   await page.locator("[data-testid=feature-0-toggle]").click();
   assert.equal((await state(page)).features, 1);
   await page.keyboard.press("Control+z");
+  await idle(page);
   assert.equal(await design(page), designAfter);
 
   // Reload: the autosave restores the document and its history.
@@ -247,6 +251,7 @@ test("stroke list, mirror symmetry and feature sliders, one undo step each", asy
   await page.locator("[data-testid=stroke-0-remove]").click();
   assert.equal((await state(page)).strokes, 2);
   await page.keyboard.press("Control+z");
+  await idle(page);
   assert.equal((await state(page)).strokes, 3);
   // Mirror: one stroke drawn on the left adds its mirror image on the right.
   await page.evaluate(() => window.streamform.setOrbit(0, 0.1));
@@ -262,6 +267,7 @@ test("stroke list, mirror symmetry and feature sliders, one undo step each", asy
   s = await state(page);
   assert.equal(s.strokes, 5, `mirrored (${await page.locator("#error-text").innerText()})`);
   await page.keyboard.press("Control+z");
+  await idle(page);
   assert.equal((await state(page)).strokes, 3, "stroke and mirror are one step");
   await page.locator("[data-testid=mirror]").uncheck();
   assert.deepEqual(await planeControls(), [true, true], "plane controls off again");
@@ -360,6 +366,7 @@ test("painting a region, showing the field and drawing a cross-section profile",
   assert.ok(Array.isArray(f.across), "the feature's profile is the drawn curve");
   assert.equal((await state(page)).features, 1);
   await page.keyboard.press("Control+z");
+  await idle(page);
   const g = JSON.parse(await page.evaluate(() => window.streamform.session())).features[0];
   assert.equal(g.across, "bump", "undo restores the preset");
   // The height along the selected feature, redrawn on its own curve editor: high near the
@@ -379,8 +386,10 @@ test("painting a region, showing the field and drawing a cross-section profile",
   assert.equal(info.along_drawn, false);
   await page.screenshot({ path: outPath("modeler-along.png") });
   await page.keyboard.press("Control+z");
+  await idle(page);
   assert.equal((await sessionFeature()).along, undefined, "undo: the heights as drawn");
   await page.keyboard.press("Control+Shift+z");
+  await idle(page);
   assert.deepEqual((await sessionFeature()).along, r.along, "redo");
   await page.locator("[data-testid=along-reset]").click();
   assert.equal((await sessionFeature()).along, undefined, "as drawn");
@@ -410,6 +419,7 @@ test("a slow solve paints \"Solving…\" first and keeps the order of events", a
   // A key right after a release runs after it: undo takes the new stroke back, not an older one.
   await drag(page, [[cx + 110, cy - 30], [cx + 108, cy + 40], [cx + 110, cy + 110]]);
   await page.keyboard.press("Control+z");
+  await idle(page);
   const s = await state(page);
   assert.equal(s.strokes, 4, JSON.stringify(s));
   assert.ok(s.can_redo);
