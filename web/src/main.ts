@@ -1010,8 +1010,9 @@ function startWorker(h: Handle): void {
 /**
  * Interaction quality: while the pointer drags (or the wheel turns) and full-quality frames come
  * slower than FAST_FRAME_MS apart (a software rasterizer takes ~190 ms for a 4x MSAA frame at
- * 1280x800, ~60 ms with one sample), frames are drawn with one sample per pixel; when the
- * interaction ends, one full-quality frame follows. `?msaa=always` keeps full quality.
+ * 1280x800, ~60 ms with one sample), frames are drawn with one sample per pixel on a canvas of
+ * half the resolution each way (the compositor's read-back of a software-rendered canvas scales
+ * with its pixels); when the interaction ends, one full-quality frame follows. `?msaa=always` keeps full quality.
  */
 const FAST_FRAME_MS = 40;
 /** How long a full-quality frame takes: the wait from a tick that drew one to the next tick. */
