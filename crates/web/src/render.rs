@@ -156,7 +156,7 @@ pub struct Renderer {
     targets: (wgpu::TextureView, wgpu::TextureView, wgpu::TextureView),
     /// Draws with one sample per pixel at half the resolution (a software rasterizer takes 3-4x
     /// less time for one sample per pixel; the compositor's read-back of the canvas after each
-    /// frame, which dominates then, takes about half as long again at a quarter of the pixels).
+    /// frame, which dominates then, shrinks with the pixels: frame intervals 35-45% shorter).
     fast: bool,
     /// The view's pixel size (the surface's in full-quality frames).
     size: (u32, u32),
@@ -239,7 +239,8 @@ impl Renderer {
         // The shaders write sRGB-encoded colours into a plain (non-sRGB) surface where there is
         // one: WebGPU canvases have only plain formats (their default would show the linear
         // colours unencoded, too dark), and on WebGL2 an sRGB surface costs a full-screen
-        // conversion pass per frame (with SwiftShader about 11 of 43 ms at 1030 x 713).
+        // conversion pass per frame (with SwiftShader at 1030 x 713, a frame's read-back by the
+        // compositor took 47.5-56.7 ms with it, 43.6-54.5 without, in alternating runs).
         let caps = surface.get_capabilities(&adapter);
         if let Some(&plain) = caps.formats.iter().find(|f| !f.is_srgb()) {
             config.format = plain;
