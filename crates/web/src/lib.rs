@@ -480,18 +480,15 @@ impl Handle {
         self.dirty = true;
     }
 
-    /// Sets the view's size in device pixels; returns the size actually used and the canvas's
-    /// pixel size now as `[w, h, canvas_w, canvas_h]` (pointer positions are given in the view's
-    /// pixels; fast frames draw the canvas at half of them each way).
+    /// Sets the drawing-buffer size in device pixels; returns the size actually used as `[w, h]`.
     pub fn resize(&mut self, width: u32, height: u32) -> Vec<u32> {
         self.dirty = true;
         match &mut self.renderer {
             Some(r) => {
                 let (w, h) = r.resize(width, height);
-                let (sw, sh) = r.surface_size();
-                vec![w, h, sw, sh]
+                vec![w, h]
             }
-            None => vec![width, height, width, height],
+            None => vec![width, height],
         }
     }
 
