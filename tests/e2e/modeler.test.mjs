@@ -9,9 +9,15 @@ import { execFileSync } from "node:child_process";
 import { openPage, settle, useSiteAndBrowser, outPath, ROOT, drag, imageData, demoDesign, canvasStats, idle } from "./helpers.mjs";
 
 const ctx = useSiteAndBrowser();
-const state = (page) => page.evaluate(() => window.streamform.state());
+// The state and the session are read once no edit waits for the worker: an edit goes there when
+// the last solve took longer than a frame, which on a loaded machine can be any of them.
+const state = async (page) => {
+  await idle(page);
+  return page.evaluate(() => window.streamform.state());
+};
 /** The session without the camera (undo does not move the camera). */
 const design = async (page) => {
+  await idle(page);
   const s = JSON.parse(await page.evaluate(() => window.streamform.session()));
   delete s.view;
   return JSON.stringify(s);
@@ -277,13 +283,19 @@ test("stroke list, mirror symmetry and feature sliders, one undo step each", asy
   await page.locator("[data-testid=feature-edit]").waitFor({ state: "visible" });
   const before = await design(page);
   await page.locator("[data-testid=fe-along]").fill("1.5");
+  // A panel refresh while the slider is held (here selecting the same feature again; in use a
+  // reply from the worker) keeps the value being set.
+  await page.locator('[data-testid=feature-0] span[title^="Select"]').click();
   await page.locator("[data-testid=fe-along]").dispatchEvent("change");
   const after = JSON.parse(await design(page));
   assert.deepEqual(after.features[0].uv_offset, [0, 1.5], "a u feature: along is v");
   await page.locator("[data-testid=fe-width]").fill("60");
   await page.locator("[data-testid=fe-width]").dispatchEvent("change");
   // Height: twice the drawn profile, the feature stands out twice as far.
-  const heightOf = () => page.evaluate(() => window.streamform.features()[0].height);
+  const heightOf = async () => {
+    await idle(page);
+    return page.evaluate(() => window.streamform.features()[0].height);
+  };
   const h1 = await heightOf();
   await page.locator("[data-testid=fe-height]").fill("2");
   await page.locator("[data-testid=fe-height]").dispatchEvent("change");
@@ -371,7 +383,10 @@ test("painting a region, showing the field and drawing a cross-section profile",
   assert.equal(g.across, "bump", "undo restores the preset");
   // The height along the selected feature, redrawn on its own curve editor: high near the
   // stroke's first end, low near its last; one undo step; "as drawn" goes back to the stroke.
-  const sessionFeature = async () => JSON.parse(await page.evaluate(() => window.streamform.session())).features[0];
+  const sessionFeature = async () => {
+    await idle(page);
+    return JSON.parse(await page.evaluate(() => window.streamform.session())).features[0];
+  };
   const along = page.locator("[data-testid=along-editor]");
   await along.scrollIntoViewIfNeeded();
   const ae = await along.boundingBox();
@@ -561,6 +576,18 @@ test("with every solve sent to the worker the design is the one a local solve gi
   await w.page.keyboard.press("Control+y");
   await settle(w.page);
   assert.equal((await state(w.page)).strokes, 3);
+  // A slider set while the worker has its edit keeps the value until the reply (the panel used
+  // to show the old value meanwhile, and a second change event applied that).
+  await w.page.keyboard.press("Control+y");
+  await settle(w.page);
+  assert.equal((await state(w.page)).features, 1);
+  await w.page.locator("[data-testid=feature-edit]").waitFor({ state: "visible" });
+  await w.page.locator("[data-testid=fe-along]").fill("1.5");
+  assert.equal(await w.page.locator("[data-testid=fe-along]").inputValue(), "1.5", "not thrown back");
+  await w.page.locator("[data-testid=fe-along]").dispatchEvent("change");
+  await settle(w.page);
+  const moved = JSON.parse(await w.page.evaluate(() => window.streamform.session())).features[0];
+  assert.deepEqual(moved.uv_offset, [0, 1.5], "a u feature moved along v");
   for (const { page } of Object.values(pages)) await page.close();
 });
 

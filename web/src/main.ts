@@ -264,6 +264,22 @@ function showStrokes(h: Handle): void {
   });
 }
 
+/** What each feature slider was last set to from the document, and for which feature. */
+const sliderShown = new Map<string, string>();
+
+/**
+ * Sets a feature slider to the document's `value` for feature `feature`, unless it already showed
+ * that, or an edit waits for the worker (the document is not up to date yet): a panel refresh
+ * while the slider is dragged, or before its change is applied, must not throw the user's value
+ * back.
+ */
+function showSlider(id: string, value: number, feature: number): void {
+  const key = `${feature}:${value}`;
+  if (sliderShown.get(id) === key || design?.solving) return;
+  sliderShown.set(id, key);
+  $<HTMLInputElement>(id).value = String(value);
+}
+
 function showFeatureSliders(h: Handle, features: FeatureInfo[]): void {
   const box = $("feature-edit");
   if (selectedFeature >= features.length || selectedFeature < 0) selectedFeature = features.length - 1;
@@ -273,11 +289,11 @@ function showFeatureSliders(h: Handle, features: FeatureInfo[]): void {
   const f = features[selectedFeature];
   $("feature-edit-title").textContent = `Feature ${selectedFeature + 1}`;
   const diag = h.model_size();
-  $<HTMLInputElement>("fe-width").value = String(Math.round(((f.width ?? 0.03 * diag) / diag) * 1000));
-  $<HTMLInputElement>("fe-across").value = String(f.uv_offset[f.family === "v" ? 1 : 0]);
-  $<HTMLInputElement>("fe-along").value = String(f.uv_offset[f.family === "v" ? 0 : 1]);
-  $<HTMLInputElement>("fe-length").value = String(f.uv_scale[f.family === "v" ? 0 : 1]);
-  $<HTMLInputElement>("fe-height").value = String(f.height_scale);
+  showSlider("fe-width", Math.round(((f.width ?? 0.03 * diag) / diag) * 1000), selectedFeature);
+  showSlider("fe-across", f.uv_offset[f.family === "v" ? 1 : 0], selectedFeature);
+  showSlider("fe-along", f.uv_offset[f.family === "v" ? 0 : 1], selectedFeature);
+  showSlider("fe-length", f.uv_scale[f.family === "v" ? 0 : 1], selectedFeature);
+  showSlider("fe-height", f.height_scale, selectedFeature);
   drawCurve("along-editor", f.along, "draw the height along the feature");
   $<HTMLButtonElement>("along-reset").disabled = f.along_drawn;
 }
@@ -289,7 +305,10 @@ function wireFeatureSliders(h: Handle): void {
     const list = features();
     const f = list[selectedFeature];
     if (!f) return;
-    edit(h, () => h.edit_feature(selectedFeature, what(f)));
+    const change = what(f);
+    // After the edit every slider shows the document again (a refused change goes back).
+    sliderShown.clear();
+    edit(h, () => h.edit_feature(selectedFeature, change));
   };
   const num = (id: string) => Number($<HTMLInputElement>(id).value);
   $("fe-width").addEventListener("change", () => apply(() => `width:${num("fe-width") / 1000}`));
@@ -744,7 +763,13 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
       if (!hoverAt) requestAnimationFrame(hover);
       hoverAt = [x, y];
     }
-    h.pointer_move(e.pointerId, x, y, e.pressure);
+    // Every position the pointer passed since the last event (the browser merges the moves of
+    // one frame into one event): a stroke records the whole path whatever the frame rate.
+    const passed = e.getCoalescedEvents?.() ?? [];
+    for (const c of passed.length > 1 ? passed : [e]) {
+      const [cx, cy] = c === e ? [x, y] : px(c);
+      h.pointer_move(e.pointerId, cx, cy, c.pressure);
+    }
     pumpWorker();
     showDrawingProblem(h);
   });
@@ -1006,9 +1031,8 @@ function startWorker(h: Handle): void {
 /**
  * Interaction quality: while the pointer drags (or the wheel turns) and full-quality frames come
  * slower than FAST_FRAME_MS apart (a software rasterizer takes ~190 ms for a 4x MSAA frame at
- * 1280x800, ~60 ms with one sample), frames are drawn with one sample per pixel on a canvas of
- * half the resolution each way (the compositor's read-back of a software-rendered canvas scales
- * with its pixels); when the interaction ends, one full-quality frame follows. `?msaa=always` keeps full quality.
+ * 1280x800, ~60 ms with one sample), frames are drawn with one sample per pixel; when the
+ * interaction ends, one full-quality frame follows. `?msaa=always` keeps full quality.
  */
 const FAST_FRAME_MS = 40;
 /** How long a full-quality frame takes: the wait from a tick that drew one to the next tick. */
