@@ -763,13 +763,7 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
       if (!hoverAt) requestAnimationFrame(hover);
       hoverAt = [x, y];
     }
-    // Every position the pointer passed since the last event (the browser merges the moves of
-    // one frame into one event): a stroke records the whole path whatever the frame rate.
-    const passed = e.getCoalescedEvents?.() ?? [];
-    for (const c of passed.length > 1 ? passed : [e]) {
-      const [cx, cy] = c === e ? [x, y] : px(c);
-      h.pointer_move(e.pointerId, cx, cy, c.pressure);
-    }
+    h.pointer_move(e.pointerId, x, y, e.pressure);
     pumpWorker();
     showDrawingProblem(h);
   });

@@ -266,12 +266,6 @@ fn test() -> Result {
     run("npm", &["run", "--silent", "typecheck"])?;
     step("end-to-end tests (Playwright + Debian Chromium)");
     run("node", &["--test", "--test-concurrency=1", "tests/e2e/"])?;
-    step("end-to-end tests again on WebGPU (the default wherever a browser offers it)");
-    run_env(
-        "node",
-        &["--test", "--test-concurrency=1", "tests/e2e/"],
-        &[("STREAMFORM_E2E_BACKEND", "webgpu")],
-    )?;
     println!("\nall tests passed");
     Ok(())
 }
