@@ -17,17 +17,25 @@ use faer::sparse::{SparseColMat, SymbolicSparseColMat, Triplet};
 use faer::{Par, Side};
 
 /// faer picks the supernodal factorization above a flops-per-nonzero ratio; half its default
-/// ratio makes the u and v systems of a 20k-triangle region supernodal (the two together, with
-/// their symbolic analysis, 31 -> 25-27 ms in a re-solve after a stroke changed) and leaves the
-/// sparser field system simplicial (it is slower supernodal there); from about 100k triangles
-/// all three are supernodal with either ratio. Below [`SMALL`] unknowns faer's default ratio
-/// is kept: there (the u and v systems of a 7k region, 3.6k unknowns) half of it made them
-/// supernodal and slower (committed re-solve at 7k, 10th percentile of 12 runs: 13.0 / 12.8 ms
-/// with the default, 13.6 / 13.6 with half).
+/// ratio leaves the sparser field system simplicial at 20k triangles (it is slower supernodal
+/// there); from about 100k triangles it is supernodal with either ratio. Below [`SMALL`]
+/// unknowns faer's default ratio is kept.
 const SUPERNODAL: SupernodalThreshold = SupernodalThreshold(0.5);
 
 /// Systems smaller than this keep faer's default supernodal threshold.
 const SMALL: usize = 6000;
+
+/// Which numeric factorization a solver uses.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+enum Kind {
+    /// As faer's flop heuristic picks (with [`SUPERNODAL`] above [`SMALL`] unknowns).
+    #[default]
+    Auto,
+    /// Always simplicial ([`SpdSolver::for_solves`]).
+    Simplicial,
+    /// Always supernodal ([`SpdSolver::supernodal`]).
+    Supernodal,
+}
 use thiserror::Error;
 
 /// Why a linear solve failed.
@@ -309,8 +317,8 @@ pub struct SpdSolver {
     pub amd_orderings: usize,
     /// Whether a new pattern may be ordered by the carried order ([`SpdSolver::set_carry`]).
     carry: bool,
-    /// Always the simplicial factorization ([`SpdSolver::for_solves`]).
-    simplicial: bool,
+    /// Simplicial, supernodal or either.
+    kind: Kind,
 }
 
 /// How much more fill than AMD's last a carried order may have.
@@ -323,7 +331,20 @@ impl SpdSolver {
     /// factorization is slower.
     pub fn for_solves() -> Self {
         Self {
-            simplicial: true,
+            kind: Kind::Simplicial,
+            ..Self::default()
+        }
+    }
+
+    /// A solver that always factors supernodally: for the u and v systems (cotan Laplacians
+    /// with merged strokes), whose supernodal factorization is faster also where faer's
+    /// heuristic picks the simplicial one (below about 6k unknowns). Measured on the 7k-triangle
+    /// region of Spot with 3 curved strokes (3.6k unknowns each), medians of 30 alternating
+    /// runs: u and v together 7.03 / 6.97 -> 6.41 / 6.36 ms re-solving, 13.15 / 13.27 -> 12.15
+    /// / 12.26 ms with a new pattern each time (AMD included).
+    pub fn supernodal() -> Self {
+        Self {
+            kind: Kind::Supernodal,
             ..Self::default()
         }
     }
@@ -379,7 +400,7 @@ impl SpdSolver {
                 let can_carry = self.carry && !self.anchor_pos.is_empty() && !anchors.is_empty();
                 if let (true, Some(fill)) = (can_carry, self.amd_fill) {
                     let key = self.carried_key(a.n, cp, ri, anchors);
-                    let s = symbolic_cholesky(sym, Some(&key), self.simplicial)?;
+                    let s = symbolic_cholesky(sym, Some(&key), self.kind)?;
                     if s.len_val() as f64 <= CARRIED_FILL * fill as f64 {
                         chosen = Some(s);
                     }
@@ -388,7 +409,7 @@ impl SpdSolver {
                 let s = match chosen {
                     Some(s) => s,
                     None => {
-                        let s = symbolic_cholesky(sym, None, self.simplicial)?;
+                        let s = symbolic_cholesky(sym, None, self.kind)?;
                         self.amd_fill = Some(s.len_val());
                         self.amd_orderings += 1;
                         s
@@ -491,15 +512,14 @@ fn elimination_positions(s: &SymbolicCholesky<usize>, n: usize) -> Vec<u32> {
 fn symbolic_cholesky(
     sym: faer::sparse::SymbolicSparseColMatRef<'_, usize>,
     key: Option<&[u64]>,
-    simplicial: bool,
+    kind: Kind,
 ) -> Result<SymbolicCholesky<usize>, LinalgError> {
     let params = CholeskySymbolicParams {
-        supernodal_flop_ratio_threshold: if simplicial {
-            SupernodalThreshold::FORCE_SIMPLICIAL
-        } else if sym.nrows() < SMALL {
-            SupernodalThreshold::default()
-        } else {
-            SUPERNODAL
+        supernodal_flop_ratio_threshold: match kind {
+            Kind::Simplicial => SupernodalThreshold::FORCE_SIMPLICIAL,
+            Kind::Supernodal => SupernodalThreshold::FORCE_SUPERNODAL,
+            Kind::Auto if sym.nrows() < SMALL => SupernodalThreshold::default(),
+            Kind::Auto => SUPERNODAL,
         },
         ..Default::default()
     };
