@@ -274,7 +274,7 @@ struct Work {
     faces: Vec<[u32; 3]>,
     alive: Vec<bool>,
     children: Vec<Vec<u32>>,
-    vf: Vec<Vec<u32>>,
+    vf: VertexFaces,
     edge_strokes: HashMap<(u32, u32), Vec<usize>>,
     vertex_strokes: Vec<Vec<usize>>,
     /// The input face each face lies in.
@@ -285,14 +285,74 @@ fn key(a: u32, b: u32) -> (u32, u32) {
     (a.min(b), a.max(b))
 }
 
-impl Work {
+/// The faces at each vertex while strokes are inserted: the input mesh's in one array (faces in
+/// index order), copied into a vertex's own list when insertion first changes it (most vertices
+/// never change: one allocation per vertex cost about a tenth of the insertion at 7k triangles).
+struct VertexFaces {
+    first: Vec<u32>,
+    items: Vec<u32>,
+    own: Vec<Vec<u32>>,
+    owned: Vec<bool>,
+}
+
+impl VertexFaces {
     fn new(mesh: &TriMesh) -> Self {
-        let mut vf = vec![Vec::new(); mesh.vertex_count()];
-        for (f, t) in mesh.faces().iter().enumerate() {
+        let nv = mesh.vertex_count();
+        let mut first = vec![0u32; nv + 1];
+        for t in mesh.faces() {
             for &v in t {
-                vf[v as usize].push(f as u32);
+                first[v as usize + 1] += 1;
             }
         }
+        for v in 0..nv {
+            first[v + 1] += first[v];
+        }
+        let mut next = first.clone();
+        let mut items = vec![0u32; first[nv] as usize];
+        for (f, t) in mesh.faces().iter().enumerate() {
+            for &v in t {
+                items[next[v as usize] as usize] = f as u32;
+                next[v as usize] += 1;
+            }
+        }
+        Self {
+            first,
+            items,
+            own: vec![Vec::new(); nv],
+            owned: vec![false; nv],
+        }
+    }
+
+    /// The faces at `v`.
+    fn get(&self, v: u32) -> &[u32] {
+        let v = v as usize;
+        if self.owned[v] {
+            &self.own[v]
+        } else {
+            &self.items[self.first[v] as usize..self.first[v + 1] as usize]
+        }
+    }
+
+    /// The faces at `v`, to change.
+    fn get_mut(&mut self, v: u32) -> &mut Vec<u32> {
+        let v = v as usize;
+        if !self.owned[v] {
+            self.own[v] = self.items[self.first[v] as usize..self.first[v + 1] as usize].to_vec();
+            self.owned[v] = true;
+        }
+        &mut self.own[v]
+    }
+
+    /// A new vertex without faces.
+    fn push(&mut self) {
+        self.own.push(Vec::new());
+        self.owned.push(true);
+    }
+}
+
+impl Work {
+    fn new(mesh: &TriMesh) -> Self {
+        let vf = VertexFaces::new(mesh);
         Work {
             pos: mesh
                 .positions()
@@ -316,7 +376,7 @@ impl Work {
         self.children.push(Vec::new());
         self.root.push(u32::MAX);
         for &v in &t {
-            self.vf[v as usize].push(id);
+            self.vf.get_mut(v).push(id);
         }
         id
     }
@@ -327,14 +387,14 @@ impl Work {
             self.root[k as usize] = self.root[f as usize];
         }
         for &v in &self.faces[f as usize] {
-            self.vf[v as usize].retain(|&g| g != f);
+            self.vf.get_mut(v).retain(|&g| g != f);
         }
         self.children[f as usize] = kids;
     }
 
     fn add_vertex(&mut self, p: DVec3) -> u32 {
         self.pos.push(p);
-        self.vf.push(Vec::new());
+        self.vf.push();
         self.vertex_strokes.push(Vec::new());
         (self.pos.len() - 1) as u32
     }
@@ -342,7 +402,7 @@ impl Work {
     /// Whether `v` is on the boundary: some edge at `v` has a face on one side only.
     fn on_boundary(&self, v: u32) -> bool {
         let mut count: HashMap<u32, u32> = HashMap::new();
-        for &f in &self.vf[v as usize] {
+        for &f in self.vf.get(v) {
             for &x in &self.faces[f as usize] {
                 if x != v {
                     *count.entry(x).or_default() += 1;
@@ -353,7 +413,8 @@ impl Work {
     }
 
     fn has_edge(&self, a: u32, b: u32) -> bool {
-        self.vf[a as usize]
+        self.vf
+            .get(a)
             .iter()
             .any(|&f| self.faces[f as usize].contains(&b))
     }
@@ -361,7 +422,9 @@ impl Work {
     /// Splits edge a-b at `a + t (b - a)`; the new vertex inherits the edge's strokes.
     fn split_edge(&mut self, a: u32, b: u32, t: f64) -> u32 {
         let c = self.add_vertex(self.pos[a as usize].lerp(self.pos[b as usize], t));
-        let faces: Vec<u32> = self.vf[a as usize]
+        let faces: Vec<u32> = self
+            .vf
+            .get(a)
             .iter()
             .copied()
             .filter(|&f| self.faces[f as usize].contains(&b))
@@ -452,7 +515,7 @@ impl Work {
         let d = target - pc;
         let mut best: Option<(f64, u32, u32, f64)> = None; // (score, x, y, t)
         let mut fallback: Option<(f64, u32, u32, f64)> = None;
-        for &f in &self.vf[cur as usize] {
+        for &f in self.vf.get(cur) {
             let t3 = self.faces[f as usize];
             let r = (0..3).find(|&k| t3[k] == cur)?;
             let (x, y) = (t3[(r + 1) % 3], t3[(r + 2) % 3]);
@@ -502,7 +565,7 @@ impl Work {
 
     /// Whether `p` lies on a face incident to `v`.
     fn reached(&self, v: u32, p: DVec3, tol: f64) -> bool {
-        self.vf[v as usize].iter().any(|&f| {
+        self.vf.get(v).iter().any(|&f| {
             let [a, b, c] = self.tri(f);
             let w = closest_on_triangle(p, a, b, c);
             (a * w[0] + b * w[1] + c * w[2] - p).length() <= tol
@@ -599,8 +662,9 @@ pub fn insert(region: &TriMesh, strokes: &[PreparedStroke]) -> Result<Inserted, 
         .collect();
     stroke_edges.sort_unstable();
     let mut ancestor = vec![u32::MAX; w.faces.len()];
+    let mut stack = Vec::new();
     for f in 0..region.face_count() {
-        let mut stack = vec![f as u32];
+        stack.push(f as u32);
         while let Some(g) = stack.pop() {
             ancestor[g as usize] = f as u32;
             stack.extend_from_slice(&w.children[g as usize]);
@@ -703,10 +767,11 @@ fn flip_slivers(w: &mut Work, region: &TriMesh) {
                 if w.edge_strokes.contains_key(&key(a, b)) {
                     continue;
                 }
-                let Some(g) = w.vf[a as usize]
-                    .iter()
-                    .copied()
-                    .find(|&g| g != f && w.faces[g as usize].contains(&b))
+                let Some(g) =
+                    w.vf.get(a)
+                        .iter()
+                        .copied()
+                        .find(|&g| g != f && w.faces[g as usize].contains(&b))
                 else {
                     continue;
                 };
