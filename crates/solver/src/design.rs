@@ -345,8 +345,8 @@ impl DesignSolver {
             region_of_face,
             systems: None,
             field_solver: SpdSolver::default(),
-            u_solver: SpdSolver::supernodal(),
-            v_solver: SpdSolver::supernodal(),
+            u_solver: SpdSolver::for_parameterization(),
+            v_solver: SpdSolver::for_parameterization(),
             preview: None,
             preview_strokes: Vec::new(),
         })

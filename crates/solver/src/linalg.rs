@@ -336,15 +336,23 @@ impl SpdSolver {
         }
     }
 
-    /// A solver that always factors supernodally: for the u and v systems (cotan Laplacians
-    /// with merged strokes), whose supernodal factorization is faster also where faer's
-    /// heuristic picks the simplicial one (below about 6k unknowns). Measured on the 7k-triangle
-    /// region of Spot with 3 curved strokes (3.6k unknowns each), medians of 30 alternating
-    /// runs: u and v together 7.03 / 6.97 -> 6.41 / 6.36 ms re-solving, 13.15 / 13.27 -> 12.15
-    /// / 12.26 ms with a new pattern each time (AMD included).
-    pub fn supernodal() -> Self {
+    /// The solver for the u and v systems (cotan Laplacians with merged strokes). Natively it
+    /// always factors supernodally, which is faster also where faer's heuristic picks the
+    /// simplicial factorization (below about 6k unknowns): 7k-triangle region of Spot with 3
+    /// curved strokes (3.6k unknowns each), medians of 30 alternating runs, u and v together
+    /// 7.03 / 6.97 -> 6.41 / 6.36 ms re-solving, 13.15 / 13.27 -> 12.15 / 12.26 ms with a new
+    /// pattern each time (AMD included). In wasm32 the supernodal kernels are slower at that
+    /// size (same region in headless Chromium, 4 alternating page loads: the parameterization
+    /// stage 8.6-9.8 ms always supernodal, 6.6-7.3 ms as the heuristic picks), so there the
+    /// heuristic stays.
+    pub fn for_parameterization() -> Self {
+        let kind = if cfg!(target_arch = "wasm32") {
+            Kind::Auto
+        } else {
+            Kind::Supernodal
+        };
         Self {
-            kind: Kind::Supernodal,
+            kind,
             ..Self::default()
         }
     }
