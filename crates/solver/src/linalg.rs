@@ -7,7 +7,7 @@
 
 use std::sync::Arc;
 
-use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
     SymmetricOrdering,
@@ -292,9 +292,44 @@ impl Factor {
     }
 }
 
-/// Column pointers and row indices of a pattern, with its symbolic factorization and whether
-/// AMD ordered it.
-type CachedSymbolic = (Vec<usize>, Vec<usize>, Arc<SymbolicCholesky<usize>>, bool);
+/// Column pointers and row indices of a pattern, with its symbolic factorization, whether
+/// AMD ordered it, and the scratch its numeric factorization needs (a pure function of the
+/// symbolic factorization, but a walk over its supernodes: 2.4% of a 7k design's re-solve).
+type CachedSymbolic = (
+    Vec<usize>,
+    Vec<usize>,
+    Arc<SymbolicCholesky<usize>>,
+    bool,
+    StackReq,
+);
+
+/// Scratch memory kept between numeric factorizations, grown as needed.
+#[derive(Default)]
+struct Scratch {
+    buffer: Option<(MemBuffer, StackReq)>,
+}
+
+impl std::fmt::Debug for Scratch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let bytes = self.buffer.as_ref().map_or(0, |(_, r)| r.size_bytes());
+        write!(f, "Scratch({bytes} bytes)")
+    }
+}
+
+impl Scratch {
+    /// At least `req`'s memory (the kept buffer when it is large and aligned enough).
+    fn get(&mut self, req: StackReq) -> &mut MemBuffer {
+        let fits = |have: &StackReq| {
+            have.size_bytes() >= req.size_bytes() && have.align_bytes() >= req.align_bytes()
+        };
+        let want = match self.buffer.take() {
+            Some((mem, have)) if fits(&have) => return &mut self.buffer.insert((mem, have)).0,
+            Some((_, have)) => have.or(req),
+            None => req,
+        };
+        &mut self.buffer.insert((MemBuffer::new(want), want)).0
+    }
+}
 
 /// How many recent patterns' symbolic factorizations a solver keeps (an undo, a redo or a
 /// stroke drawn back finds its pattern there).
@@ -319,6 +354,8 @@ pub struct SpdSolver {
     carry: bool,
     /// Simplicial, supernodal or either.
     kind: Kind,
+    /// The numeric factorization's scratch, kept.
+    scratch: Scratch,
 }
 
 /// How much more fill than AMD's last a carried order may have.
@@ -393,13 +430,13 @@ impl SpdSolver {
         let m = Assembly::assemble(&mut self.assembly, a)?;
         let sym = m.symbolic();
         let (cp, ri) = (sym.col_ptr(), sym.row_idx());
-        let hit = self.cached.iter().position(|(c, r, _, amd)| {
+        let hit = self.cached.iter().position(|(c, r, _, amd, _)| {
             c.as_slice() == cp && r.as_slice() == ri && (*amd || self.carry)
         });
-        let symbolic = match hit.and_then(|i| self.cached.remove(i)) {
+        let (symbolic, req) = match hit.and_then(|i| self.cached.remove(i)) {
             Some(entry) => {
                 self.symbolic_reuses += 1;
-                let s = entry.2.clone();
+                let s = (entry.2.clone(), entry.4);
                 self.cached.push_front(entry);
                 s
             }
@@ -426,17 +463,16 @@ impl SpdSolver {
                 if !anchors.is_empty() {
                     self.record_anchors(&s, anchors);
                 }
+                let req = s.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
                 let s = Arc::new(s);
                 self.cached
-                    .push_front((cp.to_vec(), ri.to_vec(), s.clone(), amd));
+                    .push_front((cp.to_vec(), ri.to_vec(), s.clone(), amd, req));
                 self.cached.truncate(SYMBOLIC_KEPT);
-                s
+                (s, req)
             }
         };
         let mut values = vec![0.0; symbolic.len_val()];
-        let mut mem = MemBuffer::new(
-            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
-        );
+        let mem = self.scratch.get(req);
         symbolic
             .factorize_numeric_llt(
                 &mut values,
@@ -444,7 +480,7 @@ impl SpdSolver {
                 Side::Lower,
                 Default::default(),
                 Par::Seq,
-                MemStack::new(&mut mem),
+                MemStack::new(mem),
                 Default::default(),
             )
             .map_err(|e| LinalgError::NotPositiveDefinite(format!("{e:?}")))?;
