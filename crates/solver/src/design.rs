@@ -417,7 +417,9 @@ impl DesignSolver {
         let strokes = &canonical[..];
         let lens: Vec<usize> = strokes.iter().map(|s| s.points.len()).collect();
         let renumber = |e: StrokeError| renumber_error(e, &order, &lens);
-        let prepared = self.prepare(strokes).map_err(renumber)?;
+        // Strokes that a preview, a check or the last solve already snapped to the surface are
+        // taken from it (each stroke is prepared on its own, so the result is the same).
+        let prepared = self.prepare_reusing(strokes).map_err(renumber)?;
         let inserted = stroke::insert(&self.region.mesh, &prepared).map_err(renumber)?;
         let t1 = now();
         let sys = RegionSystems::get(&mut self.systems, &self.region.mesh)?;
@@ -748,10 +750,10 @@ fn canonical_order(strokes: &[StrokeInput]) -> Vec<(usize, bool)> {
 
 fn renumber_error(e: StrokeError, order: &[(usize, bool)], lens: &[usize]) -> StrokeError {
     let m = |i: usize| order.get(i).map_or(i, |o| o.0);
-    // Sample numbers count in the caller's drawing direction.
+    // Sample numbers count in the caller's drawing direction (`lens` in the traced order).
     let sample_of = |i: usize, k: usize| match order.get(i) {
-        Some(&(orig, true)) => lens
-            .get(orig)
+        Some(&(_, true)) => lens
+            .get(i)
             .map_or(k, |&n| n.saturating_sub(1).saturating_sub(k)),
         _ => k,
     };
@@ -1051,6 +1053,30 @@ mod tests {
         );
         // Messages count from 1, as the page lists strokes.
         assert!(err.to_string().starts_with("stroke 2: sample 1 "), "{err}");
+        // A reversed stroke traced first, of another length than the stroke in its caller's
+        // place: its sample is counted back with its own length.
+        let bad4 = StrokeInput {
+            family: Family::U,
+            points: vec![
+                [0.5, 0.8, 0.0],
+                [f64::NAN, 0.6, 0.0],
+                [0.5, 0.5, 0.0],
+                [0.5, 0.2, 0.0],
+            ],
+        };
+        assert_eq!(
+            design(
+                m.clone(),
+                &RegionSpec::All,
+                &[ok.clone(), bad4],
+                DesignOptions::default(),
+            )
+            .expect_err("NaN"),
+            DesignError::Stroke(StrokeError::NonFinite {
+                stroke: 1,
+                sample: 1
+            })
+        );
         // Previews prepare only the strokes that changed since the last one: the error still
         // names the caller's stroke and sample, and a good preview after it is as a fresh one's.
         let mut solver = DesignSolver::new(m.clone(), &RegionSpec::All).expect("region");
