@@ -563,6 +563,10 @@ test("with every solve sent to the worker the design is the one a local solve gi
   }
   assert.equal(w.f.features, 1, w.logs.join("\n"));
   assert.ok(w.f.worker_replies > w.s.worker_replies, "the feature's commit came from the worker");
+  // The feature's stroke is placed on the kept surface, not on the one its own last preview
+  // displaced (when that preview ran depends on timing).
+  const featureStrokes = async (p) => JSON.parse(await p.evaluate(() => window.streamform.session())).features.map((f) => f.stroke);
+  assert.deepEqual(await featureStrokes(w.page), await featureStrokes(l.page), "the same feature stroke");
   for (const k of ["features", "edited_triangles", "triangles"]) assert.equal(w.f[k], l.f[k], k);
   const fdiff = await pixelDiff(w.page, w.fpng, l.fpng);
   assert.ok(fdiff < 0.002, `the same feature (${(100 * fdiff).toFixed(3)}% differ)`);

@@ -188,6 +188,11 @@ pub struct Streamlines {
     /// only up to rounding): a commit solves again rather than keep it.
     design_preview: bool,
     edited: Option<Edited>,
+    /// The kept edited region's mesh and (u,v) while a preview is on display: feature strokes
+    /// are placed on it ([`Streamlines::stroke_from_rays`]), not on the surface a preview of
+    /// the feature being drawn has displaced (which made the feature depend on when its last
+    /// preview happened to run).
+    kept_surface: Option<KeptSurface>,
     quality: Option<Quality>,
     /// When set, an edit that needs a design not at hand fails with [`EditError::Deferred`]
     /// instead of solving here (the page's worker solves it).
@@ -201,6 +206,14 @@ pub struct Streamlines {
     pending_region: Option<(RegionSpec, DesignSolver)>,
     /// The last edited mesh made elsewhere, with what it was made of.
     provided_edit: Option<(Wanted, Edited)>,
+}
+
+/// An edited region's mesh and (u,v).
+#[derive(Debug)]
+struct KeptSurface {
+    region_mesh: TriMesh,
+    u: Vec<f64>,
+    v: Vec<f64>,
 }
 
 /// A design with the region and strokes it was solved for, and its quality.
@@ -317,6 +330,7 @@ impl Streamlines {
         self.design_strokes = strokes.clone();
         self.design_preview = false;
         self.edited = Some(edited);
+        self.kept_surface = None;
         self.solver = Some(solver);
         self.solved.retain(|s| s.region == *spec);
         self.region = Some(spec.clone());
@@ -442,6 +456,14 @@ impl Streamlines {
         if provided.is_none() && !wanted.features.is_empty() {
             return Err(EditError::Deferred(Box::new(wanted)));
         }
+        if !keep && self.kept_surface.is_none() {
+            // The first preview since the last commit: what is on display is the kept state.
+            self.kept_surface = self.edited.as_ref().map(|e| KeptSurface {
+                region_mesh: e.region_mesh.clone(),
+                u: e.u.clone(),
+                v: e.v.clone(),
+            });
+        }
         let strokes = &wanted.strokes;
         let design = if self.design.is_some() && *strokes == self.design_strokes && reusable {
             None
@@ -498,6 +520,7 @@ impl Streamlines {
         if keep {
             self.strokes = strokes;
             self.features = features;
+            self.kept_surface = None;
         }
         Ok(())
     }
@@ -776,31 +799,36 @@ impl Streamlines {
 
     /// An editing stroke from view rays: the first and last rays that hit the region give the
     /// end points, the others are projected onto the scaffold between them (extruded in the view
-    /// plane). Returns the 3D stroke (targets) for a [`FeatureSpec`].
+    /// plane). Returns the 3D stroke (targets) for a [`FeatureSpec`]. The rays meet the kept
+    /// surface: while a preview is on display (e.g. of this very feature), the one before it.
     pub fn stroke_from_rays(
         &self,
         rays: &[(DVec3, DVec3)],
         template: &FeatureSpec,
     ) -> Result<Vec<[f64; 3]>, EditError> {
         let e = self.edited.as_ref().ok_or(EditError::NoRegion)?;
+        let (mesh, u, v) = match &self.kept_surface {
+            Some(k) => (&k.region_mesh, &k.u, &k.v),
+            None => (&e.region_mesh, &e.u, &e.v),
+        };
         // The design's locator and face tree serve while features have not refined the region
         // (they depend on the faces and the (u,v), and the tree's boxes grow by how far the
         // features moved the vertices).
         let own;
         let surface = match &self.design {
-            Some(d) if d.mesh().faces() == e.region_mesh.faces() && d.u == e.u && d.v == e.v => {
+            Some(d) if d.mesh().faces() == mesh.faces() && d.u == *u && d.v == *v => {
                 let moved = d
                     .mesh()
                     .positions()
                     .iter()
-                    .zip(e.region_mesh.positions())
+                    .zip(mesh.positions())
                     .map(|(a, b)| DVec3::from_array(*a).distance(DVec3::from_array(*b)))
                     .fold(0.0, f64::max);
-                Surface::on_design(&e.region_mesh, d, moved)
+                Surface::on_design(mesh, d, moved)
             }
             _ => {
-                own = UvLocator::new(&e.region_mesh, &e.u, &e.v);
-                Surface::new(&e.region_mesh, &e.u, &e.v, &own)
+                own = UvLocator::new(mesh, u, v);
+                Surface::new(mesh, u, v, &own)
             }
         };
         rays_onto_scaffold(&surface, rays, template, self.features.len())
@@ -1684,6 +1712,45 @@ mod tests {
         let mut f = FeatureSpec::new(stroke, Profile::Ridge);
         f.width = Some(0.1);
         f
+    }
+
+    #[test]
+    fn a_feature_stroke_is_placed_on_the_kept_surface_not_on_its_own_preview() {
+        let m = streamform_solver::geometry::unit_grid(24, 0.1);
+        let mut s = Streamlines::default();
+        s.set_region(&m, &RegionSpec::All).expect("disc");
+        s.solve_with(Some(u_along_y())).expect("stroke");
+        // Seen from the side and above: a bump drawn over the u stroke from y = 0.2 to 0.8.
+        let eye = DVec3::new(3.0, 0.5, 1.0);
+        let rays: Vec<(DVec3, DVec3)> = (0..=30)
+            .map(|k| {
+                let t = k as f64 / 30.0;
+                let p = DVec3::new(0.5, 0.2 + 0.6 * t, 0.1 * (std::f64::consts::PI * t).sin());
+                (eye, (p - eye).normalize())
+            })
+            .collect();
+        let mut template = FeatureSpec::new(Vec::new(), Profile::Bump);
+        template.width = Some(0.15);
+        let before = s.stroke_from_rays(&rays, &template).expect("on the region");
+        // Previews of it displace the surface on display (here a tall one, as while drawing).
+        let mut tall = template.clone();
+        tall.stroke = before
+            .iter()
+            .map(|p| [p[0], p[1], p[2] * 3.0 + 0.05])
+            .collect();
+        s.preview_feature(tall).expect("preview");
+        assert!(s.edited().expect("edited").max_displacement > 0.05);
+        assert_eq!(s.stroke_from_rays(&rays, &template).expect("again"), before);
+        // Once kept, the next feature is drawn on the surface with it.
+        s.add_feature(FeatureSpec {
+            stroke: before.clone(),
+            ..template.clone()
+        })
+        .expect("kept");
+        assert_ne!(
+            s.stroke_from_rays(&rays, &template).expect("over it"),
+            before
+        );
     }
 
     #[test]
