@@ -709,9 +709,12 @@ function modifiers(e: PointerEvent | MouseEvent): number {
 }
 
 function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
+  // Pointer positions are in the view's pixels (the canvas's own are half of them each way
+  // while fast frames are drawn).
+  let viewWidth = Math.max(canvas.width, 1);
   const px = (e: PointerEvent): [number, number] => {
     const r = canvas.getBoundingClientRect();
-    const s = canvas.width / Math.max(r.width, 1);
+    const s = viewWidth / Math.max(r.width, 1);
     return [(e.clientX - r.left) * s, (e.clientY - r.top) * s];
   };
   // A release that ends a stroke re-solves the design on this thread. Where the last solve was
@@ -812,9 +815,10 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
   const resize = () => {
     const dpr = Math.min(window.devicePixelRatio || 1, 3);
     const r = canvas.getBoundingClientRect();
-    const [w, hgt] = h.resize(Math.round(r.width * dpr), Math.round(r.height * dpr));
-    canvas.width = w;
-    canvas.height = hgt;
+    const [w, , cw, ch] = h.resize(Math.round(r.width * dpr), Math.round(r.height * dpr));
+    viewWidth = w;
+    canvas.width = cw;
+    canvas.height = ch;
   };
   new ResizeObserver(resize).observe(canvas);
   resize();

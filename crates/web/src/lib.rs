@@ -480,15 +480,18 @@ impl Handle {
         self.dirty = true;
     }
 
-    /// Sets the drawing-buffer size in device pixels; returns the size actually used as `[w, h]`.
+    /// Sets the view's size in device pixels; returns the size actually used and the canvas's
+    /// pixel size now as `[w, h, canvas_w, canvas_h]` (pointer positions are given in the view's
+    /// pixels; fast frames draw the canvas at half of them each way).
     pub fn resize(&mut self, width: u32, height: u32) -> Vec<u32> {
         self.dirty = true;
         match &mut self.renderer {
             Some(r) => {
                 let (w, h) = r.resize(width, height);
-                vec![w, h]
+                let (sw, sh) = r.surface_size();
+                vec![w, h, sw, sh]
             }
-            None => vec![width, height],
+            None => vec![width, height, width, height],
         }
     }
 

@@ -66,6 +66,8 @@ impl BackendChoice {
 
 /// Samples per pixel of a full-quality frame; fast frames ([`Renderer::set_fast`]) take 1.
 const SAMPLES: u32 = 4;
+/// Fast frames are drawn this many times smaller each way.
+const FAST_DIVISOR: u32 = 2;
 const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth24Plus;
 
 /// The pipelines of one sample count.
@@ -152,8 +154,12 @@ pub struct Renderer {
     fast_pipelines: Pipelines,
     /// The multisampled colour and depth targets, and the single-sampled depth target.
     targets: (wgpu::TextureView, wgpu::TextureView, wgpu::TextureView),
-    /// Draws with one sample per pixel (a software rasterizer takes 3-4x less time).
+    /// Draws with one sample per pixel at half the resolution (a software rasterizer takes 3-4x
+    /// less time for one sample per pixel; the compositor's read-back of the canvas after each
+    /// frame, which dominates then, shrinks with the pixels: frame intervals 35-45% shorter).
     fast: bool,
+    /// The view's pixel size (the surface's in full-quality frames).
+    size: (u32, u32),
     /// Whether the shaders encode their output as sRGB (the surface's format is not sRGB).
     encode_srgb: bool,
     mesh: Option<MeshBuffers>,
@@ -369,6 +375,7 @@ impl Renderer {
         let (full, fast_pipelines) = (pipelines(SAMPLES), pipelines(1));
         let targets = make_targets(&device, &config);
         let backend_name = format!("{:?}", info.backend);
+        let size = (config.width, config.height);
         Ok(Self {
             surface,
             device,
@@ -381,6 +388,7 @@ impl Renderer {
             fast_pipelines,
             targets,
             fast: false,
+            size,
             encode_srgb,
             mesh: None,
             lines: None,
@@ -420,33 +428,61 @@ impl Renderer {
         &self.backend_name
     }
 
-    /// Draws with one sample per pixel (`true`) or with 4x MSAA; returns whether that changed.
+    /// Draws fast frames (`true`: one sample per pixel, on a canvas of half the resolution each
+    /// way, which the page shows stretched) or full-quality ones (4x MSAA at full resolution);
+    /// returns whether that changed.
     pub fn set_fast(&mut self, on: bool) -> bool {
         let changed = self.fast != on;
         self.fast = on;
+        if changed {
+            self.configure();
+        }
         changed
     }
 
-    /// Whether frames are drawn with one sample per pixel.
+    /// Whether frames are drawn fast.
     pub fn fast(&self) -> bool {
         self.fast
     }
 
     /// Reconfigures for a new pixel size (clamped to what the device supports).
     pub fn resize(&mut self, width: u32, height: u32) -> (u32, u32) {
-        let (w, h) = (width.clamp(1, self.max_dim), height.clamp(1, self.max_dim));
+        let size = (width.clamp(1, self.max_dim), height.clamp(1, self.max_dim));
+        if size != self.size {
+            self.size = size;
+            self.configure();
+        }
+        size
+    }
+
+    /// The surface's (and the canvas's) pixel size for the current size and frame kind.
+    pub fn surface_size(&self) -> (u32, u32) {
+        if self.fast {
+            (
+                self.size.0.div_ceil(FAST_DIVISOR),
+                self.size.1.div_ceil(FAST_DIVISOR),
+            )
+        } else {
+            self.size
+        }
+    }
+
+    /// Configures the surface (which sets the canvas's pixel size) and the targets for
+    /// [`Renderer::surface_size`].
+    fn configure(&mut self) {
+        let (w, h) = self.surface_size();
         if (w, h) != (self.config.width, self.config.height) {
             self.config.width = w;
             self.config.height = h;
             self.surface.configure(&self.device, &self.config);
             self.targets = make_targets(&self.device, &self.config);
         }
-        (w, h)
     }
 
-    /// Current pixel size.
+    /// The view's pixel size: that of full-quality frames, in which pointer positions are given
+    /// (fast frames are drawn at [`Renderer::surface_size`]).
     pub fn size(&self) -> (u32, u32) {
-        (self.config.width, self.config.height)
+        self.size
     }
 
     /// Uploads a mesh (replacing the previous one).

@@ -138,6 +138,31 @@ async fn the_webgl2_renderer_draws_the_demo_model() {
         lum(&centre) > lum(&corner) + 60,
         "centre {centre:?} vs background {corner:?}"
     );
+
+    // Fast frames draw the canvas at half the resolution each way; pointer positions stay in
+    // the view's pixels: a region painted from the centre is the same in both.
+    let paint = |h: &mut Handle| -> serde_json::Value {
+        h.set_mode("paint").expect("mode");
+        h.pointer_down(1, 160.0, 120.0, 0, 0, Some(0.5), None);
+        h.pointer_move(1, 170.0, 124.0, Some(0.5));
+        h.pointer_up(1);
+        let s: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
+        assert!(h.undo(), "painted: {}", h.message());
+        s["region"].clone()
+    };
+    let full = paint(&mut h);
+    assert!(
+        full["faces"].as_array().is_some_and(|f| !f.is_empty()),
+        "{full}"
+    );
+    h.set_fast_frames(true);
+    assert_eq!((canvas.width(), canvas.height()), (160, 120));
+    assert_eq!(h.resize(320, 240), vec![320, 240, 160, 120]);
+    assert!(h.frame(), "a fast frame was presented");
+    assert_eq!(paint(&mut h), full);
+    h.set_fast_frames(false);
+    assert_eq!((canvas.width(), canvas.height()), (320, 240));
+    assert_eq!(h.resize(320, 240), vec![320, 240, 320, 240]);
 }
 
 /// A handle with the grid of [`grid_obj`] open.
