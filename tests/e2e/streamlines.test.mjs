@@ -21,9 +21,13 @@ test("a region, two u strokes and one v stroke give an exact singularity-free re
   await page.waitForFunction(() => document.getElementById("canvas").style.cursor === "grab");
   await page.locator("[data-testid=mode-u]").click();
   assert.equal(await cursor(), "crosshair");
+  const canvasBox = await page.locator("#canvas").boundingBox();
   await drag(page, [[cx - 60, cy], [cx - 55, cy + 60]]);
   await page.locator("[data-testid=error-banner]").waitFor({ state: "visible" });
   assert.match(await page.locator("#error-text").innerText(), /region/i);
+  // The message lies over the view: the canvas neither moves nor resizes (a stroke drawn while a
+  // message came or went used to get a sample off by the banner's height).
+  assert.deepEqual(await page.locator("#canvas").boundingBox(), canvasBox);
   assert.equal((await state(page)).strokes, 0);
 
   // The refusal's message goes with the mode it was drawn in.
