@@ -188,10 +188,10 @@ pub struct Streamlines {
     /// only up to rounding): a commit solves again rather than keep it.
     design_preview: bool,
     edited: Option<Edited>,
-    /// The kept edited region's mesh and (u,v) while a preview is on display: feature strokes
-    /// are placed on it ([`Streamlines::stroke_from_rays`]), not on the surface a preview of
-    /// the feature being drawn has displaced (which made the feature depend on when its last
-    /// preview happened to run).
+    /// The kept edited region's mesh and (u,v) while a feature preview is on display: feature
+    /// strokes are placed on it ([`Streamlines::stroke_from_rays`]), not on the surface a
+    /// preview of the feature being drawn has displaced (which made the feature depend on when
+    /// its last preview happened to run).
     kept_surface: Option<KeptSurface>,
     quality: Option<Quality>,
     /// When set, an edit that needs a design not at hand fails with [`EditError::Deferred`]
@@ -456,14 +456,6 @@ impl Streamlines {
         if provided.is_none() && !wanted.features.is_empty() {
             return Err(EditError::Deferred(Box::new(wanted)));
         }
-        if !keep && self.kept_surface.is_none() {
-            // The first preview since the last commit: what is on display is the kept state.
-            self.kept_surface = self.edited.as_ref().map(|e| KeptSurface {
-                region_mesh: e.region_mesh.clone(),
-                u: e.u.clone(),
-                v: e.v.clone(),
-            });
-        }
         let strokes = &wanted.strokes;
         let design = if self.design.is_some() && *strokes == self.design_strokes && reusable {
             None
@@ -581,8 +573,7 @@ impl Streamlines {
     pub fn preview_feature(&mut self, f: FeatureSpec) -> Result<(), EditError> {
         let mut features = self.features.clone();
         features.push(f);
-        let strokes = self.strokes.clone();
-        self.commit(strokes, features, false, false)
+        self.preview_features(features)
     }
 
     /// Shows the current design with these features replaced (no refinement); nothing is kept.
@@ -592,6 +583,21 @@ impl Streamlines {
     ) -> Result<(), EditError> {
         let mut features = self.features.clone();
         replace_features(&mut features, changed)?;
+        self.preview_features(features)
+    }
+
+    /// Shows the kept strokes with these features (no refinement). The first such preview since
+    /// the last commit keeps the surface on display for [`Streamlines::stroke_from_rays`] (it is
+    /// the kept state then; constraint-stroke previews, which feature strokes never meet, skip
+    /// the copy).
+    fn preview_features(&mut self, features: Vec<FeatureSpec>) -> Result<(), EditError> {
+        if self.kept_surface.is_none() {
+            self.kept_surface = self.edited.as_ref().map(|e| KeptSurface {
+                region_mesh: e.region_mesh.clone(),
+                u: e.u.clone(),
+                v: e.v.clone(),
+            });
+        }
         let strokes = self.strokes.clone();
         self.commit(strokes, features, false, false)
     }
@@ -800,7 +806,7 @@ impl Streamlines {
     /// An editing stroke from view rays: the first and last rays that hit the region give the
     /// end points, the others are projected onto the scaffold between them (extruded in the view
     /// plane). Returns the 3D stroke (targets) for a [`FeatureSpec`]. The rays meet the kept
-    /// surface: while a preview is on display (e.g. of this very feature), the one before it.
+    /// surface: while a feature preview is on display (e.g. of this very one), the one before it.
     pub fn stroke_from_rays(
         &self,
         rays: &[(DVec3, DVec3)],

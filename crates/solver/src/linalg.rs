@@ -33,7 +33,7 @@ enum Kind {
     Auto,
     /// Always simplicial ([`SpdSolver::for_solves`]).
     Simplicial,
-    /// Always supernodal ([`SpdSolver::supernodal`]).
+    /// Always supernodal ([`SpdSolver::for_parameterization`] natively).
     Supernodal,
 }
 use thiserror::Error;
