@@ -5,15 +5,15 @@
 //! AMD (as costly as the numeric factorization on our meshes), or by an elimination order the
 //! caller carries over from a related system ([`SpdSolver::factor_anchored`]), which skips AMD.
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
-    SymmetricOrdering,
+    SymbolicCholeskyRaw, SymmetricOrdering,
 };
-use faer::sparse::linalg::SupernodalThreshold;
-use faer::sparse::{SparseColMat, SymbolicSparseColMat, Triplet};
+use faer::sparse::linalg::{triangular_solve, SupernodalThreshold};
+use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat, Triplet};
 use faer::{Par, Side};
 
 /// faer picks the supernodal factorization above a flops-per-nonzero ratio; half its default
@@ -213,6 +213,8 @@ pub struct Factor {
     symbolic: Arc<SymbolicCholesky<usize>>,
     values: Vec<f64>,
     n: usize,
+    /// A simplicial factor's elimination tree (see [`Factor::lower`]), built when first asked.
+    parent: OnceLock<Vec<u32>>,
 }
 
 impl Factor {
@@ -248,47 +250,204 @@ impl Factor {
         (0..self.n).map(|i| x[(i, 0)]).collect()
     }
 
-    /// Solves for several dense right-hand sides at once, in place (`n` values each).
-    pub fn solve_many(&self, cols: &mut [Vec<f64>]) {
-        let n = self.n;
-        let mut x = faer::Mat::<f64>::from_fn(n, cols.len(), |i, c| cols[c][i]);
-        self.solve_in_place(x.as_mut(), &mut self.scratch(cols.len()));
-        for (c, col) in cols.iter_mut().enumerate() {
-            for (i, v) in col.iter_mut().enumerate() {
-                *v = x[(i, c)];
-            }
-        }
-    }
-
     /// The number of unknowns.
     pub fn dim(&self) -> usize {
         self.n
     }
+}
 
-    /// Solves for several sparse right-hand sides at once (`(row, value)` lists; rows out of
-    /// range are ignored). Returns the solutions one after another (`n` values each).
-    pub fn solve_sparse_columns(&self, cols: &[Vec<(u32, f64)>]) -> Vec<f64> {
-        let n = self.n;
-        let mut out = Vec::with_capacity(n * cols.len());
-        // Blocks of columns: the triangular solves run as matrix products, far faster per
-        // column than one by one, without holding every column at once.
-        const BLOCK: usize = 32;
-        let mut mem = self.scratch(BLOCK.min(cols.len()));
-        for block in cols.chunks(BLOCK) {
-            let mut x = faer::Mat::<f64>::zeros(n, block.len());
-            for (c, col) in block.iter().enumerate() {
-                for &(r, v) in col {
-                    if (r as usize) < n {
-                        x[(r as usize, c)] += v;
-                    }
+impl Factor {
+    /// The lower triangle of a simplicial factor, for solves split into their forward and
+    /// backward halves and forward solves of sparse right-hand sides; `None` for a supernodal
+    /// one ([`SpdSolver::for_solves`] factors are always simplicial).
+    pub(crate) fn lower(&self) -> Option<Lower<'_>> {
+        let SymbolicCholeskyRaw::Simplicial(s) = self.symbolic.raw() else {
+            return None;
+        };
+        let l = SparseColMatRef::new(s.factor(), &self.values);
+        let parent = self.parent.get_or_init(|| {
+            // A column's parent in the elimination tree: its first row below the diagonal.
+            (0..self.n)
+                .map(|j| {
+                    l.row_idx_of_col(j)
+                        .filter(|&i| i > j)
+                        .min()
+                        .map_or(NO_PARENT, |i| i as u32)
+                })
+                .collect()
+        });
+        let (fwd, inv) = match self.symbolic.perm() {
+            Some(p) => {
+                let (f, i) = p.arrays();
+                (Some(f), Some(i))
+            }
+            None => (None, None),
+        };
+        Some(Lower {
+            l,
+            fwd,
+            inv,
+            parent,
+        })
+    }
+}
+
+/// A root of the elimination tree.
+const NO_PARENT: u32 = u32::MAX;
+
+/// `L` of a simplicial factor `A = P^T L L^T P` (see [`Factor::lower`]). Vectors in the
+/// elimination order ("eliminated") are `P x`: entry `k` is unknown `fwd[k]`'s.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Lower<'a> {
+    l: SparseColMatRef<'a, usize, f64>,
+    fwd: Option<&'a [usize]>,
+    inv: Option<&'a [usize]>,
+    parent: &'a [u32],
+}
+
+/// A sparse vector in elimination order, positions ascending.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct SparseVec {
+    pub idx: Vec<u32>,
+    pub val: Vec<f64>,
+}
+
+impl SparseVec {
+    /// The dot product with a dense vector.
+    pub fn dot(&self, x: &[f64]) -> f64 {
+        self.idx
+            .iter()
+            .zip(&self.val)
+            .map(|(&i, v)| v * x[i as usize])
+            .sum()
+    }
+
+    /// `x += a self`.
+    pub fn axpy(&self, a: f64, x: &mut [f64]) {
+        for (&i, v) in self.idx.iter().zip(&self.val) {
+            x[i as usize] += a * v;
+        }
+    }
+}
+
+/// Work memory of [`Lower::forward_sparse`]: a dense vector left all zero between calls and
+/// the elimination-tree marks.
+#[derive(Debug, Default)]
+pub(crate) struct SparseWork {
+    x: Vec<f64>,
+    mark: Vec<bool>,
+    reach: Vec<u32>,
+}
+
+impl SparseWork {
+    /// The dense values of the last [`Lower::forward_sparse`] (zero off its result), until
+    /// [`SparseWork::clear`].
+    pub fn dense(&self) -> &[f64] {
+        &self.x
+    }
+
+    /// Zeroes what the last forward solve left.
+    pub fn clear(&mut self) {
+        for &j in &self.reach {
+            self.x[j as usize] = 0.0;
+            self.mark[j as usize] = false;
+        }
+        self.reach.clear();
+    }
+}
+
+impl Lower<'_> {
+    /// The number of unknowns.
+    pub fn dim(&self) -> usize {
+        self.parent.len()
+    }
+
+    /// Unknown `i`'s position in the elimination order.
+    fn position(&self, i: usize) -> usize {
+        self.inv.map_or(i, |inv| inv[i])
+    }
+
+    /// `P b` for each column of `b`, as the columns of a matrix.
+    pub fn eliminated(&self, b: &[Vec<f64>]) -> faer::Mat<f64> {
+        let n = self.dim();
+        match self.fwd {
+            Some(fwd) => faer::Mat::from_fn(n, b.len(), |k, c| b[c][fwd[k]]),
+            None => faer::Mat::from_fn(n, b.len(), |k, c| b[c][k]),
+        }
+    }
+
+    /// Column `c` of `x` back in the unknowns' order (`P^T x`).
+    pub fn unknowns(&self, x: faer::MatRef<'_, f64>, c: usize) -> Vec<f64> {
+        (0..self.dim()).map(|i| x[(self.position(i), c)]).collect()
+    }
+
+    /// `x <- L^-1 x` for each column (eliminated order).
+    pub fn forward(&self, x: faer::MatMut<'_, f64>) {
+        triangular_solve::solve_lower_triangular_in_place(self.l, faer::Conj::No, x, Par::Seq);
+    }
+
+    /// `x <- L^-T x` for each column (eliminated order).
+    pub fn backward(&self, x: faer::MatMut<'_, f64>) {
+        triangular_solve::solve_lower_triangular_transpose_in_place(
+            self.l,
+            faer::Conj::No,
+            x,
+            Par::Seq,
+        );
+    }
+
+    /// `L^-1 P c` for a sparse `c` (`(unknown, value)`; out of range ones are ignored),
+    /// computed on the elimination-tree ancestors of its entries only (the result's pattern),
+    /// with the dense forward solve's arithmetic (the same values to the bit). Also returns
+    /// the multiply-adds it took. `work` keeps the dense result until cleared.
+    pub fn forward_sparse(&self, c: &[(u32, f64)], work: &mut SparseWork) -> (SparseVec, usize) {
+        let n = self.dim();
+        if work.x.len() != n {
+            *work = SparseWork {
+                x: vec![0.0; n],
+                mark: vec![false; n],
+                reach: Vec::new(),
+            };
+        }
+        work.clear();
+        for &(i, v) in c {
+            if i as usize >= n {
+                continue;
+            }
+            let mut j = self.position(i as usize);
+            work.x[j] += v;
+            while !work.mark[j] {
+                work.mark[j] = true;
+                work.reach.push(j as u32);
+                match self.parent[j] {
+                    NO_PARENT => break,
+                    p => j = p as usize,
                 }
             }
-            self.solve_in_place(x.as_mut(), &mut mem);
-            for c in 0..block.len() {
-                out.extend((0..n).map(|i| x[(i, c)]));
+        }
+        work.reach.sort_unstable();
+        let mut flops = 0;
+        for &j in &work.reach {
+            let j = j as usize;
+            let mut col = self.l.row_idx_of_col(j).zip(self.l.val_of_col(j));
+            let Some((_, d)) = col.next() else {
+                continue;
+            };
+            let xj = work.x[j] * d.recip();
+            work.x[j] = xj;
+            for (i, l) in col {
+                work.x[i] -= l * xj;
+                flops += 1;
             }
         }
-        out
+        let val = work.reach.iter().map(|&j| work.x[j as usize]).collect();
+        (
+            SparseVec {
+                idx: work.reach.clone(),
+                val,
+            },
+            flops,
+        )
     }
 }
 
@@ -488,6 +647,7 @@ impl SpdSolver {
             symbolic,
             values,
             n: a.n,
+            parent: OnceLock::new(),
         })
     }
 
@@ -780,5 +940,51 @@ mod tests {
             SpdSolver::default().factor(&a),
             Err(LinalgError::NotPositiveDefinite(_))
         ));
+    }
+
+    #[test]
+    fn split_and_sparse_solves_match_the_full_solve() {
+        let (a, b) = grid_system(30);
+        let f = SpdSolver::for_solves().factor(&a).expect("spd");
+        let l = f.lower().expect("simplicial");
+        let n = f.dim();
+        // Forward then backward halves, in the elimination order and back.
+        let mut w = l.eliminated(std::slice::from_ref(&b));
+        l.forward(w.as_mut());
+        let forward: Vec<f64> = (0..n).map(|k| w[(k, 0)]).collect();
+        l.backward(w.as_mut());
+        assert_eq!(l.unknowns(w.as_ref(), 0), f.solve(&b));
+        // A sparse right-hand side: the dense forward solve's values to the bit, zero off
+        // the returned positions, which ascend.
+        let c = [(17u32, 1.0), (400, -2.5), (899, 0.25), (5000, 9.0)];
+        let mut dense = vec![0.0; n];
+        for &(i, v) in &c[..3] {
+            dense[i as usize] += v;
+        }
+        let mut w = l.eliminated(&[dense]);
+        l.forward(w.as_mut());
+        let mut work = SparseWork::default();
+        let (y, flops) = l.forward_sparse(&c, &mut work);
+        assert!(flops > 0 && y.idx.len() < n / 2, "{} of {n}", y.idx.len());
+        assert!(y.idx.windows(2).all(|p| p[0] < p[1]));
+        let mut got = vec![0.0; n];
+        for (&i, &v) in y.idx.iter().zip(&y.val) {
+            got[i as usize] = v;
+        }
+        for k in 0..n {
+            assert_eq!(got[k].to_bits(), w[(k, 0)].to_bits(), "position {k}");
+            assert_eq!(work.dense()[k].to_bits(), w[(k, 0)].to_bits());
+        }
+        work.clear();
+        assert!(work.dense().iter().all(|&x| x == 0.0));
+        // Dots and updates against a dense vector.
+        let d = y.dot(&forward);
+        let want: f64 = (0..n).map(|k| got[k] * forward[k]).sum();
+        assert!((d - want).abs() <= 1e-12 * want.abs().max(1.0));
+        let mut x = forward.clone();
+        y.axpy(2.0, &mut x);
+        for k in 0..n {
+            assert_eq!(x[k], forward[k] + 2.0 * got[k]);
+        }
     }
 }

@@ -6,8 +6,14 @@
 //! Laplacian and the cotan Laplacian (shared by u, v and the scale). Strokes become linear
 //! equality rows `C x = d` on those systems, solved by the Schur complement
 //! `S = C A^-1 C^T`, whose dense Cholesky factor grows by one row per new constraint and is kept
-//! from one preview to the next. A stroke that grows by a sample adds a few rows (one solve
-//! each); a preview then costs a few solves with the fixed factors, no factorization.
+//! from one preview to the next. With the simplicial factor `A = P^T L L^T P`, each row keeps
+//! `y = L^-1 P c`, sparse (a row's few entries reach only their ancestors in the elimination
+//! tree, a few hundred of 20k unknowns), and `S`'s entries are the dot products `y_i . y_j`: a
+//! new row costs a sparse forward solve, no full solve. The rows act between the two halves
+//! of a solve: forward `w = L^-1 P b`, then `w - sum_i y_i lambda_i` with
+//! `S lambda = (y_i . w - d_i)_i`, then backward. A preview thus costs one backward solve for
+//! the field (its forward half is fixed), one full solve for the scale and one (two columns)
+//! for u and v, with the fixed factors, no factorization.
 //!
 //! - Field: one row per region face a stroke crosses, `theta_f - theta_f0 = phi_f - phi_f0`
 //!   (`f0` the first constrained face; the matrix pins face 0, which leaves the minimizer of
@@ -25,7 +31,9 @@ use std::f64::consts::PI;
 
 use crate::field::{self, nearest_mod_pi, Field, Frames};
 use crate::geometry::{closest_on_triangle, pos, DVec3};
-use crate::linalg::{Factor, LinalgError, SpdSolver, SymmetricBuilder};
+use crate::linalg::{
+    Factor, LinalgError, Lower, SparseVec, SparseWork, SpdSolver, SymmetricBuilder,
+};
 use crate::mesh::{Connectivity, TriMesh};
 use crate::scale::ScaleSystem;
 use crate::stroke::{Family, PreparedStroke};
@@ -44,67 +52,71 @@ struct Row {
 /// stroke (on fine meshes a row every few faces; on coarse ones every face is kept).
 const ROWS_PER_DIAGONAL: f64 = 256.0;
 
-/// How many new rows one preview may add, in unknowns solved for (a row costs one solve of
-/// its system): 8M is about 400 field rows on a 20k-triangle region, 21 on 370k.
-const ROWS_PER_PREVIEW: usize = 8_000_000;
+/// How much work one preview may spend on new rows, in multiply-adds (a row's sparse forward
+/// solve and its dot products with the rows before it).
+const ROWS_PER_PREVIEW: usize = 30_000_000;
 
-/// The budget of one idle-time step ([`Preview::warm`]), in unknowns: short steps, so that a
-/// job arriving meanwhile waits little (about 100 field rows at 20k triangles, 70 ms).
-const WARM_ROWS: usize = 2_000_000;
+/// The budget of one idle-time step ([`Preview::warm`]), in multiply-adds: short steps, so
+/// that a job arriving meanwhile waits little.
+const WARM_ROWS: usize = 8_000_000;
 
 /// Below this fraction of its own Schur diagonal a new row's pivot counts as dependent.
 const PIVOT: f64 = 1e-10;
 
-fn dot(entries: &[(u32, f64)], x: &[f64]) -> f64 {
-    entries.iter().map(|&(i, c)| c * x[i as usize]).sum()
-}
-
-/// What [`Constraints::update`] did: rows appended, wanted rows left for later.
+/// What [`Constraints::update`] did: wanted rows left for later, work spent.
 #[derive(Debug, Clone, Copy)]
 struct Update {
-    added: usize,
     missing: usize,
+    /// Multiply-adds spent.
+    cost: usize,
 }
 
-/// Equality rows on one factored matrix, with the Cholesky factor of their Schur complement.
+/// Equality rows `C x = d` on one factored matrix `A = P^T L L^T P`, with each row's
+/// `y = L^-1 P c` (sparse: a row's few entries reach only their elimination-tree ancestors) and
+/// the Cholesky factor of the Schur complement `S = C A^-1 C^T`, whose entries are the dot
+/// products `y_i . y_j`.
 #[derive(Debug, Default)]
 struct Constraints {
     rows: Vec<Row>,
+    y: Vec<SparseVec>,
     /// Lower-triangular factor of `S`, packed by rows (row `i` starts at `i (i + 1) / 2`).
     chol: Vec<f64>,
     /// Rows found dependent on the rows before them.
     rejected: HashSet<Key>,
+    work: SparseWork,
 }
 
 impl Constraints {
     /// Makes the rows those of `wanted` (in their order, for new ones): rows no longer wanted
     /// are dropped with every row after them (the factor's leading block stays valid), new
-    /// ones appended, at most `max_new` (one solve each).
-    fn update(&mut self, a: &Factor, wanted: &[Row], max_new: usize) -> Update {
+    /// ones appended while the multiply-adds spent stay within `budget`.
+    fn update(&mut self, a: &Lower, wanted: &[Row], budget: usize) -> Update {
         let want: HashSet<&Key> = wanted.iter().map(|r| &r.key).collect();
         if let Some(cut) = self.rows.iter().position(|r| !want.contains(&r.key)) {
             self.rows.truncate(cut);
+            self.y.truncate(cut);
             self.chol.truncate(cut * (cut + 1) / 2);
             self.rejected.clear();
         }
         let mut have: HashSet<Key> = self.rows.iter().map(|r| r.key).collect();
-        let mut new: Vec<&Row> = wanted
+        let new: Vec<&Row> = wanted
             .iter()
             .filter(|r| !self.rejected.contains(&r.key) && have.insert(r.key))
             .collect();
-        let missing = new.len().saturating_sub(max_new);
-        new.truncate(max_new);
-        if new.is_empty() {
-            return Update { added: 0, missing };
-        }
-        let n = a.dim();
-        let cols: Vec<Vec<(u32, f64)>> = new.iter().map(|r| r.entries.clone()).collect();
-        let z = a.solve_sparse_columns(&cols);
-        let mut added = 0;
+        let mut cost = 0;
         for (c, row) in new.iter().enumerate() {
-            let zc = &z[c * n..(c + 1) * n];
-            let mut l: Vec<f64> = self.rows.iter().map(|r| dot(&r.entries, zc)).collect();
-            let diag = dot(&row.entries, zc);
+            if cost >= budget {
+                return Update {
+                    missing: new.len() - c,
+                    cost,
+                };
+            }
+            let (y, flops) = a.forward_sparse(&row.entries, &mut self.work);
+            let dense = self.work.dense();
+            let mut l: Vec<f64> = self.y.iter().map(|yi| yi.dot(dense)).collect();
+            cost += flops + self.y.iter().map(|yi| yi.idx.len()).sum::<usize>() + y.idx.len();
+            self.work.clear();
+            let diag: f64 = y.val.iter().map(|v| v * v).sum();
             self.forward(&mut l);
             let pivot = diag - l.iter().map(|x| x * x).sum::<f64>();
             if !(pivot > PIVOT * diag) || !pivot.is_finite() {
@@ -114,9 +126,9 @@ impl Constraints {
             self.chol.extend_from_slice(&l);
             self.chol.push(pivot.sqrt());
             self.rows.push((*row).clone());
-            added += 1;
+            self.y.push(y);
         }
-        Update { added, missing }
+        Update { missing: 0, cost }
     }
 
     /// Solves `L y' = y` in place with the factor's leading `y.len()` rows.
@@ -129,43 +141,31 @@ impl Constraints {
         }
     }
 
-    /// The minimizer under the rows: `x0 = A^-1 b` is the unconstrained one, `value(key)` the
-    /// right-hand side `d` of each row.
-    fn apply(&self, a: &Factor, x0: &[f64], value: &dyn Fn(&Key) -> f64) -> Vec<f64> {
-        if self.rows.is_empty() {
-            return x0.to_vec();
-        }
-        let corr = a.solve(&self.multipliers(x0, value));
-        x0.iter().zip(&corr).map(|(x, c)| x - c).collect()
-    }
-
-    /// `C^T lambda` for the multipliers `lambda` of the rows (see [`Constraints::apply`]): the
-    /// minimizer is `x0 - A^-1 C^T lambda`.
-    fn multipliers(&self, x0: &[f64], value: &dyn Fn(&Key) -> f64) -> Vec<f64> {
+    /// Turns `w = L^-1 P b` (the unconstrained minimizer's forward half) into the constrained
+    /// one's, `w - sum_i y_i lambda_i` with `S lambda = C A^-1 b - d`, where `c_i . A^-1 b` is
+    /// `y_i . w`; `value(key)` is each row's `d`. The backward solve `L^-T` then gives the
+    /// minimizer under the rows.
+    fn constrain(&self, w: &mut [f64], value: &dyn Fn(&Key) -> f64) {
         let k = self.rows.len();
-        // S lambda = C x0 - d.
-        let mut y: Vec<f64> = self
+        let mut lambda: Vec<f64> = self
             .rows
             .iter()
-            .map(|r| dot(&r.entries, x0) - value(&r.key))
+            .zip(&self.y)
+            .map(|(r, y)| y.dot(w) - value(&r.key))
             .collect();
-        self.forward(&mut y);
+        self.forward(&mut lambda);
         for i in (0..k).rev() {
             let start = i * (i + 1) / 2;
             let li = &self.chol[start..start + i + 1];
-            y[i] /= li[i];
-            let yi = y[i];
-            for (yj, lij) in y[..i].iter_mut().zip(&li[..i]) {
+            lambda[i] /= li[i];
+            let yi = lambda[i];
+            for (yj, lij) in lambda[..i].iter_mut().zip(&li[..i]) {
                 *yj -= lij * yi;
             }
         }
-        let mut g = vec![0.0; x0.len()];
-        for (r, lambda) in self.rows.iter().zip(&y) {
-            for &(i, c) in &r.entries {
-                g[i as usize] += c * lambda;
-            }
+        for (y, l) in self.y.iter().zip(&lambda) {
+            y.axpy(-l, w);
         }
-        g
     }
 }
 
@@ -320,8 +320,9 @@ struct Wanted {
 #[derive(Debug)]
 pub(crate) struct Preview {
     field_factor: Factor,
-    /// The unconstrained smoothest field (face 0 at 0).
+    /// The unconstrained smoothest field (face 0 at 0), and its forward half `L^-1 P b`.
     field_x0: Vec<f64>,
+    field_w0: Vec<f64>,
     field_anchor: Option<u32>,
     field_rows: Constraints,
     u_rows: Constraints,
@@ -355,10 +356,18 @@ impl Preview {
             a.add_sym(0, 0, (wsum / duals.len().max(1) as f64).max(1e-12));
         }
         let field_factor = SpdSolver::for_solves().factor(&a)?;
-        let field_x0 = field_factor.solve(&rhs);
+        let lower = field_factor
+            .lower()
+            .ok_or_else(|| LinalgError::Build("the field's factor is not simplicial".into()))?;
+        let mut w = lower.eliminated(&[rhs]);
+        lower.forward(w.as_mut());
+        let field_w0: Vec<f64> = (0..nf).map(|k| w[(k, 0)]).collect();
+        lower.backward(w.as_mut());
+        let field_x0 = lower.unknowns(w.as_ref(), 0);
         Ok(Self {
             field_factor,
             field_x0,
+            field_w0,
             field_anchor: None,
             field_rows: Constraints::default(),
             u_rows: Constraints::default(),
@@ -388,8 +397,9 @@ impl Preview {
         let t0 = clock();
         let nf = mesh.face_count();
         let lap = scale_system.laplacian();
+        let lower = lap.lower()?;
         let wanted = self.wanted(mesh, frames, reference, strokes);
-        if !self.add_rows(lap, &wanted, self.budget) {
+        if !self.add_rows(&lower, &wanted, self.budget) {
             return None;
         }
         let Wanted {
@@ -401,11 +411,14 @@ impl Preview {
         let theta = match anchor {
             Some(anchor) => {
                 let phi0 = value[&anchor];
-                let theta = self
-                    .field_rows
-                    .apply(&self.field_factor, &self.field_x0, &|k| {
+                let field = self.field_factor.lower()?;
+                let mut w = faer::Mat::from_fn(nf, 1, |k, _| self.field_w0[k]);
+                self.field_rows
+                    .constrain(w.col_mut(0).try_as_col_major_mut()?.as_slice_mut(), &|k| {
                         value.get(&(k[0] as u32)).map_or(0.0, |v| v - phi0)
                     });
+                field.backward(w.as_mut());
+                let theta = field.unknowns(w.as_ref(), 0);
                 let shift = phi0 - theta[anchor as usize];
                 theta.iter().map(|t| t + shift).collect()
             }
@@ -420,29 +433,28 @@ impl Preview {
         };
         let t2 = clock();
         let grads = scale_system.gradients();
-        // u and v: one right-hand side each, solved together.
-        let mut x = vec![vec![0.0; mesh.vertex_count()]; 2];
+        // u and v: one right-hand side each, solved together; the rows act between the
+        // forward and the backward halves of the solve.
+        let mut b = vec![vec![0.0; mesh.vertex_count()]; 2];
         for (f, t) in mesh.faces().iter().enumerate() {
             let (g, ar) = grads[f];
             let tu = tau[f] * scale[f];
             let tv = frames.n[f].cross(tau[f]) * scale[f];
             for k in 0..3 {
-                x[0][t[k] as usize] += ar * tu.dot(g[k]);
-                x[1][t[k] as usize] += ar * tv.dot(g[k]);
+                b[0][t[k] as usize] += ar * tu.dot(g[k]);
+                b[1][t[k] as usize] += ar * tv.dot(g[k]);
             }
         }
-        lap.solve_many(&mut x);
-        let mut corr = vec![
-            self.u_rows.multipliers(&x[0], &|_| 0.0),
-            self.v_rows.multipliers(&x[1], &|_| 0.0),
-        ];
-        lap.solve_many(&mut corr);
-        for (x, c) in x.iter_mut().zip(&corr) {
-            for (x, c) in x.iter_mut().zip(c) {
-                *x -= c;
-            }
+        let mut w = lower.eliminated(&b);
+        lower.forward(w.as_mut());
+        for (c, rows) in [&self.u_rows, &self.v_rows].into_iter().enumerate() {
+            rows.constrain(w.col_mut(c).try_as_col_major_mut()?.as_slice_mut(), &|_| {
+                0.0
+            });
         }
-        let [u, v]: [Vec<f64>; 2] = x.try_into().ok()?;
+        lower.backward(w.as_mut());
+        let x = [lower.unknowns(w.as_ref(), 0), lower.unknowns(w.as_ref(), 1)];
+        let [u, v] = x;
         let t3 = clock();
         let mut constrained = vec![false; nf];
         for c in crossings.iter().flatten() {
@@ -473,11 +485,10 @@ impl Preview {
         strokes: &[PreparedStroke],
     ) -> bool {
         let wanted = self.wanted(mesh, frames, reference, strokes);
-        self.add_rows(
-            scale_system.laplacian(),
-            &wanted,
-            self.budget.min(WARM_ROWS),
-        )
+        let Some(lap) = scale_system.laplacian().lower() else {
+            return false;
+        };
+        self.add_rows(&lap, &wanted, self.budget.min(WARM_ROWS))
     }
 
     /// The rows of all three systems for these strokes.
@@ -503,16 +514,18 @@ impl Preview {
 
     /// Brings the rows of the three systems to `wanted`, adding rows for at most `budget`
     /// unknowns solved for; whether complete.
-    fn add_rows(&mut self, lap: &Factor, wanted: &Wanted, mut budget: usize) -> bool {
+    fn add_rows(&mut self, lap: &Lower, wanted: &Wanted, mut budget: usize) -> bool {
+        let Some(field) = self.field_factor.lower() else {
+            return false;
+        };
         let mut complete = true;
         for (rows, want, a) in [
-            (&mut self.field_rows, &wanted.field, &self.field_factor),
+            (&mut self.field_rows, &wanted.field, &field),
             (&mut self.u_rows, &wanted.u, lap),
             (&mut self.v_rows, &wanted.v, lap),
         ] {
-            let dim = a.dim().max(1);
-            let up = rows.update(a, want, budget / dim);
-            budget = budget.saturating_sub(up.added * dim);
+            let up = rows.update(a, want, budget);
+            budget = budget.saturating_sub(up.cost);
             complete &= up.missing == 0;
         }
         complete
@@ -702,6 +715,17 @@ mod tests {
         (a, rhs, unknown)
     }
 
+    /// The minimizer of `x^T A x / 2 - b^T x` under the rows.
+    fn apply(rows: &Constraints, a: &Factor, b: &[f64]) -> Vec<f64> {
+        let l = a.lower().expect("simplicial");
+        let mut w = l.eliminated(&[b.to_vec()]);
+        l.forward(w.as_mut());
+        let col = w.col_mut(0).try_as_col_major_mut().expect("contiguous");
+        rows.constrain(col.as_slice_mut(), &|_| 0.0);
+        l.backward(w.as_mut());
+        l.unknowns(w.as_ref(), 0)
+    }
+
     fn row(a: u32, b: u32) -> Row {
         Row {
             key: [u64::from(a), u64::from(b), 0, 0, 0, 0, 0],
@@ -714,16 +738,16 @@ mod tests {
         let m = grid(8);
         let pairs = [(10, 30), (30, 50), (12, 60)];
         let (a, b, _) = laplacian(&m, &[]);
-        let fa = SpdSolver::default().factor(&a).expect("spd");
-        let x0 = fa.solve(&b);
+        let fa = SpdSolver::for_solves().factor(&a).expect("spd");
+        let lower = fa.lower().expect("simplicial");
         let mut rows = Constraints::default();
         let mut wanted: Vec<Row> = pairs.iter().map(|&(p, q)| row(p, q)).collect();
         // 10 - 50 follows from the first two rows.
         wanted.push(row(10, 50));
-        let up = rows.update(&fa, &wanted, usize::MAX);
-        assert_eq!((up.added, up.missing), (3, 0));
+        let up = rows.update(&lower, &wanted, usize::MAX);
+        assert_eq!((rows.rows.len(), up.missing), (3, 0));
         assert_eq!(rows.rejected.len(), 1);
-        let x = rows.apply(&fa, &x0, &|_| 0.0);
+        let x = apply(&rows, &fa, &b);
         // Reference: the pairs merged into one unknown each.
         let (am, bm, unknown) = laplacian(&m, &pairs);
         let xm = SpdSolver::default().factor(&am).expect("spd").solve(&bm);
@@ -740,19 +764,20 @@ mod tests {
     fn rows_grown_dropped_and_budgeted_give_the_same_solution_as_built_at_once() {
         let m = grid(8);
         let (a, b, _) = laplacian(&m, &[]);
-        let fa = SpdSolver::default().factor(&a).expect("spd");
-        let x0 = fa.solve(&b);
+        let fa = SpdSolver::for_solves().factor(&a).expect("spd");
+        let lower = fa.lower().expect("simplicial");
         let all: Vec<Row> = [(10, 30), (30, 50), (12, 60), (70, 5), (44, 20)]
             .iter()
             .map(|&(p, q)| row(p, q))
             .collect();
         let mut once = Constraints::default();
-        once.update(&fa, &all, usize::MAX);
-        let want = once.apply(&fa, &x0, &|_| 0.0);
-        // Grown one row at a time, a middle row dropped and re-added, two rows per update.
+        once.update(&lower, &all, usize::MAX);
+        let want = apply(&once, &fa, &b);
+        // Grown one row at a time, a middle row dropped and re-added, one row per update (any
+        // budget adds one row at least).
         let mut grown = Constraints::default();
         for k in 1..=all.len() {
-            grown.update(&fa, &all[..k], usize::MAX);
+            grown.update(&lower, &all[..k], usize::MAX);
         }
         let without: Vec<Row> = all
             .iter()
@@ -760,21 +785,21 @@ mod tests {
             .filter(|(i, _)| *i != 1)
             .map(|(_, r)| r.clone())
             .collect();
-        grown.update(&fa, &without, usize::MAX);
+        grown.update(&lower, &without, usize::MAX);
         assert_eq!(grown.rows.len(), all.len() - 1);
         // Rows after a dropped one are re-added; here all but the first go.
-        grown.update(&fa, &all[..1], usize::MAX);
+        grown.update(&lower, &all[..1], usize::MAX);
         assert_eq!(grown.rows.len(), 1);
         let mut steps = 0;
         loop {
             steps += 1;
-            if grown.update(&fa, &all, 2).missing == 0 {
+            if grown.update(&lower, &all, 1).missing == 0 {
                 break;
             }
         }
-        assert_eq!(steps, 2);
+        assert_eq!(steps, all.len() - 1);
         assert_eq!(grown.rows.len(), all.len());
-        let got = grown.apply(&fa, &x0, &|_| 0.0);
+        let got = apply(&grown, &fa, &b);
         for (g, w) in got.iter().zip(&want) {
             assert!((g - w).abs() < 1e-10, "{g} vs {w}");
         }
