@@ -84,6 +84,10 @@ struct Constraints {
     /// Rows found dependent on the rows before them.
     rejected: HashSet<Key>,
     work: SparseWork,
+    /// A fixed forward half `w0` (the field's right-hand side does not change), and `y_i . w0`
+    /// for each row.
+    fixed: Vec<f64>,
+    at_fixed: Vec<f64>,
 }
 
 impl Constraints {
@@ -95,6 +99,7 @@ impl Constraints {
         if let Some(cut) = self.rows.iter().position(|r| !want.contains(&r.key)) {
             self.rows.truncate(cut);
             self.y.truncate(cut);
+            self.at_fixed.truncate(cut);
             self.chol.truncate(cut * (cut + 1) / 2);
             self.rejected.clear();
         }
@@ -126,6 +131,9 @@ impl Constraints {
             self.chol.extend_from_slice(&l);
             self.chol.push(pivot.sqrt());
             self.rows.push((*row).clone());
+            if !self.fixed.is_empty() {
+                self.at_fixed.push(y.dot(&self.fixed));
+            }
             self.y.push(y);
         }
         Update { missing: 0, cost }
@@ -141,18 +149,49 @@ impl Constraints {
         }
     }
 
+    /// Constraints for a fixed forward half `w0` (see [`Constraints::constrain_fixed`]).
+    fn with_fixed(w0: Vec<f64>) -> Self {
+        Self {
+            fixed: w0,
+            ..Self::default()
+        }
+    }
+
+    /// Drops every row (keeping the fixed forward half).
+    fn reset(&mut self) {
+        *self = Self::with_fixed(std::mem::take(&mut self.fixed));
+    }
+
     /// Turns `w = L^-1 P b` (the unconstrained minimizer's forward half) into the constrained
     /// one's, `w - sum_i y_i lambda_i` with `S lambda = C A^-1 b - d`, where `c_i . A^-1 b` is
     /// `y_i . w`; `value(key)` is each row's `d`. The backward solve `L^-T` then gives the
     /// minimizer under the rows.
     fn constrain(&self, w: &mut [f64], value: &dyn Fn(&Key) -> f64) {
-        let k = self.rows.len();
-        let mut lambda: Vec<f64> = self
+        let r: Vec<f64> = self
             .rows
             .iter()
             .zip(&self.y)
             .map(|(r, y)| y.dot(w) - value(&r.key))
             .collect();
+        self.subtract(r, w);
+    }
+
+    /// [`Constraints::constrain`] for the fixed forward half, whose dot products are kept.
+    fn constrain_fixed(&self, value: &dyn Fn(&Key) -> f64) -> Vec<f64> {
+        let mut w = self.fixed.clone();
+        let r: Vec<f64> = self
+            .rows
+            .iter()
+            .zip(&self.at_fixed)
+            .map(|(r, d)| d - value(&r.key))
+            .collect();
+        self.subtract(r, &mut w);
+        w
+    }
+
+    /// `w -= sum_i y_i lambda_i` with `S lambda = r`.
+    fn subtract(&self, mut lambda: Vec<f64>, w: &mut [f64]) {
+        let k = self.rows.len();
         self.forward(&mut lambda);
         for i in (0..k).rev() {
             let start = i * (i + 1) / 2;
@@ -320,9 +359,8 @@ struct Wanted {
 #[derive(Debug)]
 pub(crate) struct Preview {
     field_factor: Factor,
-    /// The unconstrained smoothest field (face 0 at 0), and its forward half `L^-1 P b`.
+    /// The unconstrained smoothest field (face 0 at 0).
     field_x0: Vec<f64>,
-    field_w0: Vec<f64>,
     field_anchor: Option<u32>,
     field_rows: Constraints,
     u_rows: Constraints,
@@ -367,9 +405,9 @@ impl Preview {
         Ok(Self {
             field_factor,
             field_x0,
-            field_w0,
             field_anchor: None,
-            field_rows: Constraints::default(),
+            // The forward half `L^-1 P b` of the field's (fixed) right-hand side.
+            field_rows: Constraints::with_fixed(field_w0),
             u_rows: Constraints::default(),
             v_rows: Constraints::default(),
             budget: ROWS_PER_PREVIEW,
@@ -412,11 +450,10 @@ impl Preview {
             Some(anchor) => {
                 let phi0 = value[&anchor];
                 let field = self.field_factor.lower()?;
-                let mut w = faer::Mat::from_fn(nf, 1, |k, _| self.field_w0[k]);
-                self.field_rows
-                    .constrain(w.col_mut(0).try_as_col_major_mut()?.as_slice_mut(), &|k| {
-                        value.get(&(k[0] as u32)).map_or(0.0, |v| v - phi0)
-                    });
+                let w0 = self
+                    .field_rows
+                    .constrain_fixed(&|k| value.get(&(k[0] as u32)).map_or(0.0, |v| v - phi0));
+                let mut w = faer::Mat::from_fn(nf, 1, |k, _| w0[k]);
                 field.backward(w.as_mut());
                 let theta = field.unknowns(w.as_ref(), 0);
                 let shift = phi0 - theta[anchor as usize];
@@ -606,13 +643,13 @@ impl Preview {
         }
         let Some(&first) = order.first() else {
             self.field_anchor = None;
-            self.field_rows = Constraints::default();
+            self.field_rows.reset();
             return (Vec::new(), value, None);
         };
         let anchor = match self.field_anchor {
             Some(a) if value.contains_key(&a) => a,
             _ => {
-                self.field_rows = Constraints::default();
+                self.field_rows.reset();
                 self.field_anchor = Some(first);
                 first
             }

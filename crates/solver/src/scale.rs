@@ -7,6 +7,8 @@
 //! here with P1 elements (phi per vertex, averaged to faces). `phi` is normalized to area-weighted
 //! mean 0 before clamping.
 
+use std::sync::OnceLock;
+
 use crate::fem::{all_hat_gradients, FaceGradients};
 use crate::field::Frames;
 use crate::geometry::{pos, DVec3};
@@ -26,42 +28,81 @@ pub fn vertex_divergence(
     grads: &[([DVec3; 3], f64)],
     x: &[DVec3],
 ) -> Vec<f64> {
-    let nv = mesh.vertex_count();
-    let mut div = vec![0.0; nv];
-    let mut area = vec![0.0; nv];
-    for (t, (&(g, a), xf)) in mesh.faces().iter().zip(grads.iter().zip(x)) {
-        for k in 0..3 {
-            div[t[k] as usize] -= a * xf.dot(g[k]);
-            area[t[k] as usize] += a / 3.0;
-        }
-    }
-    // Boundary flux: the integral of B_i X . nu over the boundary edges at i.
-    let faces = mesh.faces();
-    for (e, &[a, b]) in conn.edges().iter().enumerate() {
-        let id = EdgeId(e as u32);
-        if !conn.is_boundary_edge(id) {
-            continue;
-        }
-        let Some(f) = conn.edge_faces(id).next() else {
-            continue;
-        };
-        let f = f.0 as usize;
-        let t = faces[f];
-        let third = t.iter().copied().find(|&v| v != a && v != b).unwrap_or(a);
-        let (pa, pb, pc) = (pos(mesh, a), pos(mesh, b), pos(mesh, third));
-        let ev = pb - pa;
-        let n = ev.cross(pc - pa).cross(ev);
-        let nu = -n.try_normalize().unwrap_or(DVec3::ZERO); // outward, in the face plane
-        let flux = x[f].dot(nu) * ev.length() * 0.5;
-        div[a as usize] += flux;
-        div[b as usize] += flux;
-    }
-    for i in 0..nv {
-        if area[i] > 0.0 {
-            div[i] /= area[i];
-        }
-    }
+    let [div] = Divergence::new(mesh, conn, grads).apply(mesh, grads, [x]);
     div
+}
+
+/// What [`vertex_divergence`] needs of the mesh besides the gradients: each vertex's lumped
+/// area and each boundary edge's outward normal in its face's plane.
+#[derive(Debug)]
+struct Divergence {
+    area: Vec<f64>,
+    /// Per boundary edge: its face, its two vertices, the outward normal and the length.
+    boundary: Vec<(u32, [u32; 2], DVec3, f64)>,
+}
+
+impl Divergence {
+    fn new(mesh: &TriMesh, conn: &Connectivity, grads: &[([DVec3; 3], f64)]) -> Self {
+        let mut area = vec![0.0; mesh.vertex_count()];
+        for (t, &(_, a)) in mesh.faces().iter().zip(grads) {
+            for &v in t {
+                area[v as usize] += a / 3.0;
+            }
+        }
+        let faces = mesh.faces();
+        let mut boundary = Vec::new();
+        for (e, &[a, b]) in conn.edges().iter().enumerate() {
+            let id = EdgeId(e as u32);
+            if !conn.is_boundary_edge(id) {
+                continue;
+            }
+            let Some(f) = conn.edge_faces(id).next() else {
+                continue;
+            };
+            let t = faces[f.0 as usize];
+            let third = t.iter().copied().find(|&v| v != a && v != b).unwrap_or(a);
+            let (pa, pb, pc) = (pos(mesh, a), pos(mesh, b), pos(mesh, third));
+            let ev = pb - pa;
+            let n = ev.cross(pc - pa).cross(ev);
+            let nu = -n.try_normalize().unwrap_or(DVec3::ZERO); // outward, in the face plane
+            boundary.push((f.0, [a, b], nu, ev.length()));
+        }
+        Self { area, boundary }
+    }
+
+    /// The divergence of each of `N` fields, in one pass over the faces.
+    fn apply<const N: usize>(
+        &self,
+        mesh: &TriMesh,
+        grads: &[([DVec3; 3], f64)],
+        x: [&[DVec3]; N],
+    ) -> [Vec<f64>; N] {
+        let nv = mesh.vertex_count();
+        let mut div: [Vec<f64>; N] = std::array::from_fn(|_| vec![0.0; nv]);
+        for (f, (t, &(g, a))) in mesh.faces().iter().zip(grads).enumerate() {
+            for k in 0..3 {
+                for (d, x) in div.iter_mut().zip(&x) {
+                    d[t[k] as usize] -= a * x[f].dot(g[k]);
+                }
+            }
+        }
+        // Boundary flux: the integral of B_i X . nu over the boundary edges at i.
+        for &(f, [a, b], nu, len) in &self.boundary {
+            for (d, x) in div.iter_mut().zip(&x) {
+                let flux = x[f as usize].dot(nu) * len * 0.5;
+                d[a as usize] += flux;
+                d[b as usize] += flux;
+            }
+        }
+        for d in &mut div {
+            for (d, &area) in d.iter_mut().zip(&self.area) {
+                if area > 0.0 {
+                    *d /= area;
+                }
+            }
+        }
+        div
+    }
 }
 
 /// The scale's Poisson problem on one mesh: the cotan Laplacian (vertex 0 pinned) does not depend
@@ -70,6 +111,8 @@ pub fn vertex_divergence(
 pub struct ScaleSystem {
     factor: Factor,
     grads: FaceGradients,
+    /// Built at the first solve (which brings the connectivity).
+    divergence: OnceLock<Divergence>,
 }
 
 impl ScaleSystem {
@@ -90,6 +133,7 @@ impl ScaleSystem {
         Ok(Self {
             factor: solver.factor(&a)?,
             grads,
+            divergence: OnceLock::new(),
         })
     }
 
@@ -115,12 +159,14 @@ impl ScaleSystem {
         let nf = mesh.face_count();
         let nv = mesh.vertex_count();
         let jtau: Vec<DVec3> = (0..nf).map(|f| frames.n[f].cross(tau[f])).collect();
-        let div = vertex_divergence(mesh, conn, &self.grads, tau);
+        let [div, mut curl] = self
+            .divergence
+            .get_or_init(|| Divergence::new(mesh, conn, &self.grads))
+            .apply(mesh, &self.grads, [tau, &jtau]);
         // curl tau = -div(J tau).
-        let curl: Vec<f64> = vertex_divergence(mesh, conn, &self.grads, &jtau)
-            .iter()
-            .map(|d| -d)
-            .collect();
+        for c in &mut curl {
+            *c = -*c;
+        }
         let faces = mesh.faces();
         let mut rhs = vec![0.0; nv];
         for f in 0..nf {
