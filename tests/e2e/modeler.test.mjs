@@ -530,6 +530,50 @@ test("a pen stroke records its pressure, device and camera in the session", asyn
   await page.close();
 });
 
+test("a fast stroke keeps the positions the browser merged into one pointer event", async () => {
+  const { page } = await openPage(ctx.browser, ctx.server.url);
+  const { cx, cy } = await demoDesign(page);
+  await page.locator("[data-testid=mode-v]").click();
+  // An arc whose 16 positions arrive merged into 2 pointermove events (as a browser does when
+  // the pointer moves faster than frames are painted).
+  const arc = [];
+  for (let k = 0; k <= 16; k++) {
+    const t = k / 16;
+    arc.push([cx - 90 + 180 * t, cy + 80 + 40 * Math.sin(Math.PI * t)]);
+  }
+  const count = await page.evaluate((arc) => {
+    const canvas = document.getElementById("canvas");
+    const init = ([x, y], type) => ({
+      bubbles: true, cancelable: true, pointerId: 7, pointerType: "mouse", isPrimary: true,
+      clientX: x, clientY: y, button: type === "pointermove" ? -1 : 0,
+      buttons: type === "pointerup" ? 0 : 1, pressure: type === "pointerup" ? 0 : 0.5,
+    });
+    const move = (pts) => {
+      const merged = pts.map((p) => new PointerEvent("pointermove", init(p, "pointermove")));
+      const e = new PointerEvent("pointermove", { ...init(pts[pts.length - 1], "pointermove"), coalescedEvents: merged });
+      canvas.dispatchEvent(e);
+      return e.getCoalescedEvents().length;
+    };
+    canvas.dispatchEvent(new PointerEvent("pointerdown", init(arc[0], "pointerdown")));
+    const n = move(arc.slice(1, 9)) + move(arc.slice(9));
+    canvas.dispatchEvent(new PointerEvent("pointerup", init(arc[16], "pointerup")));
+    return n;
+  }, arc);
+  await settle(page);
+  assert.equal(count, 16, "the browser hands the merged positions on");
+  const s = await state(page);
+  assert.equal(s.strokes, 4, await page.locator("#error-text").innerText());
+  assert.ok(s.stroke_residual <= 1e-9 && s.singular_vertices === 0, JSON.stringify(s));
+  const stroke = JSON.parse(await page.evaluate(() => window.streamform.session())).strokes[3];
+  // Every position is a sample (the press and the 16 merged ones), in order along the arc.
+  assert.equal(stroke.input.samples.length, 17);
+  const xs = stroke.input.samples.map((p) => p[0]);
+  for (let k = 1; k < xs.length; k++) assert.ok(xs[k] > xs[k - 1], JSON.stringify(xs));
+  // The surface stroke follows the arc, not the chord between the two events' positions.
+  assert.ok(stroke.points.length >= 12, `${stroke.points.length} surface points`);
+  await page.close();
+});
+
 test("with every solve sent to the worker the design is the one a local solve gives", async () => {
   // worker_ms=0 sends every solve to the worker (the demo's take a few ms); worker=0 solves here.
   const pages = {};

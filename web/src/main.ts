@@ -766,6 +766,13 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
       if (!hoverAt) requestAnimationFrame(hover);
       hoverAt = [x, y];
     }
+    // Positions the browser merged into this event (one event per frame while the pointer
+    // moves faster): a stroke keeps them all; the last of them is this event's own.
+    const merged = typeof e.getCoalescedEvents === "function" ? e.getCoalescedEvents() : [];
+    for (const m of merged.slice(0, -1)) {
+      const [mx, my] = px(m);
+      h.pointer_sample(m.pointerId, mx, my, m.pressure);
+    }
     h.pointer_move(e.pointerId, x, y, e.pressure);
     pumpWorker();
     showDrawingProblem(h);

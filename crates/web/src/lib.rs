@@ -626,36 +626,63 @@ impl Handle {
         over_box.map_or("grab", Grab::cursor).into()
     }
 
+    /// A position the browser merged into a later pointer event (`getCoalescedEvents`, in
+    /// order, before the event itself goes to [`Handle::pointer_move`]): a stroke being drawn
+    /// records it (pointer sample and surface point) without previewing or redrawing, so a
+    /// fast stroke keeps every position the pointer passed, not one per frame. Other drags
+    /// (the view, a feature's box) take the event's own position only.
+    pub fn pointer_sample(&mut self, id: i32, x: f32, y: f32, pressure: Option<f32>) {
+        if self.box_drag.is_some() || !self.record_sample(id, x, y, pressure) {
+            return;
+        }
+        if matches!(self.mode, Mode::Feature | Mode::Section) {
+            self.feature_record(x, y);
+        } else {
+            self.record_point(x, y, pressure);
+        }
+    }
+
+    /// Records a pointer sample of the stroke being drawn with pointer `id`; whether one is.
+    fn record_sample(&mut self, id: i32, x: f32, y: f32, pressure: Option<f32>) -> bool {
+        let Some(d) = self.drawing.as_mut().filter(|d| d.id == id) else {
+            return false;
+        };
+        if d.samples.len() < MAX_POINTER_SAMPLES && x.is_finite() && y.is_finite() {
+            d.samples.push(sample(x, y, pressure, now_ms() - d.t0));
+        }
+        true
+    }
+
+    /// The surface point under canvas pixel `(x, y)` joins the stroke being drawn (when far
+    /// enough from its last one); a region's radius follows it.
+    fn record_point(&mut self, x: f32, y: f32, pressure: Option<f32>) {
+        let hit = self.pick(x, y);
+        let spacing = 0.004 * self.diagonal;
+        if let (Some(p), Some(d)) = (hit, self.drawing.as_mut()) {
+            let last = DVec3::from_array(*d.points.last().unwrap_or(&p));
+            if (DVec3::from_array(p) - last).length() > spacing {
+                d.points.push(p);
+                d.pressures.push(pen_pressure(&d.device, pressure));
+            }
+            if let Some(seed) = d.seed {
+                d.radius = (DVec3::from_array(p) - DVec3::from_array(seed)).length();
+            }
+        }
+    }
+
     /// Pointer moved; returns whether the view changed. `pressure` may be left out.
     pub fn pointer_move(&mut self, id: i32, x: f32, y: f32, pressure: Option<f32>) -> bool {
         if self.box_drag.as_ref().is_some_and(|b| b.id == id) {
             self.box_move(x, y);
             return false;
         }
-        if let Some(d) = self.drawing.as_mut().filter(|d| d.id == id) {
-            if d.samples.len() < MAX_POINTER_SAMPLES && x.is_finite() && y.is_finite() {
-                d.samples.push(sample(x, y, pressure, now_ms() - d.t0));
-            }
-        }
-        if matches!(self.mode, Mode::Feature | Mode::Section)
-            && self.drawing.as_ref().is_some_and(|d| d.id == id)
-        {
+        let drawing = self.record_sample(id, x, y, pressure);
+        if drawing && matches!(self.mode, Mode::Feature | Mode::Section) {
             self.feature_move(x, y);
             return false;
         }
-        if self.drawing.as_ref().is_some_and(|d| d.id == id) {
-            let hit = self.pick(x, y);
-            let spacing = 0.004 * self.diagonal;
-            if let (Some(p), Some(d)) = (hit, self.drawing.as_mut()) {
-                let last = DVec3::from_array(*d.points.last().unwrap_or(&p));
-                if (DVec3::from_array(p) - last).length() > spacing {
-                    d.points.push(p);
-                    d.pressures.push(pen_pressure(&d.device, pressure));
-                }
-                if let Some(seed) = d.seed {
-                    d.radius = (DVec3::from_array(p) - DVec3::from_array(seed)).length();
-                }
-            }
+        if drawing {
+            self.record_point(x, y, pressure);
             self.check_drawing();
             // Live preview. With the worker: the partial stroke goes to it whenever it is free,
             // and each design that comes back is shown. Without: re-solve here, leaving at least
@@ -1358,29 +1385,10 @@ impl Handle {
 
     /// Feature mode, pointer moved: record the ray; preview when the solve is cheap enough.
     fn feature_move(&mut self, x: f32, y: f32) {
-        let ray = self.ray(x, y);
-        let hit = self.pick_edited(x, y);
-        let Some(start) = self
-            .drawing
-            .as_ref()
-            .and_then(|d| d.points.first().copied())
-        else {
+        self.feature_record(x, y);
+        let Some(d) = self.drawing.as_ref() else {
             return;
         };
-        // Shown in front of the model outside the region too.
-        let nearest = [hit, self.pick(x, y)].into_iter().flatten().min_by(|a, b| {
-            let depth = |p: &[f64; 3]| (DVec3::from_array(*p) - ray.0).dot(ray.1);
-            depth(a).total_cmp(&depth(b))
-        });
-        let shown = self.air_point(start, ray, nearest);
-        let Some(d) = self.drawing.as_mut() else {
-            return;
-        };
-        d.rays.push(ray);
-        d.air.push(shown);
-        if let Some(p) = hit {
-            d.points.push(p);
-        }
         let now = now_ms();
         if self.preview_cost <= PREVIEW_LIMIT_MS
             && now - self.last_preview >= self.preview_cost.max(16.0) * 2.0
@@ -1410,6 +1418,34 @@ impl Handle {
             }
         }
         self.upload_lines();
+    }
+
+    /// The ray under canvas pixel `(x, y)`, its point shown in the air and its surface point
+    /// join the feature stroke being drawn.
+    fn feature_record(&mut self, x: f32, y: f32) {
+        let ray = self.ray(x, y);
+        let hit = self.pick_edited(x, y);
+        let Some(start) = self
+            .drawing
+            .as_ref()
+            .and_then(|d| d.points.first().copied())
+        else {
+            return;
+        };
+        // Shown in front of the model outside the region too.
+        let nearest = [hit, self.pick(x, y)].into_iter().flatten().min_by(|a, b| {
+            let depth = |p: &[f64; 3]| (DVec3::from_array(*p) - ray.0).dot(ray.1);
+            depth(a).total_cmp(&depth(b))
+        });
+        let shown = self.air_point(start, ray, nearest);
+        let Some(d) = self.drawing.as_mut() else {
+            return;
+        };
+        d.rays.push(ray);
+        d.air.push(shown);
+        if let Some(p) = hit {
+            d.points.push(p);
+        }
     }
 
     /// The selected feature's box edge within [`BOX_GRAB_PX`] of canvas pixel `(x, y)`, else its
