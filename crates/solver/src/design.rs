@@ -955,7 +955,8 @@ mod tests {
         let Some(Ok(p)) = solver.preview.as_mut() else {
             panic!("preview systems missing");
         };
-        // Ten rows of the field (grid(24): 1152 faces) per preview.
+        // A budget of a few rows per preview (on grid(24) a row's sparse forward solve and its
+        // dot products with the earlier rows take a few hundred to a few thousand multiply-adds).
         p.budget = 10 * 1152;
         let mut calls = 0;
         let d = loop {
