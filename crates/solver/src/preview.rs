@@ -95,6 +95,11 @@ impl Constraints {
     /// are dropped with every row after them (the factor's leading block stays valid), new
     /// ones appended while the multiply-adds spent stay within `budget`.
     fn update(&mut self, a: &Lower, wanted: &[Row], budget: usize) -> Update {
+        if self.work.dense().len() != a.dim() {
+            // Rows of another factor (never in practice: a region's rows and factors are
+            // built together) would index out of it.
+            self.reset();
+        }
         let want: HashSet<&Key> = wanted.iter().map(|r| &r.key).collect();
         if let Some(cut) = self.rows.iter().position(|r| !want.contains(&r.key)) {
             self.rows.truncate(cut);
