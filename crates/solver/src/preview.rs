@@ -370,7 +370,7 @@ pub(crate) struct Preview {
     field_rows: Constraints,
     u_rows: Constraints,
     v_rows: Constraints,
-    /// New rows per preview, in unknowns ([`ROWS_PER_PREVIEW`]).
+    /// Work on new rows per preview, in multiply-adds ([`ROWS_PER_PREVIEW`]).
     pub(crate) budget: usize,
 }
 
@@ -421,7 +421,7 @@ impl Preview {
 
     /// The preview for these strokes on `mesh` (the region the systems were built for), or
     /// `None` while constraint rows are still missing: a preview adds at most
-    /// [`ROWS_PER_PREVIEW`] unknowns' worth of rows (solves), so the first preview after a
+    /// [`ROWS_PER_PREVIEW`] multiply-adds' worth of rows, so the first preview after a
     /// session is opened does not stall on a large mesh; the caller inserts the strokes
     /// instead until the rows are complete. `reference`: the region's smoothest field's
     /// angles; `scale_system` the region's scale system, `scale_on` whether it is used.
