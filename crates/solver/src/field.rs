@@ -361,7 +361,7 @@ pub(crate) fn nearest_mod_pi(a: f64, target: f64) -> f64 {
 
 /// Computes the guidance field on `ins.mesh` for the strokes inserted in it. `frames` and
 /// `duals` are that mesh's, `reference` the angles of the region's smoothest field
-/// ([`reference`]) carried over to it and unwrapped by [`unwrap_reference`]. `anchors`: per
+/// ([`reference()`]) carried over to it and unwrapped by [`unwrap_reference`]. `anchors`: per
 /// face, the region face it lies in (orders a new sparsity pattern as the solver's previous one;
 /// see [`SpdSolver::factor_anchored`]), or empty.
 pub fn solve(

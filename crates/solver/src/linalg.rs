@@ -92,7 +92,7 @@ impl SymmetricBuilder {
         Ok(self.build_with_slots()?.0)
     }
 
-    /// [`SymmetricBuilder::build`], and the slot of each entry in the compressed values, so the
+    /// `SymmetricBuilder::build` (tests), and the slot of each entry in the compressed values, so the
     /// same sequence of entries with other values can be assembled without sorting. Duplicates
     /// are summed in entry order either way (the same rounding).
     fn build_with_slots(&self) -> Result<(SparseColMat<usize, f64>, Vec<u32>), LinalgError> {

@@ -982,7 +982,7 @@ impl Handle {
 
     /// The stroke being drawn as it is shown on the model, as JSON `[[x, y, z], ...]` (empty
     /// when none): a feature's or section's as the pointer went, also off the surface
-    /// ([`Handle::air_point`]); other strokes' where they meet the surface.
+    /// (`Handle::air_point`); other strokes' where they meet the surface.
     pub fn drawing_json(&self) -> String {
         let shown = self.drawing.as_ref().map_or(&[][..], Drawing::shown);
         serde_json::json!(shown).to_string()
