@@ -254,9 +254,7 @@ impl Factor {
     pub fn dim(&self) -> usize {
         self.n
     }
-}
 
-impl Factor {
     /// The lower triangle of a simplicial factor, for solves split into their forward and
     /// backward halves and forward solves of sparse right-hand sides; `None` for a supernodal
     /// one ([`SpdSolver::for_solves`] factors are always simplicial).

@@ -95,7 +95,7 @@ impl Constraints {
     /// are dropped with every row after them (the factor's leading block stays valid), new
     /// ones appended while the multiply-adds spent stay within `budget`.
     fn update(&mut self, a: &Lower, wanted: &[Row], budget: usize) -> Update {
-        if self.work.dense().len() != a.dim() {
+        if !self.y.is_empty() && self.work.dense().len() != a.dim() {
             // Rows of another factor (never in practice: a region's rows and factors are
             // built together) would index out of it.
             self.reset();
@@ -455,12 +455,11 @@ impl Preview {
             Some(anchor) => {
                 let phi0 = value[&anchor];
                 let field = self.field_factor.lower()?;
-                let w0 = self
+                let mut w = self
                     .field_rows
                     .constrain_fixed(&|k| value.get(&(k[0] as u32)).map_or(0.0, |v| v - phi0));
-                let mut w = faer::Mat::from_fn(nf, 1, |k, _| w0[k]);
-                field.backward(w.as_mut());
-                let theta = field.unknowns(w.as_ref(), 0);
+                field.backward(faer::MatMut::from_column_major_slice_mut(&mut w, nf, 1));
+                let theta = field.unknowns(faer::MatRef::from_column_major_slice(&w, nf, 1), 0);
                 let shift = phi0 - theta[anchor as usize];
                 theta.iter().map(|t| t + shift).collect()
             }
@@ -495,8 +494,7 @@ impl Preview {
             });
         }
         lower.backward(w.as_mut());
-        let x = [lower.unknowns(w.as_ref(), 0), lower.unknowns(w.as_ref(), 1)];
-        let [u, v] = x;
+        let (u, v) = (lower.unknowns(w.as_ref(), 0), lower.unknowns(w.as_ref(), 1));
         let t3 = clock();
         let mut constrained = vec![false; nf];
         for c in crossings.iter().flatten() {
@@ -554,8 +552,8 @@ impl Preview {
         }
     }
 
-    /// Brings the rows of the three systems to `wanted`, adding rows for at most `budget`
-    /// unknowns solved for; whether complete.
+    /// Brings the rows of the three systems to `wanted`, spending at most about `budget`
+    /// multiply-adds on new rows; whether complete.
     fn add_rows(&mut self, lap: &Lower, wanted: &Wanted, mut budget: usize) -> bool {
         let Some(field) = self.field_factor.lower() else {
             return false;
