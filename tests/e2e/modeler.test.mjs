@@ -541,21 +541,28 @@ test("a fast stroke keeps the positions the browser merged into one pointer even
     const t = k / 16;
     arc.push([cx - 90 + 180 * t, cy + 80 + 40 * Math.sin(Math.PI * t)]);
   }
-  const count = await page.evaluate((arc) => {
+  const count = await page.evaluate(async (arc) => {
     const canvas = document.getElementById("canvas");
+    const pause = () => new Promise((r) => setTimeout(r, 3));
     const init = ([x, y], type) => ({
       bubbles: true, cancelable: true, pointerId: 7, pointerType: "mouse", isPrimary: true,
       clientX: x, clientY: y, button: type === "pointermove" ? -1 : 0,
       buttons: type === "pointerup" ? 0 : 1, pressure: type === "pointerup" ? 0 : 0.5,
     });
-    const move = (pts) => {
-      const merged = pts.map((p) => new PointerEvent("pointermove", init(p, "pointermove")));
+    // Each merged position is an event of its own, made (time-stamped) 3 ms after the one
+    // before, and all of them are handed on at once with the last.
+    const move = async (pts) => {
+      const merged = [];
+      for (const p of pts) {
+        await pause();
+        merged.push(new PointerEvent("pointermove", init(p, "pointermove")));
+      }
       const e = new PointerEvent("pointermove", { ...init(pts[pts.length - 1], "pointermove"), coalescedEvents: merged });
       canvas.dispatchEvent(e);
       return e.getCoalescedEvents().length;
     };
     canvas.dispatchEvent(new PointerEvent("pointerdown", init(arc[0], "pointerdown")));
-    const n = move(arc.slice(1, 9)) + move(arc.slice(9));
+    const n = (await move(arc.slice(1, 9))) + (await move(arc.slice(9)));
     canvas.dispatchEvent(new PointerEvent("pointerup", init(arc[16], "pointerup")));
     return n;
   }, arc);
@@ -569,6 +576,10 @@ test("a fast stroke keeps the positions the browser merged into one pointer even
   assert.equal(stroke.input.samples.length, 17);
   const xs = stroke.input.samples.map((p) => p[0]);
   for (let k = 1; k < xs.length; k++) assert.ok(xs[k] > xs[k - 1], JSON.stringify(xs));
+  // Each sample keeps its own event's time (3 ms or more apart), not the moment the merged
+  // events were handed on together.
+  const ts = stroke.input.samples.map((p) => p[3]);
+  for (let k = 1; k < ts.length; k++) assert.ok(ts[k] >= ts[k - 1] + 2.5, JSON.stringify(ts));
   // The surface stroke follows the arc, not the chord between the two events' positions.
   assert.ok(stroke.points.length >= 12, `${stroke.points.length} surface points`);
   await page.close();

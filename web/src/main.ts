@@ -737,7 +737,7 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
     noteInteraction(1);
     capturePointer(canvas, e.pointerId);
     const [x, y] = px(e);
-    h.pointer_down(e.pointerId, x, y, e.button, modifiers(e), e.pressure, e.pointerType);
+    h.pointer_down(e.pointerId, x, y, e.button, modifiers(e), e.pressure, e.pointerType, e.timeStamp);
     lastAt = [x, y];
     const c = h.hover_cursor(x, y);
     canvas.style.cursor = c === "grab" ? "grabbing" : c;
@@ -771,9 +771,9 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
     const merged = typeof e.getCoalescedEvents === "function" ? e.getCoalescedEvents() : [];
     for (const m of merged.slice(0, -1)) {
       const [mx, my] = px(m);
-      h.pointer_sample(m.pointerId, mx, my, m.pressure);
+      h.pointer_sample(m.pointerId, mx, my, m.pressure, m.timeStamp);
     }
-    h.pointer_move(e.pointerId, x, y, e.pressure);
+    h.pointer_move(e.pointerId, x, y, e.pressure, e.timeStamp);
     pumpWorker();
     showDrawingProblem(h);
   });

@@ -530,7 +530,9 @@ impl Handle {
     /// `modifiers`: bit 0 shift, bit 1 ctrl/meta, bit 2 alt. In the region, u and v modes a
     /// plain left press starts a stroke (or a region drag); anything else navigates.
     /// `pressure` and `device` (the event's `pressure` and `pointerType`) are recorded with a
-    /// stroke's samples; they may be left out. (The arguments are the DOM event's fields, passed
+    /// stroke's samples; they may be left out, and so may `time`, the event's `timeStamp`
+    /// (milliseconds on the `performance.now` clock; the present time when left out), from
+    /// which a stroke's sample times count. (The arguments are the DOM event's fields, passed
     /// flat across the wasm boundary.)
     #[allow(clippy::too_many_arguments)]
     pub fn pointer_down(
@@ -542,6 +544,7 @@ impl Handle {
         modifiers: u32,
         pressure: Option<f32>,
         device: Option<String>,
+        time: Option<f64>,
     ) {
         if self.mode == Mode::Navigate && button == 0 && modifiers == 0 && self.box_drag.is_none() {
             if let Some(drag) = self
@@ -597,7 +600,7 @@ impl Handle {
                         samples: vec![sample(x, y, pressure, 0.0)],
                         pressures: vec![pen_pressure(&device, pressure)],
                         device,
-                        t0: now_ms(),
+                        t0: event_time(time),
                     });
                     self.preview_points = 0;
                     self.checked_points = 0;
@@ -630,9 +633,19 @@ impl Handle {
     /// order, before the event itself goes to [`Handle::pointer_move`]): a stroke being drawn
     /// records it (pointer sample and surface point) without previewing or redrawing, so a
     /// fast stroke keeps every position the pointer passed, not one per frame. Other drags
-    /// (the view, a feature's box) take the event's own position only.
-    pub fn pointer_sample(&mut self, id: i32, x: f32, y: f32, pressure: Option<f32>) {
-        if self.box_drag.is_some() || !self.record_sample(id, x, y, pressure) {
+    /// (the view, a feature's box) take the event's own position only. `time` is the merged
+    /// event's own `timeStamp` (milliseconds on the `performance.now` clock), which can be up
+    /// to a frame earlier than the moment it is handed on; left out, the sample gets the
+    /// present time.
+    pub fn pointer_sample(
+        &mut self,
+        id: i32,
+        x: f32,
+        y: f32,
+        pressure: Option<f32>,
+        time: Option<f64>,
+    ) {
+        if self.box_drag.is_some() || !self.record_sample(id, x, y, pressure, time) {
             return;
         }
         if matches!(self.mode, Mode::Feature | Mode::Section) {
@@ -642,13 +655,22 @@ impl Handle {
         }
     }
 
-    /// Records a pointer sample of the stroke being drawn with pointer `id`; whether one is.
-    fn record_sample(&mut self, id: i32, x: f32, y: f32, pressure: Option<f32>) -> bool {
+    /// Records a pointer sample of the stroke being drawn with pointer `id` (at `time`, or now
+    /// when that is left out or not finite); whether one is.
+    fn record_sample(
+        &mut self,
+        id: i32,
+        x: f32,
+        y: f32,
+        pressure: Option<f32>,
+        time: Option<f64>,
+    ) -> bool {
         let Some(d) = self.drawing.as_mut().filter(|d| d.id == id) else {
             return false;
         };
         if d.samples.len() < MAX_POINTER_SAMPLES && x.is_finite() && y.is_finite() {
-            d.samples.push(sample(x, y, pressure, now_ms() - d.t0));
+            d.samples
+                .push(sample(x, y, pressure, event_time(time) - d.t0));
         }
         true
     }
@@ -670,13 +692,21 @@ impl Handle {
         }
     }
 
-    /// Pointer moved; returns whether the view changed. `pressure` may be left out.
-    pub fn pointer_move(&mut self, id: i32, x: f32, y: f32, pressure: Option<f32>) -> bool {
+    /// Pointer moved; returns whether the view changed. `pressure` and `time` (the event's
+    /// `timeStamp`, as for [`Handle::pointer_down`]) may be left out.
+    pub fn pointer_move(
+        &mut self,
+        id: i32,
+        x: f32,
+        y: f32,
+        pressure: Option<f32>,
+        time: Option<f64>,
+    ) -> bool {
         if self.box_drag.as_ref().is_some_and(|b| b.id == id) {
             self.box_move(x, y);
             return false;
         }
-        let drawing = self.record_sample(id, x, y, pressure);
+        let drawing = self.record_sample(id, x, y, pressure, time);
         if drawing && matches!(self.mode, Mode::Feature | Mode::Section) {
             self.feature_move(x, y);
             return false;
@@ -2481,6 +2511,11 @@ fn sample(x: f32, y: f32, pressure: Option<f32>, t: f64) -> [f64; 4] {
         round(p, 0.001),
         round(t.max(0.0), 0.1),
     ]
+}
+
+/// An event's time stamp when it has a finite one, else the present time (milliseconds).
+fn event_time(time: Option<f64>) -> f64 {
+    time.filter(|t| t.is_finite()).unwrap_or_else(now_ms)
 }
 
 /// The page's (or the worker's) clock in milliseconds.

@@ -143,8 +143,8 @@ async fn the_webgl2_renderer_draws_the_demo_model() {
     // the view's pixels: a region painted from the centre is the same in both.
     let paint = |h: &mut Handle| -> serde_json::Value {
         h.set_mode("paint").expect("mode");
-        h.pointer_down(1, 160.0, 120.0, 0, 0, Some(0.5), None);
-        h.pointer_move(1, 170.0, 124.0, Some(0.5));
+        h.pointer_down(1, 160.0, 120.0, 0, 0, Some(0.5), None, None);
+        h.pointer_move(1, 170.0, 124.0, Some(0.5), None);
         h.pointer_up(1);
         let s: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
         assert!(h.undo(), "painted: {}", h.message());
@@ -214,9 +214,9 @@ fn strokes_drawn_through_the_handle_are_solved_exactly() {
     // Without a renderer the handle assumes an 800 x 600 view; the fitted plane covers its middle.
     let draw = |h: &mut Handle, mode: &str, pts: &[(f32, f32)]| {
         h.set_mode(mode).expect("mode");
-        h.pointer_down(1, pts[0].0, pts[0].1, 0, 0, None, None);
+        h.pointer_down(1, pts[0].0, pts[0].1, 0, 0, None, None, None);
         for &(x, y) in &pts[1..] {
-            h.pointer_move(1, x, y, None);
+            h.pointer_move(1, x, y, None, None);
         }
         h.pointer_up(1);
     };
@@ -238,8 +238,8 @@ fn strokes_drawn_through_the_handle_are_solved_exactly() {
     draw(&mut h, "u", &[(2.0, 2.0), (10.0, 10.0)]);
     assert_eq!(state(&h)["strokes"], 2);
     assert!(!h.message().is_empty());
-    h.pointer_down(2, f32::NAN, f32::NAN, 0, 0, None, None);
-    h.pointer_move(2, f32::NAN, 1.0, None);
+    h.pointer_down(2, f32::NAN, f32::NAN, 0, 0, None, None, None);
+    h.pointer_move(2, f32::NAN, 1.0, None, None);
     h.pointer_up(2);
     assert_eq!(state(&h)["strokes"], 2);
     h.remove_last_stroke();
@@ -257,9 +257,18 @@ fn a_stroke_records_its_pointer_samples_pressure_and_camera() {
         (400.0, 300.0),
         (520.0, 310.0),
     ];
-    h.pointer_down(7, pts[0].0, pts[0].1, 0, 0, Some(0.2), Some("pen".into()));
+    h.pointer_down(
+        7,
+        pts[0].0,
+        pts[0].1,
+        0,
+        0,
+        Some(0.2),
+        Some("pen".into()),
+        None,
+    );
     for (k, &(x, y)) in pts[1..].iter().enumerate() {
-        h.pointer_move(7, x, y, Some(0.4 + 0.2 * k as f32));
+        h.pointer_move(7, x, y, Some(0.4 + 0.2 * k as f32), None);
     }
     h.pointer_up(7);
     let session: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
@@ -301,9 +310,9 @@ fn a_stroke_records_its_pointer_samples_pressure_and_camera() {
     let again: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
     assert_eq!(again["strokes"][0]["input"], *input);
     h.set_mode("u").expect("mode");
-    h.pointer_down(8, 330.0, 200.0, 0, 0, None, None);
-    h.pointer_move(8, 335.0, 300.0, None);
-    h.pointer_move(8, 330.0, 400.0, None);
+    h.pointer_down(8, 330.0, 200.0, 0, 0, None, None, None);
+    h.pointer_move(8, 335.0, 300.0, None, None);
+    h.pointer_move(8, 330.0, 400.0, None, None);
     h.pointer_up(8);
     let two: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
     assert_eq!(two["strokes"][1]["input"]["device"], "mouse");
@@ -329,9 +338,9 @@ fn the_mirror_plane_can_be_chosen() {
     h.set_mode("v").expect("mode");
     // A short v stroke in the upper part of the view, clear of the plane; the session after it.
     let draw = |h: &mut Handle| -> serde_json::Value {
-        h.pointer_down(1, 300.0, 215.0, 0, 0, None, None);
-        h.pointer_move(1, 400.0, 212.0, None);
-        h.pointer_move(1, 500.0, 215.0, None);
+        h.pointer_down(1, 300.0, 215.0, 0, 0, None, None, None);
+        h.pointer_move(1, 400.0, 212.0, None, None);
+        h.pointer_move(1, 500.0, 215.0, None, None);
         h.pointer_up(1);
         let s: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
         let n = s["strokes"].as_array().map_or(0, Vec::len);
@@ -399,9 +408,9 @@ fn the_mirror_plane_can_be_chosen() {
     // centre), seen from the front; the session after it.
     let draw_left = |h: &mut Handle| -> serde_json::Value {
         h.set_orbit(0.0, 0.0);
-        h.pointer_down(1, 330.0, 240.0, 0, 0, None, None);
-        h.pointer_move(1, 332.0, 300.0, None);
-        h.pointer_move(1, 330.0, 360.0, None);
+        h.pointer_down(1, 330.0, 240.0, 0, 0, None, None, None);
+        h.pointer_move(1, 332.0, 300.0, None, None);
+        h.pointer_move(1, 330.0, 360.0, None, None);
         h.pointer_up(1);
         serde_json::from_str(&h.session_json()).expect("JSON")
     };
@@ -428,9 +437,9 @@ fn the_mirror_plane_can_be_chosen() {
         "{n:?}"
     );
     h.set_orbit(0.0, 0.0);
-    h.pointer_down(1, 300.0, 340.0, 0, 0, None, None);
-    h.pointer_move(1, 400.0, 345.0, None);
-    h.pointer_move(1, 500.0, 340.0, None);
+    h.pointer_down(1, 300.0, 340.0, 0, 0, None, None, None);
+    h.pointer_move(1, 400.0, 345.0, None, None);
+    h.pointer_move(1, 500.0, 340.0, None, None);
     h.pointer_up(1);
     let s: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
     assert_eq!(
@@ -500,13 +509,13 @@ fn with_a_worker_the_design_arrives_later_and_matches_a_local_solve() {
     let mut previews = 0;
     for (mode, pts) in [("u", &u_stroke), ("v", &v_stroke)] {
         local.set_mode(mode).expect("mode");
-        local.pointer_down(1, pts[0].0, pts[0].1, 0, 0, None, None);
+        local.pointer_down(1, pts[0].0, pts[0].1, 0, 0, None, None, None);
         h.set_mode(mode).expect("mode");
-        h.pointer_down(1, pts[0].0, pts[0].1, 0, 0, None, None);
+        h.pointer_down(1, pts[0].0, pts[0].1, 0, 0, None, None, None);
         let kept = state(&h)["strokes"].as_u64().expect("count");
         for &(x, y) in &pts[1..] {
-            local.pointer_move(1, x, y, None);
-            h.pointer_move(1, x, y, None);
+            local.pointer_move(1, x, y, None, None);
+            h.pointer_move(1, x, y, None, None);
             // A live preview comes from the worker: the partial stroke is shown, not kept.
             // (Each preview shown waits as long as showing it took before the next is asked
             // for, so these instant moves get about one each.)
@@ -542,9 +551,9 @@ fn with_a_worker_the_design_arrives_later_and_matches_a_local_solve() {
 
     // A stroke the worker refuses (crossing a u stroke): the message, nothing kept.
     h.set_mode("u").expect("mode");
-    h.pointer_down(2, crossing_u[0].0, crossing_u[0].1, 0, 0, None, None);
+    h.pointer_down(2, crossing_u[0].0, crossing_u[0].1, 0, 0, None, None, None);
     for &(x, y) in &crossing_u[1..] {
-        h.pointer_move(2, x, y, None);
+        h.pointer_move(2, x, y, None, None);
     }
     h.pointer_up(2);
     assert_eq!(state(&h)["solving"], true, "the edit waits for the worker");
@@ -577,9 +586,9 @@ fn with_a_worker_the_design_arrives_later_and_matches_a_local_solve() {
     // A worker that stops: the waiting edit is solved here.
     let draw_v = |h: &mut Handle, pts: &[(f32, f32)]| {
         h.set_mode("v").expect("mode");
-        h.pointer_down(3, pts[0].0, pts[0].1, 0, 0, None, None);
+        h.pointer_down(3, pts[0].0, pts[0].1, 0, 0, None, None, None);
         for &(x, y) in &pts[1..] {
-            h.pointer_move(3, x, y, None);
+            h.pointer_move(3, x, y, None, None);
         }
         h.pointer_up(3);
     };
@@ -598,8 +607,8 @@ fn with_a_worker_the_design_arrives_later_and_matches_a_local_solve() {
     // A new region's first design comes from the worker too; a stroke drawn meanwhile waits
     // for it and lands on the new region.
     h.set_mode("region").expect("mode");
-    h.pointer_down(4, 400.0, 300.0, 0, 0, None, None);
-    h.pointer_move(4, 470.0, 300.0, None);
+    h.pointer_down(4, 400.0, 300.0, 0, 0, None, None, None);
+    h.pointer_move(4, 470.0, 300.0, None, None);
     h.pointer_up(4);
     assert_eq!(counts(&h), (Some(3), Some(true)), "{}", h.design_state());
     draw_v(&mut h, &[(360.0, 300.0), (400.0, 298.0), (440.0, 300.0)]);
@@ -727,10 +736,10 @@ fn a_stroke_crossing_one_of_its_family_is_flagged_while_drawn() {
     let mut h = grid_handle();
     h.set_mode("u").expect("mode");
     let stroke = |h: &mut Handle, id: i32, pts: &[(f32, f32)]| -> Vec<String> {
-        h.pointer_down(id, pts[0].0, pts[0].1, 0, 0, None, None);
+        h.pointer_down(id, pts[0].0, pts[0].1, 0, 0, None, None, None);
         let mut seen = Vec::new();
         for &(x, y) in &pts[1..] {
-            h.pointer_move(id, x, y, None);
+            h.pointer_move(id, x, y, None, None);
             seen.push(h.drawing_problem());
         }
         h.pointer_up(id);
@@ -846,9 +855,9 @@ fn a_pens_pressure_sizes_the_paint_brush() {
             .expect("grid");
         h.set_mode("paint").expect("mode");
         let dev = device.map(String::from);
-        h.pointer_down(1, 380.0, 300.0, 0, 0, Some(pressure), dev);
+        h.pointer_down(1, 380.0, 300.0, 0, 0, Some(pressure), dev, None);
         for k in 1..=4 {
-            h.pointer_move(1, 380.0 + 10.0 * k as f32, 300.0, Some(pressure));
+            h.pointer_move(1, 380.0 + 10.0 * k as f32, 300.0, Some(pressure), None);
         }
         h.pointer_up(1);
         let s: serde_json::Value = serde_json::from_str(&h.session_json()).expect("JSON");
@@ -893,9 +902,9 @@ fn draw_tent(h: &mut Handle, view: (f32, f32), x0: f64, reach: f64, y0: f64) {
             grid_pixel(view.0, view.1, [x, y0, z])
         })
         .collect();
-    h.pointer_down(7, pts[0].0, pts[0].1, 0, 0, None, None);
+    h.pointer_down(7, pts[0].0, pts[0].1, 0, 0, None, None, None);
     for &(x, y) in &pts[1..] {
-        h.pointer_move(7, x, y, None);
+        h.pointer_move(7, x, y, None, None);
     }
     h.pointer_up(7);
 }
@@ -1040,9 +1049,9 @@ fn a_feature_outline_drawn_above_the_surface_is_shown_where_the_pointer_went() {
         .iter()
         .map(|&p| grid_pixel(view.0, view.1, p))
         .collect();
-    h.pointer_down(3, pixels[0].0, pixels[0].1, 0, 0, None, None);
+    h.pointer_down(3, pixels[0].0, pixels[0].1, 0, 0, None, None, None);
     for &(x, y) in &pixels[1..] {
-        h.pointer_move(3, x, y, None);
+        h.pointer_move(3, x, y, None, None);
     }
     let shown: Vec<[f64; 3]> = serde_json::from_str(&h.drawing_json()).expect("JSON");
     assert_eq!(shown.len(), pixels.len(), "one point per pointer event");
@@ -1115,11 +1124,11 @@ fn with_a_worker_an_autosave_is_restored_there_with_its_history() {
 /// A press at `from` dragged to `to` in ten moves, none of which may turn the view (the box
 /// of the selected feature is grabbed).
 fn drag_box(h: &mut Handle, (x0, y0): (f32, f32), (x1, y1): (f32, f32)) {
-    h.pointer_down(6, x0, y0, 0, 0, None, None);
+    h.pointer_down(6, x0, y0, 0, 0, None, None, None);
     for k in 1..=10 {
         let t = k as f32 / 10.0;
         assert!(
-            !h.pointer_move(6, x0 + t * (x1 - x0), y0 + t * (y1 - y0), None),
+            !h.pointer_move(6, x0 + t * (x1 - x0), y0 + t * (y1 - y0), None, None),
             "no orbit"
         );
     }
@@ -1140,8 +1149,8 @@ fn dragging_the_selected_features_box_side_sets_its_width_in_one_step() {
     // Not selected: a press on the box's side orbits.
     let (x0, y0) = grid_pixel(view.0, view.1, [0.6, 0.5, 0.0]);
     let (x1, y1) = grid_pixel(view.0, view.1, [0.7, 0.5, 0.0]);
-    h.pointer_down(5, x0, y0, 0, 0, None, None);
-    assert!(h.pointer_move(5, x1, y1, None), "the view turns");
+    h.pointer_down(5, x0, y0, 0, 0, None, None, None);
+    assert!(h.pointer_move(5, x1, y1, None, None), "the view turns");
     h.pointer_up(5);
     assert!((width(&h) - 0.1).abs() < 1e-12);
     h.set_orbit(view.0, view.1);
