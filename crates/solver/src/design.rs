@@ -490,24 +490,54 @@ impl DesignSolver {
                 .filter(move |st| st.family == fam)
                 .flat_map(|st| st.chains.iter().map(Vec::as_slice))
         };
-        let u = param::solve_coordinate(
+        let (weight_u, weight_v) = (
+            param::tip_weights(mesh, &boundary, chains(Family::U)),
+            param::tip_weights(mesh, &boundary, chains(Family::V)),
+        );
+        let mut u = param::solve_coordinate(
             mesh,
             &grads,
             &target_u,
-            &param::tip_weights(mesh, &boundary, chains(Family::U)),
+            &weight_u,
             &groups(Family::U),
             &mut self.u_solver,
             Some(anchors),
         )?;
-        let v = param::solve_coordinate(
+        let mut v = param::solve_coordinate(
             mesh,
             &grads,
             &target_v,
-            &param::tip_weights(mesh, &boundary, chains(Family::V)),
+            &weight_v,
             &groups(Family::V),
             &mut self.v_solver,
             Some(anchors),
         )?;
+        // A local fold (a few flipped triangles) is repaired on a patch around it.
+        let kept = |fam: Family| {
+            let mut on = vec![false; mesh.vertex_count()];
+            for g in groups(fam) {
+                for &x in g {
+                    on[x as usize] = true;
+                }
+            }
+            on
+        };
+        param::repair_flips(
+            mesh,
+            &grads,
+            param::Coordinate {
+                values: &mut u,
+                target: &target_u,
+                weight: weight_u,
+                kept: kept(Family::U),
+            },
+            param::Coordinate {
+                values: &mut v,
+                target: &target_v,
+                weight: weight_v,
+                kept: kept(Family::V),
+            },
+        );
         let t4 = now();
         let timings = Timings {
             strokes: t1 - t0,

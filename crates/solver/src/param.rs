@@ -15,6 +15,12 @@
 //! end, and a triangle or two beside the end flip. Stiffening the end's ring makes u follow the
 //! target there instead: 18 test cases with 1-3 triangles flipped beside a stroke end have none
 //! (28 cases flipped before; with `stroke::flip_slivers` too, 8 are left).
+//!
+//! And where a few triangles still flip (a sharp crease of a coarse mesh, a stroke end where
+//! the scale reaches its clamp), [`repair_flips`] weighs them more and solves u and v again on a
+//! patch around them: 5 of those 8 cases (3-22 flips each) and 10 designs without curl
+//! reduction have none after 1-7 steps; the 3 left fold 6-8% of their triangles (the field's
+//! fold, not a local one).
 
 use crate::geometry::DVec3;
 use crate::linalg::{LinalgError, SpdSolver, SymmetricBuilder};
@@ -155,6 +161,224 @@ pub fn solve_coordinate(
         .collect())
 }
 
+/// Flip repair ([`repair_flips`]): each step multiplies the weight in eq. (2) of the faces still
+/// flipped by this. Measured on the design test cases with flips (under 2% of their triangles):
+/// 1.5 and 2 repaired all but one camel-head case (52 flips: 22 left with 1.5, 31 with 2); 3
+/// left a Spot region's 13 flips as they were, 4 left 2-13 on four cases. (Patches of 3 and 10
+/// rings instead of [`REPAIR_RINGS`] repaired the same cases, the camel head's to 34 and 23.)
+pub const REPAIR_FACTOR: f64 = 1.5;
+
+/// At most this many repair steps (the test cases that were repaired took 1-7).
+pub const REPAIR_STEPS: usize = 12;
+
+/// Repair stops after this many steps in a row without fewer flips than the best so far.
+const REPAIR_PATIENCE: usize = 3;
+
+/// The re-solved patch: the faces ever flipped and this many rings of faces around them.
+pub const REPAIR_RINGS: usize = 6;
+
+/// Designs with more of their triangles flipped than this are not repaired: such a fold is the
+/// field's, not a local one (the strongly curved discs of the tests fold 6-12%), and
+/// reweighting a few faces does not undo it.
+pub const REPAIR_MAX_FRACTION: f64 = 0.02;
+
+/// One coordinate of the design for [`repair_flips`].
+#[derive(Debug)]
+pub struct Coordinate<'a> {
+    /// Its values per vertex (repaired in place).
+    pub values: &'a mut [f64],
+    /// Desired gradient per face.
+    pub target: &'a [DVec3],
+    /// Per-face weight of eq. (2) ([`tip_weights`]).
+    pub weight: Vec<f64>,
+    /// Vertices whose value is kept: those on a stroke of this coordinate's family.
+    pub kept: Vec<bool>,
+}
+
+/// What [`repair_flips`] did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Repair {
+    /// Flipped triangles before.
+    pub before: usize,
+    /// Flipped triangles after.
+    pub after: usize,
+    /// Steps taken.
+    pub steps: usize,
+}
+
+/// Faces whose (u,v) orientation disagrees with the majority's (zero area counts as flipped).
+fn flipped_faces(mesh: &TriMesh, u: &[f64], v: &[f64]) -> Vec<usize> {
+    let area: Vec<f64> = mesh
+        .faces()
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| (u[i as usize], v[i as usize]));
+            (b.0 - a.0) * (c.1 - a.1) - (c.0 - a.0) * (b.1 - a.1)
+        })
+        .collect();
+    let positive = area.iter().filter(|&&a| a > 0.0).count();
+    let negative = area.iter().filter(|&&a| a < 0.0).count();
+    let sign = if positive >= negative { 1.0 } else { -1.0 };
+    (0..area.len())
+        .filter(|&f| !(area[f] * sign > 0.0))
+        .collect()
+}
+
+/// Removes a local fold of a solved design. Where a few triangles flip (under 2% of them: a
+/// sharp crease of a coarse mesh that the field crosses, a stroke end where the scale reaches
+/// its clamp), their weight in eq. (2) grows by [`REPAIR_FACTOR`] per step and u and v are
+/// solved again on a patch around them ([`REPAIR_RINGS`] rings of faces; values outside it
+/// and on strokes of the coordinate's family kept), until none is flipped or
+/// [`REPAIR_PATIENCE`] steps bring no improvement. The result is the best step's: the
+/// solution outside the patch and, inside, the minimizer of the reweighted energy given it;
+/// strokes keep their values exactly, and a design with no flipped triangle is not touched.
+/// `grads`: the mesh's [`crate::fem::all_hat_gradients`]. A patch whose system cannot be
+/// factored ends the repair with the best result so far.
+pub fn repair_flips(
+    mesh: &TriMesh,
+    grads: &[([DVec3; 3], f64)],
+    u: Coordinate<'_>,
+    v: Coordinate<'_>,
+) -> Repair {
+    let mut coords = [u, v];
+    let mut flipped = flipped_faces(mesh, coords[0].values, coords[1].values);
+    let mut repair = Repair {
+        before: flipped.len(),
+        after: flipped.len(),
+        steps: 0,
+    };
+    let nf = mesh.face_count();
+    if flipped.is_empty() || flipped.len() as f64 > REPAIR_MAX_FRACTION * nf as f64 {
+        return repair;
+    }
+    let nv = mesh.vertex_count();
+    // Faces around each vertex (compressed rows).
+    let mut first = vec![0usize; nv + 1];
+    for t in mesh.faces() {
+        for &x in t {
+            first[x as usize + 1] += 1;
+        }
+    }
+    for i in 0..nv {
+        first[i + 1] += first[i];
+    }
+    let mut around = vec![0u32; first[nv]];
+    let mut next = first.clone();
+    for (f, t) in mesh.faces().iter().enumerate() {
+        for &x in t {
+            around[next[x as usize]] = f as u32;
+            next[x as usize] += 1;
+        }
+    }
+    let mut ever = vec![false; nf];
+    let mut best = coords.each_ref().map(|c| c.values.to_vec());
+    let mut stale = 0;
+    while repair.steps < REPAIR_STEPS && repair.after > 0 && stale < REPAIR_PATIENCE {
+        repair.steps += 1;
+        for &f in &flipped {
+            ever[f] = true;
+            for c in coords.iter_mut() {
+                c.weight[f] *= REPAIR_FACTOR;
+            }
+        }
+        // The patch: vertices of the faces ever flipped, grown ring by ring.
+        let mut patch = vec![false; nv];
+        for (f, t) in mesh.faces().iter().enumerate() {
+            if ever[f] {
+                for &x in t {
+                    patch[x as usize] = true;
+                }
+            }
+        }
+        for _ in 0..REPAIR_RINGS {
+            let ring: Vec<usize> = (0..nv).filter(|&x| patch[x]).collect();
+            for x in ring {
+                for &f in &around[first[x]..first[x + 1]] {
+                    for &y in &mesh.faces()[f as usize] {
+                        patch[y as usize] = true;
+                    }
+                }
+            }
+        }
+        for c in coords.iter_mut() {
+            if solve_patch(mesh, grads, c, &patch).is_err() {
+                stale = REPAIR_PATIENCE;
+            }
+        }
+        if stale == REPAIR_PATIENCE {
+            break;
+        }
+        flipped = flipped_faces(mesh, coords[0].values, coords[1].values);
+        if flipped.len() < repair.after {
+            repair.after = flipped.len();
+            for (b, c) in best.iter_mut().zip(&coords) {
+                b.copy_from_slice(c.values);
+            }
+            stale = 0;
+        } else {
+            stale += 1;
+        }
+    }
+    for (b, c) in best.iter().zip(coords.iter_mut()) {
+        c.values.copy_from_slice(b);
+    }
+    repair
+}
+
+/// Minimizes one coordinate's (weighted) energy over the vertices of `patch` that it does not
+/// keep, the other values fixed.
+fn solve_patch(
+    mesh: &TriMesh,
+    grads: &[([DVec3; 3], f64)],
+    c: &mut Coordinate<'_>,
+    patch: &[bool],
+) -> Result<(), LinalgError> {
+    let mut unknown = vec![u32::MAX; patch.len()];
+    let mut n = 0usize;
+    for (x, slot) in unknown.iter_mut().enumerate() {
+        if patch[x] && !c.kept[x] {
+            *slot = n as u32;
+            n += 1;
+        }
+    }
+    if n == 0 {
+        return Ok(());
+    }
+    let mut a = SymmetricBuilder::new(n);
+    let mut rhs = vec![0.0; n];
+    for (f, t) in mesh.faces().iter().enumerate() {
+        let m = t.map(|x| unknown[x as usize]);
+        if m.iter().all(|&k| k == u32::MAX) {
+            continue;
+        }
+        let Some(&(g, ar)) = grads.get(f) else {
+            continue;
+        };
+        let ar = ar * c.weight[f];
+        for i in 0..3 {
+            if m[i] == u32::MAX {
+                continue;
+            }
+            rhs[m[i] as usize] += ar * c.target[f].dot(g[i]);
+            for j in 0..3 {
+                let k = ar * g[i].dot(g[j]);
+                if m[j] == u32::MAX {
+                    rhs[m[i] as usize] -= k * c.values[t[j] as usize];
+                } else if m[i] >= m[j] {
+                    a.add_sym(m[i] as usize, m[j] as usize, k);
+                }
+            }
+        }
+    }
+    let x = SpdSolver::default().factor(&a)?.solve(&rhs);
+    for (v, &k) in c.values.iter_mut().zip(&unknown) {
+        if k != u32::MAX {
+            *v = x[k as usize];
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -178,5 +402,68 @@ mod tests {
         }
         assert!(m.positions()[at(0, 3) as usize][0] == 0.0);
         assert!(w.iter().filter(|&&x| x > 1.0).count() >= 12);
+    }
+
+    #[test]
+    fn repair_unfolds_a_local_fold_and_keeps_stroke_values() {
+        let m = grid(24);
+        let row = 25;
+        let at = |x: usize, y: usize| y * row + x;
+        let grads = crate::fem::all_hat_gradients(&m);
+        let nf = m.face_count();
+        let (tu, tv) = (vec![DVec3::X; nf], vec![DVec3::Y; nf]);
+        let exact_u: Vec<f64> = m.positions().iter().map(|p| p[0]).collect();
+        let exact_v: Vec<f64> = m.positions().iter().map(|p| p[1]).collect();
+        // A u stroke along the column x = 10/24, its value a little off the exact one.
+        let mut kept_u = vec![false; m.vertex_count()];
+        for y in 0..row {
+            kept_u[at(10, y)] = true;
+        }
+        let mut u = exact_u.clone();
+        for y in 0..row {
+            u[at(10, y)] += 0.01;
+        }
+        let mut v = exact_v.clone();
+        let repair = |u: &mut [f64], v: &mut [f64]| {
+            repair_flips(
+                &m,
+                &grads,
+                Coordinate {
+                    values: u,
+                    target: &tu,
+                    weight: vec![1.0; nf],
+                    kept: kept_u.clone(),
+                },
+                Coordinate {
+                    values: v,
+                    target: &tv,
+                    weight: vec![1.0; nf],
+                    kept: vec![false; m.vertex_count()],
+                },
+            )
+        };
+        // No flipped triangle: nothing changes.
+        let before = (u.clone(), v.clone());
+        let r = repair(&mut u, &mut v);
+        assert_eq!((r.before, r.after, r.steps), (0, 0, 0));
+        assert_eq!((&u, &v), (&before.0, &before.1));
+        // An interior vertex pushed two cells over folds the triangles around it.
+        let c = at(13, 12);
+        u[c] += 2.0 / 24.0;
+        v[c] -= 0.5 / 24.0;
+        let r = repair(&mut u, &mut v);
+        assert!(r.before >= 2, "{r:?}");
+        assert_eq!((r.after, r.steps), (0, 1), "{r:?}");
+        assert!(flipped_faces(&m, &u, &v).is_empty());
+        // The stroke keeps its values exactly; the folded vertex is back where the target puts
+        // it (up to the stroke's offset nearby), and far from the fold nothing moved.
+        for y in 0..row {
+            assert_eq!(u[at(10, y)], before.0[at(10, y)]);
+        }
+        assert!((u[c] - exact_u[c]).abs() < 0.01 && (v[c] - exact_v[c]).abs() < 1e-9);
+        assert_eq!(
+            (u[at(24, 24)], v[at(0, 0)]),
+            (before.0[at(24, 24)], before.1[at(0, 0)])
+        );
     }
 }

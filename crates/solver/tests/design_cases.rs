@@ -78,22 +78,19 @@ const KNOWN_SOLVE_FAILURES: &[(&str, usize, bool)] = &[
 /// the Spot patch with four curved strokes (see KNOWN_FLIPS).
 const KNOWN_CURL: &[(&str, usize, bool)] = &[("spot_disc_patch.obj", 4, true)];
 
-/// Flipped-triangle counts above zero: (mesh, strokes, curved, most flips allowed). The Spot
-/// patch's curved designs fold where the scale reaches its clamp, and on the Spot region with
-/// curved strokes a u and a v stroke cross obliquely. (Before the faces around stroke ends were
-/// stiffened, `param::TIP_FACTOR`, and slivers left by insertion flipped away,
-/// `stroke::flip_slivers`, 20 more cases flipped 1-3 triangles beside a stroke end or a sliver.)
+/// Flipped-triangle counts above zero: (mesh, strokes, curved, most flips allowed). The long
+/// curved fourth stroke (a v stroke) folds the design of this strongly curved patch, like the
+/// camel head: 6-8% of the triangles, away from the strokes; such a fold is the field's, and the
+/// local flip repair (`param::repair_flips`, for folds of under 2% of the triangles) leaves it.
+/// (Before the repair, 5 more cases flipped 3-22 triangles: the Spot patch with 2 and 3 curved
+/// strokes, where the scale reaches its clamp, and the Spot region with 4-6, under the nostril's
+/// sharp crease; before the faces around stroke ends were stiffened, `param::TIP_FACTOR`, and
+/// slivers left by insertion flipped away, `stroke::flip_slivers`, 20 more flipped 1-3 beside a
+/// stroke end or a sliver.)
 const KNOWN_FLIPS: &[(&str, usize, bool, usize)] = &[
-    ("spot_disc_patch.obj", 2, true, 6),
-    // The long curved fourth stroke (a v stroke) folds the design on this strongly curved patch,
-    // like the camel head: 6-8% of the triangles, away from the strokes.
-    ("spot_disc_patch.obj", 3, true, 3),
     ("spot_disc_patch.obj", 4, true, 1305),
-    ("spot_disc_patch.obj", 5, true, 1099),
-    ("spot_disc_patch.obj", 6, true, 1115),
-    ("spot_triangulated.obj", 4, true, 22),
-    ("spot_triangulated.obj", 5, true, 22),
-    ("spot_triangulated.obj", 6, true, 13),
+    ("spot_disc_patch.obj", 5, true, 1098),
+    ("spot_disc_patch.obj", 6, true, 1113),
 ];
 
 /// The camel head (a strongly curved, nearly closed disc) flips and, in one case, gets singular
