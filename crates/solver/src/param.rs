@@ -300,12 +300,10 @@ pub fn repair_flips(
                 }
             }
         }
-        for c in coords.iter_mut() {
-            if solve_patch(mesh, grads, c, &patch).is_err() {
-                stale = REPAIR_PATIENCE;
-            }
-        }
-        if stale == REPAIR_PATIENCE {
+        if !coords
+            .iter_mut()
+            .all(|c| solve_patch(mesh, grads, c, &patch).is_ok())
+        {
             break;
         }
         flipped = flipped_faces(mesh, coords[0].values, coords[1].values);
