@@ -18,7 +18,7 @@ use std::f64::consts::{PI, TAU};
 
 use crate::geometry::{pos, DVec3};
 use crate::linalg::{LinalgError, SpdSolver, SymmetricBuilder};
-use crate::mesh::{Connectivity, EdgeId, TriMesh};
+use crate::mesh::{Connectivity, EdgeId, Rows, TriMesh};
 use crate::stroke::{Family, Inserted};
 
 /// Per-face orthonormal tangent frames.
@@ -104,40 +104,6 @@ pub struct Field {
     pub tau: Vec<DVec3>,
     /// Faces whose angle was fixed by a stroke.
     pub constrained: Vec<bool>,
-}
-
-/// Items grouped by row in one array (compressed rows), in the order they came.
-struct Rows<T> {
-    first: Vec<usize>,
-    items: Vec<T>,
-}
-
-impl<T: Copy + Default> Rows<T> {
-    /// Rows `0..n` from `(row, item)` pairs (rows outside are dropped).
-    fn new(n: usize, pairs: impl Iterator<Item = (u32, T)> + Clone) -> Self {
-        let mut first = vec![0usize; n + 1];
-        for (r, _) in pairs.clone() {
-            if let Some(c) = first.get_mut(r as usize + 1) {
-                *c += 1;
-            }
-        }
-        for r in 0..n {
-            first[r + 1] += first[r];
-        }
-        let mut next = first.clone();
-        let mut items = vec![T::default(); first[n]];
-        for (r, x) in pairs {
-            if let Some(k) = next.get_mut(r as usize).filter(|_| (r as usize) < n) {
-                items[*k] = x;
-                *k += 1;
-            }
-        }
-        Self { first, items }
-    }
-
-    fn row(&self, r: usize) -> &[T] {
-        &self.items[self.first[r]..self.first[r + 1]]
-    }
 }
 
 /// Sum of the corner angles at each vertex.

@@ -24,7 +24,7 @@
 
 use crate::geometry::DVec3;
 use crate::linalg::{LinalgError, SpdSolver, SymmetricBuilder};
-use crate::mesh::TriMesh;
+use crate::mesh::{Rows, TriMesh};
 
 /// The weight in eq. (2) of a face with a corner at a stroke end inside the region (others
 /// weigh 1). Measured on the design test cases (28 of them flipped triangles with weight 1): 2
@@ -252,24 +252,13 @@ pub fn repair_flips(
         return repair;
     }
     let nv = mesh.vertex_count();
-    // Faces around each vertex (compressed rows).
-    let mut first = vec![0usize; nv + 1];
-    for t in mesh.faces() {
-        for &x in t {
-            first[x as usize + 1] += 1;
-        }
-    }
-    for i in 0..nv {
-        first[i + 1] += first[i];
-    }
-    let mut around = vec![0u32; first[nv]];
-    let mut next = first.clone();
-    for (f, t) in mesh.faces().iter().enumerate() {
-        for &x in t {
-            around[next[x as usize]] = f as u32;
-            next[x as usize] += 1;
-        }
-    }
+    let around = Rows::new(
+        nv,
+        mesh.faces()
+            .iter()
+            .enumerate()
+            .flat_map(|(f, t)| t.map(|x| (x, f as u32))),
+    );
     let mut ever = vec![false; nf];
     let mut best = coords.each_ref().map(|c| c.values.to_vec());
     let mut stale = 0;
@@ -293,7 +282,7 @@ pub fn repair_flips(
         for _ in 0..REPAIR_RINGS {
             let ring: Vec<usize> = (0..nv).filter(|&x| patch[x]).collect();
             for x in ring {
-                for &f in &around[first[x]..first[x + 1]] {
+                for &f in around.row(x) {
                     for &y in &mesh.faces()[f as usize] {
                         patch[y as usize] = true;
                     }

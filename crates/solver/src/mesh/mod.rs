@@ -196,6 +196,40 @@ pub(crate) fn norm(a: [f64; 3]) -> f64 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
+/// Items grouped by row in one array (compressed rows), in the order they came.
+pub(crate) struct Rows<T> {
+    first: Vec<usize>,
+    items: Vec<T>,
+}
+
+impl<T: Copy + Default> Rows<T> {
+    /// Rows `0..n` from `(row, item)` pairs (rows outside are dropped).
+    pub(crate) fn new(n: usize, pairs: impl Iterator<Item = (u32, T)> + Clone) -> Self {
+        let mut first = vec![0usize; n + 1];
+        for (r, _) in pairs.clone() {
+            if let Some(c) = first.get_mut(r as usize + 1) {
+                *c += 1;
+            }
+        }
+        for r in 0..n {
+            first[r + 1] += first[r];
+        }
+        let mut next = first.clone();
+        let mut items = vec![T::default(); first[n]];
+        for (r, x) in pairs {
+            if let Some(k) = next.get_mut(r as usize).filter(|_| (r as usize) < n) {
+                items[*k] = x;
+                *k += 1;
+            }
+        }
+        Self { first, items }
+    }
+
+    pub(crate) fn row(&self, r: usize) -> &[T] {
+        &self.items[self.first[r]..self.first[r + 1]]
+    }
+}
+
 #[cfg(test)]
 pub(crate) mod test_meshes {
     use super::TriMesh;
