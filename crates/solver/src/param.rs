@@ -172,7 +172,7 @@ pub const REPAIR_FACTOR: f64 = 1.5;
 pub const REPAIR_STEPS: usize = 12;
 
 /// Repair stops after this many steps in a row without fewer flips than the best so far.
-const REPAIR_PATIENCE: usize = 3;
+pub const REPAIR_PATIENCE: usize = 3;
 
 /// The re-solved patch: the faces ever flipped and this many rings of faces around them.
 pub const REPAIR_RINGS: usize = 6;
