@@ -25,6 +25,7 @@
 use crate::geometry::DVec3;
 use crate::linalg::{LinalgError, SpdSolver, SymmetricBuilder};
 use crate::mesh::{Rows, TriMesh};
+use crate::quality::flipped_faces;
 
 /// The weight in eq. (2) of a face with a corner at a stroke end inside the region (others
 /// weigh 1). Measured on the design test cases (28 of them flipped triangles with weight 1): 2
@@ -204,24 +205,6 @@ pub struct Repair {
     pub after: usize,
     /// Steps taken.
     pub steps: usize,
-}
-
-/// Faces whose (u,v) orientation disagrees with the majority's (zero area counts as flipped).
-fn flipped_faces(mesh: &TriMesh, u: &[f64], v: &[f64]) -> Vec<usize> {
-    let area: Vec<f64> = mesh
-        .faces()
-        .iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|i| (u[i as usize], v[i as usize]));
-            (b.0 - a.0) * (c.1 - a.1) - (c.0 - a.0) * (b.1 - a.1)
-        })
-        .collect();
-    let positive = area.iter().filter(|&&a| a > 0.0).count();
-    let negative = area.iter().filter(|&&a| a < 0.0).count();
-    let sign = if positive >= negative { 1.0 } else { -1.0 };
-    (0..area.len())
-        .filter(|&f| !(area[f] * sign > 0.0))
-        .collect()
 }
 
 /// Removes a local fold of a solved design. Where a few triangles flip (under 2% of them: a

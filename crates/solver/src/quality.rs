@@ -88,13 +88,21 @@ pub fn uv_signed_areas(mesh: &TriMesh, u: &[f64], v: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// Faces whose (u,v) orientation disagrees with the majority (zero area counts as disagreeing).
-pub fn flipped_triangles(mesh: &TriMesh, u: &[f64], v: &[f64]) -> usize {
+/// The faces whose (u,v) orientation disagrees with the majority (zero area counts as
+/// disagreeing), in order.
+pub fn flipped_faces(mesh: &TriMesh, u: &[f64], v: &[f64]) -> Vec<usize> {
     let areas = uv_signed_areas(mesh, u, v);
     let pos_count = areas.iter().filter(|&&a| a > 0.0).count();
     let neg_count = areas.iter().filter(|&&a| a < 0.0).count();
     let majority = if pos_count >= neg_count { 1.0 } else { -1.0 };
-    areas.iter().filter(|&&a| !(a * majority > 0.0)).count()
+    (0..areas.len())
+        .filter(|&f| !(areas[f] * majority > 0.0))
+        .collect()
+}
+
+/// How many faces' (u,v) orientation disagrees with the majority ([`flipped_faces`]).
+pub fn flipped_triangles(mesh: &TriMesh, u: &[f64], v: &[f64]) -> usize {
+    flipped_faces(mesh, u, v).len()
 }
 
 /// Area-weighted angle mismatch statistics, in degrees.
