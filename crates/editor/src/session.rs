@@ -33,6 +33,15 @@ pub const VERSION: u64 = 1;
 const MAX_STROKES: usize = 1000;
 const MAX_POINTS: usize = 100_000;
 const MAX_FACES: usize = 10_000_000;
+/// The largest magnitude any coordinate, distance or scale in a session may have (model units).
+/// Beyond it the page's single-precision views overflow and the solver's squares lose all
+/// precision; a session's numbers past it come from a damaged or hostile file.
+pub const MAX_MAGNITUDE: f64 = 1e30;
+
+/// Whether `x` is finite and within [`MAX_MAGNITUDE`].
+pub fn in_range(x: f64) -> bool {
+    x.is_finite() && x.abs() <= MAX_MAGNITUDE
+}
 
 /// Which mesh a session was made on.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -107,7 +116,7 @@ impl PointerInput {
                 let a = s.as_array().filter(|a| a.len() == 4)?;
                 let mut out = [0.0; 4];
                 for (o, x) in out.iter_mut().zip(a) {
-                    *o = x.as_f64().filter(|x| x.is_finite())?;
+                    *o = x.as_f64().filter(|x| in_range(*x))?;
                 }
                 (0.0..=1.0).contains(&out[2]).then_some(out)
             })
@@ -140,8 +149,13 @@ impl View {
     }
 
     fn from_value(w: &Value) -> Result<Self, String> {
-        let num = |k: &str| w.get(k).and_then(Value::as_f64).filter(|x| x.is_finite());
-        let bad = || "view must hold finite yaw, pitch, distance and target".to_string();
+        let num = |k: &str| w.get(k).and_then(Value::as_f64).filter(|x| in_range(*x));
+        let bad = || {
+            format!(
+                "view must hold yaw, pitch, distance and target, numbers of at most \
+                 {MAX_MAGNITUDE:e} in size (distance above 0)"
+            )
+        };
         let distance = num("distance").filter(|d| *d > 0.0).ok_or_else(bad)?;
         Ok(View {
             yaw: num("yaw").ok_or_else(bad)?,
@@ -201,7 +215,7 @@ fn point(v: &Value) -> Option<[f64; 3]> {
         return None;
     }
     let p = [a[0].as_f64()?, a[1].as_f64()?, a[2].as_f64()?];
-    p.iter().all(|x| x.is_finite()).then_some(p)
+    p.iter().all(|x| in_range(*x)).then_some(p)
 }
 
 fn points(v: Option<&Value>, what: &str) -> Result<Vec<[f64; 3]>, String> {
@@ -214,7 +228,9 @@ fn points(v: Option<&Value>, what: &str) -> Result<Vec<[f64; 3]>, String> {
     list.iter()
         .map(point)
         .collect::<Option<Vec<_>>>()
-        .ok_or(format!("{what}: points must be [x, y, z] finite numbers"))
+        .ok_or(format!(
+            "{what}: points must be [x, y, z] numbers of at most {MAX_MAGNITUDE:e} in size"
+        ))
 }
 
 fn pair(v: Option<&Value>, default: [f64; 2], what: &str) -> Result<[f64; 2], String> {
@@ -226,8 +242,10 @@ fn pair(v: Option<&Value>, default: [f64; 2], what: &str) -> Result<[f64; 2], St
         .filter(|a| a.len() == 2)
         .ok_or(format!("{what} must be [a, b]"))?;
     match (a[0].as_f64(), a[1].as_f64()) {
-        (Some(x), Some(y)) if x.is_finite() && y.is_finite() => Ok([x, y]),
-        _ => Err(format!("{what} must be two finite numbers")),
+        (Some(x), Some(y)) if in_range(x) && in_range(y) => Ok([x, y]),
+        _ => Err(format!(
+            "{what} must be two numbers of at most {MAX_MAGNITUDE:e} in size"
+        )),
     }
 }
 
@@ -259,8 +277,8 @@ fn region(v: Option<&Value>) -> Result<RegionSpec, String> {
                         seed,
                         radius: radius
                             .as_f64()
-                            .filter(|x| x.is_finite())
-                            .ok_or("geodesic_radius must be a number")?,
+                            .filter(|x| in_range(*x))
+                            .ok_or("geodesic_radius must be a number of at most 1e30")?,
                     }
                 } else if let Some(rings) = r.get("rings") {
                     let rings = rings
@@ -332,8 +350,10 @@ fn feature(i: usize, f: &Value) -> Result<FeatureSpec, String> {
         None | Some(Value::Null) => None,
         Some(w) => Some(
             w.as_f64()
-                .filter(|w| w.is_finite() && *w > 0.0)
-                .ok_or(format!("{what}: width must be a positive number"))?,
+                .filter(|w| in_range(*w) && *w > 0.0)
+                .ok_or(format!(
+                    "{what}: width must be a positive number of at most {MAX_MAGNITUDE:e}"
+                ))?,
         ),
     };
     use streamform_solver::feature::{MAX_WIDTH_FACTOR, MAX_WIDTH_PROFILE};
@@ -418,7 +438,9 @@ fn feature(i: usize, f: &Value) -> Result<FeatureSpec, String> {
 
 impl Session {
     /// Parses a session from JSON text.
+    /// A byte-order mark before the JSON (some editors write one) is skipped.
     pub fn parse(text: &str) -> Result<Self, String> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let v: Value = serde_json::from_str(text).map_err(|e| format!("not valid JSON: {e}"))?;
         Self::from_value(&v)
     }
@@ -759,12 +781,36 @@ mod tests {
             ("{\"region\": {\"seed\": [0,0,0]}}", "geodesic_radius"),
             ("{\"region\": 5}", "region"),
             ("{\"view\": {\"yaw\": 1}}", "view"),
+            (
+                "{\"view\": {\"yaw\": 0, \"pitch\": 0, \"distance\": 1, \"target\": [1e39, 0, 0]}}",
+                "view",
+            ),
+            (
+                "{\"view\": {\"yaw\": 1e308, \"pitch\": 0, \"distance\": 1, \"target\": [0, 0, 0]}}",
+                "view",
+            ),
+            (
+                "{\"view\": {\"yaw\": 0, \"pitch\": 0, \"distance\": 1e308, \"target\": [0, 0, 0]}}",
+                "view",
+            ),
+            ("{\"strokes\": [{\"family\": \"u\", \"points\": [[1e31, 0, 0]]}]}", "1e30"),
+            ("{\"features\": [{\"stroke\": [[0,0,0]], \"width\": 1e300}]}", "width"),
+            ("{\"features\": [{\"stroke\": [[0,0,0]], \"uv_offset\": [1e40, 0]}]}", "uv_offset"),
+            ("{\"features\": [{\"stroke\": [[0,0,0]], \"uv_scale\": [1e40, 1]}]}", "uv_scale"),
             ("not json", "JSON"),
         ];
         for (text, want) in cases {
             let e = Session::parse(text).expect_err(text);
             assert!(e.contains(want), "{text}: {e}");
         }
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_skipped() {
+        let s = Session::parse("\u{feff}{\"region\": \"all\"}").expect("parses");
+        assert_eq!(s.region, RegionSpec::All);
+        // Only one, and only in front.
+        assert!(Session::parse("{\"region\": \"all\"}\u{feff}").is_err());
     }
 
     #[test]
