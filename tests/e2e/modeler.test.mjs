@@ -24,6 +24,13 @@ const design = async (page) => {
 };
 
 
+/** Hides the mode hint drawn over the view (through the CSSOM: the page's policy refuses inline style sheets). */
+function hideHint(page) {
+  return page.evaluate(() => {
+    for (const el of document.querySelectorAll(".hint")) el.style.visibility = "hidden";
+  });
+}
+
 /** Pixels (share of the canvas) that differ by more than `tol` in any channel between two PNGs. */
 async function pixelDiff(page, a, b, tol = 24) {
   const [da, db] = [(await imageData(page, a)).data, (await imageData(page, b)).data];
@@ -39,7 +46,7 @@ async function pixelDiff(page, a, b, tol = 24) {
 /** The canvas alone: the mode hint drawn over it is hidden for comparisons. */
 async function shot(page, name) {
   await settle(page);
-  await page.addStyleTag({ content: ".hint { visibility: hidden; }" });
+  await hideHint(page);
   return page.locator("#canvas").screenshot({ path: name ? outPath(name) : undefined });
 }
 
@@ -146,6 +153,7 @@ test("features, undo/redo, reload, share links, malformed links and CLI replay",
   assert.equal(await design(page), designAfter);
 
   // Reload: the autosave restores the document and its history.
+  await page.evaluate(() => window.streamform.saved());
   await page.reload();
   await page.waitForFunction(() => document.body.dataset.ready === "true", null, { timeout: 60_000 });
   s = await state(page);
@@ -242,7 +250,7 @@ test("stroke list, mirror symmetry and feature sliders, one undo step each", asy
   await settle(page);
   const { cx, cy } = await design3(page);
   // The stroke under the pointer in the list is highlighted (amber) on the model.
-  await page.addStyleTag({ content: ".hint { visibility: hidden; }" });
+  await hideHint(page);
   const plain = await canvasStats(page);
   await page.locator("[data-testid=stroke-1]").hover();
   await settle(page);
@@ -444,26 +452,40 @@ test("a slow solve paints \"Solving…\" first and keeps the order of events", a
 
 test("with browser storage full, autosave keeps the document and the newest undo steps", async () => {
   const context = await ctx.browser.newContext({ viewport: { width: 1280, height: 800 } });
-  // Storage that refuses values longer than window.__storageLimit (a full quota, made small).
+  // A design store that refuses slots longer than window.__storageLimit (a full quota, made small).
   await context.addInitScript(() => {
-    const setItem = Storage.prototype.setItem;
-    Storage.prototype.setItem = function (key, value) {
-      if (value.length > (window.__storageLimit ?? Infinity)) throw new DOMException("full", "QuotaExceededError");
-      return setItem.call(this, key, value);
+    const put = IDBObjectStore.prototype.put;
+    IDBObjectStore.prototype.put = function (value, key) {
+      const size = typeof value?.session === "string" ? value.session.length + value.history.length : 0;
+      if (size > (window.__storageLimit ?? Infinity)) throw new DOMException("full", "QuotaExceededError");
+      return put.call(this, value, key);
     };
   });
   const page = await context.newPage();
   const open = async () => {
+    await page.goto("about:blank");
     await page.goto(`${ctx.server.url}?backend=gl`);
     await page.waitForFunction(() => document.body.dataset.ready === "true", null, { timeout: 60_000 });
   };
   await open();
   const { cx, cy } = await demoDesign(page);
   const stored = () =>
-    page.evaluate(() => {
-      const text = localStorage.getItem("streamform.autosave.v1");
-      const v = JSON.parse(text);
-      return { size: text.length, strokes: JSON.parse(v.session).strokes.length, steps: JSON.parse(v.history).past.length };
+    page.evaluate(async () => {
+      await window.streamform.saved();
+      const id = window.streamform.recent().find((d) => d.current).id;
+      const body = await new Promise((resolve, reject) => {
+        const r = indexedDB.open("streamform");
+        r.onerror = () => reject(r.error);
+        r.onsuccess = () => {
+          const g = r.result.transaction("body").objectStore("body").get(id);
+          g.onsuccess = () => resolve(g.result);
+        };
+      });
+      return {
+        size: body.session.length + body.history.length,
+        strokes: JSON.parse(body.session).strokes.length,
+        steps: JSON.parse(body.history).past.length,
+      };
     });
   const full = await stored();
   assert.deepEqual([full.strokes, full.steps], [3, 4]);
@@ -477,12 +499,13 @@ test("with browser storage full, autosave keeps the document and the newest undo
   assert.ok(await page.locator("[data-testid=error-banner]").isHidden());
   await open();
   assert.equal((await state(page)).strokes, 4, "reload restores the document");
-  // No room even for the document: a message, and the page keeps working.
+  // No room even for the document: a message, the last saved version kept, the page working.
   await page.evaluate(() => (window.__storageLimit = 100));
   await page.locator("[data-testid=mode-u]").click();
   await drag(page, [[cx + 110, cy - 30], [cx + 108, cy + 40], [cx + 110, cy + 110]]);
   assert.equal((await state(page)).strokes, 5);
-  assert.match(await page.locator("#error-text").innerText(), /storage is full/);
+  assert.match(await page.locator("#error-text").innerText(), /could not be saved in the browser/);
+  assert.equal((await stored()).strokes, 4, "the last saved version is kept");
   await context.close();
 });
 

@@ -1,7 +1,8 @@
 // The TypeScript shell: file loading (picker and drag-and-drop), export downloads, the info panel,
 // progress and error reporting. All modelling lives in the wasm handle.
 
-import init, { start, graphics, bench_load, bench_design, bench_features, Handle } from "./pkg/streamform_web.js";
+import init, { start, graphics, panicked, bench_load, bench_design, bench_features, Handle } from "./pkg/streamform_web.js";
+import { Designs, RECENT_SHOWN, pipe, toBase64Url } from "./persistence.js";
 
 interface MeshInfo {
   name: string;
@@ -65,6 +66,8 @@ interface DesignState {
 
 let handle: Handle | null = null;
 let design: DesignState | null = null;
+/** The designs kept in the browser, and which one is shown (set once the handle exists). */
+let designs: Designs | null = null;
 
 const HINTS: Record<string, string> = {
   navigate: "Drag: orbit · Right-drag / Shift-drag: pan · Wheel / pinch: zoom",
@@ -215,9 +218,7 @@ interface FeatureInfo {
 }
 
 const PROFILES = ["bump", "cosine", "ridge", "plateau", "step"];
-const AUTOSAVE_KEY = "streamform.autosave.v1";
-/** A session waiting for its mesh (share link or autosave made on a user's file). */
-let pendingSession: { session: string; history: string | null; hash: string; name: string } | null = null;
+const EMPTY_HISTORY = JSON.stringify({ past: [], future: [] });
 
 interface StrokeInfo {
   family: string;
@@ -397,125 +398,18 @@ function afterChange(h: Handle): void {
   showStrokes(h);
   const msg = h.message();
   if (msg) showError(msg);
-  autosave(h);
+  autosave();
 }
 
-let storageWarned = false;
-
-/**
- * Saves the session and its history in browser storage. When they do not fit (the storage holds a
- * few MB), the oldest undo steps (and the farthest redo steps) are left out, halving until they
- * fit; the document itself is always tried. If not even that fits, a message says so once.
- */
-function autosave(h: Handle): void {
-  // While an edit waits for the worker the document is still the one before it (and a restored
-  // autosave's history goes with the restored document): it is saved once the edit is done.
-  if ((JSON.parse(h.design_state()) as DesignState).solving) return;
-  const session = h.session_json();
-  let history: { past: unknown[]; future: unknown[] } = { past: [], future: [] };
-  try {
-    history = JSON.parse(h.history_json()) as typeof history;
-  } catch {
-    // A history that cannot be read back is not saved.
-  }
-  for (;;) {
-    try {
-      localStorage.setItem(AUTOSAVE_KEY, JSON.stringify({ session, history: JSON.stringify(history) }));
-      storageWarned = false;
-      return;
-    } catch {
-      const steps = history.past.length + history.future.length;
-      if (steps === 0) break;
-      history = {
-        past: history.past.slice(Math.ceil(history.past.length / 2)),
-        future: history.future.slice(Math.ceil(history.future.length / 2)),
-      };
-    }
-  }
-  if (!storageWarned) {
-    storageWarned = true;
-    showError("The browser's storage is full or off: this design is not autosaved. Use Save to keep it in a file.");
-  }
-}
-
-function toBase64Url(bytes: Uint8Array): string {
-  let bin = "";
-  for (const b of bytes) bin += String.fromCharCode(b);
-  return btoa(bin).replace(/\+/g, "-").replace(/\//g, "_").replace(/=+$/, "");
-}
-
-function fromBase64Url(text: string): Uint8Array {
-  if (!/^[A-Za-z0-9_-]*$/.test(text)) throw new Error("the link contains characters that do not belong in it");
-  const bin = atob(text.replace(/-/g, "+").replace(/_/g, "/"));
-  return Uint8Array.from(bin, (c) => c.charCodeAt(0));
-}
-
-async function pipe(bytes: Uint8Array, stream: CompressionStream | DecompressionStream, limit: number): Promise<Uint8Array> {
-  const reader = new Blob([bytes as BlobPart]).stream().pipeThrough(stream).getReader();
-  const parts: Uint8Array[] = [];
-  let total = 0;
-  for (;;) {
-    const { done, value } = await reader.read();
-    if (done) break;
-    total += value.length;
-    if (total > limit) throw new Error("the link's session is too large");
-    parts.push(value);
-  }
-  const out = new Uint8Array(total);
-  let o = 0;
-  for (const p of parts) {
-    out.set(p, o);
-    o += p.length;
-  }
-  return out;
+/** Saves the shown design in its slot of the browser's design store. */
+function autosave(): void {
+  designs?.save();
 }
 
 async function shareLink(h: Handle): Promise<string> {
   const json = new TextEncoder().encode(h.session_json());
   const packed = await pipe(json, new CompressionStream("deflate-raw"), 64 << 20);
   return `${location.origin}${location.pathname}${location.search}#s=${toBase64Url(packed)}`;
-}
-
-/** Opens the session in the URL fragment, if any. A bad link gives a message and an empty design. */
-async function openFragment(h: Handle): Promise<boolean> {
-  const m = /^#s=(.*)$/.exec(location.hash);
-  if (!m) return false;
-  try {
-    const bytes = await pipe(fromBase64Url(m[1]), new DecompressionStream("deflate-raw"), 16 << 20);
-    const json = new TextDecoder("utf-8", { fatal: true }).decode(bytes);
-    tryLoadSession(h, json, null);
-  } catch (e) {
-    showError(`This share link could not be opened: ${errorMessage(e)}. Starting with an empty design.`);
-    h.load_demo();
-    showInfo(h.info());
-  }
-  afterChange(h);
-  return true;
-}
-
-/** Loads a session (and history, for an autosave); when it needs another mesh, asks for it. */
-function tryLoadSession(h: Handle, session: string, history: string | null): void {
-  try {
-    if (history === null) h.load_session(session);
-    else h.restore_autosave(session, history);
-    pendingSession = null;
-    showInfo(h.info());
-    clearError();
-  } catch (e) {
-    const msg = errorMessage(e);
-    let mesh: { name?: string; hash?: string; builtin?: boolean } = {};
-    try {
-      mesh = (JSON.parse(session) as { mesh?: typeof mesh }).mesh ?? {};
-    } catch {
-      /* reported below */
-    }
-    if (mesh.hash && !mesh.builtin && msg.includes("open that file")) {
-      pendingSession = { session, history, hash: mesh.hash, name: mesh.name ?? "" };
-      showError(`${msg} Choose Open… and pick ${mesh.name || "the mesh"}.`);
-    } else {
-      showError(msg);
-    }
-  }
 }
 
 function showDesign(h: Handle): void {
@@ -539,7 +433,7 @@ function showDesign(h: Handle): void {
   for (const b of document.querySelectorAll<HTMLButtonElement>("button.mode")) {
     b.classList.toggle("active", b.dataset.mode === design.mode);
   }
-  $<HTMLButtonElement>("undo").disabled = !design.can_undo;
+  $<HTMLButtonElement>("undo").disabled = !design.can_undo && !designs?.previous;
   $<HTMLButtonElement>("redo").disabled = !design.can_redo;
   $("design-features").textContent = String(design.features);
   $("solving").hidden = !design.solving;
@@ -574,7 +468,11 @@ let lastError = "";
 /** Whether the banner shows why a stroke just drawn was refused (cleared by a mode change). */
 let strokeError = false;
 
+/** The longest message the banner shows (longer ones, e.g. echoing a file's text, are cut). */
+const MAX_MESSAGE = 300;
+
 function showError(message: string, fromStroke = false): void {
+  if (message.length > MAX_MESSAGE) message = `${message.slice(0, MAX_MESSAGE - 1)}…`;
   lastError = message;
   strokeError = fromStroke;
   $("error-text").textContent = message;
@@ -649,20 +547,26 @@ async function openFile(file: File): Promise<void> {
     return;
   }
   const h = handle;
+  const d = designs;
   try {
     if (file.name.toLowerCase().endsWith(".json")) {
-      const text = new TextDecoder("utf-8", { fatal: true }).decode(bytes);
-      await withProgress(`Opening ${file.name}…`, () => tryLoadSession(h, text, null));
+      let text: string;
+      try {
+        text = new TextDecoder("utf-8", { fatal: true }).decode(bytes);
+      } catch {
+        showError(`Could not open ${file.name}: it is not a text file (a session file is JSON text).`);
+        return;
+      }
+      // A session file opens as a design of its own (the one shown stays in Recent).
+      if (d) await withProgress(`Opening ${file.name}…`, () => d.openSession(text, EMPTY_HISTORY, null, true));
       afterChange(h);
       return;
     }
     const json = await withProgress(`Opening ${file.name}…`, () => h.open_file(file.name, bytes));
     clearError();
     showInfo(json);
-    const pending = pendingSession;
-    if (pending && (JSON.parse(h.mesh_ref()) as { hash: string }).hash === pending.hash) {
-      tryLoadSession(h, pending.session, pending.history);
-    }
+    // A new design on the new mesh; the one it replaced stays in Recent (Undo goes back to it).
+    await d?.started(bytes);
     afterChange(h);
   } catch (e) {
     showError(errorMessage(e));
@@ -790,7 +694,7 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
     const msg = h.message();
     if (msg) showError(msg, true);
     else if (`${design?.strokes}/${design?.features}/${design?.has_region}` !== before) clearError();
-    autosave(h);
+    autosave();
   };
   const up = (e: PointerEvent) => {
     noteInteraction(-1);
@@ -831,6 +735,71 @@ function wireCanvas(canvas: HTMLCanvasElement, h: Handle): void {
   resize();
 }
 
+/** Undo; with nothing left to undo after Demo or Open, back to the design they replaced. */
+function undo(h: Handle): void {
+  if (!design?.can_undo && designs?.previous) {
+    void designs.undoAcross().then(() => afterChange(h));
+    return;
+  }
+  edit(h, () => h.undo());
+}
+
+/** "3 minutes ago", "yesterday"… for the Recent menu. */
+function ago(t: number): string {
+  const s = Math.max(0, (Date.now() - t) / 1000);
+  if (s < 60) return "just now";
+  if (s < 3600) return `${Math.floor(s / 60)} min ago`;
+  if (s < 86400) return `${Math.floor(s / 3600)} h ago`;
+  return new Date(t).toLocaleDateString();
+}
+
+/** The Recent menu: the designs kept in this browser; a click opens one. */
+function wireRecent(h: Handle): void {
+  const menu = $("recent-menu");
+  const list = $("recent-list");
+  const close = () => (menu.hidden = true);
+  const fill = () => {
+    list.replaceChildren();
+    const rows = designs?.store.list().slice(0, RECENT_SHOWN) ?? [];
+    $("recent-empty").hidden = rows.length > 0;
+    rows.forEach((m, i) => {
+      const li = document.createElement("li");
+      const b = document.createElement("button");
+      b.dataset.testid = `recent-${i + 1}`;
+      if (m.id === designs?.current) b.classList.add("current");
+      const pic = document.createElement("img");
+      pic.alt = "";
+      if (m.thumb) pic.src = m.thumb;
+      const text = document.createElement("span");
+      const name = document.createElement("strong");
+      name.textContent = m.name;
+      const detail = document.createElement("small");
+      const pending = designs?.pending?.id === m.id ? " · waiting for its mesh" : "";
+      detail.textContent = `${m.strokes} stroke${m.strokes === 1 ? "" : "s"} · ${m.features} feature${m.features === 1 ? "" : "s"} · ${ago(m.updated)}${pending}`;
+      text.append(name, detail);
+      b.append(pic, text);
+      b.addEventListener("click", () => {
+        close();
+        if (m.id === designs?.current) return;
+        void designs?.open(m.id, true).then(() => afterChange(h));
+      });
+      li.append(b);
+      list.append(li);
+    });
+  };
+  $("recent").addEventListener("click", (e) => {
+    e.stopPropagation();
+    if (menu.hidden) fill();
+    menu.hidden = !menu.hidden;
+  });
+  document.addEventListener("pointerdown", (e) => {
+    if (!menu.hidden && !menu.contains(e.target as Node) && e.target !== $("recent")) close();
+  });
+  window.addEventListener("keydown", (e) => {
+    if (e.key === "Escape") close();
+  });
+}
+
 function wireUi(h: Handle): void {
   const input = $<HTMLInputElement>("file-input");
   $("open").addEventListener("click", () => input.click());
@@ -842,9 +811,10 @@ function wireUi(h: Handle): void {
   $("demo").addEventListener("click", () => {
     clearError();
     showInfo(h.load_demo());
-    afterChange(h);
+    void designs?.started(null).then(() => afterChange(h));
   });
-  $("undo").addEventListener("click", () => edit(h, () => h.undo()));
+  $("undo").addEventListener("click", () => undo(h));
+  wireRecent(h);
   $("redo").addEventListener("click", () => edit(h, () => h.redo()));
   $("save-session").addEventListener("click", () => {
     const stem = h.export_name("x").replace(/\.x$/, "");
@@ -853,6 +823,8 @@ function wireUi(h: Handle): void {
   $("share").addEventListener("click", () => {
     void shareLink(h).then(async (url) => {
       history.replaceState(null, "", url);
+      // Opening this link again (a reload) opens this design, not a copy of it.
+      designs?.shared(new URL(url).hash);
       $<HTMLInputElement>("share-url").value = url;
       $("share-box").hidden = false;
       try {
@@ -930,7 +902,8 @@ function wireUi(h: Handle): void {
     const ctrl = e.ctrlKey || e.metaKey;
     if (ctrl && e.key.toLowerCase() === "z") {
       e.preventDefault();
-      edit(h, () => (e.shiftKey ? h.redo() : h.undo()));
+      if (e.shiftKey) edit(h, () => h.redo());
+      else undo(h);
       return;
     }
     if (ctrl && e.key.toLowerCase() === "y") {
@@ -1094,7 +1067,7 @@ function watchGraphics(canvas: HTMLCanvasElement, h: Handle): void {
   poll();
 }
 
-function loop(h: Handle): void {
+function loop(h: Handle, canvas: HTMLCanvasElement): void {
   const keepMsaa = new URLSearchParams(location.search).get("msaa") === "always";
   let prevTick = 0;
   let prevDrewFull = false;
@@ -1110,14 +1083,18 @@ function loop(h: Handle): void {
         h.set_fast_frames(fast);
       }
       const drew = !graphicsLost && h.frame();
-      if (drew) drawnFrames++;
+      if (drew) {
+        drawnFrames++;
+        designs?.frameDrawn(canvas);
+      }
       prevDrewFull = drew && !fast;
       prevTick = now;
     } catch (e) {
       showError(`Drawing failed: ${errorMessage(e)}`);
     }
-    if (h.has_panicked()) {
-      showError("Streamform hit an internal error. Your last file is safe; please reload the page.");
+    // (A free function: after a trap the handle's own methods throw.)
+    if (panicked()) {
+      showError("Streamform hit an internal error. Your designs are kept in this browser: reload the page to go on (Recent lists them).");
       return;
     }
     requestAnimationFrame(tick);
@@ -1147,22 +1124,27 @@ async function main(): Promise<void> {
   wireUi(h);
   startWorker(h);
   showInfo(h.info());
-  // A share link wins over the autosave; the autosave restores the last session and its history.
-  if (!(await openFragment(h))) {
-    const saved = localStorage.getItem(AUTOSAVE_KEY);
-    if (saved) {
-      try {
-        const a = JSON.parse(saved) as { session: string; history: string };
-        tryLoadSession(h, a.session, a.history);
-      } catch (e) {
-        showError(`The autosaved session could not be restored (${errorMessage(e)}); starting fresh.`);
-      }
-    }
-  }
+  // A share link opens its design; without one, the design edited last opens.
+  const d = new Designs(h, {
+    error: (m) => showError(m),
+    clear: clearError,
+    info: showInfo,
+    refresh: () => {
+      showInfo(h.info());
+      afterChange(h);
+    },
+    progress: withProgress,
+  });
+  designs = d;
+  await d.start(location.hash);
+  // A link pasted into this tab's address bar opens as a design of its own.
+  window.addEventListener("hashchange", () => {
+    if (location.hash.startsWith("#s=")) void d.openLink(location.hash);
+  });
   showDesign(h);
   showFeatures(h);
   showStrokes(h);
-  loop(h);
+  loop(h, canvas);
   document.body.dataset.ready = "true";
 }
 
@@ -1201,6 +1183,10 @@ function stateOf(live: DesignState | null) {
   features: () => (handle ? (JSON.parse(handle.features_json()) as FeatureInfo[]) : []),
   /** The session JSON (what Save writes). */
   session: () => handle?.session_json() ?? null,
+  /** The designs kept in the browser, most recently edited first. */
+  recent: () => designs?.recent() ?? [],
+  /** Resolves once the saves started so far are written. */
+  saved: () => designs?.store.settled() ?? Promise.resolve(),
   /** Destroys the renderer's graphics device, as a driver reset would lose it (tests of the recovery). */
   loseGraphics: () => handle?.lose_graphics(),
   /** Sets the orbit angles in radians (deterministic views for tests). */
