@@ -195,6 +195,7 @@ test("features, undo/redo, reload, share links, malformed links and CLI replay",
   const b = verts(replayObj);
   assert.equal(a.length, b.length, "same vertex count");
   assert.equal(report.vertices, a.length);
+  assert.equal(report.mesh_hash_matches, true, "the page's demo bottle is the CLI's, to the bit");
   let lo = [Infinity, Infinity, Infinity];
   let hi = [-Infinity, -Infinity, -Infinity];
   let worst = 0;

@@ -2,6 +2,9 @@
 //!
 //! A closed, genus-0, manifold surface of revolution with a rounded-rectangle (superellipse)
 //! body, a shoulder that blends into a round neck, and a cap. About 18k triangles.
+//!
+//! Its trigonometry goes through `libm` (not the platform's maths library), so the bottle is the
+//! same to the bit natively and in wasm: a session saved on the page replays with a matching hash.
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -17,7 +20,7 @@ fn smoothstep(e0: f64, e1: f64, x: f64) -> f64 {
 
 /// Cross-section at height `y`: half-widths `(a, b)` and superellipse exponent `p`.
 fn section(y: f64) -> (f64, f64, f64) {
-    let bulge = 1.0 + 0.035 * (PI * (y / 1.45).clamp(0.0, 1.0)).sin();
+    let bulge = 1.0 + 0.035 * libm::sin(PI * (y / 1.45).clamp(0.0, 1.0));
     let (a0, b0, p0) = (0.55 * bulge, 0.32 * bulge, 2.8);
     let (a1, b1, p1) = (0.13, 0.13, 2.0);
     let k = smoothstep(1.4, 1.82, y);
@@ -32,9 +35,9 @@ fn section(y: f64) -> (f64, f64, f64) {
 fn ring_point(y: f64, scale: f64, phi: f64) -> [f64; 3] {
     let (a, b, p) = section(y);
     let e = 2.0 / p;
-    let (c, s) = (phi.cos(), phi.sin());
-    let x = a * scale * c.signum() * c.abs().powf(e);
-    let z = b * scale * s.signum() * s.abs().powf(e);
+    let (c, s) = (libm::cos(phi), libm::sin(phi));
+    let x = a * scale * c.signum() * libm::pow(c.abs(), e);
+    let z = b * scale * s.signum() * libm::pow(s.abs(), e);
     [x, y, z]
 }
 
@@ -48,19 +51,19 @@ fn profile() -> Vec<(f64, f64)> {
     // Bottom fillet.
     for i in 1..=6 {
         let t = FRAC_PI_2 * i as f64 / 6.0;
-        prof.push((0.06 * (1.0 - t.cos()), 0.9 + 0.1 * t.sin()));
+        prof.push((0.06 * (1.0 - libm::cos(t)), 0.9 + 0.1 * libm::sin(t)));
     }
     // Wall up to the top of the cap, denser on the shoulder.
     let n = 52;
     for i in 1..=n {
         let t = i as f64 / n as f64;
-        let y = 0.06 + (2.18 - 0.06) * (t - 0.06 * (2.0 * PI * t).sin() / (2.0 * PI));
+        let y = 0.06 + (2.18 - 0.06) * (t - 0.06 * libm::sin(2.0 * PI * t) / (2.0 * PI));
         prof.push((y, 1.0));
     }
     // Rounded top of the cap, then a flat top.
     for i in 1..=5 {
         let t = FRAC_PI_2 * i as f64 / 5.0;
-        prof.push((2.18 + 0.04 * t.sin(), 1.0 - 0.2 * (1.0 - t.cos())));
+        prof.push((2.18 + 0.04 * libm::sin(t), 1.0 - 0.2 * (1.0 - libm::cos(t))));
     }
     for i in (1..5).rev() {
         prof.push((2.22, 0.8 * i as f64 / 5.0));
