@@ -65,7 +65,7 @@ fn seed_of(mesh: &str) -> [f64; 3] {
 }
 
 /// Cases that do not meet the targets yet, kept here so that the test still guards them
-/// against getting worse and fails on any new one. Open work (see README, "Known gaps").
+/// against getting worse and fails on any new one. Open work (README, "Known limitations").
 /// Solves that fail: the synthetic strokes fold on the strongly curved camel head (a stroke that
 /// crosses itself, two v strokes that touch: refused, as they should be).
 const KNOWN_SOLVE_FAILURES: &[(&str, usize, bool)] = &[
