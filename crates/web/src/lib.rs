@@ -4,6 +4,7 @@
 //! forwarded as plain numbers and turned into camera motion here. Errors cross the boundary as
 //! `JsError` with a message meant for the designer; the document is never left half-changed.
 
+mod persist;
 mod render;
 pub mod worker;
 
@@ -26,6 +27,14 @@ use wasm_bindgen::prelude::*;
 pub use render::{BackendChoice, GpuVertex, LineVertex, Renderer};
 
 static PANICKED: AtomicBool = AtomicBool::new(false);
+
+/// Whether Rust code panicked (a bug): the module is then unusable (a trap leaves every handle
+/// borrowed, so its own methods throw), and the shell asks for a reload. A free function, so it
+/// answers after a trap too.
+#[wasm_bindgen]
+pub fn panicked() -> bool {
+    PANICKED.load(Ordering::SeqCst)
+}
 
 fn install_panic_hook() {
     static ONCE: std::sync::Once = std::sync::Once::new();
@@ -1165,8 +1174,11 @@ impl Handle {
         self.cancel_pending();
         self.switch_mesh_for(&s)
             .map_err(|e| JsError::new(&e.to_string()))?;
+        self.message.clear();
         self.set_view(s.view);
-        self.submit(
+        // A view that could not be used is said once the design has arrived.
+        let note = (!self.message.is_empty()).then(|| std::mem::take(&mut self.message));
+        self.submit_noted(
             Box::new(move |handle| {
                 handle.apply_session(&s, false)?;
                 if let Some(h) = &history {
@@ -1175,6 +1187,7 @@ impl Handle {
                 Ok(())
             }),
             record,
+            note,
         );
         Ok(())
     }
@@ -1804,12 +1817,22 @@ impl Handle {
 
     /// Puts the camera where a session saw the model.
     fn set_view(&mut self, v: Option<View>) {
-        if let Some(v) = v {
-            self.camera.yaw = v.yaw as f32;
-            self.camera.pitch = v.pitch as f32;
-            self.camera.distance = v.distance as f32;
-            self.camera.target = glam::Vec3::from_array(v.target.map(|x| x as f32));
-            self.dirty = true;
+        let Some(v) = v else {
+            return;
+        };
+        match persist::view_problem(&v, self.doc.mesh().bounding_box()) {
+            None => {
+                self.camera.yaw = (v.yaw % std::f64::consts::TAU) as f32;
+                self.camera.pitch = v.pitch as f32;
+                self.camera.distance = v.distance as f32;
+                self.camera.target = glam::Vec3::from_array(v.target.map(|x| x as f32));
+                self.dirty = true;
+            }
+            Some(why) => {
+                self.fit_view();
+                self.message =
+                    format!("The saved view was unusable ({why}): showing the whole model.");
+            }
         }
     }
 
@@ -1817,12 +1840,16 @@ impl Handle {
     fn session_with_view(&self) -> Session {
         let c = &self.camera;
         let mut s = self.session();
-        s.view = Some(View {
+        let view = View {
             yaw: c.yaw as f64,
             pitch: c.pitch as f64,
             distance: c.distance as f64,
             target: c.target.to_array().map(|x| x as f64),
-        });
+        };
+        // A camera that drifted out of range is not saved (the file would not load again).
+        s.view = persist::view_problem(&view, self.doc.mesh().bounding_box())
+            .is_none()
+            .then_some(view);
         s
     }
 
