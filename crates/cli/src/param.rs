@@ -8,37 +8,28 @@ use streamform_solver::io::{self, Format};
 
 use serde_json::{json, Value};
 
-/// Options shared by `param` and `edit`.
-struct Args<'a> {
+/// Options shared by `param` and `edit` (parsed in main.rs).
+pub struct Args<'a> {
     session: &'a str,
     out: Option<&'a str>,
     design: DesignOptions,
     edit: EditOptions,
 }
 
-fn args<'a>(rest: &[&'a str], session_flag: &str) -> Result<Args<'a>, String> {
-    let mut a = Args {
-        session: "",
-        out: None,
-        design: DesignOptions::default(),
-        edit: EditOptions::default(),
-    };
-    let mut it = rest.iter();
-    while let Some(&x) = it.next() {
-        match x {
-            f if f == session_flag => {
-                a.session = it.next().ok_or(format!("{session_flag} needs a file"))?
-            }
-            "--out" => a.out = Some(*it.next().ok_or("--out needs a file")?),
-            "--no-scale" => a.design = a.design.with_scale(false),
-            "--no-refine" if session_flag == "--session" => a.edit.refine = false,
-            other => return Err(format!("unknown option '{other}'")),
+impl<'a> Args<'a> {
+    /// `session`: the strokes / session file; `out`: the mesh to write; `scale: false` is
+    /// `--no-scale`, `refine: false` is `--no-refine` (only `edit` offers it).
+    pub fn new(session: &'a str, out: Option<&'a str>, scale: bool, refine: bool) -> Self {
+        Args {
+            session,
+            out,
+            design: DesignOptions::default().with_scale(scale),
+            edit: EditOptions {
+                refine,
+                ..EditOptions::default()
+            },
         }
     }
-    if a.session.is_empty() {
-        return Err(format!("needs {session_flag} FILE.json"));
-    }
-    Ok(a)
 }
 
 fn read_session(path: &str) -> Result<Session, String> {
@@ -78,8 +69,7 @@ fn write(path: &str, bytes: Vec<u8>) -> Result<(), String> {
     std::fs::write(path, bytes).map_err(|e| format!("cannot write {path}: {e}"))
 }
 
-pub fn run(mesh_path: &str, rest: &[&str]) -> Result<String, String> {
-    let a = args(rest, "--strokes")?;
+pub fn run(mesh_path: &str, a: Args) -> Result<String, String> {
     let mesh = crate::load(mesh_path)?;
     let s = read_session(a.session)?;
     let (tris, verts) = (mesh.face_count(), mesh.vertex_count());
@@ -98,8 +88,7 @@ pub fn run(mesh_path: &str, rest: &[&str]) -> Result<String, String> {
     Ok(report(tris, verts, &solver, &d, s.strokes.len(), a.design).to_string())
 }
 
-pub fn edit(mesh_path: &str, rest: &[&str]) -> Result<String, String> {
-    let a = args(rest, "--session")?;
+pub fn edit(mesh_path: &str, a: Args) -> Result<String, String> {
     let base = crate::load(mesh_path)?;
     let s = read_session(a.session)?;
     let (tris, verts) = (base.face_count(), base.vertex_count());
@@ -140,18 +129,7 @@ pub fn edit(mesh_path: &str, rest: &[&str]) -> Result<String, String> {
 
 /// `streamform replay SESSION.json [--mesh MESH] --out OUT`: rebuilds a session saved by the page
 /// (on the built-in model unless `--mesh` is given) and writes the edited mesh.
-pub fn replay(session_path: &str, rest: &[&str]) -> Result<String, String> {
-    let mut mesh_path = None;
-    let mut out = None;
-    let mut it = rest.iter();
-    while let Some(&x) = it.next() {
-        match x {
-            "--mesh" => mesh_path = Some(*it.next().ok_or("--mesh needs a file")?),
-            "--out" => out = Some(*it.next().ok_or("--out needs a file")?),
-            other => return Err(format!("unknown option '{other}'")),
-        }
-    }
-    let out = out.ok_or("replay needs --out OUT.glb|OUT.obj|OUT.stl")?;
+pub fn replay(session_path: &str, mesh_path: Option<&str>, out: &str) -> Result<String, String> {
     let fmt = Format::from_name(out)
         .filter(|f| matches!(f, Format::Obj | Format::Glb | Format::Stl))
         .ok_or_else(|| format!("{out}: --out must end in .glb, .obj or .stl"))?;
