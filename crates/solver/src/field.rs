@@ -578,3 +578,240 @@ fn finish(
         constrained: fixed.iter().map(Option::is_some).collect(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    //! The field's index is counted here from the per-face directions and the mesh geometry
+    //! alone: around each interior vertex, tau's angle against the spoke two neighbouring faces
+    //! share is compared in both faces (unfolding across that spoke is the discrete Levi-Civita
+    //! transport), and the angle defect is added. Neither the frames, nor `rho`, nor
+    //! `quality::vertex_indices` (which measures against each face's first spoke) are used.
+
+    use super::*;
+    use crate::design::{design, DesignOptions};
+    use crate::region::RegionSpec;
+
+    fn p(mesh: &TriMesh, v: u32) -> DVec3 {
+        DVec3::from_array(mesh.positions()[v as usize])
+    }
+
+    /// Index (in turns, not rounded) of `tau` at every interior vertex, `None` at boundary ones.
+    fn ring_indices(mesh: &TriMesh, tau: &[DVec3]) -> Vec<Option<f64>> {
+        let faces = mesh.faces();
+        let mut dir: HashMap<(u32, u32), usize> = HashMap::new();
+        for (f, t) in faces.iter().enumerate() {
+            for k in 0..3 {
+                dir.insert((t[k], t[(k + 1) % 3]), f);
+            }
+        }
+        let mut first_face: Vec<Option<usize>> = vec![None; mesh.vertex_count()];
+        let mut boundary = vec![false; mesh.vertex_count()];
+        for (f, t) in faces.iter().enumerate() {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                first_face[a as usize].get_or_insert(f);
+                if !dir.contains_key(&(b, a)) {
+                    boundary[a as usize] = true;
+                    boundary[b as usize] = true;
+                }
+            }
+        }
+        let normal = |f: usize| {
+            let [a, b, c] = faces[f].map(|v| p(mesh, v));
+            (b - a).cross(c - a).normalize()
+        };
+        // tau's angle in face f, measured from the spoke direction e, about f's normal.
+        let angle_to = |f: usize, e: DVec3| {
+            let t = tau[f];
+            e.cross(t).dot(normal(f)).atan2(e.dot(t))
+        };
+        (0..mesh.vertex_count())
+            .map(|v| {
+                let v = v as u32;
+                let f0 = first_face[v as usize]?;
+                if boundary[v as usize] {
+                    return None;
+                }
+                let (mut f, mut rotation, mut corners) = (f0, 0.0, 0.0);
+                loop {
+                    let t = faces[f];
+                    let k = t.iter().position(|&x| x == v).expect("v in its face");
+                    let (a, b) = (t[(k + 1) % 3], t[(k + 2) % 3]);
+                    let pv = p(mesh, v);
+                    corners += (p(mesh, a) - pv).angle_between(p(mesh, b) - pv);
+                    // Counter-clockwise about v, the next face shares spoke v -> b.
+                    let g = dir[&(v, b)];
+                    let e = p(mesh, b) - pv;
+                    rotation += wrap(angle_to(g, e) - angle_to(f, e));
+                    f = g;
+                    if f == f0 {
+                        break;
+                    }
+                }
+                Some((rotation + TAU - corners) / TAU)
+            })
+            .collect()
+    }
+
+    /// Interior vertices whose index is not 0 (each index must be an integer to 1e-9 turns).
+    fn singular(mesh: &TriMesh, tau: &[DVec3]) -> Vec<(usize, f64)> {
+        let idx = ring_indices(mesh, tau);
+        for (v, i) in idx.iter().enumerate() {
+            if let Some(i) = i {
+                assert!((i - i.round()).abs() < 1e-9, "vertex {v}: index {i} turns");
+            }
+        }
+        idx.iter()
+            .enumerate()
+            .filter_map(|(v, i)| i.filter(|i| i.round() != 0.0).map(|i| (v, i)))
+            .collect()
+    }
+
+    /// A jittered grid on the unit square lifted onto a bump and a saddle: a curved disc whose
+    /// interior vertices have angle defects of both signs.
+    fn curved_disc(n: usize) -> TriMesh {
+        let g = crate::geometry::unit_grid(n, 0.25);
+        let pts = g
+            .positions()
+            .iter()
+            .map(|&[x, y, _]| {
+                let z = 0.35 * (PI * x).sin() * (PI * y).sin() + 0.4 * (x - 0.5) * (y - 0.5);
+                [x, y, z]
+            })
+            .collect();
+        TriMesh::new(pts, g.faces().to_vec()).expect("curved disc")
+    }
+
+    fn reference_field(mesh: &TriMesh) -> Field {
+        let frames = Frames::new(mesh);
+        let conn = mesh.connectivity();
+        let duals = dual_edges(mesh, &conn, &frames, None);
+        reference(&frames, &duals).expect("solves")
+    }
+
+    #[test]
+    fn the_ring_count_finds_a_vortex_and_sums_to_two_on_a_sphere() {
+        // The counter itself can fail: a vortex on a flat grid has one vertex of index 1.
+        let m = crate::geometry::unit_grid(12, 0.2);
+        let centre = DVec3::new(0.52, 0.47, 0.0);
+        let vortex: Vec<DVec3> = m
+            .faces()
+            .iter()
+            .map(|t| {
+                let c = t.iter().map(|&v| p(&m, v)).sum::<DVec3>() / 3.0 - centre;
+                DVec3::new(-c.y, c.x, 0.0).normalize()
+            })
+            .collect();
+        let s = singular(&m, &vortex);
+        assert_eq!(s.len(), 1, "{s:?}");
+        assert_eq!(s[0].1.round(), 1.0);
+        assert!(singular(&m, &vec![DVec3::X; m.face_count()]).is_empty());
+        // On a closed curved surface every field's indices sum to the Euler characteristic, 2:
+        // the angle defects enter with the right sign. (An octahedron subdivided twice onto
+        // the unit sphere, a field of a fixed direction projected onto each face.)
+        let mut pts: Vec<DVec3> = [
+            DVec3::X,
+            -DVec3::X,
+            DVec3::Y,
+            -DVec3::Y,
+            DVec3::Z,
+            -DVec3::Z,
+        ]
+        .to_vec();
+        let mut tris: Vec<[u32; 3]> = vec![
+            [0, 2, 4],
+            [2, 1, 4],
+            [1, 3, 4],
+            [3, 0, 4],
+            [2, 0, 5],
+            [1, 2, 5],
+            [3, 1, 5],
+            [0, 3, 5],
+        ];
+        for _ in 0..2 {
+            let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
+            let mut next = Vec::new();
+            for t in &tris {
+                let m = [0, 1, 2].map(|k| {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                        pts.push(((pts[a as usize] + pts[b as usize]) / 2.0).normalize());
+                        pts.len() as u32 - 1
+                    })
+                });
+                next.push([t[0], m[0], m[2]]);
+                next.push([t[1], m[1], m[0]]);
+                next.push([t[2], m[2], m[1]]);
+                next.push([m[0], m[1], m[2]]);
+            }
+            tris = next;
+        }
+        let sphere =
+            TriMesh::new(pts.iter().map(|q| q.to_array()).collect(), tris).expect("sphere");
+        let d = DVec3::new(0.3, 0.5, 0.81).normalize();
+        let projected: Vec<DVec3> = sphere
+            .faces()
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|v| p(&sphere, v));
+                let n = (b - a).cross(c - a).normalize();
+                (d - n * d.dot(n)).normalize()
+            })
+            .collect();
+        let total: f64 = ring_indices(&sphere, &projected)
+            .iter()
+            .map(|i| i.expect("closed: every vertex is interior").round())
+            .sum();
+        assert_eq!(total, 2.0);
+    }
+
+    #[test]
+    fn the_smoothest_field_has_index_zero_at_every_interior_vertex_of_a_curved_disc() {
+        let m = curved_disc(16);
+        let interior = ring_indices(&m, &vec![DVec3::X; m.face_count()]);
+        let (lo, hi) = angle_sums(&m)
+            .iter()
+            .zip(&interior)
+            .filter(|(_, i)| i.is_some())
+            .map(|(s, _)| TAU - s)
+            .fold((0.0f64, 0.0f64), |r, k| (r.0.min(k), r.1.max(k)));
+        assert!(
+            lo < -1e-3 && hi > 1e-3,
+            "defects of both signs: {lo} .. {hi}"
+        );
+        let f = reference_field(&m);
+        assert_eq!(singular(&m, &f.tau), vec![]);
+    }
+
+    #[test]
+    fn constrained_fields_have_index_zero_at_every_interior_vertex() {
+        let m = curved_disc(20);
+        for n in 1..=4 {
+            for curved in [false, true] {
+                let strokes = crate::synthetic::strokes_for(&m, n, curved);
+                let d = design(
+                    m.clone(),
+                    &RegionSpec::All,
+                    &strokes,
+                    DesignOptions::default(),
+                )
+                .expect("solves");
+                let s = singular(d.mesh(), &d.field.tau);
+                assert!(s.is_empty(), "n={n} curved={curved}: {s:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_camel_heads_smoothest_field_has_index_zero_everywhere() {
+        // A strongly curved, nearly closed disc from ../shared/meshes.
+        let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../../../shared/meshes/camelhead.off");
+        let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let m = crate::io::import("camelhead.off", &bytes).expect("imports");
+        let region = crate::region::select(&m, &RegionSpec::All).expect("a disc");
+        let f = reference_field(&region.mesh);
+        let s = singular(&region.mesh, &f.tau);
+        assert!(s.is_empty(), "{} singular vertices: {s:?}", s.len());
+    }
+}

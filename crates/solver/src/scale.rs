@@ -206,3 +206,99 @@ pub fn solve(
 ) -> Result<Vec<f64>, LinalgError> {
     Ok(ScaleSystem::new(mesh, solver)?.solve(mesh, conn, frames, tau))
 }
+
+#[cfg(test)]
+mod tests {
+    //! The field tau = (cos kx, sin kx) on the unit square has div tau = -k sin kx and
+    //! curl tau = k cos kx, so grad(log s) = -(div tau) tau + (curl tau) J tau = (0, k): the
+    //! unclamped scale is exp(k (y - mean y)), a range of e^k each way for k large.
+
+    use super::*;
+    use crate::geometry::unit_grid;
+
+    /// Per face: the computed s and the analytic unclamped log-scale (area-weighted mean 0).
+    fn rotating_field(k: f64) -> (Vec<f64>, Vec<f64>) {
+        let m = unit_grid(32, 0.2);
+        let frames = Frames::new(&m);
+        let centroid: Vec<DVec3> = m
+            .faces()
+            .iter()
+            .map(|t| t.iter().map(|&v| pos(&m, v)).sum::<DVec3>() / 3.0)
+            .collect();
+        let tau: Vec<DVec3> = centroid
+            .iter()
+            .map(|c| DVec3::new((k * c.x).cos(), (k * c.x).sin(), 0.0))
+            .collect();
+        let s = solve(
+            &m,
+            &m.connectivity(),
+            &frames,
+            &tau,
+            &mut SpdSolver::default(),
+        )
+        .expect("solves");
+        let total: f64 = frames.area.iter().sum();
+        let mean_y = centroid
+            .iter()
+            .zip(&frames.area)
+            .map(|(c, a)| c.y * a)
+            .sum::<f64>()
+            / total;
+        let phi = centroid.iter().map(|c| k * (c.y - mean_y)).collect();
+        (s, phi)
+    }
+
+    #[test]
+    fn the_clamp_is_one_fifth_to_five() {
+        assert_eq!((S_MIN, S_MAX), (1.0 / 5.0, 5.0));
+    }
+
+    #[test]
+    fn a_steep_scale_is_clamped_to_exactly_one_fifth_and_five() {
+        // k = 8: the unclamped scale runs from e^-4 to e^4 (0.018 .. 55).
+        let (s, phi) = rotating_field(8.0);
+        let (lo, hi) = s.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |r, &x| {
+            (r.0.min(x), r.1.max(x))
+        });
+        assert_eq!((lo, hi), (S_MIN, S_MAX), "the bounds are hit exactly");
+        let ln5 = 5f64.ln();
+        let (mut at_min, mut at_max, mut inside) = (0, 0, 0);
+        for (&s, &phi) in s.iter().zip(&phi) {
+            assert!((S_MIN..=S_MAX).contains(&s), "s = {s}");
+            // Away from the clamp's edges (0.3 in log s), s is clamped exactly where the
+            // analytic scale leaves [1/5, 5], and strictly inside where it does not.
+            if phi > ln5 + 0.3 {
+                assert_eq!(s, S_MAX, "phi {phi}");
+                at_max += 1;
+            } else if phi < -ln5 - 0.3 {
+                assert_eq!(s, S_MIN, "phi {phi}");
+                at_min += 1;
+            } else if phi.abs() < ln5 - 0.3 {
+                assert!(S_MIN < s && s < S_MAX, "phi {phi}: s = {s}");
+                inside += 1;
+            }
+        }
+        println!("clamped at 1/5: {at_min}, at 5: {at_max}, strictly inside: {inside}");
+        assert!(at_min > 100 && at_max > 100 && inside > 100);
+    }
+
+    #[test]
+    fn a_mild_scale_stays_strictly_inside_and_follows_the_analytic_one() {
+        // k = 1: the scale runs from about e^-0.5 to e^0.5.
+        let (s, phi) = rotating_field(1.0);
+        let mut worst: f64 = 0.0;
+        for (&s, &phi) in s.iter().zip(&phi) {
+            assert!(S_MIN < s && s < S_MAX, "s = {s}");
+            worst = worst.max((s.ln() - phi).abs());
+        }
+        let (lo, hi) = s.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |r, &x| {
+            (r.0.min(x), r.1.max(x))
+        });
+        println!("s in [{lo:.4}, {hi:.4}], |log s - k (y - mean y)| <= {worst:.4}");
+        assert!(
+            worst < 0.05,
+            "log s departs from the analytic answer by {worst}"
+        );
+        assert!(hi / lo > 2.5, "s spans e^1 = 2.72: {lo} .. {hi}");
+    }
+}

@@ -3,10 +3,10 @@
 
 use std::path::PathBuf;
 
-use streamform_solver::design::{design, DesignOptions, DesignSolver};
+use streamform_solver::design::{design, DesignError, DesignOptions, DesignSolver};
 use streamform_solver::io;
 use streamform_solver::region::RegionSpec;
-use streamform_solver::stroke::{Family, StrokeInput};
+use streamform_solver::stroke::StrokeError;
 use streamform_solver::synthetic::strokes_for;
 use streamform_solver::TriMesh;
 
@@ -64,19 +64,35 @@ fn seed_of(mesh: &str) -> [f64; 3] {
         .expect("vertices")
 }
 
-/// Cases that do not meet the targets yet, kept here so that the test still guards them
-/// against getting worse and fails on any new one. Open work (README, "Known limitations").
-/// Solves that fail: the synthetic strokes fold on the strongly curved camel head (a stroke that
-/// crosses itself, two v strokes that touch: refused, as they should be).
-const KNOWN_SOLVE_FAILURES: &[(&str, usize, bool)] = &[
-    ("camelhead.off", 2, true),
-    ("camelhead.off", 3, true),
-    ("camelhead.off", 6, true),
+/// Cases that do not meet the targets yet, each with its own bound at today's measured
+/// value: the test fails on any new case, on a listed case that gets worse, and on a listed case
+/// that gets clearly better (by the margins below) until its entry is tightened or removed, so
+/// the lists cannot go stale. Open work (README, "Known limitations").
+///
+/// Solves that fail, with the error they fail with (`error_kind`: the error's variant and its
+/// stroke's variant): the synthetic strokes fold on the strongly curved camel head (a stroke
+/// that crosses itself, two v strokes that touch: refused, as they should be). A listed case
+/// that solves, or fails differently, fails the test.
+const KNOWN_SOLVE_FAILURES: &[(&str, usize, bool, &str)] = &[
+    ("camelhead.off", 2, true, "Stroke/SelfCross"),
+    ("camelhead.off", 3, true, "Stroke/SelfCross"),
+    ("camelhead.off", 6, true, "Stroke/SameFamilyCross"),
 ];
 
-/// Curl reduction raises the mean mismatch here (17.37 vs 16.82 degrees): the folded design of
-/// the Spot patch with four curved strokes (see KNOWN_FLIPS).
-const KNOWN_CURL: &[(&str, usize, bool)] = &[("spot_disc_patch.obj", 4, true)];
+/// Curl reduction raises the mean mismatch here: (mesh, strokes, curved, the most it may rise,
+/// degrees; measured 17.370 vs 16.818, a rise of 0.552). The folded design of the Spot patch with four curved
+/// strokes (see KNOWN_FLIPS). A rise smaller by more than `CURL_MARGIN_DEG` fails the test.
+const KNOWN_CURL: &[(&str, usize, bool, f64)] = &[("spot_disc_patch.obj", 4, true, 0.553)];
+
+/// How much better than its bound a listed rise may get before its entry must be tightened.
+const CURL_MARGIN_DEG: f64 = 0.05;
+
+/// A plain (s = 1) mean mismatch above this (degrees) means the field is not integrable there:
+/// curl reduction has something to do and must lower the mismatch strictly, by more than
+/// `CURL_DROP_DEG`. Below it, it must not raise it (beyond rounding).
+const NOT_INTEGRABLE_DEG: f64 = 0.5;
+/// The least drop counted as a drop.
+const CURL_DROP_DEG: f64 = 0.01;
 
 /// Flipped-triangle counts above zero: (mesh, strokes, curved, most flips allowed). The long
 /// curved fourth stroke (a v stroke) folds the design of this strongly curved patch, like the
@@ -94,13 +110,60 @@ const KNOWN_FLIPS: &[(&str, usize, bool, usize)] = &[
 ];
 
 /// The camel head (a strongly curved, nearly closed disc) flips and, in one case, gets singular
-/// vertices: its flips are bounded at 12% of the triangles and its residual is still asserted.
+/// vertices. Every case of it that solves is listed: (strokes, curved, most flipped triangles,
+/// most singular vertices); its residual is asserted as everywhere.
 const CAMEL: &str = "camelhead.off";
+/// Measured: 0.1-11% of the region's 23-25k triangles flipped, singular vertices only with four
+/// curved strokes.
+const KNOWN_CAMEL: &[(usize, bool, usize, usize)] = &[
+    (1, false, 376, 0),
+    (1, true, 22, 0),
+    (2, false, 381, 0),
+    (3, false, 0, 0),
+    (4, false, 827, 0),
+    (4, true, 1187, 4),
+    (5, false, 1540, 0),
+    (5, true, 2684, 0),
+    (6, false, 1543, 0),
+];
+
+/// A count (flips, singular vertices) is clearly better than its bound when it is lower by at
+/// least this margin: 5% of the bound, and at least 1.
+fn count_margin(bound: usize) -> usize {
+    bound.div_ceil(20).max(1)
+}
+
+/// Checks a measured count against its listed bound.
+fn check_count(label: &str, what: &str, got: usize, bound: usize, failures: &mut Vec<String>) {
+    if got > bound {
+        failures.push(format!("{label}: {got} {what} (allowed {bound})"));
+    } else if bound > 0 && got + count_margin(bound) <= bound {
+        failures.push(format!(
+            "{label}: {got} {what}, better than its bound {bound} by {} or more: tighten or remove its entry",
+            count_margin(bound)
+        ));
+    }
+}
+
+/// The error's variant and, for a stroke error, the stroke error's: "Stroke/SelfCross".
+fn error_kind(e: &DesignError) -> String {
+    let text = format!("{e:?}");
+    text.split(|c: char| !c.is_alphanumeric() && c != '_')
+        .filter(|w| !w.is_empty())
+        .take(2)
+        .collect::<Vec<_>>()
+        .join("/")
+}
 
 #[test]
 fn every_mesh_every_stroke_count() {
     let mut failures = Vec::new();
     let mut solved = 0;
+    // Which entries of the lists were met (an entry whose case no longer runs is stale).
+    let mut seen_failures = vec![false; KNOWN_SOLVE_FAILURES.len()];
+    let mut seen_curl = vec![false; KNOWN_CURL.len()];
+    let mut seen_flips = vec![false; KNOWN_FLIPS.len()];
+    let mut seen_camel = vec![false; KNOWN_CAMEL.len()];
     for case in cases() {
         let mesh = load(case.mesh);
         let region = match &case.region {
@@ -117,16 +180,36 @@ fn every_mesh_every_stroke_count() {
             for curved in [false, true] {
                 let strokes = strokes_for(&region_mesh, n, curved);
                 let label = format!("{} n={n} curved={curved}", case.mesh);
+                let known_failure = KNOWN_SOLVE_FAILURES
+                    .iter()
+                    .position(|k| (k.0, k.1, k.2) == (case.mesh, n, curved));
                 let scaled = match solver.solve(&strokes, DesignOptions::default()) {
                     Ok(d) => d,
                     Err(e) => {
-                        if !KNOWN_SOLVE_FAILURES.contains(&(case.mesh, n, curved)) {
-                            failures.push(format!("{label}: {e}"));
+                        let kind = error_kind(&e);
+                        println!("{label}: fails ({kind}) {e}");
+                        match known_failure {
+                            Some(i) => {
+                                seen_failures[i] = true;
+                                if kind != KNOWN_SOLVE_FAILURES[i].3 {
+                                    failures.push(format!(
+                                        "{label}: fails with {kind}, listed as {}: {e}",
+                                        KNOWN_SOLVE_FAILURES[i].3
+                                    ));
+                                }
+                            }
+                            None => failures.push(format!("{label}: {e}")),
                         }
-                        println!("{label}: (known) {e}");
                         continue;
                     }
                 };
+                if let Some(i) = known_failure {
+                    seen_failures[i] = true;
+                    failures.push(format!(
+                        "{label}: solves now, listed as failing with {}: remove its entry",
+                        KNOWN_SOLVE_FAILURES[i].3
+                    ));
+                }
                 solved += 1;
                 let plain = solver
                     .solve(&strokes, DesignOptions::default().with_scale(false))
@@ -136,7 +219,7 @@ fn every_mesh_every_stroke_count() {
                 let mean = (q.angle_u.mean + q.angle_v.mean) / 2.0;
                 let mean0 = (q0.angle_u.mean + q0.angle_v.mean) / 2.0;
                 println!(
-                    "{label}: tris {} residual {:.1e} singular {} flipped {} angle {:.2}/{:.2} deg (no-scale {:.2}/{:.2}) total {:.1} ms",
+                    "{label}: tris {} residual {:.1e} singular {} flipped {} angle {:.2}/{:.2} deg (no-scale {:.2}/{:.2}) mean {mean:.4} vs {mean0:.4} (drop {:.4}) total {:.1} ms",
                     scaled.mesh().face_count(),
                     q.stroke_residual,
                     q.singular_vertices,
@@ -145,34 +228,119 @@ fn every_mesh_every_stroke_count() {
                     q.angle_v.mean,
                     q0.angle_u.mean,
                     q0.angle_v.mean,
+                    mean0 - mean,
                     scaled.timings.total
                 );
                 if !(q.stroke_residual <= 1e-9) {
                     failures.push(format!("{label}: residual {}", q.stroke_residual));
                 }
-                if q.singular_vertices != 0 && case.mesh != CAMEL {
-                    failures.push(format!(
-                        "{label}: {} singular vertices",
-                        q.singular_vertices
-                    ));
-                }
-                let allowed = if case.mesh == CAMEL {
-                    scaled.mesh().face_count() * 12 / 100
+                let (flips_allowed, singular_allowed) = if case.mesh == CAMEL {
+                    match KNOWN_CAMEL.iter().position(|k| (k.0, k.1) == (n, curved)) {
+                        Some(i) => {
+                            seen_camel[i] = true;
+                            (KNOWN_CAMEL[i].2, KNOWN_CAMEL[i].3)
+                        }
+                        None => {
+                            failures.push(format!("{label}: a camel-head case without an entry"));
+                            (0, 0)
+                        }
+                    }
                 } else {
-                    KNOWN_FLIPS
+                    let flips = KNOWN_FLIPS
                         .iter()
-                        .find(|k| (k.0, k.1, k.2) == (case.mesh, n, curved))
-                        .map_or(0, |k| k.3)
+                        .position(|k| (k.0, k.1, k.2) == (case.mesh, n, curved))
+                        .map_or(0, |i| {
+                            seen_flips[i] = true;
+                            KNOWN_FLIPS[i].3
+                        });
+                    (flips, 0)
                 };
-                if q.flipped_triangles > allowed {
-                    failures.push(format!(
-                        "{label}: {} flipped triangles (allowed {allowed})",
-                        q.flipped_triangles
-                    ));
+                check_count(
+                    &label,
+                    "singular vertices",
+                    q.singular_vertices,
+                    singular_allowed,
+                    &mut failures,
+                );
+                check_count(
+                    &label,
+                    "flipped triangles",
+                    q.flipped_triangles,
+                    flips_allowed,
+                    &mut failures,
+                );
+                let known_curl = KNOWN_CURL
+                    .iter()
+                    .position(|k| (k.0, k.1, k.2) == (case.mesh, n, curved));
+                match known_curl {
+                    Some(i) => {
+                        seen_curl[i] = true;
+                        let (rise, bound) = (mean - mean0, KNOWN_CURL[i].3);
+                        if rise > bound {
+                            failures.push(format!(
+                                "{label}: curl reduction raised the mismatch by {rise:.3} deg (allowed {bound})"
+                            ));
+                        } else if rise < bound - CURL_MARGIN_DEG {
+                            failures.push(format!(
+                                "{label}: curl reduction raised the mismatch by {rise:.3} deg only, listed {bound}: tighten or remove its entry"
+                            ));
+                        }
+                    }
+                    None if mean0 > NOT_INTEGRABLE_DEG => {
+                        if !(mean < mean0 - CURL_DROP_DEG) {
+                            failures.push(format!(
+                                "{label}: curl reduction did not lower the mismatch strictly ({mean:.4} vs {mean0:.4} deg)"
+                            ));
+                        }
+                    }
+                    None => {
+                        if !(mean <= mean0 + 1e-6) {
+                            failures.push(format!(
+                                "{label}: curl reduction raised the mismatch of a nearly integrable field ({mean:.4} vs {mean0:.4} deg)"
+                            ));
+                        }
+                    }
                 }
-                if !(mean <= mean0 + 1e-6) && !KNOWN_CURL.contains(&(case.mesh, n, curved)) {
-                    failures.push(format!("{label}: curl reduction did not lower the mismatch ({mean:.3} vs {mean0:.3})"));
-                }
+            }
+        }
+    }
+    for (what, seen, keys) in [
+        (
+            "KNOWN_SOLVE_FAILURES",
+            &seen_failures,
+            KNOWN_SOLVE_FAILURES
+                .iter()
+                .map(|k| format!("{} {} {}", k.0, k.1, k.2))
+                .collect::<Vec<_>>(),
+        ),
+        (
+            "KNOWN_CURL",
+            &seen_curl,
+            KNOWN_CURL
+                .iter()
+                .map(|k| format!("{} {} {}", k.0, k.1, k.2))
+                .collect(),
+        ),
+        (
+            "KNOWN_FLIPS",
+            &seen_flips,
+            KNOWN_FLIPS
+                .iter()
+                .map(|k| format!("{} {} {}", k.0, k.1, k.2))
+                .collect(),
+        ),
+        (
+            "KNOWN_CAMEL",
+            &seen_camel,
+            KNOWN_CAMEL
+                .iter()
+                .map(|k| format!("{CAMEL} {} {}", k.0, k.1))
+                .collect(),
+        ),
+    ] {
+        for (s, k) in seen.iter().zip(keys) {
+            if !s {
+                failures.push(format!("{what}: the entry {k} matches no case that ran"));
             }
         }
     }
@@ -183,6 +351,22 @@ fn every_mesh_every_stroke_count() {
         failures.join("\n")
     );
     assert_eq!(solved, 11 * 12 - KNOWN_SOLVE_FAILURES.len());
+}
+
+#[test]
+fn the_margins_catch_improvements_and_regressions() {
+    let mut f = Vec::new();
+    check_count("x", "flips", 1305, 1305, &mut f);
+    check_count("x", "flips", 1250, 1305, &mut f);
+    check_count("x", "flips", 0, 0, &mut f);
+    assert!(f.is_empty(), "{f:?}");
+    check_count("x", "flips", 1306, 1305, &mut f);
+    check_count("x", "flips", 1239, 1305, &mut f);
+    check_count("x", "singular", 0, 1, &mut f);
+    check_count("x", "flips", 1, 0, &mut f);
+    assert_eq!(f.len(), 4, "{f:?}");
+    let e = DesignError::Stroke(StrokeError::SelfCross(1));
+    assert_eq!(error_kind(&e), "Stroke/SelfCross");
 }
 
 #[test]
@@ -228,94 +412,4 @@ fn reversing_and_permuting_strokes_gives_the_same_uv_up_to_sign_and_offset() {
             );
         }
     }
-}
-
-/// A flat annular sector whose u strokes are arcs and v stroke a ray: u = log r, v = theta is
-/// exactly integrable with s = 1/r. Curl reduction must lower the mismatch sharply there
-/// (ARCHITECTURE.md, "Known traps": the per-edge ratio form did not).
-#[test]
-fn curl_reduction_on_the_annular_sector() {
-    let (nr, nt) = (40, 60);
-    let (r0, r1, t0, t1) = (1.0f64, 3.0f64, 0.0f64, 1.2f64);
-    let mut p = Vec::new();
-    for j in 0..=nr {
-        for i in 0..=nt {
-            // A little jitter so the mesh is not a regular grid.
-            let jr = if j > 0 && j < nr {
-                0.15 * ((i * 7 + j * 13) as f64).sin()
-            } else {
-                0.0
-            };
-            let jt = if i > 0 && i < nt {
-                0.15 * ((i * 11 + j * 5) as f64).cos()
-            } else {
-                0.0
-            };
-            let r = r0 + (r1 - r0) * (j as f64 + jr) / nr as f64;
-            let t = t0 + (t1 - t0) * (i as f64 + jt) / nt as f64;
-            p.push([r * t.cos(), r * t.sin(), 0.0]);
-        }
-    }
-    let id = |i: usize, j: usize| (j * (nt + 1) + i) as u32;
-    let mut f = Vec::new();
-    for j in 0..nr {
-        for i in 0..nt {
-            f.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
-            f.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
-        }
-    }
-    let mesh = TriMesh::new(p, f).expect("sector");
-    let arc = |r: f64| StrokeInput {
-        family: Family::U,
-        points: (0..=30)
-            .map(|k| {
-                let t = 0.15 + 0.9 * k as f64 / 30.0;
-                [r * t.cos(), r * t.sin(), 0.0]
-            })
-            .collect(),
-    };
-    let ray = StrokeInput {
-        family: Family::V,
-        points: (0..=30)
-            .map(|k| {
-                let r = 1.2 + 1.6 * k as f64 / 30.0;
-                [r * 0.6f64.cos(), r * 0.6f64.sin(), 0.0]
-            })
-            .collect(),
-    };
-    let strokes = [arc(1.4), arc(2.6), ray];
-    let scaled = design(
-        mesh.clone(),
-        &RegionSpec::All,
-        &strokes,
-        DesignOptions::default(),
-    )
-    .expect("solves");
-    let plain = design(
-        mesh,
-        &RegionSpec::All,
-        &strokes,
-        DesignOptions::default().with_scale(false),
-    )
-    .expect("solves");
-    let (q, q0) = (scaled.quality(), plain.quality());
-    println!(
-        "sector: u {:.2} -> {:.2} deg, v {:.2} -> {:.2} deg, s in [{:.2}, {:.2}]",
-        q0.angle_u.mean, q.angle_u.mean, q0.angle_v.mean, q.angle_v.mean, q.scale_min, q.scale_max
-    );
-    assert_eq!((q.singular_vertices, q.flipped_triangles), (0, 0));
-    assert!(
-        q.angle_v.mean < 0.5 * q0.angle_v.mean,
-        "v mismatch {} vs {}",
-        q.angle_v.mean,
-        q0.angle_v.mean
-    );
-    assert!(q.angle_u.mean <= q0.angle_u.mean + 1e-9);
-    // s = 1/r up to a constant: the spread between the inner and outer rim is about r1 / r0 = 3.
-    assert!(
-        q.scale_max / q.scale_min > 2.0,
-        "s range {} .. {}",
-        q.scale_min,
-        q.scale_max
-    );
 }
