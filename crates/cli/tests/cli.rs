@@ -383,3 +383,195 @@ fn fig8_feature_matrix_image() {
     let bytes = std::fs::read(&png).expect("png");
     assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"));
 }
+
+/// Standard base64 (the test's own, for embedded glTF buffers).
+fn base64(bytes: &[u8]) -> String {
+    const T: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut s = String::new();
+    for c in bytes.chunks(3) {
+        let n = c
+            .iter()
+            .enumerate()
+            .fold(0u32, |a, (i, &x)| a | (x as u32) << (16 - 8 * i));
+        for i in 0..=c.len() {
+            s.push(T[(n >> (18 - 6 * i) & 63) as usize] as char);
+        }
+        for _ in c.len()..3 {
+            s.push('=');
+        }
+    }
+    s
+}
+
+/// A glTF with a 128-triangle mesh (an 8 x 8 grid, indexed) instanced by `nodes` from the scene
+/// roots `roots`: a small JSON text.
+fn instanced_gltf(name: &str, nodes: &str, roots: &str) -> PathBuf {
+    let grid = streamform_solver::geometry::unit_grid(8, 0.0);
+    let mut buf = Vec::new();
+    for p in grid.positions() {
+        for &c in p {
+            buf.extend_from_slice(&(c as f32).to_le_bytes());
+        }
+    }
+    let pos_len = buf.len();
+    for f in grid.faces() {
+        for &i in f {
+            buf.extend_from_slice(&(i as u16).to_le_bytes());
+        }
+    }
+    let text = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[{roots}]}}],"nodes":[{nodes}],
+        "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1}}]}}],
+        "accessors":[{{"bufferView":0,"componentType":5126,"count":{},"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},
+                     {{"bufferView":1,"componentType":5123,"count":{},"type":"SCALAR"}}],
+        "bufferViews":[{{"buffer":0,"byteLength":{pos_len}}},{{"buffer":0,"byteOffset":{pos_len},"byteLength":{}}}],
+        "buffers":[{{"byteLength":{},"uri":"data:application/octet-stream;base64,{}"}}]}}"#,
+        grid.vertex_count(),
+        3 * grid.face_count(),
+        buf.len() - pos_len,
+        buf.len(),
+        base64(&buf)
+    );
+    let path = out_dir().join(name);
+    std::fs::write(&path, text).expect("write");
+    path
+}
+
+fn indices(r: std::ops::Range<usize>) -> String {
+    r.map(|i| i.to_string()).collect::<Vec<_>>().join(",")
+}
+
+/// `streamform info FILE` under a 4 GiB address-space limit (the page's wasm32 has no more): its
+/// output and how long it took.
+#[cfg(unix)]
+fn info_within_4_gib(file: &std::path::Path) -> (std::process::Output, f64) {
+    let t0 = std::time::Instant::now();
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg(r#"ulimit -v 4194304; exec "$0" info "$1""#)
+        .arg(env!("CARGO_BIN_EXE_streamform"))
+        .arg(file)
+        .output()
+        .expect("runs");
+    (out, t0.elapsed().as_secs_f64())
+}
+
+/// Refused at once: exit code 2, one line on stderr containing each of `want`, no abort.
+#[cfg(unix)]
+fn refused_at_once(file: &std::path::Path, want: &[&str]) {
+    let (out, secs) = info_within_4_gib(file);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "{}: {err}", file.display());
+    fails_cleanly(out);
+    for w in want {
+        assert!(err.contains(w), "{err} (wanted {w})");
+    }
+    // Under a second in the release build the suite runs; an unoptimized build parses the 2 MB
+    // of JSON several times slower.
+    let limit = if cfg!(debug_assertions) { 3.0 } else { 1.0 };
+    assert!(
+        secs < limit,
+        "{}: refused after {secs:.2} s",
+        file.display()
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn instanced_gltf_past_the_triangle_cap_is_refused_at_once() {
+    // 100,000 nodes each instancing the 128-triangle mesh (a 2 MB file; it used to expand to
+    // 12.8M triangles in 8 s and 1.2 GB).
+    let flat = instanced_gltf(
+        "instanced-flat.gltf",
+        &vec![r#"{"mesh":0}"#; 100_000].join(","),
+        &indices(0..100_000),
+    );
+    refused_at_once(
+        &flat,
+        &[
+            "expands to 12,800,000 triangles",
+            "instances its meshes 100,000 times",
+            "at most 4,000,000 can be opened",
+        ],
+    );
+    // 1,000 nodes sharing 400 children each (1.5 MB; 51.2M triangles: it used 4.9 GB in 41 s,
+    // and aborted under this limit).
+    let leaves = vec![r#"{"mesh":0}"#; 400].join(",");
+    let parent = format!(r#"{{"children":[{}]}}"#, indices(0..400));
+    let tree = instanced_gltf(
+        "instanced-tree.gltf",
+        &format!("{leaves},{}", vec![parent; 1000].join(",")),
+        &indices(400..1400),
+    );
+    refused_at_once(
+        &tree,
+        &[
+            "expands to 51,200,000 triangles",
+            "instances its meshes 400,000 times",
+            "at most 4,000,000 can be opened",
+        ],
+    );
+    // The same mesh instanced 10 times opens.
+    let few = instanced_gltf(
+        "instanced-few.gltf",
+        &[r#"{"mesh":0}"#; 10].join(","),
+        &indices(0..10),
+    );
+    let (out, _) = info_within_4_gib(&few);
+    assert_eq!(json_of(&out)["triangles"], 1280);
+}
+
+#[cfg(unix)]
+#[test]
+fn coordinates_out_of_range_are_refused_at_once() {
+    let grid = streamform_solver::geometry::unit_grid(8, 0.0);
+    let obj = |name: &str, f: &dyn Fn(usize, f64) -> String| -> PathBuf {
+        let mut s = String::new();
+        for (i, p) in grid.positions().iter().enumerate() {
+            s += &format!("v {} {} {}\n", f(i, p[0]), f(i, p[1]), p[2]);
+        }
+        for t in grid.faces() {
+            s += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+        }
+        let path = out_dir().join(name);
+        std::fs::write(&path, s).expect("write");
+        path
+    };
+    for (name, scale) in [("coords-1e155.obj", 1e155), ("coords-1e308.obj", 1e308)] {
+        let path = obj(name, &|_, c| format!("{:e}", c * scale));
+        refused_at_once(
+            &path,
+            &[
+                "coordinates beyond 1e12 model units",
+                "scale the model down",
+            ],
+        );
+    }
+    let inf = obj("coords-inf.obj", &|i, c| {
+        if i == 5 {
+            "inf".into()
+        } else {
+            c.to_string()
+        }
+    });
+    refused_at_once(&inf, &["infinite coordinate", "vertex 6"]);
+    let (out, _) = info_within_4_gib(&inf);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("NaN"));
+    let tiny = obj("coords-tiny.obj", &|_, c| format!("{:e}", c * 1e-14));
+    refused_at_once(&tiny, &["units across", "at least 1e-12"]);
+    // NaN coordinates still load; the report names them as not numbers.
+    let nan = obj("coords-nan.obj", &|i, c| {
+        if i == 5 {
+            "nan".into()
+        } else {
+            c.to_string()
+        }
+    });
+    let (out, _) = info_within_4_gib(&nan);
+    let v = json_of(&out);
+    assert_eq!(v["non_finite_vertices"], 1);
+    assert!(
+        v["problems"].to_string().contains("not numbers (NaN)"),
+        "{v}"
+    );
+}

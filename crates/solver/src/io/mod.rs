@@ -5,8 +5,12 @@
 //! with embedded buffers, `.glb`). Polygons are fan-triangulated. Export: OBJ, STL (binary), GLB,
 //! optionally with (u,v) texture coordinates.
 //!
-//! Every importer checks declared counts against the bytes actually present before allocating, so
-//! a hostile header cannot ask for gigabytes, and every malformed input is an [`ImportError`].
+//! Every importer checks declared counts against [`MAX_TRIANGLES`] / [`MAX_VERTICES`] and the
+//! bytes actually present before allocating, so a hostile header cannot ask for gigabytes; a glTF
+//! scene's instancing is counted before it is expanded. Every mesh read is then checked once for
+//! coordinates the solver cannot compute with ([`TriMesh::check_extent`]). Every malformed input
+//! is an [`ImportError`] of one line (at most about 200 characters; glTF errors name the JSON path
+//! or the GLB chunk).
 
 mod gltf_io;
 mod obj;
@@ -18,8 +22,24 @@ use thiserror::Error;
 
 use crate::mesh::{MeshError, TriMesh};
 
-/// Largest vertex or face count accepted from a file (the browser could not hold more).
-pub const MAX_ELEMENTS: usize = 50_000_000;
+/// Most triangles a file may expand to (after fan-triangulating polygons and instancing glTF
+/// meshes). Checked before the triangles are allocated. A 2M-triangle model (a 75 MB OBJ) reads
+/// natively in 1.4 s and 182 MB; twice that still fits the page's 32-bit address space.
+pub const MAX_TRIANGLES: usize = 4_000_000;
+
+/// Most vertices a file may hold: three per triangle at the triangle cap, so a triangle soup
+/// (unindexed glTF, unwelded STL) of [`MAX_TRIANGLES`] still opens.
+pub const MAX_VERTICES: usize = 3 * MAX_TRIANGLES;
+
+/// Longest description of what was wrong in an [`ImportError`] (echoed input is cut with "…"
+/// first), so that with its prefix a message stays one line of about 200 characters.
+pub const MAX_DETAIL_CHARS: usize = 110;
+
+/// Longest place (a JSON path, a chunk) named in an [`ImportError::Malformed`].
+const MAX_PLACE_CHARS: usize = 60;
+
+/// Longest excerpt of the file's own text quoted in a message.
+const MAX_EXCERPT_CHARS: usize = 40;
 
 /// File formats the modeler reads or writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -96,7 +116,8 @@ impl Format {
     }
 }
 
-/// Why a file could not be read. Messages are meant for the designer who dropped the file.
+/// Why a file could not be read. Messages are meant for the designer who dropped the file: one
+/// line of at most about 200 characters, without a final period (callers append sentences).
 #[derive(Debug, Error, PartialEq)]
 pub enum ImportError {
     /// The file is empty. Check that the export finished writing it.
@@ -113,13 +134,24 @@ pub enum ImportError {
         /// What was missing.
         what: String,
     },
-    /// The file's structure is broken at a given place.
-    #[error("{format} file is malformed at line {line}: {what}")]
+    /// The file's structure is broken at a given line of a text file.
+    #[error("{format} file is malformed{}: {what}", at_line(*.line))]
     Syntax {
         /// Format name.
         format: &'static str,
-        /// 1-based line number (0 for binary data).
+        /// 1-based line number (0 where there are no lines: binary data, or not known).
         line: usize,
+        /// What was wrong.
+        what: String,
+    },
+    /// The file's structure is broken at a named place: a glTF JSON path such as
+    /// `accessors[3].count`, or a GLB chunk.
+    #[error("{format} file is malformed at {at}: {what}")]
+    Malformed {
+        /// Format name.
+        format: &'static str,
+        /// Where: a JSON path, a chunk.
+        at: String,
         /// What was wrong.
         what: String,
     },
@@ -131,19 +163,106 @@ pub enum ImportError {
         /// What is not supported.
         what: String,
     },
-    /// The file declares more elements than can be loaded.
-    #[error("{format} file declares {count} {what}; at most {MAX_ELEMENTS} are supported")]
+    /// The file declares (or holds) more triangles or vertices than can be opened.
+    #[error("{format} file {} {} {what}; at most {} can be opened", if *.declared { "declares" } else { "has more than" }, grouped(*.count as u128), grouped(*.max as u128))]
     TooLarge {
         /// Format name.
         format: &'static str,
-        /// Declared count.
+        /// Declared count (or, when not `declared`, the count reached when reading stopped).
         count: u64,
-        /// What is counted.
+        /// What is counted ("triangles", "vertices").
         what: &'static str,
+        /// The cap ([`MAX_TRIANGLES`] or [`MAX_VERTICES`]).
+        max: usize,
+        /// Whether the count is declared in a header (else reading stopped at the cap).
+        declared: bool,
     },
-    /// The data do not form a mesh (bad face indices, no triangles).
+    /// A glTF scene whose node tree instances its meshes so often that it expands past a cap;
+    /// counted before anything is allocated.
+    #[error("{format} file expands to {} {what} (the node tree instances its meshes {} times); at most {} can be opened", grouped(*.count), grouped(*.instances), grouped(*.max as u128))]
+    Expands {
+        /// Format name.
+        format: &'static str,
+        /// Triangles (or vertices, or node visits) the scene would expand to.
+        count: u128,
+        /// What is counted ("triangles", "vertices", "node instances").
+        what: &'static str,
+        /// Mesh instances in the scene (one per path from a scene root to a node with a mesh).
+        instances: u128,
+        /// The cap.
+        max: usize,
+    },
+    /// The data do not form a mesh (bad face indices, no triangles, coordinates out of range).
     #[error("{0}")]
     Mesh(#[from] MeshError),
+}
+
+fn at_line(line: usize) -> String {
+    if line == 0 {
+        String::new()
+    } else {
+        format!(" at line {line}")
+    }
+}
+
+/// `1234567` as `1,234,567`; counts past 10^18 (only reachable by hostile instancing) as
+/// `about 3.4e38`.
+pub(crate) fn grouped(n: u128) -> String {
+    if n >= 1_000_000_000_000_000_000 {
+        return format!("about {:.1e}", n as f64);
+    }
+    let digits = n.to_string();
+    let mut out = String::with_capacity(digits.len() + digits.len() / 3);
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// `s` cut to at most `max` characters, ending in "…" when cut (never inside a character).
+pub(crate) fn clip(s: &str, max: usize) -> String {
+    match s.char_indices().nth(max.saturating_sub(1)) {
+        Some((i, _)) if s.chars().count() > max => format!("{}…", &s[..i]),
+        _ => s.to_string(),
+    }
+}
+
+/// A piece of the file's own text quoted in a message: control characters escaped, cut to
+/// [`MAX_EXCERPT_CHARS`] with "…".
+pub(crate) fn excerpt(s: &str) -> String {
+    let clean: String = s
+        .chars()
+        .take(MAX_EXCERPT_CHARS + 1)
+        .flat_map(|c| {
+            if c.is_control() {
+                c.escape_default().collect::<Vec<_>>()
+            } else {
+                vec![c]
+            }
+        })
+        .collect();
+    clip(&clean, MAX_EXCERPT_CHARS)
+}
+
+/// A number read from the file, as a message shows it: integers as integers, anything huge or
+/// fractional in scientific notation (`1e300` is not printed with 301 digits).
+pub(crate) fn number(x: f64) -> String {
+    if (1e-4..1e15).contains(&x.abs()) || x == 0.0 {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// The detail of a message: cut to [`MAX_DETAIL_CHARS`], no trailing period or semicolon (a
+/// caller may append a sentence).
+fn detail(what: impl Into<String>) -> String {
+    let what: String = what.into();
+    let what = what.trim_end_matches(['.', ';', ' ', '\n']);
+    clip(what, MAX_DETAIL_CHARS)
 }
 
 impl ImportError {
@@ -151,19 +270,40 @@ impl ImportError {
         Self::Syntax {
             format,
             line,
-            what: what.into(),
+            what: detail(what),
+        }
+    }
+    pub(crate) fn malformed(
+        format: &'static str,
+        at: impl Into<String>,
+        what: impl Into<String>,
+    ) -> Self {
+        Self::Malformed {
+            format,
+            at: clip(&at.into(), MAX_PLACE_CHARS),
+            what: detail(what),
         }
     }
     pub(crate) fn truncated(format: &'static str, what: impl Into<String>) -> Self {
         Self::Truncated {
             format,
-            what: what.into(),
+            what: detail(what),
         }
     }
     pub(crate) fn unsupported(format: &'static str, what: impl Into<String>) -> Self {
         Self::Unsupported {
             format,
-            what: what.into(),
+            what: detail(what),
+        }
+    }
+    /// More `what` than `max` met while reading (no declared total).
+    pub(crate) fn too_many(format: &'static str, what: &'static str, max: usize) -> Self {
+        Self::TooLarge {
+            format,
+            count: max as u64,
+            what,
+            max,
+            declared: false,
         }
     }
 }
@@ -185,13 +325,17 @@ pub fn import_as(format: Format, bytes: &[u8]) -> Result<TriMesh, ImportError> {
     if bytes.is_empty() {
         return Err(ImportError::Empty);
     }
-    match format {
+    let mesh = match format {
         Format::Obj => obj::read(bytes),
         Format::Off => off::read(bytes),
         Format::Ply => ply::read(bytes),
         Format::Stl => stl::read(bytes),
         Format::Gltf | Format::Glb => gltf_io::read(bytes),
-    }
+    }?;
+    // One check of the coordinates for every format: out of range or infinite coordinates and
+    // a model too small to compute on are refused here, before any solve.
+    mesh.check_extent()?;
+    Ok(mesh)
 }
 
 /// Writes a mesh. `uv` (one pair per vertex) becomes `vt` in OBJ and `TEXCOORD_0` in GLB; STL has
@@ -233,20 +377,23 @@ pub enum ExportError {
     },
 }
 
-/// Checks a declared element count against a cap and the bytes left (each element needs at least
-/// `min_bytes`).
+/// Checks a declared element count against a cap (`max`: [`MAX_TRIANGLES`], [`MAX_VERTICES`])
+/// and the bytes left (each element needs at least `min_bytes`), before anything is allocated.
 pub(crate) fn check_count(
     format: &'static str,
     count: u64,
     what: &'static str,
+    max: usize,
     bytes_left: usize,
     min_bytes: usize,
 ) -> Result<usize, ImportError> {
-    if count > MAX_ELEMENTS as u64 {
+    if count > max as u64 {
         return Err(ImportError::TooLarge {
             format,
             count,
             what,
+            max,
+            declared: true,
         });
     }
     let need = count.saturating_mul(min_bytes as u64);
@@ -259,11 +406,21 @@ pub(crate) fn check_count(
     Ok(count as usize)
 }
 
-/// Fan-triangulates a polygon given by vertex indices, appending to `out`.
-pub(crate) fn push_polygon(poly: &[u32], out: &mut Vec<[u32; 3]>) {
+/// Fan-triangulates a polygon given by vertex indices, appending to `out`; refuses to grow `out`
+/// past [`MAX_TRIANGLES`].
+pub(crate) fn push_polygon(
+    format: &'static str,
+    poly: &[u32],
+    out: &mut Vec<[u32; 3]>,
+) -> Result<(), ImportError> {
+    let add = poly.len().saturating_sub(2);
+    if out.len() + add > MAX_TRIANGLES {
+        return Err(ImportError::too_many(format, "triangles", MAX_TRIANGLES));
+    }
     for k in 1..poly.len().saturating_sub(1) {
         out.push([poly[0], poly[k], poly[k + 1]]);
     }
+    Ok(())
 }
 
 /// Parses a float token; accepts what Rust's parser accepts (also `nan`, `inf`: validation reports those).
@@ -350,6 +507,49 @@ pub(crate) mod tests {
         assert_eq!(
             export(&m, None, Format::Ply),
             Err(ExportError::Unsupported("ply"))
+        );
+    }
+}
+
+#[cfg(test)]
+mod message_tests {
+    use super::*;
+
+    #[test]
+    fn grouped_and_clipped() {
+        assert_eq!(grouped(0), "0");
+        assert_eq!(grouped(999), "999");
+        assert_eq!(grouped(51_200_000), "51,200,000");
+        assert_eq!(grouped(1_000_000_000_000_000_000), "about 1.0e18");
+        assert_eq!(clip("abcdef", 6), "abcdef");
+        assert_eq!(clip("abcdefg", 6), "abcde…");
+        // Never inside a character.
+        assert_eq!(clip("ééééééé", 4), "ééé…");
+        assert_eq!(excerpt(&"x".repeat(10_000)).chars().count(), 40);
+        assert_eq!(excerpt("a\nb"), "a\\nb");
+        assert_eq!(number(3.0), "3");
+        assert_eq!(number(1e300), "1e300");
+        assert_eq!(number(2.5), "2.5");
+        assert_eq!(number(-1e-300), "-1e-300");
+    }
+
+    #[test]
+    fn details_are_cut_and_end_without_a_period() {
+        let e = ImportError::syntax("OBJ", 3, format!("{}.", "y".repeat(500)));
+        let s = e.to_string();
+        assert!(s.chars().count() <= 200 && s.ends_with('…'), "{s}");
+        let e = ImportError::truncated("PLY", "the data end early.");
+        assert_eq!(e.to_string(), "PLY file is truncated: the data end early");
+        // Line 0 (binary data) is not shown as a line.
+        let e = ImportError::syntax("PLY", 0, "a face with 5000 vertices");
+        assert_eq!(
+            e.to_string(),
+            "PLY file is malformed: a face with 5000 vertices"
+        );
+        let e = ImportError::malformed("glTF", "accessors[3].count", "bad");
+        assert_eq!(
+            e.to_string(),
+            "glTF file is malformed at accessors[3].count: bad"
         );
     }
 }

@@ -2,7 +2,7 @@
 
 use std::fmt::Write;
 
-use super::{parse_f64, push_polygon, ImportError, MAX_ELEMENTS};
+use super::{excerpt, parse_f64, push_polygon, ImportError, MAX_VERTICES};
 use crate::mesh::TriMesh;
 
 const F: &str = "OBJ";
@@ -29,15 +29,11 @@ pub(super) fn read(bytes: &[u8]) -> Result<TriMesh, ImportError> {
                         .next()
                         .ok_or_else(|| ImportError::syntax(F, ln, "vertex needs 3 coordinates"))?;
                     *c = parse_f64(t).ok_or_else(|| {
-                        ImportError::syntax(F, ln, format!("'{t}' is not a number"))
+                        ImportError::syntax(F, ln, format!("'{}' is not a number", excerpt(t)))
                     })?;
                 }
-                if positions.len() >= MAX_ELEMENTS {
-                    return Err(ImportError::TooLarge {
-                        format: F,
-                        count: positions.len() as u64 + 1,
-                        what: "vertices",
-                    });
+                if positions.len() >= MAX_VERTICES {
+                    return Err(ImportError::too_many(F, "vertices", MAX_VERTICES));
                 }
                 positions.push(p);
             }
@@ -46,7 +42,11 @@ pub(super) fn read(bytes: &[u8]) -> Result<TriMesh, ImportError> {
                 for t in toks {
                     let idx = t.split('/').next().unwrap_or("");
                     let i: i64 = idx.parse().map_err(|_| {
-                        ImportError::syntax(F, ln, format!("'{t}' is not a vertex index"))
+                        ImportError::syntax(
+                            F,
+                            ln,
+                            format!("'{}' is not a vertex index", excerpt(t)),
+                        )
                     })?;
                     let n = positions.len() as i64;
                     let abs = if i > 0 { i - 1 } else { n + i };
@@ -66,14 +66,7 @@ pub(super) fn read(bytes: &[u8]) -> Result<TriMesh, ImportError> {
                         "a face needs at least 3 vertices",
                     ));
                 }
-                if faces.len() >= MAX_ELEMENTS {
-                    return Err(ImportError::TooLarge {
-                        format: F,
-                        count: faces.len() as u64 + 1,
-                        what: "faces",
-                    });
-                }
-                push_polygon(&poly, &mut faces);
+                push_polygon(F, &poly, &mut faces)?;
             }
             _ => {}
         }

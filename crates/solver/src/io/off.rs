@@ -1,6 +1,8 @@
 //! OFF (Object File Format): header, counts, vertices, polygon faces. Comments start with `#`.
 
-use super::{check_count, parse_f64, push_polygon, ImportError};
+use super::{
+    check_count, excerpt, parse_f64, push_polygon, ImportError, MAX_TRIANGLES, MAX_VERTICES,
+};
 use crate::mesh::TriMesh;
 
 const F: &str = "OFF";
@@ -25,13 +27,13 @@ pub(super) fn read(bytes: &[u8]) -> Result<TriMesh, ImportError> {
             return Err(ImportError::syntax(
                 F,
                 ln,
-                format!("unknown header '{head}'"),
+                format!("unknown header '{}'", excerpt(head)),
             ));
         }
         if rest.contains('N') || rest.contains('C') || rest.contains("ST") {
             return Err(ImportError::unsupported(
                 F,
-                format!("header '{head}' (only plain OFF is read)"),
+                format!("header '{}' (only plain OFF is read)", excerpt(head)),
             ));
         }
         first = toks
@@ -48,15 +50,20 @@ pub(super) fn read(bytes: &[u8]) -> Result<TriMesh, ImportError> {
                 .next()
                 .ok_or_else(|| ImportError::truncated(F, format!("missing {what}")))?,
         };
-        t.parse::<u64>()
-            .map_err(|_| ImportError::syntax(F, l, format!("'{t}' is not a valid {what}")))
+        t.parse::<u64>().map_err(|_| {
+            ImportError::syntax(F, l, format!("'{}' is not a valid {what}", excerpt(t)))
+        })
     };
     let nv = next_int("vertex count", Some(first))?;
     let nf = next_int("face count", None)?;
     let _ne = next_int("edge count", None)?;
-    // Each vertex needs at least 6 bytes ("0 0 0\n"), each face 8.
-    let nv = check_count(F, nv, "vertices", bytes.len(), 6)?;
-    let nf = check_count(F, nf, "faces", bytes.len(), 8)?;
+    // Each vertex needs at least 6 bytes ("0 0 0\n"), each face 8; each face is at least one
+    // triangle.
+    // Both caps first: a file declaring too much is told so even where it is also cut short.
+    check_count(F, nv, "vertices", MAX_VERTICES, usize::MAX, 0)?;
+    check_count(F, nf, "faces", MAX_TRIANGLES, usize::MAX, 0)?;
+    let nv = check_count(F, nv, "vertices", MAX_VERTICES, bytes.len(), 6)?;
+    let nf = check_count(F, nf, "faces", MAX_TRIANGLES, bytes.len(), 8)?;
     let mut positions = Vec::with_capacity(nv);
     let mut toks2 = toks;
     for _ in 0..nv {
@@ -65,8 +72,9 @@ pub(super) fn read(bytes: &[u8]) -> Result<TriMesh, ImportError> {
             let (l, t) = toks2
                 .next()
                 .ok_or_else(|| ImportError::truncated(F, "vertex list ends early"))?;
-            *c = parse_f64(t)
-                .ok_or_else(|| ImportError::syntax(F, l, format!("'{t}' is not a number")))?;
+            *c = parse_f64(t).ok_or_else(|| {
+                ImportError::syntax(F, l, format!("'{}' is not a number", excerpt(t)))
+            })?;
         }
         positions.push(p);
     }
@@ -76,9 +84,9 @@ pub(super) fn read(bytes: &[u8]) -> Result<TriMesh, ImportError> {
         let (l, t) = toks2
             .next()
             .ok_or_else(|| ImportError::truncated(F, "face list ends early"))?;
-        let n: usize = t
-            .parse()
-            .map_err(|_| ImportError::syntax(F, l, format!("'{t}' is not a vertex count")))?;
+        let n: usize = t.parse().map_err(|_| {
+            ImportError::syntax(F, l, format!("'{}' is not a vertex count", excerpt(t)))
+        })?;
         if !(3..=1024).contains(&n) {
             return Err(ImportError::syntax(
                 F,
@@ -91,14 +99,14 @@ pub(super) fn read(bytes: &[u8]) -> Result<TriMesh, ImportError> {
             let (l, t) = toks2
                 .next()
                 .ok_or_else(|| ImportError::truncated(F, "face list ends early"))?;
-            let i: u32 = t
-                .parse()
-                .map_err(|_| ImportError::syntax(F, l, format!("'{t}' is not a vertex index")))?;
+            let i: u32 = t.parse().map_err(|_| {
+                ImportError::syntax(F, l, format!("'{}' is not a vertex index", excerpt(t)))
+            })?;
             poly.push(i);
         }
         // Anything after the indices on the same line (colors) is skipped by the line-free token
         // stream only if numeric; OFF colors on faces are rare and unsupported.
-        push_polygon(&poly, &mut faces);
+        push_polygon(F, &poly, &mut faces)?;
     }
     Ok(TriMesh::new(positions, faces)?)
 }

@@ -2,7 +2,7 @@
 //! layout (`vertex` with `x y z`, `face` with a `vertex_indices` / `vertex_index` list; other
 //! elements and properties are read past).
 
-use super::{check_count, push_polygon, ImportError};
+use super::{check_count, excerpt, number, push_polygon, ImportError, MAX_TRIANGLES, MAX_VERTICES};
 use crate::mesh::TriMesh;
 
 const F: &str = "PLY";
@@ -66,6 +66,8 @@ enum Encoding {
 /// A source of numbers: ascii tokens or binary bytes.
 trait Values {
     fn next(&mut self, ty: Scalar) -> Result<f64, ImportError>;
+    /// The file's line of the value read last (0 for binary data).
+    fn line(&self) -> usize;
 }
 
 struct Binary<'a> {
@@ -97,10 +99,19 @@ impl Values for Binary<'_> {
             Scalar::F64 => f64::from_le_bytes(a),
         })
     }
+    fn line(&self) -> usize {
+        0
+    }
 }
 
 struct Ascii<'a> {
+    /// The body text (after `end_header`).
+    text: &'a str,
     toks: std::str::SplitAsciiWhitespace<'a>,
+    /// The file's line number of the body's first line.
+    first_line: usize,
+    /// Byte offset in `text` of the token read last.
+    last: usize,
 }
 
 impl Values for Ascii<'_> {
@@ -109,8 +120,15 @@ impl Values for Ascii<'_> {
             .toks
             .next()
             .ok_or_else(|| ImportError::truncated(F, "data ends before all elements were read"))?;
-        t.parse::<f64>()
-            .map_err(|_| ImportError::syntax(F, 0, format!("'{t}' is not a number")))
+        // The token is a slice of `text`: its offset says where it is (counted only for a message).
+        self.last = t.as_ptr() as usize - self.text.as_ptr() as usize;
+        t.parse::<f64>().map_err(|_| {
+            ImportError::syntax(F, self.line(), format!("'{}' is not a number", excerpt(t)))
+        })
+    }
+    fn line(&self) -> usize {
+        let before = &self.text.as_bytes()[..self.last.min(self.text.len())];
+        self.first_line + before.iter().filter(|&&b| b == b'\n').count()
     }
 }
 
@@ -120,10 +138,14 @@ pub(super) fn read(bytes: &[u8]) -> Result<TriMesh, ImportError> {
         Encoding::Ascii => {
             let text = std::str::from_utf8(body)
                 .map_err(|_| ImportError::syntax(F, 0, "ascii body is not text"))?;
+            let head = &bytes[..bytes.len() - body.len()];
             body_read(
                 &elements,
                 &mut Ascii {
+                    text,
                     toks: text.split_ascii_whitespace(),
+                    first_line: 1 + head.iter().filter(|&&b| b == b'\n').count(),
+                    last: 0,
                 },
                 body.len(),
                 2,
@@ -180,14 +202,14 @@ fn header(bytes: &[u8]) -> Result<(Encoding, Vec<Element>, &[u8]), ImportError> 
                         return Err(ImportError::syntax(
                             F,
                             ln,
-                            format!("unknown format '{other}'"),
+                            format!("unknown format '{}'", excerpt(other)),
                         ))
                     }
                 })
             }
             ["element", name, count] => {
                 let count = count.parse().map_err(|_| {
-                    ImportError::syntax(F, ln, format!("bad element count '{count}'"))
+                    ImportError::syntax(F, ln, format!("bad element count '{}'", excerpt(count)))
                 })?;
                 elements.push(Element {
                     name: name.to_string(),
@@ -199,25 +221,26 @@ fn header(bytes: &[u8]) -> Result<(Encoding, Vec<Element>, &[u8]), ImportError> 
                 let el = elements
                     .last_mut()
                     .ok_or_else(|| ImportError::syntax(F, ln, "property before element"))?;
-                let ct = Scalar::parse(ct)
-                    .ok_or_else(|| ImportError::syntax(F, ln, format!("unknown type '{ct}'")))?;
-                let it = Scalar::parse(it)
-                    .ok_or_else(|| ImportError::syntax(F, ln, format!("unknown type '{it}'")))?;
+                let unknown =
+                    |t: &str| ImportError::syntax(F, ln, format!("unknown type '{}'", excerpt(t)));
+                let ct = Scalar::parse(ct).ok_or_else(|| unknown(ct))?;
+                let it = Scalar::parse(it).ok_or_else(|| unknown(it))?;
                 el.props.push(Property::List(ct, it, name.to_string()));
             }
             ["property", ty, name] => {
                 let el = elements
                     .last_mut()
                     .ok_or_else(|| ImportError::syntax(F, ln, "property before element"))?;
-                let ty = Scalar::parse(ty)
-                    .ok_or_else(|| ImportError::syntax(F, ln, format!("unknown type '{ty}'")))?;
+                let ty = Scalar::parse(ty).ok_or_else(|| {
+                    ImportError::syntax(F, ln, format!("unknown type '{}'", excerpt(ty)))
+                })?;
                 el.props.push(Property::Scalar(ty, name.to_string()));
             }
             _ => {
                 return Err(ImportError::syntax(
                     F,
                     ln,
-                    format!("unexpected header line '{line}'"),
+                    format!("unexpected header line '{}'", excerpt(line)),
                 ))
             }
         }
@@ -237,10 +260,23 @@ fn body_read(
     let mut have_vertex = false;
     let mut have_face = false;
     let mut poly: Vec<u32> = Vec::new();
+    // Vertices and faces are kept (each face is at least one triangle): their counts are capped
+    // before anything is allocated, all of them before the data are read; other elements are
+    // read past.
+    let cap = |el: &Element| match el.name.as_str() {
+        "vertex" => ("vertices", MAX_VERTICES),
+        "face" => ("faces", MAX_TRIANGLES),
+        _ => ("elements", usize::MAX),
+    };
+    for el in elements {
+        let (what, max) = cap(el);
+        check_count(F, el.count, what, max, usize::MAX, 0)?;
+    }
     for el in elements {
         // Every element needs at least one value per property.
         let per = el.props.len().max(1) * min_value_bytes;
-        let count = check_count(F, el.count, "elements", body_len, per)?;
+        let (what, max) = cap(el);
+        let count = check_count(F, el.count, what, max, body_len, per)?;
         match el.name.as_str() {
             "vertex" => {
                 have_vertex = true;
@@ -251,8 +287,15 @@ fn body_read(
                 };
                 let idx = [find("x"), find("y"), find("z")];
                 let [Some(ix), Some(iy), Some(iz)] = idx else {
-                    return Err(ImportError::syntax(F, 0, "vertex element lacks x, y or z"));
+                    return Err(ImportError::syntax(
+                        F,
+                        0,
+                        "the vertex element lacks an x, y or z property",
+                    ));
                 };
+                if positions.len() + count > MAX_VERTICES {
+                    return Err(ImportError::too_many(F, "vertices", MAX_VERTICES));
+                }
                 positions.reserve(count);
                 for _ in 0..count {
                     let mut p = [0.0; 3];
@@ -276,8 +319,11 @@ fn body_read(
                     .iter()
                     .position(|p| matches!(p, Property::List(_, _, n) if n == "vertex_indices" || n == "vertex_index"))
                     .ok_or_else(|| ImportError::syntax(F, 0, "face element lacks a vertex_indices list"))?;
+                if faces.len() + count > MAX_TRIANGLES {
+                    return Err(ImportError::too_many(F, "triangles", MAX_TRIANGLES));
+                }
                 faces.reserve(count);
-                for _ in 0..count {
+                for f in 0..count {
                     for (k, prop) in el.props.iter().enumerate() {
                         match prop {
                             Property::List(ct, it, _) if k == li => {
@@ -285,8 +331,8 @@ fn body_read(
                                 if !(3.0..=1024.0).contains(&n) {
                                     return Err(ImportError::syntax(
                                         F,
-                                        0,
-                                        format!("a face with {n} vertices"),
+                                        src.line(),
+                                        format!("face {f} has {} vertices", number(n)),
                                     ));
                                 }
                                 poly.clear();
@@ -295,13 +341,16 @@ fn body_read(
                                     if !(0.0..=u32::MAX as f64).contains(&i) || i.fract() != 0.0 {
                                         return Err(ImportError::syntax(
                                             F,
-                                            0,
-                                            format!("bad vertex index {i}"),
+                                            src.line(),
+                                            format!(
+                                                "face {f} has a bad vertex index {}",
+                                                number(i)
+                                            ),
                                         ));
                                     }
                                     poly.push(i as u32);
                                 }
-                                push_polygon(&poly, &mut faces);
+                                push_polygon(F, &poly, &mut faces)?;
                             }
                             _ => {
                                 read_prop(src, prop)?;
@@ -336,7 +385,11 @@ fn read_prop(src: &mut dyn Values, prop: &Property) -> Result<f64, ImportError> 
         Property::List(ct, it, _) => {
             let n = src.next(*ct)?;
             if !(0.0..=65536.0).contains(&n) {
-                return Err(ImportError::syntax(F, 0, format!("list of length {n}")));
+                return Err(ImportError::syntax(
+                    F,
+                    src.line(),
+                    format!("a list of length {}", number(n)),
+                ));
             }
             for _ in 0..n as usize {
                 src.next(*it)?;

@@ -3,7 +3,7 @@
 
 use std::collections::HashMap;
 
-use super::{check_count, parse_f64, ImportError};
+use super::{check_count, excerpt, parse_f64, ImportError, MAX_TRIANGLES};
 use crate::mesh::TriMesh;
 
 const F: &str = "STL";
@@ -56,7 +56,7 @@ fn read_binary(bytes: &[u8]) -> Result<TriMesh, ImportError> {
         ));
     }
     let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64;
-    let n = check_count(F, n, "triangles", bytes.len() - 84, 50)?;
+    let n = check_count(F, n, "triangles", MAX_TRIANGLES, bytes.len() - 84, 50)?;
     let mut w = Welder::default();
     let mut faces = Vec::with_capacity(n);
     for t in 0..n {
@@ -100,8 +100,16 @@ fn read_ascii(bytes: &[u8]) -> Result<TriMesh, ImportError> {
                         .next()
                         .ok_or_else(|| ImportError::syntax(F, ln, "vertex needs 3 coordinates"))?;
                     *c = parse_f64(s).ok_or_else(|| {
-                        ImportError::syntax(F, ln, format!("'{s}' is not a number"))
+                        ImportError::syntax(F, ln, format!("'{}' is not a number", excerpt(s)))
                     })?;
+                }
+                if corner.len() == 3 {
+                    // Refused here, so a loop of millions of vertices allocates nothing.
+                    return Err(ImportError::syntax(
+                        F,
+                        ln,
+                        "a facet with more than 3 vertices",
+                    ));
                 }
                 corner.push(w.id(p));
             }
@@ -112,6 +120,9 @@ fn read_ascii(bytes: &[u8]) -> Result<TriMesh, ImportError> {
                         ln,
                         format!("a facet with {} vertices", corner.len()),
                     ));
+                }
+                if faces.len() >= MAX_TRIANGLES {
+                    return Err(ImportError::too_many(F, "triangles", MAX_TRIANGLES));
                 }
                 faces.push([corner[0], corner[1], corner[2]]);
                 in_loop = false;

@@ -7,7 +7,7 @@ mod connectivity;
 mod validate;
 
 pub use connectivity::Connectivity;
-pub use validate::MeshReport;
+pub use validate::{MeshReport, MAX_COORDINATE, MIN_DIAGONAL};
 
 use thiserror::Error;
 
@@ -42,6 +42,41 @@ pub enum MeshError {
     /// The mesh has no triangles at all, so there is nothing to show or edit.
     #[error("the mesh has no triangles")]
     Empty,
+    /// Some vertices have an infinite coordinate (`vertex` is the first, counted from 1).
+    #[error("{count} of {vertices} vertices have an infinite coordinate (the first is vertex {vertex}); coordinates must be finite numbers of at most 1e12 model units")]
+    Infinite {
+        /// Vertices with an infinite coordinate.
+        count: usize,
+        /// All vertices.
+        vertices: usize,
+        /// The first of them, counted from 1.
+        vertex: usize,
+    },
+    /// Some vertices lie farther than [`MAX_COORDINATE`] from the origin along an axis: the
+    /// solver's squared lengths and areas would overflow or lose all precision.
+    #[error("{count} of {vertices} vertices have coordinates beyond 1e12 model units (vertex {vertex}: {value:e}); scale the model down to open it")]
+    OutOfRange {
+        /// Vertices out of range.
+        count: usize,
+        /// All vertices.
+        vertices: usize,
+        /// The first of them, counted from 1.
+        vertex: usize,
+        /// Its coordinate of largest magnitude.
+        value: f64,
+    },
+    /// The bounding-box diagonal is below [`MIN_DIAGONAL`] (but not zero).
+    #[error("the model is only {diagonal:.1e} units across (its bounding-box diagonal); at least 1e-12 is needed, so scale the model up to open it")]
+    TooSmall {
+        /// The bounding-box diagonal.
+        diagonal: f64,
+    },
+    /// Every vertex is at the same point.
+    #[error("the model has zero size: all its vertices are at one point")]
+    ZeroSize,
+    /// No vertex has numeric coordinates: there is nothing to place.
+    #[error("no vertex has coordinates that are numbers (all are NaN)")]
+    NoNumericVertex,
 }
 
 /// An indexed triangle mesh with `f64` positions.
@@ -172,6 +207,14 @@ impl TriMesh {
     /// Computes the edge connectivity.
     pub fn connectivity(&self) -> Connectivity {
         Connectivity::new(self)
+    }
+
+    /// Refuses coordinates the solver cannot compute with: infinite ones, any of magnitude above
+    /// [`MAX_COORDINATE`], and a model whose bounding-box diagonal is below [`MIN_DIAGONAL`].
+    /// NaN coordinates pass (they are counted by [`TriMesh::validate`] and shown as a problem).
+    /// Every importer calls this once, after building the mesh.
+    pub fn check_extent(&self) -> Result<(), MeshError> {
+        validate::check_extent(self)
     }
 
     /// Checks the mesh and counts its problems (see [`MeshReport`]).

@@ -2,7 +2,58 @@
 
 use serde::Serialize;
 
-use super::{norm, Connectivity, EdgeId, TriMesh};
+use super::{norm, Connectivity, EdgeId, MeshError, TriMesh};
+
+/// Largest coordinate magnitude a loaded model may have, in model units. Squared lengths (1e24)
+/// and areas stay far from overflow and keep their relative precision; a coordinate of 1e155
+/// squares to infinity and the factorization then fails after seconds.
+pub const MAX_COORDINATE: f64 = 1e12;
+
+/// Smallest bounding-box diagonal a loaded model may have, in model units (areas of 1e-24 and
+/// the degenerate-area threshold 1e-14 d^2 stay normal f64 numbers).
+pub const MIN_DIAGONAL: f64 = 1e-12;
+
+pub(super) fn check_extent(mesh: &TriMesh) -> Result<(), MeshError> {
+    let p = mesh.positions();
+    let vertices = p.len();
+    let first = |bad: &dyn Fn(f64) -> bool| -> Option<(usize, usize)> {
+        let mut hits = p
+            .iter()
+            .enumerate()
+            .filter(|(_, q)| q.iter().any(|&c| bad(c)));
+        let (i, _) = hits.next()?;
+        Some((i, 1 + hits.count()))
+    };
+    if let Some((i, count)) = first(&|c: f64| c.is_infinite()) {
+        return Err(MeshError::Infinite {
+            count,
+            vertices,
+            vertex: i + 1,
+        });
+    }
+    if let Some((i, count)) = first(&|c: f64| c.abs() > MAX_COORDINATE) {
+        let value = p[i]
+            .into_iter()
+            .fold(0.0f64, |m, c| if c.abs() > m.abs() { c } else { m });
+        return Err(MeshError::OutOfRange {
+            count,
+            vertices,
+            vertex: i + 1,
+            value,
+        });
+    }
+    if mesh.bounding_box().is_none() {
+        return Err(MeshError::NoNumericVertex);
+    }
+    let diagonal = mesh.diagonal();
+    if diagonal == 0.0 {
+        return Err(MeshError::ZeroSize);
+    }
+    if diagonal < MIN_DIAGONAL {
+        return Err(MeshError::TooSmall { diagonal });
+    }
+    Ok(())
+}
 
 /// What [`TriMesh::validate`] found. Problems are counted, never fixed silently.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -27,7 +78,8 @@ pub struct MeshReport {
     pub duplicate_faces: usize,
     /// Vertices no face uses.
     pub unreferenced_vertices: usize,
-    /// Vertices with a NaN or infinite coordinate.
+    /// Vertices with a NaN or infinite coordinate (importers refuse infinite ones, see
+    /// [`TriMesh::check_extent`]; NaN ones load and are reported).
     pub non_finite_vertices: usize,
     /// V - E + F over referenced vertices.
     pub euler_characteristic: i64,
@@ -98,6 +150,11 @@ pub(super) fn validate(mesh: &TriMesh, conn: &Connectivity) -> MeshReport {
         .positions()
         .iter()
         .filter(|p| !p.iter().all(|c| c.is_finite()))
+        .count();
+    let infinite_vertices = mesh
+        .positions()
+        .iter()
+        .filter(|p| p.iter().any(|c| c.is_infinite()) && !p.iter().any(|c| c.is_nan()))
         .count();
 
     let mut sorted: Vec<[u32; 3]> = faces
@@ -174,9 +231,10 @@ pub(super) fn validate(mesh: &TriMesh, conn: &Connectivity) -> MeshReport {
         "vertices are not used by any triangle",
     );
     say(
-        non_finite_vertices,
-        "vertices have NaN or infinite coordinates",
+        non_finite_vertices - infinite_vertices,
+        "vertices have coordinates that are not numbers (NaN)",
     );
+    say(infinite_vertices, "vertices have infinite coordinates");
     if components > 1 {
         problems.push(format!("the mesh has {components} separate parts"));
     }
@@ -258,5 +316,76 @@ mod tests {
         f.extend(a.faces().iter().map(|t| t.map(|i| i + n)));
         let r = TriMesh::new(p, f).expect("valid").validate();
         assert_eq!((r.components, r.boundary_loops), (2, 2));
+    }
+}
+
+#[cfg(test)]
+mod extent_tests {
+    use super::super::test_meshes::grid;
+    use super::super::{MeshError, TriMesh};
+
+    fn scaled(s: f64) -> TriMesh {
+        let g = grid(2);
+        let p = g.positions().iter().map(|q| q.map(|c| c * s)).collect();
+        TriMesh::new(p, g.faces().to_vec()).expect("mesh")
+    }
+
+    #[test]
+    fn coordinates_out_of_range_are_refused_with_their_reason() {
+        assert_eq!(scaled(1.0).check_extent(), Ok(()));
+        // At the limits (1e12 across, 1e-12 across) a model still opens.
+        assert_eq!(scaled(1e12).check_extent(), Ok(()));
+        assert_eq!(scaled(1e-12).check_extent(), Ok(()));
+        let e = scaled(1e155).check_extent().expect_err("too large");
+        assert!(
+            matches!(
+                e,
+                MeshError::OutOfRange {
+                    count: 8,
+                    vertices: 9,
+                    vertex: 2,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        let s = e.to_string();
+        assert!(s.contains("1e12") && s.contains("5e154"), "{s}");
+        let e = scaled(1e-13).check_extent().expect_err("too small");
+        assert!(e.to_string().contains("1.4e-13 units across"), "{e}");
+        assert_eq!(scaled(0.0).check_extent(), Err(MeshError::ZeroSize));
+        let mut m = scaled(1.0);
+        m.positions_mut()[4][2] = f64::NEG_INFINITY;
+        let e = m.check_extent().expect_err("infinite");
+        assert!(
+            e.to_string().contains("infinite") && !e.to_string().contains("NaN"),
+            "{e}"
+        );
+        // NaN passes (validate reports it); all NaN leaves nothing to place.
+        m.positions_mut()[4][2] = f64::NAN;
+        assert_eq!(m.check_extent(), Ok(()));
+        for p in m.positions_mut() {
+            p[0] = f64::NAN;
+        }
+        assert_eq!(m.check_extent(), Err(MeshError::NoNumericVertex));
+    }
+
+    #[test]
+    fn nan_and_infinite_are_told_apart() {
+        let mut m = scaled(1.0);
+        m.positions_mut()[1][0] = f64::NAN;
+        m.positions_mut()[2][1] = f64::INFINITY;
+        m.positions_mut()[3] = [f64::NAN, f64::INFINITY, 0.0];
+        let r = m.validate();
+        assert_eq!(r.non_finite_vertices, 3);
+        let text = r.problems.join("; ");
+        assert!(
+            text.contains("2 vertices have coordinates that are not numbers (NaN)"),
+            "{text}"
+        );
+        assert!(
+            text.contains("1 vertices have infinite coordinates"),
+            "{text}"
+        );
     }
 }
