@@ -121,7 +121,7 @@ test("links open designs of their own: the design edited last is never replaced"
   await context.close();
 });
 
-test("out-of-range views get a message, the view draws, the last good design survives", async () => {
+test("out-of-range views and coordinates get a message, the view draws, the last good design survives", async () => {
   const context = await ctx.browser.newContext({ viewport: { width: 1280, height: 800 } });
   const page = await context.newPage();
   await visit(page);
@@ -152,6 +152,15 @@ test("out-of-range views get a message, the view draws, the last good design sur
   const fixed = JSON.parse(await session(page)).view;
   assert.ok(fixed && fixed.distance > 1e-3, `a usable view is saved (${JSON.stringify(fixed)})`);
 
+  // A mesh with huge coordinates is refused at load; the design shown stays.
+  await visit(page);
+  const obj = "v 0 0 0\nv 1e155 0 0\nv 0 1e155 0\nv 0 0 1e155\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n";
+  await page.locator("[data-testid=file-input]").setInputFiles({ name: "huge.obj", mimeType: "text/plain", buffer: Buffer.from(obj) });
+  const msg = await errorText(page);
+  assert.match(msg, /huge\.obj.*1e12/);
+  assert.ok(msg.length < 300, msg);
+  assert.equal(content(await session(page)), content(a), "the design shown is unchanged");
+  assert.ok((await canvasStats(page)).coverage > 0.05, "the model is still drawn");
   // The next visit restores the design edited last (A), and every kept slot reads back.
   await visit(page);
   assert.equal(content(await session(page)), content(a));
