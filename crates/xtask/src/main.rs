@@ -5,6 +5,8 @@
 //! cargo xtask test               install what is missing, then run every check and test
 //! cargo xtask build              build the static site into target/site
 //! cargo xtask bench              native and in-browser (wasm) benchmarks, printed as JSON lines
+//!                                and written to docs/benchmarks.md
+//! cargo xtask screenshots        draw the README's pictures (docs/img) anew
 //! cargo xtask setup              only install what is missing
 //! ```
 //! Every install step checks first and skips what is already there at the right version.
@@ -13,6 +15,8 @@ use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
+
+mod report;
 
 /// Must match the `wasm-bindgen` pin in the workspace Cargo.toml.
 const WASM_BINDGEN_VERSION: &str = "0.2.130";
@@ -34,7 +38,11 @@ fn main() -> ExitCode {
         },
         ["test"] => setup().and_then(|_| test()),
         ["bench"] => setup().and_then(|_| bench()),
-        _ => Err("usage: cargo xtask setup | build | serve [--port N] | test | bench".into()),
+        ["screenshots"] => setup().and_then(|_| screenshots()),
+        _ => Err(
+            "usage: cargo xtask setup | build | serve [--port N] | test | bench | screenshots"
+                .into(),
+        ),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -302,8 +310,10 @@ fn check_core_dependencies() -> Result {
 }
 
 fn bench() -> Result {
+    let root = root();
     step("native benchmarks (streamform bench)");
-    run(
+    let native = report::run_capture(
+        &root,
         "cargo",
         &[
             "run",
@@ -314,17 +324,47 @@ fn bench() -> Result {
             "--",
             "bench",
         ],
+        &[],
     )?;
     build_site()?;
     step("browser benchmarks (wasm in headless Chromium)");
-    run("node", &["tests/bench/browser.mjs"])?;
+    let wasm = report::run_capture(&root, "node", &["tests/bench/browser.mjs"], &[])?;
     step("frame times (headless Chromium, WebGL2 and WebGPU)");
-    run("node", &["tests/bench/frames.mjs"])?;
-    run_env(
+    let gl = report::run_capture(&root, "node", &["tests/bench/frames.mjs"], &[])?;
+    let webgpu = report::run_capture(
+        &root,
         "node",
         &["tests/bench/frames.mjs"],
         &[("STREAMFORM_E2E_BACKEND", "webgpu")],
+    )?;
+    report::write_benchmarks(
+        &root,
+        &[
+            ("Native", "`streamform bench` (single thread).", native),
+            (
+                "Wasm in headless Chromium",
+                "`tests/bench/browser.mjs`: the same cases in the page's wasm module.",
+                wasm,
+            ),
+            (
+                "Frame times, WebGL2",
+                "`tests/bench/frames.mjs`: SwiftShader (no GPU), headless.",
+                gl,
+            ),
+            (
+                "Frame times, WebGPU",
+                "`tests/bench/frames.mjs` on SwiftShader's Vulkan, headless.",
+                webgpu,
+            ),
+        ],
     )
+}
+
+/// The README's pictures (docs/img), drawn anew by tests/screenshots.mjs.
+fn screenshots() -> Result {
+    build_site()?;
+    step("README screenshots (headless Chromium)");
+    run("node", &["tests/screenshots.mjs"])
 }
 
 /// Minimal static file server for target/site (the site is plain static files).
