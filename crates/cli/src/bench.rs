@@ -15,11 +15,11 @@ pub fn run(path: &str) -> Result<String, String> {
         } else {
             7
         };
-        let mut v = design_bench(&mesh, &label, &spec, runs, &streamform_solver::design::now)?;
+        let mut v = design_bench(&mesh, &label, &spec, runs, &streamform_solver::clock::now)?;
         v["target"] = "native".into();
         lines.push(v.to_string());
         if label == "20k" || label == "370k" {
-            let mut f = feature_bench(&mesh, &label, &spec, runs, &streamform_solver::design::now)?;
+            let mut f = feature_bench(&mesh, &label, &spec, runs, &streamform_solver::clock::now)?;
             f["target"] = "native".into();
             lines.push(f.to_string());
         }

@@ -6,10 +6,10 @@ use streamform_solver::design::{
     Design, DesignError, DesignOptions, DesignSolver, Quality, Timings,
 };
 use streamform_solver::feature::{
-    self, EditOptions, Edited, FamilyChoice, FeatureError, FeatureSpec, Resolved, Scaffold,
-    Surface, UvLocator,
+    self, EditOptions, Edited, FamilyChoice, FeatureError, FeatureSpec, Resolved, Scaffold, Surface,
 };
 use streamform_solver::geometry::DVec3;
+use streamform_solver::locate::UvLocator;
 use streamform_solver::region::RegionSpec;
 use streamform_solver::stroke::{Family, StrokeError, StrokeInput};
 use streamform_solver::TriMesh;

@@ -8,9 +8,11 @@
 use serde::Serialize;
 use thiserror::Error;
 
+use crate::clock::now;
 use crate::field::{self, Field, Frames};
 use crate::geometry::{Bvh, DVec3};
 use crate::linalg::{LinalgError, SpdSolver};
+use crate::locate::UvLocator;
 use crate::mesh::TriMesh;
 use crate::quality::{self, AngleStats};
 use crate::region::{self, Region, RegionError, RegionSpec};
@@ -120,7 +122,7 @@ pub struct Design {
     /// Time per stage.
     pub timings: Timings,
     /// The (u,v) locator over `inserted.mesh`, built on first use (features and previews).
-    pub(crate) locator: std::sync::OnceLock<crate::feature::UvLocator>,
+    pub(crate) locator: std::sync::OnceLock<UvLocator>,
     /// A face tree over `inserted.mesh` with its mean edge length and diagonal, built on first
     /// use (features' closest-point queries, [`crate::feature::Surface::on_design`]).
     pub(crate) faces: std::sync::OnceLock<DesignIndex>,
@@ -139,9 +141,9 @@ pub struct DesignIndex {
 
 impl Design {
     /// Finds points by (u,v) in the design's mesh; built once, on first use, from `u` and `v`.
-    pub fn uv_locator(&self) -> &crate::feature::UvLocator {
+    pub fn uv_locator(&self) -> &UvLocator {
         self.locator
-            .get_or_init(|| crate::feature::UvLocator::new(self.mesh(), &self.u, &self.v))
+            .get_or_init(|| UvLocator::new(self.mesh(), &self.u, &self.v))
     }
 
     /// The design mesh's face tree and lengths; built once, on first use.
@@ -225,35 +227,6 @@ impl Design {
             scale_min: self.scale.iter().copied().fold(f64::INFINITY, f64::min),
             scale_max: self.scale.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         }
-    }
-}
-
-static CLOCK: std::sync::OnceLock<fn() -> f64> = std::sync::OnceLock::new();
-
-/// Sets the millisecond clock used for [`Timings`] (the web crate passes `performance.now`;
-/// wasm32 has no clock without web APIs). Natively a monotonic clock is the default.
-pub fn set_clock(clock: fn() -> f64) {
-    let _ = CLOCK.set(clock);
-}
-
-/// Milliseconds from the settable clock (a monotonic clock natively by default).
-pub fn now() -> f64 {
-    if let Some(c) = CLOCK.get() {
-        return c();
-    }
-    #[cfg(not(target_arch = "wasm32"))]
-    {
-        use std::sync::OnceLock;
-        static START: OnceLock<std::time::Instant> = OnceLock::new();
-        START
-            .get_or_init(std::time::Instant::now)
-            .elapsed()
-            .as_secs_f64()
-            * 1e3
-    }
-    #[cfg(target_arch = "wasm32")]
-    {
-        0.0
     }
 }
 
@@ -381,7 +354,9 @@ impl DesignSolver {
 
     /// Solves the design for these strokes. A preview ([`DesignOptions::preview`]) is solved on
     /// the region's own mesh with fixed factorizations ([`crate::preview`]); a committed design
-    /// inserts the strokes into the mesh.
+    /// inserts the strokes into the mesh. One call per stage of the paper's pipeline: strokes
+    /// inserted, guidance field, curl-reducing scale, (u,v); [`Design::quality`] measures the
+    /// result (paper 3.3).
     pub fn solve(
         &mut self,
         strokes: &[StrokeInput],
@@ -400,6 +375,53 @@ impl DesignSolver {
         ] {
             s.set_carry(opts.preview);
         }
+        let inserted = self.insert_strokes(strokes)?;
+        let t1 = now();
+        let sys = RegionSystems::get(&mut self.systems, &self.region.mesh)?;
+        let mesh = &inserted.mesh;
+        let frames = Frames::new(mesh);
+        let conn = mesh.connectivity();
+        let field = solve_field(sys, &inserted, &frames, &conn, &mut self.field_solver)?;
+        let t2 = now();
+        let s = curl_reducing_scale(
+            opts.scale,
+            &self.region.mesh,
+            sys,
+            &inserted,
+            &frames,
+            &field,
+        );
+        let t3 = now();
+        let (u, v) = parameterize(
+            &inserted,
+            &frames,
+            &conn,
+            &field,
+            &s,
+            (&mut self.u_solver, &mut self.v_solver),
+        )?;
+        let t4 = now();
+        let timings = Timings {
+            strokes: t1 - t0,
+            field: t2 - t1,
+            scale: t3 - t2,
+            param: t4 - t3,
+            total: t4 - t0,
+        };
+        Ok(Design {
+            inserted,
+            field,
+            scale: s,
+            u,
+            v,
+            timings,
+            locator: Default::default(),
+            faces: Default::default(),
+        })
+    }
+
+    /// The strokes snapped, clipped and inserted into the region's mesh (paper 3.1, Fig. 3a).
+    fn insert_strokes(&mut self, strokes: &[StrokeInput]) -> Result<Inserted, StrokeError> {
         // The result must not depend on drawing direction or stroke order, also at the level of
         // insertion (which splits edges in tracing order): strokes are traced in a canonical
         // order and direction, and errors are reported with the caller's stroke numbers.
@@ -420,143 +442,157 @@ impl DesignSolver {
         // Strokes that a preview, a check or the last solve already snapped to the surface are
         // taken from it (each stroke is prepared on its own, so the result is the same).
         let prepared = self.prepare_reusing(strokes).map_err(renumber)?;
-        let inserted = stroke::insert(&self.region.mesh, &prepared).map_err(renumber)?;
-        let t1 = now();
-        let sys = RegionSystems::get(&mut self.systems, &self.region.mesh)?;
-        let mesh = &inserted.mesh;
-        let frames = Frames::new(mesh);
-        // The field is solved on the mesh with the strokes inserted, so the faces beside a
-        // stroke take its exact direction (solved on the region's faces it is twice as fast
-        // but averages a stroke's direction over the region faces it crosses, which flips
-        // more triangles on coarse meshes); its reference is the region's, carried over.
-        let conn = mesh.connectivity();
-        let duals = field::dual_edges(mesh, &conn, &frames, Some(&sys.angle_sums));
-        let carried: Vec<DVec3> = inserted
-            .source_face
-            .iter()
-            .map(|&f| sys.reference.tau[f as usize])
-            .collect();
-        let reference = field::unwrap_reference(&frames, &duals, &carried);
-        let field = field::solve(
-            &frames,
-            &duals,
-            &inserted,
-            &reference,
-            &mut self.field_solver,
-            &inserted.source_face,
-        )?;
-        let t2 = now();
-        let s: Vec<f64> = if opts.scale {
-            let s = sys.scale.solve(
-                &self.region.mesh,
-                &sys.conn,
-                &sys.frames,
-                &region_tau(&field, &inserted, &frames, &sys.frames),
-            );
-            inserted
-                .source_face
-                .iter()
-                .map(|&f| s[f as usize])
-                .collect()
-        } else {
-            vec![1.0; mesh.face_count()]
-        };
-        let t3 = now();
-        let target_u: Vec<DVec3> = (0..mesh.face_count())
-            .map(|f| field.tau[f] * s[f])
-            .collect();
-        let target_v: Vec<DVec3> = (0..mesh.face_count())
-            .map(|f| frames.n[f].cross(field.tau[f]) * s[f])
-            .collect();
-        let groups = |fam: Family| -> Vec<&[u32]> {
-            inserted
-                .strokes
-                .iter()
-                .filter(|st| st.family == fam)
-                .map(|st| st.vertices.as_slice())
-                .collect()
-        };
-        // Region vertices anchor the u and v systems' orderings, which previews carry over from
-        // one solve to the next (AMD is as costly as the numeric factorization).
-        let anchors = param::Anchors {
-            region_vertices: inserted.original_vertices as u32,
-        };
-        let grads = crate::fem::all_hat_gradients(mesh);
-        let boundary = conn.boundary_vertices(mesh.vertex_count());
-        let chains = |fam: Family| {
-            inserted
-                .strokes
-                .iter()
-                .filter(move |st| st.family == fam)
-                .flat_map(|st| st.chains.iter().map(Vec::as_slice))
-        };
-        let (weight_u, weight_v) = (
-            param::tip_weights(mesh, &boundary, chains(Family::U)),
-            param::tip_weights(mesh, &boundary, chains(Family::V)),
-        );
-        let mut u = param::solve_coordinate(
-            mesh,
-            &grads,
-            &target_u,
-            &weight_u,
-            &groups(Family::U),
-            &mut self.u_solver,
-            Some(anchors),
-        )?;
-        let mut v = param::solve_coordinate(
-            mesh,
-            &grads,
-            &target_v,
-            &weight_v,
-            &groups(Family::V),
-            &mut self.v_solver,
-            Some(anchors),
-        )?;
-        // A local fold (a few flipped triangles) is repaired on a patch around it.
-        let kept = |fam: Family| {
-            let mut on = vec![false; mesh.vertex_count()];
-            for g in groups(fam) {
-                for &x in g {
-                    on[x as usize] = true;
-                }
-            }
-            on
-        };
-        param::repair_flips(
-            mesh,
-            &grads,
-            param::Coordinate {
-                values: &mut u,
-                target: &target_u,
-                weight: weight_u,
-                kept: kept(Family::U),
-            },
-            param::Coordinate {
-                values: &mut v,
-                target: &target_v,
-                weight: weight_v,
-                kept: kept(Family::V),
-            },
-        );
-        let t4 = now();
-        let timings = Timings {
-            strokes: t1 - t0,
-            field: t2 - t1,
-            scale: t3 - t2,
-            param: t4 - t3,
-            total: t4 - t0,
-        };
-        Ok(Design {
-            inserted,
-            field,
-            scale: s,
-            u,
-            v,
-            timings,
-            locator: Default::default(),
-            faces: Default::default(),
-        })
+        stroke::insert(&self.region.mesh, &prepared).map_err(renumber)
     }
+}
+
+/// The guidance field on the mesh with the strokes inserted (paper 3.1): `frames` and `conn` are
+/// that mesh's, `sys` the region's systems.
+fn solve_field(
+    sys: &RegionSystems,
+    inserted: &Inserted,
+    frames: &Frames,
+    conn: &crate::mesh::Connectivity,
+    solver: &mut SpdSolver,
+) -> Result<Field, LinalgError> {
+    let mesh = &inserted.mesh;
+    // The field is solved on the mesh with the strokes inserted, so the faces beside a
+    // stroke take its exact direction (solved on the region's faces it is twice as fast
+    // but averages a stroke's direction over the region faces it crosses, which flips
+    // more triangles on coarse meshes); its reference is the region's, carried over.
+    let duals = field::dual_edges(mesh, conn, frames, Some(&sys.angle_sums));
+    let carried: Vec<DVec3> = inserted
+        .source_face
+        .iter()
+        .map(|&f| sys.reference.tau[f as usize])
+        .collect();
+    let reference = field::unwrap_reference(frames, &duals, &carried);
+    field::solve(
+        frames,
+        &duals,
+        inserted,
+        &reference,
+        solver,
+        &inserted.source_face,
+    )
+}
+
+/// The curl-reducing scale per face of the mesh with the strokes inserted (paper 3.2, eqs. 3-5),
+/// solved on the region's faces (`region`, with its systems `sys`); 1 everywhere when `on` is
+/// false.
+fn curl_reducing_scale(
+    on: bool,
+    region: &TriMesh,
+    sys: &RegionSystems,
+    inserted: &Inserted,
+    frames: &Frames,
+    field: &Field,
+) -> Vec<f64> {
+    if !on {
+        return vec![1.0; inserted.mesh.face_count()];
+    }
+    let s = sys.scale.solve(
+        region,
+        &sys.conn,
+        &sys.frames,
+        &region_tau(field, inserted, frames, &sys.frames),
+    );
+    inserted
+        .source_face
+        .iter()
+        .map(|&f| s[f as usize])
+        .collect()
+}
+
+/// The (u,v) parameterization (paper 3.2, eq. 2): the two Poisson solves for the scaled field and its
+/// rotation, with the strokes as isolines, then a local fold repaired. `frames` and `conn` are
+/// the mesh's with the strokes inserted; `solvers` the u and v systems'.
+fn parameterize(
+    inserted: &Inserted,
+    frames: &Frames,
+    conn: &crate::mesh::Connectivity,
+    field: &Field,
+    s: &[f64],
+    solvers: (&mut SpdSolver, &mut SpdSolver),
+) -> Result<(Vec<f64>, Vec<f64>), LinalgError> {
+    let mesh = &inserted.mesh;
+    let target_u: Vec<DVec3> = (0..mesh.face_count())
+        .map(|f| field.tau[f] * s[f])
+        .collect();
+    let target_v: Vec<DVec3> = (0..mesh.face_count())
+        .map(|f| frames.n[f].cross(field.tau[f]) * s[f])
+        .collect();
+    let groups = |fam: Family| -> Vec<&[u32]> {
+        inserted
+            .strokes
+            .iter()
+            .filter(|st| st.family == fam)
+            .map(|st| st.vertices.as_slice())
+            .collect()
+    };
+    // Region vertices anchor the u and v systems' orderings, which previews carry over from
+    // one solve to the next (AMD is as costly as the numeric factorization).
+    let anchors = param::Anchors {
+        region_vertices: inserted.original_vertices as u32,
+    };
+    let grads = crate::fem::all_hat_gradients(mesh);
+    let boundary = conn.boundary_vertices(mesh.vertex_count());
+    let chains = |fam: Family| {
+        inserted
+            .strokes
+            .iter()
+            .filter(move |st| st.family == fam)
+            .flat_map(|st| st.chains.iter().map(Vec::as_slice))
+    };
+    let (weight_u, weight_v) = (
+        param::tip_weights(mesh, &boundary, chains(Family::U)),
+        param::tip_weights(mesh, &boundary, chains(Family::V)),
+    );
+    let mut u = param::solve_coordinate(
+        mesh,
+        &grads,
+        &target_u,
+        &weight_u,
+        &groups(Family::U),
+        solvers.0,
+        Some(anchors),
+    )?;
+    let mut v = param::solve_coordinate(
+        mesh,
+        &grads,
+        &target_v,
+        &weight_v,
+        &groups(Family::V),
+        solvers.1,
+        Some(anchors),
+    )?;
+    // A local fold (a few flipped triangles) is repaired on a patch around it.
+    let kept = |fam: Family| {
+        let mut on = vec![false; mesh.vertex_count()];
+        for g in groups(fam) {
+            for &x in g {
+                on[x as usize] = true;
+            }
+        }
+        on
+    };
+    param::repair_flips(
+        mesh,
+        &grads,
+        param::Coordinate {
+            values: &mut u,
+            target: &target_u,
+            weight: weight_u,
+            kept: kept(Family::U),
+        },
+        param::Coordinate {
+            values: &mut v,
+            target: &target_v,
+            weight: weight_v,
+            kept: kept(Family::V),
+        },
+    );
+    Ok((u, v))
 }
 
 impl DesignSolver {

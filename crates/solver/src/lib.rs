@@ -3,6 +3,7 @@
 //!
 //! Pure Rust without web crates; it builds for native targets and `wasm32-unknown-unknown`.
 
+pub mod clock;
 pub mod demo;
 pub mod design;
 pub mod feature;
@@ -11,6 +12,7 @@ pub mod field;
 pub mod geometry;
 pub mod io;
 pub mod linalg;
+pub mod locate;
 pub mod mesh;
 pub mod pack;
 pub mod param;

@@ -4,6 +4,7 @@
 use streamform_solver::design::{DesignOptions, DesignSolver};
 use streamform_solver::feature::{self, EditOptions, FeatureSpec, Profile};
 use streamform_solver::geometry::{mean_edge_length, unit_grid, DVec3};
+use streamform_solver::locate::UvLocator;
 use streamform_solver::region::RegionSpec;
 use streamform_solver::stroke::{Family, StrokeInput};
 use streamform_solver::TriMesh;
@@ -379,7 +380,7 @@ fn bad_features_get_messages() {
 fn view_rays_project_onto_the_scaffold_seen_from_the_side() {
     let (_, _, design) = plane_design(30);
     let m = design.mesh();
-    let loc = feature::UvLocator::new(m, &design.u, &design.v);
+    let loc = UvLocator::new(m, &design.u, &design.v);
     let surface = feature::Surface::new(m, &design.u, &design.v, &loc);
     let ends = [DVec3::new(0.2, 0.5, 0.0), DVec3::new(0.8, 0.5, 0.0)];
     let sc = feature::Scaffold::new(
@@ -514,7 +515,7 @@ fn a_cross_section_drawn_across_a_feature_becomes_its_profile_and_width() {
     let target = &e.resolved[0];
     assert_eq!(target.family, Family::V);
     let m = design.mesh();
-    let loc = feature::UvLocator::new(m, &design.u, &design.v);
+    let loc = UvLocator::new(m, &design.u, &design.v);
     let surface = feature::Surface::new(m, &design.u, &design.v, &loc);
     // A ridge (a tent) across the feature at x = 0.5, from y = 0.3 to 0.7: twice the width of the
     // box (half-width 0.1 about y = 0.5), peak 0.05 off centre at y = 0.55.

@@ -344,7 +344,7 @@ impl Handle {
     pub fn new() -> Handle {
         install_panic_hook();
         // The solver's stage timings (shown in the panel) read the page's clock.
-        streamform_solver::design::set_clock(now_ms);
+        streamform_solver::clock::set_clock(now_ms);
         let doc = Document::demo();
         let base_bvh = Bvh::new(doc.mesh());
         let diagonal = doc.mesh().diagonal();
@@ -2562,7 +2562,7 @@ fn bench_cases(
     only: Option<&[&str]>,
     bench: streamform_solver::synthetic::BenchFn,
 ) -> Result<String, JsError> {
-    streamform_solver::design::set_clock(now_ms);
+    streamform_solver::clock::set_clock(now_ms);
     let mesh =
         streamform_solver::io::import(name, bytes).map_err(|e| JsError::new(&e.to_string()))?;
     let mut out = Vec::new();

@@ -164,7 +164,7 @@ impl SolveWorker {
     #[wasm_bindgen(constructor)]
     pub fn new() -> SolveWorker {
         crate::install_panic_hook();
-        streamform_solver::design::set_clock(crate::now_ms);
+        streamform_solver::clock::set_clock(crate::now_ms);
         SolveWorker::default()
     }
 

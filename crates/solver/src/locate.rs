@@ -1,0 +1,130 @@
+//! Inverting a parameterization: which triangle of a mesh holds a given (u,v) point.
+
+use crate::mesh::TriMesh;
+
+/// Locates (u,v) points in the triangles of a parameterized mesh (a uniform grid in uv).
+#[derive(Debug, Clone)]
+pub struct UvLocator {
+    lo: [f64; 2],
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    /// Faces per cell (CSR): cell `c` holds `faces[start[c]..start[c + 1]]`.
+    start: Vec<u32>,
+    faces: Vec<u32>,
+}
+
+impl UvLocator {
+    /// Builds over every face with finite (u,v).
+    pub fn new(mesh: &TriMesh, u: &[f64], v: &[f64]) -> Self {
+        let mut lo = [f64::INFINITY; 2];
+        let mut hi = [f64::NEG_INFINITY; 2];
+        for (a, b) in u.iter().zip(v) {
+            if a.is_finite() && b.is_finite() {
+                lo = [lo[0].min(*a), lo[1].min(*b)];
+                hi = [hi[0].max(*a), hi[1].max(*b)];
+            }
+        }
+        let span = (hi[0] - lo[0]).max(hi[1] - lo[1]);
+        let side = (mesh.face_count() as f64).sqrt().clamp(1.0, 1024.0);
+        let cell = if span > 0.0 { span / side } else { 1.0 };
+        let nx = (((hi[0] - lo[0]) / cell) as usize + 1).min(2048);
+        let ny = (((hi[1] - lo[1]) / cell) as usize + 1).min(2048);
+        let mut loc = Self {
+            lo,
+            cell,
+            nx,
+            ny,
+            start: vec![0; nx * ny + 1],
+            faces: Vec::new(),
+        };
+        if !lo[0].is_finite() {
+            return loc;
+        }
+        // Each face's range of cells (its (u,v) bounding box), counted, then filled in order.
+        let ranges: Vec<Option<[usize; 4]>> = mesh
+            .faces()
+            .iter()
+            .map(|t| {
+                let us = t.map(|i| u[i as usize]);
+                let vs = t.map(|i| v[i as usize]);
+                if !us.iter().chain(&vs).all(|x| x.is_finite()) {
+                    return None;
+                }
+                let (i0, j0) = loc.index(us[0].min(us[1]).min(us[2]), vs[0].min(vs[1]).min(vs[2]));
+                let (i1, j1) = loc.index(us[0].max(us[1]).max(us[2]), vs[0].max(vs[1]).max(vs[2]));
+                Some([i0, j0, i1, j1])
+            })
+            .collect();
+        for &[i0, j0, i1, j1] in ranges.iter().flatten() {
+            for j in j0..=j1 {
+                for i in i0..=i1 {
+                    loc.start[j * nx + i + 1] += 1;
+                }
+            }
+        }
+        for c in 0..nx * ny {
+            loc.start[c + 1] += loc.start[c];
+        }
+        let mut fill = loc.start.clone();
+        loc.faces = vec![0; loc.start[nx * ny] as usize];
+        for (f, r) in ranges.iter().enumerate() {
+            let Some([i0, j0, i1, j1]) = *r else { continue };
+            for j in j0..=j1 {
+                for i in i0..=i1 {
+                    let c = j * nx + i;
+                    loc.faces[fill[c] as usize] = f as u32;
+                    fill[c] += 1;
+                }
+            }
+        }
+        loc
+    }
+
+    fn index(&self, x: f64, y: f64) -> (usize, usize) {
+        let i = ((x - self.lo[0]) / self.cell)
+            .floor()
+            .clamp(0.0, (self.nx - 1) as f64);
+        let j = ((y - self.lo[1]) / self.cell)
+            .floor()
+            .clamp(0.0, (self.ny - 1) as f64);
+        (i as usize, j as usize)
+    }
+
+    /// The face containing (x, y) in (u,v), with barycentric coordinates; the least-outside face
+    /// within a small tolerance when the point is on an edge.
+    pub fn locate(
+        &self,
+        mesh: &TriMesh,
+        u: &[f64],
+        v: &[f64],
+        x: f64,
+        y: f64,
+    ) -> Option<(u32, [f64; 3])> {
+        if !(x.is_finite() && y.is_finite() && self.lo[0].is_finite()) {
+            return None;
+        }
+        let (i, j) = self.index(x, y);
+        let mut best: Option<(f64, u32, [f64; 3])> = None;
+        let c = j * self.nx + i;
+        for &f in &self.faces[self.start[c] as usize..self.start[c + 1] as usize] {
+            let t = mesh.faces()[f as usize];
+            let p = t.map(|k| [u[k as usize], v[k as usize]]);
+            let det = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
+                - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
+            if !(det.abs() > 0.0) {
+                continue;
+            }
+            let b1 =
+                ((x - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (y - p[0][1])) / det;
+            let b2 =
+                ((p[1][0] - p[0][0]) * (y - p[0][1]) - (x - p[0][0]) * (p[1][1] - p[0][1])) / det;
+            let w = [1.0 - b1 - b2, b1, b2];
+            let outside = -w.iter().fold(0.0f64, |m, &c| m.min(c));
+            if outside <= 1e-7 && best.is_none_or(|b| outside < b.0) {
+                best = Some((outside, f, w));
+            }
+        }
+        best.map(|(_, f, w)| (f, w))
+    }
+}
