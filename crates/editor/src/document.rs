@@ -15,6 +15,19 @@ pub enum DocumentError {
         /// What was wrong.
         source: ImportError,
     },
+    /// The file holds more triangles than the caller can take; the previous model stays.
+    #[error(
+        "could not open {name}: it has {triangles} triangles, more than the {max} this page can \
+         show and edit (its memory would run out); open a simplified copy"
+    )]
+    TooLarge {
+        /// File name as given.
+        name: String,
+        /// Triangles in the file.
+        triangles: usize,
+        /// The most the caller takes.
+        max: usize,
+    },
     /// The export format is not one the modeler writes.
     #[error("unknown export format '{0}'; choose glb, obj or stl")]
     UnknownFormat(String),
@@ -55,10 +68,28 @@ impl Document {
 
     /// Replaces the model with the file's contents, or returns an error and keeps the current one.
     pub fn open(&mut self, name: &str, bytes: &[u8]) -> Result<&MeshReport, DocumentError> {
+        self.open_within(name, bytes, usize::MAX)
+    }
+
+    /// [`Document::open`], refusing a mesh of more than `max_triangles` triangles (before it is
+    /// checked: validation's connectivity is the largest memory a load takes).
+    pub fn open_within(
+        &mut self,
+        name: &str,
+        bytes: &[u8],
+        max_triangles: usize,
+    ) -> Result<&MeshReport, DocumentError> {
         let mesh = io::import(name, bytes).map_err(|source| DocumentError::Import {
             name: name.to_string(),
             source,
         })?;
+        if mesh.face_count() > max_triangles {
+            return Err(DocumentError::TooLarge {
+                name: name.to_string(),
+                triangles: mesh.face_count(),
+                max: max_triangles,
+            });
+        }
         *self = Self::from_mesh(name, mesh);
         Ok(&self.report)
     }
@@ -113,5 +144,12 @@ mod tests {
             d.export("ply"),
             Err(DocumentError::UnknownFormat(_))
         ));
+        // Too many triangles for the caller: refused, the model stays.
+        let err = d
+            .open_within("big.obj", &obj, before - 1)
+            .expect_err("too large");
+        assert!(matches!(err, DocumentError::TooLarge { triangles, .. } if triangles == before));
+        assert!(err.to_string().contains("big.obj"), "{err}");
+        assert_eq!((d.name(), d.mesh().face_count()), ("copy.obj", before));
     }
 }

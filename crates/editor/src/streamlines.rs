@@ -9,8 +9,8 @@ use streamform_solver::feature::{
     self, EditOptions, Edited, FamilyChoice, FeatureError, FeatureSpec, Resolved, Scaffold,
     Surface, UvLocator,
 };
-use streamform_solver::geometry::DVec3;
-use streamform_solver::region::RegionSpec;
+use streamform_solver::geometry::{Bvh, DVec3};
+use streamform_solver::region::{Region, RegionSpec};
 use streamform_solver::stroke::{Family, StrokeError, StrokeInput};
 use streamform_solver::TriMesh;
 use thiserror::Error;
@@ -206,6 +206,28 @@ pub struct Streamlines {
     pending_region: Option<(RegionSpec, DesignSolver)>,
     /// The last edited mesh made elsewhere, with what it was made of.
     provided_edit: Option<(Wanted, Edited)>,
+    /// Regions on meshes of more faces than this are set at once and prepared (their solver
+    /// built, their first design solved, here or elsewhere) when an edit first needs them
+    /// ([`Streamlines::set_lazy_regions`]); `None`: every region is prepared when it is set.
+    lazy_above: Option<usize>,
+    /// The mesh of a region set but not prepared yet (its solver is built on it).
+    base: Option<TriMesh>,
+    /// A region whose first design is awaited from elsewhere, and its mesh: its solver is built
+    /// here when there is time ([`Streamlines::prepare`]), or when the design comes.
+    to_prepare: Option<(RegionSpec, TriMesh)>,
+    /// Regions of more faces than this are refused (their solve would not fit the memory at
+    /// hand); `None`: no limit.
+    max_region_faces: Option<usize>,
+    /// The region set could not be prepared (the reason is given to the next edit; idle time
+    /// does not try again).
+    prep_failed: bool,
+    /// The region set is on a mesh of more faces than [`Self::set_lazy_regions`] allows: with
+    /// deferred region solves, all its designs are solved elsewhere, and only its selection is
+    /// made here (`region_only`, for applying features to those designs and composing the
+    /// result), not its solver.
+    large: bool,
+    /// The region set, selected here without a solver (see `large`).
+    region_only: Option<Region>,
 }
 
 /// An edited region's mesh and (u,v).
@@ -240,6 +262,112 @@ fn remote_features(deferred: bool, features: &[FeatureSpec]) -> Vec<FeatureSpec>
     } else {
         Vec::new()
     }
+}
+
+/// What a region needs where its designs are used: its solver (designs are solved here), or
+/// its selection alone (they are solved elsewhere).
+enum Prepared {
+    Solver(Box<DesignSolver>),
+    Region(Region),
+}
+
+impl Prepared {
+    fn region(&self) -> &Region {
+        match self {
+            Prepared::Solver(s) => s.region(),
+            Prepared::Region(r) => r,
+        }
+    }
+}
+
+/// Selects a region on `mesh` as a [`DesignSolver`] elsewhere selects it, without building a
+/// tree over every face: the seed of a geodesic region (or of rings) is located among the
+/// faces whose boxes hold it (the closest point on them is the closest on the mesh), or by a
+/// tree over every face when none does. [`matching_region`] checks the result against a design
+/// solved elsewhere.
+fn select_here(mesh: &TriMesh, spec: &RegionSpec) -> Result<Region, EditError> {
+    let seed = match spec {
+        RegionSpec::Geodesic { seed, .. } | RegionSpec::Rings { seed, .. } => Some(*seed),
+        RegionSpec::All | RegionSpec::Faces(_) => None,
+    };
+    let bvh = seed.map(|seed| {
+        let p = DVec3::from_array(seed);
+        let pad = DVec3::splat(1e-9 * (1.0 + p.abs().max_element() + mesh.diagonal()));
+        let pos = mesh.positions();
+        let near: Vec<u32> = (0..mesh.face_count() as u32)
+            .filter(|&f| {
+                let c = mesh.faces()[f as usize].map(|v| DVec3::from_array(pos[v as usize]));
+                let (lo, hi) = (c[0].min(c[1]).min(c[2]), c[0].max(c[1]).max(c[2]));
+                c.iter().all(|x| x.is_finite())
+                    && lo.cmple(p + pad).all()
+                    && hi.cmpge(p - pad).all()
+            })
+            .collect();
+        if near.is_empty() {
+            Bvh::new(mesh)
+        } else {
+            Bvh::over(mesh, near)
+        }
+    });
+    let r = streamform_solver::region::select_with(mesh, spec, bvh.as_ref())
+        .map_err(DesignError::from)?;
+    Ok(r)
+}
+
+/// Makes sure `region` (selected here by [`select_here`]) is the one `design` was solved on
+/// elsewhere (the same vertices at the start of its mesh), selecting it again as a solver does
+/// (a tree over every face) when it is not.
+fn matching_region(
+    region: &mut Region,
+    mesh: &TriMesh,
+    spec: &RegionSpec,
+    design: &Design,
+) -> Result<(), EditError> {
+    let fits = |r: &Region| {
+        let n = r.mesh.vertex_count();
+        design.inserted.original_vertices == n
+            && design.mesh().positions().get(..n) == Some(r.mesh.positions())
+    };
+    if fits(region) {
+        return Ok(());
+    }
+    let bvh = Bvh::new(mesh);
+    let again = streamform_solver::region::select_with(mesh, spec, Some(&bvh))
+        .map_err(DesignError::from)?;
+    if !fits(&again) {
+        return Err(EditError::Setting(
+            "the design solved in the background does not fit the region".into(),
+        ));
+    }
+    *region = again;
+    Ok(())
+}
+
+/// Refuses a region of `faces` faces when more than `max` (a solve would not fit the memory the
+/// browser gives the page).
+fn too_large(faces: usize, max: usize) -> Result<(), EditError> {
+    if faces <= max {
+        return Ok(());
+    }
+    Err(EditError::Setting(format!(
+        "This region has {} triangles; at most {} can be solved here. Mark a smaller region \
+         (Region mode: drag on the model) and draw on it.",
+        thousands(faces),
+        thousands(max)
+    )))
+}
+
+/// `n` with commas between groups of three digits.
+fn thousands(n: usize) -> String {
+    let s = n.to_string();
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
 }
 
 /// The edited mesh made elsewhere for exactly `wanted`, taken out of `slot`, if it is there.
@@ -284,10 +412,14 @@ impl Streamlines {
         strokes: Vec<StrokeInput>,
         features: Vec<FeatureSpec>,
     ) -> Result<(), EditError> {
-        let mut solver = match self.pending_region.take() {
-            Some((s, solver)) if s == *spec && solver.mesh() == mesh => solver,
-            _ => DesignSolver::new(mesh.clone(), spec)?,
-        };
+        let lazy = self.lazy(mesh);
+        if lazy && strokes.is_empty() && features.is_empty() {
+            self.set_lazily(mesh, spec);
+            return Ok(());
+        }
+        if lazy {
+            self.check_size(mesh, spec)?;
+        }
         let deferring = self.defer || self.defer_regions;
         let wanted = Wanted {
             region: spec.clone(),
@@ -297,29 +429,68 @@ impl Streamlines {
         };
         let provided = take_provided(&mut self.provided_edit, &wanted);
         // Features made elsewhere come with their design.
-        let solved = if wanted.features.is_empty() || provided.is_some() {
+        let at_hand = (wanted.features.is_empty() || provided.is_some())
+            && self
+                .solved
+                .iter()
+                .any(|s| s.region == *spec && s.strokes == wanted.strokes && !s.preview);
+        if !at_hand && deferring {
+            // The design comes from elsewhere; this region's solver is built meanwhile: now,
+            // or on a large mesh when there is time (see `Self::prepare`; with all its solves
+            // made elsewhere, only its selection, when the design has come).
+            let pending = self
+                .pending_region
+                .as_ref()
+                .is_some_and(|(s, solver)| s == spec && solver.mesh() == mesh);
+            if !pending && lazy && !self.defer_regions {
+                self.to_prepare = Some((spec.clone(), mesh.clone()));
+            } else if !pending && !lazy {
+                self.pending_region = Some((spec.clone(), DesignSolver::new(mesh.clone(), spec)?));
+            }
+            if let Some(e) = provided {
+                self.provided_edit = Some((wanted.clone(), e));
+            }
+            return Err(EditError::Deferred(Box::new(wanted)));
+        }
+        // What the region needs here: its solver, or on a large mesh whose designs are all
+        // solved elsewhere its selection alone.
+        let remote = lazy && self.defer_regions && at_hand;
+        let mut prepared = if remote {
+            let same = self.region.as_ref() == Some(spec) && self.holds_mesh(mesh);
+            match self.region_only.take_if(|_| same) {
+                Some(r) => Prepared::Region(r),
+                None => Prepared::Region(select_here(mesh, spec)?),
+            }
+        } else {
+            Prepared::Solver(Box::new(match self.pending_region.take() {
+                Some((s, solver)) if s == *spec && solver.mesh() == mesh => solver,
+                _ => DesignSolver::new(mesh.clone(), spec)?,
+            }))
+        };
+        self.check_region_size(prepared.region())?;
+        let solved = if at_hand {
             take_solved(&mut self.solved, spec, &wanted.strokes, false)
         } else {
             None
         };
-        let (design, quality) = match solved {
-            Some(s) => (s.design, s.quality),
-            None if deferring => {
-                self.pending_region = Some((spec.clone(), solver));
-                return Err(EditError::Deferred(Box::new(wanted)));
-            }
-            None => {
+        let (design, quality) = match (solved, &mut prepared) {
+            (Some(s), _) => (s.design, s.quality),
+            (None, Prepared::Solver(solver)) => {
                 let d = solver.solve(&wanted.strokes, DesignOptions::default())?;
                 let q = d.quality();
                 (d, q)
             }
+            (None, Prepared::Region(_)) => return Err(EditError::Deferred(Box::new(wanted))),
         };
+        if let Prepared::Region(r) = &mut prepared {
+            matching_region(r, mesh, spec, &design)?;
+        }
         let strokes = wanted.strokes;
         let edited = match provided {
             Some(e) => e,
             None => feature::apply(
                 mesh,
-                solver.region(),
+                prepared.region(),
                 &design,
                 &features,
                 EditOptions::default(),
@@ -331,7 +502,26 @@ impl Streamlines {
         self.design_preview = false;
         self.edited = Some(edited);
         self.kept_surface = None;
-        self.solver = Some(solver);
+        let held = self.holds_mesh(mesh);
+        match prepared {
+            Prepared::Solver(solver) => {
+                self.solver = Some(*solver);
+                self.region_only = None;
+                self.base = None;
+            }
+            Prepared::Region(r) => {
+                if !held {
+                    self.base = Some(mesh.clone());
+                } else if let Some(s) = self.solver.take() {
+                    self.base = Some(s.mesh().clone());
+                }
+                self.solver = None;
+                self.region_only = Some(r);
+            }
+        }
+        self.large = lazy;
+        self.to_prepare = None;
+        self.prep_failed = false;
         self.solved.retain(|s| s.region == *spec);
         self.region = Some(spec.clone());
         self.strokes = strokes;
@@ -339,11 +529,170 @@ impl Streamlines {
         Ok(())
     }
 
-    /// Forgets region, strokes and features (whether solves are deferred stays).
+    /// Sets a region without preparing it (a large mesh's): strokes, features and designs go;
+    /// the region's solver stays when it is the same region on the same mesh.
+    fn set_lazily(&mut self, mesh: &TriMesh, spec: &RegionSpec) {
+        let same = self.region.as_ref() == Some(spec) && self.holds_mesh(mesh);
+        if !same {
+            self.solver = None;
+            self.region_only = None;
+            self.base = Some(mesh.clone());
+            self.prep_failed = false;
+        }
+        self.large = true;
+        self.region = Some(spec.clone());
+        self.strokes.clear();
+        self.features.clear();
+        self.design = None;
+        self.design_strokes.clear();
+        self.design_preview = false;
+        self.edited = None;
+        self.kept_surface = None;
+        self.quality = None;
+        self.pending_region = None;
+        self.to_prepare = None;
+        self.solved.retain(|s| s.region == *spec);
+    }
+
+    /// Whether the region set is on `mesh` (its solver's mesh, or the one it waits to be
+    /// prepared on).
+    fn holds_mesh(&self, mesh: &TriMesh) -> bool {
+        match (&self.solver, &self.base) {
+            (Some(s), _) => s.mesh() == mesh,
+            (None, Some(b)) => b == mesh,
+            (None, None) => false,
+        }
+    }
+
+    /// Whether all the designs of the region set are solved elsewhere (a large mesh's, with
+    /// deferred region solves): only its selection is made here.
+    fn remote(&self) -> bool {
+        self.large && self.defer_regions
+    }
+
+    /// Whether all the designs of the region set are solved elsewhere (a region on a mesh of
+    /// more faces than [`Self::set_lazy_regions`] allows, with deferred region solves).
+    pub fn solved_elsewhere(&self) -> bool {
+        self.remote()
+    }
+
+    /// Whether regions on `mesh` are prepared when first needed ([`Self::set_lazy_regions`]).
+    fn lazy(&self, mesh: &TriMesh) -> bool {
+        self.lazy_above.is_some_and(|n| mesh.face_count() > n)
+    }
+
+    /// Regions on meshes of more than `faces` faces are set at once and prepared when an edit
+    /// first needs them (the first stroke): their solver is built then, and their first design
+    /// solved with that edit's strokes (elsewhere, with deferred region solves). Until then the
+    /// model shows without a region tint or grid. `None` (the default): prepared when set.
+    pub fn set_lazy_regions(&mut self, faces: Option<usize>) {
+        self.lazy_above = faces;
+    }
+
+    /// Refuses regions of more than `faces` faces (with a message saying so) instead of
+    /// solving them; `None` (the default): no limit.
+    pub fn set_max_region_faces(&mut self, faces: Option<usize>) {
+        self.max_region_faces = faces;
+    }
+
+    /// Whether a region is set whose solver is not built yet (a large mesh's, see
+    /// [`Self::set_lazy_regions`]): its first design is solved with the first stroke.
+    pub fn unprepared(&self) -> bool {
+        self.region.is_some() && self.solver.is_none() && self.region_only.is_none()
+    }
+
+    /// Builds what a lazily set region needs here, when there is time (e.g. while the design it
+    /// waits for is solved elsewhere): the solver of a region whose first design is awaited, or
+    /// of the region set. Returns whether there was something to build (a failure is left for
+    /// the edit that needs it to report).
+    pub fn prepare(&mut self) -> bool {
+        if let Some((spec, mesh)) = self.to_prepare.take() {
+            if let Ok(solver) = DesignSolver::new(mesh, &spec) {
+                self.pending_region = Some((spec, solver));
+            }
+            return true;
+        }
+        if self.unprepared() && !self.prep_failed {
+            if self.ensure_prepared(false).is_err() {
+                self.prep_failed = true;
+            }
+            return true;
+        }
+        false
+    }
+
+    /// Makes what an edit needs here of a lazily set region: its solver to solve here
+    /// (`solve`), else at least its selection (to apply features to a design and compose the
+    /// result), which is all that is made here when its designs are solved elsewhere.
+    fn ensure_prepared(&mut self, solve: bool) -> Result<(), EditError> {
+        if self.solver.is_some() || (!solve && self.region_only.is_some()) {
+            return Ok(());
+        }
+        let (Some(spec), Some(base)) = (&self.region, &self.base) else {
+            return Err(EditError::NoRegion);
+        };
+        if !solve && self.remote() {
+            self.check_size(base, spec)?;
+            let r = select_here(base, spec)?;
+            self.check_region_size(&r)?;
+            self.region_only = Some(r);
+            return Ok(());
+        }
+        let solver = match self.pending_region.take() {
+            Some((s, solver)) if s == *spec && solver.mesh() == base => solver,
+            other => {
+                self.pending_region = other;
+                self.check_size(base, spec)?;
+                DesignSolver::new(base.clone(), spec)?
+            }
+        };
+        self.check_region_size(solver.region())?;
+        self.solver = Some(solver);
+        self.region_only = None;
+        self.base = None;
+        Ok(())
+    }
+
+    /// Refuses a region whose faces are more than [`Self::set_max_region_faces`] allows, as far
+    /// as can be told before it is selected (an upper bound: a geodesic region's faces within
+    /// its radius in space, before holes are filled).
+    fn check_size(&self, mesh: &TriMesh, spec: &RegionSpec) -> Result<(), EditError> {
+        let Some(max) = self.max_region_faces else {
+            return Ok(());
+        };
+        let faces = match spec {
+            RegionSpec::All => mesh.face_count(),
+            RegionSpec::Faces(f) => f.len(),
+            RegionSpec::Geodesic { seed, radius } => {
+                let (c, r2) = (DVec3::from_array(*seed), radius * radius);
+                let p = mesh.positions();
+                mesh.faces()
+                    .iter()
+                    .filter(|t| {
+                        t.iter()
+                            .all(|&v| (DVec3::from_array(p[v as usize]) - c).length_squared() <= r2)
+                    })
+                    .count()
+            }
+            RegionSpec::Rings { .. } => 0,
+        };
+        too_large(faces, max)
+    }
+
+    /// [`Self::check_size`] for a region selected.
+    fn check_region_size(&self, region: &Region) -> Result<(), EditError> {
+        self.max_region_faces
+            .map_or(Ok(()), |max| too_large(region.faces.len(), max))
+    }
+
+    /// Forgets region, strokes and features (whether solves are deferred, and the limits of
+    /// [`Self::set_lazy_regions`] and [`Self::set_max_region_faces`], stay).
     pub fn clear(&mut self) {
         *self = Self {
             defer: self.defer,
             defer_regions: self.defer_regions,
+            lazy_above: self.lazy_above,
+            max_region_faces: self.max_region_faces,
             ..Self::default()
         };
     }
@@ -354,9 +703,10 @@ impl Streamlines {
         self.defer = on;
     }
 
-    /// Whether solves are deferred.
+    /// Whether solves are deferred (with deferred region solves, also a lazily set region's
+    /// first design: see [`Self::set_lazy_regions`]).
     pub fn deferred(&self) -> bool {
-        self.defer
+        self.defer || self.remote()
     }
 
     /// Defers the first design of a new region (see [`Self::set_deferred`]).
@@ -397,9 +747,9 @@ impl Streamlines {
         }
     }
 
-    /// Whether a region is set.
+    /// Whether a region is set (a lazily set one too, see [`Self::set_lazy_regions`]).
     pub fn has_region(&self) -> bool {
-        self.solver.is_some()
+        self.region.is_some()
     }
 
     /// The strokes.
@@ -442,13 +792,21 @@ impl Streamlines {
         keep: bool,
         refine: bool,
     ) -> Result<(), EditError> {
-        let (Some(solver), Some(region)) = (&mut self.solver, &self.region) else {
+        let Some(region) = self.region.clone() else {
             return Err(EditError::NoRegion);
         };
+        let region = &region;
+        // A lazily set region's first design: refused when too large, and with deferred region
+        // solves made elsewhere like a new region's.
+        let fresh = self.unprepared() && self.design.is_none();
+        if let (true, Some(base)) = (fresh, &self.base) {
+            self.check_size(base, region)?;
+        }
+        let deferring = self.defer || self.remote() || (fresh && self.defer_regions);
         let reusable = !(keep && self.design_preview);
         let wanted = Wanted {
             region: region.clone(),
-            features: remote_features(self.defer && refine, &features),
+            features: remote_features(deferring && refine, &features),
             strokes,
             refine,
         };
@@ -457,13 +815,33 @@ impl Streamlines {
             return Err(EditError::Deferred(Box::new(wanted)));
         }
         let strokes = &wanted.strokes;
-        let design = if self.design.is_some() && *strokes == self.design_strokes && reusable {
+        let current = self.design.is_some() && *strokes == self.design_strokes && reusable;
+        let at_hand = !current
+            && self
+                .solved
+                .iter()
+                .any(|s| s.region == *region && s.strokes == *strokes && (!keep || !s.preview));
+        if !current && !at_hand && deferring {
+            if let Some(e) = provided {
+                self.provided_edit = Some((wanted.clone(), e));
+            }
+            return Err(EditError::Deferred(Box::new(wanted)));
+        }
+        let solve_here = !(current || at_hand);
+        if provided.is_none() || solve_here {
+            // A lazily set region is prepared for its first use here; a preview does not wait
+            // for that (a commit or idle time prepares it).
+            if !keep && self.unprepared() {
+                return Err(EditError::Setting("the region is being prepared".into()));
+            }
+            self.ensure_prepared(solve_here)?;
+        }
+        let design = if current {
             None
         } else if let Some(s) = take_solved(&mut self.solved, region, strokes, !keep) {
             Some((s.design, Some(s.quality), s.preview))
-        } else if self.defer {
-            return Err(EditError::Deferred(Box::new(wanted)));
         } else {
+            let solver = self.solver.as_mut().ok_or(EditError::NoRegion)?;
             let opts = DesignOptions::default().with_preview(!keep);
             Some((solver.solve(strokes, opts)?, None, !keep))
         };
@@ -472,22 +850,27 @@ impl Streamlines {
             .map(|d| &d.0)
             .or(self.design.as_ref())
             .ok_or(EditError::NoRegion)?;
+        if let (None, Some(r), Some(base)) = (&self.solver, &mut self.region_only, &self.base) {
+            matching_region(r, base, region, d)?;
+        }
         let opts = EditOptions {
             refine,
             ..EditOptions::default()
         };
         // A preview reuses the full mesh on display when the region's triangles are unchanged.
-        let edited = match provided {
-            Some(e) => e,
-            None if refine => feature::apply(solver.mesh(), solver.region(), d, &features, opts)?,
-            None => feature::apply_reusing(
-                solver.mesh(),
-                solver.region(),
-                d,
-                &features,
-                opts,
-                &mut self.edited,
-            )?,
+        let (mesh, selected) = match (provided.is_some(), &self.solver, &self.region_only) {
+            (true, _, _) => (None, None),
+            (false, Some(solver), _) => (Some(solver.mesh()), Some(solver.region())),
+            (false, None, Some(r)) => (self.base.as_ref(), Some(r)),
+            (false, None, None) => (None, None),
+        };
+        let edited = match (provided, mesh, selected) {
+            (Some(e), _, _) => e,
+            (None, Some(mesh), Some(r)) if refine => feature::apply(mesh, r, d, &features, opts)?,
+            (None, Some(mesh), Some(r)) => {
+                feature::apply_reusing(mesh, r, d, &features, opts, &mut self.edited)?
+            }
+            _ => return Err(EditError::NoRegion),
         };
         let strokes = wanted.strokes;
         if let Some((d, q, preview)) = design {
@@ -496,7 +879,7 @@ impl Streamlines {
             if let (Some(old), Some(oq)) = (self.design.take(), self.quality.take()) {
                 let old_strokes = std::mem::take(&mut self.design_strokes);
                 self.keep_solved(Solved {
-                    region: self.region.clone().unwrap_or(RegionSpec::All),
+                    region: region.clone(),
                     strokes: old_strokes,
                     design: old,
                     quality: oq,
@@ -611,7 +994,8 @@ impl Streamlines {
 
     /// Puts the kept state back on display (after a preview).
     pub fn restore(&mut self) -> Result<(), EditError> {
-        if self.solver.is_none() {
+        // (A lazily set region not prepared yet shows no design: there is nothing to restore.)
+        if self.region.is_none() || (self.unprepared() && self.edited.is_none()) {
             return Ok(());
         }
         self.change(|_| Ok(()))
@@ -781,10 +1165,12 @@ impl Streamlines {
     /// Replaces the state by a session's on `mesh`; on error nothing changes. A session on the
     /// region already set (undo and redo of strokes and features) keeps the region's solver.
     pub fn load_session(&mut self, mesh: &TriMesh, s: &Session) -> Result<(), EditError> {
-        let same_region = self.region.as_ref() == Some(&s.region)
-            && self.solver.as_ref().is_some_and(|v| v.mesh() == mesh);
+        let same_region = self.region.as_ref() == Some(&s.region) && self.holds_mesh(mesh);
         let (strokes, features) = (s.strokes.clone(), s.features.clone());
-        if same_region {
+        if self.lazy(mesh) && strokes.is_empty() && features.is_empty() {
+            // A large mesh's region without strokes is set at once (prepared when needed).
+            self.install_region(mesh, &s.region, strokes, features)?;
+        } else if same_region {
             self.commit(strokes, features, true, true)?;
         } else {
             // Another region (undo of a region change, a loaded file): its design with the
@@ -965,7 +1351,7 @@ impl Streamlines {
     /// The display mesh: the edited full mesh, with the region's boundary vertices copied for the
     /// outside faces so the region flag and (u,v) do not bleed into them.
     pub fn display(&self, base: &TriMesh) -> Display {
-        let (Some(_), Some(e)) = (&self.solver, &self.edited) else {
+        let (Some(_), Some(e)) = (&self.region, &self.edited) else {
             return Display::plain(base);
         };
         let mut positions = e.mesh.positions().to_vec();
@@ -1505,6 +1891,95 @@ mod tests {
         s.provide(w, d, q, false, None);
         s.set_region(&m, &half).expect("region set");
         assert_eq!((s.strokes().len(), s.region_spec()), (0, Some(&half)));
+    }
+
+    #[test]
+    fn a_large_meshs_region_is_set_at_once_and_prepared_with_its_first_stroke() {
+        let m = disc();
+        let u = StrokeInput {
+            family: Family::U,
+            points: vec![[0.3, 0.1, 0.0], [0.32, 0.9, 0.0]],
+        };
+        let mut local = Streamlines::default();
+        local.set_region(&m, &RegionSpec::All).expect("disc");
+        local.solve_with(Some(u.clone())).expect("solves");
+
+        // 288 faces, more than 100: the region is set without a solve.
+        let mut s = Streamlines::default();
+        s.set_lazy_regions(Some(100));
+        s.set_region(&m, &RegionSpec::All).expect("set at once");
+        assert!(s.has_region() && s.unprepared());
+        assert!(
+            s.edited().is_none() && s.quality().is_none(),
+            "nothing solved yet"
+        );
+        assert!(s.display(&m).in_region.iter().all(|&f| f == 0.0));
+        s.restore().expect("nothing to restore");
+        assert!(s.unprepared(), "a restore solves nothing");
+        // A preview does not wait for the region's solver; the first stroke builds it and
+        // solves its first design, the same as a region prepared when set.
+        assert!(s.preview(u.clone()).is_err());
+        s.solve_with(Some(u.clone())).expect("solves");
+        assert!(!s.unprepared());
+        assert_eq!(s.display(&m).uv, local.display(&m).uv);
+        assert_eq!(s.quality(), local.quality());
+        // Undo to the region alone: set again without a solve (its solver is kept).
+        let mut empty = s.session();
+        empty.strokes.clear();
+        empty.stroke_inputs.clear();
+        s.load_session(&m, &empty).expect("undo");
+        assert!(s.strokes().is_empty() && s.edited().is_none() && !s.unprepared());
+        s.solve_with(Some(u.clone())).expect("solves again");
+        assert_eq!(s.display(&m).uv, local.display(&m).uv);
+
+        // With deferred region solves the first design is solved elsewhere, and the solver
+        // built here meanwhile.
+        let mut w = Streamlines::default();
+        w.set_lazy_regions(Some(100));
+        w.set_deferred_regions(true);
+        w.set_region(&m, &RegionSpec::All).expect("set at once");
+        assert!(w.deferred(), "its first design is solved elsewhere");
+        let wanted = match w.solve_with(Some(u.clone())) {
+            Err(EditError::Deferred(x)) => *x,
+            other => panic!("expected a deferred solve, got {other:?}"),
+        };
+        assert_eq!(
+            (&wanted.region, &wanted.strokes),
+            (&RegionSpec::All, &vec![u.clone()])
+        );
+        assert!(w.unprepared(), "nothing was built for the wait");
+        assert!(w.prepare(), "built while it waits");
+        assert!(!w.unprepared() && !w.prepare());
+        let mut elsewhere = DesignSolver::new(m.clone(), &RegionSpec::All).expect("region");
+        let d = elsewhere
+            .solve(&wanted.strokes, DesignOptions::default())
+            .expect("solves");
+        let q = d.quality();
+        w.provide(wanted, d, q, false, None);
+        w.solve_with(Some(u.clone())).expect("uses it");
+        assert_eq!(w.display(&m).uv, local.display(&m).uv);
+
+        // A region larger than the limit is refused when first needed, with a message.
+        let mut big = Streamlines::default();
+        big.set_lazy_regions(Some(100));
+        big.set_max_region_faces(Some(200));
+        big.set_region(&m, &RegionSpec::All).expect("set at once");
+        let e = big.solve_with(Some(u.clone())).expect_err("too large");
+        assert!(e.to_string().contains("288 triangles"), "{e}");
+        assert!(big.strokes().is_empty() && big.has_region());
+        // A smaller region on the same mesh is solved.
+        let spot = RegionSpec::Geodesic {
+            seed: [0.3, 0.5, 0.0],
+            radius: 0.3,
+        };
+        big.set_region(&m, &spot).expect("set at once");
+        let inside = StrokeInput {
+            family: Family::U,
+            points: vec![[0.3, 0.3, 0.0], [0.31, 0.7, 0.0]],
+        };
+        big.solve_with(Some(inside))
+            .expect("a smaller region is solved");
+        assert_eq!(big.strokes().len(), 1);
     }
 
     /// A u stroke along y at x = 0.5.

@@ -5,6 +5,7 @@
 //! `JsError` with a message meant for the designer; the document is never left half-changed.
 
 mod persist;
+mod picker;
 mod render;
 pub mod worker;
 
@@ -19,11 +20,12 @@ use streamform_editor::streamlines::{BoxEdge, EditError, Wanted};
 use streamform_editor::{Document, OrbitCamera, Pointers, RenderMesh, Streamlines};
 use streamform_solver::feature::profile::{piecewise_linear, signed_peak};
 use streamform_solver::feature::{FeatureSpec, Profile};
-use streamform_solver::geometry::{Bvh, DVec3};
+use streamform_solver::geometry::DVec3;
 use streamform_solver::region::RegionSpec;
 use streamform_solver::stroke::{Family, StrokeInput};
 use wasm_bindgen::prelude::*;
 
+use picker::Picker;
 pub use render::{BackendChoice, GpuVertex, LineVertex, Renderer};
 
 static PANICKED: AtomicBool = AtomicBool::new(false);
@@ -109,22 +111,26 @@ pub struct Handle {
     last_provided: Option<Wanted>,
     /// Points of the stroke being drawn when its last worker preview was asked for.
     preview_points: usize,
-    /// Ray queries on the base mesh (regions and constraint strokes are drawn on it).
-    base_bvh: Bvh,
+    /// Ray queries on the base mesh (regions and constraint strokes are drawn on it), made on
+    /// the first query (not while a model opens).
+    picker: std::cell::OnceCell<Picker>,
     /// The base mesh's bounding-box diagonal (sizes of brushes, widths, spacings).
     diagonal: f64,
     /// The edited region as it was when the feature being drawn began, for its ray queries.
-    feature_surface: Option<(streamform_solver::TriMesh, Bvh)>,
+    feature_surface: Option<(streamform_solver::TriMesh, Picker)>,
     /// The features as resolved when the cross-section being drawn began.
     section_targets: Option<Vec<streamform_solver::feature::Resolved>>,
     /// Why the constraint stroke being drawn would be refused on release, found while it is
     /// drawn ([`Handle::check_drawing`]), and how many points it had then.
     drawing_problem: Option<String>,
     checked_points: usize,
-    /// The mesh on display and its render buffers: an upload of the same triangles (a live
-    /// preview: a stroke's changes only the (u,v), a feature's moves some vertices) updates
-    /// them in place and rewrites the vertex buffer only.
-    shown: Option<(streamform_solver::TriMesh, RenderMesh)>,
+    /// The mesh on display (`None`: the base mesh itself, shown without a design, of which no
+    /// copy is kept) and its render buffers: an upload of the same triangles (a live preview: a
+    /// stroke's changes only the (u,v), a feature's moves some vertices) updates them in place
+    /// and rewrites the vertex buffer only.
+    shown: Option<(Option<streamform_solver::TriMesh>, RenderMesh)>,
+    /// How long the last model took to open, by step (ms; `design_state`'s `load_ms`).
+    load_ms: Vec<(&'static str, f64)>,
 }
 
 /// A design edit, made again when the design it waits for comes from the worker.
@@ -346,7 +352,7 @@ impl Handle {
         // The solver's stage timings (shown in the panel) read the page's clock.
         streamform_solver::design::set_clock(now_ms);
         let doc = Document::demo();
-        let base_bvh = Bvh::new(doc.mesh());
+        let picker = std::cell::OnceCell::new();
         let diagonal = doc.mesh().diagonal();
         let mut h = Handle {
             doc,
@@ -386,15 +392,19 @@ impl Handle {
             next_job: 0,
             last_provided: None,
             preview_points: 0,
-            base_bvh,
+            picker,
             diagonal,
             feature_surface: None,
             section_targets: None,
             shown: None,
+            load_ms: Vec::new(),
             drawing_problem: None,
             checked_points: 0,
         };
         h.mesh_hash = mesh_hash(h.doc.mesh());
+        h.streamlines.set_lazy_regions(Some(LAZY_REGION_TRIANGLES));
+        h.streamlines
+            .set_max_region_faces(Some(MAX_REGION_TRIANGLES));
         h.fit_view();
         h
     }
@@ -411,13 +421,32 @@ impl Handle {
             .map_or("none".into(), |r| r.backend_name().to_string())
     }
 
-    /// Loads a mesh file. Returns the info JSON; on error the current model stays.
+    /// Loads a mesh file. Returns the info JSON; on error (also a mesh of more than
+    /// [`MAX_OPEN_TRIANGLES`] triangles, refused before it takes the memory its display would)
+    /// the current model stays.
     pub fn open_file(&mut self, name: &str, bytes: &[u8]) -> Result<String, JsError> {
+        let t0 = now_ms();
         self.doc
-            .open(name, bytes)
+            .open_within(name, bytes, MAX_OPEN_TRIANGLES)
             .map_err(|e| JsError::new(&e.to_string()))?;
+        let read = now_ms() - t0;
         self.builtin = false;
         self.after_load();
+        self.load_ms.insert(0, ("read", read));
+        let steps: Vec<String> = self
+            .load_ms
+            .iter()
+            .map(|(k, v)| format!("{k} {v:.0}"))
+            .collect();
+        web_sys::console::info_1(
+            &format!(
+                "streamform: opened {name} ({} triangles) in {:.0} ms ({})",
+                self.doc.mesh().face_count(),
+                now_ms() - t0,
+                steps.join(", ")
+            )
+            .into(),
+        );
         Ok(self.info())
     }
 
@@ -515,19 +544,27 @@ impl Handle {
         }
     }
 
-    /// Draws if something changed; returns whether a frame was presented.
-    pub fn frame(&mut self) -> bool {
-        if !self.dirty || self.graphics_lost() {
-            return false;
+    /// Draws if something changed; returns whether a frame was presented (see
+    /// [`Handle::frame`]). Throws, with the reason, when the graphics device could not hold what
+    /// was last uploaded (a buffer it had no memory for): that mesh is not drawn then, and the
+    /// document, its history and the view stay usable (another model can be opened).
+    #[wasm_bindgen(js_name = frame)]
+    pub fn frame_checked(&mut self) -> Result<bool, JsError> {
+        let drawn = self.frame();
+        let failed = self.renderer.as_mut().and_then(Renderer::take_failure);
+        match failed {
+            None => Ok(drawn),
+            Some(e) => {
+                // Made anew with the next upload.
+                self.shown = None;
+                self.dirty = true;
+                self.message = format!(
+                    "The graphics device could not hold this model ({e}); it is not drawn. \
+                     Open a smaller model."
+                );
+                Err(JsError::new(&self.message))
+            }
         }
-        let Some(r) = &mut self.renderer else {
-            return false;
-        };
-        let (w, h) = r.size();
-        let m = self.camera.clip_from_world(w as f32 / h as f32);
-        let drawn = r.render(m, self.camera.eye(), self.wireframe, self.grid_density);
-        self.dirty = !drawn;
-        drawn
     }
 
     /// Forces a redraw on the next `frame()`.
@@ -573,8 +610,8 @@ impl Handle {
                 // The stroke is drawn over the surface as it is now (previews change it).
                 self.feature_surface = self.streamlines.edited().map(|e| {
                     let m = e.region_mesh.clone();
-                    let b = Bvh::new(&m);
-                    (m, b)
+                    let p = Picker::new(&m);
+                    (m, p)
                 });
                 self.pick_edited(x, y)
             } else {
@@ -734,6 +771,7 @@ impl Handle {
             }
             let now = now_ms();
             if matches!(self.mode, Mode::U | Mode::V)
+                && !self.streamlines.unprepared()
                 && self.preview_cost <= PREVIEW_LIMIT_MS
                 && now - self.last_preview >= self.preview_cost.max(16.0) * 2.0
             {
@@ -1029,7 +1067,26 @@ impl Handle {
 
     /// The shell started a solve worker (`on`), or it failed and solves run here again. Edits
     /// waiting for a failed worker are made here.
+    ///
+    /// A worker that stops while it solves a large model's region (one whose designs are all
+    /// solved there) may have run out of memory: the waiting edit is dropped with a message
+    /// instead of being solved here, and regions of more than [`MAX_PAGE_REGION_TRIANGLES`]
+    /// are refused from then on.
     pub fn set_worker(&mut self, on: bool) {
+        let stopped = self.worker && !on && self.in_flight.is_some();
+        if stopped && self.streamlines.solved_elsewhere() && !self.queue.is_empty() {
+            self.queue.clear();
+            self.message = "The background solver stopped while solving this large region (it \
+                            may have run out of memory); the edit was not made. Mark a smaller \
+                            region to go on."
+                .into();
+            let _ = self.streamlines.restore();
+            self.upload();
+        }
+        if self.worker && !on {
+            self.streamlines
+                .set_max_region_faces(Some(MAX_PAGE_REGION_TRIANGLES));
+        }
         self.worker = on;
         if !on {
             self.in_flight = None;
@@ -1346,12 +1403,16 @@ impl Handle {
             "mirror_normal": self.mirror_plane().map(|(n, _)| n.to_array()),
             "mirror_offset": self.mirror_offset,
             "solve_ms": self.streamlines.design_timings().map(|t| t.total),
-            "live_preview": self.streamlines.deferred() || self.preview_cost <= PREVIEW_LIMIT_MS,
+            "live_preview": !self.streamlines.unprepared()
+                && (self.streamlines.deferred() || self.preview_cost <= PREVIEW_LIMIT_MS),
             "drawing_problem": self.drawing_problem,
             "worker": self.worker,
             "fast_frames": self.renderer.as_ref().is_some_and(|r| r.fast()),
             "solving": !self.queue.is_empty() || self.in_flight.as_ref().is_some_and(|j| j.preview.is_none()),
             "features_ms": self.streamlines.edited().map(|e| e.timings.total),
+            // The last model's opening, by step: reading the file (parse and checks), its
+            // content hash, the picking tree, the region, the display (render buffers, upload).
+            "load_ms": self.load_ms.iter().map(|&(k, v)| (k.to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
         })
         .to_string()
     }
@@ -1367,18 +1428,54 @@ impl Handle {
 }
 
 impl Handle {
+    /// Draws if something changed; returns whether a frame was presented. While the worker
+    /// solves a lazily set region's first design (and nothing is being drawn), the region's
+    /// solver is built here meanwhile, so that the design is shown as soon as it comes.
+    pub fn frame(&mut self) -> bool {
+        if self.in_flight.is_some()
+            && self.drawing.is_none()
+            && self.box_drag.is_none()
+            && self.streamlines.prepare()
+        {
+            return false;
+        }
+        if !self.dirty || self.graphics_lost() {
+            return false;
+        }
+        let Some(r) = &mut self.renderer else {
+            return false;
+        };
+        let (w, h) = r.size();
+        let m = self.camera.clip_from_world(w as f32 / h as f32);
+        let drawn = r.render(m, self.camera.eye(), self.wireframe, self.grid_density);
+        self.dirty = !drawn;
+        drawn
+    }
+
     fn after_load(&mut self) {
+        let mut t = now_ms();
+        let mut lap = |times: &mut Vec<(&'static str, f64)>, what| {
+            let now = now_ms();
+            times.push((what, now - t));
+            t = now;
+        };
+        let mut times = Vec::new();
         self.solve_here();
         self.streamlines.clear();
         self.history.clear();
+        // The previous model's display goes before the new one's is made (a large model's would
+        // otherwise be held twice at the peak).
+        self.shown = None;
+        self.picker = std::cell::OnceCell::new();
         self.mesh_hash = mesh_hash(self.doc.mesh());
-        self.base_bvh = Bvh::new(self.doc.mesh());
+        lap(&mut times, "hash");
         self.diagonal = self.doc.mesh().diagonal();
         self.preview_cost = 0.0;
         self.drawing = None;
         self.feature_surface = None;
         self.message.clear();
-        // A disc starts with the whole mesh as its region.
+        // A disc starts with the whole mesh as its region (on a large mesh set at once and
+        // prepared with the first stroke).
         if self.doc.report().is_disc {
             if let Err(e) = self
                 .streamlines
@@ -1387,8 +1484,11 @@ impl Handle {
                 self.message = e.to_string();
             }
         }
+        lap(&mut times, "region");
         self.fit_view();
         self.upload();
+        lap(&mut times, "display");
+        self.load_ms = times;
     }
 
     /// The view ray through canvas pixel `(x, y)`.
@@ -1402,17 +1502,22 @@ impl Handle {
     /// The point under canvas pixel `(x, y)` on the base mesh (regions and constraint strokes).
     fn pick(&self, x: f32, y: f32) -> Option<[f64; 3]> {
         let (o, d) = self.ray(x, y);
-        self.base_bvh
+        self.base_picker()
             .ray(self.doc.mesh(), o, d)
             .map(|(_, p)| p.to_array())
+    }
+
+    /// Ray queries on the base mesh (made on the first call after a model opened).
+    fn base_picker(&self) -> &Picker {
+        self.picker.get_or_init(|| Picker::new(self.doc.mesh()))
     }
 
     /// The point under `(x, y)` on the edited region (where features are drawn) as it was when
     /// the feature being drawn began.
     fn pick_edited(&self, x: f32, y: f32) -> Option<[f64; 3]> {
         let (o, d) = self.ray(x, y);
-        let (mesh, bvh) = self.feature_surface.as_ref()?;
-        bvh.ray(mesh, o, d).map(|(_, p)| p.to_array())
+        let (mesh, picker) = self.feature_surface.as_ref()?;
+        picker.ray(mesh, o, d).map(|(_, p)| p.to_array())
     }
 
     /// A feature of the current profile on an editing stroke; `pen` is how it was drawn (a
@@ -1507,7 +1612,7 @@ impl Handle {
         let eye = self.camera.eye().as_dvec3();
         let visible = |p: &[f64; 3]| {
             let to = DVec3::from_array(*p) - eye;
-            self.base_bvh
+            self.base_picker()
                 .ray(self.doc.mesh(), eye, to)
                 .is_none_or(|(t, _)| t >= 0.98)
         };
@@ -1961,7 +2066,12 @@ impl Handle {
 
     /// With the worker: previews the stroke being drawn when it grew since the last preview.
     fn preview_in_worker(&mut self) {
-        if !self.streamlines.deferred() || !matches!(self.mode, Mode::U | Mode::V) {
+        // A lazily set region's first design comes with the first stroke's release (a preview
+        // would have the worker build the live preview's systems of a large region first).
+        if !self.streamlines.deferred()
+            || !matches!(self.mode, Mode::U | Mode::V)
+            || self.streamlines.design_timings().is_none()
+        {
             return;
         }
         let Some(d) = &self.drawing else { return };
@@ -2131,28 +2241,40 @@ impl Handle {
         let Some(r) = self.renderer.as_mut().filter(|r| !r.lost()) else {
             return;
         };
-        let mut display = self.streamlines.display(self.doc.mesh());
+        // Without a design on display the base mesh is drawn as it is (no copy of it is made).
+        let display = self
+            .streamlines
+            .edited()
+            .is_some()
+            .then(|| self.streamlines.display(self.doc.mesh()));
+        let base = self.doc.mesh();
+        let new = display.as_ref().map_or(base, |d| &d.mesh);
         // The same triangles (a live preview): the buffers are updated around the vertices that
         // moved, if any; only the vertex buffer is written, and the triangles too where creases
         // split differently.
         let update = match &mut self.shown {
-            Some((m, rm)) => {
-                let u = rm.update(m, &display.mesh);
-                if u != Update::Rebuild {
-                    *m = std::mem::take(&mut display.mesh);
-                }
-                u
-            }
+            Some((m, rm)) => rm.update(m.as_ref().unwrap_or(base), new),
             None => Update::Rebuild,
         };
         if update == Update::Rebuild {
-            let rm = RenderMesh::new(
-                &display.mesh,
-                streamform_editor::render_mesh::CREASE_ANGLE_DEG,
-            );
-            self.shown = Some((display.mesh, rm));
+            // (The old buffers go first: a large model's would be held twice at the peak.)
+            self.shown = None;
+            let rm = RenderMesh::new(new, streamform_editor::render_mesh::CREASE_ANGLE_DEG);
+            self.shown = Some((None, rm));
         }
-        let Some((_, rm)) = &self.shown else { return };
+        let Some((shown, rm)) = &mut self.shown else {
+            return;
+        };
+        let (uv, in_region) = match display {
+            Some(d) => {
+                *shown = Some(d.mesh);
+                (d.uv, d.in_region)
+            }
+            None => {
+                *shown = None;
+                (Vec::new(), Vec::new())
+            }
+        };
         let vertices: Vec<GpuVertex> = rm
             .positions
             .iter()
@@ -2161,8 +2283,8 @@ impl Handle {
             .map(|((&pos, &normal), &src)| GpuVertex {
                 pos,
                 normal,
-                uv: display.uv[src as usize],
-                region: display.in_region[src as usize],
+                uv: uv.get(src as usize).copied().unwrap_or_default(),
+                region: in_region.get(src as usize).copied().unwrap_or_default(),
             })
             .collect();
         let written = match update {
@@ -2320,6 +2442,23 @@ const MIRROR_AXES: [&str; 5] = ["x", "y", "z", "view", "view-horizontal"];
 
 /// With a worker, designs whose last solve took longer than a frame are solved there.
 const WORKER_SOLVE_MS: f64 = 16.0;
+
+/// Regions on meshes of more triangles than this are set at once and prepared (their solver
+/// built, their first design solved: in the worker when there is one) with the first stroke, so
+/// a large model opens and a region is marked on it without waiting for a solve (a whole
+/// 1M-triangle disc took 28.8 s and 3.5 GB to open with its region prepared).
+const LAZY_REGION_TRIANGLES: usize = 100_000;
+
+/// Regions of more triangles than this are refused with a message: their solve would not fit
+/// wasm32's 4 GB (natively a 1M-triangle region's first design peaks at 2.4 GB).
+const MAX_REGION_TRIANGLES: usize = 1_050_000;
+
+/// After the solve worker stopped, regions of more triangles than this are refused (solved on
+/// the page, a 500k-triangle region's first design peaks at 1.2 GB natively).
+const MAX_PAGE_REGION_TRIANGLES: usize = 500_000;
+
+/// Meshes of more triangles than this are refused at load with a message.
+const MAX_OPEN_TRIANGLES: usize = 4_000_000;
 
 /// Pointer events kept per stroke (a long pen stroke at 240 Hz for a minute).
 const MAX_POINTER_SAMPLES: usize = 20_000;
@@ -2637,4 +2776,147 @@ pub fn bench_load(name: &str, bytes: &[u8], runs: u32) -> Result<String, JsError
         "parse_ms": p, "connectivity_ms": c, "parse_plus_connectivity_ms": p + c, "validate_ms": v,
     })
     .to_string())
+}
+
+#[cfg(all(test, target_arch = "wasm32"))]
+mod tests {
+    use super::*;
+    use wasm_bindgen_test::wasm_bindgen_test;
+
+    /// A flat `n x n` grid on the unit square as OBJ text.
+    fn grid_obj(n: usize) -> String {
+        let mut s = String::new();
+        for j in 0..=n {
+            for i in 0..=n {
+                s.push_str(&format!(
+                    "v {} {} 0\n",
+                    i as f64 / n as f64,
+                    j as f64 / n as f64
+                ));
+            }
+        }
+        for j in 0..n {
+            for i in 0..n {
+                let a = j * (n + 1) + i + 1;
+                s.push_str(&format!(
+                    "f {a} {} {}\nf {a} {} {}\n",
+                    a + 1,
+                    a + n + 2,
+                    a + n + 2,
+                    a + n + 1
+                ));
+            }
+        }
+        s
+    }
+
+    fn drag(h: &mut Handle, mode: &str, id: i32, points: &[(f32, f32)]) {
+        h.set_mode(mode).expect("mode");
+        h.pointer_down(id, points[0].0, points[0].1, 0, 0, None, None, None);
+        for &(x, y) in &points[1..] {
+            h.pointer_move(id, x, y, None, None);
+        }
+        h.pointer_up(id);
+    }
+
+    #[wasm_bindgen_test]
+    fn a_large_disc_opens_and_takes_a_region_without_a_solve_then_the_worker_solves_it() {
+        let mut h = Handle::new();
+        // 105,800 triangles: more than LAZY_REGION_TRIANGLES.
+        h.open_file("big.obj", grid_obj(230).as_bytes())
+            .expect("opens");
+        let state = |h: &Handle| -> serde_json::Value {
+            serde_json::from_str(&h.design_state()).expect("JSON")
+        };
+        let s = state(&h);
+        assert_eq!(s["has_region"], true, "a disc starts with a region: {s}");
+        assert!(s["solve_ms"].is_null(), "nothing was solved at load: {s}");
+        h.set_worker(true);
+        // A region drag sets the region at once: no job for the worker, no solve here.
+        drag(
+            &mut h,
+            "region",
+            1,
+            &[(400.0, 300.0), (440.0, 300.0), (470.0, 300.0)],
+        );
+        assert!(
+            h.take_job().is_none(),
+            "nothing to solve for a region alone"
+        );
+        let s = state(&h);
+        assert_eq!(
+            (s["has_region"].clone(), s["message"].clone()),
+            (true.into(), "".into()),
+            "{s}"
+        );
+        assert!(h.streamlines.unprepared());
+        assert!(matches!(
+            h.streamlines.region_spec(),
+            Some(RegionSpec::Geodesic { .. })
+        ));
+        // The first stroke: its design (and the region's systems) are made in the worker; here
+        // only the region is selected, while it waits.
+        drag(
+            &mut h,
+            "u",
+            2,
+            &[(395.0, 255.0), (397.0, 300.0), (395.0, 345.0)],
+        );
+        let job = h.take_job().expect("a job for the worker");
+        assert_eq!(state(&h)["solving"], true);
+        assert!(!h.frame(), "the region is prepared while the worker solves");
+        assert!(!h.streamlines.unprepared());
+        let mut worker = worker::SolveWorker::new();
+        let reply = worker.run(&job);
+        assert!(h.finish_job(&reply), "the stroke is made");
+        let s = state(&h);
+        assert_eq!(s["strokes"], 1, "{s}");
+        assert_eq!(s["solving"], false);
+        assert_eq!(s["singular_vertices"], 0);
+        assert!(
+            s["stroke_residual"].as_f64().expect("residual") <= 1e-9,
+            "{s}"
+        );
+        // A region of the whole mesh over the limit is refused at the first stroke, with a
+        // message, and nothing is lost.
+        h.streamlines.set_max_region_faces(Some(50_000));
+        h.load_demo();
+        h.open_file("big.obj", grid_obj(230).as_bytes())
+            .expect("opens");
+        h.set_worker(true);
+        drag(
+            &mut h,
+            "u",
+            3,
+            &[(395.0, 255.0), (397.0, 300.0), (395.0, 345.0)],
+        );
+        assert!(h.take_job().is_none());
+        let s = state(&h);
+        assert_eq!(s["strokes"], 0);
+        assert!(h.message().contains("105,800 triangles"), "{}", h.message());
+        // A worker that stops while it solves a large region: the edit is dropped with a
+        // message (it is not solved here), and large regions are refused from then on.
+        h.streamlines
+            .set_max_region_faces(Some(MAX_REGION_TRIANGLES));
+        drag(&mut h, "region", 4, &[(400.0, 300.0), (470.0, 300.0)]);
+        drag(
+            &mut h,
+            "u",
+            5,
+            &[(395.0, 255.0), (397.0, 300.0), (395.0, 345.0)],
+        );
+        assert!(h.take_job().is_some());
+        h.set_worker(false);
+        let s = state(&h);
+        assert_eq!(
+            (s["strokes"].clone(), s["solving"].clone()),
+            (0.into(), false.into())
+        );
+        assert!(
+            h.message().contains("background solver stopped"),
+            "{}",
+            h.message()
+        );
+        assert!(!panicked());
+    }
 }

@@ -2,12 +2,19 @@
 //! sample per pixel in fast frames, while the shell finds frames slow during an interaction).
 //!
 //! It receives plain buffers (positions, normals, (u,v), indices) and never walks connectivity.
+//!
+//! No buffer is made larger than the device allows (`max_buffer_size`, and
+//! `max_storage_buffer_binding_size` where there is one): a mesh whose buffers would be is drawn
+//! in chunks of its triangles, each with its own vertices. Buffers are made and filled inside
+//! error scopes, so that a device that cannot hold them (out of memory) is reported as a message
+//! ([`Renderer::take_failure`]) instead of stopping the page.
 
+use std::cell::RefCell;
+use std::rc::Rc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use bytemuck::{Pod, Zeroable};
-use wgpu::util::DeviceExt;
 
 /// One vertex as uploaded: position, normal, (u,v).
 #[repr(C)]
@@ -77,15 +84,30 @@ struct Pipelines {
     line: wgpu::RenderPipeline,
 }
 
-struct MeshBuffers {
+/// One draw's share of a mesh: some of its triangles with the vertices they use, and the
+/// wireframe edges among those vertices.
+struct Chunk {
     vertices: wgpu::Buffer,
-    /// What `vertices` and `triangles` hold (so a rewrite sends only the range that changed).
-    vertex_copy: Vec<GpuVertex>,
-    triangle_copy: Vec<u32>,
     triangles: wgpu::Buffer,
     triangle_count: u32,
-    edges: wgpu::Buffer,
+    edges: Option<wgpu::Buffer>,
     edge_count: u32,
+    /// The mesh vertex of each of the chunk's vertices; empty when the mesh is one chunk (its
+    /// vertices are the mesh's).
+    global: Vec<u32>,
+}
+
+struct MeshBuffers {
+    chunks: Vec<Chunk>,
+    /// A coarser stand-in drawn in fast frames (for meshes of over [`PROXY_ABOVE`] triangles),
+    /// made when a fast frame first needs it.
+    proxy: Option<Chunk>,
+    /// What a single chunk's vertex and triangle buffers hold (so a rewrite sends only the range
+    /// that changed); empty when the mesh is drawn in several chunks (those are rewritten whole).
+    vertex_copy: Vec<GpuVertex>,
+    triangle_copy: Vec<u32>,
+    /// The mesh's vertex count.
+    vertex_count: usize,
 }
 
 const VERTEX_USAGE: wgpu::BufferUsages =
@@ -93,29 +115,191 @@ const VERTEX_USAGE: wgpu::BufferUsages =
 const INDEX_USAGE: wgpu::BufferUsages =
     wgpu::BufferUsages::INDEX.union(wgpu::BufferUsages::COPY_DST);
 
-/// Brings a GPU buffer and its copy to `new`, sending only the range from the first to the last
-/// element that differs (bitwise, the elements past the old length counting as different). A
-/// buffer too small for `new` is made anew with a quarter more room, so a mesh that keeps
-/// growing a little (corners regrouped at creases) is not reallocated at every preview.
-fn rewrite<T: Pod>(
+/// Meshes of more triangles than this are drawn in fast frames (while the pointer drags on a
+/// slow renderer) as a coarser stand-in of about [`PROXY_VERTICES`] vertices: a software
+/// rasterizer takes about 0.5 s for a fast frame of 1M triangles (2.5 s for a full-quality one)
+/// on two busy cores.
+const PROXY_ABOVE: usize = 300_000;
+const PROXY_VERTICES: usize = 50_000;
+
+/// A coarser mesh standing in for `vertices` and `triangles` (a triangle list): the vertices
+/// clustered in cubes sized for about [`PROXY_VERTICES`] of them over the surface's area, each
+/// cluster one vertex at its corners' mean (normal, (u,v) and region flag averaged too), the
+/// triangles kept whose corners fall in three clusters.
+fn proxy_of(vertices: &[GpuVertex], triangles: &[u32]) -> (Vec<GpuVertex>, Vec<u32>) {
+    let p = |i: u32| glam::Vec3::from_array(vertices[i as usize].pos).as_dvec3();
+    let valid = |t: &[u32]| t.iter().all(|&i| (i as usize) < vertices.len());
+    let area: f64 = triangles
+        .chunks_exact(3)
+        .filter(|t| valid(t))
+        .map(|t| 0.5 * (p(t[1]) - p(t[0])).cross(p(t[2]) - p(t[0])).length())
+        .filter(|a| a.is_finite())
+        .sum();
+    let (lo, _) = vertices.iter().fold(
+        (
+            glam::DVec3::splat(f64::INFINITY),
+            glam::DVec3::splat(f64::NEG_INFINITY),
+        ),
+        |(lo, hi), v| {
+            let q = glam::Vec3::from_array(v.pos).as_dvec3();
+            (lo.min(q), hi.max(q))
+        },
+    );
+    let cell = (area / PROXY_VERTICES as f64).sqrt();
+    if !(cell.is_finite() && cell > 0.0 && lo.is_finite()) {
+        return (Vec::new(), Vec::new());
+    }
+    let key = |v: &GpuVertex| -> u64 {
+        let c = ((glam::Vec3::from_array(v.pos).as_dvec3() - lo) / cell)
+            .floor()
+            .clamp(glam::DVec3::ZERO, glam::DVec3::splat(2_097_151.0));
+        (c.x as u64) << 42 | (c.y as u64) << 21 | c.z as u64
+    };
+    let mut keyed: Vec<(u64, u32)> = vertices
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (key(v), i as u32))
+        .collect();
+    keyed.sort_unstable();
+    let mut cluster = vec![0u32; vertices.len()];
+    let mut sums: Vec<([f64; 9], u32)> = Vec::new();
+    let mut last = None;
+    for &(k, i) in &keyed {
+        if last != Some(k) {
+            sums.push(([0.0; 9], 0));
+            last = Some(k);
+        }
+        let v = &vertices[i as usize];
+        let (sum, n) = sums.last_mut().expect("a cluster was pushed");
+        for (s, x) in sum.iter_mut().zip(
+            v.pos
+                .iter()
+                .chain(&v.normal)
+                .chain(&v.uv)
+                .chain([&v.region]),
+        ) {
+            *s += *x as f64;
+        }
+        *n += 1;
+        cluster[i as usize] = (sums.len() - 1) as u32;
+    }
+    let merged: Vec<GpuVertex> = sums
+        .iter()
+        .map(|(s, n)| {
+            let m = |k: usize| (s[k] / *n as f64) as f32;
+            let normal = glam::Vec3::new(m(3), m(4), m(5)).normalize_or(glam::Vec3::Z);
+            GpuVertex {
+                pos: [m(0), m(1), m(2)],
+                normal: normal.to_array(),
+                uv: [m(6), m(7)],
+                region: m(8),
+            }
+        })
+        .collect();
+    let mut tris = Vec::new();
+    for t in triangles.chunks_exact(3).filter(|t| valid(t)) {
+        let c = [0, 1, 2].map(|k| cluster[t[k] as usize]);
+        if c[0] != c[1] && c[1] != c[2] && c[0] != c[2] {
+            tris.extend(c);
+        }
+    }
+    (merged, tris)
+}
+
+/// Data goes to the GPU in writes of at most this many bytes (each needs a staging copy).
+const WRITE_PIECE: usize = 16 << 20;
+
+/// Where the device reports a failure that happened inside an error scope (it may be known only
+/// after the call that caused it returned).
+type Failure = Rc<RefCell<Option<String>>>;
+
+/// Writes `data` into `buffer` from byte `offset` on, in pieces of at most [`WRITE_PIECE`]
+/// bytes (multiples of 4: every element type here is).
+fn write_pieces(queue: &wgpu::Queue, buffer: &wgpu::Buffer, offset: u64, data: &[u8]) {
+    for (k, piece) in data.chunks(WRITE_PIECE).enumerate() {
+        queue.write_buffer(buffer, offset + (k * WRITE_PIECE) as u64, piece);
+    }
+}
+
+/// Runs `f` inside out-of-memory and validation error scopes; an error either reports is put
+/// in `failure` (with `what` it was doing) once the device tells.
+fn scoped<T>(device: &wgpu::Device, failure: &Failure, what: &str, f: impl FnOnce() -> T) -> T {
+    let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+    let invalid = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let out = f();
+    let (a, b) = (invalid.pop(), oom.pop());
+    let (failure, what) = (failure.clone(), what.to_string());
+    wasm_bindgen_futures::spawn_local(async move {
+        for e in [a.await, b.await].into_iter().flatten() {
+            failure
+                .borrow_mut()
+                .get_or_insert_with(|| format!("{what}: {e}"));
+        }
+    });
+    out
+}
+
+/// A buffer holding `data` (of at most `limit` bytes, see [`Renderer::buffer_limit`]), made
+/// and filled inside error scopes; `None` (nothing made) when `data` is larger.
+fn make_buffer(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
+    failure: &Failure,
+    (label, data, usage): (&str, &[u8], wgpu::BufferUsages),
+    limit: u64,
+) -> Option<wgpu::Buffer> {
+    let size = (data.len() as u64).max(4).next_multiple_of(4);
+    if size > limit {
+        return None;
+    }
+    Some(scoped(device, failure, label, || {
+        let b = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size,
+            usage: usage | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        write_pieces(queue, &b, 0, data);
+        b
+    }))
+}
+
+/// Brings a GPU buffer and its copy to `new`, sending only the range from the first to the last
+/// element that differs (bitwise, the elements past the old length counting as different). A
+/// buffer too small for `new` is made anew with a quarter more room (within `limit` bytes), so
+/// a mesh that keeps growing a little (corners regrouped at creases) is not reallocated at
+/// every preview. Returns `false` (nothing changed) when `new` does not fit in `limit` bytes.
+fn rewrite<T: Pod>(
+    (device, queue, failure): (&wgpu::Device, &wgpu::Queue, &Failure),
     (buffer, copy): (&mut wgpu::Buffer, &mut Vec<T>),
     new: &[T],
     usage: wgpu::BufferUsages,
-) {
+    limit: u64,
+) -> bool {
     let size = std::mem::size_of::<T>();
     if std::mem::size_of_val(new) as u64 > buffer.size() {
-        let mut room: Vec<T> = Vec::with_capacity(new.len() + new.len() / 4);
-        room.extend_from_slice(new);
-        room.resize(new.len() + new.len() / 4, T::zeroed());
-        *buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: None,
-            contents: bytemuck::cast_slice(&room),
-            usage,
+        let room = (new.len() + new.len() / 4).min(limit as usize / size.max(1));
+        if room < new.len() {
+            return false;
+        }
+        let label = if usage.contains(wgpu::BufferUsages::INDEX) {
+            "triangles"
+        } else {
+            "vertices"
+        };
+        let made = scoped(device, failure, label, || {
+            let b = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: ((room * size) as u64).max(4).next_multiple_of(4),
+                usage: usage | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            write_pieces(queue, &b, 0, bytemuck::cast_slice(new));
+            b
         });
+        *buffer = made;
         *copy = new.to_vec();
-        return;
+        return true;
     }
     let kept = copy.len().min(new.len());
     let differs = |i: &usize| bytemuck::bytes_of(&copy[*i]) != bytemuck::bytes_of(&new[*i]);
@@ -127,17 +311,101 @@ fn rewrite<T: Pod>(
             Some(l) => l,
             None => {
                 copy.truncate(new.len());
-                return;
+                return true;
             }
         }
     };
-    queue.write_buffer(
+    write_pieces(
+        queue,
         buffer,
         (first * size) as u64,
         bytemuck::cast_slice(&new[first..=last]),
     );
     copy.truncate(first);
     copy.extend_from_slice(&new[first..]);
+    true
+}
+
+/// Splits a mesh into chunks of consecutive triangles whose own vertex and index arrays fit in
+/// `limit` bytes each: per chunk its triangles (indices into its own vertices) and the mesh
+/// vertex of each of its vertices; and per chunk the wireframe edges whose two ends it holds
+/// last (an edge along a chunk's border whose ends a later chunk holds apart is not drawn).
+fn split_mesh(
+    vertex_count: usize,
+    triangles: &[u32],
+    edges: &[u32],
+    limit: u64,
+) -> Vec<(Vec<u32>, Vec<u32>, Vec<u32>)> {
+    let max_vertices = (limit as usize / std::mem::size_of::<GpuVertex>()).max(3);
+    let max_indices = (limit as usize / 4 / 3 * 3).max(3);
+    let mut local = vec![u32::MAX; vertex_count];
+    let mut last_chunk = vec![u32::MAX; vertex_count];
+    let mut out: Vec<(Vec<u32>, Vec<u32>, Vec<u32>)> = Vec::new();
+    let (mut tris, mut global): (Vec<u32>, Vec<u32>) = (Vec::new(), Vec::new());
+    let close =
+        |tris: &mut Vec<u32>, global: &mut Vec<u32>, local: &mut [u32], out: &mut Vec<_>| {
+            for &g in global.iter() {
+                local[g as usize] = u32::MAX;
+            }
+            out.push((std::mem::take(tris), std::mem::take(global), Vec::new()));
+        };
+    for t in triangles.chunks_exact(3) {
+        if t.iter().any(|&v| v as usize >= vertex_count) {
+            continue;
+        }
+        let fresh = t.iter().filter(|&&v| local[v as usize] == u32::MAX).count();
+        if global.len() + fresh > max_vertices || tris.len() + 3 > max_indices {
+            close(&mut tris, &mut global, &mut local, &mut out);
+        }
+        for &v in t {
+            if local[v as usize] == u32::MAX {
+                local[v as usize] = global.len() as u32;
+                global.push(v);
+                last_chunk[v as usize] = out.len() as u32;
+            }
+            tris.push(local[v as usize]);
+        }
+    }
+    if !tris.is_empty() {
+        close(&mut tris, &mut global, &mut local, &mut out);
+    }
+    // The wireframe: each edge in the chunk that holds both its ends last, by their place
+    // there (found again from the chunk's vertex list).
+    for (c, chunk) in out.iter().enumerate() {
+        for (i, &g) in chunk.1.iter().enumerate() {
+            if last_chunk[g as usize] == c as u32 {
+                local[g as usize] = i as u32;
+            }
+        }
+    }
+    let max_edges = limit as usize / 4 / 2 * 2;
+    for e in edges.chunks_exact(2) {
+        let (a, b) = (e[0] as usize, e[1] as usize);
+        if a >= vertex_count || b >= vertex_count {
+            continue;
+        }
+        let c = last_chunk[a];
+        if c != u32::MAX && c == last_chunk[b] {
+            let list = &mut out[c as usize].2;
+            if list.len() + 2 <= max_edges {
+                list.extend([local[a], local[b]]);
+            }
+        }
+    }
+    out
+}
+
+/// The vertices of a chunk whose mesh vertices are `global`, from the mesh's.
+fn gather(vertices: &[GpuVertex], global: &[u32]) -> Vec<GpuVertex> {
+    global
+        .iter()
+        .map(|&g| {
+            vertices
+                .get(g as usize)
+                .copied()
+                .unwrap_or_else(GpuVertex::zeroed)
+        })
+        .collect()
 }
 
 /// GPU state for one canvas.
@@ -168,6 +436,10 @@ pub struct Renderer {
     backend_name: String,
     /// Set when the device reports that it was lost.
     lost: Arc<AtomicBool>,
+    /// What the device could not do (a buffer it had no memory for), until taken.
+    failure: Failure,
+    /// A smaller limit on buffer sizes than the device's (tests of chunked meshes).
+    buffer_cap: Option<u64>,
 }
 
 impl std::fmt::Debug for Renderer {
@@ -394,7 +666,47 @@ impl Renderer {
             lines: None,
             backend_name,
             lost,
+            failure: Rc::new(RefCell::new(None)),
+            buffer_cap: None,
         })
+    }
+
+    /// The largest buffer made (bytes): the device's `max_buffer_size`, and its
+    /// `max_storage_buffer_binding_size` where it has storage buffers (a smaller one where a
+    /// test set it, [`Renderer::set_buffer_cap`]).
+    pub fn buffer_limit(&self) -> u64 {
+        let l = self.device.limits();
+        let storage = Some(l.max_storage_buffer_binding_size).filter(|&s| s > 0);
+        [Some(l.max_buffer_size), storage, self.buffer_cap]
+            .into_iter()
+            .flatten()
+            .min()
+            .unwrap_or(l.max_buffer_size)
+            .max(1024)
+            / 4
+            * 4
+    }
+
+    /// Makes buffers of at most `bytes` (at least 1 KB; `None`: the device's limits), so that
+    /// tests can have a small mesh drawn in chunks.
+    pub fn set_buffer_cap(&mut self, bytes: Option<u64>) {
+        self.buffer_cap = bytes;
+    }
+
+    /// How many chunks the mesh on display is drawn in (0 without a mesh).
+    pub fn chunk_count(&self) -> usize {
+        self.mesh.as_ref().map_or(0, |m| m.chunks.len())
+    }
+
+    /// What the device could not do since the last call (e.g. a buffer it had no memory for),
+    /// once: the mesh it was making is dropped (not drawn) then.
+    pub fn take_failure(&mut self) -> Option<String> {
+        let f = self.failure.borrow_mut().take();
+        if f.is_some() {
+            self.mesh = None;
+            self.lines = None;
+        }
+        f
     }
 
     /// The background colour as the surface stores it (linear 0.016, 0.018, 0.024).
@@ -485,47 +797,107 @@ impl Renderer {
         self.size
     }
 
-    /// Uploads a mesh (replacing the previous one).
+    /// Uploads a mesh (replacing the previous one): in one chunk when its buffers fit the
+    /// device's limits, else in chunks of its triangles. The previous mesh's buffers go first.
     pub fn set_mesh(&mut self, vertices: &[GpuVertex], triangles: &[u32], edges: &[u32]) {
-        let make = |label, contents: &[u8], usage| {
-            self.device
-                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some(label),
-                    contents,
-                    usage,
-                })
-        };
+        self.mesh = None;
+        if triangles.is_empty() || vertices.is_empty() {
+            return;
+        }
+        let limit = self.buffer_limit();
+        let (d, q, f) = (&self.device, &self.queue, &self.failure);
+        let fits = [
+            std::mem::size_of_val(vertices),
+            std::mem::size_of_val(triangles),
+            std::mem::size_of_val(edges),
+        ]
+        .iter()
+        .all(|&b| b as u64 <= limit);
+        let make = |label, data: &[u8], usage| make_buffer(d, q, f, (label, data, usage), limit);
+        let mut chunks = Vec::new();
+        if fits {
+            if let (Some(v), Some(t)) = (
+                make("vertices", bytemuck::cast_slice(vertices), VERTEX_USAGE),
+                make("triangles", bytemuck::cast_slice(triangles), INDEX_USAGE),
+            ) {
+                chunks.push(Chunk {
+                    vertices: v,
+                    triangles: t,
+                    triangle_count: triangles.len() as u32,
+                    edges: (!edges.is_empty())
+                        .then(|| make("edges", bytemuck::cast_slice(edges), INDEX_USAGE))
+                        .flatten(),
+                    edge_count: edges.len() as u32,
+                    global: Vec::new(),
+                });
+            }
+        } else {
+            for (tris, global, wire) in split_mesh(vertices.len(), triangles, edges, limit) {
+                let local = gather(vertices, &global);
+                if let (Some(v), Some(t)) = (
+                    make("vertices", bytemuck::cast_slice(&local), VERTEX_USAGE),
+                    make("triangles", bytemuck::cast_slice(&tris), INDEX_USAGE),
+                ) {
+                    chunks.push(Chunk {
+                        vertices: v,
+                        triangles: t,
+                        triangle_count: tris.len() as u32,
+                        edges: (!wire.is_empty())
+                            .then(|| make("edges", bytemuck::cast_slice(&wire), INDEX_USAGE))
+                            .flatten(),
+                        edge_count: wire.len() as u32,
+                        global,
+                    });
+                }
+            }
+        }
+        let single = fits && chunks.len() == 1;
         self.mesh = Some(MeshBuffers {
-            vertices: make("vertices", bytemuck::cast_slice(vertices), VERTEX_USAGE),
-            vertex_copy: vertices.to_vec(),
-            triangle_copy: triangles.to_vec(),
-            triangles: make("triangles", bytemuck::cast_slice(triangles), INDEX_USAGE),
-            triangle_count: triangles.len() as u32,
-            edges: make(
-                "edges",
-                bytemuck::cast_slice(edges),
-                wgpu::BufferUsages::INDEX,
-            ),
-            edge_count: edges.len() as u32,
+            chunks,
+            proxy: None,
+            vertex_copy: if single {
+                vertices.to_vec()
+            } else {
+                Vec::new()
+            },
+            triangle_copy: if single {
+                triangles.to_vec()
+            } else {
+                Vec::new()
+            },
+            vertex_count: vertices.len(),
         });
     }
 
     /// Rewrites the vertices of the mesh on display in place (same count, same triangles),
-    /// sending only the range that changed; returns `false` (nothing done) when there is no such
-    /// mesh.
+    /// sending only the range that changed (every chunk's vertices when it is drawn in several);
+    /// returns `false` (nothing done) when there is no such mesh.
     pub fn set_vertices(&mut self, vertices: &[GpuVertex]) -> bool {
-        match &mut self.mesh {
-            Some(m) if m.vertex_copy.len() == vertices.len() => {
-                rewrite(
-                    &self.device,
-                    &self.queue,
-                    (&mut m.vertices, &mut m.vertex_copy),
-                    vertices,
-                    VERTEX_USAGE,
-                );
+        let limit = self.buffer_limit();
+        let ctx = (&self.device, &self.queue, &self.failure);
+        let Some(m) = self
+            .mesh
+            .as_mut()
+            .filter(|m| m.vertex_count == vertices.len())
+        else {
+            return false;
+        };
+        m.proxy = None;
+        match m.chunks.as_mut_slice() {
+            [one] if one.global.is_empty() => rewrite(
+                ctx,
+                (&mut one.vertices, &mut m.vertex_copy),
+                vertices,
+                VERTEX_USAGE,
+                limit,
+            ),
+            chunks => {
+                for c in chunks {
+                    let local = gather(vertices, &c.global);
+                    write_pieces(ctx.1, &c.vertices, 0, bytemuck::cast_slice(&local));
+                }
                 true
             }
-            _ => false,
         }
     }
 
@@ -537,42 +909,105 @@ impl Renderer {
         vertices: &[GpuVertex],
         triangles: &[u32],
     ) -> bool {
-        let Some(m) = &mut self.mesh else {
+        let limit = self.buffer_limit();
+        let ctx = (&self.device, &self.queue, &self.failure);
+        // (A mesh drawn in chunks is made anew by the caller.)
+        let Some(m) = self.mesh.as_mut() else {
             return false;
         };
-        let (d, q) = (&self.device, &self.queue);
-        rewrite(
-            d,
-            q,
-            (&mut m.vertices, &mut m.vertex_copy),
+        m.proxy = None;
+        let [one] = m.chunks.as_mut_slice() else {
+            return false;
+        };
+        let fits = |b: usize| b as u64 <= limit;
+        if !one.global.is_empty()
+            || !fits(std::mem::size_of_val(vertices))
+            || !fits(std::mem::size_of_val(triangles))
+        {
+            return false;
+        }
+        let done = rewrite(
+            ctx,
+            (&mut one.vertices, &mut m.vertex_copy),
             vertices,
             VERTEX_USAGE,
-        );
-        rewrite(
-            d,
-            q,
-            (&mut m.triangles, &mut m.triangle_copy),
+            limit,
+        ) && rewrite(
+            ctx,
+            (&mut one.triangles, &mut m.triangle_copy),
             triangles,
             INDEX_USAGE,
+            limit,
         );
-        m.triangle_count = triangles.len() as u32;
+        if !done {
+            // A partial rewrite leaves the buffers inconsistent: the caller makes them anew.
+            self.mesh = None;
+            return false;
+        }
+        one.triangle_count = triangles.len() as u32;
+        m.vertex_count = vertices.len();
         true
     }
 
     /// Uploads stroke polylines (a line list; empty removes them): the first `bold` vertices
     /// are drawn bold (strokes), the rest of medium weight (the field's arrows).
     pub fn set_lines(&mut self, lines: &[LineVertex], bold: usize) {
+        self.lines = None;
+        // (Within the buffer limit: lines past it are left out, whole segments.)
+        let limit = self.buffer_limit();
+        let most = (limit as usize / std::mem::size_of::<LineVertex>()) / 2 * 2;
+        let lines = &lines[..lines.len().min(most)];
         let bold = bold.min(lines.len()) as u32;
-        self.lines = (!lines.is_empty()).then(|| {
-            let b = self
-                .device
-                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("lines"),
-                    contents: bytemuck::cast_slice(lines),
-                    usage: wgpu::BufferUsages::VERTEX,
-                });
-            (b, bold, lines.len() as u32)
-        });
+        if lines.is_empty() {
+            return;
+        }
+        let (d, q, f) = (&self.device, &self.queue, &self.failure);
+        let data = (
+            "lines",
+            bytemuck::cast_slice(lines),
+            wgpu::BufferUsages::VERTEX,
+        );
+        self.lines = make_buffer(d, q, f, data, limit).map(|b| (b, bold, lines.len() as u32));
+    }
+
+    /// Makes the stand-in of the mesh on display for fast frames when it has over
+    /// [`PROXY_ABOVE`] triangles and none is made yet (from the copy of a single chunk's
+    /// buffers; a mesh drawn in chunks has none).
+    fn make_proxy(&mut self) {
+        let limit = self.buffer_limit();
+        let (d, q, f) = (&self.device, &self.queue, &self.failure);
+        let Some(m) = self.mesh.as_mut() else {
+            return;
+        };
+        if m.proxy.is_some() || m.triangle_copy.len() <= 3 * PROXY_ABOVE {
+            return;
+        }
+        let (vertices, triangles) = proxy_of(&m.vertex_copy, &m.triangle_copy);
+        if triangles.is_empty() {
+            return;
+        }
+        let make = |label, data: &[u8], usage| make_buffer(d, q, f, (label, data, usage), limit);
+        if let (Some(v), Some(t)) = (
+            make(
+                "proxy vertices",
+                bytemuck::cast_slice(&vertices),
+                VERTEX_USAGE,
+            ),
+            make(
+                "proxy triangles",
+                bytemuck::cast_slice(&triangles),
+                INDEX_USAGE,
+            ),
+        ) {
+            m.proxy = Some(Chunk {
+                vertices: v,
+                triangles: t,
+                triangle_count: triangles.len() as u32,
+                edges: None,
+                edge_count: 0,
+                global: Vec::new(),
+            });
+        }
     }
 
     /// Draws one frame. Returns false when the surface could not give a frame (it is reconfigured
@@ -584,6 +1019,9 @@ impl Renderer {
         wireframe: bool,
         grid_density: f32,
     ) -> bool {
+        if self.fast {
+            self.make_proxy();
+        }
         let frame = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(f)
             | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
@@ -663,14 +1101,19 @@ impl Renderer {
             });
             if let Some(m) = &self.mesh {
                 pass.set_bind_group(0, &self.bind_group, &[]);
-                pass.set_vertex_buffer(0, m.vertices.slice(..));
-                pass.set_pipeline(&p.mesh);
-                pass.set_index_buffer(m.triangles.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..m.triangle_count, 0, 0..1);
-                if wireframe && m.edge_count > 0 {
-                    pass.set_pipeline(&p.wire);
-                    pass.set_index_buffer(m.edges.slice(..), wgpu::IndexFormat::Uint32);
-                    pass.draw_indexed(0..m.edge_count, 0, 0..1);
+                // Fast frames of a large mesh draw its stand-in (without the wireframe).
+                let proxy = m.proxy.as_ref().filter(|_| self.fast);
+                let wireframe = wireframe && proxy.is_none();
+                for c in proxy.map_or(&m.chunks[..], std::slice::from_ref) {
+                    pass.set_vertex_buffer(0, c.vertices.slice(..));
+                    pass.set_pipeline(&p.mesh);
+                    pass.set_index_buffer(c.triangles.slice(..), wgpu::IndexFormat::Uint32);
+                    pass.draw_indexed(0..c.triangle_count, 0, 0..1);
+                    if let (true, Some(e)) = (wireframe && c.edge_count > 0, &c.edges) {
+                        pass.set_pipeline(&p.wire);
+                        pass.set_index_buffer(e.slice(..), wgpu::IndexFormat::Uint32);
+                        pass.draw_indexed(0..c.edge_count, 0, 0..1);
+                    }
                 }
             }
             if let Some((b, bold, n)) = &self.lines {
@@ -732,4 +1175,112 @@ fn make_targets(
         make("depth", DEPTH, SAMPLES),
         make("depth1", DEPTH, 1),
     )
+}
+
+#[cfg(all(test, target_arch = "wasm32"))]
+mod tests {
+    use super::*;
+    use wasm_bindgen::JsCast;
+    use wasm_bindgen_test::wasm_bindgen_test;
+
+    fn element<T: JsCast>(doc: &web_sys::Document, name: &str) -> T {
+        doc.create_element(name)
+            .expect("element")
+            .dyn_into()
+            .unwrap_or_else(|_| panic!("a {name}"))
+    }
+
+    /// The canvas's pixels, read back in the task that drew them.
+    fn pixels(doc: &web_sys::Document, canvas: &web_sys::HtmlCanvasElement) -> Vec<u8> {
+        let copy: web_sys::HtmlCanvasElement = element(doc, "canvas");
+        copy.set_width(canvas.width());
+        copy.set_height(canvas.height());
+        let ctx: web_sys::CanvasRenderingContext2d = copy
+            .get_context("2d")
+            .expect("2d")
+            .expect("2d context")
+            .dyn_into()
+            .expect("2d context type");
+        ctx.draw_image_with_html_canvas_element(canvas, 0.0, 0.0)
+            .expect("draw");
+        let (w, h) = (canvas.width() as f64, canvas.height() as f64);
+        ctx.get_image_data(0.0, 0.0, w, h)
+            .expect("pixels")
+            .data()
+            .to_vec()
+    }
+
+    #[wasm_bindgen_test]
+    async fn a_mesh_over_the_buffer_limit_is_drawn_in_chunks_as_in_one() {
+        let doc = web_sys::window()
+            .and_then(|w| w.document())
+            .expect("document");
+        let canvas: web_sys::HtmlCanvasElement = element(&doc, "canvas");
+        canvas.set_width(200);
+        canvas.set_height(150);
+        doc.body()
+            .expect("body")
+            .append_child(&canvas)
+            .expect("attached");
+        let mut r = Renderer::new(canvas.clone(), BackendChoice::Gl)
+            .await
+            .expect("renderer");
+        r.resize(200, 150);
+        let mesh = streamform_solver::demo::bottle();
+        let rm = streamform_editor::RenderMesh::new(&mesh, 40.0);
+        let vertices: Vec<GpuVertex> = rm
+            .positions
+            .iter()
+            .zip(&rm.normals)
+            .map(|(&pos, &normal)| GpuVertex {
+                pos,
+                normal,
+                uv: [0.0; 2],
+                region: 0.0,
+            })
+            .collect();
+        let mut camera = streamform_editor::OrbitCamera::default();
+        let (lo, hi) = mesh.bounding_box().expect("box");
+        let v = |p: [f64; 3]| glam::Vec3::from_array(p.map(|c| c as f32));
+        camera.fit(v(lo), v(hi));
+        let m = camera.clip_from_world(200.0 / 150.0);
+        let draw = |r: &mut Renderer| {
+            assert!(r.render(m, camera.eye(), false, 24.0), "drawn");
+            pixels(&doc, &canvas)
+        };
+        r.set_mesh(&vertices, &rm.triangles, &rm.edges);
+        assert_eq!(r.chunk_count(), 1);
+        let one = draw(&mut r);
+        // 64 KB buffers: about 1,800 vertices or 5,400 triangles each.
+        r.set_buffer_cap(Some(64 << 10));
+        r.set_mesh(&vertices, &rm.triangles, &rm.edges);
+        let chunks = r.chunk_count();
+        assert!(chunks >= 6, "{chunks} chunks");
+        let many = draw(&mut r);
+        let differ = one
+            .chunks(4)
+            .zip(many.chunks(4))
+            .filter(|(a, b)| a.iter().zip(b.iter()).any(|(x, y)| x.abs_diff(*y) > 2))
+            .count();
+        assert!(differ * 1000 < one.len() / 4, "{differ} pixels differ");
+        let background = one[..4].to_vec();
+        let covered = one.chunks(4).filter(|p| p != &&background[..]).count();
+        assert!(
+            covered * 20 > one.len() / 4,
+            "the model is drawn ({covered} pixels)"
+        );
+        // Moved vertices are rewritten chunk by chunk; the wireframe is drawn too.
+        let moved: Vec<GpuVertex> = vertices
+            .iter()
+            .map(|g| GpuVertex {
+                pos: [g.pos[0] + 0.01, g.pos[1], g.pos[2]],
+                ..*g
+            })
+            .collect();
+        assert!(r.set_vertices(&moved));
+        assert!(!r.set_vertices_and_triangles(&moved, &rm.triangles));
+        assert!(r.render(m, camera.eye(), true, 24.0));
+        assert!(r.take_failure().is_none(), "no device errors");
+        assert!(r.buffer_limit() <= 64 << 10);
+    }
 }
