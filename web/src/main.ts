@@ -566,7 +566,9 @@ async function openFile(file: File): Promise<void> {
     clearError();
     showInfo(json);
     // A new design on the new mesh; the one it replaced stays in Recent (Undo goes back to it).
-    await d?.started(bytes);
+    // `started` enters the new design at once; keeping the mesh's bytes (an IndexedDB write) goes
+    // on after the first frame, which does not wait for it.
+    void d?.started(bytes);
     afterChange(h);
   } catch (e) {
     showError(errorMessage(e));
@@ -811,7 +813,8 @@ function wireUi(h: Handle): void {
   $("demo").addEventListener("click", () => {
     clearError();
     showInfo(h.load_demo());
-    void designs?.started(null).then(() => afterChange(h));
+    void designs?.started(null);
+    afterChange(h);
   });
   $("undo").addEventListener("click", () => undo(h));
   wireRecent(h);

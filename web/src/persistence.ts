@@ -27,6 +27,8 @@ interface Pending {
 const OLD_AUTOSAVE_KEY = "streamform.autosave.v1";
 /** Designs the Recent menu shows (all stay in the store). */
 export const RECENT_SHOWN = 20;
+/** Designs on meshes with more triangles than this get no picture in Recent (see `frameDrawn`). */
+const THUMB_MAX_TRIANGLES = 300_000;
 
 /** An error's message as a clause to go inside a sentence (no closing period of its own). */
 function errorText(e: unknown): string {
@@ -245,14 +247,14 @@ export class Designs {
 
   /**
    * A new design replaced the shown one (Demo, or a mesh opened): it gets its own slot, and Undo
-   * right after goes back to the one it replaced. A mesh file's bytes are kept for later.
+   * right after goes back to the one it replaced; a design that waited for this mesh opens instead.
+   * All of that happens before the returned promise's first await, so the caller shows and saves
+   * the design at once; keeping a mesh file's bytes for later (an IndexedDB write) goes on after.
    */
   async started(meshBytes: Uint8Array | null): Promise<void> {
     this.previous = this.store.get(this.current) ? this.current : this.previous;
     this.enter(newId(), null, false);
     const mesh = this.currentMesh();
-    if (meshBytes && !mesh.builtin) await this.store.keepMesh(mesh.hash, mesh.name, meshBytes);
-    // The mesh a design waits for: that design opens now.
     const p = this.pending;
     if (p && p.mesh.hash === mesh.hash) {
       try {
@@ -266,6 +268,10 @@ export class Designs {
     }
     this.ui.refresh();
     this.save();
+    if (!meshBytes || mesh.builtin) return;
+    // After the caller's first frame: copying the bytes into the store takes the page's thread.
+    await new Promise((r) => setTimeout(r, 0));
+    await this.store.keepMesh(mesh.hash, mesh.name, meshBytes);
   }
 
   /** Undo with nothing left to undo in this design: back to the design it replaced. */
@@ -357,6 +363,9 @@ export class Designs {
     const id = this.thumbFor;
     if (!id || id !== this.current) return;
     this.thumbFor = null;
+    // Reading the canvas back waits for the frame to be rasterized: on a big mesh with a software
+    // rasterizer that stalls the page for seconds, so such a design is listed by its name alone.
+    if (this.h.triangle_count() > THUMB_MAX_TRIANGLES) return;
     try {
       const c = document.createElement("canvas");
       c.width = 96;

@@ -935,6 +935,15 @@ impl Handle {
         self.diagonal
     }
 
+    /// How many triangles are shown (the edited surface's, once there is one).
+    pub fn triangle_count(&self) -> u32 {
+        let n = self
+            .streamlines
+            .edited()
+            .map_or(self.doc.mesh().face_count(), |e| e.mesh.face_count());
+        u32::try_from(n).unwrap_or(u32::MAX)
+    }
+
     /// Shows or hides the guidance field (short segments along tau on the region).
     pub fn set_show_field(&mut self, on: bool) {
         self.show_field = on;
