@@ -58,6 +58,11 @@ pub enum RegionError {
     /// The region wraps around a handle (genus > 0) or has boundaries that cannot be filled.
     #[error("the region is not a disc: {0}; make it smaller or move it away from handles")]
     NotDisc(String),
+    /// The region holds a fault of the mesh itself (not of where the region was drawn).
+    #[error(
+        "the mesh has {0} here; mark a region without them, or repair the mesh in a modelling tool"
+    )]
+    MeshFault(String),
 }
 
 /// A disc-shaped region: its own mesh plus maps to the full mesh.
@@ -352,20 +357,20 @@ pub fn check_disc(mesh: &TriMesh) -> Result<(), RegionError> {
         return Err(RegionError::Pieces(r.components));
     }
     if r.non_manifold_edges > 0 {
-        return Err(RegionError::NotDisc(format!(
-            "{} non-manifold edges",
+        return Err(RegionError::MeshFault(format!(
+            "{} non-manifold edges (shared by more than two triangles)",
             r.non_manifold_edges
         )));
     }
     if r.inconsistent_edges > 0 {
-        return Err(RegionError::NotDisc(format!(
-            "{} edges with inconsistent winding",
+        return Err(RegionError::MeshFault(format!(
+            "{} edges between triangles facing opposite ways (inconsistent winding)",
             r.inconsistent_edges
         )));
     }
     if r.non_finite_vertices > 0 {
-        return Err(RegionError::NotDisc(format!(
-            "{} vertices with NaN coordinates",
+        return Err(RegionError::MeshFault(format!(
+            "{} vertices whose coordinates are not numbers (NaN)",
             r.non_finite_vertices
         )));
     }
@@ -430,6 +435,25 @@ mod tests {
             }
         )
         .is_err());
+    }
+
+    #[test]
+    fn mesh_faults_are_not_region_advice() {
+        let g = grid(6);
+        let mut p = g.positions().to_vec();
+        p[8][1] = f64::NAN;
+        let nan = TriMesh::new(p, g.faces().to_vec()).expect("NaN coordinates load");
+        let e = select(&nan, &RegionSpec::All).expect_err("a NaN vertex is refused");
+        assert!(matches!(e, RegionError::MeshFault(_)), "{e:?}");
+        let msg = e.to_string();
+        assert!(
+            msg.contains("1 vertices whose coordinates are not numbers (NaN)"),
+            "{msg}"
+        );
+        assert!(
+            !msg.contains("handles") && !msg.contains("not a disc"),
+            "{msg}"
+        );
     }
 
     #[test]
