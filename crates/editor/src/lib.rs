@@ -4,14 +4,17 @@
 
 pub mod camera;
 pub mod document;
+pub mod editor;
 pub mod history;
 pub mod navigation;
 pub mod render_mesh;
 pub mod session;
 pub mod streamlines;
+pub mod worker;
 
 pub use camera::OrbitCamera;
 pub use document::{Document, DocumentError};
+pub use editor::{Command, Editor, EditorError, Effect};
 pub use navigation::Pointers;
 pub use render_mesh::RenderMesh;
 pub use streamlines::Streamlines;

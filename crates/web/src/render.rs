@@ -16,29 +16,8 @@ use std::sync::Arc;
 
 use bytemuck::{Pod, Zeroable};
 
-/// One vertex as uploaded: position, normal, (u,v).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct GpuVertex {
-    /// Position.
-    pub pos: [f32; 3],
-    /// Unit normal.
-    pub normal: [f32; 3],
-    /// Parameter coordinates (zero until a parameterization exists).
-    pub uv: [f32; 2],
-    /// 1 inside the region of interest (tinted, streamlines drawn), 0 outside.
-    pub region: f32,
-}
-
-/// A vertex of a stroke polyline (line list).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct LineVertex {
-    /// Position.
-    pub pos: [f32; 3],
-    /// Linear RGB colour.
-    pub color: [f32; 3],
-}
+/// The vertex layouts are the editor's (it makes the buffers' contents).
+pub use streamform_editor::editor::{DisplayVertex as GpuVertex, LineVertex};
 
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]

@@ -153,11 +153,8 @@ impl Picker {
 mod tests {
     use super::*;
     use streamform_solver::geometry::ray_cast;
-    use wasm_bindgen_test::wasm_bindgen_test;
 
-    wasm_bindgen_test::wasm_bindgen_test_configure!(run_in_browser);
-
-    #[wasm_bindgen_test]
+    #[test]
     fn rays_hit_what_a_scan_of_every_face_hits() {
         let mut m = streamform_solver::geometry::unit_grid(30, 0.2);
         for p in m.positions_mut() {

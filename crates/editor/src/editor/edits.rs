@@ -1,0 +1,238 @@
+//! Typed edits of constraint strokes and features (the panel's buttons and sliders), and their
+//! text form at the wasm boundary (`"width:0.05"`, `"curve:t,h;t,h"`).
+
+use streamform_solver::feature::profile::{piecewise_linear, signed_peak};
+use streamform_solver::feature::Profile;
+use streamform_solver::stroke::Family;
+
+use super::{Editor, EditorError, Mode};
+use crate::streamlines::EditError;
+
+impl Editor {
+    /// Changes constraint stroke `i` (remove and smooth are one undo step each).
+    pub fn edit_stroke(&mut self, i: usize, edit: StrokeEdit) {
+        match edit {
+            StrokeEdit::Remove => {
+                self.redraw = None;
+                self.change(move |s| s.remove_stroke(i));
+            }
+            StrokeEdit::Smooth => self.change(move |s| s.smooth_stroke(i)),
+            StrokeEdit::Redraw if i < self.streamlines.strokes().len() => {
+                self.redraw = if self.redraw == Some(i) {
+                    None
+                } else {
+                    Some(i)
+                };
+                let fam = self.streamlines.strokes()[i].family;
+                self.mode = if fam == Family::U { Mode::U } else { Mode::V };
+            }
+            StrokeEdit::Redraw => self.message = format!("there is no stroke {}", i + 1),
+        }
+    }
+
+    /// Profile for new features.
+    pub fn set_feature_profile(&mut self, profile: Profile) {
+        self.feature_profile = profile;
+    }
+
+    /// Half-width of new features as a fraction of the model's size (0.002 .. 0.3).
+    pub fn set_feature_width(&mut self, fraction: f64) {
+        if fraction.is_finite() {
+            self.feature_width = fraction.clamp(0.002, 0.3);
+        }
+    }
+
+    /// Changes feature `i`, one undo step; a change that is not valid (a width that is not
+    /// positive, a height factor outside (0, 10], a scale that is not positive, an along curve
+    /// of fewer than 2 points) is refused with a message. With mirroring on, the feature's
+    /// mirror image (the feature whose stroke is its stroke's image) changes with it, mirrored;
+    /// removing removes both, moving up or down moves this one.
+    pub fn edit_feature(&mut self, i: usize, edit: FeatureEdit) {
+        let diag = self.diagonal;
+        let mirror = self.mirror();
+        self.change(move |s| {
+            let old = s
+                .features()
+                .get(i)
+                .cloned()
+                .ok_or(EditError::NoFeature(i))?;
+            let mut f = old.clone();
+            let bad = || {
+                EditError::Setting(format!(
+                    "feature {}: {} is not a valid change",
+                    i + 1,
+                    edit.describe()
+                ))
+            };
+            let finite = |p: [f64; 2]| p.iter().all(|x| x.is_finite());
+            match &edit {
+                FeatureEdit::Toggle => f.enabled = !f.enabled,
+                FeatureEdit::Remove => {
+                    let partner = mirror.and_then(|m| m.partner(s.features(), i));
+                    let both: Vec<usize> = std::iter::once(i).chain(partner).collect();
+                    return s.remove_features(&both);
+                }
+                FeatureEdit::Up => return s.move_feature(i, false),
+                FeatureEdit::Down => return s.move_feature(i, true),
+                FeatureEdit::Profile(p) => f.across = p.clone(),
+                // The height along the feature redrawn, or back to the stroke as drawn.
+                FeatureEdit::AlongDrawn => f.along.clear(),
+                FeatureEdit::Along(points) => {
+                    f.along = streamform_solver::feature::along_curve(points).map_err(|_| bad())?
+                }
+                &FeatureEdit::Width(w) => {
+                    if !(w.is_finite() && w > 0.0) {
+                        return Err(bad());
+                    }
+                    f.width = Some(w.clamp(0.002, 0.3) * diag);
+                }
+                &FeatureEdit::Offset(p) => {
+                    if !finite(p) {
+                        return Err(bad());
+                    }
+                    f.uv_offset = p;
+                }
+                &FeatureEdit::Height(h) => {
+                    if !(h > 0.0 && h <= streamform_solver::feature::MAX_HEIGHT_SCALE) {
+                        return Err(bad());
+                    }
+                    f.height_scale = h;
+                }
+                &FeatureEdit::Scale(p) => {
+                    if !(finite(p) && p[0] > 0.0 && p[1] > 0.0) {
+                        return Err(bad());
+                    }
+                    f.uv_scale = p;
+                }
+            }
+            let image = mirror.and_then(|m| m.follow(s, i, &old, &f));
+            s.set_features(std::iter::once((i, f)).chain(image).collect())
+        });
+    }
+}
+
+/// A change of a constraint stroke.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StrokeEdit {
+    /// Remove it.
+    Remove,
+    /// Smooth its polyline.
+    Smooth,
+    /// The next stroke drawn replaces it (again: cancel).
+    Redraw,
+}
+
+impl StrokeEdit {
+    /// From its text form: "remove", "smooth" or "redraw".
+    pub fn parse(text: &str) -> Result<StrokeEdit, EditorError> {
+        match text {
+            "remove" => Ok(StrokeEdit::Remove),
+            "smooth" => Ok(StrokeEdit::Smooth),
+            "redraw" => Ok(StrokeEdit::Redraw),
+            other => Err(EditorError(format!("'{other}' is not a stroke change"))),
+        }
+    }
+}
+
+/// A change of a feature (the features panel's controls).
+#[derive(Debug, Clone, PartialEq)]
+pub enum FeatureEdit {
+    /// Turn it off or on.
+    Toggle,
+    /// Remove it (and its mirror image).
+    Remove,
+    /// Move it one place earlier (it is applied before the next ones).
+    Up,
+    /// One place later.
+    Down,
+    /// A new cross-section profile (a preset or a drawn curve).
+    Profile(Profile),
+    /// The height along it back to the stroke as drawn.
+    AlongDrawn,
+    /// The height along it redrawn: `(t, h)` points, t from the first end (-1) to the last (1).
+    Along(Vec<(f64, f64)>),
+    /// Half-width as a fraction of the model's size (clamped to 0.002 .. 0.3).
+    Width(f64),
+    /// (u, v) offset of its profile.
+    Offset([f64; 2]),
+    /// Height factor times the drawn height, in (0, 10].
+    Height(f64),
+    /// (u, v) scale of its profile.
+    Scale([f64; 2]),
+}
+
+impl FeatureEdit {
+    /// From its text form: "toggle", "remove", "up", "down", "profile:NAME", "curve:t,h;t,h;...",
+    /// "along:drawn", "along:t,h;...", "width:FRACTION", "offset:A,B", "scale:A,B" or
+    /// "height:FACTOR".
+    pub fn parse(text: &str) -> Result<FeatureEdit, EditorError> {
+        let bad = || EditorError(format!("'{text}' is not a valid change"));
+        let num = |v: &str| v.trim().parse::<f64>().map_err(|_| bad());
+        let pair = |v: &str| -> Result<[f64; 2], EditorError> {
+            let (a, b) = v.split_once(',').ok_or_else(bad)?;
+            Ok([num(a)?, num(b)?])
+        };
+        Ok(match text.split_once(':') {
+            None if text == "toggle" => FeatureEdit::Toggle,
+            None if text == "remove" => FeatureEdit::Remove,
+            None if text == "up" => FeatureEdit::Up,
+            None if text == "down" => FeatureEdit::Down,
+            Some(("profile", n)) => FeatureEdit::Profile(Profile::preset(n).map_err(|_| bad())?),
+            Some(("curve", c)) => FeatureEdit::Profile(parse_curve(c).ok_or_else(bad)?),
+            Some(("along", "drawn")) => FeatureEdit::AlongDrawn,
+            Some(("along", c)) => FeatureEdit::Along(parse_points(c).ok_or_else(bad)?),
+            Some(("width", w)) => FeatureEdit::Width(num(w)?),
+            Some(("offset", v)) => FeatureEdit::Offset(pair(v)?),
+            Some(("height", v)) => FeatureEdit::Height(num(v)?),
+            Some(("scale", v)) => FeatureEdit::Scale(pair(v)?),
+            _ => return Err(bad()),
+        })
+    }
+
+    /// How a refusal names it.
+    fn describe(&self) -> String {
+        match self {
+            FeatureEdit::Toggle => "toggling".into(),
+            FeatureEdit::Remove => "removing".into(),
+            FeatureEdit::Up | FeatureEdit::Down => "moving".into(),
+            FeatureEdit::Profile(_) => "this profile".into(),
+            FeatureEdit::AlongDrawn | FeatureEdit::Along(_) => "this height curve".into(),
+            FeatureEdit::Width(w) => format!("width {w}"),
+            FeatureEdit::Offset(p) => format!("offset {}, {}", p[0], p[1]),
+            FeatureEdit::Height(h) => format!("height factor {h}"),
+            FeatureEdit::Scale(p) => format!("scale {}, {}", p[0], p[1]),
+        }
+    }
+}
+
+/// 41 samples of a height profile `(b, h)` over b in [-1, 1], scaled to peak 1 (empty when
+/// there is none).
+pub(super) fn along_samples(heights: &[(f64, f64)]) -> Vec<f64> {
+    let peak = signed_peak(heights);
+    if heights.is_empty() || peak == 0.0 {
+        return Vec::new();
+    }
+    (0..=40)
+        .map(|k| {
+            let b = -1.0 + k as f64 / 20.0;
+            piecewise_linear(heights, b) / peak
+        })
+        .collect()
+}
+
+/// `"t,h;t,h;..."` -> the points (at most 4096).
+pub(super) fn parse_points(text: &str) -> Option<Vec<(f64, f64)>> {
+    text.split(';')
+        .filter(|p| !p.trim().is_empty())
+        .take(4096)
+        .map(|p| {
+            let (a, b) = p.split_once(',')?;
+            Some((a.trim().parse().ok()?, b.trim().parse().ok()?))
+        })
+        .collect()
+}
+
+/// `"t,h;t,h;..."` -> a normalized drawn profile (at most 4096 points).
+pub fn parse_curve(text: &str) -> Option<Profile> {
+    Profile::curve(&parse_points(text)?).ok()
+}

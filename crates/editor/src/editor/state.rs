@@ -1,0 +1,195 @@
+//! The typed snapshot of the editor's state that the shell reads after every change
+//! (`window.streamform.state()` in the page), and the panels' lists of strokes and features.
+//! `web/src/bindings.ts` holds their TypeScript types; a test compares it with these structs.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+use streamform_solver::feature::profile::signed_peak;
+
+use super::edits::along_samples;
+use super::mirror::MIRROR_AXES;
+use super::tools::PREVIEW_LIMIT_MS;
+use super::Editor;
+
+/// The design and tool state (the page's `state()`; `fast_frames` is the renderer's and is
+/// filled in by the web crate).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DesignState {
+    /// The tool mode's name (see [`super::Mode::name`]).
+    pub mode: &'static str,
+    /// Whether a region is set.
+    pub has_region: bool,
+    /// Constraint strokes.
+    pub strokes: usize,
+    /// Constraint strokes in the design on display (a preview may show one more).
+    pub shown_strokes: usize,
+    /// Features.
+    pub features: usize,
+    /// Triangles on display.
+    pub triangles: usize,
+    /// Whether there is a step to undo.
+    pub can_undo: bool,
+    /// Whether there is a step to redo.
+    pub can_redo: bool,
+    /// The design's residual at the strokes (see `streamform_solver::design::Quality`).
+    pub stroke_residual: Option<f64>,
+    /// Singular vertices of the guidance field.
+    pub singular_vertices: Option<usize>,
+    /// Flipped triangles of the parameterization.
+    pub flipped_triangles: Option<usize>,
+    /// The last message for the designer, or "".
+    pub message: String,
+    /// The mirror plane's name with mirroring on.
+    pub mirror: Option<&'static str>,
+    /// The mirror plane's unit normal with mirroring on.
+    pub mirror_normal: Option<[f64; 3]>,
+    /// The mirror plane's shift (share of the model's extent).
+    pub mirror_offset: f64,
+    /// The last design's solve time (ms).
+    pub solve_ms: Option<f64>,
+    /// Whether strokes preview while they are drawn.
+    pub live_preview: bool,
+    /// Why the stroke being drawn would be refused on release.
+    pub drawing_problem: Option<String>,
+    /// Whether solves can go to the worker.
+    pub worker: bool,
+    /// Whether frames are drawn without MSAA (the renderer's; false without one).
+    pub fast_frames: bool,
+    /// Whether an edit waits for the worker.
+    pub solving: bool,
+    /// The last feature application's time (ms).
+    pub features_ms: Option<f64>,
+    /// The last model's opening by step: reading the file (parse and checks), its content
+    /// hash, the region, the display (render buffers).
+    pub load_ms: BTreeMap<String, f64>,
+}
+
+/// A constraint stroke in the panel's list.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StrokeState {
+    /// "u" or "v".
+    pub family: &'static str,
+    /// Its points.
+    pub samples: usize,
+    /// Whether the next stroke drawn replaces it.
+    pub redraw: bool,
+}
+
+/// A feature in the panel's list.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FeatureState {
+    /// Its profile's name.
+    pub profile: &'static str,
+    /// Half-width in model units (`None`: the default).
+    pub width: Option<f64>,
+    /// Whether it is applied.
+    pub enabled: bool,
+    /// Its peak height as resolved.
+    pub height: Option<f64>,
+    /// The family it runs along, as resolved.
+    pub family: Option<&'static str>,
+    /// (u, v) scale of its profile.
+    pub uv_scale: [f64; 2],
+    /// (u, v) offset of its profile.
+    pub uv_offset: [f64; 2],
+    /// Height factor.
+    pub height_scale: f64,
+    /// The profile across at 41 points over [-1, 1].
+    pub samples: Vec<f64>,
+    /// The height along it (first end to last), peak 1: as resolved, else the redrawn curve.
+    pub along: Vec<f64>,
+    /// Whether the height along it is the stroke as drawn.
+    pub along_drawn: bool,
+    /// With mirroring on, the index of its mirror image (whose edits follow its own).
+    pub mirror: Option<usize>,
+}
+
+impl Editor {
+    /// The design and tool state.
+    pub fn state(&self) -> DesignState {
+        let q = self.streamlines.quality();
+        DesignState {
+            mode: self.mode.name(),
+            has_region: self.streamlines.has_region(),
+            strokes: self.streamlines.strokes().len(),
+            shown_strokes: self.streamlines.shown_strokes(),
+            features: self.streamlines.features().len(),
+            triangles: self
+                .streamlines
+                .edited()
+                .map_or(self.doc.mesh().face_count(), |e| e.mesh.face_count()),
+            can_undo: self.history.can_undo(),
+            can_redo: self.history.can_redo(),
+            stroke_residual: q.map(|q| q.stroke_residual),
+            singular_vertices: q.map(|q| q.singular_vertices),
+            flipped_triangles: q.map(|q| q.flipped_triangles),
+            message: self.message.clone(),
+            mirror: self.mirror.then(|| MIRROR_AXES[self.mirror_axis.min(4)]),
+            mirror_normal: self.mirror_plane().map(|(n, _)| n.to_array()),
+            mirror_offset: self.mirror_offset,
+            solve_ms: self.streamlines.design_timings().map(|t| t.total),
+            live_preview: !self.streamlines.unprepared()
+                && (self.streamlines.deferred() || self.preview_cost <= PREVIEW_LIMIT_MS),
+            drawing_problem: self.drawing_problem.clone(),
+            worker: self.worker,
+            fast_frames: false,
+            solving: !self.queue.is_empty()
+                || self.in_flight.as_ref().is_some_and(|j| j.preview.is_none()),
+            features_ms: self.streamlines.edited().map(|e| e.timings.total),
+            load_ms: self
+                .load_ms
+                .iter()
+                .map(|&(k, v)| (k.to_string(), v))
+                .collect(),
+        }
+    }
+
+    /// The constraint strokes, for the panel's list.
+    pub fn stroke_list(&self) -> Vec<StrokeState> {
+        self.streamlines
+            .strokes()
+            .iter()
+            .enumerate()
+            .map(|(i, st)| StrokeState {
+                family: st.family.name(),
+                samples: st.points.len(),
+                redraw: self.redraw == Some(i),
+            })
+            .collect()
+    }
+
+    /// The features, for the panel's list.
+    pub fn feature_list(&self) -> Vec<FeatureState> {
+        let mirror = self.mirror();
+        self.streamlines
+            .features()
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                let resolved = self
+                    .streamlines
+                    .edited()
+                    .and_then(|e| e.resolved.get(self.streamlines.enabled_rank(i)?));
+                FeatureState {
+                    profile: f.across.name(),
+                    width: f.width,
+                    enabled: f.enabled,
+                    height: resolved.map(|r| signed_peak(&r.heights)),
+                    family: resolved.map(|r| r.family.name()),
+                    uv_scale: f.uv_scale,
+                    uv_offset: f.uv_offset,
+                    height_scale: f.height_scale,
+                    samples: (0..=40)
+                        .map(|k| f.across.eval(-1.0 + k as f64 / 20.0))
+                        .collect(),
+                    along: along_samples(
+                        resolved.map(|r| r.heights.as_slice()).unwrap_or(&f.along),
+                    ),
+                    along_drawn: f.along.is_empty(),
+                    mirror: mirror.and_then(|m| m.partner(self.streamlines.features(), i)),
+                }
+            })
+            .collect()
+    }
+}
