@@ -45,7 +45,7 @@ pub use jobs::{
     WORKER_SOLVE_MS,
 };
 pub use mirror::MirrorAxis;
-pub use state::{DesignState, FeatureState, StrokeState};
+pub use state::{typescript_bindings, typescript_fields, DesignState, FeatureState, StrokeState};
 pub use tools::Mode;
 pub use view::view_problem;
 

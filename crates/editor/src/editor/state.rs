@@ -193,3 +193,81 @@ impl Editor {
             .collect()
     }
 }
+
+/// The TypeScript type of each field of [`DesignState`], in the order the declaration lists them.
+const DESIGN_STATE_TS: &[(&str, &str)] = &[
+    ("mode", "string"),
+    ("has_region", "boolean"),
+    ("strokes", "number"),
+    ("shown_strokes", "number"),
+    ("features", "number"),
+    ("triangles", "number"),
+    ("can_undo", "boolean"),
+    ("can_redo", "boolean"),
+    ("stroke_residual", "number | null"),
+    ("singular_vertices", "number | null"),
+    ("flipped_triangles", "number | null"),
+    ("message", "string"),
+    ("mirror", "string | null"),
+    ("mirror_normal", "[number, number, number] | null"),
+    ("mirror_offset", "number"),
+    ("solve_ms", "number | null"),
+    ("live_preview", "boolean"),
+    ("drawing_problem", "string | null"),
+    ("worker", "boolean"),
+    ("fast_frames", "boolean"),
+    ("solving", "boolean"),
+    ("features_ms", "number | null"),
+    ("load_ms", "Record<string, number>"),
+];
+
+/// The TypeScript type of each field of [`StrokeState`].
+const STROKE_STATE_TS: &[(&str, &str)] = &[
+    ("family", "string"),
+    ("samples", "number"),
+    ("redraw", "boolean"),
+];
+
+/// The TypeScript type of each field of [`FeatureState`].
+const FEATURE_STATE_TS: &[(&str, &str)] = &[
+    ("profile", "string"),
+    ("width", "number | null"),
+    ("enabled", "boolean"),
+    ("height", "number | null"),
+    ("family", "string | null"),
+    ("uv_scale", "[number, number]"),
+    ("uv_offset", "[number, number]"),
+    ("height_scale", "number"),
+    ("samples", "number[]"),
+    ("along", "number[]"),
+    ("along_drawn", "boolean"),
+    ("mirror", "number | null"),
+];
+
+/// The snapshot types and their fields' TypeScript types: what `web/src/bindings.ts` declares
+/// (a test checks the tables against the structs' JSON and the file against
+/// [`typescript_bindings`]).
+pub fn typescript_fields() -> [(&'static str, &'static [(&'static str, &'static str)]); 3] {
+    [
+        ("DesignState", DESIGN_STATE_TS),
+        ("StrokeState", STROKE_STATE_TS),
+        ("FeatureState", FEATURE_STATE_TS),
+    ]
+}
+
+/// `web/src/bindings.ts`: the TypeScript declarations of the snapshot types.
+pub fn typescript_bindings() -> String {
+    let mut out = String::from(
+        "// Generated from crates/editor/src/editor/state.rs (`typescript_bindings`); do not edit.\n\
+         // `cargo test -p streamform-editor --test bindings` fails when this file and the Rust\n\
+         // structs differ; run it with STREAMFORM_BLESS=1 to write it again.\n",
+    );
+    for (name, fields) in typescript_fields() {
+        out.push_str(&format!("\nexport interface {name} {{\n"));
+        for (field, ty) in fields {
+            out.push_str(&format!("  {field}: {ty};\n"));
+        }
+        out.push_str("}\n");
+    }
+    out
+}
