@@ -1,0 +1,35 @@
+// The error banner (over the view, out of the page flow, so the canvas never moves under a
+// stroke) and the progress indicator for slow synchronous work.
+
+import type { Banner } from "./app.js";
+import { $ } from "./dom.js";
+
+/** The longest message the banner shows (longer ones, e.g. echoing a file's text, are cut). */
+const MAX_MESSAGE = 300;
+
+export function showError(banner: Banner, message: string, fromStroke = false): void {
+  if (message.length > MAX_MESSAGE) message = `${message.slice(0, MAX_MESSAGE - 1)}…`;
+  banner.last = message;
+  banner.fromStroke = fromStroke;
+  $("error-text").textContent = message;
+  $("error-banner").hidden = false;
+}
+
+export function clearError(banner: Banner): void {
+  banner.fromStroke = false;
+  $("error-banner").hidden = true;
+}
+
+/** Runs `work` with the progress indicator (it only becomes visible after ~200 ms). */
+export async function withProgress<T>(label: string, work: () => T): Promise<T> {
+  const p = $("progress");
+  $("progress-text").textContent = label;
+  p.hidden = false;
+  // Let the browser paint the indicator before the (synchronous) work blocks the thread.
+  await new Promise((r) => requestAnimationFrame(() => setTimeout(r, 0)));
+  try {
+    return work();
+  } finally {
+    p.hidden = true;
+  }
+}

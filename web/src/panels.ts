@@ -1,0 +1,260 @@
+// The side panels as the document has them: the mesh info, the design summary and hint line, the
+// stroke list and the feature list with the selected feature's sliders and curves. After every
+// document change `afterChange` redraws them, shows the handle's message and autosaves.
+
+import type { App } from "./app.js";
+import { drawCurve, drawProfile } from "./curves.js";
+import { $, errorMessage, listButton } from "./dom.js";
+import { showError } from "./messages.js";
+import type { DesignState } from "./state.js";
+
+/** A feature as the panel lists it (`Handle.features_json()`). */
+export interface FeatureInfo {
+  profile: string;
+  width: number | null;
+  enabled: boolean;
+  height: number | null;
+  family: string | null;
+  uv_scale: [number, number];
+  height_scale: number;
+  uv_offset: [number, number];
+  samples: number[];
+  along: number[];
+  along_drawn: boolean;
+  /** With mirroring on, the index of the feature's mirror image (edits reach both). */
+  mirror: number | null;
+}
+
+interface StrokeInfo {
+  family: string;
+  samples: number;
+  redraw: boolean;
+}
+
+const HINTS: Record<string, string> = {
+  navigate: "Drag: orbit · Right-drag / Shift-drag: pan · Wheel / pinch: zoom",
+  region: "Drag from a point on the model to grow the region of interest · Right-drag: pan",
+  u: "Draw a u streamline (red) on the region · Right-drag: pan · Wheel: zoom",
+  v: "Draw a v streamline (blue) on the region · Right-drag: pan · Wheel: zoom",
+  feature:
+    "Feature: start on a streamline, draw the profile above (or below) it as seen from the side, end on the surface",
+  section:
+    "Cross-section: look along a feature, start on the surface beside it, draw its section over it, end on the other side",
+  paint: "Paint the region of interest with the brush (each drag adds to it) · Right-drag: pan",
+};
+
+const PROFILES = ["bump", "cosine", "ridge", "plateau", "step"];
+
+/** Runs a document change, then refreshes the panels, the autosave and the message. */
+export function edit(app: App, work: () => unknown): void {
+  try {
+    work();
+  } catch (e) {
+    showError(app.banner, errorMessage(e));
+  }
+  afterChange(app);
+}
+
+export function afterChange(app: App): void {
+  app.worker.pump();
+  showDesign(app);
+  showFeatures(app);
+  showStrokes(app);
+  const msg = app.h.message();
+  if (msg) showError(app.banner, msg);
+  app.designs.save();
+}
+
+export function showInfo(app: App, json: string): void {
+  const info = (app.info = JSON.parse(json) as NonNullable<App["info"]>);
+  const fmt = (n: number) => n.toLocaleString("en-US");
+  $("info-name").textContent = info.name;
+  $("info-triangles").textContent = fmt(info.triangles);
+  $("info-vertices").textContent = fmt(info.vertices);
+  $("info-components").textContent = fmt(info.components);
+  $("info-boundary-loops").textContent = fmt(info.boundary_loops);
+  $("info-topology").textContent = info.is_disc
+    ? "disc"
+    : info.is_closed
+      ? `closed, genus ${info.genus ?? "?"}`
+      : info.genus !== null
+        ? `open, genus ${info.genus}`
+        : "irregular";
+  const list = $("info-problems");
+  list.replaceChildren();
+  const items = info.problems.length ? info.problems : ["none"];
+  for (const text of items) {
+    const li = document.createElement("li");
+    li.textContent = text;
+    if (!info.problems.length) li.className = "none";
+    list.append(li);
+  }
+}
+
+export function showDesign(app: App): void {
+  const design = (app.design = JSON.parse(app.h.design_state()) as DesignState);
+  $("design-region").textContent = design.has_region ? "set" : "none";
+  $("design-strokes").textContent = String(design.strokes);
+  $("design-residual").textContent =
+    design.stroke_residual === null ? "–" : design.stroke_residual.toExponential(1);
+  $("design-singular").textContent = design.singular_vertices === null ? "–" : String(design.singular_vertices);
+  $("design-flipped").textContent = design.flipped_triangles === null ? "–" : String(design.flipped_triangles);
+  const ms = (t: number) => (t < 10 ? t.toFixed(1) : t.toFixed(0));
+  // "design ms", or "design + features ms" (the title says which is which).
+  const withFeatures = design.features > 0 && design.features_ms !== null;
+  $("design-time").textContent =
+    design.solve_ms === null
+      ? "–"
+      : withFeatures
+        ? `${ms(design.solve_ms)} + ${ms(design.features_ms ?? 0)} ms`
+        : `${ms(design.solve_ms)} ms`;
+  $("design-time").title = withFeatures ? "streamline design + features" : "streamline design";
+  for (const b of document.querySelectorAll<HTMLButtonElement>("button.mode")) {
+    b.classList.toggle("active", b.dataset.mode === design.mode);
+  }
+  $<HTMLButtonElement>("undo").disabled = !design.can_undo && !app.designs.previous;
+  $<HTMLButtonElement>("redo").disabled = !design.can_redo;
+  $("design-features").textContent = String(design.features);
+  $("solving").hidden = !design.solving;
+  // The plane's axis and position only matter while mirroring is on.
+  $<HTMLSelectElement>("mirror-axis").disabled = design.mirror === null;
+  $<HTMLButtonElement>("mirror-from-view").disabled = design.mirror === null;
+  $<HTMLInputElement>("mirror-offset").disabled = design.mirror === null;
+  const drawing = ["u", "v", "feature", "section"].includes(design.mode);
+  $("hint").classList.remove("warn");
+  // In Navigate with a feature selected, its box outline can be dragged.
+  const boxDrag = design.mode === "navigate" && app.selectedFeature >= 0 && design.features > 0;
+  $("hint").textContent =
+    (HINTS[design.mode] ?? "") +
+    (boxDrag ? " · Drag the green box: a side or end sets width or length, inside moves it, the stem sets height" : "") +
+    (drawing && !design.live_preview ? " · Large region: the result updates when the stroke ends" : "");
+}
+
+/** While a constraint stroke is drawn: says in the hint line when it would be refused on release. */
+export function showDrawingProblem(app: App): void {
+  const problem = app.h.drawing_problem();
+  const hint = $("hint");
+  if (problem) {
+    hint.textContent = `This stroke will not be kept: ${problem}`;
+    hint.classList.add("warn");
+  } else if (hint.classList.contains("warn")) {
+    showDesign(app);
+  }
+}
+
+export function showStrokes(app: App): void {
+  const h = app.h;
+  const list = $("stroke-list");
+  list.replaceChildren();
+  const strokes = JSON.parse(h.strokes_json()) as StrokeInfo[];
+  h.highlight_stroke(-1);
+  strokes.forEach((st, i) => {
+    const li = document.createElement("li");
+    li.dataset.testid = `stroke-${i}`;
+    // The stroke under the pointer in the list is highlighted on the model.
+    li.addEventListener("mouseenter", () => h.highlight_stroke(i));
+    li.addEventListener("mouseleave", () => h.highlight_stroke(-1));
+    li.className = `family-${st.family}${st.redraw ? " redraw" : ""}`;
+    const label = document.createElement("span");
+    label.textContent = `${i + 1}. ${st.family}${st.redraw ? " · draw its replacement" : ""}`;
+    const button = (text: string, what: string, title: string) =>
+      listButton(text, title, `stroke-${i}-${what}`, () => edit(app, () => h.edit_stroke(i, what)));
+    li.append(
+      label,
+      button("redraw", "redraw", "The next stroke drawn replaces this one"),
+      button("smooth", "smooth", "Smooth the stroke"),
+      button("×", "remove", "Delete the stroke"),
+    );
+    list.append(li);
+  });
+}
+
+/**
+ * Sets a feature slider to the document's `value` for feature `feature`, unless it already showed
+ * that, or an edit waits for the worker (the document is not up to date yet): a panel refresh
+ * while the slider is dragged, or before its change is applied, must not throw the user's value
+ * back.
+ */
+function showSlider(app: App, id: string, value: number, feature: number): void {
+  const key = `${feature}:${value}`;
+  if (app.sliderShown.get(id) === key || app.design?.solving) return;
+  app.sliderShown.set(id, key);
+  $<HTMLInputElement>(id).value = String(value);
+}
+
+function showFeatureSliders(app: App, features: FeatureInfo[]): void {
+  const h = app.h;
+  const box = $("feature-edit");
+  if (app.selectedFeature >= features.length || app.selectedFeature < 0) app.selectedFeature = features.length - 1;
+  const sel = app.selectedFeature;
+  box.hidden = sel < 0;
+  h.select_feature(sel);
+  if (sel < 0) return;
+  const f = features[sel];
+  $("feature-edit-title").textContent = `Feature ${sel + 1}`;
+  const diag = h.model_size();
+  showSlider(app, "fe-width", Math.round(((f.width ?? 0.03 * diag) / diag) * 1000), sel);
+  showSlider(app, "fe-across", f.uv_offset[f.family === "v" ? 1 : 0], sel);
+  showSlider(app, "fe-along", f.uv_offset[f.family === "v" ? 0 : 1], sel);
+  showSlider(app, "fe-length", f.uv_scale[f.family === "v" ? 0 : 1], sel);
+  showSlider(app, "fe-height", f.height_scale, sel);
+  drawCurve("along-editor", f.along, "draw the height along the feature");
+  $<HTMLButtonElement>("along-reset").disabled = f.along_drawn;
+}
+
+export function showFeatures(app: App): void {
+  const h = app.h;
+  const list = $("feature-list");
+  list.replaceChildren();
+  const features = JSON.parse(h.features_json()) as FeatureInfo[];
+  features.forEach((f, i) => {
+    const li = document.createElement("li");
+    li.dataset.testid = `feature-${i}`;
+    li.className = f.enabled ? "" : "off";
+    const label = document.createElement("span");
+    label.title = "Select for the sliders below";
+    label.addEventListener("click", () => {
+      app.selectedFeature = i;
+      showFeatures(app);
+    });
+    if (i === app.selectedFeature) li.classList.add("selected");
+    const height = f.height === null ? "" : ` ${f.height >= 0 ? "+" : ""}${f.height.toPrecision(2)}`;
+    const pair = f.mirror === null ? "" : ` ⇆ ${f.mirror + 1}`;
+    label.textContent = `${i + 1}. ${f.profile === "curve" ? "drawn" : f.profile}${height}${f.family ? ` · ${f.family}` : ""}${pair}`;
+    if (f.mirror !== null) label.title = `Select for the sliders below; mirror image of ${f.mirror + 1}: edits change both`;
+    const sel = document.createElement("select");
+    sel.dataset.testid = `feature-${i}-profile`;
+    for (const p of PROFILES) {
+      const o = document.createElement("option");
+      o.value = p;
+      o.textContent = p;
+      o.selected = p === f.profile;
+      sel.append(o);
+    }
+    if (f.profile === "curve") {
+      // A drawn profile (the curve editor or a cross-section on the model): shown, not chosen.
+      const o = document.createElement("option");
+      o.value = "curve";
+      o.textContent = "drawn";
+      o.selected = true;
+      o.disabled = true;
+      sel.append(o);
+    }
+    sel.addEventListener("change", () => edit(app, () => h.edit_feature(i, `profile:${sel.value}`)));
+    const button = (text: string, what: string, title: string) =>
+      listButton(text, title, `feature-${i}-${what}`, () => edit(app, () => h.edit_feature(i, what)));
+    li.append(
+      label,
+      sel,
+      button(f.enabled ? "on" : "off", "toggle", "Turn the feature on or off"),
+      button("↑", "up", "Apply earlier"),
+      button("↓", "down", "Apply later"),
+      button("×", "remove", f.mirror === null ? "Delete the feature" : "Delete the feature and its mirror image"),
+    );
+    list.append(li);
+  });
+  $("feature-empty").hidden = features.length > 0;
+  showFeatureSliders(app, features);
+  const sel = app.selectedFeature;
+  drawProfile(sel >= 0 && features[sel] ? features[sel].samples : null);
+}
