@@ -1,5 +1,6 @@
 // The shell's state: one object, made at start-up once the wasm handle exists, and passed to every
-// module that needs it (no module keeps state of its own). It holds what the panels last showed,
+// module that needs it (no module keeps page state of its own; curves.ts only remembers each
+// curve editor's drawing scale, keyed by its canvas). It holds what the panels last showed,
 // the banner's message, the solve worker's status, the frame loop's measurements, and the few
 // callbacks one module lends another (the canvas's waiting release, its cursor, the worker pump).
 

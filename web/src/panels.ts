@@ -2,7 +2,7 @@
 // stroke list and the feature list with the selected feature's sliders and curves. After every
 // document change `afterChange` redraws them, shows the handle's message and autosaves.
 
-import type { App } from "./app.js";
+import type { App, MeshInfo } from "./app.js";
 import { drawCurve, drawProfile } from "./curves.js";
 import { $, errorMessage, listButton } from "./dom.js";
 import { showError } from "./messages.js";
@@ -66,7 +66,7 @@ export function afterChange(app: App): void {
 }
 
 export function showInfo(app: App, json: string): void {
-  const info = (app.info = JSON.parse(json) as NonNullable<App["info"]>);
+  const info = (app.info = JSON.parse(json) as MeshInfo);
   const fmt = (n: number) => n.toLocaleString("en-US");
   $("info-name").textContent = info.name;
   $("info-triangles").textContent = fmt(info.triangles);
