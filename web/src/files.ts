@@ -5,9 +5,9 @@ import type { App } from "./app.js";
 import { $, download, errorMessage } from "./dom.js";
 import { clearError, showError, withProgress } from "./messages.js";
 import { afterChange, showInfo } from "./panels.js";
+import { EMPTY_HISTORY } from "./persistence.js";
 
 const MAX_FILE_BYTES = 512 * 1024 * 1024;
-const EMPTY_HISTORY = JSON.stringify({ past: [], future: [] });
 const MIME: Record<string, string> = { glb: "model/gltf-binary", obj: "model/obj", stl: "model/stl" };
 
 async function openFile(app: App, file: File): Promise<void> {

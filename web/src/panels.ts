@@ -6,30 +6,11 @@ import type { App, MeshInfo } from "./app.js";
 import { drawCurve, drawProfile } from "./curves.js";
 import { $, errorMessage, listButton } from "./dom.js";
 import { showError } from "./messages.js";
-import type { DesignState } from "./state.js";
+import type { DesignState, FeatureState, StrokeState } from "./state.js";
 
 /** A feature as the panel lists it (`Handle.features_json()`). */
-export interface FeatureInfo {
-  profile: string;
-  width: number | null;
-  enabled: boolean;
-  height: number | null;
-  family: string | null;
-  uv_scale: [number, number];
-  height_scale: number;
-  uv_offset: [number, number];
-  samples: number[];
-  along: number[];
-  along_drawn: boolean;
-  /** With mirroring on, the index of the feature's mirror image (edits reach both). */
-  mirror: number | null;
-}
-
-interface StrokeInfo {
-  family: string;
-  samples: number;
-  redraw: boolean;
-}
+export type FeatureInfo = FeatureState;
+type StrokeInfo = StrokeState;
 
 const HINTS: Record<string, string> = {
   navigate: "Drag: orbit · Right-drag / Shift-drag: pan · Wheel / pinch: zoom",

@@ -60,7 +60,8 @@ function counts(session: string): { strokes: number; features: number; mesh: Mes
   }
 }
 
-const EMPTY_HISTORY = JSON.stringify({ past: [], future: [] });
+/** An undo history with no steps (a design opened from a file or a link starts with it). */
+export const EMPTY_HISTORY = JSON.stringify({ past: [], future: [] });
 
 export class Designs {
   readonly store = new DesignStore();
