@@ -43,6 +43,9 @@ export interface FeatureState {
   uv_scale: [number, number];
   uv_offset: [number, number];
   height_scale: number;
+  across_offset: number;
+  along_offset: number;
+  length_scale: number;
   samples: number[];
   along: number[];
   along_drawn: boolean;

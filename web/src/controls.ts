@@ -45,17 +45,12 @@ function wireFeatureSliders(app: App): void {
   };
   const num = (id: string) => Number($<HTMLInputElement>(id).value);
   $("fe-width").addEventListener("change", () => apply(() => `width:${num("fe-width") / 1000}`));
-  const offset = (f: FeatureInfo) => {
-    const across = num("fe-across");
-    const along = num("fe-along");
-    return f.family === "v" ? `offset:${along},${across}` : `offset:${across},${along}`;
-  };
-  $("fe-across").addEventListener("change", () => apply(offset));
-  $("fe-along").addEventListener("change", () => apply(offset));
+  // Across and along are the feature's own terms; the handle knows which of u and v each is.
+  const shift = () => `shift:${num("fe-across")},${num("fe-along")}`;
+  $("fe-across").addEventListener("change", () => apply(shift));
+  $("fe-along").addEventListener("change", () => apply(shift));
   $("fe-height").addEventListener("change", () => apply(() => `height:${num("fe-height")}`));
-  $("fe-length").addEventListener("change", () =>
-    apply((f) => (f.family === "v" ? `scale:${num("fe-length")},${f.uv_scale[1]}` : `scale:${f.uv_scale[0]},${num("fe-length")}`)),
-  );
+  $("fe-length").addEventListener("change", () => apply(() => `length:${num("fe-length")}`));
 }
 
 function wireProfileEditor(app: App): void {

@@ -175,9 +175,9 @@ function showFeatureSliders(app: App, features: FeatureInfo[]): void {
   $("feature-edit-title").textContent = `Feature ${sel + 1}`;
   const diag = h.model_size();
   showSlider(app, "fe-width", Math.round(((f.width ?? 0.03 * diag) / diag) * 1000), sel);
-  showSlider(app, "fe-across", f.uv_offset[f.family === "v" ? 1 : 0], sel);
-  showSlider(app, "fe-along", f.uv_offset[f.family === "v" ? 0 : 1], sel);
-  showSlider(app, "fe-length", f.uv_scale[f.family === "v" ? 0 : 1], sel);
+  showSlider(app, "fe-across", f.across_offset, sel);
+  showSlider(app, "fe-along", f.along_offset, sel);
+  showSlider(app, "fe-length", f.length_scale, sel);
   showSlider(app, "fe-height", f.height_scale, sel);
   drawCurve("along-editor", f.along, "draw the height along the feature");
   $<HTMLButtonElement>("along-reset").disabled = f.along_drawn;

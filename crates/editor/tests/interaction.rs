@@ -1430,3 +1430,38 @@ fn display_effects_are_coalesced_and_made_only_with_a_display() {
     assert_eq!(n % 3, 0);
     assert!(h.ed.take_effects().is_empty(), "taken once");
 }
+
+#[test]
+fn a_features_shift_and_length_are_in_its_own_terms() {
+    // The bump runs along a u stroke; `shift` and `length` name across and along, and the editor
+    // puts them in the (u, v) slots of the family the feature resolved to.
+    let mut h = grid_handle();
+    h.load_session(&bump_session()).expect("loads");
+    let f = |h: &Handle| -> serde_json::Value {
+        serde_json::from_str::<serde_json::Value>(&h.features_json()).expect("JSON")[0].clone()
+    };
+    let family = f(&h)["family"].as_str().expect("resolved").to_string();
+    h.edit_feature(0, "shift:0.01,0.02");
+    h.edit_feature(0, "length:1.5");
+    let g = f(&h);
+    assert_eq!(
+        (g["across_offset"].as_f64(), g["along_offset"].as_f64()),
+        (Some(0.01), Some(0.02)),
+        "{g}"
+    );
+    assert_eq!(g["length_scale"].as_f64(), Some(1.5), "{g}");
+    let (across, along) = if family == "v" { (1, 0) } else { (0, 1) };
+    assert_eq!(g["uv_offset"][across].as_f64(), Some(0.01), "{family}: {g}");
+    assert_eq!(g["uv_offset"][along].as_f64(), Some(0.02), "{family}: {g}");
+    assert_eq!(g["uv_scale"][along].as_f64(), Some(1.5), "{family}: {g}");
+    assert_eq!(g["uv_scale"][across].as_f64(), Some(1.0), "{family}: {g}");
+    // Two undo steps take both back; a length that is not positive is refused with a message.
+    h.edit_feature(0, "length:0");
+    assert!(
+        h.message().contains("length 0 is not a valid change"),
+        "{}",
+        h.message()
+    );
+    assert!(h.undo() && h.undo());
+    assert_eq!(f(&h)["uv_offset"], serde_json::json!([0.0, 0.0]));
+}

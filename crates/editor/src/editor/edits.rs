@@ -65,6 +65,12 @@ impl Editor {
                 ))
             };
             let finite = |p: [f64; 2]| p.iter().all(|x| x.is_finite());
+            // Whether the feature's family is v as resolved: its along offset and scale are then
+            // u's and its across offset v's (unresolved features count as family u).
+            let along_v = s
+                .enabled_rank(i)
+                .and_then(|k| s.edited()?.resolved.get(k))
+                .is_some_and(|r| r.family == Family::V);
             match &edit {
                 FeatureEdit::Toggle => f.enabled = !f.enabled,
                 FeatureEdit::Remove => {
@@ -97,6 +103,25 @@ impl Editor {
                         return Err(bad());
                     }
                     f.height_scale = h;
+                }
+                &FeatureEdit::Shift { across, along } => {
+                    let p = if along_v {
+                        [along, across]
+                    } else {
+                        [across, along]
+                    };
+                    if !finite(p) {
+                        return Err(bad());
+                    }
+                    f.uv_offset = p;
+                }
+                &FeatureEdit::Length(x) => {
+                    let mut p = f.uv_scale;
+                    p[usize::from(!along_v)] = x;
+                    if !(finite(p) && p[0] > 0.0 && p[1] > 0.0) {
+                        return Err(bad());
+                    }
+                    f.uv_scale = p;
                 }
                 &FeatureEdit::Scale(p) => {
                     if !(finite(p) && p[0] > 0.0 && p[1] > 0.0) {
@@ -159,12 +184,22 @@ pub enum FeatureEdit {
     Height(f64),
     /// (u, v) scale of its profile.
     Scale([f64; 2]),
+    /// The profile's offset across and along the feature, in its own terms (which of u and v is
+    /// across depends on the family it resolved to; the editor knows).
+    Shift {
+        /// Across the feature.
+        across: f64,
+        /// Along the feature.
+        along: f64,
+    },
+    /// The scale of its profile along the feature (the other scale kept).
+    Length(f64),
 }
 
 impl FeatureEdit {
     /// From its text form: "toggle", "remove", "up", "down", "profile:NAME", "curve:t,h;t,h;...",
     /// "along:drawn", "along:t,h;...", "width:FRACTION", "offset:A,B", "scale:A,B" or
-    /// "height:FACTOR".
+    /// "height:FACTOR", or in the feature's own terms "shift:ACROSS,ALONG" and "length:SCALE".
     pub fn parse(text: &str) -> Result<FeatureEdit, EditorError> {
         let bad = || EditorError(format!("'{text}' is not a valid change"));
         let num = |v: &str| v.trim().parse::<f64>().map_err(|_| bad());
@@ -185,6 +220,11 @@ impl FeatureEdit {
             Some(("offset", v)) => FeatureEdit::Offset(pair(v)?),
             Some(("height", v)) => FeatureEdit::Height(num(v)?),
             Some(("scale", v)) => FeatureEdit::Scale(pair(v)?),
+            Some(("shift", v)) => {
+                let [across, along] = pair(v)?;
+                FeatureEdit::Shift { across, along }
+            }
+            Some(("length", v)) => FeatureEdit::Length(num(v)?),
             _ => return Err(bad()),
         })
     }
@@ -201,6 +241,8 @@ impl FeatureEdit {
             FeatureEdit::Offset(p) => format!("offset {}, {}", p[0], p[1]),
             FeatureEdit::Height(h) => format!("height factor {h}"),
             FeatureEdit::Scale(p) => format!("scale {}, {}", p[0], p[1]),
+            FeatureEdit::Shift { across, along } => format!("shift {across}, {along}"),
+            FeatureEdit::Length(x) => format!("length {x}"),
         }
     }
 }

@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 use streamform_solver::feature::profile::signed_peak;
+use streamform_solver::stroke::Family;
 
 use super::edits::along_samples;
 use super::mirror::MIRROR_AXES;
@@ -95,6 +96,12 @@ pub struct FeatureState {
     pub uv_offset: [f64; 2],
     /// Height factor.
     pub height_scale: f64,
+    /// The profile's offset across the feature (the one of `uv_offset` that is across it).
+    pub across_offset: f64,
+    /// The profile's offset along the feature.
+    pub along_offset: f64,
+    /// The profile's scale along the feature (the one of `uv_scale` that is along it).
+    pub length_scale: f64,
     /// The profile across at 41 points over [-1, 1].
     pub samples: Vec<f64>,
     /// The height along it (first end to last), peak 1: as resolved, else the redrawn curve.
@@ -171,7 +178,12 @@ impl Editor {
                     .streamlines
                     .edited()
                     .and_then(|e| e.resolved.get(self.streamlines.enabled_rank(i)?));
+                // A feature of family v has its along offset and scale in u's slot.
+                let along = usize::from(!resolved.is_some_and(|r| r.family == Family::V));
                 FeatureState {
+                    across_offset: f.uv_offset[1 - along],
+                    along_offset: f.uv_offset[along],
+                    length_scale: f.uv_scale[along],
                     profile: f.across.name(),
                     width: f.width,
                     enabled: f.enabled,
@@ -238,6 +250,9 @@ const FEATURE_STATE_TS: &[(&str, &str)] = &[
     ("uv_scale", "[number, number]"),
     ("uv_offset", "[number, number]"),
     ("height_scale", "number"),
+    ("across_offset", "number"),
+    ("along_offset", "number"),
+    ("length_scale", "number"),
     ("samples", "number[]"),
     ("along", "number[]"),
     ("along_drawn", "boolean"),
