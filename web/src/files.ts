@@ -5,7 +5,7 @@ import type { App } from "./app.js";
 import { $, download, errorMessage } from "./dom.js";
 import { clearError, showError, withProgress } from "./messages.js";
 import { afterChange, showInfo } from "./panels.js";
-import { EMPTY_HISTORY } from "./persistence.js";
+import { emptyHistory } from "./persistence.js";
 
 const MAX_FILE_BYTES = 512 * 1024 * 1024;
 const MIME: Record<string, string> = { glb: "model/gltf-binary", obj: "model/obj", stl: "model/stl" };
@@ -37,7 +37,7 @@ async function openFile(app: App, file: File): Promise<void> {
         return;
       }
       // A session file opens as a design of its own (the one shown stays in Recent).
-      await withProgress(`Opening ${file.name}…`, () => d.openSession(text, EMPTY_HISTORY, null, true));
+      await withProgress(`Opening ${file.name}…`, () => d.openSession(text, emptyHistory(), null, true));
       afterChange(app);
       return;
     }

@@ -2,7 +2,7 @@
 // mesh starts (or reopens) a design of its own: it never writes another design's slot. The page
 // without a link opens the design edited last. See designs.ts for the store itself.
 
-import { check_saved, type Handle } from "./pkg/streamform_web.js";
+import { check_saved, empty_history, trim_history, type Handle } from "./pkg/streamform_web.js";
 import { DesignStore, newId, textHash, type DesignMeta, type MeshRef } from "./designs.js";
 
 /** What the controller needs of the page around it. */
@@ -61,7 +61,9 @@ function counts(session: string): { strokes: number; features: number; mesh: Mes
 }
 
 /** An undo history with no steps (a design opened from a file or a link starts with it). */
-export const EMPTY_HISTORY = JSON.stringify({ past: [], future: [] });
+export function emptyHistory(): string {
+  return empty_history();
+}
 
 export class Designs {
   readonly store = new DesignStore();
@@ -145,12 +147,12 @@ export class Designs {
     let json: string;
     try {
       json = await decodeLink(fragment);
-      check_saved(json, EMPTY_HISTORY);
+      check_saved(json, emptyHistory());
     } catch (e) {
       this.ui.error(`This share link could not be opened: ${errorText(e)}. Your designs are unchanged.`);
       return false;
     }
-    return this.openSession(json, EMPTY_HISTORY, origin, false);
+    return this.openSession(json, emptyHistory(), origin, false);
   }
 
   /** Opens a session (a link's or a file's) as a new design. */
@@ -340,12 +342,10 @@ export class Designs {
         return;
       } catch (e) {
         // Too big for the storage: the oldest undo steps (and farthest redo steps) go first.
-        const h = JSON.parse(history) as { past: unknown[]; future: unknown[] };
         const full = (e instanceof DOMException && e.name === "QuotaExceededError") || /quota|full|space/i.test(errorText(e));
-        if (h.past.length + h.future.length > 0 && full) {
-          h.past = h.past.slice(Math.ceil(h.past.length / 2));
-          h.future = h.future.slice(Math.ceil(h.future.length / 2));
-          history = JSON.stringify(h);
+        const trimmed = full ? trim_history(history) : undefined;
+        if (trimmed !== undefined) {
+          history = trimmed;
           continue;
         }
         // The next change tries the whole design again.

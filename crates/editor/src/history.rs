@@ -69,6 +69,19 @@ impl History {
         self.future.clear();
     }
 
+    /// The history with the older half of the undo steps and the farther half of the redo steps
+    /// dropped (to fit a full storage), or `None` when it has no step to drop.
+    pub fn halved(&self) -> Option<History> {
+        if self.past.is_empty() && self.future.is_empty() {
+            return None;
+        }
+        let back_half = |v: &[Session]| v[v.len().div_ceil(2)..].to_vec();
+        Some(History {
+            past: back_half(&self.past),
+            future: back_half(&self.future),
+        })
+    }
+
     /// As JSON, for the autosave.
     pub fn to_value(&self) -> Value {
         let list = |v: &[Session]| v.iter().map(Session::to_value).collect::<Vec<_>>();
@@ -93,6 +106,37 @@ impl History {
             past: list("past")?,
             future: list("future")?,
         })
+    }
+}
+
+#[cfg(test)]
+mod halving_tests {
+    use super::*;
+
+    #[test]
+    fn halving_keeps_the_newest_steps_and_ends() {
+        let mut h = History::default();
+        assert_eq!(h.halved(), None);
+        // Sessions told apart by their view.
+        let s = |n: usize| Session {
+            view: Some(crate::session::View {
+                yaw: n as f64,
+                pitch: 0.0,
+                distance: 1.0,
+                target: [0.0; 3],
+            }),
+            ..Session::default()
+        };
+        for n in 0..5 {
+            h.record(s(n));
+        }
+        let half = h.halved().expect("steps to drop");
+        assert_eq!(half.past, vec![s(3), s(4)]);
+        let quarter = half.halved().expect("one more");
+        assert_eq!(quarter.past, vec![s(4)]);
+        let none = quarter.halved().expect("the last");
+        assert!(none.past.is_empty() && none.future.is_empty());
+        assert_eq!(none.halved(), None);
     }
 }
 

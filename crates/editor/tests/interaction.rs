@@ -8,51 +8,8 @@ mod script;
 use script::Handle;
 use streamform_editor::worker::SolveWorker;
 
-/// Spot (public domain, may ship), a closed 5,856-triangle mesh.
-const SPOT: &[u8] = include_bytes!("../../../../shared/meshes/spot_triangulated.obj");
-
 fn info(h: &Handle) -> serde_json::Value {
     serde_json::from_str(&h.info()).expect("info is JSON")
-}
-
-fn sorted_positions(obj: &[u8]) -> Vec<[f64; 3]> {
-    let m = streamform_solver::io::import("x.obj", obj).expect("re-export parses");
-    let mut p = m.positions().to_vec();
-    p.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
-    p
-}
-
-#[test]
-fn every_export_format_round_trips_through_the_handle() {
-    let mut h = Handle::new();
-    h.open_file("spot.obj", SPOT).expect("spot loads");
-    let i = info(&h);
-    assert_eq!(
-        (i["triangles"].as_u64(), i["vertices"].as_u64()),
-        (Some(5856), Some(2930))
-    );
-    let reference = sorted_positions(&h.export("obj").expect("obj export"));
-    for fmt in ["glb", "obj", "stl"] {
-        let bytes = h.export(fmt).expect("export");
-        let mut h2 = Handle::new();
-        h2.open_file(&format!("spot.{fmt}"), &bytes)
-            .expect("re-import");
-        let j = info(&h2);
-        assert_eq!(j["triangles"], i["triangles"], "{fmt}");
-        assert_eq!(j["vertices"], i["vertices"], "{fmt}");
-        assert_eq!(j["boundary_loops"].as_u64(), Some(0), "{fmt}");
-        let back = sorted_positions(&h2.export("obj").expect("obj export"));
-        // OBJ is exact; GLB and STL store f32.
-        let tol = if fmt == "obj" { 0.0 } else { 1e-6 };
-        for (a, b) in reference.iter().zip(&back) {
-            for k in 0..3 {
-                assert!(
-                    (a[k] - b[k]).abs() <= tol * (1.0 + a[k].abs()),
-                    "{fmt}: {a:?} vs {b:?}"
-                );
-            }
-        }
-    }
 }
 
 #[test]

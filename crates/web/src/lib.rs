@@ -11,9 +11,7 @@ pub mod worker;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use streamform_editor::editor::{
-    parse_curve, FeatureEdit, MeshChange, MirrorAxis, Mode, StrokeEdit,
-};
+use streamform_editor::editor::{parse_curve, MeshChange, MirrorAxis, Mode};
 use streamform_editor::{Command, Editor, EditorError, Effect};
 use streamform_solver::feature::Profile;
 use wasm_bindgen::prelude::*;
@@ -414,15 +412,8 @@ impl Handle {
     /// Changes constraint stroke `i`: "remove", "smooth" (one undo step each) or "redraw" (the
     /// next stroke drawn replaces it; "redraw" again cancels).
     pub fn edit_stroke(&mut self, i: usize, what: &str) {
-        match StrokeEdit::parse(what) {
-            Ok(e) => {
-                self.run(Command::EditStroke(i, e));
-            }
-            Err(_) => {
-                self.ed.say(format!("there is no stroke {}", i + 1));
-                self.flush();
-            }
-        }
+        self.ed.edit_stroke_text(i, what);
+        self.flush();
     }
 
     /// Undoes the last step; returns whether there was one (with the worker, the step may be
@@ -534,15 +525,8 @@ impl Handle {
     /// Changes feature `i` (see `streamform_editor::editor::FeatureEdit::parse` for `what`).
     /// One undo step; a change that is not valid leaves a message.
     pub fn edit_feature(&mut self, i: usize, what: &str) {
-        match FeatureEdit::parse(what) {
-            Ok(e) => {
-                self.run(Command::EditFeature(i, e));
-            }
-            Err(e) => {
-                self.ed.say(format!("feature {}: {e}", i + 1));
-                self.flush();
-            }
-        }
+        self.ed.edit_feature_text(i, what);
+        self.flush();
     }
 
     /// Streamline grid density (lines across the region), clamped to 2..200.

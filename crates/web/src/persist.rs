@@ -1,4 +1,5 @@
-//! What the shell's design store needs from Rust: a check that a saved design reads back.
+//! What the shell's design store needs from Rust: a check that a saved design reads back, an
+//! empty undo history, and a history trimmed to fit a full storage.
 
 use streamform_editor::history::History;
 use streamform_editor::session::Session;
@@ -14,4 +15,20 @@ pub fn check_saved(session: &str, history: &str) -> Result<(), JsError> {
         serde_json::from_str(history).map_err(|e| JsError::new(&format!("history: {e}")))?;
     History::from_value(&hv).map_err(|e| JsError::new(&format!("history: {e}")))?;
     Ok(())
+}
+
+/// An undo history with no steps, as JSON (a design opened from a file or a link starts with it).
+#[wasm_bindgen]
+pub fn empty_history() -> String {
+    History::default().to_value().to_string()
+}
+
+/// `history` (JSON) with the older half of its undo steps and the farther half of its redo steps
+/// dropped, to fit a full storage; `undefined` when it has no step left to drop or is not a
+/// history.
+#[wasm_bindgen]
+pub fn trim_history(history: &str) -> Option<String> {
+    let v: serde_json::Value = serde_json::from_str(history).ok()?;
+    let h = History::from_value(&v).ok()?;
+    h.halved().map(|h| h.to_value().to_string())
 }

@@ -136,6 +136,26 @@ impl Editor {
     }
 }
 
+impl Editor {
+    /// [`Editor::edit_stroke`] from its text form (see [`StrokeEdit::parse`]); text that names
+    /// no change leaves a message.
+    pub fn edit_stroke_text(&mut self, i: usize, what: &str) {
+        match StrokeEdit::parse(what) {
+            Ok(e) => self.edit_stroke(i, e),
+            Err(_) => self.message = format!("there is no stroke {}", i + 1),
+        }
+    }
+
+    /// [`Editor::edit_feature`] from its text form (see [`FeatureEdit::parse`]); text that names
+    /// no valid change leaves a message.
+    pub fn edit_feature_text(&mut self, i: usize, what: &str) {
+        match FeatureEdit::parse(what) {
+            Ok(e) => self.edit_feature(i, e),
+            Err(e) => self.message = format!("feature {}: {e}", i + 1),
+        }
+    }
+}
+
 /// A change of a constraint stroke.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StrokeEdit {

@@ -5,7 +5,7 @@
 
 #![allow(dead_code)]
 
-use streamform_editor::editor::{parse_curve, FeatureEdit, MirrorAxis, Mode, StrokeEdit};
+use streamform_editor::editor::{parse_curve, MirrorAxis, Mode};
 use streamform_editor::{Command, Editor, Effect};
 use streamform_solver::feature::Profile;
 
@@ -186,21 +186,13 @@ impl Handle {
     }
 
     pub fn edit_stroke(&mut self, i: usize, what: &str) {
-        match StrokeEdit::parse(what) {
-            Ok(e) => {
-                self.run(Command::EditStroke(i, e));
-            }
-            Err(_) => self.ed.say(format!("there is no stroke {}", i + 1)),
-        }
+        self.ed.edit_stroke_text(i, what);
+        self.flush();
     }
 
     pub fn edit_feature(&mut self, i: usize, what: &str) {
-        match FeatureEdit::parse(what) {
-            Ok(e) => {
-                self.run(Command::EditFeature(i, e));
-            }
-            Err(e) => self.ed.say(format!("feature {}: {e}", i + 1)),
-        }
+        self.ed.edit_feature_text(i, what);
+        self.flush();
     }
 
     pub fn set_feature_profile(&mut self, name: &str) -> Result<(), String> {
