@@ -38,8 +38,6 @@ export interface App {
   design: DesignState | null;
   /** The mesh the info panel shows. */
   info: MeshInfo | null;
-  /** Feature the sliders below the list act on (the last one added unless one was clicked). */
-  selectedFeature: number;
   /** What each feature slider was last set to from the document, and for which feature. */
   readonly sliderShown: Map<string, string>;
   readonly worker: {
@@ -82,10 +80,15 @@ export function newApp(h: Handle, designs: Designs, banner: Banner): App {
     banner,
     design: null,
     info: null,
-    selectedFeature: -1,
     sliderShown: new Map(),
     worker: { ready: false, replies: 0, pump: () => {} },
     frames: { full: 0, drawn: 0, dragging: 0, interactingUntil: 0, graphicsLost: false },
     input: { flushRelease: () => {}, setCursor: () => {} },
   };
+}
+
+/** The feature the sliders act on (the handle's selection: the last one added unless one was
+ * clicked), or -1. */
+export function selectedFeature(app: App): number {
+  return app.design?.selected_feature ?? -1;
 }

@@ -8,6 +8,7 @@ export interface DesignState {
   strokes: number;
   shown_strokes: number;
   features: number;
+  selected_feature: number | null;
   triangles: number;
   can_undo: boolean;
   can_redo: boolean;

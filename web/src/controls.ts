@@ -2,7 +2,7 @@
 // replaced), Demo, mirror settings, the selected feature's sliders and curve editors, the new
 // feature's profile and width, display toggles, help and the banner's close button.
 
-import type { App } from "./app.js";
+import { selectedFeature, type App } from "./app.js";
 import { wireCurveEditor } from "./curves.js";
 import { $, errorMessage } from "./dom.js";
 import { wireFiles } from "./files.js";
@@ -36,12 +36,12 @@ function wireFeatureSliders(app: App): void {
   const features = () => JSON.parse(h.features_json()) as FeatureInfo[];
   const apply = (what: (f: FeatureInfo) => string) => {
     const list = features();
-    const f = list[app.selectedFeature];
+    const f = list[selectedFeature(app)];
     if (!f) return;
     const change = what(f);
     // After the edit every slider shows the document again (a refused change goes back).
     app.sliderShown.clear();
-    edit(app, () => h.edit_feature(app.selectedFeature, change));
+    edit(app, () => h.edit_feature(selectedFeature(app), change));
   };
   const num = (id: string) => Number($<HTMLInputElement>(id).value);
   $("fe-width").addEventListener("change", () => apply(() => `width:${num("fe-width") / 1000}`));
@@ -67,14 +67,14 @@ function wireProfileEditor(app: App): void {
   curveEdit("profile-editor", (curve) => {
     h.set_feature_curve(curve);
     $<HTMLSelectElement>("feature-profile").value = "curve";
-    if (app.selectedFeature >= 0) h.edit_feature(app.selectedFeature, `curve:${curve}`);
+    if (selectedFeature(app) >= 0) h.edit_feature(selectedFeature(app), `curve:${curve}`);
   });
   // The selected feature's height along it: redrawn here, or back to the stroke as drawn.
   curveEdit("along-editor", (curve) => {
-    if (app.selectedFeature >= 0) h.edit_feature(app.selectedFeature, `along:${curve}`);
+    if (selectedFeature(app) >= 0) h.edit_feature(selectedFeature(app), `along:${curve}`);
   });
   $("along-reset").addEventListener("click", () => {
-    if (app.selectedFeature >= 0) edit(app, () => h.edit_feature(app.selectedFeature, "along:drawn"));
+    if (selectedFeature(app) >= 0) edit(app, () => h.edit_feature(selectedFeature(app), "along:drawn"));
   });
 }
 

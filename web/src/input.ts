@@ -93,9 +93,7 @@ export function wireCanvas(app: App, canvas: HTMLCanvasElement): void {
     app.worker.pump();
     const counts = () => `${app.design?.strokes}/${app.design?.features}/${app.design?.has_region}`;
     const before = counts();
-    const featuresBefore = app.design?.features ?? 0;
     showDesign(app);
-    if ((app.design?.features ?? 0) > featuresBefore) app.selectedFeature = (app.design?.features ?? 1) - 1;
     showFeatures(app);
     showStrokes(app);
     const msg = h.message();

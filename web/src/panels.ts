@@ -2,7 +2,7 @@
 // stroke list and the feature list with the selected feature's sliders and curves. After every
 // document change `afterChange` redraws them, shows the handle's message and autosaves.
 
-import type { App, MeshInfo } from "./app.js";
+import { selectedFeature, type App, type MeshInfo } from "./app.js";
 import { drawCurve, drawProfile } from "./curves.js";
 import { $, errorMessage, listButton } from "./dom.js";
 import { showError } from "./messages.js";
@@ -104,7 +104,7 @@ export function showDesign(app: App): void {
   const drawing = ["u", "v", "feature", "section"].includes(design.mode);
   $("hint").classList.remove("warn");
   // In Navigate with a feature selected, its box outline can be dragged.
-  const boxDrag = design.mode === "navigate" && app.selectedFeature >= 0 && design.features > 0;
+  const boxDrag = design.mode === "navigate" && selectedFeature(app) >= 0 && design.features > 0;
   $("hint").textContent =
     (HINTS[design.mode] ?? "") +
     (boxDrag ? " · Drag the green box: a side or end sets width or length, inside moves it, the stem sets height" : "") +
@@ -166,11 +166,9 @@ function showSlider(app: App, id: string, value: number, feature: number): void 
 function showFeatureSliders(app: App, features: FeatureInfo[]): void {
   const h = app.h;
   const box = $("feature-edit");
-  if (app.selectedFeature >= features.length || app.selectedFeature < 0) app.selectedFeature = features.length - 1;
-  const sel = app.selectedFeature;
-  box.hidden = sel < 0;
-  h.select_feature(sel);
-  if (sel < 0) return;
+  const sel = selectedFeature(app);
+  box.hidden = sel < 0 || !features[sel];
+  if (box.hidden) return;
   const f = features[sel];
   $("feature-edit-title").textContent = `Feature ${sel + 1}`;
   const diag = h.model_size();
@@ -195,10 +193,11 @@ export function showFeatures(app: App): void {
     const label = document.createElement("span");
     label.title = "Select for the sliders below";
     label.addEventListener("click", () => {
-      app.selectedFeature = i;
+      h.select_feature(i);
+      showDesign(app);
       showFeatures(app);
     });
-    if (i === app.selectedFeature) li.classList.add("selected");
+    if (i === selectedFeature(app)) li.classList.add("selected");
     const height = f.height === null ? "" : ` ${f.height >= 0 ? "+" : ""}${f.height.toPrecision(2)}`;
     const pair = f.mirror === null ? "" : ` ⇆ ${f.mirror + 1}`;
     label.textContent = `${i + 1}. ${f.profile === "curve" ? "drawn" : f.profile}${height}${f.family ? ` · ${f.family}` : ""}${pair}`;
@@ -236,6 +235,6 @@ export function showFeatures(app: App): void {
   });
   $("feature-empty").hidden = features.length > 0;
   showFeatureSliders(app, features);
-  const sel = app.selectedFeature;
+  const sel = selectedFeature(app);
   drawProfile(sel >= 0 && features[sel] ? features[sel].samples : null);
 }

@@ -5,7 +5,6 @@
 import type { App } from "./app.js";
 import { showError } from "./messages.js";
 import { afterChange, showDesign } from "./panels.js";
-import type { DesignState } from "./state.js";
 
 /**
  * Starts the solve worker unless `?worker=0` (or no Worker); `?worker_ms=N` sets the solve time
@@ -53,13 +52,9 @@ export function startWorker(app: App): void {
     }
     busy = false;
     state.replies++;
-    const featuresBefore = app.design?.features ?? 0;
     const changed = h.finish_job(new Uint8Array(e.data as ArrayBuffer));
     if (changed) {
-      // A feature the worker's reply added becomes the selected one.
-      if ((JSON.parse(h.design_state()) as DesignState).features > featuresBefore) {
-        app.selectedFeature = featuresBefore;
-      }
+      // (A feature the reply added is selected by the handle.)
       afterChange(app);
     } else {
       state.pump();

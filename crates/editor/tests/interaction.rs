@@ -947,6 +947,22 @@ fn a_feature_outline_drawn_above_the_surface_is_shown_where_the_pointer_went() {
     h.pointer_up(3);
     assert_eq!(h.drawing_json(), "[]");
     assert!(!h.has_panicked());
+    // A feature drawn becomes the selected one, over an explicit selection; a selection sticks,
+    // and one past the end falls back to the last feature.
+    let sel = |h: &Handle| h.state()["selected_feature"].clone();
+    assert_eq!(h.state()["features"], 1, "{}", h.message());
+    h.select_feature(0);
+    h.pointer_down(4, pixels[0].0, pixels[0].1 + 30.0, 0, 0, None, None, None);
+    for &(x, y) in &pixels[1..] {
+        h.pointer_move(4, x, y + 30.0, None, None);
+    }
+    h.pointer_up(4);
+    assert_eq!(h.state()["features"], 2, "{}", h.message());
+    assert_eq!(sel(&h), 1, "the new feature is selected");
+    h.select_feature(0);
+    assert_eq!(sel(&h), 0);
+    h.select_feature(7);
+    assert_eq!(sel(&h), 1);
 }
 
 #[test]

@@ -156,7 +156,7 @@ impl Editor {
         // handle nearly white (lifted towards the eye so they show over the surface), then the
         // field's arrows, dark over the grid.
         let bold = lines.len();
-        if let Some(i) = self.selected_feature {
+        if let Some(i) = self.selection() {
             for (edge, run) in self.streamlines.feature_box_lines(i) {
                 let lifted = run.iter().map(|p| {
                     let q = self.toward_eye(DVec3::from_array(*p), 0.002);

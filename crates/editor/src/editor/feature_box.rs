@@ -56,7 +56,7 @@ impl Editor {
     /// The selected feature's box edge within [`BOX_GRAB_PX`] of canvas pixel `(x, y)`, else its
     /// inside under the pixel.
     pub(super) fn box_grab_at(&self, x: f32, y: f32) -> Option<Grab> {
-        let i = self.selected_feature?;
+        let i = self.selection()?;
         let (w, h) = self.viewport;
         let (w, h) = (w.max(1) as f32, h.max(1) as f32);
         let m = self.camera.clip_from_world(w / h);
@@ -110,7 +110,7 @@ impl Editor {
     /// A drag of pointer `id` that grabbed the selected feature's box, with the feature and its
     /// box as they are now.
     pub(super) fn start_box_drag(&self, id: i32, grab: Grab) -> Option<BoxDrag> {
-        let i = self.selected_feature?;
+        let i = self.selection()?;
         let e = self.streamlines.edited()?;
         Some(BoxDrag {
             id,

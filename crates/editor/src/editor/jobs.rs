@@ -169,8 +169,14 @@ impl Editor {
                 break;
             };
             let before = self.session();
+            let features = self.streamlines.features().len();
             match (q.edit)(self) {
                 Ok(()) => {
+                    // A feature the edit added becomes the selected one (the first, when a
+                    // mirror image came with it).
+                    if self.streamlines.features().len() > features {
+                        self.selected_feature = Some(features);
+                    }
                     if q.record && self.session() != before {
                         self.history.record(before);
                     }

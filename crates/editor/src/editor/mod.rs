@@ -428,7 +428,18 @@ impl Editor {
         self.upload_lines();
     }
 
-    /// The feature selected in the panel (`None`: none): its box is outlined on the model.
+    /// The feature selected in the panel, whose sliders the panel shows and whose box is
+    /// outlined on the model (and dragged in Navigate): the one chosen last, or the one an edit
+    /// added; the last feature when that one is gone; `None` without features.
+    pub fn selection(&self) -> Option<usize> {
+        let n = self.streamlines.features().len();
+        match self.selected_feature {
+            Some(i) if i < n => Some(i),
+            _ => n.checked_sub(1),
+        }
+    }
+
+    /// Selects feature `i` (`None` or one past the end: the last one, see [`Editor::selection`]).
     pub fn select_feature(&mut self, i: Option<usize>) {
         if i != self.selected_feature {
             self.selected_feature = i;
@@ -619,6 +630,7 @@ impl Editor {
         self.preview_cost = 0.0;
         self.drawing = None;
         self.feature_surface = None;
+        self.selected_feature = None;
         self.message.clear();
         // A disc starts with the whole mesh as its region (on a large mesh set at once and
         // prepared with the first stroke).

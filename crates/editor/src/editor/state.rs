@@ -27,6 +27,8 @@ pub struct DesignState {
     pub shown_strokes: usize,
     /// Features.
     pub features: usize,
+    /// The selected feature (see [`Editor::selection`]).
+    pub selected_feature: Option<usize>,
     /// Triangles on display.
     pub triangles: usize,
     /// Whether there is a step to undo.
@@ -122,6 +124,7 @@ impl Editor {
             strokes: self.streamlines.strokes().len(),
             shown_strokes: self.streamlines.shown_strokes(),
             features: self.streamlines.features().len(),
+            selected_feature: self.selection(),
             triangles: self
                 .streamlines
                 .edited()
@@ -213,6 +216,7 @@ const DESIGN_STATE_TS: &[(&str, &str)] = &[
     ("strokes", "number"),
     ("shown_strokes", "number"),
     ("features", "number"),
+    ("selected_feature", "number | null"),
     ("triangles", "number"),
     ("can_undo", "boolean"),
     ("can_redo", "boolean"),
