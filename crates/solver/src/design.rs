@@ -88,12 +88,18 @@ pub struct Timings {
 pub struct Quality {
     /// Interior region vertices with non-zero field index.
     pub singular_vertices: usize,
-    /// Max over strokes of the spread of its coordinate over its constraint points (the stroke's
-    /// vertices in the refined mesh, located by closest point), relative to the region's range.
+    /// Max over strokes of the spread of its coordinate over its drawn samples on the surface
+    /// (located on the design's mesh by closest point, the coordinate interpolated), relative to
+    /// the coordinate's range over the region: how far the isolines miss the strokes as drawn.
+    /// A sample that does not lie on the design's surface counts as a miss (infinite).
     pub stroke_residual: f64,
-    /// The same spread measured at the drawn samples on the surface: how far the isoline departs
-    /// from the drawing where insertion snapped it to nearby vertices (mesh-resolution error).
-    pub stroke_residual_at_samples: f64,
+    /// A diagnostic: the same spread over the stroke's constraint points (its vertices in the
+    /// refined mesh), which share one unknown; for a preview, its drawn samples.
+    pub chain_residual: f64,
+    /// Mesh vertices moved onto strokes by insertion.
+    pub moved_vertices: usize,
+    /// The largest such move over the mean length of that vertex's edges (0 if none moved).
+    pub largest_move: f64,
     /// Region triangles whose (u,v) orientation disagrees with the majority.
     pub flipped_triangles: usize,
     /// Angle between grad u and tau (degrees).
@@ -219,8 +225,10 @@ impl Design {
         let (angle_u, angle_v) = quality::angle_mismatch(mesh, &self.field.tau, &self.u, &self.v);
         Quality {
             singular_vertices: idx.iter().filter(|&&i| i != 0).count(),
-            stroke_residual: quality::stroke_residual(mesh, &bvh, &at_vertices),
-            stroke_residual_at_samples: quality::stroke_residual(mesh, &bvh, &at_samples),
+            stroke_residual: quality::stroke_residual(mesh, &bvh, &at_samples),
+            chain_residual: quality::stroke_residual(mesh, &bvh, &at_vertices),
+            moved_vertices: self.inserted.moved.len(),
+            largest_move: self.inserted.largest_move(),
             flipped_triangles: quality::flipped_triangles(mesh, &self.u, &self.v),
             angle_u,
             angle_v,
@@ -717,11 +725,19 @@ impl DesignSolver {
                         .iter()
                         .flat_map(|q| q.windows(2).map(|w| (w[1].0 - w[0].0).length()))
                         .sum(),
-                    surface_points: p.pieces.iter().flatten().map(|q| q.0.to_array()).collect(),
+                    surface_points: p
+                        .pieces
+                        .iter()
+                        .flatten()
+                        .zip(p.drawn.iter().flatten())
+                        .filter(|(_, &d)| d)
+                        .map(|(q, _)| q.0.to_array())
+                        .collect(),
                 })
                 .collect(),
             stroke_edges: Vec::new(),
             source_face: (0..nf as u32).collect(),
+            moved: Vec::new(),
         };
         Ok(Some(Design {
             inserted,
@@ -864,6 +880,7 @@ pub fn design(
 mod tests {
     use super::*;
     use crate::mesh::test_meshes::grid;
+    use crate::stroke::InsertedStroke;
 
     fn curved_strokes() -> Vec<StrokeInput> {
         let arc = |family, f: &dyn Fn(f64) -> [f64; 3]| StrokeInput {
@@ -1059,6 +1076,53 @@ mod tests {
         for (a, b) in d.u.iter().zip(&fresh.u) {
             assert!((a - b).abs() < 1e-9, "{a} vs {b}");
         }
+    }
+
+    #[test]
+    fn the_residual_at_the_drawn_samples_sees_a_stroke_that_is_not_met() {
+        let strokes = vec![
+            StrokeInput {
+                family: Family::U,
+                points: vec![[0.3, 0.1, 0.0], [0.36, 0.5, 0.0], [0.31, 0.9, 0.0]],
+            },
+            StrokeInput {
+                family: Family::V,
+                points: vec![[0.1, 0.43, 0.0], [0.5, 0.47, 0.0], [0.9, 0.41, 0.0]],
+            },
+        ];
+        let d = DesignSolver::new(grid(12), &RegionSpec::All)
+            .expect("region")
+            .solve(&strokes, DesignOptions::default())
+            .expect("solves");
+        let q = d.quality();
+        assert!(q.stroke_residual <= 1e-9, "{}", q.stroke_residual);
+        assert!(q.chain_residual <= 1e-9, "{}", q.chain_residual);
+        // Every drawn sample is a vertex of the design's mesh.
+        for s in &d.inserted.strokes {
+            assert_eq!(s.surface_points.len(), 3);
+            for p in &s.surface_points {
+                assert!(d.mesh().positions().contains(p), "{p:?} is not a vertex");
+            }
+        }
+        // A third u stroke, drawn but never constrained (its samples added after the solve),
+        // crosses the u isolines: the residual must see it miss, by much more than rounding.
+        let mut missed = d.clone();
+        missed.inserted.strokes.push(InsertedStroke {
+            family: Family::U,
+            vertices: Vec::new(),
+            chains: Vec::new(),
+            crossings: Vec::new(),
+            surface_points: vec![[0.6, 0.2, 0.0], [0.75, 0.5, 0.0], [0.9, 0.8, 0.0]],
+            length: 0.7,
+        });
+        let qm = missed.quality();
+        assert!(qm.stroke_residual > 0.05, "{}", qm.stroke_residual);
+        // A sample that is not on the surface is a miss, not skipped.
+        let mut off = d.clone();
+        off.inserted.strokes[0].surface_points[1][2] = 0.01;
+        assert_eq!(off.quality().stroke_residual, f64::INFINITY);
+        // The chain diagnostic still reads 0 there: it cannot see where the stroke was drawn.
+        assert!(off.quality().chain_residual <= 1e-9);
     }
 
     #[test]

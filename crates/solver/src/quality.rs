@@ -181,8 +181,11 @@ pub fn angle_mismatch(
 
 /// Max over strokes of (max - min of its coordinate at its surface points) / (range over the
 /// region). Points are located on `mesh` by closest point and the coordinate is interpolated.
+/// Fails closed: a point farther than 1e-9 of the diagonal from `mesh` (or a stroke without
+/// points) is a miss, and the residual is infinite.
 pub fn stroke_residual(mesh: &TriMesh, bvh: &Bvh, strokes: &[(&[[f64; 3]], &[f64])]) -> f64 {
     let mut worst: f64 = 0.0;
+    let tol = 1e-9 * mesh.diagonal();
     for (points, values) in strokes {
         let range = values
             .iter()
@@ -194,8 +197,11 @@ pub fn stroke_residual(mesh: &TriMesh, bvh: &Bvh, strokes: &[(&[[f64; 3]], &[f64
         let mut hi = f64::NEG_INFINITY;
         for p in points.iter() {
             let Some(hit) = bvh.closest(mesh, DVec3::from_array(*p)) else {
-                continue;
+                return f64::INFINITY;
             };
+            if !(hit.distance <= tol) {
+                return f64::INFINITY;
+            }
             let t = mesh.faces()[hit.face as usize];
             let x = (0..3)
                 .map(|k| hit.bary[k] * values[t[k] as usize])
@@ -203,7 +209,10 @@ pub fn stroke_residual(mesh: &TriMesh, bvh: &Bvh, strokes: &[(&[[f64; 3]], &[f64
             lo = lo.min(x);
             hi = hi.max(x);
         }
-        if span > 0.0 && hi >= lo {
+        if !(hi >= lo) {
+            return f64::INFINITY; // no points: nothing shows the stroke is met
+        }
+        if span > 0.0 {
             worst = worst.max((hi - lo) / span);
         } else if !(span > 0.0) {
             worst = f64::INFINITY; // a constant coordinate: the parameterization collapsed

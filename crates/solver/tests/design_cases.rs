@@ -3,10 +3,11 @@
 
 use std::path::PathBuf;
 
-use streamform_solver::design::{design, DesignError, DesignOptions, DesignSolver};
+use streamform_solver::design::{design, Design, DesignError, DesignOptions, DesignSolver};
+use streamform_solver::geometry::{Bvh, DVec3};
 use streamform_solver::io;
 use streamform_solver::region::RegionSpec;
-use streamform_solver::stroke::StrokeError;
+use streamform_solver::stroke::{Family, StrokeError, StrokeInput};
 use streamform_solver::synthetic::strokes_for;
 use streamform_solver::TriMesh;
 
@@ -155,6 +156,42 @@ fn error_kind(e: &DesignError) -> String {
         .join("/")
 }
 
+/// The residual at the drawn samples, measured here apart from the solver: each sample as drawn
+/// is projected onto the region's own mesh (the surface the designer drew on), that point is
+/// located on the design's mesh and its coordinate interpolated; the spread of the stroke's
+/// coordinate over its samples, over the coordinate's range on the region, worst over strokes.
+/// A sample that does not land on the design's surface (farther than 1e-9 of the diagonal from
+/// it) is a miss: the residual is infinite.
+fn residual_at_drawn(region: &TriMesh, d: &Design, strokes: &[StrokeInput]) -> f64 {
+    let mesh = d.mesh();
+    let (rb, db) = (Bvh::new(region), Bvh::new(mesh));
+    let tol = 1e-9 * mesh.diagonal();
+    let mut worst: f64 = 0.0;
+    for s in strokes {
+        let values = if s.family == Family::U { &d.u } else { &d.v };
+        let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in &s.points {
+            let Some(on_region) = rb.closest(region, DVec3::from_array(*p)) else {
+                return f64::INFINITY;
+            };
+            let Some(hit) = db.closest(mesh, on_region.point) else {
+                return f64::INFINITY;
+            };
+            if !(hit.distance <= tol) {
+                return f64::INFINITY;
+            }
+            let t = mesh.faces()[hit.face as usize];
+            let x: f64 = (0..3).map(|k| hit.bary[k] * values[t[k] as usize]).sum();
+            a = a.min(x);
+            b = b.max(x);
+        }
+        worst = worst.max((b - a) / (hi - lo));
+    }
+    worst
+}
+
 #[test]
 fn every_mesh_every_stroke_count() {
     let mut failures = Vec::new();
@@ -218,8 +255,12 @@ fn every_mesh_every_stroke_count() {
                 let q0 = plain.quality();
                 let mean = (q.angle_u.mean + q.angle_v.mean) / 2.0;
                 let mean0 = (q0.angle_u.mean + q0.angle_v.mean) / 2.0;
+                let drawn = residual_at_drawn(&region_mesh, &scaled, &strokes);
                 println!(
-                    "{label}: tris {} residual {:.1e} singular {} flipped {} angle {:.2}/{:.2} deg (no-scale {:.2}/{:.2}) mean {mean:.4} vs {mean0:.4} (drop {:.4}) total {:.1} ms",
+                    "{label}: drawn-residual {drawn:.3e} moved {} largest-move {:.3} chain {:.1e} tris {} residual {:.1e} singular {} flipped {} angle {:.2}/{:.2} deg (no-scale {:.2}/{:.2}) mean {mean:.4} vs {mean0:.4} (drop {:.4}) total {:.1} ms",
+                    q.moved_vertices,
+                    q.largest_move,
+                    q.chain_residual,
                     scaled.mesh().face_count(),
                     q.stroke_residual,
                     q.singular_vertices,
@@ -231,8 +272,19 @@ fn every_mesh_every_stroke_count() {
                     mean0 - mean,
                     scaled.timings.total
                 );
-                if !(q.stroke_residual <= 1e-9) {
-                    failures.push(format!("{label}: residual {}", q.stroke_residual));
+                // The isolines pass through the drawn samples (measured here and by the design),
+                // and the mesh moved by a bounded fraction of its local edge length to let them.
+                if !(q.stroke_residual <= 1e-9 && drawn <= 1e-9) {
+                    failures.push(format!(
+                        "{label}: residual at the drawn samples {drawn} (design's {})",
+                        q.stroke_residual
+                    ));
+                }
+                if !(q.largest_move <= 0.35) {
+                    failures.push(format!(
+                        "{label}: a vertex moved {} of its edges",
+                        q.largest_move
+                    ));
                 }
                 let (flips_allowed, singular_allowed) = if case.mesh == CAMEL {
                     match KNOWN_CAMEL.iter().position(|k| (k.0, k.1) == (n, curved)) {
