@@ -350,19 +350,14 @@ pub fn insert(region: &TriMesh, strokes: &[PreparedStroke]) -> Result<Inserted, 
                 .sum::<f64>();
             let (p0, f0) = piece[0];
             let v0 = w.insert_point(f0, p0);
-            w.sample[v0 as usize] = true;
             let mut chain = vec![v0];
             label_vertex(&mut w, v0, si, &families)?;
             let mut cur = v0;
             let mut steps = 0;
             let last = piece.len() - 1;
             for (k, &(p, f)) in piece.iter().enumerate().skip(1) {
-                // Drawn samples (and the piece's end) become vertices where they are; the points
-                // resampled between them only guide the trace.
-                let target_vertex = if k == last || drawn[k] {
-                    let tv = w.insert_point(f, p);
-                    w.sample[tv as usize] |= drawn[k];
-                    Some(tv)
+                let target_vertex = if k == last {
+                    Some(w.insert_point(f, p))
                 } else {
                     None
                 };
@@ -411,6 +406,16 @@ pub fn insert(region: &TriMesh, strokes: &[PreparedStroke]) -> Result<Inserted, 
             length,
         });
     }
+    // The samples are pinned once every stroke is traced: a trace over faces that a moved
+    // vertex bent can step backwards.
+    for (si, st) in result.iter_mut().enumerate() {
+        let samples: Vec<DVec3> = st
+            .surface_points
+            .iter()
+            .map(|p| DVec3::from_array(*p))
+            .collect();
+        pin_samples(&mut w, si, &mut st.chains, &samples);
+    }
     release_flat_faces(&mut w, &mut result);
     flip_slivers(&mut w, region);
     for (v, labels) in w.vertex_strokes.iter().enumerate() {
@@ -452,6 +457,113 @@ pub fn insert(region: &TriMesh, strokes: &[PreparedStroke]) -> Result<Inserted, 
         source_face,
         moved,
     })
+}
+
+/// Puts every drawn sample of stroke `s` on a vertex of its chains, at the sample itself: the
+/// trace runs between samples through edge crossings and cuts a bend at a sample inside a face,
+/// and its ends snap to a near corner or edge. For each sample (in drawing order) the nearest
+/// point of the chains is found; within [`ON`] of the diagonal it is the sample. Otherwise the
+/// nearer end of that chain edge, when within a quarter of the edge, is moved onto the sample,
+/// else the chain edge is split there and its new vertex moved onto the sample
+/// ([`Work::move_onto`]: bounded, and never flipping a face). A sample no vertex may move onto
+/// stays off its chain, and the residual at the samples shows it.
+fn pin_samples(w: &mut Work, s: usize, chains: &mut [Vec<u32>], samples: &[DVec3]) {
+    // Later strokes split this one's edges where they cross it: the chains take those vertices.
+    for chain in chains.iter_mut() {
+        *chain = expand_chain(w, s, chain);
+    }
+    for &p in samples {
+        // (chain, edge index, t, distance) of the nearest chain point.
+        let mut best: Option<(usize, usize, f64, f64)> = None;
+        for (ci, chain) in chains.iter().enumerate() {
+            let single = [chain[0], chain[0]];
+            let edges: Vec<[u32; 2]> = if chain.len() < 2 {
+                vec![single]
+            } else {
+                chain.windows(2).map(|e| [e[0], e[1]]).collect()
+            };
+            for (k, e) in edges.iter().enumerate() {
+                let (a, b) = (w.pos[e[0] as usize], w.pos[e[1] as usize]);
+                let ab = b - a;
+                let t = if ab.length_squared() > 0.0 {
+                    ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let d = (a + ab * t - p).length();
+                if best.is_none_or(|x| d < x.3) {
+                    best = Some((ci, k, t, d));
+                }
+            }
+        }
+        let Some((ci, k, t, d)) = best else { continue };
+        let chain = &mut chains[ci];
+        if chain.len() < 2 {
+            let v = chain[0];
+            if d <= w.on || w.move_onto(v, p, s) {
+                w.sample[v as usize] = true;
+            }
+            continue;
+        }
+        let (a, b) = (chain[k], chain[k + 1]);
+        let end = if t <= 0.5 { a } else { b };
+        let at_end = (w.pos[end as usize] - p).length();
+        if at_end <= w.on {
+            w.sample[end as usize] = true;
+            continue;
+        }
+        if (t <= 0.25 || t >= 0.75) && w.move_onto(end, p, s) {
+            w.sample[end as usize] = true;
+            continue;
+        }
+        if !(t > 0.05 && t < 0.95) || !w.has_edge(a, b) {
+            continue; // no vertex may move onto it without a sliver: a miss
+        }
+        let m = w.split_edge(a, b, t);
+        chain.insert(k + 1, m);
+        if d <= w.on {
+            w.pos[m as usize] = p;
+            w.sample[m as usize] = true;
+        } else if w.move_onto(m, p, s) {
+            w.sample[m as usize] = true;
+        }
+    }
+}
+
+/// `chain` with the vertices that split its edges since it was traced: between two consecutive
+/// vertices, the way along edges of stroke `s` that heads for the second.
+fn expand_chain(w: &Work, s: usize, chain: &[u32]) -> Vec<u32> {
+    let on_s = |a: u32, b: u32| {
+        w.edge_strokes
+            .get(&key(a, b))
+            .is_some_and(|l| l.contains(&s))
+    };
+    let mut out = vec![chain[0]];
+    for e in chain.windows(2) {
+        let (mut cur, b) = (e[0], e[1]);
+        let mut guard = 0;
+        while cur != b && !(w.has_edge(cur, b) && on_s(cur, b)) && guard < 10_000 {
+            guard += 1;
+            let pb = w.pos[b as usize];
+            let next =
+                w.vf.get(cur)
+                    .iter()
+                    .flat_map(|&f| w.faces[f as usize])
+                    .filter(|&n| n != cur && !out.contains(&n) && on_s(cur, n))
+                    .min_by(|&x, &y| {
+                        let dx = (w.pos[x as usize] - pb).length();
+                        let dy = (w.pos[y as usize] - pb).length();
+                        dx.total_cmp(&dy)
+                    });
+            let Some(n) = next else { break };
+            out.push(n);
+            cur = n;
+        }
+        if out.last() != Some(&b) {
+            out.push(b);
+        }
+    }
+    out
 }
 
 fn label_vertex(w: &mut Work, v: u32, s: usize, families: &[Family]) -> Result<(), StrokeError> {

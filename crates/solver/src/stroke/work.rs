@@ -1,5 +1,5 @@
-//! The mesh strokes are traced into: faces split at crossings and samples, vertices moved onto
-//! strokes where a split would leave a sliver.
+//! The mesh strokes are traced into: faces split at crossings and stroke ends, vertices moved
+//! onto drawn samples.
 
 use std::collections::HashMap;
 
@@ -120,11 +120,15 @@ impl Work {
         }
     }
 
-    /// Moves `v` to `p` where that keeps the stroke off a sliver: only a vertex on no stroke and
-    /// not on the boundary, by at most [`MOVE_LIMIT`] of the mean length of its edges (from where
-    /// it was first), and only where every face at `v` keeps its orientation and most of its shape.
-    pub(super) fn move_vertex(&mut self, v: u32, p: DVec3) -> bool {
-        if !self.vertex_strokes[v as usize].is_empty() || self.on_boundary(v) {
+    /// Moves `v` onto the drawn sample `p` of stroke `s`: only a vertex on no other stroke, not
+    /// a sample already and not on the boundary, by at most [`MOVE_LIMIT`] of the mean length of
+    /// its edges (from where it was first), and only where every face at `v` keeps its
+    /// orientation and most of its shape.
+    pub(super) fn move_onto(&mut self, v: u32, p: DVec3, s: usize) -> bool {
+        if self.sample[v as usize]
+            || self.vertex_strokes[v as usize].iter().any(|&o| o != s)
+            || self.on_boundary(v)
+        {
             return false;
         }
         let here = self.pos[v as usize];
@@ -278,10 +282,8 @@ impl Work {
         best
     }
 
-    /// Makes the surface point `p` (on input face `f`) a vertex at `p` itself. Near a corner the
-    /// corner is moved onto `p`; near an edge the edge is split and its new vertex moved onto `p`
-    /// (see [`Work::move_vertex`]); otherwise, or where no vertex may move, the face or edge is
-    /// split at `p`.
+    /// Makes the surface point `p` (on input face `f`) a vertex, snapping to a near corner or
+    /// edge (a stroke's end; [`super::pin_samples`] then moves it onto the sample).
     pub(super) fn insert_point(&mut self, f: u32, p: DVec3) -> u32 {
         let (g, w, _) = self.locate(f, p);
         let t3 = self.faces[g as usize];
@@ -290,42 +292,22 @@ impl Work {
                 .copied()
                 .enumerate()
                 .fold((0, -1.0), |a, (i, x)| if x > a.1 { (i, x) } else { a });
-        let corner = t3[imax];
-        if (self.pos[corner as usize] - p).length() <= self.on
-            || (wmax >= SNAP_VERTEX_BARY && self.move_vertex(corner, p))
-        {
-            return corner;
+        if wmax >= SNAP_VERTEX_BARY {
+            return t3[imax];
         }
         let (imin, wmin) =
             w.iter()
                 .copied()
                 .enumerate()
                 .fold((0, 2.0), |a, (i, x)| if x < a.1 { (i, x) } else { a });
-        let (a, b) = (t3[(imin + 1) % 3], t3[(imin + 2) % 3]);
-        let (wa, wb) = (w[(imin + 1) % 3], w[(imin + 2) % 3]);
-        let t = wb / (wa + wb);
-        let on_edge = self.pos[a as usize].lerp(self.pos[b as usize], t);
-        // The new vertex is put at `p` itself: on a face bent by a moved corner the closest
-        // point is off `p` by as much as the bend.
-        let at_p = |w: &mut Self, v: u32| {
-            w.pos[v as usize] = p;
-            v
-        };
-        if (on_edge - p).length() <= self.on {
-            let c = self.split_edge(a, b, t);
-            return at_p(self, c);
-        }
         if wmin <= SNAP_EDGE_BARY {
-            let c = self.split_edge(a, b, t);
-            if self.move_vertex(c, p) {
-                return c;
-            }
-            let (g, w, _) = self.locate(f, p);
-            let v = self.split_face(g, w);
-            return at_p(self, v);
+            let (a, b) = (t3[(imin + 1) % 3], t3[(imin + 2) % 3]);
+            let (wa, wb) = (w[(imin + 1) % 3], w[(imin + 2) % 3]);
+            return self.split_edge(a, b, wb / (wa + wb));
         }
         let v = self.split_face(g, w);
-        at_p(self, v)
+        self.pos[v as usize] = p;
+        v
     }
 
     /// One step from `cur` towards `target`: crosses the opposite edge of the incident face the
@@ -372,22 +354,11 @@ impl Work {
                 }
             }
         }
-        let exact = best.is_some();
         let (_, x, y, t) = best.or(fallback)?;
-        let (px, py) = (self.pos[x as usize], self.pos[y as usize]);
-        let at = px.lerp(py, t);
-        if (at - px).length() <= self.on {
+        if t < SNAP_T {
             return Some((x, None));
         }
-        if (at - py).length() <= self.on {
-            return Some((y, None));
-        }
-        // A crossing near an edge end: that end moves onto the crossing (a way that left every
-        // face at `cur`, the fallback, has no exact crossing and snaps to the end).
-        if t < SNAP_T && (!exact || self.move_vertex(x, at)) {
-            return Some((x, None));
-        }
-        if t > 1.0 - SNAP_T && (!exact || self.move_vertex(y, at)) {
+        if t > 1.0 - SNAP_T {
             return Some((y, None));
         }
         let c = self.split_edge(x, y, t);
