@@ -323,18 +323,10 @@ fn matching_region(
     spec: &RegionSpec,
     design: &Design,
 ) -> Result<(), EditError> {
-    // Insertion moves a few region vertices onto the strokes (`Inserted::moved`); every other
-    // one is where the region has it.
-    let moved: std::collections::HashSet<u32> = design.inserted.moved.iter().map(|m| m.0).collect();
     let fits = |r: &Region| {
         let n = r.mesh.vertex_count();
         design.inserted.original_vertices == n
-            && design.mesh().positions().get(..n).is_some_and(|p| {
-                p.iter()
-                    .zip(r.mesh.positions())
-                    .enumerate()
-                    .all(|(i, (a, b))| a == b || moved.contains(&(i as u32)))
-            })
+            && design.mesh().positions().get(..n) == Some(r.mesh.positions())
     };
     if fits(region) {
         return Ok(());

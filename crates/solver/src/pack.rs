@@ -342,8 +342,7 @@ impl Pack for Inserted {
             .put(&self.original_vertices)
             .put(&self.strokes)
             .put(&self.stroke_edges)
-            .put(&self.source_face)
-            .put(&self.moved);
+            .put(&self.source_face);
     }
     fn unpack(r: &mut Reader) -> Result<Self, PackError> {
         Ok(Inserted {
@@ -352,7 +351,6 @@ impl Pack for Inserted {
             strokes: r.get()?,
             stroke_edges: r.get()?,
             source_face: r.get()?,
-            moved: r.get()?,
         })
     }
 }
@@ -440,9 +438,7 @@ impl Pack for Quality {
     fn pack(&self, w: &mut Writer) {
         w.put(&self.singular_vertices)
             .put(&self.stroke_residual)
-            .put(&self.chain_residual)
-            .put(&self.moved_vertices)
-            .put(&self.largest_move)
+            .put(&self.stroke_residual_at_samples)
             .put(&self.flipped_triangles)
             .put(&self.angle_u)
             .put(&self.angle_v)
@@ -453,9 +449,7 @@ impl Pack for Quality {
         Ok(Quality {
             singular_vertices: r.get()?,
             stroke_residual: r.get()?,
-            chain_residual: r.get()?,
-            moved_vertices: r.get()?,
-            largest_move: r.get()?,
+            stroke_residual_at_samples: r.get()?,
             flipped_triangles: r.get()?,
             angle_u: r.get()?,
             angle_v: r.get()?,

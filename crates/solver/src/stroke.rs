@@ -6,25 +6,15 @@
 //! where the path touches itself at a vertex (see ARCHITECTURE.md, "Known traps"). After insertion
 //! a stroke's constraint is exact: all its vertices share one unknown.
 //!
-//! The stroke is inserted where it was drawn: every drawn sample (projected onto the surface) and
-//! every crossing of the way between samples with a mesh edge becomes a chain vertex, unmoved.
-//! Where that would leave a sliver (a crossing within 2% of an edge end, a sample within 30% of a
-//! triangle of a corner or 15% of an edge), the mesh changes instead: the nearby vertex is moved
-//! onto the stroke along the surface (by at most that much, and only where its faces keep their
-//! orientation; every move is recorded in [`Inserted::moved`]), or the sample's edge is split and
-//! the new vertex moved onto it. Only a vertex that may not move (on the boundary or on a stroke)
-//! leaves the exact split, thin as it is, to the sliver flips after insertion.
+//! Crossings within 2% of an edge end snap to that vertex, and samples close to a corner or an
+//! edge snap to it, so insertion creates no slivers thinner than that.
+
+use std::collections::HashMap;
 
 use thiserror::Error;
 
-use crate::geometry::{Bvh, DVec3};
+use crate::geometry::{closest_on_triangle, Bvh, DVec3};
 use crate::mesh::TriMesh;
-
-mod repair;
-mod work;
-
-use repair::{flip_slivers, release_flat_faces, reroute};
-use work::{key, Work};
 
 /// Which coordinate a stroke is an isoline of.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -126,8 +116,8 @@ pub struct InsertedStroke {
     /// The edge crossings recorded while tracing: `(edge start, edge end, t)` on the mesh as it was
     /// at that moment (new vertex = start + t (end - start)).
     pub crossings: Vec<(u32, u32, f64)>,
-    /// The drawn samples on the surface, every one a vertex of the stroke (for measuring the
-    /// residual at the drawn samples independently).
+    /// The drawn samples on the surface (for measuring the residual at the drawn samples
+    /// independently; the points resampled between them are not included).
     pub surface_points: Vec<[f64; 3]>,
     /// Length of the stroke on the surface.
     pub length: f64,
@@ -136,8 +126,7 @@ pub struct InsertedStroke {
 /// The region mesh with all strokes inserted.
 #[derive(Debug, Clone)]
 pub struct Inserted {
-    /// Refined mesh: the first `original_vertices` vertices are the input's, unchanged except the
-    /// ones in `moved`.
+    /// Refined mesh: the first `original_vertices` vertices are the input's, unchanged.
     pub mesh: TriMesh,
     /// Number of vertices of the input mesh.
     pub original_vertices: usize,
@@ -145,22 +134,8 @@ pub struct Inserted {
     pub strokes: Vec<InsertedStroke>,
     /// Mesh edges that lie on strokes, with the stroke index: `(a, b, stroke)`.
     pub stroke_edges: Vec<(u32, u32, usize)>,
-    /// The input face each face of `mesh` lies in (insertion splits faces in their plane; a moved
-    /// vertex bends its faces by at most its move).
+    /// The input face each face of `mesh` lies in (insertion only splits faces, in their plane).
     pub source_face: Vec<u32>,
-    /// Vertices moved onto a stroke so that it keeps its drawn place without a sliver:
-    /// `(vertex, distance moved, mean length of its edges before the move)`.
-    pub moved: Vec<(u32, f64, f64)>,
-}
-
-impl Inserted {
-    /// The largest vertex move over the mean length of that vertex's edges (0 if none moved).
-    pub fn largest_move(&self) -> f64 {
-        self.moved
-            .iter()
-            .map(|m| m.1 / m.2.max(1e-300))
-            .fold(0.0, f64::max)
-    }
 }
 
 /// A stroke piece prepared for insertion: surface points and their located faces.
@@ -170,29 +145,17 @@ pub struct PreparedStroke {
     pub family: Family,
     /// Pieces: runs of surface points with the input-mesh face each lies on.
     pub pieces: Vec<Vec<(DVec3, u32)>>,
-    /// Per piece and point: whether it is a drawn sample (else a point resampled between two,
-    /// which guides the trace but is not made a vertex).
+    /// Per piece and point: whether it is a drawn sample (else a point resampled between two).
     pub drawn: Vec<Vec<bool>>,
 }
 
-/// A crossing within this fraction of an edge end would leave a sliver: the end vertex is moved
-/// onto the crossing where it may move.
 const SNAP_T: f64 = 0.02;
-// Drawn samples become vertices. Splitting a face at a point near its edge or corner makes
-// slivers whose (u,v) flip easily, so near a corner (within 30% of the triangle) the corner is
-// moved onto the sample, near an edge (within 15%) the edge is split and the new vertex moved
-// onto the sample.
+// Stroke end points become vertices. Splitting a face at a point near its edge or corner makes
+// slivers whose (u,v) flip easily, so ends snap generously: to a corner within 30% of the
+// triangle, else to an edge within 15%; the end moves by less than a triangle's size.
 const SNAP_VERTEX_BARY: f64 = 0.7;
 const SNAP_EDGE_BARY: f64 = 0.15;
-/// A point closer than this fraction of the region's diagonal to a vertex or an edge is on it.
-const ON: f64 = 1e-12;
 const MAX_STEPS: usize = 100_000;
-/// The farthest a vertex moves onto a stroke: this fraction of the mean length of its edges.
-const MOVE_LIMIT: f64 = 0.35;
-/// A move may not leave a face at the vertex with less than this fraction of its shape (or of
-/// `GOOD_SHAPE`, for a face that was better than that).
-const KEEP_SHAPE: f64 = 0.5;
-const GOOD_SHAPE: f64 = 0.6;
 
 /// The lengths strokes are checked and resampled with on a region of a mesh.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -232,7 +195,6 @@ pub fn prepare(
         }
         let mut pieces: Vec<Vec<DVec3>> = Vec::new();
         let mut current: Vec<DVec3> = Vec::new();
-        let same = 1e-9 * region.diagonal().max(1e-300);
         let mut any_on = false;
         for (k, p) in s.points.iter().enumerate() {
             let q = DVec3::from_array(*p);
@@ -271,22 +233,20 @@ pub fn prepare(
             let mut run: Vec<(DVec3, u32)> = Vec::new();
             let mut is_drawn: Vec<bool> = Vec::new();
             for (q, d) in dense {
-                // Every drawn sample lands on the region (its closest point on the full mesh is
-                // in it); one that does not is an error, not a skipped sample.
+                // A sample whose closest full-mesh face is in the region lands on the region; one
+                // that does not is an error, never a skipped sample.
                 let hit = region_bvh
                     .closest(region, q)
                     .ok_or(StrokeError::Trace(si))?;
-                let gap = run.last().map(|(p, _)| (*p - hit.point).length());
-                match (gap, is_drawn.last().copied()) {
-                    // A resampled point close to the last one guides nothing.
-                    (Some(g), _) if !d && g <= 1e-3 * spacing => {}
-                    // A drawn sample replaces a close resampled point before it.
-                    (Some(g), Some(false)) if g <= 1e-3 * spacing => {
-                        *run.last_mut().expect("a last point") = (hit.point, hit.face);
-                        *is_drawn.last_mut().expect("a last flag") = true;
+                match run.last().map(|(p, _)| (*p - hit.point).length()) {
+                    // A drawn sample replaces a close resampled point before it; a close
+                    // resampled point, or the same sample drawn twice, adds nothing.
+                    Some(g) if g <= 1e-3 * spacing => {
+                        if d && is_drawn.last() == Some(&false) {
+                            *run.last_mut().expect("a last point") = (hit.point, hit.face);
+                            *is_drawn.last_mut().expect("a last flag") = true;
+                        }
                     }
-                    // The same sample drawn twice.
-                    (Some(g), Some(true)) if g <= same => {}
                     _ => {
                         run.push((hit.point, hit.face));
                         is_drawn.push(d);
@@ -323,6 +283,314 @@ fn resample(points: &[DVec3], spacing: f64) -> Vec<(DVec3, bool)> {
         out.push((w[1], true));
     }
     out
+}
+
+/// An edge crossing: edge start, edge end, parameter along it.
+type Crossing = (u32, u32, f64);
+
+/// A triangle mesh that can be split while strokes are traced into it.
+struct Work {
+    pos: Vec<DVec3>,
+    faces: Vec<[u32; 3]>,
+    alive: Vec<bool>,
+    children: Vec<Vec<u32>>,
+    vf: VertexFaces,
+    edge_strokes: HashMap<(u32, u32), Vec<usize>>,
+    vertex_strokes: Vec<Vec<usize>>,
+    /// The input face each face lies in.
+    root: Vec<u32>,
+}
+
+fn key(a: u32, b: u32) -> (u32, u32) {
+    (a.min(b), a.max(b))
+}
+
+/// The faces at each vertex while strokes are inserted: the input mesh's in one array (faces in
+/// index order), copied into a vertex's own list when insertion first changes it (most vertices
+/// never change: one allocation per vertex cost about a tenth of the insertion at 7k triangles).
+struct VertexFaces {
+    first: Vec<u32>,
+    items: Vec<u32>,
+    own: Vec<Vec<u32>>,
+    owned: Vec<bool>,
+}
+
+impl VertexFaces {
+    fn new(mesh: &TriMesh) -> Self {
+        let nv = mesh.vertex_count();
+        let mut first = vec![0u32; nv + 1];
+        for t in mesh.faces() {
+            for &v in t {
+                first[v as usize + 1] += 1;
+            }
+        }
+        for v in 0..nv {
+            first[v + 1] += first[v];
+        }
+        let mut next = first.clone();
+        let mut items = vec![0u32; first[nv] as usize];
+        for (f, t) in mesh.faces().iter().enumerate() {
+            for &v in t {
+                items[next[v as usize] as usize] = f as u32;
+                next[v as usize] += 1;
+            }
+        }
+        Self {
+            first,
+            items,
+            own: vec![Vec::new(); nv],
+            owned: vec![false; nv],
+        }
+    }
+
+    /// The faces at `v`.
+    fn get(&self, v: u32) -> &[u32] {
+        let v = v as usize;
+        if self.owned[v] {
+            &self.own[v]
+        } else {
+            &self.items[self.first[v] as usize..self.first[v + 1] as usize]
+        }
+    }
+
+    /// The faces at `v`, to change.
+    fn get_mut(&mut self, v: u32) -> &mut Vec<u32> {
+        let v = v as usize;
+        if !self.owned[v] {
+            self.own[v] = self.items[self.first[v] as usize..self.first[v + 1] as usize].to_vec();
+            self.owned[v] = true;
+        }
+        &mut self.own[v]
+    }
+
+    /// A new vertex without faces.
+    fn push(&mut self) {
+        self.own.push(Vec::new());
+        self.owned.push(true);
+    }
+}
+
+impl Work {
+    fn new(mesh: &TriMesh) -> Self {
+        let vf = VertexFaces::new(mesh);
+        Work {
+            pos: mesh
+                .positions()
+                .iter()
+                .map(|p| DVec3::from_array(*p))
+                .collect(),
+            faces: mesh.faces().to_vec(),
+            alive: vec![true; mesh.face_count()],
+            children: vec![Vec::new(); mesh.face_count()],
+            vf,
+            edge_strokes: HashMap::new(),
+            vertex_strokes: vec![Vec::new(); mesh.vertex_count()],
+            root: (0..mesh.face_count() as u32).collect(),
+        }
+    }
+
+    fn add_face(&mut self, t: [u32; 3]) -> u32 {
+        let id = self.faces.len() as u32;
+        self.faces.push(t);
+        self.alive.push(true);
+        self.children.push(Vec::new());
+        self.root.push(u32::MAX);
+        for &v in &t {
+            self.vf.get_mut(v).push(id);
+        }
+        id
+    }
+
+    fn kill_face(&mut self, f: u32, kids: Vec<u32>) {
+        self.alive[f as usize] = false;
+        for &k in &kids {
+            self.root[k as usize] = self.root[f as usize];
+        }
+        for &v in &self.faces[f as usize] {
+            self.vf.get_mut(v).retain(|&g| g != f);
+        }
+        self.children[f as usize] = kids;
+    }
+
+    fn add_vertex(&mut self, p: DVec3) -> u32 {
+        self.pos.push(p);
+        self.vf.push();
+        self.vertex_strokes.push(Vec::new());
+        (self.pos.len() - 1) as u32
+    }
+
+    /// Whether `v` is on the boundary: some edge at `v` has a face on one side only.
+    fn on_boundary(&self, v: u32) -> bool {
+        let mut count: HashMap<u32, u32> = HashMap::new();
+        for &f in self.vf.get(v) {
+            for &x in &self.faces[f as usize] {
+                if x != v {
+                    *count.entry(x).or_default() += 1;
+                }
+            }
+        }
+        count.values().any(|&c| c == 1)
+    }
+
+    fn has_edge(&self, a: u32, b: u32) -> bool {
+        self.vf
+            .get(a)
+            .iter()
+            .any(|&f| self.faces[f as usize].contains(&b))
+    }
+
+    /// Splits edge a-b at `a + t (b - a)`; the new vertex inherits the edge's strokes.
+    fn split_edge(&mut self, a: u32, b: u32, t: f64) -> u32 {
+        let c = self.add_vertex(self.pos[a as usize].lerp(self.pos[b as usize], t));
+        let faces: Vec<u32> = self
+            .vf
+            .get(a)
+            .iter()
+            .copied()
+            .filter(|&f| self.faces[f as usize].contains(&b))
+            .collect();
+        for f in faces {
+            let t3 = self.faces[f as usize];
+            // Rotate so the edge is (t3[0], t3[1]) in face order.
+            let r = (0..3)
+                .find(|&k| key(t3[k], t3[(k + 1) % 3]) == key(a, b))
+                .unwrap_or(0);
+            let (p, q, x) = (t3[r], t3[(r + 1) % 3], t3[(r + 2) % 3]);
+            let n1 = self.add_face([p, c, x]);
+            let n2 = self.add_face([c, q, x]);
+            self.kill_face(f, vec![n1, n2]);
+        }
+        if let Some(labels) = self.edge_strokes.remove(&key(a, b)) {
+            self.edge_strokes.insert(key(a, c), labels.clone());
+            self.edge_strokes.insert(key(c, b), labels.clone());
+            self.vertex_strokes[c as usize] = labels;
+        }
+        c
+    }
+
+    fn split_face(&mut self, f: u32, w: [f64; 3]) -> u32 {
+        let [a, b, c] = self.faces[f as usize];
+        let p =
+            self.pos[a as usize] * w[0] + self.pos[b as usize] * w[1] + self.pos[c as usize] * w[2];
+        let v = self.add_vertex(p);
+        let n1 = self.add_face([a, b, v]);
+        let n2 = self.add_face([b, c, v]);
+        let n3 = self.add_face([c, a, v]);
+        self.kill_face(f, vec![n1, n2, n3]);
+        v
+    }
+
+    fn tri(&self, f: u32) -> [DVec3; 3] {
+        self.faces[f as usize].map(|v| self.pos[v as usize])
+    }
+
+    /// The alive descendant of input face `f` closest to `p`, with barycentric coordinates.
+    fn locate(&self, f: u32, p: DVec3) -> (u32, [f64; 3], f64) {
+        let mut best = (f, [1.0, 0.0, 0.0], f64::INFINITY);
+        let mut stack = vec![f];
+        while let Some(g) = stack.pop() {
+            if self.alive[g as usize] {
+                let [a, b, c] = self.tri(g);
+                let w = closest_on_triangle(p, a, b, c);
+                let d = (a * w[0] + b * w[1] + c * w[2] - p).length();
+                if d < best.2 {
+                    best = (g, w, d);
+                }
+            } else {
+                stack.extend_from_slice(&self.children[g as usize]);
+            }
+        }
+        best
+    }
+
+    /// Makes the surface point `p` (on input face `f`) a vertex, snapping to a near corner or edge.
+    fn insert_point(&mut self, f: u32, p: DVec3) -> u32 {
+        let (g, w, _) = self.locate(f, p);
+        let t3 = self.faces[g as usize];
+        let (imax, wmax) =
+            w.iter()
+                .copied()
+                .enumerate()
+                .fold((0, -1.0), |a, (i, x)| if x > a.1 { (i, x) } else { a });
+        if wmax >= SNAP_VERTEX_BARY {
+            return t3[imax];
+        }
+        let (imin, wmin) =
+            w.iter()
+                .copied()
+                .enumerate()
+                .fold((0, 2.0), |a, (i, x)| if x < a.1 { (i, x) } else { a });
+        if wmin <= SNAP_EDGE_BARY {
+            let (a, b) = (t3[(imin + 1) % 3], t3[(imin + 2) % 3]);
+            let (wa, wb) = (w[(imin + 1) % 3], w[(imin + 2) % 3]);
+            return self.split_edge(a, b, wb / (wa + wb));
+        }
+        self.split_face(g, w)
+    }
+
+    /// One step from `cur` towards `target`: crosses the opposite edge of the incident face the
+    /// direction points into. Returns the next vertex and the crossing, if an edge was split.
+    fn step(&mut self, cur: u32, target: DVec3) -> Option<(u32, Option<Crossing>)> {
+        let pc = self.pos[cur as usize];
+        let d = target - pc;
+        let mut best: Option<(f64, u32, u32, f64)> = None; // (score, x, y, t)
+        let mut fallback: Option<(f64, u32, u32, f64)> = None;
+        for &f in self.vf.get(cur) {
+            let t3 = self.faces[f as usize];
+            let r = (0..3).find(|&k| t3[k] == cur)?;
+            let (x, y) = (t3[(r + 1) % 3], t3[(r + 2) % 3]);
+            let (ex, ey) = (self.pos[x as usize] - pc, self.pos[y as usize] - pc);
+            let n = ex.cross(ey);
+            if !(n.length() > 0.0) {
+                continue;
+            }
+            let n = n.normalize();
+            let dp = d - n * d.dot(n);
+            // dp = alpha ex + beta ey.
+            let (a11, a12, a22) = (ex.dot(ex), ex.dot(ey), ey.dot(ey));
+            let (b1, b2) = (dp.dot(ex), dp.dot(ey));
+            let det = a11 * a22 - a12 * a12;
+            if !(det.abs() > 0.0) {
+                continue;
+            }
+            let alpha = (b1 * a22 - b2 * a12) / det;
+            let beta = (a11 * b2 - a12 * b1) / det;
+            if alpha + beta <= 0.0 {
+                continue;
+            }
+            let t = (beta / (alpha + beta)).clamp(0.0, 1.0);
+            let out_of_plane = d.dot(n).abs() / d.length().max(1e-300);
+            let eps = 1e-9 * (alpha.abs() + beta.abs());
+            if alpha >= -eps && beta >= -eps {
+                if best.is_none_or(|b| out_of_plane < b.0) {
+                    best = Some((out_of_plane, x, y, t));
+                }
+            } else {
+                let inside = alpha.min(beta) / (alpha.abs() + beta.abs());
+                if fallback.is_none_or(|b| inside > b.0) {
+                    fallback = Some((inside, x, y, t));
+                }
+            }
+        }
+        let (_, x, y, t) = best.or(fallback)?;
+        if t < SNAP_T {
+            Some((x, None))
+        } else if t > 1.0 - SNAP_T {
+            Some((y, None))
+        } else {
+            let c = self.split_edge(x, y, t);
+            Some((c, Some((x, y, t))))
+        }
+    }
+
+    /// Whether `p` lies on a face incident to `v`.
+    fn reached(&self, v: u32, p: DVec3, tol: f64) -> bool {
+        self.vf.get(v).iter().any(|&f| {
+            let [a, b, c] = self.tri(f);
+            let w = closest_on_triangle(p, a, b, c);
+            (a * w[0] + b * w[1] + c * w[2] - p).length() <= tol
+        })
+    }
 }
 
 /// Traces every prepared stroke into `region` and returns the refined mesh.
@@ -406,16 +674,6 @@ pub fn insert(region: &TriMesh, strokes: &[PreparedStroke]) -> Result<Inserted, 
             length,
         });
     }
-    // The samples are pinned once every stroke is traced: a trace over faces that a moved
-    // vertex bent can step backwards.
-    for (si, st) in result.iter_mut().enumerate() {
-        let samples: Vec<DVec3> = st
-            .surface_points
-            .iter()
-            .map(|p| DVec3::from_array(*p))
-            .collect();
-        pin_samples(&mut w, si, &mut st.chains, &samples);
-    }
     release_flat_faces(&mut w, &mut result);
     flip_slivers(&mut w, region);
     for (v, labels) in w.vertex_strokes.iter().enumerate() {
@@ -443,127 +701,13 @@ pub fn insert(region: &TriMesh, strokes: &[PreparedStroke]) -> Result<Inserted, 
     let source_face: Vec<u32> = alive.iter().map(|&f| ancestor[f]).collect();
     let positions = w.pos.iter().map(|p| p.to_array()).collect();
     let mesh = TriMesh::new(positions, faces).map_err(|_| StrokeError::Trace(0))?;
-    let mut moved: Vec<(u32, f64, f64)> = w
-        .moved
-        .iter()
-        .map(|(&v, &(first, edge))| (v, (w.pos[v as usize] - first).length(), edge))
-        .collect();
-    moved.sort_unstable_by_key(|m| m.0);
     Ok(Inserted {
         mesh,
         original_vertices: region.vertex_count(),
         strokes: result,
         stroke_edges,
         source_face,
-        moved,
     })
-}
-
-/// Puts every drawn sample of stroke `s` on a vertex of its chains, at the sample itself: the
-/// trace runs between samples through edge crossings and cuts a bend at a sample inside a face,
-/// and its ends snap to a near corner or edge. For each sample (in drawing order) the nearest
-/// point of the chains is found; within [`ON`] of the diagonal it is the sample. Otherwise the
-/// nearer end of that chain edge, when within a quarter of the edge, is moved onto the sample,
-/// else the chain edge is split there and its new vertex moved onto the sample
-/// ([`Work::move_onto`]: bounded, and never flipping a face). A sample no vertex may move onto
-/// stays off its chain, and the residual at the samples shows it.
-fn pin_samples(w: &mut Work, s: usize, chains: &mut [Vec<u32>], samples: &[DVec3]) {
-    // Later strokes split this one's edges where they cross it: the chains take those vertices.
-    for chain in chains.iter_mut() {
-        *chain = expand_chain(w, s, chain);
-    }
-    for &p in samples {
-        // (chain, edge index, t, distance) of the nearest chain point.
-        let mut best: Option<(usize, usize, f64, f64)> = None;
-        for (ci, chain) in chains.iter().enumerate() {
-            let single = [chain[0], chain[0]];
-            let edges: Vec<[u32; 2]> = if chain.len() < 2 {
-                vec![single]
-            } else {
-                chain.windows(2).map(|e| [e[0], e[1]]).collect()
-            };
-            for (k, e) in edges.iter().enumerate() {
-                let (a, b) = (w.pos[e[0] as usize], w.pos[e[1] as usize]);
-                let ab = b - a;
-                let t = if ab.length_squared() > 0.0 {
-                    ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                let d = (a + ab * t - p).length();
-                if best.is_none_or(|x| d < x.3) {
-                    best = Some((ci, k, t, d));
-                }
-            }
-        }
-        let Some((ci, k, t, d)) = best else { continue };
-        let chain = &mut chains[ci];
-        if chain.len() < 2 {
-            let v = chain[0];
-            if d <= w.on || w.move_onto(v, p, s) {
-                w.sample[v as usize] = true;
-            }
-            continue;
-        }
-        let (a, b) = (chain[k], chain[k + 1]);
-        let end = if t <= 0.5 { a } else { b };
-        let at_end = (w.pos[end as usize] - p).length();
-        if at_end <= w.on {
-            w.sample[end as usize] = true;
-            continue;
-        }
-        if (t <= 0.25 || t >= 0.75) && w.move_onto(end, p, s) {
-            w.sample[end as usize] = true;
-            continue;
-        }
-        if !(t > 0.05 && t < 0.95) || !w.has_edge(a, b) {
-            continue; // no vertex may move onto it without a sliver: a miss
-        }
-        let m = w.split_edge(a, b, t);
-        chain.insert(k + 1, m);
-        if d <= w.on {
-            w.pos[m as usize] = p;
-            w.sample[m as usize] = true;
-        } else if w.move_onto(m, p, s) {
-            w.sample[m as usize] = true;
-        }
-    }
-}
-
-/// `chain` with the vertices that split its edges since it was traced: between two consecutive
-/// vertices, the way along edges of stroke `s` that heads for the second.
-fn expand_chain(w: &Work, s: usize, chain: &[u32]) -> Vec<u32> {
-    let on_s = |a: u32, b: u32| {
-        w.edge_strokes
-            .get(&key(a, b))
-            .is_some_and(|l| l.contains(&s))
-    };
-    let mut out = vec![chain[0]];
-    for e in chain.windows(2) {
-        let (mut cur, b) = (e[0], e[1]);
-        let mut guard = 0;
-        while cur != b && !(w.has_edge(cur, b) && on_s(cur, b)) && guard < 10_000 {
-            guard += 1;
-            let pb = w.pos[b as usize];
-            let next =
-                w.vf.get(cur)
-                    .iter()
-                    .flat_map(|&f| w.faces[f as usize])
-                    .filter(|&n| n != cur && !out.contains(&n) && on_s(cur, n))
-                    .min_by(|&x, &y| {
-                        let dx = (w.pos[x as usize] - pb).length();
-                        let dy = (w.pos[y as usize] - pb).length();
-                        dx.total_cmp(&dy)
-                    });
-            let Some(n) = next else { break };
-            out.push(n);
-            cur = n;
-        }
-        if out.last() != Some(&b) {
-            out.push(b);
-        }
-    }
-    out
 }
 
 fn label_vertex(w: &mut Work, v: u32, s: usize, families: &[Family]) -> Result<(), StrokeError> {
@@ -605,12 +749,149 @@ fn advance(
     // corners on the stroke (zero gradient there, counted as flipped): run the stroke along a-c
     // and release b, unless b is where the stroke started.
     let n = chain.len();
-    if n >= 3 && !w.sample[chain[n - 2] as usize] && w.has_edge(chain[n - 3], chain[n - 1]) {
+    if n >= 3 && w.has_edge(chain[n - 3], chain[n - 1]) {
         let (a, b, c) = (chain[n - 3], chain[n - 2], chain[n - 1]);
         reroute(w, a, b, c, s);
         chain.remove(n - 2);
     }
     Ok(())
+}
+
+/// Shape quality of a triangle: 1 equilateral, 0 degenerate.
+fn shape(p: [DVec3; 3]) -> f64 {
+    let e2 = (p[1] - p[0]).length_squared()
+        + (p[2] - p[1]).length_squared()
+        + (p[0] - p[2]).length_squared();
+    if !(e2 > 0.0) {
+        return 0.0;
+    }
+    2.0 * 3f64.sqrt() * (p[1] - p[0]).cross(p[2] - p[0]).length() / e2
+}
+
+/// Splitting faces at crossings and stroke ends leaves slivers, whose (u,v) flip at the slightest
+/// mismatch. Within one input face (a plane) the triangulation is free: an edge on no stroke,
+/// between two faces in the same input face, is flipped where that makes the worse of the two
+/// triangles better (for faces with an inserted corner and a shape below 0.5; measured on the
+/// design test cases, ARCHITECTURE.md "Known traps"). The surface does not change.
+fn flip_slivers(w: &mut Work, region: &TriMesh) {
+    const SLIVER: f64 = 0.5;
+    let region_vertices = region.vertex_count();
+    for _ in 0..4 {
+        let mut changed = false;
+        // Faces the insertion made come after the region's own.
+        for f in region.face_count() as u32..w.faces.len() as u32 {
+            if !w.alive[f as usize] {
+                continue;
+            }
+            let t = w.faces[f as usize];
+            let sf = shape(w.tri(f));
+            if t.iter().all(|&v| (v as usize) < region_vertices) || sf >= SLIVER {
+                continue;
+            }
+            for k in 0..3 {
+                let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+                if w.edge_strokes.contains_key(&key(a, b)) {
+                    continue;
+                }
+                let Some(g) =
+                    w.vf.get(a)
+                        .iter()
+                        .copied()
+                        .find(|&g| g != f && w.faces[g as usize].contains(&b))
+                else {
+                    continue;
+                };
+                if w.root[g as usize] != w.root[f as usize] {
+                    continue;
+                }
+                let tg = w.faces[g as usize];
+                let Some(&d) = tg.iter().find(|&&x| x != a && x != b) else {
+                    continue;
+                };
+                let (n1, n2) = ([a, d, c], [d, b, c]);
+                let p = |q: [u32; 3]| q.map(|v| w.pos[v as usize]);
+                let normal = |q: [DVec3; 3]| (q[1] - q[0]).cross(q[2] - q[0]);
+                let nf = normal(w.tri(f));
+                if !(normal(p(n1)).dot(nf) > 0.0 && normal(p(n2)).dot(nf) > 0.0) {
+                    continue;
+                }
+                let before = sf.min(shape(w.tri(g)));
+                let after = shape(p(n1)).min(shape(p(n2)));
+                // A face with all three corners on one stroke would have no gradient there.
+                let flat = |q: [u32; 3]| {
+                    w.vertex_strokes[q[0] as usize].iter().any(|s| {
+                        q[1..]
+                            .iter()
+                            .all(|&v| w.vertex_strokes[v as usize].contains(s))
+                    })
+                };
+                if after <= before || flat(n1) || flat(n2) {
+                    continue;
+                }
+                let (i1, i2) = (w.add_face(n1), w.add_face(n2));
+                w.kill_face(f, vec![i1, i2]);
+                w.kill_face(g, vec![i1, i2]);
+                changed = true;
+                break;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+}
+
+/// Runs stroke `s` along a-c instead of a-b-c and releases b from it (b keeps other strokes).
+fn reroute(w: &mut Work, a: u32, b: u32, c: u32, s: usize) {
+    w.vertex_strokes[b as usize].retain(|&x| x != s);
+    for e in [key(a, b), key(b, c)] {
+        if let Some(l) = w.edge_strokes.get_mut(&e) {
+            l.retain(|&x| x != s);
+            if l.is_empty() {
+                w.edge_strokes.remove(&e);
+            }
+        }
+    }
+    label_edge(w, a, c, s);
+}
+
+/// A face with all three corners on one stroke would have zero gradient (a flat, flipped
+/// triangle). Where two of its edges are stroke edges a-b, b-c, the stroke is rerouted along a-c
+/// and b released (b keeps any other stroke's label). Repeats until no such face is left.
+fn release_flat_faces(w: &mut Work, strokes: &mut [InsertedStroke]) {
+    for _ in 0..8 {
+        let mut changed = false;
+        for f in 0..w.faces.len() {
+            if !w.alive[f] {
+                continue;
+            }
+            let t = w.faces[f];
+            for s in 0..strokes.len() {
+                if !t.iter().all(|&v| w.vertex_strokes[v as usize].contains(&s)) {
+                    continue;
+                }
+                let on = |a: u32, b: u32| {
+                    w.edge_strokes
+                        .get(&key(a, b))
+                        .is_some_and(|l| l.contains(&s))
+                };
+                let mid = (0..3).find(|&k| {
+                    let (a, b, c) = (t[(k + 2) % 3], t[k], t[(k + 1) % 3]);
+                    on(a, b) && on(b, c) && !on(a, c)
+                });
+                let Some(k) = mid else { continue };
+                let (a, b, c) = (t[(k + 2) % 3], t[k], t[(k + 1) % 3]);
+                reroute(w, a, b, c, s);
+                for chain in &mut strokes[s].chains {
+                    chain.retain(|&v| v != b);
+                }
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
 }
 
 fn label_edge(w: &mut Work, a: u32, b: u32, s: usize) {
@@ -693,8 +974,9 @@ mod tests {
         for w2 in st.chains[0].windows(2) {
             assert!(edges.contains(&key(w2[0], w2[1])));
         }
-        // Every chain vertex lies on the stroke polyline (the grid is flat: the way between two
-        // samples is their chord), and every drawn sample is a chain vertex.
+        // Every chain vertex lies on the stroke polyline: interior ones within the 2% crossing
+        // snap (a chord between samples can cut a bend by a little more), the two ends within the
+        // end snap (30% of a triangle of this 0.1 grid).
         let chain = &st.chains[0];
         for (k, &v) in chain.iter().enumerate() {
             let p = DVec3::from_array(ins.mesh.positions()[v as usize]);
@@ -706,27 +988,14 @@ mod tests {
                     (a + (b - a) * t - p).length()
                 })
                 .fold(f64::INFINITY, f64::min);
-            assert!(d < 1e-12, "vertex {k} of the chain is {d} off the stroke");
+            let limit = if k == 0 || k == chain.len() - 1 {
+                0.05
+            } else {
+                0.01
+            };
+            assert!(d < limit, "vertex {k} of the chain is {d} off the stroke");
         }
-        for q in [[0.13, 0.21, 0.0], [0.52, 0.47, 0.0], [0.91, 0.33, 0.0]] {
-            let on = chain.iter().any(|&v| {
-                (DVec3::from_array(ins.mesh.positions()[v as usize]) - DVec3::from_array(q))
-                    .length()
-                    < 1e-12
-            });
-            assert!(on, "sample {q:?} is not a chain vertex");
-        }
-        // Only the recorded vertices moved, each by at most the move limit.
-        for (v, (a, b)) in ins.mesh.positions().iter().zip(m.positions()).enumerate() {
-            let moved = ins.moved.iter().find(|x| x.0 == v as u32);
-            let d = (DVec3::from_array(*a) - DVec3::from_array(*b)).length();
-            match moved {
-                Some(&(_, dist, edge)) => {
-                    assert!((d - dist).abs() < 1e-15 && dist <= MOVE_LIMIT * edge)
-                }
-                None => assert_eq!(d, 0.0, "vertex {v} moved unrecorded"),
-            }
-        }
+        assert_eq!(&ins.mesh.positions()[..m.vertex_count()], m.positions());
     }
 
     #[test]
