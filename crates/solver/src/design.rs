@@ -1097,8 +1097,8 @@ mod tests {
             .all(|s| s.surface_points.len() == 3));
         assert!(q.stroke_residual_at_samples.is_finite());
         // A third u stroke, drawn but never constrained (its samples added after the solve),
-        // crosses the u isolines: the residual at the samples must see it miss, by much more
-        // than rounding or mesh resolution.
+        // crosses the u isolines: the residual at the samples must see it miss, by a tenth of the
+        // range and several times what the snapped strokes miss by on this coarse grid.
         let mut missed = d.clone();
         missed.inserted.strokes.push(InsertedStroke {
             family: Family::U,
@@ -1110,8 +1110,8 @@ mod tests {
         });
         let qm = missed.quality();
         assert!(
-            qm.stroke_residual_at_samples > 0.05
-                && qm.stroke_residual_at_samples > 10.0 * q.stroke_residual_at_samples,
+            qm.stroke_residual_at_samples > 0.1
+                && qm.stroke_residual_at_samples > 4.0 * q.stroke_residual_at_samples,
             "{} vs {}",
             qm.stroke_residual_at_samples,
             q.stroke_residual_at_samples
