@@ -91,8 +91,10 @@ pub struct Quality {
     /// Max over strokes of the spread of its coordinate over its constraint points (the stroke's
     /// vertices in the refined mesh, located by closest point), relative to the region's range.
     pub stroke_residual: f64,
-    /// The same spread measured at the drawn samples on the surface: how far the isoline departs
-    /// from the drawing where insertion snapped it to nearby vertices (mesh-resolution error).
+    /// The same spread measured at the drawn samples on the surface (the points resampled
+    /// between them left out): how far the isoline departs from the drawing where insertion
+    /// snapped it to nearby vertices (mesh-resolution error). Fails closed: a sample that is not
+    /// on the design's surface makes it infinite.
     pub stroke_residual_at_samples: f64,
     /// Region triangles whose (u,v) orientation disagrees with the majority.
     pub flipped_triangles: usize,
@@ -717,7 +719,14 @@ impl DesignSolver {
                         .iter()
                         .flat_map(|q| q.windows(2).map(|w| (w[1].0 - w[0].0).length()))
                         .sum(),
-                    surface_points: p.pieces.iter().flatten().map(|q| q.0.to_array()).collect(),
+                    surface_points: p
+                        .pieces
+                        .iter()
+                        .flatten()
+                        .zip(p.drawn.iter().flatten())
+                        .filter(|(_, &d)| d)
+                        .map(|(q, _)| q.0.to_array())
+                        .collect(),
                 })
                 .collect(),
             stroke_edges: Vec::new(),
@@ -864,6 +873,7 @@ pub fn design(
 mod tests {
     use super::*;
     use crate::mesh::test_meshes::grid;
+    use crate::stroke::InsertedStroke;
 
     fn curved_strokes() -> Vec<StrokeInput> {
         let arc = |family, f: &dyn Fn(f64) -> [f64; 3]| StrokeInput {
@@ -1059,6 +1069,59 @@ mod tests {
         for (a, b) in d.u.iter().zip(&fresh.u) {
             assert!((a - b).abs() < 1e-9, "{a} vs {b}");
         }
+    }
+
+    #[test]
+    fn the_residual_at_the_drawn_samples_sees_a_stroke_that_is_not_met() {
+        let strokes = vec![
+            StrokeInput {
+                family: Family::U,
+                points: vec![[0.3, 0.1, 0.0], [0.36, 0.5, 0.0], [0.31, 0.9, 0.0]],
+            },
+            StrokeInput {
+                family: Family::V,
+                points: vec![[0.1, 0.43, 0.0], [0.5, 0.47, 0.0], [0.9, 0.41, 0.0]],
+            },
+        ];
+        let d = DesignSolver::new(grid(12), &RegionSpec::All)
+            .expect("region")
+            .solve(&strokes, DesignOptions::default())
+            .expect("solves");
+        let q = d.quality();
+        assert!(q.stroke_residual <= 1e-9, "{}", q.stroke_residual);
+        // The measure at the samples uses the drawn samples only (three per stroke here).
+        assert!(d
+            .inserted
+            .strokes
+            .iter()
+            .all(|s| s.surface_points.len() == 3));
+        assert!(q.stroke_residual_at_samples.is_finite());
+        // A third u stroke, drawn but never constrained (its samples added after the solve),
+        // crosses the u isolines: the residual at the samples must see it miss, by a tenth of the
+        // range and several times what the snapped strokes miss by on this coarse grid.
+        let mut missed = d.clone();
+        missed.inserted.strokes.push(InsertedStroke {
+            family: Family::U,
+            vertices: Vec::new(),
+            chains: Vec::new(),
+            crossings: Vec::new(),
+            surface_points: vec![[0.6, 0.2, 0.0], [0.75, 0.5, 0.0], [0.9, 0.8, 0.0]],
+            length: 0.7,
+        });
+        let qm = missed.quality();
+        assert!(
+            qm.stroke_residual_at_samples > 0.1
+                && qm.stroke_residual_at_samples > 4.0 * q.stroke_residual_at_samples,
+            "{} vs {}",
+            qm.stroke_residual_at_samples,
+            q.stroke_residual_at_samples
+        );
+        // A sample that is not on the surface is a miss (infinite), not skipped.
+        let mut off = d.clone();
+        off.inserted.strokes[0].surface_points[1][2] = 0.01;
+        assert_eq!(off.quality().stroke_residual_at_samples, f64::INFINITY);
+        // The residual at the chain vertices cannot see it: they share one unknown.
+        assert!(off.quality().stroke_residual <= 1e-9);
     }
 
     #[test]

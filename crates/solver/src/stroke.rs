@@ -116,7 +116,8 @@ pub struct InsertedStroke {
     /// The edge crossings recorded while tracing: `(edge start, edge end, t)` on the mesh as it was
     /// at that moment (new vertex = start + t (end - start)).
     pub crossings: Vec<(u32, u32, f64)>,
-    /// The resampled stroke points on the surface (for measuring the residual independently).
+    /// The drawn samples on the surface (for measuring the residual at the drawn samples
+    /// independently; the points resampled between them are not included).
     pub surface_points: Vec<[f64; 3]>,
     /// Length of the stroke on the surface.
     pub length: f64,
@@ -144,6 +145,8 @@ pub struct PreparedStroke {
     pub family: Family,
     /// Pieces: runs of surface points with the input-mesh face each lies on.
     pub pieces: Vec<Vec<(DVec3, u32)>>,
+    /// Per piece and point: whether it is a drawn sample (else a point resampled between two).
+    pub drawn: Vec<Vec<bool>>,
 }
 
 const SNAP_T: f64 = 0.02;
@@ -224,21 +227,35 @@ pub fn prepare(
             return Err(StrokeError::OutsideRegion(si));
         }
         let mut located = Vec::new();
+        let mut drawn = Vec::new();
         for piece in pieces {
             let dense = resample(&piece, spacing);
             let mut run: Vec<(DVec3, u32)> = Vec::new();
-            for q in dense {
-                if let Some(hit) = region_bvh.closest(region, q) {
-                    if run
-                        .last()
-                        .is_none_or(|(p, _)| (*p - hit.point).length() > 1e-3 * spacing)
-                    {
+            let mut is_drawn: Vec<bool> = Vec::new();
+            for (q, d) in dense {
+                // A sample whose closest full-mesh face is in the region lands on the region; one
+                // that does not is an error, never a skipped sample.
+                let hit = region_bvh
+                    .closest(region, q)
+                    .ok_or(StrokeError::Trace(si))?;
+                match run.last().map(|(p, _)| (*p - hit.point).length()) {
+                    // A drawn sample replaces a close resampled point before it; a close
+                    // resampled point, or the same sample drawn twice, adds nothing.
+                    Some(g) if g <= 1e-3 * spacing => {
+                        if d && is_drawn.last() == Some(&false) {
+                            *run.last_mut().expect("a last point") = (hit.point, hit.face);
+                            *is_drawn.last_mut().expect("a last flag") = true;
+                        }
+                    }
+                    _ => {
                         run.push((hit.point, hit.face));
+                        is_drawn.push(d);
                     }
                 }
             }
             if run.len() >= 2 {
                 located.push(run);
+                drawn.push(is_drawn);
             }
         }
         if located.is_empty() {
@@ -247,20 +264,23 @@ pub fn prepare(
         out.push(PreparedStroke {
             family: s.family,
             pieces: located,
+            drawn,
         });
     }
     Ok(out)
 }
 
-/// Resamples a polyline so consecutive points are at most `spacing` apart (keeps the ends).
-fn resample(points: &[DVec3], spacing: f64) -> Vec<DVec3> {
-    let mut out = vec![points[0]];
+/// Resamples a polyline so consecutive points are at most `spacing` apart; every input point is
+/// kept and flagged `true`, the points added between them `false`.
+fn resample(points: &[DVec3], spacing: f64) -> Vec<(DVec3, bool)> {
+    let mut out = vec![(points[0], true)];
     for w in points.windows(2) {
         let len = (w[1] - w[0]).length();
         let n = (len / spacing).ceil().clamp(1.0, 1e6) as usize;
-        for k in 1..=n {
-            out.push(w[0].lerp(w[1], k as f64 / n as f64));
+        for k in 1..n {
+            out.push((w[0].lerp(w[1], k as f64 / n as f64), false));
         }
+        out.push((w[1], true));
     }
     out
 }
@@ -584,8 +604,14 @@ pub fn insert(region: &TriMesh, strokes: &[PreparedStroke]) -> Result<Inserted, 
         let mut crossings = Vec::new();
         let mut surface_points = Vec::new();
         let mut length = 0.0;
-        for piece in &s.pieces {
-            surface_points.extend(piece.iter().map(|(p, _)| p.to_array()));
+        for (piece, drawn) in s.pieces.iter().zip(&s.drawn) {
+            surface_points.extend(
+                piece
+                    .iter()
+                    .zip(drawn)
+                    .filter(|(_, &d)| d)
+                    .map(|((p, _), _)| p.to_array()),
+            );
             length += piece
                 .windows(2)
                 .map(|q| (q[1].0 - q[0].0).length())
@@ -914,6 +940,7 @@ mod tests {
         let piece = vec![at(0.2, 0.8), at(0.8, 0.8)];
         let prepared = [PreparedStroke {
             family: Family::U,
+            drawn: vec![vec![true; piece.len()]],
             pieces: vec![piece],
         }];
         let ins = insert(&m, &prepared).expect("clipped, not refused");

@@ -3,10 +3,11 @@
 
 use std::path::PathBuf;
 
-use streamform_solver::design::{design, DesignError, DesignOptions, DesignSolver};
+use streamform_solver::design::{design, Design, DesignError, DesignOptions, DesignSolver};
+use streamform_solver::geometry::{Bvh, DVec3};
 use streamform_solver::io;
 use streamform_solver::region::RegionSpec;
-use streamform_solver::stroke::StrokeError;
+use streamform_solver::stroke::{Family, StrokeError, StrokeInput};
 use streamform_solver::synthetic::strokes_for;
 use streamform_solver::TriMesh;
 
@@ -84,6 +85,25 @@ const KNOWN_SOLVE_FAILURES: &[(&str, usize, bool, &str)] = &[
 /// strokes (see KNOWN_FLIPS). A rise smaller by more than `CURL_MARGIN_DEG` fails the test.
 const KNOWN_CURL: &[(&str, usize, bool, f64)] = &[("spot_disc_patch.obj", 4, true, 0.553)];
 
+/// The isolines miss the drawn samples by up to this fraction of the coordinate's range, per
+/// mesh (the worst of its cases, measured 2026-12-20, rounded up): insertion snaps the stroke's
+/// ends to nearby corners and edges and runs between samples through edge crossings, so a sample
+/// inside a face, where the stroke bends, is not on the chain. Open work (issue 27: every drawn
+/// sample a chain vertex); a mesh missing here fails, and so does one that gets worse.
+const KNOWN_SAMPLE_RESIDUAL: &[(&str, f64)] = &[
+    ("Concerthall.off", 3.3e-3),
+    ("lilium.obj", 9.2e-3),
+    ("inspired_mesh.obj", 2.7e-3),
+    ("bump-domain.obj", 3.5e-3),
+    ("camelhead.off", 8.8e-2),
+    ("spot_disc_patch.obj", 6.5e-3),
+    ("spot_triangulated.obj", 1.65e-2),
+    ("fandisk.obj", 2.0e-2),
+    ("cup_input_simple_10000.off", 1.6e-2),
+    ("rocker-arm.obj", 1.85e-2),
+    ("bob_loop3.obj", 1.1e-2),
+];
+
 /// How much better than its bound a listed rise may get before its entry must be tightened.
 const CURL_MARGIN_DEG: f64 = 0.05;
 
@@ -155,6 +175,42 @@ fn error_kind(e: &DesignError) -> String {
         .join("/")
 }
 
+/// The residual at the drawn samples, measured here apart from the solver: each sample as drawn
+/// is projected onto the region's own mesh (the surface the designer drew on), that point is
+/// located on the design's mesh and its coordinate interpolated; the spread of the stroke's
+/// coordinate over its samples, over the coordinate's range on the region, worst over strokes.
+/// A sample that does not land on the design's surface (farther than 1e-9 of the diagonal from
+/// it) is a miss: the residual is infinite.
+fn residual_at_drawn(region: &TriMesh, d: &Design, strokes: &[StrokeInput]) -> f64 {
+    let mesh = d.mesh();
+    let (rb, db) = (Bvh::new(region), Bvh::new(mesh));
+    let tol = 1e-9 * mesh.diagonal();
+    let mut worst: f64 = 0.0;
+    for s in strokes {
+        let values = if s.family == Family::U { &d.u } else { &d.v };
+        let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in &s.points {
+            let Some(on_region) = rb.closest(region, DVec3::from_array(*p)) else {
+                return f64::INFINITY;
+            };
+            let Some(hit) = db.closest(mesh, on_region.point) else {
+                return f64::INFINITY;
+            };
+            if !(hit.distance <= tol) {
+                return f64::INFINITY;
+            }
+            let t = mesh.faces()[hit.face as usize];
+            let x: f64 = (0..3).map(|k| hit.bary[k] * values[t[k] as usize]).sum();
+            a = a.min(x);
+            b = b.max(x);
+        }
+        worst = worst.max((b - a) / (hi - lo));
+    }
+    worst
+}
+
 #[test]
 fn every_mesh_every_stroke_count() {
     let mut failures = Vec::new();
@@ -218,8 +274,10 @@ fn every_mesh_every_stroke_count() {
                 let q0 = plain.quality();
                 let mean = (q.angle_u.mean + q.angle_v.mean) / 2.0;
                 let mean0 = (q0.angle_u.mean + q0.angle_v.mean) / 2.0;
+                let drawn = residual_at_drawn(&region_mesh, &scaled, &strokes);
                 println!(
-                    "{label}: tris {} residual {:.1e} singular {} flipped {} angle {:.2}/{:.2} deg (no-scale {:.2}/{:.2}) mean {mean:.4} vs {mean0:.4} (drop {:.4}) total {:.1} ms",
+                    "{label}: drawn-residual {drawn:.3e} at-samples {:.3e} tris {} residual {:.1e} singular {} flipped {} angle {:.2}/{:.2} deg (no-scale {:.2}/{:.2}) mean {mean:.4} vs {mean0:.4} (drop {:.4}) total {:.1} ms",
+                    q.stroke_residual_at_samples,
                     scaled.mesh().face_count(),
                     q.stroke_residual,
                     q.singular_vertices,
@@ -233,6 +291,21 @@ fn every_mesh_every_stroke_count() {
                 );
                 if !(q.stroke_residual <= 1e-9) {
                     failures.push(format!("{label}: residual {}", q.stroke_residual));
+                }
+                // The design's residual at the drawn samples is the one measured here apart
+                // from it, and stays within its mesh's bound.
+                if !((q.stroke_residual_at_samples - drawn).abs() <= 1e-12) {
+                    failures.push(format!(
+                        "{label}: residual at the drawn samples {} by the design, {drawn} measured here",
+                        q.stroke_residual_at_samples
+                    ));
+                }
+                match KNOWN_SAMPLE_RESIDUAL.iter().find(|k| k.0 == case.mesh) {
+                    Some(k) if drawn <= k.1 => {}
+                    bound => failures.push(format!(
+                        "{label}: residual at the drawn samples {drawn} (allowed {:?})",
+                        bound.map(|k| k.1)
+                    )),
                 }
                 let (flips_allowed, singular_allowed) = if case.mesh == CAMEL {
                     match KNOWN_CAMEL.iter().position(|k| (k.0, k.1) == (n, curved)) {
