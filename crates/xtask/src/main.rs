@@ -5,7 +5,8 @@
 //! cargo xtask test               install what is missing, then run every check and test
 //! cargo xtask build              build the static site into target/site
 //! cargo xtask bench              native and in-browser (wasm) benchmarks, printed as JSON lines
-//!                                and written to docs/benchmarks.md
+//!                                and written to docs/benchmarks.md (outputs kept in target/bench)
+//! cargo xtask bench --report     docs/benchmarks.md again from the outputs kept by the last run
 //! cargo xtask screenshots        draw the README's pictures (docs/img) anew
 //! cargo xtask setup              only install what is missing
 //! cargo xtask fuzz [--secs N]    build the fuzz targets (stable rustc) and fuzz each N s (30)
@@ -39,11 +40,12 @@ fn main() -> ExitCode {
             Err(_) => Err(format!("bad port '{p}'")),
         },
         ["test"] => setup().and_then(|_| test()),
-        ["bench"] => setup().and_then(|_| bench()),
+        ["bench"] => setup().and_then(|_| bench(false)),
+        ["bench", "--report"] => bench(true),
         ["screenshots"] => setup().and_then(|_| screenshots()),
         ["fuzz", rest @ ..] => fuzz_command(rest),
         _ => {
-            Err("usage: cargo xtask setup | build | serve [--port N] | test | bench | screenshots | fuzz".into())
+            Err("usage: cargo xtask setup | build | serve [--port N] | test | bench [--report] | screenshots | fuzz".into())
         }
     };
     match result {
@@ -312,11 +314,25 @@ fn check_core_dependencies() -> Result {
     Ok(())
 }
 
-fn bench() -> Result {
+fn bench(report_only: bool) -> Result {
     let root = root();
+    // Each benchmark's output is kept (target/bench/) so that the report can be written again
+    // from the last run (`cargo xtask bench --report`) without running them.
+    let kept = root.join("target/bench");
+    let run = |name: &str, cmd: &str, args: &[&str], env: &[(&str, &str)]| -> Result<String> {
+        let file = kept.join(format!("{name}.jsonl"));
+        if report_only {
+            return std::fs::read_to_string(&file)
+                .map_err(|e| format!("{}: {e} (run `cargo xtask bench` first)", file.display()));
+        }
+        let out = report::run_capture(&root, cmd, args, env)?;
+        std::fs::create_dir_all(&kept).map_err(|e| format!("{}: {e}", kept.display()))?;
+        std::fs::write(&file, &out).map_err(|e| format!("{}: {e}", file.display()))?;
+        Ok(out)
+    };
     step("native benchmarks (streamform bench)");
-    let native = report::run_capture(
-        &root,
+    let native = run(
+        "native",
         "cargo",
         &[
             "run",
@@ -329,13 +345,15 @@ fn bench() -> Result {
         ],
         &[],
     )?;
-    build_site()?;
+    if !report_only {
+        build_site()?;
+    }
     step("browser benchmarks (wasm in headless Chromium)");
-    let wasm = report::run_capture(&root, "node", &["tests/bench/browser.mjs"], &[])?;
+    let wasm = run("wasm", "node", &["tests/bench/browser.mjs"], &[])?;
     step("frame times (headless Chromium, WebGL2 and WebGPU)");
-    let gl = report::run_capture(&root, "node", &["tests/bench/frames.mjs"], &[])?;
-    let webgpu = report::run_capture(
-        &root,
+    let gl = run("frames-gl", "node", &["tests/bench/frames.mjs"], &[])?;
+    let webgpu = run(
+        "frames-webgpu",
         "node",
         &["tests/bench/frames.mjs"],
         &[("STREAMFORM_E2E_BACKEND", "webgpu")],
