@@ -41,8 +41,8 @@ fn cell(v: &Value) -> String {
     match v {
         Value::Number(n) => match (n.as_i64(), n.as_f64()) {
             (Some(i), _) => i.to_string(),
-            (None, Some(x)) if x == 0.0 => "0".into(),
-            (None, Some(x)) if x != 0.0 && (x.abs() >= 1e5 || x.abs() < 1e-3) => format!("{x:.3e}"),
+            (None, Some(0.0)) => "0".into(),
+            (None, Some(x)) if x.abs() >= 1e5 || x.abs() < 1e-3 => format!("{x:.3e}"),
             (None, Some(x)) => {
                 let digits = (4 - (x.abs().log10().floor() as i32 + 1)).clamp(0, 6) as usize;
                 format!("{x:.digits$}")
@@ -52,21 +52,6 @@ fn cell(v: &Value) -> String {
         Value::String(s) => s.replace('|', "/"),
         Value::Null => "–".into(),
         other => other.to_string().replace('|', "/"),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn cells_of_every_kind_of_number() {
-        assert_eq!(cell(&serde_json::json!(0.0)), "0");
-        assert_eq!(cell(&serde_json::json!(12)), "12");
-        assert_eq!(cell(&serde_json::json!(1.23456)), "1.235");
-        assert_eq!(cell(&serde_json::json!(2.5e-7)), "2.500e-7");
-        assert_eq!(cell(&serde_json::json!(-0.0)), "0");
-        assert_eq!(cell(&Value::Null), "–");
     }
 }
 
@@ -209,5 +194,15 @@ mod tests {
             "{md}"
         );
         assert!(md.contains("| 7k | 12.50 |"), "{md}");
+    }
+
+    #[test]
+    fn cells_of_every_kind_of_number() {
+        assert_eq!(cell(&serde_json::json!(0.0)), "0");
+        assert_eq!(cell(&serde_json::json!(12)), "12");
+        assert_eq!(cell(&serde_json::json!(1.23456)), "1.235");
+        assert_eq!(cell(&serde_json::json!(2.5e-7)), "2.500e-7");
+        assert_eq!(cell(&serde_json::json!(-0.0)), "0");
+        assert_eq!(cell(&Value::Null), "–");
     }
 }
