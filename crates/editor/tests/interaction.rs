@@ -1040,7 +1040,8 @@ fn dragging_the_selected_features_box_side_sets_its_width_in_one_step() {
         f[0]["width"].as_f64().expect("width")
     };
     assert!((width(&h) - 0.1).abs() < 1e-12);
-    // Not selected: a press on the box's side orbits.
+    // Not selected (the selection cleared): a press on the box's side orbits.
+    h.select_feature(-1);
     let (x0, y0) = grid_pixel(view.0, view.1, [0.6, 0.5, 0.0]);
     let (x1, y1) = grid_pixel(view.0, view.1, [0.7, 0.5, 0.0]);
     h.pointer_down(5, x0, y0, 0, 0, None, None, None);
@@ -1070,7 +1071,10 @@ fn dragging_inside_the_selected_features_box_moves_it_and_the_cursor_says_so() {
         at([0.5, 0.45, 0.0]),
         at([0.85, 0.5, 0.0]),
     );
-    // Nothing selected: no box to grab, the view turns.
+    // A loaded feature is selected (the last one), so its box can be grabbed at once...
+    assert_eq!(h.hover_cursor(inside.0, inside.1), "move");
+    // ...and with the selection cleared there is no box to grab: the view turns.
+    h.select_feature(-1);
     assert_eq!(h.hover_cursor(inside.0, inside.1), "grab");
     h.select_feature(0);
     // Seen from above the box runs along y: its sides are resized left-right.

@@ -176,6 +176,7 @@ impl Editor {
                     // mirror image came with it).
                     if self.streamlines.features().len() > features {
                         self.selected_feature = Some(features);
+                        self.no_selection = false;
                     }
                     if q.record && self.session() != before {
                         self.history.record(before);

@@ -118,6 +118,8 @@ pub struct Editor {
     show_field: bool,
     /// The feature selected in the panel, whose box is outlined on the model.
     selected_feature: Option<usize>,
+    /// The selection was cleared on purpose ([`Editor::select_feature`] with `None`).
+    no_selection: bool,
     /// The constraint stroke the pointer is over in the panel's list, drawn highlighted.
     highlight: Option<usize>,
     /// Whether the shell runs a solve worker ([`worker::SolveWorker`]).
@@ -204,6 +206,7 @@ impl Editor {
             redraw: None,
             show_field: false,
             selected_feature: None,
+            no_selection: false,
             worker: false,
             worker_min_ms: WORKER_SOLVE_MS,
             queue: VecDeque::new(),
@@ -430,8 +433,12 @@ impl Editor {
 
     /// The feature selected in the panel, whose sliders the panel shows and whose box is
     /// outlined on the model (and dragged in Navigate): the one chosen last, or the one an edit
-    /// added; the last feature when that one is gone; `None` without features.
+    /// added; the last feature when that one is gone; `None` without features or after the
+    /// selection was cleared.
     pub fn selection(&self) -> Option<usize> {
+        if self.no_selection {
+            return None;
+        }
         let n = self.streamlines.features().len();
         match self.selected_feature {
             Some(i) if i < n => Some(i),
@@ -439,10 +446,12 @@ impl Editor {
         }
     }
 
-    /// Selects feature `i` (`None` or one past the end: the last one, see [`Editor::selection`]).
+    /// Selects feature `i` (one past the end: the last one, see [`Editor::selection`]); `None`
+    /// clears the selection (no box is outlined or dragged) until a feature is selected or added.
     pub fn select_feature(&mut self, i: Option<usize>) {
-        if i != self.selected_feature {
+        if i != self.selected_feature || self.no_selection != i.is_none() {
             self.selected_feature = i;
+            self.no_selection = i.is_none();
             self.upload_lines();
         }
     }
@@ -631,6 +640,7 @@ impl Editor {
         self.drawing = None;
         self.feature_surface = None;
         self.selected_feature = None;
+        self.no_selection = false;
         self.message.clear();
         // A disc starts with the whole mesh as its region (on a large mesh set at once and
         // prepared with the first stroke).
