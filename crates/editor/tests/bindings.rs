@@ -29,32 +29,12 @@ fn has_type(v: &Value, ty: &str) -> bool {
     })
 }
 
-fn grid(n: usize) -> String {
-    let mut s = String::new();
-    for j in 0..=n {
-        for i in 0..=n {
-            s.push_str(&format!(
-                "v {} {} 0\n",
-                i as f64 / n as f64,
-                j as f64 / n as f64
-            ));
-        }
-    }
-    for j in 0..n {
-        for i in 0..n {
-            let a = j * (n + 1) + i + 1;
-            let (b, c, d) = (a + 1, a + n + 2, a + n + 1);
-            s.push_str(&format!("f {a} {b} {c}\nf {a} {c} {d}\n"));
-        }
-    }
-    s
-}
-
 #[test]
 fn the_typescript_bindings_match_the_snapshot_structs() {
     // A design with a stroke, a feature and mirroring on, so that most optional fields are set.
     let mut h = Handle::new();
-    h.open_file("grid.obj", grid(16).as_bytes()).expect("opens");
+    h.open_file("grid.obj", script::grid_obj(16).as_bytes())
+        .expect("opens");
     h.set_mirror(true);
     h.drag("u", 1, &[(380.0, 200.0), (385.0, 300.0), (380.0, 400.0)]);
     h.drag(

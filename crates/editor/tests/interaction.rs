@@ -53,32 +53,7 @@ fn grid_handle() -> Handle {
 
 /// A flat 20 x 20 grid disc as OBJ text (the page starts a disc with the whole mesh as region).
 fn grid_obj() -> String {
-    let n = 20;
-    let mut s = String::new();
-    for j in 0..=n {
-        for i in 0..=n {
-            s.push_str(&format!(
-                "v {} {} 0\n",
-                i as f64 / n as f64,
-                j as f64 / n as f64
-            ));
-        }
-    }
-    for j in 0..n {
-        for i in 0..n {
-            let a = j * (n + 1) + i + 1;
-            s.push_str(&format!(
-                "f {} {} {}\nf {} {} {}\n",
-                a,
-                a + 1,
-                a + n + 2,
-                a,
-                a + n + 2,
-                a + n + 1
-            ));
-        }
-    }
-    s
+    script::grid_obj(20)
 }
 
 #[test]
@@ -1275,40 +1250,13 @@ fn with_mirroring_a_features_edits_reach_its_mirror_image_mirrored() {
     assert!(!h.has_panicked());
 }
 
-/// A flat `n x n` grid on the unit square as OBJ text.
-fn grid_n_obj(n: usize) -> String {
-    let mut s = String::new();
-    for j in 0..=n {
-        for i in 0..=n {
-            s.push_str(&format!(
-                "v {} {} 0\n",
-                i as f64 / n as f64,
-                j as f64 / n as f64
-            ));
-        }
-    }
-    for j in 0..n {
-        for i in 0..n {
-            let a = j * (n + 1) + i + 1;
-            s.push_str(&format!(
-                "f {a} {} {}\nf {a} {} {}\n",
-                a + 1,
-                a + n + 2,
-                a + n + 2,
-                a + n + 1
-            ));
-        }
-    }
-    s
-}
-
 #[test]
 fn a_large_disc_opens_and_takes_a_region_without_a_solve_then_the_worker_solves_it() {
     use streamform_editor::editor::MAX_REGION_TRIANGLES;
     use streamform_solver::region::RegionSpec;
     let mut h = Handle::new();
     // 105,800 triangles: more than LAZY_REGION_TRIANGLES.
-    h.open_file("big.obj", grid_n_obj(230).as_bytes())
+    h.open_file("big.obj", script::grid_obj(230).as_bytes())
         .expect("opens");
     let s = h.state();
     assert_eq!(s["has_region"], true, "a disc starts with a region: {s}");
@@ -1357,7 +1305,7 @@ fn a_large_disc_opens_and_takes_a_region_without_a_solve_then_the_worker_solves_
     // message, and nothing is lost.
     h.ed.streamlines_mut().set_max_region_faces(Some(50_000));
     h.load_demo();
-    h.open_file("big.obj", grid_n_obj(230).as_bytes())
+    h.open_file("big.obj", script::grid_obj(230).as_bytes())
         .expect("opens");
     h.set_worker(true);
     h.drag("u", 3, &[(395.0, 255.0), (397.0, 300.0), (395.0, 345.0)]);

@@ -299,3 +299,26 @@ impl Handle {
         self.pointer_up(id);
     }
 }
+
+/// A flat `n x n` grid of quads (two triangles each) on the unit square as OBJ text: a disc,
+/// which the editor starts with the whole mesh as its region.
+pub fn grid_obj(n: usize) -> String {
+    let mut s = String::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            s.push_str(&format!(
+                "v {} {} 0\n",
+                i as f64 / n as f64,
+                j as f64 / n as f64
+            ));
+        }
+    }
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i + 1;
+            let (b, c, d) = (a + 1, a + n + 2, a + n + 1);
+            s.push_str(&format!("f {a} {b} {c}\nf {a} {c} {d}\n"));
+        }
+    }
+    s
+}
