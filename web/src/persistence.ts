@@ -337,8 +337,13 @@ export class Designs {
         await this.store.save(meta, { session, history }, edited, check_saved);
         this.lastSession.set(meta.id, session);
         this.warned = false;
-        this.thumbFor = meta.id;
-        this.h.invalidate();
+        // A picture needs the canvas drawn anew (its back buffer is gone after compositing); a
+        // big mesh gets none (see frameDrawn), so it is not redrawn for one either: on a software
+        // rasterizer that extra frame stalls the page for seconds.
+        if (this.h.triangle_count() <= THUMB_MAX_TRIANGLES) {
+          this.thumbFor = meta.id;
+          this.h.invalidate();
+        }
         return;
       } catch (e) {
         // Too big for the storage: the oldest undo steps (and farthest redo steps) go first.
@@ -365,7 +370,8 @@ export class Designs {
     if (!id || id !== this.current) return;
     this.thumbFor = null;
     // Reading the canvas back waits for the frame to be rasterized: on a big mesh with a software
-    // rasterizer that stalls the page for seconds, so such a design is listed by its name alone.
+    // rasterizer that stalls the page for seconds, so such a design is listed by its name alone
+    // (the mesh may have changed since the save asked for the picture).
     if (this.h.triangle_count() > THUMB_MAX_TRIANGLES) return;
     try {
       const c = document.createElement("canvas");
