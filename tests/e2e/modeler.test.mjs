@@ -57,7 +57,7 @@ async function design3(page) {
   assert.equal(s.strokes, 3);
   assert.ok(s.stroke_residual <= 1e-9 && s.singular_vertices === 0, JSON.stringify(s));
   // The panel shows the last solve's time.
-  const time = await page.locator("[data-testid=design-time]").innerText();
+  const time = await page.locator("[data-testid=design-time]").textContent();
   assert.match(time, /^\d+(\.\d)? ms$/);
   assert.ok(parseFloat(time) > 0, time);
   return centre;

@@ -8,7 +8,8 @@ import { openPage, settle, canvasStats, SHARED, useSiteAndBrowser, BACKEND } fro
 
 const ctx = useSiteAndBrowser();
 
-const text = (page, id) => page.locator(`[data-testid=${id}]`).innerText();
+// (textContent: the mesh statistics are in the collapsed Details section.)
+const text = async (page, id) => (await page.locator(`[data-testid=${id}]`).textContent()).trim();
 
 test("the page opens with the lit demo model", async () => {
   const { page, logs } = await openPage(ctx.browser, ctx.server.url);

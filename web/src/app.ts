@@ -27,6 +27,9 @@ export interface Banner {
   last: string;
   /** Whether the banner shows why a stroke just drawn was refused (cleared by a mode change). */
   fromStroke: boolean;
+  /** Whether the banner shows the handle's message (cleared once the handle has none: an edit
+   * after it succeeded, so its cause is gone). */
+  fromEditor: boolean;
 }
 
 export interface App {
@@ -68,8 +71,11 @@ export interface App {
   };
 }
 
+/** Where the dismissal of the first steps' checklist is kept (localStorage). */
+export const CHECKLIST_KEY = "streamform.checklist";
+
 export function newBanner(): Banner {
-  return { last: "", fromStroke: false };
+  return { last: "", fromStroke: false, fromEditor: false };
 }
 
 /** The state of a page whose handle just started. */

@@ -27,6 +27,8 @@ export interface DesignState {
   solving: boolean;
   features_ms: number | null;
   load_ms: Record<string, number>;
+  highlighted_streamline: { family: string; index: number } | null;
+  clean_view: boolean;
 }
 
 export interface StrokeState {
@@ -51,4 +53,5 @@ export interface FeatureState {
   along: number[];
   along_drawn: boolean;
   mirror: number | null;
+  follows: number | null;
 }

@@ -2,13 +2,14 @@
 // replaced), Demo, mirror settings, the selected feature's sliders and curve editors, the new
 // feature's profile and width, display toggles, help and the banner's close button.
 
-import { selectedFeature, type App } from "./app.js";
+import { CHECKLIST_KEY, selectedFeature, type App } from "./app.js";
 import { wireCurveEditor } from "./curves.js";
 import { $, errorMessage } from "./dom.js";
+import { noteInteraction } from "./frame.js";
 import { wireFiles } from "./files.js";
 import { wireShare } from "./links.js";
 import { clearError, showError } from "./messages.js";
-import { afterChange, edit, showDesign, showFeatures, showInfo, type FeatureInfo } from "./panels.js";
+import { afterChange, edit, showDesign, showFeatures, showInfo, showSliderValues, type FeatureInfo } from "./panels.js";
 import { wireRecent } from "./recent.js";
 
 /** Switches the tool. */
@@ -32,7 +33,8 @@ export function undo(app: App): void {
 
 function wireFeatureSliders(app: App): void {
   const h = app.h;
-  // One undo step per slider drag: the change is applied when the slider is released.
+  // While a slider moves the selected feature previews with its value; the release makes the
+  // change, one undo step.
   const features = () => JSON.parse(h.features_json()) as FeatureInfo[];
   const apply = (what: (f: FeatureInfo) => string) => {
     const list = features();
@@ -43,14 +45,23 @@ function wireFeatureSliders(app: App): void {
     app.sliderShown.clear();
     edit(app, () => h.edit_feature(selectedFeature(app), change));
   };
+  const preview = (change: () => string) => {
+    const i = selectedFeature(app);
+    if (i < 0) return;
+    h.preview_feature_edit(i, change());
+    showSliderValues(app);
+  };
   const num = (id: string) => Number($<HTMLInputElement>(id).value);
-  $("fe-width").addEventListener("change", () => apply(() => `width:${num("fe-width") / 1000}`));
+  const width = () => `width:${num("fe-width") / 1000}`;
   // Across and along are the feature's own terms; the handle knows which of u and v each is.
   const shift = () => `shift:${num("fe-across")},${num("fe-along")}`;
-  $("fe-across").addEventListener("change", () => apply(shift));
-  $("fe-along").addEventListener("change", () => apply(shift));
-  $("fe-height").addEventListener("change", () => apply(() => `height:${num("fe-height")}`));
-  $("fe-length").addEventListener("change", () => apply(() => `length:${num("fe-length")}`));
+  const height = () => `height:${num("fe-height")}`;
+  const length = () => `length:${num("fe-length")}`;
+  const sliders: [string, () => string][] = [["fe-width", width], ["fe-across", shift], ["fe-along", shift], ["fe-height", height], ["fe-length", length]];
+  for (const [id, change] of sliders) {
+    $(id).addEventListener("input", () => preview(change));
+    $(id).addEventListener("change", () => apply(change));
+  }
 }
 
 function wireProfileEditor(app: App): void {
@@ -105,6 +116,26 @@ function wireMirror(app: App): void {
   );
 }
 
+/** The clean view on or off: the grid and every overlay hidden, to judge the surface. */
+export function toggleCleanView(app: App): void {
+  const on = !(app.design?.clean_view ?? false);
+  app.h.set_clean_view(on);
+  $("clean-view").setAttribute("aria-pressed", String(on));
+  showDesign(app);
+}
+
+/** Turns the view to a named one (animated; see the editor's `turn_view`). */
+export function turnView(app: App, name: string): void {
+  try {
+    app.h.turn_view(name);
+    // Frames while it turns are drawn as fast as while dragging.
+    noteInteraction(app, 0);
+    app.frames.interactingUntil = performance.now() + 400;
+  } catch (err) {
+    showError(app.banner, errorMessage(err));
+  }
+}
+
 export function wireControls(app: App): void {
   const h = app.h;
   wireFiles(app);
@@ -142,5 +173,17 @@ export function wireControls(app: App): void {
     h.set_wireframe((e.target as HTMLInputElement).checked);
   });
   $("fit").addEventListener("click", () => h.fit_view());
+  $("clean-view").addEventListener("click", () => toggleCleanView(app));
+  $("checklist-close").addEventListener("click", () => {
+    $("checklist").hidden = true;
+    try {
+      localStorage.setItem(CHECKLIST_KEY, "dismissed");
+    } catch {
+      // (Storage may be off: the list then comes back with the next visit.)
+    }
+  });
+  for (const b of document.querySelectorAll<HTMLButtonElement>("button.view")) {
+    b.addEventListener("click", () => turnView(app, b.dataset.view ?? "front"));
+  }
   $("error-close").addEventListener("click", () => clearError(app.banner));
 }

@@ -35,6 +35,8 @@ function stateOf(app: App | null, banner: Banner, live: DesignState | null) {
     fast_frames: live?.fast_frames ?? false,
     full_frame_ms: app?.frames.full ?? 0,
     drawn_frames: app?.frames.drawn ?? 0,
+    highlighted_streamline: live?.highlighted_streamline ?? null,
+    clean_view: live?.clean_view ?? false,
   };
 }
 
@@ -62,6 +64,16 @@ export function installHooks(banner: Banner): (app: App) => void {
     saved: () => app?.designs.store.settled() ?? Promise.resolve(),
     /** Destroys the renderer's graphics device, as a driver reset would lose it (tests of the recovery). */
     loseGraphics: () => app?.h.lose_graphics(),
+    /** Constraint stroke `i`'s points in page pixels (x, y pairs), as the view shows it now. */
+    strokePixels: (i: number) => {
+      if (!app) return [];
+      const canvas = document.getElementById("canvas") as HTMLCanvasElement;
+      const r = canvas.getBoundingClientRect();
+      const xy = Array.from(app.h.stroke_pixels(i));
+      const out: [number, number][] = [];
+      for (let j = 0; j + 1 < xy.length; j += 2) out.push([r.left + xy[j] * r.width, r.top + xy[j + 1] * r.height]);
+      return out;
+    },
     /** Sets the orbit angles in radians (deterministic views for tests). */
     setOrbit: (yaw: number, pitch: number) => app?.h.set_orbit(yaw, pitch),
     /** Load benchmark (parse + connectivity) on bytes fetched from `url`; JSON result. */

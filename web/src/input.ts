@@ -3,10 +3,10 @@
 // keyboard shortcuts. A release after a slow solve waits one frame so "Solving…" is painted first.
 
 import type { App } from "./app.js";
-import { setMode, undo } from "./controls.js";
+import { setMode, toggleCleanView, turnView, undo } from "./controls.js";
 import { $, capturePointer, modifiers } from "./dom.js";
 import { noteInteraction } from "./frame.js";
-import { clearError, showError } from "./messages.js";
+import { clearError, showEditorMessage } from "./messages.js";
 import { edit, showDesign, showDrawingProblem, showFeatures, showStrokes } from "./panels.js";
 
 /**
@@ -97,7 +97,7 @@ export function wireCanvas(app: App, canvas: HTMLCanvasElement): void {
     showFeatures(app);
     showStrokes(app);
     const msg = h.message();
-    if (msg) showError(app.banner, msg, true);
+    if (msg || app.banner.fromEditor) showEditorMessage(app.banner, msg, true);
     else if (counts() !== before) clearError(app.banner);
     app.designs.save();
   };
@@ -161,7 +161,16 @@ export function wireKeys(app: App): void {
       edit(app, () => h.redo());
       return;
     }
+    const views: Record<string, [string, string]> = { "1": ["front", "back"], "3": ["right", "left"], "7": ["top", "bottom"] };
+    const view = views[e.key];
+    if (view) {
+      e.preventDefault();
+      turnView(app, view[ctrl ? 1 : 0]);
+      return;
+    }
     if (ctrl) return;
+    if (e.key === "a" || e.key === "A") turnView(app, "along");
+    if (e.key === "c" || e.key === "C") toggleCleanView(app);
     if (e.key === "f" || e.key === "F") h.fit_view();
     if (e.key === "?" || e.key === "h") $("help-overlay").hidden = !$("help-overlay").hidden;
     if (e.key === "Escape") $("help-overlay").hidden = true;

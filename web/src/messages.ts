@@ -11,12 +11,28 @@ export function showError(banner: Banner, message: string, fromStroke = false): 
   if (message.length > MAX_MESSAGE) message = `${message.slice(0, MAX_MESSAGE - 1)}…`;
   banner.last = message;
   banner.fromStroke = fromStroke;
+  banner.fromEditor = false;
   $("error-text").textContent = message;
   $("error-banner").hidden = false;
 }
 
+/**
+ * Shows the handle's message (`message`, "" for none) after a change: a message is shown; with
+ * none, a banner that showed an earlier one goes (the handle clears its message when an edit
+ * succeeds, so what the banner said is no longer so). Other banners (a file, a link) stay.
+ */
+export function showEditorMessage(banner: Banner, message: string, fromStroke = false): void {
+  if (message) {
+    showError(banner, message, fromStroke);
+    banner.fromEditor = true;
+  } else if (banner.fromEditor) {
+    clearError(banner);
+  }
+}
+
 export function clearError(banner: Banner): void {
   banner.fromStroke = false;
+  banner.fromEditor = false;
   $("error-banner").hidden = true;
 }
 

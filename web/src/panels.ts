@@ -2,10 +2,10 @@
 // stroke list and the feature list with the selected feature's sliders and curves. After every
 // document change `afterChange` redraws them, shows the handle's message and autosaves.
 
-import { selectedFeature, type App, type MeshInfo } from "./app.js";
+import { CHECKLIST_KEY, selectedFeature, type App, type MeshInfo } from "./app.js";
 import { drawCurve, drawProfile } from "./curves.js";
 import { $, errorMessage, listButton } from "./dom.js";
-import { showError } from "./messages.js";
+import { showEditorMessage, showError } from "./messages.js";
 import type { DesignState, FeatureState, StrokeState } from "./state.js";
 
 /** A feature as the panel lists it (`Handle.features_json()`). */
@@ -18,11 +18,23 @@ const HINTS: Record<string, string> = {
   u: "Draw a u streamline (red) on the region · Right-drag: pan · Wheel: zoom",
   v: "Draw a v streamline (blue) on the region · Right-drag: pan · Wheel: zoom",
   feature:
-    "Feature: start on a streamline, draw the profile above (or below) it as seen from the side, end on the surface",
+    "Feature: point at a streamline (it turns amber), press A (Along) to see it from the side, then draw the profile from it out (or in, to cut) and back to it",
   section:
-    "Cross-section: look along a feature, start on the surface beside it, draw its section over it, end on the other side",
+    "Cross-section: point at a feature's streamline and press A, or look along the feature; draw from the surface beside it, over it, to the other side",
   paint: "Paint the region of interest with the brush (each drag adds to it) · Right-drag: pan",
 };
+
+/** The hints on a touch screen: gestures instead of buttons and the wheel. */
+const TOUCH_HINTS: Record<string, string> = {
+  navigate: "Drag: orbit · Two fingers: pinch to zoom, drag to pan",
+  region: "Drag from a point on the model to grow the region of interest · Two fingers: zoom and pan",
+  u: "Draw a u streamline (red) on the region · Two fingers: zoom and pan",
+  v: "Draw a v streamline (blue) on the region · Two fingers: zoom and pan",
+  paint: "Paint the region of interest (each drag adds to it) · Two fingers: zoom and pan",
+};
+
+/** Whether the page is used with a finger (no mouse). */
+const touchScreen = typeof matchMedia === "function" && matchMedia("(pointer: coarse)").matches;
 
 const PROFILES = ["bump", "cosine", "ridge", "plateau", "step"];
 
@@ -41,8 +53,7 @@ export function afterChange(app: App): void {
   showDesign(app);
   showFeatures(app);
   showStrokes(app);
-  const msg = app.h.message();
-  if (msg) showError(app.banner, msg);
+  showEditorMessage(app.banner, app.h.message());
   app.designs.save();
 }
 
@@ -96,6 +107,8 @@ export function showDesign(app: App): void {
   $<HTMLButtonElement>("undo").disabled = !design.can_undo && !app.designs.previous;
   $<HTMLButtonElement>("redo").disabled = !design.can_redo;
   $("design-features").textContent = String(design.features);
+  $("clean-view").setAttribute("aria-pressed", String(design.clean_view));
+  showChecklist(app, design);
   $("solving").hidden = !design.solving;
   // The plane's axis and position only matter while mirroring is on.
   $<HTMLSelectElement>("mirror-axis").disabled = design.mirror === null;
@@ -106,9 +119,32 @@ export function showDesign(app: App): void {
   // In Navigate with a feature selected, its box outline can be dragged.
   const boxDrag = design.mode === "navigate" && selectedFeature(app) >= 0 && design.features > 0;
   $("hint").textContent =
-    (HINTS[design.mode] ?? "") +
+    ((touchScreen ? TOUCH_HINTS[design.mode] : undefined) ?? HINTS[design.mode] ?? "") +
     (boxDrag ? " · Drag the green box: a side or end sets width or length, inside moves it, the stem sets height" : "") +
     (drawing && !design.live_preview ? " · Large region: the result updates when the stroke ends" : "");
+}
+
+/**
+ * The first steps' checklist (unless dismissed): each step is ticked as the design has it (a
+ * region, u and v strokes, a feature).
+ */
+function showChecklist(app: App, design: DesignState): void {
+  let dismissed = false;
+  try {
+    dismissed = localStorage.getItem(CHECKLIST_KEY) === "dismissed";
+  } catch {
+    // (Storage off: shown.)
+  }
+  const box = $("checklist");
+  box.hidden = dismissed;
+  if (dismissed) return;
+  const families = (JSON.parse(app.h.strokes_json()) as StrokeInfo[]).map((s) => s.family);
+  const done: Record<string, boolean> = {
+    region: design.has_region,
+    strokes: families.includes("u") && families.includes("v"),
+    feature: design.features > 0,
+  };
+  for (const li of box.querySelectorAll<HTMLLIElement>("li")) li.classList.toggle("done", done[li.dataset.step ?? ""] ?? false);
 }
 
 /** While a constraint stroke is drawn: says in the hint line when it would be refused on release. */
@@ -170,15 +206,43 @@ function showFeatureSliders(app: App, features: FeatureInfo[]): void {
   box.hidden = sel < 0 || !features[sel];
   if (box.hidden) return;
   const f = features[sel];
-  $("feature-edit-title").textContent = `Feature ${sel + 1}`;
+  $("feature-edit-title").textContent = `Selected: ${featureName(f, sel)}`;
   const diag = h.model_size();
   showSlider(app, "fe-width", Math.round(((f.width ?? 0.03 * diag) / diag) * 1000), sel);
   showSlider(app, "fe-across", f.across_offset, sel);
   showSlider(app, "fe-along", f.along_offset, sel);
   showSlider(app, "fe-length", f.length_scale, sel);
   showSlider(app, "fe-height", f.height_scale, sel);
+  showSliderValues(app);
   drawCurve("along-editor", f.along, "draw the height along the feature");
   $<HTMLButtonElement>("along-reset").disabled = f.along_drawn;
+}
+
+/** A length in model units, three significant digits. */
+function units(x: number): string {
+  return x === 0 ? "0" : x.toPrecision(3);
+}
+
+/** The sliders' values as the designer reads them: the width in model units, the height's
+ * factor and the peak it gives, the shifts in half-widths and half-lengths. */
+export function showSliderValues(app: App): void {
+  const num = (id: string) => Number($<HTMLInputElement>(id).value);
+  const diag = app.h.model_size();
+  $("fe-width-value").textContent = units((num("fe-width") / 1000) * diag);
+  $("fe-across-value").textContent = num("fe-across").toFixed(1);
+  $("fe-along-value").textContent = num("fe-along").toFixed(1);
+  $("fe-length-value").textContent = `× ${num("fe-length").toFixed(2)}`;
+  const f = app.design?.selected_feature;
+  const list = JSON.parse(app.h.features_json()) as FeatureInfo[];
+  const peak = f !== null && f !== undefined ? list[f]?.height : null;
+  $("fe-height-value").textContent =
+    `× ${num("fe-height").toFixed(2)}` + (peak !== null && peak !== undefined ? ` (${peak >= 0 ? "+" : ""}${units(peak)})` : "");
+}
+
+/** How the panel names feature `i`: a cut (its height is below the surface) is a cut. */
+function featureName(f: FeatureInfo, i: number): string {
+  const kind = f.height !== null && f.height < 0 ? (f.profile === "step" ? "cut" : `${f.profile === "curve" ? "drawn" : f.profile} cut`) : f.profile === "curve" ? "drawn" : f.profile;
+  return `${i + 1}. ${kind}`;
 }
 
 export function showFeatures(app: App): void {
@@ -200,7 +264,7 @@ export function showFeatures(app: App): void {
     if (i === selectedFeature(app)) li.classList.add("selected");
     const height = f.height === null ? "" : ` ${f.height >= 0 ? "+" : ""}${f.height.toPrecision(2)}`;
     const pair = f.mirror === null ? "" : ` ⇆ ${f.mirror + 1}`;
-    label.textContent = `${i + 1}. ${f.profile === "curve" ? "drawn" : f.profile}${height}${f.family ? ` · ${f.family}` : ""}${pair}`;
+    label.textContent = `${featureName(f, i)}${height}${f.family ? ` · ${f.family}` : ""}${pair}`;
     if (f.mirror !== null) label.title = `Select for the sliders below; mirror image of ${f.mirror + 1}: edits change both`;
     const sel = document.createElement("select");
     sel.dataset.testid = `feature-${i}-profile`;

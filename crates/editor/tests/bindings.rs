@@ -22,6 +22,9 @@ fn has_type(v: &Value, ty: &str) -> bool {
         "[number, number, number]" => v
             .as_array()
             .is_some_and(|a| a.len() == 3 && a.iter().all(Value::is_number)),
+        "{ family: string; index: number }" => v
+            .as_object()
+            .is_some_and(|o| o.len() == 2 && o["family"].is_string() && o["index"].is_number()),
         "Record<string, number>" => v
             .as_object()
             .is_some_and(|o| o.values().all(Value::is_number)),

@@ -466,6 +466,32 @@ impl Handle {
         self.ed.session_json()
     }
 
+    /// Turns the view (animated) to "front", "back", "left", "right", "top", "bottom", or
+    /// "along": the side view of the streamline highlighted in the Feature or Section mode.
+    pub fn turn_view(&mut self, name: &str) -> Result<(), JsError> {
+        let r = self.ed.apply(Command::TurnView(name.to_string()));
+        self.flush();
+        r.map(|_| ()).map_err(|e| JsError::new(&e.0))
+    }
+
+    /// Constraint stroke `i`'s points on the view as shares of its width and height (x, y
+    /// pairs; a point behind the eye is left out), for tests that draw on a stroke.
+    pub fn stroke_pixels(&self, i: usize) -> Vec<f32> {
+        let ed = &self.ed;
+        let (w, h) = ed.viewport();
+        ed.streamlines()
+            .strokes()
+            .get(i)
+            .map(|st| {
+                st.points
+                    .iter()
+                    .filter_map(|p| ed.pixel_of(*p))
+                    .flat_map(|(x, y)| [x / w as f32, y / h as f32])
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+
     /// Sets the orbit angles (radians); for view presets and tests.
     pub fn set_orbit(&mut self, yaw: f32, pitch: f32) {
         self.run(Command::SetOrbit(yaw, pitch));
@@ -527,6 +553,18 @@ impl Handle {
     pub fn edit_feature(&mut self, i: usize, what: &str) {
         self.ed.edit_feature_text(i, what);
         self.flush();
+    }
+
+    /// Shows feature `i` with a change in the text form of [`Handle::edit_feature`] made,
+    /// without keeping it (a slider while it moves; its release calls `edit_feature`).
+    pub fn preview_feature_edit(&mut self, i: usize, what: &str) {
+        self.ed.preview_feature_edit_text(i, what);
+        self.flush();
+    }
+
+    /// The clean view: the grid and every overlay hidden, to judge the surface.
+    pub fn set_clean_view(&mut self, on: bool) {
+        self.run(Command::SetCleanView(on));
     }
 
     /// Streamline grid density (lines across the region), clamped to 2..200.
@@ -621,6 +659,7 @@ impl Handle {
     /// solves a lazily set region's first design, the frame's time may go to preparing the
     /// region instead ([`Editor::prepare_in_frame`]).
     pub fn frame(&mut self) -> bool {
+        self.ed.step_turn();
         if self.ed.prepare_in_frame() {
             return false;
         }

@@ -76,6 +76,8 @@ pub enum Command {
     EditStroke(usize, StrokeEdit),
     /// Change feature `.0` (one undo step; its mirror image follows).
     EditFeature(usize, FeatureEdit),
+    /// Show feature `.0` with an edit made, without keeping it (a slider while it moves).
+    PreviewFeatureEdit(usize, FeatureEdit),
     /// The feature selected in the panel (its box is outlined and can be dragged).
     SelectFeature(Option<usize>),
     /// The constraint stroke highlighted on the model.
@@ -92,12 +94,17 @@ pub enum Command {
     SetWireframe(bool),
     /// Streamline grid density (lines across the region).
     SetGridDensity(f32),
+    /// The clean view: grid and overlays hidden.
+    SetCleanView(bool),
     /// Profile for new features.
     SetFeatureProfile(Profile),
     /// Half-width of new features (fraction of the model's size).
     SetFeatureWidth(f64),
     /// Frame the whole model.
     FitView,
+    /// Turn the view (animated) to a named view: "front", "back", "left", "right", "top",
+    /// "bottom" or "along" (the side view of the highlighted streamline).
+    TurnView(String),
     /// Orbit angles (radians).
     SetOrbit(f32, f32),
     /// The view's size in pixels.
@@ -243,6 +250,7 @@ impl Editor {
             C::RemoveLastStroke => self.remove_last_stroke(),
             C::EditStroke(i, e) => self.edit_stroke(i, e),
             C::EditFeature(i, e) => self.edit_feature(i, e),
+            C::PreviewFeatureEdit(i, e) => self.preview_feature_edit(i, e),
             C::SelectFeature(i) => self.select_feature(i),
             C::HighlightStroke(i) => self.highlight_stroke(i),
             C::SetMirror(on) => self.set_mirror(on),
@@ -251,9 +259,11 @@ impl Editor {
             C::SetShowField(on) => self.set_show_field(on),
             C::SetWireframe(on) => self.set_wireframe(on),
             C::SetGridDensity(n) => self.set_grid_density(n),
+            C::SetCleanView(on) => self.set_clean_view(on),
             C::SetFeatureProfile(p) => self.set_feature_profile(p),
             C::SetFeatureWidth(w) => self.set_feature_width(w),
             C::FitView => self.fit_view(),
+            C::TurnView(name) => self.turn_view(&name)?,
             C::SetOrbit(yaw, pitch) => self.set_orbit(yaw, pitch),
             C::Resize(w, h) => self.set_viewport(w, h),
             C::Open { name, bytes } => {

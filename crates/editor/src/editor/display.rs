@@ -108,6 +108,17 @@ impl Editor {
         if !self.display_on {
             return;
         }
+        if self.clean_view {
+            // Only the stroke being drawn shows over the bare surface.
+            let mut lines = Vec::new();
+            if let Some(d) = &self.drawing {
+                let f32s = |p: &[f64; 3]| p.map(|c| c as f32);
+                push_polyline(&mut lines, d.shown().iter().map(f32s), [0.2, 0.8, 0.3]);
+            }
+            let bold = lines.len();
+            self.pending_lines = Some((lines, bold));
+            return;
+        }
         // The mirror plane's trace on the model, in a neutral violet.
         let mut lines: Vec<LineVertex> = self
             .mirror_section()
@@ -130,6 +141,7 @@ impl Editor {
         // over its red or blue line.
         if let Some(st) = self
             .highlight
+            .or(self.hovered)
             .and_then(|i| self.streamlines.strokes().get(i))
         {
             let lifted = st.points.iter().map(|p| {

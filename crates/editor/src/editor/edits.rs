@@ -5,8 +5,10 @@ use streamform_solver::feature::profile::{piecewise_linear, signed_peak};
 use streamform_solver::feature::Profile;
 use streamform_solver::stroke::Family;
 
+use super::mirror::Mirror;
 use super::{Editor, EditorError, Mode};
-use crate::streamlines::EditError;
+use crate::streamlines::{EditError, Streamlines};
+use streamform_solver::feature::FeatureSpec;
 
 impl Editor {
     /// Changes constraint stroke `i` (remove and smooth are one undo step each).
@@ -51,28 +53,7 @@ impl Editor {
         let diag = self.diagonal;
         let mirror = self.mirror();
         self.change(move |s| {
-            let old = s
-                .features()
-                .get(i)
-                .cloned()
-                .ok_or(EditError::NoFeature(i))?;
-            let mut f = old.clone();
-            let bad = || {
-                EditError::Setting(format!(
-                    "feature {}: {} is not a valid change",
-                    i + 1,
-                    edit.describe()
-                ))
-            };
-            let finite = |p: [f64; 2]| p.iter().all(|x| x.is_finite());
-            // Whether the feature's family is v as resolved: its along offset and scale are then
-            // u's and its across offset v's (unresolved features count as family u).
-            let along_v = s
-                .enabled_rank(i)
-                .and_then(|k| s.edited()?.resolved.get(k))
-                .is_some_and(|r| r.family == Family::V);
             match &edit {
-                FeatureEdit::Toggle => f.enabled = !f.enabled,
                 FeatureEdit::Remove => {
                     let partner = mirror.and_then(|m| m.partner(s.features(), i));
                     let both: Vec<usize> = std::iter::once(i).chain(partner).collect();
@@ -80,60 +61,120 @@ impl Editor {
                 }
                 FeatureEdit::Up => return s.move_feature(i, false),
                 FeatureEdit::Down => return s.move_feature(i, true),
-                FeatureEdit::Profile(p) => f.across = p.clone(),
-                // The height along the feature redrawn, or back to the stroke as drawn.
-                FeatureEdit::AlongDrawn => f.along.clear(),
-                FeatureEdit::Along(points) => {
-                    f.along = streamform_solver::feature::along_curve(points).map_err(|_| bad())?
-                }
-                &FeatureEdit::Width(w) => {
-                    if !(w.is_finite() && w > 0.0) {
-                        return Err(bad());
-                    }
-                    f.width = Some(w.clamp(0.002, 0.3) * diag);
-                }
-                &FeatureEdit::Offset(p) => {
-                    if !finite(p) {
-                        return Err(bad());
-                    }
-                    f.uv_offset = p;
-                }
-                &FeatureEdit::Height(h) => {
-                    if !(h > 0.0 && h <= streamform_solver::feature::MAX_HEIGHT_SCALE) {
-                        return Err(bad());
-                    }
-                    f.height_scale = h;
-                }
-                &FeatureEdit::Shift { across, along } => {
-                    let p = if along_v {
-                        [along, across]
-                    } else {
-                        [across, along]
-                    };
-                    if !finite(p) {
-                        return Err(bad());
-                    }
-                    f.uv_offset = p;
-                }
-                &FeatureEdit::Length(x) => {
-                    let mut p = f.uv_scale;
-                    p[usize::from(!along_v)] = x;
-                    if !(finite(p) && p[0] > 0.0 && p[1] > 0.0) {
-                        return Err(bad());
-                    }
-                    f.uv_scale = p;
-                }
-                &FeatureEdit::Scale(p) => {
-                    if !(finite(p) && p[0] > 0.0 && p[1] > 0.0) {
-                        return Err(bad());
-                    }
-                    f.uv_scale = p;
-                }
+                _ => {}
             }
-            let image = mirror.and_then(|m| m.follow(s, i, &old, &f));
-            s.set_features(std::iter::once((i, f)).chain(image).collect())
+            let changed = changed_features(s, i, &edit, diag, mirror.as_ref())?;
+            s.set_features(changed)
         });
     }
+
+    /// Shows feature `i` with `edit` made (and its mirror image following), without keeping it:
+    /// a slider's value while it moves (its release makes the edit, one undo step). Edits that
+    /// add, remove or reorder features, and any that is refused, show nothing.
+    pub fn preview_feature_edit(&mut self, i: usize, edit: FeatureEdit) {
+        if matches!(
+            edit,
+            FeatureEdit::Remove | FeatureEdit::Up | FeatureEdit::Down | FeatureEdit::Toggle
+        ) || !self.queue.is_empty()
+        {
+            return;
+        }
+        let mirror = self.mirror();
+        let Ok(changed) =
+            changed_features(&self.streamlines, i, &edit, self.diagonal, mirror.as_ref())
+        else {
+            return;
+        };
+        if self.streamlines.preview_changed_features(changed).is_ok() {
+            self.upload();
+        }
+    }
+}
+
+/// Feature `i` with `edit` made, and its mirror image following it: the features to replace.
+/// A change that is not valid (a width that is not positive, a height factor outside (0, 10],
+/// a scale that is not positive, an along curve of fewer than 2 points) is refused.
+fn changed_features(
+    s: &Streamlines,
+    i: usize,
+    edit: &FeatureEdit,
+    diag: f64,
+    mirror: Option<&Mirror>,
+) -> Result<Vec<(usize, FeatureSpec)>, EditError> {
+    let old = s
+        .features()
+        .get(i)
+        .cloned()
+        .ok_or(EditError::NoFeature(i))?;
+    let mut f = old.clone();
+    let bad = || {
+        EditError::Setting(format!(
+            "the selected feature: {} is not a valid change",
+            edit.describe()
+        ))
+    };
+    let finite = |p: [f64; 2]| p.iter().all(|x| x.is_finite());
+    // Whether the feature's family is v as resolved: its along offset and scale are then
+    // u's and its across offset v's (unresolved features count as family u).
+    let along_v = s
+        .enabled_rank(i)
+        .and_then(|k| s.edited()?.resolved.get(k))
+        .is_some_and(|r| r.family == Family::V);
+    match edit {
+        FeatureEdit::Remove | FeatureEdit::Up | FeatureEdit::Down => return Err(bad()),
+        FeatureEdit::Toggle => f.enabled = !f.enabled,
+        FeatureEdit::Profile(p) => f.across = p.clone(),
+        // The height along the feature redrawn, or back to the stroke as drawn.
+        FeatureEdit::AlongDrawn => f.along.clear(),
+        FeatureEdit::Along(points) => {
+            f.along = streamform_solver::feature::along_curve(points).map_err(|_| bad())?
+        }
+        &FeatureEdit::Width(w) => {
+            if !(w.is_finite() && w > 0.0) {
+                return Err(bad());
+            }
+            f.width = Some(w.clamp(0.002, 0.3) * diag);
+        }
+        &FeatureEdit::Offset(p) => {
+            if !finite(p) {
+                return Err(bad());
+            }
+            f.uv_offset = p;
+        }
+        &FeatureEdit::Height(h) => {
+            if !(h > 0.0 && h <= streamform_solver::feature::MAX_HEIGHT_SCALE) {
+                return Err(bad());
+            }
+            f.height_scale = h;
+        }
+        &FeatureEdit::Shift { across, along } => {
+            let p = if along_v {
+                [along, across]
+            } else {
+                [across, along]
+            };
+            if !finite(p) {
+                return Err(bad());
+            }
+            f.uv_offset = p;
+        }
+        &FeatureEdit::Length(x) => {
+            let mut p = f.uv_scale;
+            p[usize::from(!along_v)] = x;
+            if !(finite(p) && p[0] > 0.0 && p[1] > 0.0) {
+                return Err(bad());
+            }
+            f.uv_scale = p;
+        }
+        &FeatureEdit::Scale(p) => {
+            if !(finite(p) && p[0] > 0.0 && p[1] > 0.0) {
+                return Err(bad());
+            }
+            f.uv_scale = p;
+        }
+    }
+    let image = mirror.and_then(|m| m.follow(s, i, &old, &f));
+    Ok(std::iter::once((i, f)).chain(image).collect())
 }
 
 impl Editor {
@@ -143,6 +184,14 @@ impl Editor {
         match StrokeEdit::parse(what) {
             Ok(e) => self.edit_stroke(i, e),
             Err(_) => self.message = format!("there is no stroke {}", i + 1),
+        }
+    }
+
+    /// [`Editor::preview_feature_edit`] from its text form; text that names no valid change
+    /// shows nothing.
+    pub fn preview_feature_edit_text(&mut self, i: usize, what: &str) {
+        if let Ok(e) = FeatureEdit::parse(what) {
+            self.preview_feature_edit(i, e);
         }
     }
 

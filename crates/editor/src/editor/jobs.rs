@@ -181,7 +181,8 @@ impl Editor {
                     if q.record && self.session() != before {
                         self.history.record(before);
                     }
-                    self.message = q.note.take().unwrap_or_default();
+                    let note = self.edit_note.take();
+                    self.message = q.note.take().or(note).unwrap_or_default();
                     self.last_provided = None;
                 }
                 Err(EditError::Deferred(w)) if self.last_provided.as_ref() != Some(&*w) => {
@@ -196,6 +197,7 @@ impl Editor {
                     continue;
                 }
                 Err(e) => {
+                    self.edit_note = None;
                     self.message = e.to_string();
                     // Show the kept design again (a preview may be on display).
                     let _ = self.streamlines.restore();

@@ -24,6 +24,7 @@ pub mod picker;
 mod state;
 mod tools;
 mod view;
+mod views;
 
 use std::collections::VecDeque;
 
@@ -48,6 +49,7 @@ pub use mirror::MirrorAxis;
 pub use state::{typescript_bindings, typescript_fields, DesignState, FeatureState, StrokeState};
 pub use tools::Mode;
 pub use view::view_problem;
+pub use views::{HighlightedStreamline, HOVER_PX, TURN_MS};
 
 use feature_box::BoxDrag;
 use jobs::{InFlight, Queued};
@@ -122,6 +124,17 @@ pub struct Editor {
     no_selection: bool,
     /// The constraint stroke the pointer is over in the panel's list, drawn highlighted.
     highlight: Option<usize>,
+    /// The constraint stroke the pointer is near on the model (Feature and Section modes),
+    /// drawn highlighted; and the last one it was near (what "along" turns to).
+    hovered: Option<usize>,
+    last_hovered: Option<usize>,
+    /// A turn of the view to a named view in progress.
+    turn: Option<views::Turn>,
+    /// The clean view (see [`Editor::set_clean_view`]).
+    clean_view: bool,
+    /// What the edit being made has to tell the designer although it succeeded (shown as the
+    /// message once it is done).
+    edit_note: Option<String>,
     /// Whether the shell runs a solve worker ([`worker::SolveWorker`]).
     worker: bool,
     /// Designs whose last solve took longer than this (ms) are solved in the worker.
@@ -198,6 +211,11 @@ impl Editor {
             mesh_hash: String::new(),
             builtin: true,
             highlight: None,
+            hovered: None,
+            last_hovered: None,
+            turn: None,
+            edit_note: None,
+            clean_view: false,
             mirror: false,
             mirror_axis: 0,
             mirror_normal: [1.0, 0.0, 0.0],
@@ -325,6 +343,9 @@ impl Editor {
     pub fn set_mode(&mut self, mode: Mode) {
         self.mode = mode;
         self.drawing = None;
+        if !matches!(mode, Mode::Feature | Mode::Section) && self.hovered.take().is_some() {
+            self.upload_lines();
+        }
     }
 
     /// What a left drag does now.
@@ -355,12 +376,30 @@ impl Editor {
 
     /// Streamline grid density (lines across the region).
     pub fn grid_density(&self) -> f32 {
-        self.grid_density
+        if self.clean_view {
+            0.0
+        } else {
+            self.grid_density
+        }
+    }
+
+    /// The clean view: the grid, the region's tint and every overlay (strokes, feature boxes,
+    /// the mirror plane, the field) hidden, to judge the surface alone.
+    pub fn set_clean_view(&mut self, on: bool) {
+        if on != self.clean_view {
+            self.clean_view = on;
+            self.upload_lines();
+        }
+    }
+
+    /// Whether the clean view is on.
+    pub fn clean_view(&self) -> bool {
+        self.clean_view
     }
 
     /// Whether a frame should be drawn (something changed since the last one drawn).
     pub fn needs_frame(&self) -> bool {
-        self.dirty
+        self.dirty || self.turn.is_some()
     }
 
     /// A frame was drawn (`true`) or could not be (`false`: it is tried again).

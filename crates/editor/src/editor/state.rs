@@ -11,7 +11,7 @@ use streamform_solver::stroke::Family;
 use super::edits::along_samples;
 use super::mirror::MIRROR_AXES;
 use super::tools::PREVIEW_LIMIT_MS;
-use super::Editor;
+use super::{Editor, HighlightedStreamline};
 
 /// The design and tool state (the page's `state()`; `fast_frames` is the renderer's and is
 /// filled in by the web crate).
@@ -66,6 +66,11 @@ pub struct DesignState {
     /// The last model's opening by step: reading the file (parse and checks), its content
     /// hash, the region, the display (render buffers).
     pub load_ms: BTreeMap<String, f64>,
+    /// The streamline highlighted under the pointer in the Feature and Section modes (a
+    /// feature drawn from there starts on it).
+    pub highlighted_streamline: Option<HighlightedStreamline>,
+    /// Whether the clean view is on (grid and overlays hidden).
+    pub clean_view: bool,
 }
 
 /// A constraint stroke in the panel's list.
@@ -112,6 +117,9 @@ pub struct FeatureState {
     pub along_drawn: bool,
     /// With mirroring on, the index of its mirror image (whose edits follow its own).
     pub mirror: Option<usize>,
+    /// The constraint stroke its source streamline runs on, if it runs on one (its family's,
+    /// within 1% of the model's size at the source's middle).
+    pub follows: Option<usize>,
 }
 
 impl Editor {
@@ -152,6 +160,8 @@ impl Editor {
                 .iter()
                 .map(|&(k, v)| (k.to_string(), v))
                 .collect(),
+            highlighted_streamline: self.highlighted_streamline(),
+            clean_view: self.clean_view,
         }
     }
 
@@ -203,9 +213,36 @@ impl Editor {
                     ),
                     along_drawn: f.along.is_empty(),
                     mirror: mirror.and_then(|m| m.partner(self.streamlines.features(), i)),
+                    follows: resolved.and_then(|r| self.stroke_under(r)),
                 }
             })
             .collect()
+    }
+}
+
+impl Editor {
+    /// The constraint stroke of a resolved feature's family that its source curve's middle
+    /// lies on (within 1% of the model's size).
+    fn stroke_under(&self, r: &streamform_solver::feature::Resolved) -> Option<usize> {
+        let mid = glam::DVec3::from_array(*r.source.get(r.source.len() / 2)?);
+        let near = |w: &[[f64; 3]]| {
+            let (a, b) = (glam::DVec3::from_array(w[0]), glam::DVec3::from_array(w[1]));
+            super::views::closest_on_segment(mid, a, b).distance(mid)
+        };
+        self.streamlines
+            .strokes()
+            .iter()
+            .enumerate()
+            .filter(|(_, st)| st.family == r.family)
+            .map(|(i, st)| {
+                (
+                    i,
+                    st.points.windows(2).map(near).fold(f64::INFINITY, f64::min),
+                )
+            })
+            .filter(|&(_, d)| d <= 0.01 * self.diagonal)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i)
     }
 }
 
@@ -235,6 +272,11 @@ const DESIGN_STATE_TS: &[(&str, &str)] = &[
     ("solving", "boolean"),
     ("features_ms", "number | null"),
     ("load_ms", "Record<string, number>"),
+    (
+        "highlighted_streamline",
+        "{ family: string; index: number } | null",
+    ),
+    ("clean_view", "boolean"),
 ];
 
 /// The TypeScript type of each field of [`StrokeState`].
@@ -261,6 +303,7 @@ const FEATURE_STATE_TS: &[(&str, &str)] = &[
     ("along", "number[]"),
     ("along_drawn", "boolean"),
     ("mirror", "number | null"),
+    ("follows", "number | null"),
 ];
 
 /// The snapshot types and their fields' TypeScript types: what `web/src/bindings.ts` declares

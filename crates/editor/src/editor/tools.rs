@@ -115,6 +115,8 @@ impl Editor {
         device: Option<String>,
         time: Option<f64>,
     ) {
+        // A press ends a turn of the view at once: the stroke is drawn on the view it ends in.
+        self.finish_turn();
         if self.mode == Mode::Navigate && button == 0 && modifiers == 0 && self.box_drag.is_none() {
             if let Some(drag) = self
                 .box_grab_at(x, y)
@@ -123,6 +125,20 @@ impl Editor {
                 self.box_drag = Some(drag);
                 return;
             }
+        }
+        if let Some(d) = self.drawing.take_if(|d| d.id != id) {
+            // A second finger (or pointer) while a stroke is drawn: a pinch or a two-finger
+            // pan, never a stroke. The stroke is dropped, and both pointers navigate.
+            self.drawing_problem = None;
+            if self.queue.is_empty() && self.in_flight.is_none() {
+                let _ = self.streamlines.restore();
+            }
+            self.upload();
+            if let Some(s) = d.samples.last() {
+                self.input.down(d.id, s[0] as f32, s[1] as f32, 0, 0);
+            }
+            self.input.down(id, x, y, button, modifiers);
+            return;
         }
         if self.mode != Mode::Navigate && button == 0 && modifiers == 0 && self.drawing.is_none() {
             // A section is measured against the features as they are now (previews change them).
@@ -327,6 +343,7 @@ impl Editor {
             self.upload_lines();
             return false;
         }
+        self.hover_at(x, y);
         let h = self.viewport.1 as f32;
         let changed = self.input.moved(id, x, y, h, &mut self.camera);
         self.dirty |= changed;
@@ -416,7 +433,14 @@ impl Editor {
                 let targets = self.section_targets.take().unwrap_or_default();
                 Box::new(move |h| {
                     let changed = h.section_changes(&rays, &targets)?;
-                    h.streamlines.set_features(changed)
+                    // The feature the section changed becomes the selected one.
+                    let first = changed.first().map(|c| c.0);
+                    h.streamlines.set_features(changed)?;
+                    if first.is_some() {
+                        h.selected_feature = first;
+                        h.no_selection = false;
+                    }
+                    Ok(())
                 })
             }
             (Mode::Paint, _) => {
@@ -579,7 +603,9 @@ impl Editor {
     ) -> Result<(), EditError> {
         let pen = (input.device.as_str(), input.samples.as_slice());
         let template = self.new_feature(Vec::new(), pen);
-        let stroke = self.streamlines.stroke_from_rays(rays, &template)?;
+        let mut stroke = self.streamlines.stroke_from_rays(rays, &template)?;
+        self.snap_to_highlighted(&mut stroke);
+        self.check_feature_height(&stroke)?;
         let mirror = self.mirror();
         let drawn = self.new_feature(stroke, pen);
         let image = mirror.as_ref().and_then(|m| {
@@ -593,9 +619,58 @@ impl Editor {
             }
             Some(image)
         });
-        let mut all = vec![(drawn, Some(input))];
-        all.extend(image.map(|f| (f, None)));
-        self.streamlines.add_drawn_features(all)
+        let Some(image) = image else {
+            return self
+                .streamlines
+                .add_drawn_features(vec![(drawn, Some(input))]);
+        };
+        let alone = (drawn.clone(), Some(input.clone()));
+        match self
+            .streamlines
+            .add_drawn_features(vec![(drawn, Some(input)), (image, None)])
+        {
+            Err(EditError::Deferred(w)) => Err(EditError::Deferred(w)),
+            Err(_) => {
+                // The mirror image does not fit (its ends are off the region, or no streamline
+                // runs there): the feature drawn is kept alone, and the designer is told.
+                self.streamlines.add_drawn_features(vec![alone])?;
+                self.edit_note = Some(
+ "The feature is kept, without its mirror image: the image falls outside the region (or on no streamline there). Grow the region over the other side to mirror it."
+                        .into(),
+                );
+                Ok(())
+            }
+            Ok(()) => Ok(()),
+        }
+    }
+
+    /// Refuses a feature stroke that rises less than [`MIN_FEATURE_HEIGHT`] of the model's size
+    /// above the line between its ends, along the surface normal there: drawn where the view looks at the surface face-on, its
+    /// profile projects to almost nothing (the designer meant a visible feature).
+    fn check_feature_height(&self, stroke: &[[f64; 3]]) -> Result<(), EditError> {
+        let (Some(a), Some(b)) = (stroke.first(), stroke.last()) else {
+            return Ok(());
+        };
+        let normal = self.normal_along(&[*a, *b]);
+        let (a, b) = (DVec3::from_array(*a), DVec3::from_array(*b));
+        let axis = (b - a).normalize_or_zero();
+        // The height along the surface normal (what the feature displaces by), from the line
+        // between the ends.
+        let peak = stroke
+            .iter()
+            .map(|p| {
+                let d = DVec3::from_array(*p) - a;
+                (d - axis * d.dot(axis)).dot(normal).abs()
+            })
+            .fold(0.0, f64::max);
+        if peak >= MIN_FEATURE_HEIGHT * self.diagonal {
+            return Ok(());
+        }
+        Err(EditError::Setting(format!(
+ "This feature would be almost flat (it rises {} above the surface on a model {} across): the view looks at the surface face-on. Turn the view to see the streamline from the side (Along, or Left / Right), then draw the profile above it.",
+            units(peak),
+            units(self.diagonal)
+        )))
     }
 
     /// The record of how a stroke was drawn: its pointer samples and the camera.
@@ -617,7 +692,9 @@ impl Editor {
     }
 
     /// Paint mode, pointer released: the faces within the brush radius of the painted points,
-    /// added to a painted region, become the region (holes are filled; a non-disc is refused).
+    /// added to the region there is (painted or grown; not the whole disc a model starts
+    /// with), become the region (holes are filled; a
+    /// non-disc is refused); its strokes and features stay.
     /// The brush radius is 4% of the model's size, scaled by the pen's pressure at each point
     /// (0.5x to 1.5x; other devices 1x).
     pub(super) fn finish_paint(
@@ -629,7 +706,12 @@ impl Editor {
         let brush = 0.04 * mesh.diagonal();
         let mut faces: Vec<u32> = match self.streamlines.region_spec() {
             Some(streamform_solver::region::RegionSpec::Faces(f)) => f.clone(),
-            _ => Vec::new(),
+            // All of a disc is where it starts, not a region the designer chose: painting
+            // then marks a region of its own.
+            Some(streamform_solver::region::RegionSpec::All) | None => Vec::new(),
+            Some(spec) => streamform_solver::region::select(mesh, spec)
+                .map(|r| r.faces)
+                .unwrap_or_default(),
         };
         let pts: Vec<(DVec3, f64)> = points
             .iter()
@@ -659,8 +741,22 @@ impl Editor {
         }
         faces.sort_unstable();
         let spec = streamform_solver::region::RegionSpec::Faces(faces);
-        self.streamlines.set_region(mesh, &spec)
+        self.streamlines.grow_region(mesh, &spec)
     }
+}
+
+/// The least height of a drawn feature, as a share of the model's size (see
+/// `Editor::check_feature_height`).
+pub(super) const MIN_FEATURE_HEIGHT: f64 = 0.004;
+
+/// A length in model units with three significant digits.
+pub(super) fn units(x: f64) -> String {
+    let digits = if x > 0.0 {
+        (2 - x.log10().floor() as i32).max(0)
+    } else {
+        0
+    } as usize;
+    format!("{x:.digits$}")
 }
 
 /// Without the worker (solves on the page's thread), a region whose last solve took longer than

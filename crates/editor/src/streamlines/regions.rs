@@ -156,6 +156,20 @@ impl Streamlines {
         Ok(())
     }
 
+    /// Sets a region that holds the one set (a painted addition to it) keeping the strokes and
+    /// features; where they do not suit it, the region alone (as [`Self::set_region`]).
+    pub fn grow_region(&mut self, mesh: &TriMesh, spec: &RegionSpec) -> Result<(), EditError> {
+        let (strokes, features) = (self.strokes.clone(), self.features.clone());
+        if strokes.is_empty() && features.is_empty() {
+            return self.set_region(mesh, spec);
+        }
+        match self.install_region(mesh, spec, strokes, features) {
+            Err(EditError::Deferred(w)) => Err(EditError::Deferred(w)),
+            Err(_) => self.set_region(mesh, spec),
+            Ok(()) => Ok(()),
+        }
+    }
+
     /// Puts a region with strokes and features in place (solving it, or finding its design at
     /// hand, or with deferred region solves asking for it); on error only the designs at hand
     /// may have changed.

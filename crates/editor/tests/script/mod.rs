@@ -195,6 +195,11 @@ impl Handle {
         self.flush();
     }
 
+    pub fn preview_feature_edit(&mut self, i: usize, what: &str) {
+        self.ed.preview_feature_edit_text(i, what);
+        self.flush();
+    }
+
     pub fn set_feature_profile(&mut self, name: &str) -> Result<(), String> {
         let p = Profile::preset(name).map_err(|e| e.to_string())?;
         self.run(Command::SetFeatureProfile(p));

@@ -158,7 +158,7 @@ pub enum FeatureError {
     #[error("feature {}: width and uv scale must be positive", .0 + 1)]
     BadSize(usize),
     /// The scaffold is seen edge-on, so a view ray cannot be projected onto it.
-    #[error("the scaffold is seen edge-on from this view; turn the model so the surface is seen from the side")]
+    #[error("the view looks straight at the surface there, so the stroke cannot give the profile's height; turn the view to see the streamline from the side (Along, or Left / Right), then draw above it")]
     EdgeOn,
     /// A cross-section stroke that does not lie between a feature's ends.
     #[error("feature {}: draw its cross-section between the feature's ends, across it", .0 + 1)]

@@ -1,0 +1,319 @@
+//! A first-time designer's steps, natively: painting after a grown region adds to it, views that
+//! turn to face the model or to look along a streamline, the streamline under the pointer
+//! highlighted in the feature modes, and feature strokes too small or edge-on refused.
+
+mod script;
+
+use script::Handle;
+use streamform_editor::Command;
+
+/// A handle on the 20 x 20 grid (region: all of it) with one u stroke down the middle.
+fn grid_with_stroke() -> Handle {
+    let mut h = Handle::new();
+    h.open_file("grid.obj", script::grid_obj(20).as_bytes())
+        .expect("grid");
+    h.drag("u", 1, &[(400.0, 150.0), (402.0, 300.0), (400.0, 450.0)]);
+    assert_eq!(h.state()["strokes"], 1, "{}", h.message());
+    h
+}
+
+#[test]
+fn the_first_paint_drag_adds_to_the_grown_region_and_keeps_the_strokes() {
+    let mut h = Handle::new();
+    h.open_file("grid.obj", script::grid_obj(20).as_bytes())
+        .expect("grid");
+    let px = |h: &Handle, x: f64, y: f64| h.ed.pixel_of([x, y, 0.0]).expect("in view");
+    let (a, b) = (px(&h, 0.5, 0.5), px(&h, 0.62, 0.5));
+    h.drag("region", 1, &[a, b]);
+    let grown = |h: &Handle| {
+        let spec = h.ed.streamlines().region_spec().expect("a region").clone();
+        streamform_solver::region::select(h.ed.document().mesh(), &spec)
+            .expect("a region")
+            .faces
+    };
+    let before = grown(&h);
+    assert!(before.len() < 800, "a part of the grid: {}", before.len());
+    let u: Vec<_> = [0.46, 0.5, 0.54].iter().map(|&y| px(&h, 0.5, y)).collect();
+    h.drag("u", 2, &u);
+    assert_eq!(h.state()["strokes"], 1, "{}", h.message());
+    // A dab beside the region's edge.
+    let (a, b) = (px(&h, 0.6, 0.5), px(&h, 0.63, 0.5));
+    h.drag("paint", 3, &[a, b]);
+    let after = grown(&h);
+    assert!(
+        before.iter().all(|f| after.contains(f)) && after.len() > before.len(),
+        "the grown region stays and the dab is added: {} -> {} ({})",
+        before.len(),
+        after.len(),
+        h.message()
+    );
+    assert_eq!(h.state()["strokes"], 1, "the stroke stays: {}", h.message());
+}
+
+/// An arch over the unit square, `z = 0.25 sin(pi x)`, as OBJ text (`n x n` quads): a disc whose
+/// top runs along y.
+fn arch_obj(n: usize) -> String {
+    let mut s = String::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            let (x, y) = (i as f64 / n as f64, j as f64 / n as f64);
+            let z = 0.25 * (std::f64::consts::PI * x).sin();
+            s.push_str(&format!("v {x} {y} {z}\n"));
+        }
+    }
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i + 1;
+            let (b, c, d) = (a + 1, a + n + 2, a + n + 1);
+            s.push_str(&format!("f {a} {b} {c}\nf {a} {c} {d}\n"));
+        }
+    }
+    s
+}
+
+fn turn(h: &mut Handle, name: &str) -> Result<(), String> {
+    h.ed.apply(Command::TurnView(name.into()))
+        .map_err(|e| e.0)?;
+    h.ed.finish_turn();
+    Ok(())
+}
+
+fn hover(h: &mut Handle, x: f32, y: f32) -> serde_json::Value {
+    h.pointer_move(9, x, y, None, None);
+    h.state()["highlighted_streamline"].clone()
+}
+
+/// Stroke `i`'s points in view pixels.
+fn stroke_pixels(h: &Handle, i: usize) -> Vec<(f32, f32)> {
+    h.ed.streamlines().strokes()[i]
+        .points
+        .iter()
+        .filter_map(|p| h.ed.pixel_of(*p))
+        .collect()
+}
+
+#[test]
+fn named_views_face_the_model_and_an_unknown_one_is_refused() {
+    let mut h = grid_with_stroke();
+    for (name, back) in [
+        ("front", [0.0, 0.0, 1.0]),
+        ("back", [0.0, 0.0, -1.0]),
+        ("right", [1.0, 0.0, 0.0]),
+        ("left", [-1.0, 0.0, 0.0]),
+    ] {
+        turn(&mut h, name).expect(name);
+        let b = h.ed.camera().back();
+        let d = (b - glam::Vec3::from_array(back)).length();
+        assert!(d < 1e-5, "{name}: {b}");
+        let t = h.ed.camera().target;
+        assert!(
+            (t - glam::Vec3::new(0.5, 0.5, 0.0)).length() < 1e-5,
+            "{name}: centred, {t}"
+        );
+    }
+    turn(&mut h, "top").expect("top");
+    assert!(h.ed.camera().back().y > 0.99);
+    let err = turn(&mut h, "sideways").expect_err("no such view");
+    assert!(err.contains("sideways"), "{err}");
+}
+
+#[test]
+fn a_turn_is_animated_and_a_press_ends_it() {
+    let mut h = grid_with_stroke();
+    let before = h.ed.camera().yaw;
+    h.ed.apply(Command::TurnView("left".into())).expect("turn");
+    assert!(h.ed.needs_frame(), "frames are drawn while the view turns");
+    h.ed.step_turn();
+    assert!(
+        (h.ed.camera().yaw - before).abs() < 0.5,
+        "the view has barely moved yet: {before} -> {}",
+        h.ed.camera().yaw
+    );
+    h.pointer_down(1, 10.0, 10.0, 0, 0, None, None, None);
+    h.pointer_up(1);
+    assert!(!h.ed.step_turn(), "the press ended the turn");
+    assert!(
+        (h.ed.camera().back().x + 1.0).abs() < 1e-5,
+        "at the left view"
+    );
+}
+
+#[test]
+fn the_streamline_under_the_pointer_is_highlighted_in_the_feature_modes_only() {
+    let mut h = grid_with_stroke();
+    let px = stroke_pixels(&h, 0);
+    let (x, y) = px[px.len() / 2];
+    h.set_mode("navigate").expect("mode");
+    assert!(hover(&mut h, x, y).is_null(), "not in Navigate");
+    for mode in ["feature", "section"] {
+        h.set_mode(mode).expect("mode");
+        let hl = hover(&mut h, x + 5.0, y);
+        assert_eq!(hl["family"], "u", "{mode}: {hl}");
+        assert_eq!(hl["index"], 0, "{mode}: {hl}");
+        assert!(hover(&mut h, x + 200.0, y).is_null(), "{mode}: far from it");
+    }
+    hover(&mut h, x, y);
+    h.set_mode("u").expect("mode");
+    assert!(
+        h.state()["highlighted_streamline"].is_null(),
+        "a mode change clears it"
+    );
+}
+
+#[test]
+fn along_needs_a_streamline_pointed_at() {
+    let mut h = grid_with_stroke();
+    let err = turn(&mut h, "along").expect_err("nothing pointed at");
+    assert!(err.contains("Feature"), "{err}");
+}
+
+#[test]
+fn a_feature_drawn_face_on_is_refused_and_one_drawn_along_the_streamline_lands_on_it() {
+    let mut h = Handle::new();
+    h.open_file("arch.obj", arch_obj(24).as_bytes())
+        .expect("arch");
+    h.ed.apply(Command::SetOrbit(0.0, 0.0)).expect("orbit");
+    // A u stroke along the arch's top (y runs along it).
+    let top = |y: f64| h.ed.pixel_of([0.5, y, 0.25]).expect("in view");
+    let pts: Vec<(f32, f32)> = [0.1, 0.5, 0.9].iter().map(|&y| top(y)).collect();
+    h.drag("u", 1, &pts);
+    assert_eq!(h.state()["strokes"], 1, "{}", h.message());
+    // Face-on (the view looks down at the top): a bump drawn over the stroke rises little.
+    let px = stroke_pixels(&h, 0);
+    let n = px.len();
+    let (a, b) = (px[n / 4], px[3 * n / 4]);
+    let mid = ((a.0 + b.0) / 2.0 + 30.0, (a.1 + b.1) / 2.0);
+    h.set_mode("navigate").expect("mode");
+    h.drag("feature", 2, &[a, mid, b]);
+    assert_eq!(h.state()["features"], 0);
+    assert!(h.message().contains("turn the view"), "{}", h.message());
+    // Half-way round, the stroke reaches the surface but rises too little: refused too.
+    h.ed.apply(Command::SetOrbit(0.6, 0.0)).expect("orbit");
+    let px = stroke_pixels(&h, 0);
+    let (a, b) = (px[n / 4], px[3 * n / 4]);
+    let mid = ((a.0 + b.0) / 2.0 + 3.0, (a.1 + b.1) / 2.0);
+    h.drag("feature", 2, &[a, mid, b]);
+    assert_eq!(h.state()["features"], 0, "{}", h.features_json());
+    assert!(h.message().contains("almost flat"), "{}", h.message());
+    h.ed.apply(Command::SetOrbit(0.0, 0.0)).expect("orbit");
+    let px = stroke_pixels(&h, 0);
+    // Pointed at in the Feature mode, then seen along: the stroke is the silhouette.
+    let (x, y) = px[n / 2];
+    assert_eq!(hover(&mut h, x, y)["index"], 0);
+    turn(&mut h, "along").expect("along");
+    let back = h.ed.camera().back();
+    assert!(
+        back.x.abs() > 0.99,
+        "the eye looks across the arch's top: {back}"
+    );
+    let px = stroke_pixels(&h, 0);
+    let n = px.len();
+    let (a, b) = (px[n / 4], px[3 * n / 4]);
+    // Outwards on screen: away from the view's centre (the model's).
+    let (w, hgt) = h.ed.viewport();
+    let centre = (w as f32 / 2.0, hgt as f32 / 2.0);
+    let m = ((a.0 + b.0) / 2.0, (a.1 + b.1) / 2.0);
+    let out = if m.0 < centre.0 { -1.0 } else { 1.0 };
+    // Ends just inside the silhouette (on the surface), the profile 40 px outside it.
+    let inside = |p: (f32, f32)| (p.0 - 2.0 * out, p.1);
+    let peak = (m.0 + 40.0 * out, m.1);
+    assert_eq!(
+        hover(&mut h, a.0, a.1)["index"],
+        0,
+        "highlighted before the press"
+    );
+    h.set_mode("feature").expect("mode");
+    h.pointer_down(3, inside(a).0, inside(a).1, 0, 0, None, None, None);
+    for k in 1..=8 {
+        let t = k as f32 / 8.0;
+        let (p, q) = if t <= 0.5 {
+            (inside(a), peak)
+        } else {
+            (peak, inside(b))
+        };
+        let s = if t <= 0.5 { t * 2.0 } else { t * 2.0 - 1.0 };
+        h.pointer_move(3, p.0 + (q.0 - p.0) * s, p.1 + (q.1 - p.1) * s, None, None);
+    }
+    h.pointer_up(3);
+    assert_eq!(h.state()["features"], 1, "{}", h.message());
+    let f: serde_json::Value = serde_json::from_str(&h.features_json()).expect("JSON");
+    assert_eq!(f[0]["family"], "u", "{}", f[0]);
+    assert_eq!(f[0]["follows"], 0, "{}", f[0]);
+    assert!(f[0]["height"].as_f64().expect("height") > 0.02, "{}", f[0]);
+}
+
+#[test]
+fn a_mirror_image_off_the_region_leaves_the_drawn_feature_with_a_note() {
+    let mut h = Handle::new();
+    h.open_file("arch.obj", arch_obj(24).as_bytes())
+        .expect("arch");
+    h.ed.apply(Command::SetOrbit(0.0, 0.0)).expect("orbit");
+    let px = |h: &Handle, p: [f64; 3]| h.ed.pixel_of(p).expect("in view");
+    let on = |x: f64, y: f64| [x, y, 0.25 * (std::f64::consts::PI * x).sin()];
+    // A region on the arch's top around y = 0.25 that does not reach the mirror plane y = 0.5.
+    let (a, b) = (px(&h, on(0.5, 0.25)), px(&h, on(0.5, 0.47)));
+    h.drag("region", 1, &[a, b]);
+    let u: Vec<_> = [0.17, 0.21, 0.25, 0.29, 0.33]
+        .iter()
+        .map(|&y| px(&h, on(0.5, y)))
+        .collect();
+    let b = u[2];
+    h.drag("u", 2, &u);
+    assert_eq!(h.state()["strokes"], 1, "{}", h.message());
+    h.set_mirror(true);
+    h.set_mirror_axis("y").expect("axis");
+    h.pointer_move(9, b.0, b.1, None, None);
+    h.set_mode("feature").expect("mode");
+    assert_eq!(hover(&mut h, b.0, b.1)["index"], 0);
+    turn(&mut h, "along").expect("along");
+    // Outwards on screen: where the surface normal (+z on the top) points.
+    let pts = h.ed.streamlines().strokes()[0].points.clone();
+    let (p, q) = (pts[1], pts[3]);
+    let (a, b) = (h.ed.pixel_of(p).expect("a"), h.ed.pixel_of(q).expect("b"));
+    let up = h.ed.pixel_of([p[0], p[1], p[2] + 0.05]).expect("up");
+    let out = (up.0 - a.0).signum();
+    let peak = ((a.0 + b.0) / 2.0 + 15.0 * out, (a.1 + b.1) / 2.0);
+    let (a, b) = ((a.0 - 1.0 * out, a.1), (b.0 - 1.0 * out, b.1));
+    let path: Vec<(f32, f32)> = (0..=8)
+        .map(|k| {
+            let t = k as f32 / 8.0;
+            let lift = 1.0 - (2.0 * t - 1.0).powi(2);
+            (
+                a.0 + (b.0 - a.0) * t + (peak.0 - (a.0 + b.0) / 2.0) * lift,
+                a.1 + (b.1 - a.1) * t,
+            )
+        })
+        .collect();
+    h.drag("feature", 3, &path);
+    assert_eq!(h.state()["features"], 1, "{}", h.message());
+    assert!(
+        h.message().contains("without its mirror image"),
+        "{}",
+        h.message()
+    );
+}
+
+#[test]
+fn a_second_finger_while_a_stroke_is_drawn_pinches_and_adds_no_stroke() {
+    let mut h = grid_with_stroke();
+    let before = h.ed.camera().distance;
+    h.set_mode("u").expect("mode");
+    let touch = || Some("touch".to_string());
+    h.pointer_down(1, 300.0, 300.0, 0, 0, Some(0.5), touch(), None);
+    h.pointer_move(1, 300.0, 320.0, Some(0.5), None);
+    h.pointer_down(2, 500.0, 300.0, 0, 0, Some(0.5), touch(), None);
+    // Apart: zoom in.
+    for k in 1..=5 {
+        let d = 10.0 * k as f32;
+        h.pointer_move(1, 300.0 - d, 320.0, Some(0.5), None);
+        h.pointer_move(2, 500.0 + d, 300.0, Some(0.5), None);
+    }
+    h.pointer_up(1);
+    h.pointer_up(2);
+    assert_eq!(h.state()["strokes"], 1, "no stroke added: {}", h.message());
+    assert!(
+        h.ed.camera().distance < before,
+        "the pinch zoomed: {before} -> {}",
+        h.ed.camera().distance
+    );
+}
