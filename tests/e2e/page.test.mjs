@@ -111,18 +111,24 @@ test("export downloads a GLB, OBJ and STL of the model", async () => {
   await page.close();
 });
 
-test("on a phone-sized screen every tool is on screen and the model takes the width", async () => {
+test("on a phone-sized screen every tool is in reach in one row and the model takes the width", async () => {
   const { page, logs } = await openPage(ctx.browser, ctx.server.url);
   await page.setViewportSize({ width: 390, height: 844 });
   await settle(page);
   const ids = ["mode-navigate", "mode-region", "mode-u", "mode-v", "mode-feature", "undo", "redo", "share", "export-glb"];
+  // The tools are one row that scrolls sideways: each comes on screen when scrolled to.
+  const rows = new Set();
   for (const id of ids) {
+    await page.locator(`[data-testid=${id}]`).scrollIntoViewIfNeeded();
     const b = await page.locator(`[data-testid=${id}]`).boundingBox();
-    assert.ok(b && b.x >= 0 && b.x + b.width <= 390 && b.y >= 0 && b.y + b.height <= 844, `${id} at ${JSON.stringify(b)}`);
+    rows.add(Math.round(b.y));
+    // (Within a pixel: sub-pixel scroll positions.)
+    assert.ok(b && b.x >= -1 && b.x + b.width <= 391 && b.y >= 0 && b.y + b.height <= 844, `${id} at ${JSON.stringify(b)}`);
   }
+  assert.equal(rows.size, 1, `one row of tools: ${[...rows]}`);
   const canvas = await page.locator("#canvas").boundingBox();
   const panel = await page.locator(".panel").boundingBox();
-  assert.ok(canvas.width >= 380 && canvas.height >= 200, `canvas ${JSON.stringify(canvas)}`);
+  assert.ok(canvas.width >= 380 && canvas.height >= 0.6 * 844, `canvas ${JSON.stringify(canvas)}`);
   assert.ok(panel.y >= canvas.y + canvas.height - 1, `panel below the model: ${JSON.stringify(panel)}`);
   const s = await canvasStats(page, "phone.png");
   assert.ok(s.coverage > 0.05, `model covers ${(s.coverage * 100).toFixed(1)}% of the canvas`);
