@@ -4,7 +4,7 @@
 import { test } from "node:test";
 import assert from "node:assert/strict";
 import zlib from "node:zlib";
-import { settle, useSiteAndBrowser, drag, demoDesign, canvasStats, idle } from "./helpers.mjs";
+import { settle, useSiteAndBrowser, drag, demoDesign, canvasStats, idle, drawFeatureAlong } from "./helpers.mjs";
 
 const ctx = useSiteAndBrowser();
 
@@ -215,8 +215,8 @@ test("the Content-Security-Policy holds through a full design", async () => {
   assert.match(policy, /script-src 'self' 'wasm-unsafe-eval'/);
   const { cx, cy } = await demoDesign(page);
   assert.equal((await state(page)).worker, true, "the solve worker runs under the policy");
-  await page.locator("[data-testid=mode-feature]").click();
-  await drag(page, [[cx - 50, cy + 60], [cx - 20, cy + 40], [cx + 20, cy + 40], [cx + 50, cy + 60]]);
+  await drawFeatureAlong(page);
+  assert.equal((await state(page)).features, 1, await page.locator("#error-text").innerText());
   await page.locator("[data-testid=mode-navigate]").click();
   await drag(page, [[cx, cy], [cx + 60, cy + 10]]);
   const [download] = await Promise.all([page.waitForEvent("download"), page.locator("[data-testid=export-glb]").click()]);

@@ -199,3 +199,30 @@ export function useSiteAndBrowser() {
   });
   return ctx;
 }
+
+/**
+ * In Feature mode, as a designer draws a feature now: points at constraint stroke `i` (it is
+ * highlighted), turns the view Along it (`A`), and draws a bump from the stroke out of the model
+ * and back. Returns the stroke's page pixels in the side view.
+ */
+export async function drawFeatureAlong(page, i = 0) {
+  await page.locator("[data-testid=mode-feature]").click();
+  const front = await page.evaluate((i) => window.streamform.strokePixels(i), i);
+  const [x, y] = front[Math.floor(front.length / 4)];
+  await page.mouse.move(x, y, { steps: 3 });
+  await page.keyboard.press("a");
+  await page.waitForTimeout(600);
+  await settle(page);
+  const side = await page.evaluate((i) => window.streamform.strokePixels(i), i);
+  const box = await page.locator("#canvas").boundingBox();
+  const n = side.length;
+  const mid = side[Math.floor(n / 2)];
+  const out = mid[0] < box.x + box.width / 2 ? -1 : 1;
+  const a = side[Math.floor(n * 0.35)];
+  const b = side[Math.floor(n * 0.65)];
+  const inside = (p) => [p[0] - 3 * out, p[1]];
+  await page.mouse.move(...inside(a), { steps: 2 });
+  const peak = [(a[0] + b[0]) / 2 + 45 * out, (a[1] + b[1]) / 2];
+  await drag(page, [inside(a), [a[0] + 25 * out, a[1] + (peak[1] - a[1]) * 0.4], peak, [b[0] + 25 * out, b[1] - (b[1] - peak[1]) * 0.4], inside(b)]);
+  return side;
+}
