@@ -803,8 +803,15 @@ fn with_mirroring_a_cross_section_reshapes_the_features_mirror_image_too() {
     let view = (0.0, 1.55);
     h.set_orbit(view.0, view.1);
     h.set_mode("section").expect("mode");
+    // (The mirror image selected: the section's feature becomes the selected one.)
+    h.select_feature(1);
     draw_tent(&mut h, view, 0.3, 0.12, 0.5);
     assert!(h.message().is_empty(), "{}", h.message());
+    assert_eq!(
+        h.state()["selected_feature"],
+        0,
+        "the feature the section changed"
+    );
     let f: serde_json::Value = serde_json::from_str(&h.features_json()).expect("JSON");
     for k in 0..2 {
         assert_eq!(f[k]["profile"], "curve", "feature {k}: {f}");
