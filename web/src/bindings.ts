@@ -8,6 +8,9 @@ export interface DesignState {
   strokes: number;
   shown_strokes: number;
   features: number;
+  features_total: number;
+  patches: number;
+  active_patch: number;
   selected_feature: number | null;
   triangles: number;
   can_undo: boolean;
@@ -51,4 +54,16 @@ export interface FeatureState {
   along: number[];
   along_drawn: boolean;
   mirror: number | null;
+}
+
+export interface PatchState {
+  name: string;
+  enabled: boolean;
+  curl_reduction: boolean;
+  has_region: boolean;
+  strokes: number;
+  features: number;
+  problem: string | null;
+  singular_vertices: number | null;
+  stroke_residual: number | null;
 }

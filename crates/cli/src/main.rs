@@ -166,6 +166,10 @@ enum Command {
         /// Turn curl reduction off (scale s = 1)
         #[arg(long)]
         no_scale: bool,
+        /// For a session of several patches: which one (1-based), designed on the surface the
+        /// patches before it made
+        #[arg(long, value_name = "N")]
+        patch: Option<usize>,
         /// Write the region's mesh with (u,v) as vt / TEXCOORD_0: .obj or .glb
         #[arg(long, value_name = "OUT.obj|OUT.glb")]
         out: Option<String>,
@@ -410,10 +414,12 @@ fn run(command: Command) -> Result<String, String> {
             mesh,
             strokes,
             no_scale,
+            patch,
             out,
         } => param::run(
             &mesh,
             param::Args::new(&strokes, out.as_deref(), !no_scale, true),
+            patch,
         ),
         Command::Edit {
             mesh,

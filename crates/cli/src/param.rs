@@ -1,10 +1,12 @@
 //! `streamform param` (paper section 3: the streamline design, as one JSON report) and
 //! `streamform edit` (section 4: the design plus flow features, exported).
 
+use streamform_editor::patch;
 use streamform_editor::session::Session;
 use streamform_solver::design::{Design, DesignOptions, DesignSolver};
 use streamform_solver::feature::{self, EditOptions};
 use streamform_solver::io::{self, Format};
+use streamform_solver::TriMesh;
 
 use serde_json::{json, Value};
 
@@ -69,9 +71,54 @@ fn write(path: &str, bytes: Vec<u8>) -> Result<(), String> {
     std::fs::write(path, bytes).map_err(|e| format!("cannot write {path}: {e}"))
 }
 
-pub fn run(mesh_path: &str, a: Args) -> Result<String, String> {
+/// The session's only patch, or with `--patch N` its N-th on the surface the earlier made
+/// (`mesh` becomes that surface). A session of several patches needs `--patch`.
+fn pick_patch(
+    mesh: TriMesh,
+    s: Session,
+    patch: Option<usize>,
+) -> Result<(TriMesh, Session), String> {
+    let n = s.patch_count();
+    let k = match patch {
+        None if n == 1 => return Ok((mesh, s)),
+        None => {
+            return Err(format!(
+                "the session has {n} patches; choose one with --patch N (1 to {n})"
+            ))
+        }
+        Some(k) if k == 0 || k > n => {
+            return Err(format!(
+                "--patch {k}: the session has {n} patch{}",
+                if n == 1 { "" } else { "es" }
+            ))
+        }
+        Some(k) => k - 1,
+    };
+    let list = s.patch_list();
+    let earlier = s.with_patches(list[..k].to_vec(), 0);
+    let solved = if k == 0 {
+        Vec::new()
+    } else {
+        applied(&mesh, &earlier)?
+    };
+    let surface = patch::surface_after(&mesh, &solved).clone();
+    Ok((surface, list[k].design.clone()))
+}
+
+/// Every patch of `s` applied in order on `base`; a patch that cannot be applied is an error
+/// naming it.
+fn applied(base: &TriMesh, s: &Session) -> Result<Vec<patch::Solved>, String> {
+    let solved = patch::solve_all(base, s);
+    match solved.iter().find_map(|p| p.problem.clone()) {
+        Some(problem) => Err(problem),
+        None => Ok(solved),
+    }
+}
+
+pub fn run(mesh_path: &str, a: Args, patch: Option<usize>) -> Result<String, String> {
     let mesh = crate::load(mesh_path)?;
     let s = read_session(a.session)?;
+    let (mesh, s) = pick_patch(mesh, s, patch)?;
     let (tris, verts) = (mesh.face_count(), mesh.vertex_count());
     let mut solver = DesignSolver::new(mesh, &s.region).map_err(|e| e.to_string())?;
     let d = solver
@@ -91,6 +138,9 @@ pub fn run(mesh_path: &str, a: Args) -> Result<String, String> {
 pub fn edit(mesh_path: &str, a: Args) -> Result<String, String> {
     let base = crate::load(mesh_path)?;
     let s = read_session(a.session)?;
+    if s.patch_count() > 1 {
+        return edit_patches(base, &s, a);
+    }
     let (tris, verts) = (base.face_count(), base.vertex_count());
     let mut solver = DesignSolver::new(base.clone(), &s.region).map_err(|e| e.to_string())?;
     let d = solver
@@ -127,6 +177,61 @@ pub fn edit(mesh_path: &str, a: Args) -> Result<String, String> {
     Ok(r.to_string())
 }
 
+/// `edit` of a session of several patches: each applied in order on the surface the earlier
+/// made; the report has the counts of the result and one entry per patch.
+fn edit_patches(base: TriMesh, s: &Session, a: Args) -> Result<String, String> {
+    if !a.edit.refine {
+        return Err("--no-refine is for sessions of one patch".into());
+    }
+    let (tris, verts) = (base.face_count(), base.vertex_count());
+    let mut s = s.clone();
+    if !a.design.scale {
+        s.patch.curl_reduction = false;
+        for p in &mut s.others {
+            p.meta.curl_reduction = false;
+        }
+    }
+    let solved = applied(&base, &s)?;
+    let e = patch::last_edited(&solved).ok_or("no patch of the session has a region")?;
+    if let Some(path) = a.out {
+        write_edited(path, e)?;
+    }
+    let patches: Vec<Value> = s
+        .patch_list()
+        .iter()
+        .zip(&solved)
+        .enumerate()
+        .map(|(i, (p, st))| {
+            let q = st.streamlines.quality();
+            json!({"name": patch::display_name(&p.meta, i), "enabled": p.meta.enabled,
+                   "curl_reduction": p.meta.curl_reduction,
+                   "strokes": p.design.strokes.len(), "features": p.design.features.len(),
+                   "singular_vertices": q.map(|q| q.singular_vertices),
+                   "stroke_residual": q.map(|q| q.stroke_residual),
+                   "flipped_triangles": q.map(|q| q.flipped_triangles)})
+        })
+        .collect();
+    Ok(json!({
+        "triangles": tris, "vertices": verts,
+        "edited_triangles": e.mesh.face_count(), "edited_vertices": e.mesh.vertex_count(),
+        "features": patches.iter().map(|p| p["features"].as_u64().unwrap_or(0)).sum::<u64>(),
+        "patches": patches,
+    })
+    .to_string())
+}
+
+fn write_edited(path: &str, e: &feature::Edited) -> Result<(), String> {
+    let fmt = Format::from_name(path)
+        .filter(|f| matches!(f, Format::Obj | Format::Glb | Format::Stl))
+        .ok_or_else(|| format!("{path}: --out must end in .glb, .obj or .stl"))?;
+    let uv = e.full_uv();
+    let uv = (fmt != Format::Stl).then_some(&uv[..]);
+    write(
+        path,
+        io::export(&e.mesh, uv, fmt).map_err(|e| e.to_string())?,
+    )
+}
+
 /// `streamform replay SESSION.json [--mesh MESH] --out OUT`: rebuilds a session saved by the page
 /// (on the built-in model unless `--mesh` is given) and writes the edited mesh.
 pub fn replay(session_path: &str, mesh_path: Option<&str>, out: &str) -> Result<String, String> {
@@ -149,19 +254,31 @@ pub fn replay(session_path: &str, mesh_path: Option<&str>, out: &str) -> Result<
         (None, _) => streamform_solver::demo::bottle(),
     };
     let hash = streamform_editor::session::mesh_hash(&base);
-    let mut st = streamform_editor::Streamlines::default();
-    st.load_session(&base, &s).map_err(|e| e.to_string())?;
-    let e = st.edited().ok_or("the session has no region")?;
+    let solved = if s.patch_count() == 1 {
+        let mut st = streamform_editor::Streamlines::default();
+        st.set_scale(s.patch.curl_reduction);
+        st.load_session(&base, &s).map_err(|e| e.to_string())?;
+        vec![patch::Solved {
+            streamlines: st,
+            problem: None,
+        }]
+    } else {
+        applied(&base, &s)?
+    };
+    let e = patch::last_edited(&solved).ok_or("the session has no region")?;
     let uv = e.full_uv();
     let uv = (fmt != Format::Stl).then_some(&uv[..]);
     write(
         out,
         io::export(&e.mesh, uv, fmt).map_err(|e| e.to_string())?,
     )?;
-    let q = st.quality();
+    let list = s.patch_list();
+    let q = solved.last().and_then(|p| p.streamlines.quality());
     Ok(json!({
         "wrote": out, "triangles": e.mesh.face_count(), "vertices": e.mesh.vertex_count(),
-        "strokes": s.strokes.len(), "features": s.features.len(),
+        "strokes": list.iter().map(|p| p.design.strokes.len()).sum::<usize>(),
+        "features": list.iter().map(|p| p.design.features.len()).sum::<usize>(),
+        "patches": list.len(),
         "mesh_hash": hash,
         "mesh_hash_matches": s.mesh.as_ref().is_none_or(|m| m.hash.is_empty() || m.hash == hash),
         "stroke_residual": q.map(|q| q.stroke_residual),

@@ -7,6 +7,7 @@ pub mod document;
 pub mod editor;
 pub mod history;
 pub mod navigation;
+pub mod patch;
 pub mod render_mesh;
 pub mod session;
 pub mod streamlines;

@@ -26,8 +26,12 @@ use streamform_solver::feature::{Direction, FamilyChoice, FeatureSpec, Profile};
 use streamform_solver::region::RegionSpec;
 use streamform_solver::stroke::{Family, StrokeInput};
 
-/// Newest session version this build reads and the one it writes.
-pub const VERSION: u64 = 1;
+pub use crate::patch::{Patch, PatchMeta, MAX_PATCHES};
+
+/// Newest session version this build reads, and the one it writes for a design of several
+/// patches (or of one patch with a name, switch or setting of its own); a plain one-patch design
+/// is written as version 1, which older builds read.
+pub const VERSION: u64 = 2;
 
 /// Limits against hostile files (a share link is untrusted input).
 const MAX_STROKES: usize = 1000;
@@ -73,6 +77,13 @@ pub struct Session {
     pub stroke_inputs: Vec<Option<PointerInput>>,
     /// How each feature's editing stroke was drawn, by feature index (the same convention).
     pub feature_inputs: Vec<Option<PointerInput>>,
+    /// Name, switch and settings of the patch whose design the fields above hold.
+    pub patch: PatchMeta,
+    /// The design's other patches, in order (see [`crate::patch`]); the one above sits at
+    /// position `active` among them.
+    pub others: Vec<Patch>,
+    /// The position of the patch above in the design (0-based; the one the page edits).
+    pub active: usize,
 }
 
 /// A stroke as the pointer drew it: its samples on the canvas and the camera that saw them.
@@ -205,6 +216,9 @@ impl Default for Session {
             view: None,
             stroke_inputs: Vec::new(),
             feature_inputs: Vec::new(),
+            patch: PatchMeta::default(),
+            others: Vec::new(),
+            active: 0,
         }
     }
 }
@@ -458,24 +472,10 @@ impl Session {
                 ));
             }
         }
-        let mesh = match v.get("mesh") {
-            None | Some(Value::Null) => None,
-            Some(m) => {
-                let s = |k: &str| {
-                    m.get(k)
-                        .and_then(Value::as_str)
-                        .unwrap_or("")
-                        .chars()
-                        .take(200)
-                        .collect::<String>()
-                };
-                Some(MeshRef {
-                    name: s("name"),
-                    hash: s("hash"),
-                    builtin: m.get("builtin").and_then(Value::as_bool).unwrap_or(false),
-                })
-            }
-        };
+        if v.get("patches").is_some() {
+            return crate::patch::parse_patches(v);
+        }
+        let mesh = Self::mesh_ref(v);
         let region = region(v.get("region"))?;
         let list = match v.get("strokes") {
             None => &Vec::new(),
@@ -513,10 +513,7 @@ impl Session {
             .enumerate()
             .map(|(i, f)| input(f, &format!("feature {}", i + 1)))
             .collect::<Result<Vec<_>, _>>()?;
-        let view = match v.get("view") {
-            None | Some(Value::Null) => None,
-            Some(w) => Some(View::from_value(w)?),
-        };
+        let view = Self::view_of(v)?;
         Ok(Self {
             mesh,
             region,
@@ -525,11 +522,47 @@ impl Session {
             view,
             stroke_inputs: trim_inputs(stroke_inputs),
             feature_inputs: trim_inputs(feature_inputs),
+            ..Self::default()
         })
     }
 
-    /// The session as JSON (the format [`Session::parse`] reads).
+    /// The mesh reference of a session object (shared with version 2's reader).
+    pub(crate) fn mesh_ref(v: &Value) -> Option<MeshRef> {
+        let m = v.get("mesh").filter(|m| !m.is_null())?;
+        let s = |k: &str| {
+            m.get(k)
+                .and_then(Value::as_str)
+                .unwrap_or("")
+                .chars()
+                .take(200)
+                .collect::<String>()
+        };
+        Some(MeshRef {
+            name: s("name"),
+            hash: s("hash"),
+            builtin: m.get("builtin").and_then(Value::as_bool).unwrap_or(false),
+        })
+    }
+
+    /// The view of a session object (shared with version 2's reader).
+    pub(crate) fn view_of(v: &Value) -> Result<Option<View>, String> {
+        match v.get("view") {
+            None | Some(Value::Null) => Ok(None),
+            Some(w) => Ok(Some(View::from_value(w)?)),
+        }
+    }
+
+    /// The session as JSON (the format [`Session::parse`] reads): version 1 for a plain
+    /// one-patch design, else version 2 with its `"patches"`.
     pub fn to_value(&self) -> Value {
+        if !self.others.is_empty() || self.patch != PatchMeta::default() {
+            return crate::patch::write_patches(self);
+        }
+        self.design_value()
+    }
+
+    /// The design fields (region, strokes, features) as a version-1 session object.
+    pub(crate) fn design_value(&self) -> Value {
         let region = match &self.region {
             RegionSpec::All => json!("all"),
             RegionSpec::Geodesic { seed, radius } => {
@@ -607,7 +640,7 @@ impl Session {
             })
             .collect();
         let mut v = json!({
-            "app": "streamform", "version": VERSION, "region": region,
+            "app": "streamform", "version": 1, "region": region,
             "strokes": strokes, "features": features,
         });
         if let Some(m) = &self.mesh {

@@ -52,6 +52,7 @@ fn the_typescript_bindings_match_the_snapshot_structs() {
     assert!(state["strokes"].as_u64() >= Some(1), "{}", h.message());
     let strokes: Value = serde_json::from_str(&h.strokes_json()).expect("JSON");
     let features: Value = serde_json::from_str(&h.features_json()).expect("JSON");
+    let patches: Value = serde_json::from_str(&h.patches_json()).expect("JSON");
     let samples = [
         ("DesignState", state),
         ("StrokeState", strokes[0].clone()),
@@ -59,6 +60,7 @@ fn the_typescript_bindings_match_the_snapshot_structs() {
             "FeatureState",
             features.get(0).cloned().unwrap_or(Value::Null),
         ),
+        ("PatchState", patches[0].clone()),
     ];
     let mut checked = 0;
     for ((name, fields), (sample_name, sample)) in typescript_fields().into_iter().zip(samples) {

@@ -11,7 +11,7 @@ pub mod worker;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use streamform_editor::editor::{parse_curve, MeshChange, MirrorAxis, Mode};
+use streamform_editor::editor::{parse_curve, MeshChange, MirrorAxis, Mode, PatchCommand};
 use streamform_editor::{Command, Editor, EditorError, Effect};
 use streamform_solver::feature::Profile;
 use wasm_bindgen::prelude::*;
@@ -401,6 +401,28 @@ impl Handle {
         let a = MirrorAxis::parse(axis).map_err(js)?;
         self.run(Command::SetMirrorAxis(a));
         Ok(())
+    }
+
+    /// Changes the design's patches: "new", "select", "rename" (with `name`), "on", "off",
+    /// "curl-on", "curl-off", "delete", "earlier", "later"; `i` is the patch (0-based). See
+    /// `streamform_editor::editor::PatchCommand`.
+    pub fn patch_command(&mut self, what: &str, i: usize, name: &str) {
+        match PatchCommand::parse(what, i, name) {
+            Ok(c) => {
+                self.run(Command::Patch(c));
+            }
+            Err(e) => {
+                self.ed.say(e.0);
+                self.flush();
+            }
+        }
+    }
+
+    /// The patches as JSON: `[{name, enabled, curl_reduction, has_region, strokes, features,
+    /// problem, singular_vertices, stroke_residual}]` (see
+    /// `streamform_editor::editor::PatchState`).
+    pub fn patches_json(&self) -> String {
+        serde_json::to_string(&self.ed.patch_states()).unwrap_or_default()
     }
 
     /// Constraint strokes as JSON: `[{family, samples, redraw}]` (see

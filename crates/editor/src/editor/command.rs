@@ -8,6 +8,60 @@ use super::{
     DisplayVertex, Editor, EditorError, FeatureEdit, LineVertex, MirrorAxis, Mode, StrokeEdit,
 };
 
+/// A change of the design's patches; indices are 0-based. Each but `Select` is one undo step.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PatchCommand {
+    /// Add an empty patch after the others and select it.
+    New,
+    /// The patch the tools act on.
+    Select(usize),
+    /// Rename a patch ("": its number).
+    Rename(usize, String),
+    /// Switch a patch on or off.
+    SetEnabled(usize, bool),
+    /// A patch's curl-reducing scale on or off.
+    SetCurl(usize, bool),
+    /// Delete a patch.
+    Delete(usize),
+    /// Move a patch one place earlier (`false`) or later.
+    Move(usize, bool),
+}
+
+impl PatchCommand {
+    /// The page's text form: "new", "select", "rename" (with `name`), "on", "off", "curl-on",
+    /// "curl-off", "delete", "earlier", "later"; `i` is the patch (0-based).
+    pub fn parse(what: &str, i: usize, name: &str) -> Result<Self, EditorError> {
+        Ok(match what {
+            "new" => Self::New,
+            "select" => Self::Select(i),
+            "rename" => Self::Rename(i, name.to_string()),
+            "on" => Self::SetEnabled(i, true),
+            "off" => Self::SetEnabled(i, false),
+            "curl-on" => Self::SetCurl(i, true),
+            "curl-off" => Self::SetCurl(i, false),
+            "delete" => Self::Delete(i),
+            "earlier" => Self::Move(i, false),
+            "later" => Self::Move(i, true),
+            other => return Err(EditorError(format!("unknown patch command '{other}'"))),
+        })
+    }
+}
+
+impl Editor {
+    /// Applies a [`PatchCommand`].
+    pub fn patch_command(&mut self, c: PatchCommand) {
+        match c {
+            PatchCommand::New => self.new_patch(),
+            PatchCommand::Select(i) => self.select_patch(i),
+            PatchCommand::Rename(i, name) => self.rename_patch(i, &name),
+            PatchCommand::SetEnabled(i, on) => self.set_patch_enabled(i, on),
+            PatchCommand::SetCurl(i, on) => self.set_patch_curl(i, on),
+            PatchCommand::Delete(i) => self.delete_patch(i),
+            PatchCommand::Move(i, later) => self.move_patch(i, later),
+        }
+    }
+}
+
 /// Something the designer (or the shell on their behalf) did.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Command {
@@ -115,6 +169,8 @@ pub enum Command {
     LoadSession(String),
     /// Restore an autosave: session JSON and history JSON (no undo step).
     RestoreAutosave(String, String),
+    /// A change of the design's patches (see [`PatchCommand`]).
+    Patch(PatchCommand),
     /// The shell runs a solve worker (or it stopped).
     SetWorker(bool),
     /// Solves slower than this (ms) go to the worker.
@@ -264,6 +320,7 @@ impl Editor {
             }
             C::LoadSession(json) => self.load_session(&json)?,
             C::RestoreAutosave(s, h) => self.restore_autosave(&s, &h)?,
+            C::Patch(p) => self.patch_command(p),
             C::SetWorker(on) => self.set_worker(on),
             C::SetWorkerMinMs(ms) => self.set_worker_min_ms(ms),
             C::WorkerReply(bytes) => return Ok(self.finish_job(&bytes)),

@@ -48,8 +48,8 @@ impl Editor {
             .streamlines
             .edited()
             .is_some()
-            .then(|| self.streamlines.display(self.doc.mesh()));
-        let base = self.doc.mesh();
+            .then(|| self.streamlines.display(self.active_surface()));
+        let base = super::patches::surface(&self.doc, &self.patch_solved, self.active);
         let new = display.as_ref().map_or(base, |d| &d.mesh);
         // The same triangles (a live preview): the buffers are updated around the vertices that
         // moved, if any; only the vertex buffer is written, and the triangles too where creases

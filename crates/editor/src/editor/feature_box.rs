@@ -70,7 +70,7 @@ impl Editor {
         let visible = |p: &[f64; 3]| {
             let to = DVec3::from_array(*p) - eye;
             self.base_picker()
-                .ray(self.doc.mesh(), eye, to)
+                .ray(self.active_surface(), eye, to)
                 .is_none_or(|(t, _)| t >= 0.98)
         };
         let at = glam::Vec2::new(x, y);

@@ -178,10 +178,21 @@ impl Editor {
                         self.selected_feature = Some(features);
                         self.no_selection = false;
                     }
-                    if q.record && self.session() != before {
+                    let after = self.session();
+                    if self.active == before.active
+                        && self.patch_specs.len() == before.patch_count()
+                        && after.patch_list()[self.active].design
+                            != before.patch_list()[self.active].design
+                    {
+                        self.reflow_later();
+                    }
+                    if q.record && after != before {
                         self.history.record(before);
                     }
                     self.message = q.note.take().unwrap_or_default();
+                    if let Some(n) = self.patch_note.take() {
+                        self.message = [self.message.as_str(), n.as_str()].join(" ").trim().into();
+                    }
                     self.last_provided = None;
                 }
                 Err(EditError::Deferred(w)) if self.last_provided.as_ref() != Some(&*w) => {
@@ -220,9 +231,11 @@ impl Editor {
                 .streamlines
                 .edited()
                 .is_some_and(|e| e.timings.total > self.worker_min_ms);
-        self.streamlines.set_deferred(self.worker && slow);
+        // Designs of several patches are solved here (each on the surface the earlier made).
+        let worker = self.worker && self.patch_specs.len() == 1;
+        self.streamlines.set_deferred(worker && slow);
         // A new region's first solve (its size not known before) goes to the worker.
-        self.streamlines.set_deferred_regions(self.worker);
+        self.streamlines.set_deferred_regions(worker);
     }
 
     /// Solves here until the next edit (a loaded model, file, link or autosave is solved at
@@ -384,23 +397,29 @@ impl Editor {
         self.switch_mesh_for(s)?;
         let before = self.session();
         let empty = s.strokes.is_empty() && s.features.is_empty();
-        let result = if empty
+        let result = if s.patch_count() > 1 || self.patch_specs.len() > 1 {
+            self.put_patches(s)
+        } else if empty
             && s.region == streamform_solver::region::RegionSpec::All
             && !self.doc.report().is_disc
         {
             self.streamlines.clear();
             Ok(())
         } else {
+            self.streamlines.set_scale(s.patch.curl_reduction);
             self.streamlines.load_session(self.doc.mesh(), s)
         };
         result.map_err(|e| match e {
             EditError::Deferred(strokes) => EditError::Deferred(strokes),
             e => EditError::Setting(format!("could not restore the session: {e}")),
         })?;
+        if s.patch_count() == 1 && self.patch_specs.len() == 1 {
+            self.patch_specs[0].meta = s.patch.clone();
+        }
         if record && self.session() != before {
             self.history.record(before);
         }
-        self.message.clear();
+        self.message = self.patch_note.take().unwrap_or_default();
         Ok(())
     }
 

@@ -19,6 +19,7 @@ mod edits;
 mod feature_box;
 mod jobs;
 mod mirror;
+mod patches;
 mod pen;
 pub mod picker;
 mod state;
@@ -37,7 +38,7 @@ use crate::session::{mesh_hash, MeshRef, Session, View};
 use crate::streamlines::Wanted;
 use crate::{Document, OrbitCamera, Pointers, RenderMesh, Streamlines};
 
-pub use command::{Command, Effect, MeshChange};
+pub use command::{Command, Effect, MeshChange, PatchCommand};
 pub use display::{DisplayVertex, LineVertex};
 pub use edits::{parse_curve, FeatureEdit, StrokeEdit};
 pub use jobs::{
@@ -45,6 +46,7 @@ pub use jobs::{
     WORKER_SOLVE_MS,
 };
 pub use mirror::MirrorAxis;
+pub use patches::PatchState;
 pub use state::{typescript_bindings, typescript_fields, DesignState, FeatureState, StrokeState};
 pub use tools::Mode;
 pub use view::view_problem;
@@ -159,6 +161,15 @@ pub struct Editor {
     shown: Option<(Option<streamform_solver::TriMesh>, RenderMesh)>,
     /// How long the last model took to open, by step (ms; `design_state`'s `load_ms`).
     load_ms: Vec<(&'static str, f64)>,
+    /// The design's patches in order (the active one's design is `streamlines`; its entry here
+    /// is brought up to date when the list is walked).
+    patch_specs: Vec<crate::patch::Patch>,
+    /// Each patch's solves, in order; the active one's slot holds a placeholder.
+    patch_solved: Vec<crate::patch::Solved>,
+    /// The patch the tools act on (0-based).
+    active: usize,
+    /// Why some patches could not be applied (said after the next edit).
+    patch_note: Option<String>,
 }
 
 impl Default for Editor {
@@ -224,7 +235,12 @@ impl Editor {
             load_ms: Vec::new(),
             drawing_problem: None,
             checked_points: 0,
+            patch_specs: Vec::new(),
+            patch_solved: Vec::new(),
+            active: 0,
+            patch_note: None,
         };
+        h.reset_patches();
         h.mesh_hash = mesh_hash(h.doc.mesh());
         h.streamlines.set_lazy_regions(Some(LAZY_REGION_TRIANGLES));
         h.streamlines
@@ -264,7 +280,7 @@ impl Editor {
     /// The edited mesh (or the model, without a region) as GLB, OBJ or STL bytes; GLB and OBJ
     /// carry the (u,v) as texture coordinates.
     pub fn export(&self, format: &str) -> Result<Vec<u8>, EditorError> {
-        let Some(e) = self.streamlines.edited() else {
+        let Some(e) = self.final_edited() else {
             return self
                 .doc
                 .export(format)
@@ -628,6 +644,7 @@ impl Editor {
         let mut times = Vec::new();
         self.solve_here();
         self.streamlines.clear();
+        self.reset_patches();
         self.history.clear();
         // The previous model's display goes before the new one's is made (a large model's would
         // otherwise be held twice at the peak).
@@ -661,13 +678,13 @@ impl Editor {
 
     /// The session with this mesh's reference.
     fn session(&self) -> Session {
-        let mut s = self.streamlines.session();
+        let mut s = self.with_patch_list(self.streamlines.session());
         s.mesh = Some(MeshRef {
             name: self.doc.name().to_string(),
             hash: self.mesh_hash.clone(),
             builtin: self.builtin,
         });
-        if !self.streamlines.has_region() {
+        if !self.streamlines.has_region() && self.patch_count() == 1 {
             s.region = streamform_solver::region::RegionSpec::All;
         }
         s

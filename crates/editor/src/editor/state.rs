@@ -25,8 +25,14 @@ pub struct DesignState {
     pub strokes: usize,
     /// Constraint strokes in the design on display (a preview may show one more).
     pub shown_strokes: usize,
-    /// Features.
+    /// Features of the selected patch.
     pub features: usize,
+    /// Features of every patch.
+    pub features_total: usize,
+    /// Patches of the design.
+    pub patches: usize,
+    /// The selected patch (1-based).
+    pub active_patch: usize,
     /// The selected feature (see [`Editor::selection`]).
     pub selected_feature: Option<usize>,
     /// Triangles on display.
@@ -124,6 +130,9 @@ impl Editor {
             strokes: self.streamlines.strokes().len(),
             shown_strokes: self.streamlines.shown_strokes(),
             features: self.streamlines.features().len(),
+            features_total: self.features_total(),
+            patches: self.patch_count(),
+            active_patch: self.active_patch() + 1,
             selected_feature: self.selection(),
             triangles: self
                 .streamlines
@@ -216,6 +225,9 @@ const DESIGN_STATE_TS: &[(&str, &str)] = &[
     ("strokes", "number"),
     ("shown_strokes", "number"),
     ("features", "number"),
+    ("features_total", "number"),
+    ("patches", "number"),
+    ("active_patch", "number"),
     ("selected_feature", "number | null"),
     ("triangles", "number"),
     ("can_undo", "boolean"),
@@ -263,14 +275,28 @@ const FEATURE_STATE_TS: &[(&str, &str)] = &[
     ("mirror", "number | null"),
 ];
 
+/// The TypeScript type of each field of [`super::PatchState`].
+const PATCH_STATE_TS: &[(&str, &str)] = &[
+    ("name", "string"),
+    ("enabled", "boolean"),
+    ("curl_reduction", "boolean"),
+    ("has_region", "boolean"),
+    ("strokes", "number"),
+    ("features", "number"),
+    ("problem", "string | null"),
+    ("singular_vertices", "number | null"),
+    ("stroke_residual", "number | null"),
+];
+
 /// The snapshot types and their fields' TypeScript types: what `web/src/bindings.ts` declares
 /// (a test checks the tables against the structs' JSON and the file against
 /// [`typescript_bindings`]).
-pub fn typescript_fields() -> [(&'static str, &'static [(&'static str, &'static str)]); 3] {
+pub fn typescript_fields() -> [(&'static str, &'static [(&'static str, &'static str)]); 4] {
     [
         ("DesignState", DESIGN_STATE_TS),
         ("StrokeState", STROKE_STATE_TS),
         ("FeatureState", FEATURE_STATE_TS),
+        ("PatchState", PATCH_STATE_TS),
     ]
 }
 

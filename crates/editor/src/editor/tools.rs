@@ -11,6 +11,7 @@ use streamform_solver::stroke::{Family, StrokeInput};
 
 use super::feature_box::Grab;
 use super::jobs::EditFn;
+use super::patches;
 use super::pen::{event_time, pen_pressure, sample, width_profile, width_scale};
 use super::picker::Picker;
 use super::{Editor, EditorError};
@@ -368,7 +369,10 @@ impl Editor {
             (Mode::Region, Some(seed)) => {
                 let radius = d.radius.max(0.08 * self.diagonal);
                 let spec = RegionSpec::Geodesic { seed, radius };
-                Box::new(move |h| h.streamlines.set_region(h.doc.mesh(), &spec))
+                Box::new(move |h| {
+                    let surface = patches::surface(&h.doc, &h.patch_solved, h.active);
+                    h.streamlines.set_region(surface, &spec)
+                })
             }
             (Mode::U | Mode::V, _) => {
                 let family = if self.mode == Mode::U {
@@ -444,13 +448,14 @@ impl Editor {
     pub(super) fn pick(&self, x: f32, y: f32) -> Option<[f64; 3]> {
         let (o, d) = self.ray(x, y);
         self.base_picker()
-            .ray(self.doc.mesh(), o, d)
+            .ray(self.active_surface(), o, d)
             .map(|(_, p)| p.to_array())
     }
 
     /// Ray queries on the base mesh (made on the first call after a model opened).
     pub(super) fn base_picker(&self) -> &Picker {
-        self.picker.get_or_init(|| Picker::new(self.doc.mesh()))
+        self.picker
+            .get_or_init(|| Picker::new(self.active_surface()))
     }
 
     /// The point under `(x, y)` on the edited region (where features are drawn) as it was when
@@ -625,7 +630,7 @@ impl Editor {
         points: &[[f64; 3]],
         pressures: &[f64],
     ) -> Result<(), EditError> {
-        let mesh = self.doc.mesh();
+        let mesh = patches::surface(&self.doc, &self.patch_solved, self.active);
         let brush = 0.04 * mesh.diagonal();
         let mut faces: Vec<u32> = match self.streamlines.region_spec() {
             Some(streamform_solver::region::RegionSpec::Faces(f)) => f.clone(),

@@ -105,6 +105,9 @@ pub struct Streamlines {
     defer: bool,
     /// The same for a new region's first design.
     defer_regions: bool,
+    /// Designs are solved without paper 3.2's curl-reducing scale (s = 1); such solves are made
+    /// here, not deferred (the worker's jobs use the scale).
+    no_scale: bool,
     /// Designs solved elsewhere or recently on display, with the strokes they were solved for
     /// and their quality (the newest last).
     solved: Vec<Solved>,
@@ -214,7 +217,8 @@ impl Streamlines {
         if let (true, Some(base)) = (fresh, &self.base) {
             self.check_size(base, region)?;
         }
-        let deferring = self.defer || self.remote() || (fresh && self.defer_regions);
+        let deferring =
+            !self.no_scale && (self.defer || self.remote() || (fresh && self.defer_regions));
         let reusable = !(keep && self.design_preview);
         let wanted = Wanted {
             region: region.clone(),
@@ -254,7 +258,9 @@ impl Streamlines {
             Some((s.design, Some(s.quality), s.preview))
         } else {
             let solver = self.solver.as_mut().ok_or(EditError::NoRegion)?;
-            let opts = DesignOptions::default().with_preview(!keep);
+            let opts = DesignOptions::default()
+                .with_preview(!keep)
+                .with_scale(!self.no_scale);
             Some((solver.solve(strokes, opts)?, None, !keep))
         };
         let d = design
@@ -566,6 +572,7 @@ impl Streamlines {
             view: None,
             stroke_inputs: trim_inputs(self.stroke_inputs.clone()),
             feature_inputs: trim_inputs(self.feature_inputs.clone()),
+            ..Session::default()
         }
     }
 

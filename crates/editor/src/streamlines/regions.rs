@@ -174,7 +174,7 @@ impl Streamlines {
         if lazy {
             self.check_size(mesh, spec)?;
         }
-        let deferring = self.defer || self.defer_regions;
+        let deferring = !self.no_scale && (self.defer || self.defer_regions);
         let wanted = Wanted {
             region: spec.clone(),
             features: remote_features(deferring, &features),
@@ -230,7 +230,8 @@ impl Streamlines {
         let (design, quality) = match (solved, &mut prepared) {
             (Some(s), _) => (s.design, s.quality),
             (None, Prepared::Solver(solver)) => {
-                let d = solver.solve(&wanted.strokes, DesignOptions::default())?;
+                let opts = DesignOptions::default().with_scale(!self.no_scale);
+                let d = solver.solve(&wanted.strokes, opts)?;
                 let q = d.quality();
                 (d, q)
             }
@@ -449,6 +450,23 @@ impl Streamlines {
             max_region_faces: self.max_region_faces,
             ..Self::default()
         };
+    }
+
+    /// Solves with paper 3.2's curl-reducing scale (`true`, the default) or without it (s = 1).
+    /// A change drops the designs solved the other way (the next edit solves again).
+    pub fn set_scale(&mut self, on: bool) {
+        if self.no_scale == on {
+            self.no_scale = !on;
+            self.solved.clear();
+            self.design = None;
+            self.design_strokes.clear();
+            self.provided_edit = None;
+        }
+    }
+
+    /// Whether designs are solved with the curl-reducing scale.
+    pub fn scale(&self) -> bool {
+        !self.no_scale
     }
 
     /// Defers solves: an edit whose design is not at hand fails with [`EditError::Deferred`]

@@ -271,6 +271,22 @@ impl Handle {
         serde_json::to_string(&self.ed.feature_list()).expect("JSON")
     }
 
+    pub fn patches_json(&self) -> String {
+        serde_json::to_string(&self.ed.patch_states()).expect("JSON")
+    }
+
+    /// A patch command as the page's handle takes it (see `PatchCommand::parse`); `i` is
+    /// 1-based.
+    pub fn patch(&mut self, what: &str, i: usize, name: &str) {
+        use streamform_editor::editor::PatchCommand;
+        match PatchCommand::parse(what, i.wrapping_sub(1), name) {
+            Ok(c) => {
+                self.run(Command::Patch(c));
+            }
+            Err(e) => self.ed.say(e.0),
+        }
+    }
+
     pub fn strokes_json(&self) -> String {
         serde_json::to_string(&self.ed.stroke_list()).expect("JSON")
     }

@@ -1,0 +1,357 @@
+//! Designs of several patches: applied in order (each on the surface the earlier made), saved as
+//! session version 2, one undo step per edit across patches, patches switched off, deleted and
+//! moved, damaged files refused with the patch named.
+
+mod script;
+
+use script::Handle;
+use serde_json::{json, Value};
+
+/// A flat 32 x 32 grid on the unit square (a disc).
+fn grid() -> Handle {
+    let mut h = Handle::new();
+    h.open_file("grid.obj", script::grid_obj(32).as_bytes())
+        .expect("opens");
+    h
+}
+
+/// A bump of height `height` along y at x = `x`, between y = 0.35 and 0.65 (drawn from
+/// `lift` above the surface).
+fn bump(x: f64, height: f64, lift: f64) -> Value {
+    json!({"stroke": (0..=20).map(|k| {
+        let t = k as f64 / 20.0;
+        let s = (std::f64::consts::PI * t).sin();
+        [x, 0.35 + 0.3 * t, lift + height * s * s]
+    }).collect::<Vec<_>>(), "across": "bump", "width": 0.06})
+}
+
+/// A u stroke along y at x = `x`, at height `z` times the bump's along profile (0: flat).
+fn u_stroke(x: f64, z: f64) -> Value {
+    json!({"family": "u", "points": (0..=40).map(|k| {
+        let y = 0.1 + 0.02 * k as f64;
+        let t = ((y - 0.35) / 0.3).clamp(0.0, 1.0);
+        let s = (std::f64::consts::PI * t).sin();
+        [x, y, z * s * s]
+    }).collect::<Vec<_>>()})
+}
+
+/// Patch 1: the whole grid with a bump at x = 0.25. Patch 2: a disc round (0.75, 0.5) with a
+/// bump at x = 0.75.
+fn two_patches() -> Value {
+    json!({
+        "version": 2, "active": 2,
+        "patches": [
+            {"name": "Left", "region": "all", "strokes": [u_stroke(0.25, 0.0)],
+             "features": [bump(0.25, 0.08, 0.0)]},
+            {"name": "Right", "region": {"seed": [0.75, 0.5, 0.0], "geodesic_radius": 0.3},
+             "strokes": [u_stroke(0.75, 0.0)], "features": [bump(0.75, 0.05, 0.0)]},
+        ]
+    })
+}
+
+/// Largest z of the exported OBJ's vertices with x in `[x0, x1]`.
+fn max_z(h: &Handle, x0: f64, x1: f64) -> f64 {
+    let obj = String::from_utf8(h.export("obj").expect("exports")).expect("text");
+    obj.lines()
+        .filter(|l| l.starts_with("v "))
+        .map(|l| {
+            let n: Vec<f64> = l[2..]
+                .split_whitespace()
+                .map(|x| x.parse().expect("number"))
+                .collect();
+            n
+        })
+        .filter(|p| p[0] >= x0 && p[0] <= x1)
+        .map(|p| p[2])
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Whether two exports are the same bytes (without printing them).
+fn same(a: &[u8], b: &[u8]) -> bool {
+    a == b
+}
+
+fn state(h: &Handle) -> Value {
+    h.state()
+}
+
+#[test]
+fn a_version_1_session_is_one_patch_and_is_written_as_version_1() {
+    let mut h = grid();
+    let v1 = json!({"version": 1, "region": "all", "strokes": [u_stroke(0.25, 0.0)],
+                    "features": [bump(0.25, 0.08, 0.0)]});
+    h.load_session(&v1.to_string()).expect("loads");
+    let s = state(&h);
+    assert_eq!(
+        (s["patches"].as_u64(), s["active_patch"].as_u64()),
+        (Some(1), Some(1))
+    );
+    assert_eq!(s["features_total"], 1);
+    let saved: Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    assert_eq!(saved["version"], 1);
+    assert!(saved.get("patches").is_none(), "{saved}");
+    assert!((max_z(&h, 0.2, 0.3) - 0.08).abs() < 0.01);
+}
+
+#[test]
+fn patches_apply_in_order_and_round_trip_through_version_2() {
+    let mut h = grid();
+    h.load_session(&two_patches().to_string()).expect("loads");
+    let s = state(&h);
+    assert_eq!(s["patches"], 2, "{}", h.message());
+    assert_eq!(s["active_patch"], 2);
+    assert_eq!(
+        (s["features"].as_u64(), s["features_total"].as_u64()),
+        (Some(1), Some(2))
+    );
+    assert_eq!(s["stroke_residual"], 0.0);
+    assert_eq!(s["singular_vertices"], 0);
+    // Both patches' bumps are in the result.
+    assert!(
+        (max_z(&h, 0.2, 0.3) - 0.08).abs() < 0.01,
+        "{}",
+        max_z(&h, 0.2, 0.3)
+    );
+    assert!(
+        (max_z(&h, 0.7, 0.8) - 0.05).abs() < 0.01,
+        "{}",
+        max_z(&h, 0.7, 0.8)
+    );
+    let list: Value = serde_json::from_str(&h.patches_json()).expect("JSON");
+    assert_eq!(list[0]["name"], "Left");
+    assert_eq!(list[1]["name"], "Right");
+    assert_eq!(list[0]["singular_vertices"], 0);
+    assert_eq!(list[1]["stroke_residual"], 0.0);
+
+    let saved = h.session_json();
+    let v: Value = serde_json::from_str(&saved).expect("JSON");
+    assert_eq!(v["version"], 2);
+    assert_eq!(v["patches"].as_array().map(Vec::len), Some(2));
+    assert_eq!(v["active"], 2);
+    let mut again = grid();
+    again.load_session(&saved).expect("loads again");
+    assert!(same(
+        &again.export("obj").expect("exports"),
+        &h.export("obj").expect("exports")
+    ));
+    assert_eq!(again.session_json(), saved);
+}
+
+#[test]
+fn a_later_patch_is_designed_on_the_surface_the_earlier_made() {
+    let mut h = grid();
+    // Patch 2's region is on patch 1's bump; its stroke and feature run on top of it.
+    let mut s = two_patches();
+    // Drawn 0.04 above the flat grid: below patch 1's bump (0.08), so a narrower cut into it.
+    let mut cut = bump(0.25, 0.04, 0.0);
+    cut["width"] = json!(0.03);
+    s["patches"][1] = json!({"name": "On top",
+        "region": {"seed": [0.25, 0.5, 0.08], "geodesic_radius": 0.2},
+        "strokes": [u_stroke(0.25, 0.08)], "features": [cut]});
+    h.load_session(&s.to_string()).expect("loads");
+    assert_eq!(state(&h)["patches"], 2, "{}", h.message());
+    let stacked = max_z(&h, 0.2, 0.3);
+    // The cut went into patch 1's bump: lower than its peak, higher than the cut's own
+    // height on the flat grid (the bump's sides stand beside it).
+    assert!(
+        stacked > 0.045 && stacked < 0.075,
+        "{stacked} {} {}",
+        h.message(),
+        h.patches_json()
+    );
+    // Deleting patch 1: patch 2 re-flows on the flat grid, where its stroke (drawn on the
+    // bump) is off the surface: it is left out, named, and kept in the design.
+    h.patch("delete", 1, "");
+    let s = state(&h);
+    assert_eq!(
+        (s["patches"].as_u64(), s["active_patch"].as_u64()),
+        (Some(1), Some(1))
+    );
+    assert!(
+        h.message().contains("On top could not be applied"),
+        "{}",
+        h.message()
+    );
+    assert!(max_z(&h, 0.0, 1.0).abs() < 1e-12);
+    let v: Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    assert_eq!(
+        v["patches"][0]["features"].as_array().map(Vec::len),
+        Some(1),
+        "{v}"
+    );
+    // One undo step brings patch 1 back, and the stacked result with it.
+    assert!(h.undo());
+    assert_eq!(state(&h)["patches"], 2);
+    assert!((max_z(&h, 0.2, 0.3) - stacked).abs() < 1e-12);
+}
+
+#[test]
+fn new_patches_take_the_edits_and_undo_steps_across_them() {
+    let mut h = grid();
+    let v1 = json!({"version": 1, "region": "all", "strokes": [u_stroke(0.25, 0.0)],
+                    "features": [bump(0.25, 0.08, 0.0)]});
+    h.load_session(&v1.to_string()).expect("loads");
+    let one = h.export("obj").expect("exports");
+    h.patch("new", 0, "");
+    let s = state(&h);
+    assert_eq!(
+        (s["patches"].as_u64(), s["active_patch"].as_u64()),
+        (Some(2), Some(2))
+    );
+    assert_eq!(
+        (s["has_region"].as_bool(), s["strokes"].as_u64()),
+        (Some(false), Some(0))
+    );
+    // A new empty patch changes nothing in the result.
+    assert!(same(&h.export("obj").expect("exports"), &one));
+    // Its design is made through the session of patch 2 (as a region pick and strokes would).
+    let mut s: Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    s["patches"][1] = two_patches()["patches"][1].clone();
+    h.load_session(&s.to_string()).expect("loads");
+    assert!((max_z(&h, 0.7, 0.8) - 0.05).abs() < 0.01);
+    h.patch("rename", 2, "  Right side ");
+    let list: Value = serde_json::from_str(&h.patches_json()).expect("JSON");
+    assert_eq!(list[1]["name"], "Right side");
+    // Selecting is no undo step; each other command is one.
+    h.patch("select", 1, "");
+    assert_eq!(state(&h)["active_patch"], 1);
+    assert_eq!(state(&h)["features"], 1);
+    assert!(h.undo()); // the rename
+    let list: Value = serde_json::from_str(&h.patches_json()).expect("JSON");
+    assert_eq!(list[1]["name"], "Right");
+    assert!(h.undo()); // patch 2's design
+    assert!(max_z(&h, 0.7, 0.8) < 1e-9);
+    assert!(h.undo()); // the new patch
+    assert_eq!(state(&h)["patches"], 1);
+    assert!(same(&h.export("obj").expect("exports"), &one));
+    assert!(h.redo());
+    assert!(h.redo());
+    assert_eq!(state(&h)["patches"], 2);
+    assert!((max_z(&h, 0.7, 0.8) - 0.05).abs() < 0.01);
+}
+
+#[test]
+fn a_patch_switched_off_is_left_out_and_back_on_gives_the_same_mesh() {
+    let mut h = grid();
+    h.load_session(&two_patches().to_string()).expect("loads");
+    let both = h.export("obj").expect("exports");
+    h.patch("off", 2, "");
+    assert!(max_z(&h, 0.7, 0.8) < 1e-9);
+    assert!((max_z(&h, 0.2, 0.3) - 0.08).abs() < 0.01);
+    let v: Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    assert_eq!(v["patches"][1]["enabled"], false);
+    h.patch("on", 2, "");
+    let back = h.export("obj").expect("exports");
+    let lines = |b: &[u8]| {
+        String::from_utf8_lossy(b)
+            .lines()
+            .map(String::from)
+            .collect::<Vec<_>>()
+    };
+    let (a, b) = (lines(&both), lines(&back));
+    let diff: Vec<_> = a.iter().zip(&b).filter(|(x, y)| x != y).take(3).collect();
+    assert!(
+        same(&back, &both),
+        "{} vs {} lines: {diff:?}",
+        a.len(),
+        b.len()
+    );
+    // Moving patch 2 first: it is applied on the flat grid, patch 1 after it (the same result
+    // here, as their regions do not overlap... patch 1's "all" region now includes patch 2's
+    // bump, which it keeps).
+    h.patch("earlier", 2, "");
+    let list: Value = serde_json::from_str(&h.patches_json()).expect("JSON");
+    assert_eq!(list[0]["name"], "Right");
+    assert_eq!(state(&h)["active_patch"], 1);
+    assert!((max_z(&h, 0.7, 0.8) - 0.05).abs() < 0.01);
+    assert!((max_z(&h, 0.2, 0.3) - 0.08).abs() < 0.01);
+}
+
+#[test]
+fn curl_reduction_is_a_setting_of_each_patch() {
+    let mut h = grid();
+    // Two strokes that are not parallel: the field turns, and the scale is not 1.
+    let s = json!({"version": 1, "region": "all", "strokes": [
+        {"family": "u", "points": (0..=10).map(|k| [0.2 + 0.02 * k as f64, 0.1 + 0.08 * k as f64, 0.0]).collect::<Vec<_>>()},
+        {"family": "u", "points": (0..=10).map(|k| [0.8 - 0.01 * k as f64, 0.1 + 0.08 * k as f64, 0.0]).collect::<Vec<_>>()},
+    ]});
+    h.load_session(&s.to_string()).expect("loads");
+    let with = h.export("obj").expect("exports");
+    let q = h.ed.streamlines().quality().expect("solved").clone();
+    assert!(q.scale_max > 1.01 || q.scale_min < 0.99, "{q:?}");
+    h.patch("curl-off", 1, "");
+    let q2 = h.ed.streamlines().quality().expect("solved").clone();
+    assert_eq!((q2.scale_min, q2.scale_max), (1.0, 1.0), "{}", h.message());
+    assert!(!same(&h.export("obj").expect("exports"), &with));
+    let v: Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    assert_eq!(v["version"], 2);
+    assert_eq!(v["patches"][0]["curl_reduction"], false);
+    let mut again = grid();
+    again.load_session(&h.session_json()).expect("loads");
+    assert!(same(
+        &again.export("obj").expect("exports"),
+        &h.export("obj").expect("exports")
+    ));
+    assert!(h.undo());
+    assert!(same(&h.export("obj").expect("exports"), &with));
+}
+
+#[test]
+fn damaged_or_hostile_version_2_files_are_refused_naming_the_patch() {
+    let mut h = grid();
+    h.load_session(&two_patches().to_string()).expect("loads");
+    let before = h.session_json();
+    let mut bad = two_patches();
+    bad["patches"][1]["strokes"][0]["family"] = json!("w");
+    let e = h.load_session(&bad.to_string()).expect_err("refused");
+    assert!(
+        e.contains("patch 2 (\"Right\")") && e.contains("family"),
+        "{e}"
+    );
+    let many = json!({"version": 2, "patches": vec![json!({"region": "all"}); 65]});
+    let e = h.load_session(&many.to_string()).expect_err("refused");
+    assert!(e.contains("65 patches") && e.contains("64"), "{e}");
+    let e = h
+        .load_session(&json!({"version": 2, "patches": [], }).to_string())
+        .expect_err("refused");
+    assert!(e.contains("at least one"), "{e}");
+    let e = h
+        .load_session(&json!({"version": 2, "active": 3, "patches": [{}, {}]}).to_string())
+        .expect_err("refused");
+    assert!(e.contains("active"), "{e}");
+    let e = h
+        .load_session(&json!({"version": 3}).to_string())
+        .expect_err("refused");
+    assert!(e.contains("version 3"), "{e}");
+    // Nothing was lost.
+    assert_eq!(h.session_json(), before);
+}
+
+#[test]
+fn a_patch_that_cannot_be_applied_is_left_out_with_its_name_and_the_others_kept() {
+    let mut h = grid();
+    let mut s = two_patches();
+    // Two faces far apart: not a disc.
+    s["patches"][0]["name"] = json!("Broken");
+    s["patches"][0]["region"] = json!({"faces": [0, 2047]});
+    s["patches"][0]["strokes"] = json!([]);
+    s["patches"][0]["features"] = json!([]);
+    h.load_session(&s.to_string()).expect("loads");
+    let m = h.message();
+    assert!(m.contains("Broken") && m.contains("left out"), "{m}");
+    let list: Value = serde_json::from_str(&h.patches_json()).expect("JSON");
+    assert!(list[0]["problem"]
+        .as_str()
+        .is_some_and(|p| p.contains("Broken")));
+    assert!(list[1]["problem"].is_null());
+    // Patch 2 is applied on the grid as it is; the broken patch stays in the file.
+    assert!((max_z(&h, 0.7, 0.8) - 0.05).abs() < 0.01);
+    let v: Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    assert_eq!(v["patches"][0]["region"]["faces"], json!([0, 2047]));
+    // Too many patches from the panel: the 65th is refused with a message.
+    for _ in 0..70 {
+        h.patch("new", 0, "");
+    }
+    assert_eq!(state(&h)["patches"], 64);
+    assert!(h.message().contains("at most 64"), "{}", h.message());
+}
