@@ -5,7 +5,7 @@
 import { bench_design, bench_features, bench_load } from "./pkg/streamform_web.js";
 import type { App, Banner } from "./app.js";
 import type { FeatureInfo } from "./panels.js";
-import type { DesignState } from "./state.js";
+import type { DesignState, PatchState } from "./state.js";
 
 /** The hook's state: the panel's design state, and `live`, the handle's at this moment. */
 function stateOf(app: App | null, banner: Banner, live: DesignState | null) {
@@ -20,6 +20,9 @@ function stateOf(app: App | null, banner: Banner, live: DesignState | null) {
     vertices: info?.vertices ?? 0,
     strokes: design?.strokes ?? 0,
     features: design?.features ?? 0,
+    features_total: design?.features_total ?? 0,
+    patches: design?.patches ?? 1,
+    active_patch: design?.active_patch ?? 1,
     edited_triangles: design?.triangles ?? 0,
     stroke_residual: design?.stroke_residual ?? null,
     singular_vertices: design?.singular_vertices ?? null,
@@ -54,6 +57,8 @@ export function installHooks(banner: Banner): (app: App) => void {
     },
     /** The features as the panel lists them (profile, width, height, family, uv box). */
     features: () => (app ? (JSON.parse(app.h.features_json()) as FeatureInfo[]) : []),
+    /** The patches as the patch panel lists them (name, on/off, counts, quality, problem). */
+    patches: () => (app ? (JSON.parse(app.h.patches_json()) as PatchState[]) : []),
     /** The session JSON (what Save writes). */
     session: () => app?.h.session_json() ?? null,
     /** The designs kept in the browser, most recently edited first. */

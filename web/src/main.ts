@@ -14,6 +14,8 @@ import { wireCanvas, wireKeys } from "./input.js";
 import { watchLinks } from "./links.js";
 import { clearError, showError, withProgress } from "./messages.js";
 import { afterChange, showDesign, showFeatures, showInfo, showStrokes } from "./panels.js";
+import { wireExamples } from "./examples.js";
+import { showPatches, wirePatches } from "./patches.js";
 import { Designs } from "./persistence.js";
 import { startWorker } from "./worker_client.js";
 
@@ -41,12 +43,15 @@ async function main(): Promise<void> {
   wireCanvas(app, canvas);
   watchGraphics(app, canvas);
   wireControls(app);
+  wirePatches(app);
+  wireExamples(app);
   wireKeys(app);
   startWorker(app);
   showInfo(app, h.info());
   await designs.start(location.hash);
   watchLinks(app);
   showDesign(app);
+  showPatches(app);
   showFeatures(app);
   showStrokes(app);
   loop(app, canvas);

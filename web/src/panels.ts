@@ -6,6 +6,7 @@ import { selectedFeature, type App, type MeshInfo } from "./app.js";
 import { drawCurve, drawProfile } from "./curves.js";
 import { $, errorMessage, listButton } from "./dom.js";
 import { showError } from "./messages.js";
+import { showPatches } from "./patches.js";
 import type { DesignState, FeatureState, StrokeState } from "./state.js";
 
 /** A feature as the panel lists it (`Handle.features_json()`). */
@@ -39,6 +40,7 @@ export function edit(app: App, work: () => unknown): void {
 export function afterChange(app: App): void {
   app.worker.pump();
   showDesign(app);
+  showPatches(app);
   showFeatures(app);
   showStrokes(app);
   const msg = app.h.message();

@@ -2,4 +2,4 @@
 // all JSON): the types are generated from the Rust structs into bindings.ts (a native test keeps
 // the two equal), re-exported here for the shell.
 
-export type { DesignState, FeatureState, StrokeState } from "./bindings.js";
+export type { DesignState, FeatureState, PatchState, StrokeState } from "./bindings.js";

@@ -5,6 +5,7 @@
 pub mod camera;
 pub mod document;
 pub mod editor;
+pub mod examples;
 pub mod history;
 pub mod navigation;
 pub mod patch;

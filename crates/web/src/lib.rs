@@ -418,6 +418,25 @@ impl Handle {
         }
     }
 
+    /// The built-in examples as JSON: `[{id, title}]` (see `streamform_editor::examples`).
+    pub fn examples_json(&self) -> String {
+        let list: Vec<_> = streamform_editor::examples::EXAMPLES
+            .iter()
+            .map(|(id, title, _)| serde_json::json!({"id": id, "title": title}))
+            .collect();
+        serde_json::Value::Array(list).to_string()
+    }
+
+    /// Built-in example `id`: `[session, history]` (JSON texts; the history has one step back
+    /// to an empty design), for the shell to open as a design of its own.
+    pub fn example(&self, id: &str) -> Result<Vec<String>, JsError> {
+        let json = streamform_editor::examples::example(id)
+            .ok_or_else(|| JsError::new(&format!("no example '{id}'")))?;
+        let history =
+            streamform_editor::examples::history_json(json).map_err(|e| JsError::new(&e))?;
+        Ok(vec![json.to_string(), history])
+    }
+
     /// The patches as JSON: `[{name, enabled, curl_reduction, has_region, strokes, features,
     /// problem, singular_vertices, stroke_residual}]` (see
     /// `streamform_editor::editor::PatchState`).

@@ -35,7 +35,7 @@ pub struct DesignState {
     pub active_patch: usize,
     /// The selected feature (see [`Editor::selection`]).
     pub selected_feature: Option<usize>,
-    /// Triangles on display.
+    /// Triangles of the result (every patch applied).
     pub triangles: usize,
     /// Whether there is a step to undo.
     pub can_undo: bool,
@@ -135,8 +135,7 @@ impl Editor {
             active_patch: self.active_patch() + 1,
             selected_feature: self.selection(),
             triangles: self
-                .streamlines
-                .edited()
+                .final_edited()
                 .map_or(self.doc.mesh().face_count(), |e| e.mesh.face_count()),
             can_undo: self.history.can_undo(),
             can_redo: self.history.can_redo(),

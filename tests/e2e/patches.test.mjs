@@ -1,0 +1,168 @@
+// End-to-end: a design of two patches on the demo bottle built with pointer events (the second
+// designed on the surface the first made), reloaded, shared, undone across patches, a patch
+// switched off and on and deleted, and the CLI's replay of the saved session.
+import { test } from "node:test";
+import assert from "node:assert/strict";
+import fs from "node:fs";
+import path from "node:path";
+import { execFileSync } from "node:child_process";
+import { openPage, settle, useSiteAndBrowser, outPath, ROOT, drag, demoDesign, idle } from "./helpers.mjs";
+
+const ctx = useSiteAndBrowser();
+const state = async (page) => {
+  await idle(page);
+  return page.evaluate(() => window.streamform.state());
+};
+const design = async (page) => {
+  await idle(page);
+  const s = JSON.parse(await page.evaluate(() => window.streamform.session()));
+  delete s.view;
+  return JSON.stringify(s);
+};
+const patches = async (page) => JSON.parse(await page.evaluate(() => window.streamform.session())).patches;
+
+/** A feature drawn from a side view (orbit `yaw`) along a streamline, bulging `dx` pixels. */
+async function feature(page, yaw, cx, cy, dx) {
+  await page.evaluate((yaw) => window.streamform.setOrbit(yaw, 0.1), yaw);
+  await settle(page);
+  await page.locator("[data-testid=mode-feature]").click();
+  const pts = [];
+  for (let k = 0; k <= 24; k++) {
+    const t = k / 24;
+    pts.push([cx + dx * Math.sin(Math.PI * t) ** 2, cy - 10 + 110 * t]);
+  }
+  await drag(page, pts);
+}
+
+/** Clicks Undo (`back`) or Redo `n` times. */
+async function steps(page, back, n) {
+  for (let i = 0; i < n; i++) {
+    await page.locator(`[data-testid=${back ? "undo" : "redo"}]`).click();
+    await idle(page);
+  }
+}
+
+test("two patches: built, reloaded, shared, undone across patches, switched off, deleted, replayed", async () => {
+  const { page, logs } = await openPage(ctx.browser, ctx.server.url);
+  await settle(page);
+  // Patch 1: the front of the bottle, three strokes and a bulge.
+  const { cx, cy } = await demoDesign(page);
+  await feature(page, 1.1, cx, cy, 70);
+  let s = await state(page);
+  assert.equal(s.features, 1, await page.locator("#error-text").innerText());
+  assert.equal((await page.locator("[data-testid=patch-list] li").count()), 1);
+  const oneTriangles = s.edited_triangles;
+
+  // Patch 2: the back of the bottle, on the surface patch 1 made.
+  await page.locator("[data-testid=patch-new]").click();
+  s = await state(page);
+  assert.deepEqual([s.patches, s.active_patch, s.strokes, s.features, s.features_total], [2, 2, 0, 0, 1]);
+  await page.evaluate(() => window.streamform.setOrbit(Math.PI, 0.1));
+  await settle(page);
+  await page.locator("[data-testid=mode-region]").click();
+  await drag(page, [[cx, cy + 40], [cx + 80, cy + 40], [cx + 150, cy + 40]]);
+  await page.locator("[data-testid=mode-u]").click();
+  await drag(page, [[cx - 50, cy - 40], [cx - 48, cy + 40], [cx - 50, cy + 120]]);
+  await drag(page, [[cx + 50, cy - 40], [cx + 48, cy + 40], [cx + 50, cy + 120]]);
+  s = await state(page);
+  assert.equal(s.strokes, 2, await page.locator("#error-text").innerText());
+  assert.ok(s.stroke_residual <= 1e-9 && s.singular_vertices === 0, JSON.stringify(s));
+  await feature(page, Math.PI + 1.1, cx, cy, 70);
+  s = await state(page);
+  assert.deepEqual([s.patches, s.active_patch, s.features, s.features_total], [2, 2, 1, 2], await page.locator("#error-text").innerText());
+  assert.ok(s.edited_triangles > oneTriangles, "patch 2's feature refined patch 1's result further");
+  const list = await page.evaluate(() => window.streamform.patches());
+  for (const p of list) assert.ok(p.stroke_residual === 0 && p.singular_vertices === 0, JSON.stringify(p));
+  assert.equal((await page.locator("[data-testid=patch-list] li").count()), 2);
+  await page.locator("#canvas").screenshot({ path: outPath("patches-two.png") });
+  const full = await design(page);
+  assert.equal(JSON.parse(full).version, 2);
+
+  // Selecting patch 1 from the list: its strokes and features are the panel's.
+  await page.locator("[data-testid=patch-1] span").click();
+  s = await state(page);
+  assert.deepEqual([s.active_patch, s.strokes, s.features, s.features_total], [1, 3, 1, 2]);
+
+  // Reload: the autosave restores both patches.
+  await page.evaluate(() => window.streamform.saved());
+  await page.reload();
+  await page.waitForFunction(() => document.body.dataset.ready === "true", null, { timeout: 60_000 });
+  s = await state(page);
+  assert.deepEqual([s.patches, s.features_total], [2, 2]);
+  assert.equal((await patches(page))[1].features.length, 1);
+
+  // The share link opens the same design in a fresh context.
+  await page.locator("[data-testid=share]").click();
+  await page.locator("[data-testid=share-box]").waitFor({ state: "visible" });
+  const url = await page.locator("[data-testid=share-url]").inputValue();
+  console.log(`share link of two patches: ${url.length} characters`);
+  await page.locator("#share-close").click();
+  const fresh = await ctx.browser.newContext({ viewport: { width: 1280, height: 800 } });
+  const other = await fresh.newPage();
+  await other.goto(url);
+  await other.waitForFunction(() => document.body.dataset.ready === "true", null, { timeout: 60_000 });
+  const so = await state(other);
+  assert.deepEqual([so.patches, so.features_total, so.edited_triangles], [2, 2, s.edited_triangles]);
+  await fresh.close();
+
+  // The CLI's replay of the saved session gives the page's export.
+  const sessionPath = outPath("patches.streamform.json");
+  fs.writeFileSync(sessionPath, await page.evaluate(() => window.streamform.session()));
+  const [download] = await Promise.all([page.waitForEvent("download"), page.locator("[data-testid=export-obj]").click()]);
+  const browserObj = outPath("patches-browser.obj");
+  await download.saveAs(browserObj);
+  const replayObj = outPath("patches-replayed.obj");
+  const cli = path.join(ROOT, "target/release/streamform");
+  const report = JSON.parse(execFileSync(cli, ["replay", sessionPath, "--out", replayObj]).toString());
+  assert.equal(report.patches, 2);
+  const verts = (f) => fs.readFileSync(f, "utf8").split("\n").filter((l) => l.startsWith("v ")).map((l) => l.split(/\s+/).slice(1, 4).map(Number));
+  const a = verts(browserObj);
+  const b = verts(replayObj);
+  assert.equal(a.length, b.length, "same vertex count");
+  let worst = 0;
+  const lo = [Infinity, Infinity, Infinity];
+  const hi = [-Infinity, -Infinity, -Infinity];
+  for (let i = 0; i < a.length; i++) {
+    for (let k = 0; k < 3; k++) {
+      lo[k] = Math.min(lo[k], a[i][k]);
+      hi[k] = Math.max(hi[k], a[i][k]);
+      worst = Math.max(worst, Math.abs(a[i][k] - b[i][k]));
+    }
+  }
+  const diag = Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
+  console.log(`replay of two patches: ${a.length} vertices, max difference ${worst.toExponential(2)}`);
+  assert.ok(worst <= 1e-9 * diag, `replay within 1e-9 of the diagonal: ${worst}`);
+
+  // Patch 2 off: its feature leaves the result; on again: the same result as before.
+  await page.locator("[data-testid=patch-2-on]").click();
+  s = await state(page);
+  assert.equal(s.edited_triangles, oneTriangles);
+  await page.locator("[data-testid=patch-2-on]").click();
+  assert.equal(await design(page), full.replace('"active":2', '"active":1'));
+
+  // Undo across patches: back through patch 2's feature, strokes, region and creation, then
+  // patch 1's feature; redo brings them all back.
+  await steps(page, true, 2); // the switch off and on
+  await page.locator("[data-testid=patch-2] span").click();
+  const undone = [];
+  for (let i = 0; i < 6; i++) {
+    await steps(page, true, 1);
+    const t = await state(page);
+    undone.push([t.patches, t.features_total]);
+  }
+  assert.deepEqual(undone, [[2, 1], [2, 1], [2, 1], [2, 1], [1, 1], [1, 0]]);
+  await steps(page, false, 6);
+  s = await state(page);
+  assert.deepEqual([s.patches, s.features_total], [2, 2]);
+
+  // Deleting patch 1: patch 2 re-flows on the bare bottle (its region is on the back).
+  await page.locator("[data-testid=patch-1-delete]").click();
+  s = await state(page);
+  assert.deepEqual([s.patches, s.active_patch, s.features_total], [1, 1, 1], await page.locator("#error-text").innerText());
+  const left = JSON.parse(await design(page));
+  assert.equal(left.version, 1, "one plain patch is written as version 1");
+  assert.equal(left.features.length, 1);
+  assert.equal(s.stroke_residual, 0);
+  assert.ok(!logs.some((l) => l.startsWith("pageerror")), logs.join("\n"));
+  await page.close();
+});
