@@ -166,3 +166,32 @@ test("two patches: built, reloaded, shared, undone across patches, switched off,
   assert.ok(!logs.some((l) => l.startsWith("pageerror")), logs.join("\n"));
   await page.close();
 });
+
+test("an example opens in one go, is editable, and Undo goes back to an empty bottle", async () => {
+  const fresh = await ctx.browser.newContext({ viewport: { width: 1280, height: 800 } });
+  const page = await fresh.newPage();
+  await page.goto(`${ctx.server.url}?backend=gl`);
+  await page.waitForFunction(() => document.body.dataset.ready === "true", null, { timeout: 60_000 });
+  // A first-time visitor is offered the examples.
+  assert.equal(await page.locator("[data-testid=examples-hint]").isVisible(), true);
+  const ids = await page.locator("[data-testid=examples] option").evaluateAll((os) => os.map((o) => o.value).filter(Boolean));
+  assert.ok(ids.length >= 2, JSON.stringify(ids));
+  for (const id of ids) {
+    await page.locator("[data-testid=examples]").selectOption(id);
+    let s = await state(page);
+    assert.ok(s.patches >= 2 && s.features_total >= 2, `${id}: ${JSON.stringify(s)}`);
+    const list = await page.evaluate(() => window.streamform.patches());
+    for (const p of list) assert.ok(p.stroke_residual === 0 && p.singular_vertices === 0 && !p.problem, `${id}: ${JSON.stringify(p)}`);
+    assert.equal(await page.locator("[data-testid=patch-list] li").count(), s.patches);
+    await page.locator("#canvas").screenshot({ path: outPath(`example-${id}.png`) });
+    // Editable: its first patch switched off and on again.
+    await page.locator("[data-testid=patch-1-on]").click();
+    assert.equal((await state(page)).features_total, s.features_total);
+    await page.locator("[data-testid=patch-1-on]").click();
+    await steps(page, true, 3);
+    s = await state(page);
+    assert.deepEqual([s.patches, s.features_total, s.strokes, s.has_region], [1, 0, 0, false], id);
+    assert.equal(await page.locator("[data-testid=examples-hint]").isVisible(), false, "an example's design is kept: not a first visit any more");
+  }
+  await fresh.close();
+});

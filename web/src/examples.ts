@@ -35,9 +35,11 @@ export function wireExamples(app: App): void {
   });
 }
 
-/** Shows the hint while nothing is kept in this browser and the design is empty. */
+/** Shows the hint while no design with strokes or features is kept in this browser and the one
+ * shown is empty. */
 export function showExamplesHint(app: App): void {
   const d = app.design;
   const empty = !d || (d.features_total === 0 && d.strokes === 0 && d.patches === 1);
-  $("examples-hint").hidden = !(empty && app.designs.recent().length <= 1);
+  const firstVisit = app.designs.recent().every((r) => r.strokes === 0 && r.features === 0);
+  $("examples-hint").hidden = !(empty && firstVisit);
 }

@@ -48,11 +48,16 @@ function contentKey(session: string): string {
 
 function counts(session: string): { strokes: number; features: number; mesh: MeshRef } {
   try {
-    const v = JSON.parse(session.replace(/^\uFEFF/, "")) as { strokes?: unknown[]; features?: unknown[]; mesh?: Partial<MeshRef> };
+    type Design = { strokes?: unknown[]; features?: unknown[] };
+    const v = JSON.parse(session.replace(/^\uFEFF/, "")) as Design & { patches?: Design[]; mesh?: Partial<MeshRef> };
     const mesh = v.mesh ?? {};
+    // A design of several patches (session version 2) counts every patch's.
+    const designs: Design[] = Array.isArray(v.patches) ? v.patches : [v];
+    const count = (k: "strokes" | "features") =>
+      designs.reduce((n, d) => n + (Array.isArray(d?.[k]) ? (d[k] as unknown[]).length : 0), 0);
     return {
-      strokes: Array.isArray(v.strokes) ? v.strokes.length : 0,
-      features: Array.isArray(v.features) ? v.features.length : 0,
+      strokes: count("strokes"),
+      features: count("features"),
       mesh: { name: String(mesh.name ?? ""), hash: String(mesh.hash ?? ""), builtin: mesh.builtin === true },
     };
   } catch {
