@@ -16,6 +16,8 @@
 //!    "view": {"yaw": a, "pitch": b, "distance": d, "target": [x,y,z]},
 //!    "fov_y": radians, "viewport": [width, height]}
 //! ```
+//! That is version 1, a design of one patch; version 2 holds several patches (each the fields
+//! above with a name, an on/off switch and its curl-reduction setting): see [`crate::patch`].
 //! `points` (the surface samples) are what the design is computed from, so a session replays
 //! exactly; `input` records the drawing itself.
 //! Parsing validates shapes and numbers and says where a file is wrong; the solver validates the
