@@ -6,6 +6,7 @@ import { CHECKLIST_KEY, selectedFeature, type App, type MeshInfo } from "./app.j
 import { drawCurve, drawProfile } from "./curves.js";
 import { $, errorMessage, listButton } from "./dom.js";
 import { showEditorMessage, showError } from "./messages.js";
+import { showPatches } from "./patches.js";
 import type { DesignState, FeatureState, StrokeState } from "./state.js";
 
 /** A feature as the panel lists it (`Handle.features_json()`). */
@@ -51,6 +52,7 @@ export function edit(app: App, work: () => unknown): void {
 export function afterChange(app: App): void {
   app.worker.pump();
   showDesign(app);
+  showPatches(app);
   showFeatures(app);
   showStrokes(app);
   showEditorMessage(app.banner, app.h.message());

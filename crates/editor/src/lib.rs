@@ -5,8 +5,10 @@
 pub mod camera;
 pub mod document;
 pub mod editor;
+pub mod examples;
 pub mod history;
 pub mod navigation;
+pub mod patch;
 pub mod render_mesh;
 pub mod session;
 pub mod streamlines;

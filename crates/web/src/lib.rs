@@ -11,7 +11,7 @@ pub mod worker;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use streamform_editor::editor::{parse_curve, MeshChange, MirrorAxis, Mode};
+use streamform_editor::editor::{parse_curve, MeshChange, MirrorAxis, Mode, PatchCommand};
 use streamform_editor::{Command, Editor, EditorError, Effect};
 use streamform_solver::feature::Profile;
 use wasm_bindgen::prelude::*;
@@ -401,6 +401,47 @@ impl Handle {
         let a = MirrorAxis::parse(axis).map_err(js)?;
         self.run(Command::SetMirrorAxis(a));
         Ok(())
+    }
+
+    /// Changes the design's patches: "new", "select", "rename" (with `name`), "on", "off",
+    /// "curl-on", "curl-off", "delete", "earlier", "later"; `i` is the patch (0-based). See
+    /// `streamform_editor::editor::PatchCommand`.
+    pub fn patch_command(&mut self, what: &str, i: usize, name: &str) {
+        match PatchCommand::parse(what, i, name) {
+            Ok(c) => {
+                self.run(Command::Patch(c));
+            }
+            Err(e) => {
+                self.ed.say(e.0);
+                self.flush();
+            }
+        }
+    }
+
+    /// The built-in examples as JSON: `[{id, title}]` (see `streamform_editor::examples`).
+    pub fn examples_json(&self) -> String {
+        let list: Vec<_> = streamform_editor::examples::EXAMPLES
+            .iter()
+            .map(|(id, title, _)| serde_json::json!({"id": id, "title": title}))
+            .collect();
+        serde_json::Value::Array(list).to_string()
+    }
+
+    /// Built-in example `id`: `[session, history]` (JSON texts; the history has one step back
+    /// to an empty design), for the shell to open as a design of its own.
+    pub fn example(&self, id: &str) -> Result<Vec<String>, JsError> {
+        let json = streamform_editor::examples::example(id)
+            .ok_or_else(|| JsError::new(&format!("no example '{id}'")))?;
+        let history =
+            streamform_editor::examples::history_json(json).map_err(|e| JsError::new(&e))?;
+        Ok(vec![json.to_string(), history])
+    }
+
+    /// The patches as JSON: `[{name, enabled, curl_reduction, has_region, strokes, features,
+    /// problem, singular_vertices, stroke_residual}]` (see
+    /// `streamform_editor::editor::PatchState`).
+    pub fn patches_json(&self) -> String {
+        serde_json::to_string(&self.ed.patch_states()).unwrap_or_default()
     }
 
     /// Constraint strokes as JSON: `[{family, samples, redraw}]` (see
