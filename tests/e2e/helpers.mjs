@@ -2,6 +2,7 @@
 // headless Debian Chromium launched through playwright-core.
 import http from "node:http";
 import fs from "node:fs";
+import { execFileSync } from "node:child_process";
 import path from "node:path";
 import { fileURLToPath } from "node:url";
 import { before, after } from "node:test";
@@ -225,4 +226,36 @@ export async function drawFeatureAlong(page, i = 0) {
   const peak = [(a[0] + b[0]) / 2 + 45 * out, (a[1] + b[1]) / 2];
   await drag(page, [inside(a), [a[0] + 25 * out, a[1] + (peak[1] - a[1]) * 0.4], peak, [b[0] + 25 * out, b[1] - (b[1] - peak[1]) * 0.4], inside(b)]);
   return side;
+}
+
+/**
+ * The page's session saved (`<name>.streamform.json`), exported as OBJ by the page
+ * (`<name>-browser.obj`) and replayed by the CLI (`<name>-replayed.obj`). Returns the CLI's
+ * report, the vertex count (the same in both, asserted by the caller), the largest coordinate
+ * difference between the two and the export's bounding-box diagonal.
+ */
+export async function replayAgainstExport(page, name) {
+  const sessionPath = outPath(`${name}.streamform.json`);
+  fs.writeFileSync(sessionPath, await page.evaluate(() => window.streamform.session()));
+  const [download] = await Promise.all([page.waitForEvent("download"), page.locator("[data-testid=export-obj]").click()]);
+  const browserObj = outPath(`${name}-browser.obj`);
+  await download.saveAs(browserObj);
+  const replayObj = outPath(`${name}-replayed.obj`);
+  const cli = path.join(ROOT, "target/release/streamform");
+  const report = JSON.parse(execFileSync(cli, ["replay", sessionPath, "--out", replayObj]).toString());
+  const verts = (f) => fs.readFileSync(f, "utf8").split("\n").filter((l) => l.startsWith("v ")).map((l) => l.split(/\s+/).slice(1, 4).map(Number));
+  const a = verts(browserObj);
+  const b = verts(replayObj);
+  let worst = a.length === b.length ? 0 : Infinity;
+  const lo = [Infinity, Infinity, Infinity];
+  const hi = [-Infinity, -Infinity, -Infinity];
+  for (let i = 0; i < Math.min(a.length, b.length); i++) {
+    for (let k = 0; k < 3; k++) {
+      lo[k] = Math.min(lo[k], a[i][k]);
+      hi[k] = Math.max(hi[k], a[i][k]);
+      worst = Math.max(worst, Math.abs(a[i][k] - b[i][k]));
+    }
+  }
+  const diagonal = Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
+  return { report, vertices: a.length, replayed: b.length, worst, diagonal };
 }

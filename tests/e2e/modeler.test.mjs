@@ -3,10 +3,7 @@
 // replaying a session saved by the page.
 import { test } from "node:test";
 import assert from "node:assert/strict";
-import fs from "node:fs";
-import path from "node:path";
-import { execFileSync } from "node:child_process";
-import { openPage, settle, useSiteAndBrowser, outPath, ROOT, drag, imageData, demoDesign, canvasStats, idle } from "./helpers.mjs";
+import { openPage, settle, useSiteAndBrowser, outPath, drag, imageData, demoDesign, canvasStats, idle, replayAgainstExport } from "./helpers.mjs";
 
 const ctx = useSiteAndBrowser();
 // The state and the session are read once no edit waits for the worker: an edit goes there when
@@ -182,32 +179,11 @@ test("features, undo/redo, reload, share links, malformed links and CLI replay",
   await fresh.close();
 
   // Replay: the session saved by the page, rebuilt by the CLI, gives the same mesh.
-  const sessionPath = outPath("browser.streamform.json");
-  fs.writeFileSync(sessionPath, await page.evaluate(() => window.streamform.session()));
-  const [download] = await Promise.all([page.waitForEvent("download"), page.locator("[data-testid=export-obj]").click()]);
-  const browserObj = outPath("browser-edited.obj");
-  await download.saveAs(browserObj);
-  const replayObj = outPath("replayed.obj");
-  const cli = path.join(ROOT, "target/release/streamform");
-  const report = JSON.parse(execFileSync(cli, ["replay", sessionPath, "--out", replayObj]).toString());
-  const verts = (f) => fs.readFileSync(f, "utf8").split("\n").filter((l) => l.startsWith("v ")).map((l) => l.split(/\s+/).slice(1, 4).map(Number));
-  const a = verts(browserObj);
-  const b = verts(replayObj);
-  assert.equal(a.length, b.length, "same vertex count");
-  assert.equal(report.vertices, a.length);
+  const { report, vertices, replayed, worst, diagonal: diag } = await replayAgainstExport(page, "browser");
+  assert.equal(vertices, replayed, "same vertex count");
+  assert.equal(report.vertices, vertices);
   assert.equal(report.mesh_hash_matches, true, "the page's demo bottle is the CLI's, to the bit");
-  let lo = [Infinity, Infinity, Infinity];
-  let hi = [-Infinity, -Infinity, -Infinity];
-  let worst = 0;
-  for (let i = 0; i < a.length; i++) {
-    for (let k = 0; k < 3; k++) {
-      lo[k] = Math.min(lo[k], a[i][k]);
-      hi[k] = Math.max(hi[k], a[i][k]);
-      worst = Math.max(worst, Math.abs(a[i][k] - b[i][k]));
-    }
-  }
-  const diag = Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
-  console.log(`replay: ${a.length} vertices, max difference ${worst.toExponential(2)} (diagonal ${diag.toFixed(3)})`);
+  console.log(`replay: ${vertices} vertices, max difference ${worst.toExponential(2)} (diagonal ${diag.toFixed(3)})`);
   assert.ok(worst <= 1e-9 * diag, `replay within 1e-9 of the diagonal: ${worst}`);
   assert.ok(!logs.some((l) => l.startsWith("pageerror")), logs.join("\n"));
   await page.close();

@@ -3,10 +3,7 @@
 // switched off and on and deleted, and the CLI's replay of the saved session.
 import { test } from "node:test";
 import assert from "node:assert/strict";
-import fs from "node:fs";
-import path from "node:path";
-import { execFileSync } from "node:child_process";
-import { openPage, settle, useSiteAndBrowser, outPath, ROOT, drag, demoDesign, idle } from "./helpers.mjs";
+import { openPage, settle, useSiteAndBrowser, outPath, drag, demoDesign, idle, replayAgainstExport } from "./helpers.mjs";
 
 const ctx = useSiteAndBrowser();
 const state = async (page) => {
@@ -106,31 +103,10 @@ test("two patches: built, reloaded, shared, undone across patches, switched off,
   await fresh.close();
 
   // The CLI's replay of the saved session gives the page's export.
-  const sessionPath = outPath("patches.streamform.json");
-  fs.writeFileSync(sessionPath, await page.evaluate(() => window.streamform.session()));
-  const [download] = await Promise.all([page.waitForEvent("download"), page.locator("[data-testid=export-obj]").click()]);
-  const browserObj = outPath("patches-browser.obj");
-  await download.saveAs(browserObj);
-  const replayObj = outPath("patches-replayed.obj");
-  const cli = path.join(ROOT, "target/release/streamform");
-  const report = JSON.parse(execFileSync(cli, ["replay", sessionPath, "--out", replayObj]).toString());
+  const { report, vertices, replayed, worst, diagonal: diag } = await replayAgainstExport(page, "patches");
   assert.equal(report.patches, 2);
-  const verts = (f) => fs.readFileSync(f, "utf8").split("\n").filter((l) => l.startsWith("v ")).map((l) => l.split(/\s+/).slice(1, 4).map(Number));
-  const a = verts(browserObj);
-  const b = verts(replayObj);
-  assert.equal(a.length, b.length, "same vertex count");
-  let worst = 0;
-  const lo = [Infinity, Infinity, Infinity];
-  const hi = [-Infinity, -Infinity, -Infinity];
-  for (let i = 0; i < a.length; i++) {
-    for (let k = 0; k < 3; k++) {
-      lo[k] = Math.min(lo[k], a[i][k]);
-      hi[k] = Math.max(hi[k], a[i][k]);
-      worst = Math.max(worst, Math.abs(a[i][k] - b[i][k]));
-    }
-  }
-  const diag = Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
-  console.log(`replay of two patches: ${a.length} vertices, max difference ${worst.toExponential(2)}`);
+  assert.equal(vertices, replayed, "same vertex count");
+  console.log(`replay of two patches: ${vertices} vertices, max difference ${worst.toExponential(2)}`);
   assert.ok(worst <= 1e-9 * diag, `replay within 1e-9 of the diagonal: ${worst}`);
 
   // Patch 2 off: its feature leaves the result; on again: the same result as before.

@@ -149,15 +149,7 @@ pub fn edit(mesh_path: &str, a: Args) -> Result<String, String> {
     let e = feature::apply(&base, solver.region(), &d, &s.features, a.edit)
         .map_err(|e| e.to_string())?;
     if let Some(path) = a.out {
-        let fmt = Format::from_name(path)
-            .filter(|f| matches!(f, Format::Obj | Format::Glb | Format::Stl))
-            .ok_or_else(|| format!("{path}: --out must end in .glb, .obj or .stl"))?;
-        let uv = e.full_uv();
-        let uv = (fmt != Format::Stl).then_some(&uv[..]);
-        write(
-            path,
-            io::export(&e.mesh, uv, fmt).map_err(|e| e.to_string())?,
-        )?;
+        write_edited(path, &e)?;
     }
     let mut r = report(tris, verts, &solver, &d, s.strokes.len(), a.design);
     r["features"] = json!(s.features.len());
