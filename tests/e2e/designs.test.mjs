@@ -4,14 +4,11 @@
 import { test } from "node:test";
 import assert from "node:assert/strict";
 import zlib from "node:zlib";
-import { settle, useSiteAndBrowser, drag, demoDesign, canvasStats, idle, drawFeatureAlong } from "./helpers.mjs";
+import { settle, useSiteAndBrowser, drag, demoDesign, canvasStats, idle, idleState, drawFeatureAlong } from "./helpers.mjs";
 
 const ctx = useSiteAndBrowser();
 
-const state = async (page) => {
-  await idle(page);
-  return page.evaluate(() => window.streamform.state());
-};
+const state = idleState;
 /** The session without the camera. */
 const content = (json) => {
   const s = JSON.parse(json);

@@ -94,6 +94,21 @@ export async function idle(page) {
   await page.waitForFunction(() => !window.streamform.state().solving, null, { timeout: 60_000 });
 }
 
+/** The page's state once no edit waits for the worker (an edit goes there when the last solve
+ * took longer than a frame, which on a loaded machine can be any of them). */
+export async function idleState(page) {
+  await idle(page);
+  return page.evaluate(() => window.streamform.state());
+}
+
+/** The session without the camera (undo does not move the camera), once no edit waits. */
+export async function idleDesign(page) {
+  await idle(page);
+  const s = JSON.parse(await page.evaluate(() => window.streamform.session()));
+  delete s.view;
+  return JSON.stringify(s);
+}
+
 /**
  * Waits for the solve worker and for full-quality frames (after a drag on a slow renderer the
  * page draws one sample per pixel until the interaction has ended), then two animation frames, so

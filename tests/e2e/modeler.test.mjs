@@ -3,22 +3,10 @@
 // replaying a session saved by the page.
 import { test } from "node:test";
 import assert from "node:assert/strict";
-import { openPage, settle, useSiteAndBrowser, outPath, drag, imageData, demoDesign, canvasStats, idle, replayAgainstExport } from "./helpers.mjs";
+import { openPage, settle, useSiteAndBrowser, outPath, drag, imageData, demoDesign, canvasStats, idle, idleState, idleDesign, replayAgainstExport } from "./helpers.mjs";
 
 const ctx = useSiteAndBrowser();
-// The state and the session are read once no edit waits for the worker: an edit goes there when
-// the last solve took longer than a frame, which on a loaded machine can be any of them.
-const state = async (page) => {
-  await idle(page);
-  return page.evaluate(() => window.streamform.state());
-};
-/** The session without the camera (undo does not move the camera). */
-const design = async (page) => {
-  await idle(page);
-  const s = JSON.parse(await page.evaluate(() => window.streamform.session()));
-  delete s.view;
-  return JSON.stringify(s);
-};
+const [state, design] = [idleState, idleDesign];
 
 
 /** Hides the mode hint drawn over the view (through the CSSOM: the page's policy refuses inline style sheets). */

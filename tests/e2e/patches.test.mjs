@@ -3,19 +3,10 @@
 // switched off and on and deleted, and the CLI's replay of the saved session.
 import { test } from "node:test";
 import assert from "node:assert/strict";
-import { openPage, settle, useSiteAndBrowser, outPath, drag, demoDesign, idle, replayAgainstExport } from "./helpers.mjs";
+import { openPage, settle, useSiteAndBrowser, outPath, drag, demoDesign, idle, idleState, idleDesign, replayAgainstExport } from "./helpers.mjs";
 
 const ctx = useSiteAndBrowser();
-const state = async (page) => {
-  await idle(page);
-  return page.evaluate(() => window.streamform.state());
-};
-const design = async (page) => {
-  await idle(page);
-  const s = JSON.parse(await page.evaluate(() => window.streamform.session()));
-  delete s.view;
-  return JSON.stringify(s);
-};
+const [state, design] = [idleState, idleDesign];
 const patches = async (page) => JSON.parse(await page.evaluate(() => window.streamform.session())).patches;
 
 /** A feature drawn from a side view (orbit `yaw`) along a streamline, bulging `dx` pixels. */

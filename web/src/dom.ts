@@ -37,6 +37,17 @@ export function listButton(text: string, title: string, testid: string, onClick:
   return b;
 }
 
+/** A switch for a row of a list: `onChange` gets its new state. */
+export function listCheckbox(checked: boolean, title: string, testid: string, onChange: (checked: boolean) => void): HTMLInputElement {
+  const c = document.createElement("input");
+  c.type = "checkbox";
+  c.checked = checked;
+  c.title = title;
+  c.dataset.testid = testid;
+  c.addEventListener("change", () => onChange(c.checked));
+  return c;
+}
+
 /** Offers `bytes` as a file download named `name`. */
 export function download(bytes: Uint8Array, name: string, mime: string): void {
   const blob = new Blob([bytes as BlobPart], { type: mime });

@@ -4,7 +4,7 @@
 // call to the handle (`patch_command`) and one undo step, except selecting.
 
 import type { App } from "./app.js";
-import { $, listButton } from "./dom.js";
+import { $, listButton, listCheckbox } from "./dom.js";
 import { showExamplesHint } from "./examples.js";
 import { edit } from "./panels.js";
 import type { PatchState } from "./state.js";
@@ -30,18 +30,15 @@ export function showPatches(app: App): void {
     name.dataset.testid = `patch-${n}-name`;
     name.title = "The patch's name (click the row to work on this patch)";
     name.addEventListener("change", () => command("rename", name.value));
-    const on = document.createElement("input");
-    on.type = "checkbox";
-    on.checked = p.enabled;
-    on.dataset.testid = `patch-${n}-on`;
-    on.title = "Apply this patch (off: kept, not applied; the later patches re-flow)";
-    on.addEventListener("change", () => command(on.checked ? "on" : "off"));
-    const curl = document.createElement("input");
-    curl.type = "checkbox";
-    curl.checked = p.curl_reduction;
-    curl.dataset.testid = `patch-${n}-curl`;
-    curl.title = "Curl reduction (paper 3.2): scale the guidance field so the grid follows it closer";
-    curl.addEventListener("change", () => command(curl.checked ? "curl-on" : "curl-off"));
+    const on = listCheckbox(p.enabled, "Apply this patch (off: kept, not applied; the later patches re-flow)", `patch-${n}-on`, (c) =>
+      command(c ? "on" : "off"),
+    );
+    const curl = listCheckbox(
+      p.curl_reduction,
+      "Curl reduction (paper 3.2): scale the guidance field so the grid follows it closer",
+      `patch-${n}-curl`,
+      (c) => command(c ? "curl-on" : "curl-off"),
+    );
     const summary = document.createElement("span");
     summary.className = "muted";
     summary.textContent = p.problem ? "not applied" : `${p.strokes}s ${p.features}f`;
