@@ -7,6 +7,7 @@ pub mod document;
 pub mod editor;
 pub mod examples;
 pub mod history;
+pub mod link;
 pub mod navigation;
 pub mod patch;
 pub mod render_mesh;

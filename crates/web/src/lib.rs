@@ -507,6 +507,13 @@ impl Handle {
         self.ed.session_json()
     }
 
+    /// The design's short share link fragment (`z=...`, what follows the `#`): the design
+    /// without its drawing records, its samples on the model's grid (see
+    /// `streamform_editor::link`).
+    pub fn share_link(&self) -> String {
+        self.ed.share_link()
+    }
+
     /// Turns the view (animated) to "front", "back", "left", "right", "top", "bottom", or
     /// "along": the side view of the streamline highlighted in the Feature or Section mode.
     pub fn turn_view(&mut self, name: &str) -> Result<(), JsError> {

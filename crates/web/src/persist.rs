@@ -32,3 +32,12 @@ pub fn trim_history(history: &str) -> Option<String> {
     let h = History::from_value(&v).ok()?;
     h.halved().map(|h| h.to_value().to_string())
 }
+
+/// The session JSON of a short share link's fragment (`z=...` after the `#`, see
+/// `streamform_editor::link`), checked as a session file is; a damaged link gives the reason.
+#[wasm_bindgen]
+pub fn short_link_session(fragment: &str) -> Result<String, JsError> {
+    streamform_editor::link::parse_link(fragment)
+        .map(|s| s.to_value().to_string())
+        .map_err(|e| JsError::new(&e))
+}

@@ -18,7 +18,10 @@ impl Editor {
                 self.redraw = None;
                 self.change(move |s| s.remove_stroke(i));
             }
-            StrokeEdit::Smooth => self.change(move |s| s.smooth_stroke(i)),
+            StrokeEdit::Smooth => {
+                let step = crate::link::grid_step(self.diagonal);
+                self.change(move |s| s.smooth_stroke(i, step))
+            }
             StrokeEdit::Redraw if i < self.streamlines.strokes().len() => {
                 self.redraw = if self.redraw == Some(i) {
                     None

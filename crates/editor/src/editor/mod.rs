@@ -558,6 +558,13 @@ impl Editor {
         self.session_with_view().to_value().to_string()
     }
 
+    /// The design's short share link (what follows `#`: `z=...`, see [`crate::link`]); the
+    /// drawing records are left out (they stay in saved files).
+    pub fn share_link(&self) -> String {
+        let step = crate::link::grid_step(self.diagonal).unwrap_or(1.0);
+        crate::link::link_text(&self.session_with_view(), step)
+    }
+
     /// Sets the orbit angles (radians); for view presets and tests.
     pub fn set_orbit(&mut self, yaw: f32, pitch: f32) {
         if yaw.is_finite() && pitch.is_finite() {

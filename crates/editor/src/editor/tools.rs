@@ -15,6 +15,7 @@ use super::patches;
 use super::pen::{event_time, pen_pressure, sample, width_profile, width_scale};
 use super::picker::Picker;
 use super::{Editor, EditorError};
+use crate::link;
 use crate::session::{PointerInput, View};
 use crate::streamlines::EditError;
 
@@ -397,13 +398,16 @@ impl Editor {
                 } else {
                     Family::V
                 };
+                // The samples go onto the share links' grid: the page, its files and its
+                // links then hold the same design (crate::link).
                 let stroke = StrokeInput {
                     family,
-                    points: d.points,
+                    points: self.on_grid(d.points),
                 };
                 let redraw = self.redraw.take();
                 let mut all = vec![(stroke, Some(input))];
-                if let Some(points) = self.mirror().and_then(|m| m.image(&all[0].0.points)) {
+                let image = self.mirror().and_then(|m| m.image(&all[0].0.points));
+                if let Some(points) = image.map(|p| self.on_grid(p)) {
                     // On a model that is not symmetric across the plane the image can miss the
                     // surface: the stroke is kept alone, and the designer told.
                     if self.streamlines.lies_on_surface(&points) {
@@ -458,6 +462,14 @@ impl Editor {
         if self.queue.is_empty() && !self.streamlines.deferred() {
             self.preview_cost = clock::now() - t0;
         }
+    }
+
+    /// `points` snapped onto the share links' grid of this model (see [`crate::link`]).
+    pub(super) fn on_grid(&self, mut points: Vec<[f64; 3]>) -> Vec<[f64; 3]> {
+        if let Some(step) = link::grid_step(self.diagonal) {
+            link::snap_points(&mut points, step);
+        }
+        points
     }
 
     /// The view ray through canvas pixel `(x, y)`.
@@ -612,9 +624,9 @@ impl Editor {
         self.snap_to_highlighted(&mut stroke);
         self.check_feature_height(&stroke)?;
         let mirror = self.mirror();
-        let drawn = self.new_feature(stroke, pen);
+        let drawn = self.new_feature(self.on_grid(stroke), pen);
         let image = mirror.as_ref().and_then(|m| {
-            let mut image = self.new_feature(m.image(&drawn.stroke)?, pen);
+            let mut image = self.new_feature(self.on_grid(m.image(&drawn.stroke)?), pen);
             // A drawn (asymmetric) profile is mirrored where the image runs across the other way.
             if let Some((true, _, _)) =
                 self.streamlines

@@ -483,11 +483,15 @@ impl Streamlines {
 
     /// Smooths stroke `i`: three passes of averaging each inner sample with its neighbours (the
     /// ends stay); the solver puts the samples back on the surface. The drawing record stays
-    /// (it is what was drawn).
-    pub fn smooth_stroke(&mut self, i: usize) -> Result<(), EditError> {
+    /// (it is what was drawn). With `grid`, the smoothed samples go onto the share links' grid
+    /// of that step (see [`crate::link`]).
+    pub fn smooth_stroke(&mut self, i: usize, grid: Option<f64>) -> Result<(), EditError> {
         self.change(|k| {
             let st = k.strokes.get_mut(i).ok_or(EditError::NoStroke(i))?;
             st.points = smooth_polyline(&st.points, 3);
+            if let Some(step) = grid {
+                crate::link::snap_points(&mut st.points, step);
+            }
             Ok(())
         })
     }

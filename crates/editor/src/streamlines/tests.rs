@@ -52,7 +52,7 @@ fn strokes_solve_and_the_display_covers_the_refined_region() {
     s.add_strokes(vec![wiggly(0.3), wiggly(0.7)])
         .expect("two strokes");
     assert_eq!(s.strokes().len(), 2);
-    s.smooth_stroke(1).expect("smooth");
+    s.smooth_stroke(1, None).expect("smooth");
     let p = &s.strokes()[1].points;
     let wiggle = p
         .windows(2)
