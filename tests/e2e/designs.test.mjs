@@ -23,6 +23,27 @@ const saved = (page) => page.evaluate(() => window.streamform.saved());
 const recent = (page) => page.evaluate(() => window.streamform.recent());
 const link = (json) => `#s=${zlib.deflateRawSync(Buffer.from(json)).toString("base64url")}`;
 
+/**
+ * A short link (`#z=`, crates/editor/src/link.rs) written by hand: one patch on the whole model,
+ * the given view (f64s) and u strokes (each a list of [x, y, z], f64s off the grid).
+ */
+function shortLink(view, strokes = []) {
+  const b = [1, 0, view ? 2 : 0];
+  const f64 = (x) => {
+    const d = Buffer.alloc(8);
+    d.writeDoubleLE(x);
+    return [...d];
+  };
+  if (view) for (const x of [view.yaw, view.pitch, view.distance, ...view.target]) b.push(3, ...f64(x));
+  b.push(0, 1, 0, 3, 0, strokes.length);
+  for (const st of strokes) {
+    b.push(0, st.length, 0);
+    for (const p of st) for (const x of p) b.push(...f64(x));
+  }
+  b.push(0);
+  return `#z=${Buffer.from(b).toString("base64url")}`;
+}
+
 /** Opens `query` (with its fragment) in `page` and waits for the page to start. */
 async function visit(page, fragment = "", query = "backend=gl") {
   // Through a blank page: a URL that differs only in its fragment would not load the page anew.
@@ -74,9 +95,13 @@ test("links open designs of their own: the design edited last is never replaced"
   const bLink = link(JSON.stringify(bJson));
   const missing = link(JSON.stringify({ version: 1, mesh: { name: "nowhere.obj", hash: "0123456789abcdef", builtin: false }, region: "all", strokes: [] }));
 
-  await visit(page, "#s=AAAA");
-  assert.match(await errorText(page), /share link could not be opened/);
-  assert.equal((await state(page)).strokes, 3, "a malformed link leaves the design edited last shown");
+  for (const bad of ["#s=AAAA", "#z=AAAA", "#z=CQ", "#z=!!"]) {
+    await visit(page, bad);
+    assert.match(await errorText(page), /share link could not be opened/, bad);
+    assert.equal((await state(page)).strokes, 3, `a malformed link (${bad}) leaves the design edited last shown`);
+  }
+  await visit(page, "#z=CQ");
+  assert.match(await errorText(page), /newer Streamform/, "a link of a later format says so");
   await visit(page, bLink);
   assert.equal((await state(page)).strokes, 2, "B opens");
   await saved(page);
@@ -140,6 +165,19 @@ test("out-of-range views and coordinates get a message, the view draws, the last
     const shot = await canvasStats(page);
     assert.ok(shot.coverage > 0.05, `the model is drawn (${shot.coverage})`);
   }
+  // The same in a short link, and a stroke whose sample is not a number.
+  const view = JSON.parse(a).view;
+  for (const [bad, why] of [
+    [shortLink({ ...view, yaw: 1e308 }), /view/],
+    [shortLink(view, [[[0, 1, 0.3], [NaN, 1, 0.3]]]), /points/],
+  ]) {
+    await visit(page, bad);
+    assert.match(await errorText(page), why, bad);
+    assert.equal((await state(page)).strokes, 3, "A is shown after a hostile short link");
+  }
+  // A well-formed hand-written short link opens (the test's writer is the format's).
+  await visit(page, shortLink(view));
+  assert.equal((await state(page)).strokes, 0, "an empty short link opens an empty design");
   // A finite view far out of the model's range: the design opens with the whole model in view.
   await visit(page, withView({ distance: 1e-300 }));
   assert.match(await errorText(page), /saved view was unusable/);

@@ -3,6 +3,7 @@
 // replaying a session saved by the page.
 import { test } from "node:test";
 import assert from "node:assert/strict";
+import fs from "node:fs";
 import { openPage, settle, useSiteAndBrowser, outPath, drag, imageData, demoDesign, canvasStats, idle, idleState, idleDesign, replayAgainstExport } from "./helpers.mjs";
 
 const ctx = useSiteAndBrowser();
@@ -151,7 +152,7 @@ test("features, undo/redo, reload, share links, malformed links and CLI replay",
   await page.locator("[data-testid=share]").click();
   await page.locator("[data-testid=share-box]").waitFor({ state: "visible" });
   const url = await page.locator("[data-testid=share-url]").inputValue();
-  assert.match(url, /#s=[A-Za-z0-9_-]+$/);
+  assert.match(url, /#z=[A-Za-z0-9_-]+$/);
   await page.locator("#share-close").click();
   await settle(page);
   const original = await shot(page, "modeler-shared-original.png");
@@ -177,8 +178,63 @@ test("features, undo/redo, reload, share links, malformed links and CLI replay",
   await page.close();
 });
 
+/** The vertices of an OBJ file's text. */
+const objVertices = (text) => text.split("\n").filter((l) => l.startsWith("v ")).map((l) => l.split(/\s+/).slice(1, 4).map(Number));
+
+test("the share link of the demo design (3 strokes, 2 features) is under 2,000 characters and its replay matches", async () => {
+  const { page, logs } = await openPage(ctx.browser, ctx.server.url);
+  await settle(page);
+  const { cx, cy } = await design3(page);
+  await feature(page, cx, cy, 70);
+  await feature(page, cx - 20, cy, -50);
+  const s = await state(page);
+  assert.equal(s.strokes, 3);
+  assert.equal(s.features, 2, await page.locator("#error-text").innerText());
+  // The link of the older form (the session JSON, deflated) for comparison.
+  const zlib = await import("node:zlib");
+  const json = await page.evaluate(() => window.streamform.session());
+  const old = `#s=${zlib.deflateRawSync(Buffer.from(json)).toString("base64url")}`;
+
+  await page.locator("[data-testid=share]").click();
+  await page.locator("[data-testid=share-box]").waitFor({ state: "visible" });
+  const url = await page.locator("[data-testid=share-url]").inputValue();
+  await page.locator("#share-close").click();
+  const fragment = url.slice(url.indexOf("#"));
+  console.log(`share link: ${url.length} characters (fragment ${fragment.length}); the #s= form: ${old.length}`);
+  assert.match(fragment, /^#z=[A-Za-z0-9_-]+$/);
+  assert.ok(url.length < 2000, `the link is ${url.length} characters`);
+
+  // The page's export, and the CLI's replay of its saved session.
+  const { report, vertices, replayed, worst, diagonal } = await replayAgainstExport(page, "shortlink");
+  assert.equal(vertices, replayed);
+  assert.equal(report.mesh_hash_matches, true);
+  assert.ok(worst <= 1e-9 * diagonal, `the saved session replays: ${worst}`);
+  const original = objVertices(fs.readFileSync(outPath("shortlink-browser.obj"), "utf8"));
+
+  // The link opened in a fresh browser: the same design and the same mesh.
+  const fresh = await ctx.browser.newContext({ viewport: { width: 1280, height: 800 } });
+  const other = await fresh.newPage();
+  await other.goto(url);
+  await other.waitForFunction(() => document.body.dataset.ready === "true", null, { timeout: 60_000 });
+  const t = await state(other);
+  assert.equal(t.strokes, 3);
+  assert.equal(t.features, 2);
+  const [download] = await Promise.all([other.waitForEvent("download"), other.locator("[data-testid=export-obj]").click()]);
+  const openedPath = outPath("shortlink-opened.obj");
+  await download.saveAs(openedPath);
+  const opened = objVertices(fs.readFileSync(openedPath, "utf8"));
+  assert.equal(opened.length, original.length, "the same vertex count");
+  let diff = 0;
+  for (let i = 0; i < opened.length; i++) for (let k = 0; k < 3; k++) diff = Math.max(diff, Math.abs(opened[i][k] - original[i][k]));
+  console.log(`the link's replay: ${opened.length} vertices, largest difference ${diff.toExponential(2)} (diagonal ${diagonal.toFixed(3)})`);
+  assert.ok(diff <= 1e-6 * diagonal, `the link's design replays within 1e-6 of the diagonal: ${diff}`);
+  await fresh.close();
+  assert.ok(!logs.some((l) => l.startsWith("pageerror")), logs.join("\n"));
+  await page.close();
+});
+
 test("a malformed share link gives a message and an empty document; the page keeps working", async () => {
-  for (const frag of ["#s=!!not-base64!!", "#s=AAAA", "#s=" + "q".repeat(5000)]) {
+  for (const frag of ["#s=!!not-base64!!", "#s=AAAA", "#s=" + "q".repeat(5000), "#z=!!not-base64!!", "#z=AAAA", "#z=" + "q".repeat(5000)]) {
     const fresh = await ctx.browser.newContext({ viewport: { width: 1280, height: 800 } });
     const page = await fresh.newPage();
     const errors = [];

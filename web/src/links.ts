@@ -1,15 +1,15 @@
-// Share links: Share packs the session into the address (#s= deflate-raw + base64url) and copies
-// it; a link pasted into this tab's address bar opens as a design of its own. Decoding and which
-// design a link opens are persistence.ts's.
+// Share links: Share puts the design into the address as a short link (#z=: the compact binary
+// form of crates/editor/src/link.rs, base64url, made in Rust) and copies it; a link pasted into
+// this tab's address bar opens as a design of its own. Links of the older form (#s=: the session
+// JSON, deflate-raw + base64url) open as before. Decoding and which design a link opens are
+// persistence.ts's.
 
 import type { App } from "./app.js";
 import { $ } from "./dom.js";
-import { pipe, toBase64Url } from "./persistence.js";
+import { isLink } from "./persistence.js";
 
-async function shareLink(app: App): Promise<string> {
-  const json = new TextEncoder().encode(app.h.session_json());
-  const packed = await pipe(json, new CompressionStream("deflate-raw"), 64 << 20);
-  return `${location.origin}${location.pathname}${location.search}#s=${toBase64Url(packed)}`;
+function shareLink(app: App): Promise<string> {
+  return Promise.resolve(`${location.origin}${location.pathname}${location.search}#${app.h.share_link()}`);
 }
 
 /** The Share button and its box. */
@@ -35,6 +35,6 @@ export function wireShare(app: App): void {
 /** A link pasted into this tab's address bar opens as a design of its own. */
 export function watchLinks(app: App): void {
   window.addEventListener("hashchange", () => {
-    if (location.hash.startsWith("#s=")) void app.designs.openLink(location.hash);
+    if (isLink(location.hash)) void app.designs.openLink(location.hash);
   });
 }

@@ -2,7 +2,7 @@
 // mesh starts (or reopens) a design of its own: it never writes another design's slot. The page
 // without a link opens the design edited last. See designs.ts for the store itself.
 
-import { check_saved, empty_history, trim_history, type Handle } from "./pkg/streamform_web.js";
+import { check_saved, empty_history, short_link_session, trim_history, type Handle } from "./pkg/streamform_web.js";
 import { DesignStore, newId, textHash, type DesignMeta, type MeshRef } from "./designs.js";
 
 /** What the controller needs of the page around it. */
@@ -97,7 +97,7 @@ export class Designs {
     if (problem) this.ui.error(`The browser's storage cannot be used (${problem}): designs are kept for this visit only. Use Save to keep one in a file.`);
     await this.migrate();
     const nav = performance.getEntriesByType("navigation")[0] as PerformanceNavigationTiming | undefined;
-    if (fragment.startsWith("#s=") && (await this.openLink(fragment, nav?.type === "reload"))) return;
+    if (isLink(fragment) && (await this.openLink(fragment, nav?.type === "reload"))) return;
     const last = this.store.lastEdited();
     if (last) await this.open(last.id, false);
   }
@@ -414,10 +414,9 @@ function fromBase64Url(text: string): Uint8Array {
   return Uint8Array.from(bin, (c) => c.charCodeAt(0));
 }
 
-export function toBase64Url(bytes: Uint8Array): string {
-  let bin = "";
-  for (const b of bytes) bin += String.fromCharCode(b);
-  return btoa(bin).replace(/\+/g, "-").replace(/\//g, "_").replace(/=+$/, "");
+/** Whether an address fragment is a share link (either form). */
+export function isLink(fragment: string): boolean {
+  return fragment.startsWith("#s=") || fragment.startsWith("#z=");
 }
 
 /** Streams `bytes` through a (de)compression stream, refusing more than `limit` bytes out. */
@@ -441,8 +440,18 @@ export async function pipe(bytes: Uint8Array, stream: CompressionStream | Decomp
   return out;
 }
 
-/** The session JSON in a link's fragment (`#s=...`: base64url of raw deflate). */
+/**
+ * The session JSON in a link's fragment: `#z=...` (the short form, read and checked in Rust) or
+ * `#s=...` (base64url of the raw-deflated JSON).
+ */
 export async function decodeLink(fragment: string): Promise<string> {
+  if (fragment.startsWith("#z=")) {
+    try {
+      return short_link_session(fragment.slice(1));
+    } catch (e) {
+      throw new Error(errorText(e));
+    }
+  }
   const m = /^#s=(.*)$/s.exec(fragment);
   if (!m) throw new Error("it does not hold a design");
   let bytes: Uint8Array;

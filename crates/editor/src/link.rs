@@ -1,7 +1,8 @@
 //! Short share links (`#z=`): a design in a compact binary form, base64url-coded. The older
 //! `#s=` links (base64url of raw-deflated session JSON) still open as before; this form leaves
 //! out how strokes were drawn (pointer recordings stay in saved files) and codes the rest so that
-//! a design of a few strokes and features fits in a link of under 2,000 characters.
+//! a design of a few strokes and features fits in a link of under 2,000 characters (the demo
+//! design of three strokes and two features: about 900).
 //!
 //! **Exactness.** Surface samples are coded on a grid of the model's size: multiples of a power
 //! of two, [`grid_step`] (1/2^16 to 1/2^15 of the model's diagonal). The editor snaps the samples
@@ -12,6 +13,7 @@
 //! 0, 1, f32 or f64, whichever holds them exactly.
 //!
 //! ```text
+//! bytes   = PACKED(=1) raw_deflate(link)                       // base64url after "#z="
 //! link    = FORMAT(=1) step_exponent:zigzag  flags(1: mesh, 2: view)  [mesh] [view]
 //!           active:varint  patch_count:varint  patch*
 //! mesh    = name:str  hash:str  builtin:u8          view = yaw pitch distance target.xyz (num)
@@ -39,6 +41,10 @@ use crate::session::Session;
 pub const PREFIX: &str = "z=";
 /// The binary form's version.
 const FORMAT: u8 = 1;
+/// The first byte of a link's bytes: the binary form, raw-deflated, follows.
+const PACKED: u8 = 1;
+/// The most bytes a link's binary form may inflate to.
+pub const MAX_BODY: usize = 16 << 20;
 /// Grid steps are between diagonal / 2^GRID_BITS and twice that.
 pub const GRID_BITS: i32 = 16;
 /// Grid exponents a link may hold (2^-900 .. 2^100: products stay normal and exact).
@@ -294,9 +300,17 @@ pub fn encode(s: &Session, step: f64) -> Vec<u8> {
     w.out
 }
 
-/// A session's short link text (what follows `#`): [`PREFIX`] and the base64url of [`encode`].
+/// The bytes of a short link: [`PACKED`], then the raw deflate of [`encode`]'s form (the small
+/// second differences of the samples take a few bits each there).
+pub fn pack(s: &Session, step: f64) -> Vec<u8> {
+    let mut out = vec![PACKED];
+    out.extend(miniz_oxide::deflate::compress_to_vec(&encode(s, step), 10));
+    out
+}
+
+/// A session's short link text (what follows `#`): [`PREFIX`] and the base64url of [`pack`].
 pub fn link_text(s: &Session, step: f64) -> String {
-    format!("{PREFIX}{}", base64url(&encode(s, step)))
+    format!("{PREFIX}{}", base64url(&pack(s, step)))
 }
 
 // ---------------------------------------------------------------- reading
@@ -500,9 +514,7 @@ fn decode_value(bytes: &[u8]) -> Result<Value, String> {
     match r.u8()? {
         FORMAT => {}
         0 => return Err(DAMAGED.into()),
-        v => return Err(format!(
-            "it was made by a newer Streamform (link format {v}; this one reads format {FORMAT})"
-        )),
+        v => return Err(newer(v)),
     }
     let e = r.zigzag()?;
     if !(MIN_EXP..=MAX_EXP).contains(&e) {
@@ -570,6 +582,26 @@ pub fn decode(bytes: &[u8]) -> Result<Session, String> {
     Session::from_value(&decode_value(bytes)?)
 }
 
+/// Reads a short link's bytes ([`pack`]'s form): inflated (at most [`MAX_BODY`] bytes), then
+/// [`decode`]d.
+pub fn unpack(bytes: &[u8]) -> Result<Session, String> {
+    match bytes.first() {
+        Some(&PACKED) => {}
+        Some(&v) if v > PACKED => return Err(newer(v)),
+        _ => return Err(DAMAGED.into()),
+    }
+    let body =
+        miniz_oxide::inflate::decompress_to_vec_with_limit(&bytes[1..], MAX_BODY).map_err(|e| {
+            match e.status {
+                miniz_oxide::inflate::TINFLStatus::HasMoreOutput => {
+                    "the link's session is too large".to_string()
+                }
+                _ => DAMAGED.to_string(),
+            }
+        })?;
+    decode(&body)
+}
+
 /// Reads a short link's text (what follows `#`, starting with [`PREFIX`]).
 pub fn parse_link(text: &str) -> Result<Session, String> {
     let body = text
@@ -578,7 +610,11 @@ pub fn parse_link(text: &str) -> Result<Session, String> {
     if body.len() > MAX_TEXT {
         return Err("the link's session is too large".into());
     }
-    decode(&from_base64url(body)?)
+    unpack(&from_base64url(body)?)
+}
+
+fn newer(v: u8) -> String {
+    format!("it was made by a newer Streamform (link format {v}; this one reads format {FORMAT})")
 }
 
 // ---------------------------------------------------------------- base64url

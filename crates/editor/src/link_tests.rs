@@ -103,6 +103,7 @@ fn every_value_round_trips_exactly() {
     let bytes = encode(&s, step);
     let back = decode(&bytes).expect("reads back");
     assert_eq!(back, s);
+    assert_eq!(unpack(&pack(&s, step)).expect("unpacks"), s);
     let text = link_text(&s, step);
     assert_eq!(parse_link(&text).expect("the text reads back"), s);
     // Encoding with another step changes the size, never the design.
@@ -217,6 +218,22 @@ fn damaged_and_hostile_links_give_a_message() {
     longer.push(0);
     assert!(decode(&longer).is_err(), "bytes after the design");
     assert!(decode(&[9]).unwrap_err().contains("newer Streamform"));
+    assert!(unpack(&[9, 1, 2]).unwrap_err().contains("newer Streamform"));
+    assert!(unpack(&[]).is_err() && unpack(&[0]).is_err() && unpack(&[1]).is_err());
+    let packed = pack(&rich(step), step);
+    for n in 0..packed.len() {
+        assert!(unpack(&packed[..n]).is_err(), "a packed link cut at {n}");
+    }
+    // A deflate bomb (a body past the limit) is refused, not inflated.
+    let bomb = {
+        let mut b = vec![1u8];
+        b.extend(miniz_oxide::deflate::compress_to_vec(
+            &vec![0u8; MAX_BODY + 1],
+            10,
+        ));
+        b
+    };
+    assert!(unpack(&bomb).unwrap_err().contains("too large"));
     // A count far beyond the bytes there are is refused before anything is allocated.
     let huge = [1, 0, 0, 0, 0xff, 0xff, 0xff, 0xff, 0x0f];
     assert!(decode(&huge).is_err());

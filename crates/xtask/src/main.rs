@@ -440,8 +440,8 @@ fn respond(mut stream: TcpStream, site: &Path) -> std::io::Result<()> {
 }
 
 /// The fuzz targets in `fuzz/` (each a reader of untrusted bytes; see docs/testing.md, "Fuzzing").
-const FUZZ_TARGETS: [&str; 9] = [
-    "obj", "ply", "stl", "off", "gltf", "glb", "session", "history", "pack",
+const FUZZ_TARGETS: [&str; 10] = [
+    "obj", "ply", "stl", "off", "gltf", "glb", "session", "history", "pack", "link",
 ];
 /// An input that takes longer than this (seconds) is a failure (a hang).
 const FUZZ_TIMEOUT_S: u64 = 10;
