@@ -203,9 +203,45 @@ impl Editor {
     pub fn edit_feature_text(&mut self, i: usize, what: &str) {
         match FeatureEdit::parse(what) {
             Ok(e) => self.edit_feature(i, e),
-            Err(e) => self.message = format!("feature {}: {e}", i + 1),
+            Err(e) => self.message = self.refusal(&format!("feature {}: {e}", i + 1), usize::MAX),
         }
     }
+
+    /// A refusal's message with the feature it numbers ("feature 3: ...", the solver's words)
+    /// named as the designer sees it: the new feature (one at or past `added`, the count before
+    /// the edit, is being added: the drawn one, then its mirror image), the selected feature, or
+    /// its place in the feature list.
+    pub(super) fn refusal(&self, text: &str, added: usize) -> String {
+        let Some((i, rest)) = numbered_feature(text) else {
+            return text.to_string();
+        };
+        let name = if i >= added {
+            if i == added {
+                "the new feature".to_string()
+            } else {
+                "the new feature's mirror image".to_string()
+            }
+        } else if self.selected_feature == Some(i) {
+            "the selected feature".to_string()
+        } else {
+            const ORDINALS: [&str; 10] = [
+                "first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth",
+                "ninth", "tenth",
+            ];
+            match ORDINALS.get(i) {
+                Some(o) => format!("the {o} feature in the list"),
+                None => format!("feature {} in the list", i + 1),
+            }
+        };
+        format!("{name}: {rest}")
+    }
+}
+
+/// The 0-based feature a message starting "feature N: " is about, and the rest of it.
+fn numbered_feature(text: &str) -> Option<(usize, &str)> {
+    let (n, rest) = text.strip_prefix("feature ")?.split_once(": ")?;
+    let n: usize = n.parse().ok()?;
+    Some((n.checked_sub(1)?, rest))
 }
 
 /// A change of a constraint stroke.
@@ -349,4 +385,37 @@ pub(super) fn parse_points(text: &str) -> Option<Vec<(f64, f64)>> {
 /// `"t,h;t,h;..."` -> a normalized drawn profile (at most 4096 points).
 pub fn parse_curve(text: &str) -> Option<Profile> {
     Profile::curve(&parse_points(text)?).ok()
+}
+
+#[cfg(test)]
+mod refusal_tests {
+    use super::*;
+
+    #[test]
+    fn refusals_name_the_feature_as_the_designer_sees_it() {
+        let mut ed = Editor::new();
+        let end = "the stroke's first end is 0.078 from the region";
+        let msg =
+            |ed: &Editor, n: usize, added: usize| ed.refusal(&format!("feature {n}: {end}"), added);
+        assert_eq!(msg(&ed, 3, 2), format!("the new feature: {end}"));
+        assert_eq!(
+            msg(&ed, 4, 2),
+            format!("the new feature's mirror image: {end}")
+        );
+        assert_eq!(
+            msg(&ed, 2, 2),
+            format!("the second feature in the list: {end}")
+        );
+        assert_eq!(msg(&ed, 12, 20), format!("feature 12 in the list: {end}"));
+        ed.selected_feature = Some(1);
+        assert_eq!(msg(&ed, 2, 2), format!("the selected feature: {end}"));
+        for other in [
+            "there is no feature 3",
+            "stroke 2 lies outside",
+            "feature x: y",
+            "feature 0: z",
+        ] {
+            assert_eq!(ed.refusal(other, 0), other, "left as it is");
+        }
+    }
 }

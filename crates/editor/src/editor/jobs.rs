@@ -209,7 +209,7 @@ impl Editor {
                 }
                 Err(e) => {
                     self.edit_note = None;
-                    self.message = e.to_string();
+                    self.message = self.refusal(&e.to_string(), features);
                     // Show the kept design again (a preview may be on display).
                     let _ = self.streamlines.restore();
                 }
