@@ -41,7 +41,8 @@ function shortLink(view, strokes = []) {
     for (const p of st) for (const x of p) b.push(...f64(x));
   }
   b.push(0);
-  return `#z=${Buffer.from(b).toString("base64url")}`;
+  // The link's bytes: the format byte, then the binary form raw-deflated.
+  return `#z=${Buffer.concat([Buffer.from([1]), zlib.deflateRawSync(Buffer.from(b))]).toString("base64url")}`;
 }
 
 /** Opens `query` (with its fragment) in `page` and waits for the page to start. */
