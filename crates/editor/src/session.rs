@@ -1,5 +1,6 @@
 //! The session file: region, constraint strokes and features, as JSON. The same format is the
-//! CLI's `STROKES.json` / `SESSION.json`, the page's saved `*.streamform.json` and its share links.
+//! CLI's `STROKES.json` / `SESSION.json`, the page's saved `*.streamform.json` and its older
+//! (`#s=`) share links; short links (`#z=`) are [`crate::link`]'s binary form of it.
 //!
 //! ```text
 //! { "version": 1,                                  // optional; files from newer versions are refused
