@@ -12,7 +12,7 @@ fn rich(step: f64) -> Session {
     };
     let mut curve = FeatureSpec::new(
         line(30, 0.2),
-        Profile::curve(&[(-1.0, 0.0), (0.0, 2.0), (1.0, 0.0)]).unwrap(),
+        Profile::curve(&[(-1.0, 0.0), (0.0, 2.0), (1.0, 0.0)]).expect("ok"),
     );
     curve.family = FamilyChoice::Fixed(Family::V);
     curve.direction = Direction::Fixed([0.0, 0.0, 2.0]);
@@ -97,7 +97,7 @@ use crate::session::{Patch, PatchMeta};
 
 #[test]
 fn every_value_round_trips_exactly() {
-    let step = grid_step(2.5).unwrap();
+    let step = grid_step(2.5).expect("ok");
     let s = rich(step);
     assert_eq!(s.patch_count(), 3);
     let bytes = encode(&s, step);
@@ -113,16 +113,16 @@ fn every_value_round_trips_exactly() {
 
 #[test]
 fn a_one_patch_design_reads_back_as_one() {
-    let step = grid_step(1.0).unwrap();
+    let step = grid_step(1.0).expect("ok");
     let s = rich(step).patch_list().remove(0).design;
-    let back = decode(&encode(&s, step)).unwrap();
+    let back = decode(&encode(&s, step)).expect("ok");
     assert_eq!(back, s);
     assert_eq!(back.patch_count(), 1);
 }
 
 #[test]
 fn points_on_the_grid_take_a_byte_or_two_per_coordinate_and_others_eight() {
-    let step = grid_step(2.0).unwrap();
+    let step = grid_step(2.0).expect("ok");
     let mut smooth: Vec<[f64; 3]> = (0..200)
         .map(|i| {
             let t = i as f64 / 199.0;
@@ -154,13 +154,13 @@ fn points_on_the_grid_take_a_byte_or_two_per_coordinate_and_others_eight() {
         on_len < 200 * 3 + 30,
         "on the grid: {on_len} bytes for 200 samples"
     );
-    assert_eq!(decode(&encode(&on, step)).unwrap(), on);
+    assert_eq!(decode(&encode(&on, step)).expect("ok"), on);
 }
 
 #[test]
 fn the_grid_step_is_a_power_of_two_of_the_models_size() {
     for d in [1e-6, 0.37, 1.0, 2.5, 4.0, 1234.5, 1e20] {
-        let s = grid_step(d).unwrap();
+        let s = grid_step(d).expect("ok");
         assert_eq!(s.to_bits() & ((1 << 52) - 1), 0, "a power of two");
         assert!(s >= d / 65536.0 && s < 2.0 * d / 65536.0, "{d}: {s}");
         assert_eq!(
@@ -183,18 +183,18 @@ fn base64url_round_trips_and_refuses_other_characters() {
         assert!(t
             .bytes()
             .all(|c| c.is_ascii_alphanumeric() || c == b'-' || c == b'_'));
-        assert_eq!(from_base64url(&t).unwrap(), bytes);
+        assert_eq!(from_base64url(&t).expect("ok"), bytes);
     }
     assert_eq!(base64url(b"\xfb\xff"), "-_8");
     assert!(from_base64url("ab+c")
-        .unwrap_err()
+        .expect_err("refused")
         .contains("do not belong"));
     assert!(from_base64url("abcde").is_err(), "one character too many");
 }
 
 #[test]
 fn damaged_and_hostile_links_give_a_message() {
-    let step = grid_step(2.5).unwrap();
+    let step = grid_step(2.5).expect("ok");
     let bytes = encode(&rich(step), step);
     // Every cut of a good link is refused (none panics).
     for n in 0..bytes.len() {
@@ -210,15 +210,19 @@ fn damaged_and_hostile_links_give_a_message() {
             let mut b = bytes.clone();
             b[i] = v;
             if let Ok(s) = decode(&b) {
-                assert_eq!(decode(&encode(&s, step)).unwrap(), s, "byte {i} = {v}");
+                assert_eq!(decode(&encode(&s, step)).expect("ok"), s, "byte {i} = {v}");
             }
         }
     }
     let mut longer = bytes.clone();
     longer.push(0);
     assert!(decode(&longer).is_err(), "bytes after the design");
-    assert!(decode(&[9]).unwrap_err().contains("newer Streamform"));
-    assert!(unpack(&[9, 1, 2]).unwrap_err().contains("newer Streamform"));
+    assert!(decode(&[9])
+        .expect_err("refused")
+        .contains("newer Streamform"));
+    assert!(unpack(&[9, 1, 2])
+        .expect_err("refused")
+        .contains("newer Streamform"));
     assert!(unpack(&[]).is_err() && unpack(&[0]).is_err() && unpack(&[1]).is_err());
     let packed = pack(&rich(step), step);
     for n in 0..packed.len() {
@@ -233,26 +237,34 @@ fn damaged_and_hostile_links_give_a_message() {
         ));
         b
     };
-    assert!(unpack(&bomb).unwrap_err().contains("too large"));
+    assert!(unpack(&bomb).expect_err("refused").contains("too large"));
     // A count far beyond the bytes there are is refused before anything is allocated.
     let huge = [1, 0, 0, 0, 0xff, 0xff, 0xff, 0xff, 0x0f];
     assert!(decode(&huge).is_err());
-    assert!(parse_link("s=abc").unwrap_err().contains("does not hold"));
-    assert!(parse_link("z=!!").unwrap_err().contains("do not belong"));
+    assert!(parse_link("s=abc")
+        .expect_err("refused")
+        .contains("does not hold"));
+    assert!(parse_link("z=!!")
+        .expect_err("refused")
+        .contains("do not belong"));
 }
 
 #[test]
 fn values_a_file_refuses_are_refused_in_a_link_too() {
-    let step = grid_step(2.5).unwrap();
+    let step = grid_step(2.5).expect("ok");
     let mut s = rich(step).patch_list().remove(0).design;
     s.features[0].width = Some(1e300);
-    assert!(decode(&encode(&s, step)).unwrap_err().contains("width"));
+    assert!(decode(&encode(&s, step))
+        .expect_err("refused")
+        .contains("width"));
     let mut s = rich(step).patch_list().remove(0).design;
     s.strokes[1].points[0][0] = f64::NAN;
-    assert!(decode(&encode(&s, step)).unwrap_err().contains("points"));
+    assert!(decode(&encode(&s, step))
+        .expect_err("refused")
+        .contains("points"));
     let mut s = rich(step).patch_list().remove(0).design;
     s.features[0].height_scale = -1.0;
     assert!(decode(&encode(&s, step))
-        .unwrap_err()
+        .expect_err("refused")
         .contains("height_scale"));
 }
