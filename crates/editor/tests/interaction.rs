@@ -201,6 +201,10 @@ fn the_mirror_plane_can_be_chosen() {
         s
     };
     let y = |p: &serde_json::Value, k: usize| p[k].as_f64().expect("coordinate");
+    // Committed samples, the image's too, lie on the share links' grid: an image is the
+    // reflection to within half a grid step per coordinate (exactly, where the plane is on it).
+    let step = streamform_editor::link::grid_step(h.ed.model_size()).expect("a grid");
+    let tol = 0.5 * step * 3f64.sqrt() + 1e-12;
     let s = draw(&mut h);
     let (a, b) = (&s["strokes"][0]["points"], &s["strokes"][1]["points"]);
     // The grid spans y in [0, 1]: the image has the same x and z and y reflected at 0.5.
@@ -219,7 +223,7 @@ fn the_mirror_plane_can_be_chosen() {
     let s = draw(&mut h);
     let (a, b) = (&s["strokes"][0]["points"], &s["strokes"][1]["points"]);
     for k in 0..a.as_array().expect("points").len() {
-        assert!((y(&a[k], 1) + y(&b[k], 1) - 1.2).abs() < 1e-9, "{a} vs {b}");
+        assert!((y(&a[k], 1) + y(&b[k], 1) - 1.2).abs() <= tol, "{a} vs {b}");
     }
     // A plane from the view: turned by 3 degrees about the vertical (little, so that the image
     // of a stroke on the flat grid stays near it), its normal is the view's horizontal; the
@@ -247,7 +251,7 @@ fn the_mirror_plane_can_be_chosen() {
             .map(|k| {
                 let (p, q): (Vec<f64>, Vec<f64>) =
                     (0..3).map(|m| (y(&a[k], m), y(&b[k], m))).unzip();
-                assert!((dist(&p, n) + dist(&q, n)).abs() < 1e-9, "{p:?} {q:?}");
+                assert!((dist(&p, n) + dist(&q, n)).abs() <= tol, "{p:?} {q:?}");
                 (p, q)
             })
             .collect()
@@ -277,7 +281,7 @@ fn the_mirror_plane_can_be_chosen() {
     for (p, q) in pairs(&s, &n) {
         let along = (0..3).map(|m| (q[m] - p[m]) * n[m]).sum::<f64>();
         let len = (0..3).map(|m| (q[m] - p[m]).powi(2)).sum::<f64>().sqrt();
-        assert!((along.abs() - len).abs() < 1e-9, "{p:?} {q:?}");
+        assert!((along.abs() - len).abs() <= tol, "{p:?} {q:?}");
     }
     // The plane that looks horizontal in a view tilted by 3 degrees (looking a little down):
     // its normal is the view's up, tilted out of the grid's plane; a stroke below the centre is
