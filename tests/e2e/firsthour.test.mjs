@@ -151,6 +151,31 @@ test("the first steps' checklist follows the design and stays dismissed", async 
   await page.close();
 });
 
+test("at 1280x800 the tools are one row and the lists' buttons stay inside the panel", async () => {
+  const { page } = await openPage(ctx.browser, ctx.server.url);
+  await demoDesign(page);
+  await page.screenshot({ path: outPath("firsthour-1280.png") });
+  const r = await page.evaluate(() => {
+    const bar = document.querySelector(".toolbar");
+    const shown = [...bar.querySelectorAll("button, label, .label")].filter((e) => e.offsetParent);
+    const mids = shown.map((e) => { const b = e.getBoundingClientRect(); return b.top + b.height / 2; });
+    const spread = Math.max(...mids) - Math.min(...mids);
+    const panel = document.querySelector("[data-testid=info-panel]").getBoundingClientRect();
+    const out = [...document.querySelectorAll("#stroke-list button, #patch-list button")].filter((b) => b.getBoundingClientRect().right > panel.right - 1).length;
+    return { rows: spread < 12 ? 1 : 2, spread, barWidth: bar.scrollWidth, width: innerWidth, out, buttons: document.querySelectorAll("#stroke-list button").length };
+  });
+  assert.equal(r.rows, 1, `the tools' centres spread over ${r.spread} px`);
+  assert.ok(r.barWidth <= r.width, `the tools fit (${r.barWidth} of ${r.width} px)`);
+  assert.ok(r.buttons >= 9, "three strokes listed with their buttons");
+  assert.equal(r.out, 0, "no list button reaches past the panel's edge");
+  const list = page.locator("[data-testid=checklist]");
+  assert.ok(await list.locator("ol").isVisible(), "on a laptop the first steps are open");
+  assert.ok(await page.locator("[data-testid=checklist-examples]").isVisible(), "and point to the Examples");
+  await page.locator("[data-testid=checklist-examples]").click();
+  assert.equal(await page.evaluate(() => document.activeElement?.id), "examples", "which it opens");
+  await page.close();
+});
+
 test("on a phone: the model takes most of the height, the help's Close is in reach, a pinch draws nothing", async () => {
   const context = await ctx.browser.newContext({ viewport: { width: 390, height: 844 }, hasTouch: true, isMobile: true, deviceScaleFactor: 1 });
   const page = await context.newPage();
@@ -159,6 +184,17 @@ test("on a phone: the model takes most of the height, the help's Close is in rea
   const box = await page.locator("#canvas").boundingBox();
   assert.ok(box.height >= 0.6 * 844, `canvas ${box.height} of 844 px`);
   await page.screenshot({ path: outPath("firsthour-phone.png") });
+  // The first steps start folded and the seven view buttons are one menu.
+  assert.ok(await page.locator("[data-testid=checklist]").isVisible());
+  assert.ok(!(await page.locator("[data-testid=checklist] ol").isVisible()), "the first steps start folded");
+  assert.ok(!(await page.locator("[data-testid=view-front]").isVisible()), "the view buttons wait in their menu");
+  await page.locator("[data-testid=view-menu]").click();
+  assert.ok(await page.locator("[data-testid=view-front]").isVisible(), "the menu shows them");
+  await page.locator("[data-testid=view-front]").click();
+  assert.ok(!(await page.locator("[data-testid=view-front]").isVisible()), "a view chosen closes the menu");
+  await page.locator("[data-testid=checklist-toggle]").click();
+  assert.ok(await page.locator("[data-testid=checklist-examples]").isVisible(), "unfolded, it points to the Examples");
+  await page.locator("[data-testid=checklist-toggle]").click();
   await page.locator("[data-testid=help]").click();
   const close = page.locator("[data-testid=help-close]");
   const c = await close.boundingBox();

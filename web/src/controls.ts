@@ -182,8 +182,44 @@ export function wireControls(app: App): void {
       // (Storage may be off: the list then comes back with the next visit.)
     }
   });
+  wireChecklistAndViewMenu();
   for (const b of document.querySelectorAll<HTMLButtonElement>("button.view")) {
     b.addEventListener("click", () => turnView(app, b.dataset.view ?? "front"));
   }
   $("error-close").addEventListener("click", () => clearError(app.banner));
+}
+
+/**
+ * The first steps fold under their title (on a phone they start folded, so they leave the model
+ * in view) and point to the Examples; on a phone the view buttons are one menu ("Views").
+ */
+function wireChecklistAndViewMenu(): void {
+  const phone = window.matchMedia("(max-width: 700px)").matches;
+  const list = $("checklist");
+  const toggle = $("checklist-toggle");
+  const fold = (folded: boolean) => {
+    list.classList.toggle("collapsed", folded);
+    toggle.setAttribute("aria-expanded", String(!folded));
+  };
+  fold(phone);
+  toggle.addEventListener("click", () => fold(!list.classList.contains("collapsed")));
+  $("checklist-examples").addEventListener("click", () => {
+    const examples = $<HTMLSelectElement>("examples");
+    examples.scrollIntoView({ block: "nearest" });
+    examples.focus();
+    try {
+      examples.showPicker();
+    } catch {
+      // (Not offered everywhere: the menu is focused then.)
+    }
+  });
+  const bar = $("view-bar");
+  const menu = $("view-menu");
+  const open = (on: boolean) => {
+    bar.classList.toggle("open", on);
+    menu.setAttribute("aria-expanded", String(on));
+  };
+  menu.addEventListener("click", () => open(!bar.classList.contains("open")));
+  // A view chosen from the menu closes it.
+  for (const b of bar.querySelectorAll<HTMLButtonElement>("button.view")) b.addEventListener("click", () => open(false));
 }
