@@ -276,6 +276,24 @@ pub fn solve_patch(into: &mut Solved, surface: &TriMesh, patch: &Patch, index: u
     }
 }
 
+/// Keeps `into` (patch `patch`, solved before on another surface) on `surface` without solving
+/// it again, when the surface changed only away from its region ([`Streamlines::rebase`]): its
+/// design and features stay, its edited region is put into `surface`. Returns whether it was
+/// kept (`false`: solve it with [`solve_patch`]).
+pub fn rebase_patch(into: &mut Solved, surface: &TriMesh, patch: &Patch) -> bool {
+    if into.problem.is_some() {
+        return false;
+    }
+    if !into.streamlines.has_region() {
+        // Off, or not given a region yet: it applies nothing on any surface.
+        return !patch.meta.enabled
+            || patch.design.region == streamform_solver::region::RegionSpec::All
+                && patch.design.strokes.is_empty()
+                && patch.design.features.is_empty();
+    }
+    patch.meta.enabled && into.streamlines.rebase(surface)
+}
+
 /// Solves every patch of a session in order on `base` (the CLI's `edit` and `replay`).
 pub fn solve_all(base: &TriMesh, s: &Session) -> Vec<Solved> {
     let mut out: Vec<Solved> = Vec::new();

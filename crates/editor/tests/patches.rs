@@ -355,3 +355,72 @@ fn a_patch_that_cannot_be_applied_is_left_out_with_its_name_and_the_others_kept(
     assert_eq!(state(&h)["patches"], 64);
     assert!(h.message().contains("at most 64"), "{}", h.message());
 }
+
+/// A patch on the disc of radius 0.13 round (x, 0.5) with a u stroke and a bump along y at x.
+fn apart_patch(x: f64) -> Value {
+    let mut b = bump(x, 0.04, 0.0);
+    b["width"] = json!(0.03);
+    b["stroke"] = json!((0..=20)
+        .map(|k| {
+            let t = k as f64 / 20.0;
+            let s = (std::f64::consts::PI * t).sin();
+            [x, 0.42 + 0.16 * t, 0.04 * s * s]
+        })
+        .collect::<Vec<_>>());
+    json!({"region": {"seed": [x, 0.5, 0.0], "geodesic_radius": 0.13},
+           "strokes": [{"family": "u", "points": (0..=20)
+               .map(|k| [x, 0.39 + 0.011 * k as f64, 0.0]).collect::<Vec<_>>()}],
+           "features": [b]})
+}
+
+/// Three patches round x = 0.17, 0.5 and 0.83 (they do not touch); patch 1 active.
+fn three_apart() -> Value {
+    json!({"version": 2, "active": 1,
+           "patches": [apart_patch(0.17), apart_patch(0.5), apart_patch(0.83)]})
+}
+
+#[test]
+fn editing_a_patch_keeps_the_later_patches_its_change_does_not_reach() {
+    let mut h = grid();
+    h.load_session(&three_apart().to_string()).expect("loads");
+    assert_eq!(state(&h)["patches"], 3, "{}", h.message());
+    let list: Value = serde_json::from_str(&h.patches_json()).expect("JSON");
+    for p in list.as_array().expect("list") {
+        assert_eq!(p["problem"], Value::Null, "{list}");
+        assert_eq!(p["singular_vertices"], 0, "{list}");
+    }
+    let before = h.ed.patch_resolves();
+    let low = max_z(&h, 0.1, 0.24);
+    h.edit_feature(0, "height:2");
+    assert!(max_z(&h, 0.1, 0.24) > low * 1.5, "{}", h.message());
+    // Patches 2 and 3 were not solved again: only their edited regions moved into the new
+    // surface.
+    assert_eq!(h.ed.patch_resolves(), before, "{}", h.message());
+    assert!((max_z(&h, 0.45, 0.55) - 0.04).abs() < 0.01);
+    assert!((max_z(&h, 0.78, 0.88) - 0.04).abs() < 0.01);
+    // The same mesh as the design solved from scratch.
+    let mut fresh = grid();
+    fresh.load_session(&h.session_json()).expect("loads");
+    assert!(same(
+        &fresh.export("obj").expect("exports"),
+        &h.export("obj").expect("exports")
+    ));
+    // A change that reaches a later patch's region solves that one again, not the one after.
+    let mut s = three_apart();
+    // Patch 1's bump now at x = 0.4, inside patch 2's region (its own region grown to reach).
+    let mut first = apart_patch(0.4);
+    first["region"] = json!({"seed": [0.3, 0.5, 0.0], "geodesic_radius": 0.2});
+    s["patches"][0] = first;
+    let mut h = grid();
+    h.load_session(&s.to_string()).expect("loads");
+    assert_eq!(state(&h)["patches"], 3, "{}", h.message());
+    let before = h.ed.patch_resolves();
+    h.edit_feature(0, "height:2");
+    assert_eq!(h.ed.patch_resolves(), before + 1, "{}", h.message());
+    let mut fresh = grid();
+    fresh.load_session(&h.session_json()).expect("loads");
+    assert!(same(
+        &fresh.export("obj").expect("exports"),
+        &h.export("obj").expect("exports")
+    ));
+}

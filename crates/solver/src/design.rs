@@ -332,6 +332,62 @@ impl DesignSolver {
         &self.mesh
     }
 
+    /// Moves this solver onto `mesh`, a new full mesh (the surface changed away from the
+    /// region, e.g. an earlier patch was edited), when nothing a solve reads differs there: the
+    /// region `spec` selects on `mesh` has the same mesh (positions and triangles, in the same
+    /// local order), the stroke scale is the same, and every sample of `strokes` lands on the
+    /// same region face at the same point. A solve of `strokes` is then the one this solver
+    /// already made, to the bit; its factorizations and previews are kept. Returns whether it
+    /// moved (otherwise it is unchanged).
+    pub fn rebase(&mut self, mesh: &TriMesh, spec: &RegionSpec, strokes: &[StrokeInput]) -> bool {
+        if mesh == &self.mesh {
+            return true;
+        }
+        let mesh_bvh = Bvh::new(mesh);
+        let Ok(region) = region::select_with(mesh, spec, Some(&mesh_bvh)) else {
+            return false;
+        };
+        // The tolerance (of the whole mesh's size) only refuses strokes: a sample must be as
+        // near the new surface as it allows.
+        let scale = stroke::StrokeScale::new(mesh, &region.mesh);
+        if region.mesh != self.region.mesh || scale.spacing != self.stroke_scale.spacing {
+            return false;
+        }
+        let mut region_of_face = vec![u32::MAX; mesh.face_count()];
+        for (local, &global) in region.faces.iter().enumerate() {
+            region_of_face[global as usize] = local as u32;
+        }
+        let local = |map: &[u32], f: u32| map.get(f as usize).copied().unwrap_or(u32::MAX);
+        let lands_alike = strokes.iter().flat_map(|s| &s.points).all(|p| {
+            let p = DVec3::from_array(*p);
+            let old = self.mesh_bvh.closest(&self.mesh, p);
+            let new = mesh_bvh.closest(mesh, p);
+            match (old, new) {
+                (Some(a), Some(b)) => {
+                    let (la, lb) = (
+                        local(&self.region_of_face, a.face),
+                        local(&region_of_face, b.face),
+                    );
+                    // Off the region in both: the sample is clipped away either way.
+                    b.distance <= scale.tolerance
+                        && ((la == u32::MAX && lb == u32::MAX)
+                            || (la == lb && a.point == b.point && a.distance == b.distance))
+                }
+                (None, None) => true,
+                _ => false,
+            }
+        });
+        if !lands_alike {
+            return false;
+        }
+        self.mesh = mesh.clone();
+        self.mesh_bvh = mesh_bvh;
+        self.region = region;
+        self.region_of_face = region_of_face;
+        self.stroke_scale = scale;
+        true
+    }
+
     /// Whether every point is within the stroke tolerance of the mesh (what a stroke's samples
     /// must be, see [`StrokeError::OffSurface`]).
     pub fn near_surface(&self, points: &[[f64; 3]]) -> bool {

@@ -183,6 +183,8 @@ pub struct Editor {
     active: usize,
     /// Why some patches could not be applied (said after the next edit).
     patch_note: Option<String>,
+    /// Whole patches solved by the patch list's bookkeeping ([`Editor::patch_resolves`]).
+    resolves: usize,
 }
 
 impl Default for Editor {
@@ -257,6 +259,7 @@ impl Editor {
             patch_solved: Vec::new(),
             active: 0,
             patch_note: None,
+            resolves: 0,
         };
         h.reset_patches();
         h.mesh_hash = mesh_hash(h.doc.mesh());

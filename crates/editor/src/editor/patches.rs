@@ -84,6 +84,13 @@ impl Editor {
         })
     }
 
+    /// How many whole patches were solved since the editor was made when a patch list was put
+    /// in place or the patches after an edited one re-flowed (those its change reached, and
+    /// the changed ones themselves); a benchmark's and the tests' count.
+    pub fn patch_resolves(&self) -> usize {
+        self.resolves
+    }
+
     /// The patch list for the panel.
     pub fn patch_states(&self) -> Vec<PatchState> {
         self.patch_specs
@@ -274,9 +281,15 @@ impl Editor {
         let mut changed = false;
         for (k, p) in list.into_iter().enumerate() {
             let mut slot = old_solved.get_mut(k).map_or_else(fresh, std::mem::take);
-            if changed || old_specs.get(k) != Some(&p) {
+            let same = old_specs.get(k) == Some(&p);
+            if changed || !same {
                 let surf = patch::surface_after(self.doc.mesh(), &self.patch_solved);
-                patch::solve_patch(&mut slot, surf, &p, k);
+                // Unchanged itself, on a surface changed elsewhere: kept where the change does
+                // not reach its region.
+                if !(same && patch::rebase_patch(&mut slot, surf, &p)) {
+                    patch::solve_patch(&mut slot, surf, &p, k);
+                    self.resolves += 1;
+                }
                 changed = true;
             }
             self.patch_solved.push(slot);
@@ -292,8 +305,9 @@ impl Editor {
         Ok(())
     }
 
-    /// After an edit of the active patch: the later patches are solved again on the surface it
-    /// now makes.
+    /// After an edit of the active patch: the later patches are put on the surface it now
+    /// makes, each solved again only where the change reaches its region (otherwise its design
+    /// is kept and only its edited region is put into the new surface).
     pub(super) fn reflow_later(&mut self) {
         if self.active + 1 >= self.patch_specs.len() {
             return;
@@ -302,7 +316,11 @@ impl Editor {
         for k in self.active + 1..self.patch_specs.len() {
             let (done, rest) = self.patch_solved.split_at_mut(k);
             let surf = patch::surface_after(self.doc.mesh(), done);
-            patch::solve_patch(&mut rest[0], surf, &self.patch_specs[k], k);
+            let spec = &self.patch_specs[k];
+            if !patch::rebase_patch(&mut rest[0], surf, spec) {
+                patch::solve_patch(&mut rest[0], surf, spec, k);
+                self.resolves += 1;
+            }
         }
         self.unstash();
         self.patch_notes();

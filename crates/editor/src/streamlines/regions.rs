@@ -333,6 +333,35 @@ impl Streamlines {
         }
     }
 
+    /// Moves the design onto `mesh`, a new surface that differs from the one it was solved on
+    /// only away from its region (see [`DesignSolver::rebase`]): the design and its features are
+    /// kept, not solved again, and the edited region is put back into `mesh`. Returns whether it
+    /// could be (`false`: nothing changed; solve it on `mesh` instead).
+    pub fn rebase(&mut self, mesh: &TriMesh) -> bool {
+        let (Some(spec), Some(solver)) = (&self.region, &mut self.solver) else {
+            return false;
+        };
+        if self.design.is_none() || self.design_preview || self.edited.is_none() {
+            return false;
+        }
+        if solver.mesh() == mesh {
+            return true;
+        }
+        if !solver.rebase(mesh, spec, &self.strokes) {
+            return false;
+        }
+        if let Some(e) = &mut self.edited {
+            let (full, map) = feature::compose::compose(mesh, solver.region(), &e.region_mesh);
+            e.mesh = full;
+            e.region_to_full = map;
+        }
+        self.provided_edit = None;
+        self.pending_region = None;
+        self.to_prepare = None;
+        self.base = None;
+        true
+    }
+
     /// Whether all the designs of the region set are solved elsewhere (a large mesh's, with
     /// deferred region solves): only its selection is made here.
     pub(super) fn remote(&self) -> bool {
