@@ -424,3 +424,64 @@ fn editing_a_patch_keeps_the_later_patches_its_change_does_not_reach() {
         &h.export("obj").expect("exports")
     ));
 }
+
+/// The display's vertices and overlay lines as the renderer would get them now.
+fn shown(h: &mut Handle) -> (Vec<streamform_editor::editor::DisplayVertex>, Vec<[f32; 3]>) {
+    h.ed.reupload();
+    let (mut verts, mut lines) = (Vec::new(), Vec::new());
+    for e in h.ed.take_effects() {
+        match e {
+            streamform_editor::Effect::Mesh(
+                streamform_editor::editor::MeshChange::Rebuilt(v)
+                | streamform_editor::editor::MeshChange::Vertices(v)
+                | streamform_editor::editor::MeshChange::Regrouped(v),
+            ) => verts = v,
+            streamform_editor::Effect::Lines { lines: l, .. } => {
+                lines = l.iter().map(|l| l.color).collect()
+            }
+            _ => {}
+        }
+    }
+    (verts, lines)
+}
+
+#[test]
+fn the_view_shows_every_patch_and_the_active_ones_grid() {
+    let mut h = Handle::with_display();
+    h.open_file("grid.obj", script::grid_obj(32).as_bytes())
+        .expect("opens");
+    h.load_session(&three_apart().to_string()).expect("loads");
+    let outline = [0.62f32, 0.62, 0.66];
+    for active in [1usize, 2, 3] {
+        h.patch("select", active, "");
+        let (verts, lines) = shown(&mut h);
+        let x = [0.17f32, 0.5, 0.83][active - 1];
+        // Every patch's bump is in the mesh shown, whichever patch is selected.
+        for bx in [0.17f32, 0.5, 0.83] {
+            let top = verts
+                .iter()
+                .filter(|v| (v.pos[0] - bx).abs() < 0.05)
+                .fold(f32::NEG_INFINITY, |m, v| m.max(v.pos[2]));
+            assert!((top - 0.04).abs() < 0.01, "patch {active}: {bx} {top}");
+        }
+        // The grid (region flag) only on the selected patch's region.
+        let tinted: Vec<f32> = verts
+            .iter()
+            .filter(|v| v.region > 0.0)
+            .map(|v| v.pos[0])
+            .collect();
+        assert!(!tinted.is_empty());
+        assert!(tinted.iter().all(|&px| (px - x).abs() < 0.16), "{active}");
+        // The two other patches' outlines are drawn.
+        let outlined = lines.iter().filter(|c| **c == outline).count();
+        assert!(
+            outlined >= 2 * 2 * 8,
+            "patch {active}: {outlined} outline vertices"
+        );
+    }
+    // One patch alone: no outlines.
+    h.patch("delete", 3, "");
+    h.patch("delete", 2, "");
+    let (_, lines) = shown(&mut h);
+    assert_eq!(lines.iter().filter(|c| **c == outline).count(), 0);
+}

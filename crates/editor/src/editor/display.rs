@@ -44,13 +44,20 @@ impl Editor {
             return;
         }
         // Without a design on display the base mesh is drawn as it is (no copy of it is made).
-        let display = self
-            .streamlines
-            .edited()
-            .is_some()
-            .then(|| self.streamlines.display(self.active_surface()));
+        // With patches applied after the active one, the whole design is shown (the active
+        // patch's grid on it), except while a live preview changes the active patch.
+        let whole = self.whole_view();
+        let display = match whole {
+            Some(w) => Some(super::whole::whole_display(w, self.streamlines.edited())),
+            None => self
+                .streamlines
+                .edited()
+                .is_some()
+                .then(|| self.streamlines.display(self.active_surface())),
+        };
         let base = super::patches::surface(&self.doc, &self.patch_solved, self.active);
         let new = display.as_ref().map_or(base, |d| &d.mesh);
+        self.outline_lines = self.outlines(new, whole.is_some());
         // The same triangles (a live preview): the buffers are updated around the vertices that
         // moved, if any; only the vertex buffer is written, and the triangles too where creases
         // split differently.
@@ -128,6 +135,8 @@ impl Editor {
                 color: [0.55, 0.35, 0.9],
             })
             .collect();
+        // The other patches' region outlines, under the active patch's strokes.
+        lines.extend_from_slice(&self.outline_lines);
         let f32s = |p: &[f64; 3]| p.map(|c| c as f32);
         for (family, pts) in self.streamlines.stroke_lines() {
             let color = if family == Family::U {

@@ -26,6 +26,7 @@ mod state;
 mod tools;
 mod view;
 mod views;
+mod whole;
 
 use std::collections::VecDeque;
 
@@ -185,6 +186,8 @@ pub struct Editor {
     patch_note: Option<String>,
     /// Whole patches solved by the patch list's bookkeeping ([`Editor::patch_resolves`]).
     resolves: usize,
+    /// The other patches' region outlines on the mesh on display (made with it).
+    outline_lines: Vec<display::LineVertex>,
 }
 
 impl Default for Editor {
@@ -260,6 +263,7 @@ impl Editor {
             active: 0,
             patch_note: None,
             resolves: 0,
+            outline_lines: Vec::new(),
         };
         h.reset_patches();
         h.mesh_hash = mesh_hash(h.doc.mesh());

@@ -333,6 +333,15 @@ impl Streamlines {
         }
     }
 
+    /// The surface the region is set on (its solver's mesh, or the one it waits to be prepared
+    /// on), when one is.
+    pub fn surface(&self) -> Option<&TriMesh> {
+        match (&self.solver, &self.base) {
+            (Some(s), _) => Some(s.mesh()),
+            (None, b) => b.as_ref(),
+        }
+    }
+
     /// Moves the design onto `mesh`, a new surface that differs from the one it was solved on
     /// only away from its region (see [`DesignSolver::rebase`]): the design and its features are
     /// kept, not solved again, and the edited region is put back into `mesh`. Returns whether it
