@@ -21,6 +21,7 @@
 //! mesh file, runs with stderr on a terminal, a spinner with the elapsed time shows there.
 
 mod bench;
+mod bench_patches;
 mod fig8;
 mod figure;
 mod param;
@@ -133,6 +134,11 @@ enum Command {
         /// checkout)
         #[arg(value_name = "MESH")]
         mesh: Option<String>,
+        /// Only the benchmark of edits in a design of three patches on the demo bottle
+        /// ({"bench": "patches", "case", "smooth_stroke_ms", "feature_height_ms",
+        /// "later_solves", ...}; seconds)
+        #[arg(long)]
+        patches: bool,
     },
     /// Streamline design (paper section 3) from constraint strokes: one JSON report
     #[command(
@@ -409,7 +415,8 @@ fn run(command: Command) -> Result<String, String> {
             save(&mesh, &output)?;
             Ok(serde_json::json!({"wrote": output, "triangles": mesh.face_count()}).to_string())
         }
-        Command::Bench { mesh } => bench::run(&mesh.unwrap_or_else(default_bench_mesh)),
+        Command::Bench { patches: true, .. } => bench_patches::run(),
+        Command::Bench { mesh, .. } => bench::run(&mesh.unwrap_or_else(default_bench_mesh)),
         Command::Param {
             mesh,
             strokes,
