@@ -345,6 +345,22 @@ fn bench(report_only: bool) -> Result {
         ],
         &[],
     )?;
+    step("native benchmarks of designs of several patches (streamform bench --patches)");
+    let patches = run(
+        "native-patches",
+        "cargo",
+        &[
+            "run",
+            "--release",
+            "-q",
+            "-p",
+            "streamform-cli",
+            "--",
+            "bench",
+            "--patches",
+        ],
+        &[],
+    )?;
     if !report_only {
         build_site()?;
     }
@@ -362,6 +378,13 @@ fn bench(report_only: bool) -> Result {
         &root,
         &[
             ("Native", "`streamform bench` (single thread).", native),
+            (
+                "Native, designs of several patches",
+                "`streamform bench --patches`: three patches on the demo bottle whose regions \
+                 do not touch; an edit of the last costs what it costs on the patch alone, an \
+                 edit of the first keeps the later two (`later_solves`: patches solved again).",
+                patches,
+            ),
             (
                 "Wasm in headless Chromium",
                 "`tests/bench/browser.mjs`: the same cases in the page's wasm module.",
