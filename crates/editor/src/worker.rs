@@ -32,6 +32,8 @@ pub struct Job {
     pub features: Vec<FeatureSpec>,
     /// Apply them with refinement.
     pub refine: bool,
+    /// Solve with paper 3.2's curl-reducing scale (off: s = 1).
+    pub scale: bool,
 }
 
 /// What came of a job.
@@ -45,7 +47,7 @@ pub enum Outcome {
     NeedsRegion,
 }
 
-const JOB_TAG: u32 = 0x5346_4a33; // "SFJ3"
+const JOB_TAG: u32 = 0x5346_4a34; // "SFJ4"
 const REPLY_TAG: u32 = 0x5346_5232; // "SFR2"
 
 impl Job {
@@ -62,7 +64,8 @@ impl Job {
         w.put(&self.strokes)
             .put(&self.preview)
             .put(&self.features)
-            .put(&self.refine);
+            .put(&self.refine)
+            .put(&self.scale);
         w.finish()
     }
 
@@ -87,6 +90,7 @@ impl Job {
             preview: r.get()?,
             features: r.get()?,
             refine: r.get()?,
+            scale: r.get()?,
         })
     }
 }
@@ -210,12 +214,15 @@ impl SolveWorker {
             Some((key, solver)) if *key == job.key => solver,
             _ => return Err(Outcome::NeedsRegion),
         };
-        // The design at hand serves a job for the same strokes (a preview's only previews).
+        // The design at hand serves a job for the same strokes (a preview's only previews; the
+        // key names the scale setting, so it is the job's).
         let at_hand = matches!(&self.design,
             Some((s, preview, _, _)) if *s == job.strokes && (!preview || job.preview));
         if !at_hand {
             self.warm = None;
-            let opts = DesignOptions::default().with_preview(job.preview);
+            let opts = DesignOptions::default()
+                .with_preview(job.preview)
+                .with_scale(job.scale);
             let d = solver
                 .solve(&job.strokes, opts)
                 .map_err(|e| Outcome::Refused(e.to_string()))?;

@@ -651,6 +651,7 @@ fn worker_jobs_round_trip_and_a_missing_region_is_asked_for() {
         preview: false,
         features: Vec::new(),
         refine: true,
+        scale: true,
     };
     let run = |w: &mut SolveWorker, job: &Job| {
         assert_eq!(&Job::decode(&job.encode()).expect("job reads back"), job);
@@ -686,6 +687,7 @@ fn worker_jobs_round_trip_and_a_missing_region_is_asked_for() {
         preview: true,
         features: Vec::new(),
         refine: false,
+        scale: true,
     };
     match run(&mut w, &preview) {
         (8, Outcome::Solved(b)) => assert!(b.0.on_region_mesh()),

@@ -485,3 +485,39 @@ fn the_view_shows_every_patch_and_the_active_ones_grid() {
     let (_, lines) = shown(&mut h);
     assert_eq!(lines.iter().filter(|c| **c == outline).count(), 0);
 }
+
+#[test]
+fn the_worker_solves_a_later_patch_on_the_surface_the_earlier_made_and_without_the_scale() {
+    use streamform_editor::worker::SolveWorker;
+    let mut s = three_apart();
+    s["active"] = json!(2);
+    s["patches"][1]["curl_reduction"] = json!(false);
+    // Patch 2 (designed on the surface patch 1 made, without the scale) is the one edited.
+    let mut h = grid();
+    h.load_session(&s.to_string()).expect("loads");
+    h.set_worker(true);
+    h.set_worker_min_ms(0.0);
+    let mut w = SolveWorker::new();
+    let mut jobs = 0;
+    // Smoothing patch 2's stroke needs a new design: it is the worker's job.
+    h.edit_stroke(0, "smooth");
+    while let Some(job) = h.take_job() {
+        jobs += 1;
+        let reply = w.run(&job);
+        h.finish_job(&reply);
+        assert!(jobs < 10, "{}", h.message());
+    }
+    assert!(jobs >= 1, "no job went to the worker: {}", h.message());
+    let list: Value = serde_json::from_str(&h.patches_json()).expect("JSON");
+    assert_eq!(list[1]["problem"], Value::Null, "{list}");
+    assert_eq!(list[1]["stroke_residual"], 0.0, "{list}");
+    // The same result as the design solved from scratch on this thread.
+    let mut fresh = grid();
+    fresh.load_session(&h.session_json()).expect("loads");
+    assert!(same(
+        &fresh.export("obj").expect("exports"),
+        &h.export("obj").expect("exports")
+    ));
+    let q = h.ed.streamlines().quality().expect("solved").clone();
+    assert_eq!((q.scale_min, q.scale_max), (1.0, 1.0));
+}

@@ -233,8 +233,10 @@ impl Editor {
                 .streamlines
                 .edited()
                 .is_some_and(|e| e.timings.total > self.worker_min_ms);
-        // Designs of several patches are solved here (each on the surface the earlier made).
-        let worker = self.worker && self.patch_specs.len() == 1;
+        // The active patch's designs go to the worker on the surface the patches before it made
+        // (see `send_job`); putting a patch list in place and re-flowing the later patches
+        // solve here.
+        let worker = self.worker;
         self.streamlines.set_deferred(worker && slow);
         // A new region's first solve (its size not known before) goes to the worker.
         self.streamlines.set_deferred_regions(worker);
@@ -305,23 +307,31 @@ impl Editor {
         }
     }
 
-    /// Names the mesh and region the worker must hold for a job.
-    pub(super) fn region_key(&self, spec: &RegionSpec) -> String {
+    /// Names the surface, region and scale setting the worker must hold for a job: the active
+    /// patch's surface (the base mesh, or what the patches before it made).
+    pub(super) fn region_key(&self, spec: &RegionSpec, scale: bool) -> String {
         let mut w = streamform_solver::pack::Writer::new();
         w.put(spec);
         // FNV-1a of its bytes: a painted region's face list is long; the key stays short.
         let h = w.finish().iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
             (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
         });
-        format!("{}/{h:016x}", self.mesh_hash)
+        let surface = self.active_surface();
+        let mesh = if std::ptr::eq(surface, self.doc.mesh()) {
+            self.mesh_hash.clone()
+        } else {
+            mesh_hash(surface)
+        };
+        let scale = if scale { "" } else { "/s1" };
+        format!("{mesh}/{h:016x}{scale}")
     }
 
     /// Puts a job for what an edit wants in the outbox (with the mesh and region when the worker
     /// may not hold them).
     pub(super) fn send_job(&mut self, wanted: Wanted, preview: Option<StrokeInput>) {
-        let key = self.region_key(&wanted.region);
+        let key = self.region_key(&wanted.region, wanted.scale);
         let region = (self.worker_key.as_ref() != Some(&key))
-            .then(|| (self.doc.mesh().clone(), wanted.region.clone()));
+            .then(|| (self.active_surface().clone(), wanted.region.clone()));
         self.next_job = self.next_job.wrapping_add(1);
         let job = worker::Job {
             id: self.next_job,
@@ -331,6 +341,7 @@ impl Editor {
             preview: preview.is_some(),
             features: wanted.features.clone(),
             refine: wanted.refine,
+            scale: wanted.scale,
         };
         self.outbox = Some(job.encode());
         self.worker_key = Some(key);

@@ -67,6 +67,8 @@ pub struct Wanted {
     /// Whether the features are applied with refinement (a commit) or without (a preview,
     /// [`feature::apply_reusing`]); only commits have their features applied elsewhere.
     pub refine: bool,
+    /// Whether the design is solved with paper 3.2's curl-reducing scale.
+    pub scale: bool,
 }
 
 /// The kept document while an edit changes it.
@@ -105,8 +107,8 @@ pub struct Streamlines {
     defer: bool,
     /// The same for a new region's first design.
     defer_regions: bool,
-    /// Designs are solved without paper 3.2's curl-reducing scale (s = 1); such solves are made
-    /// here, not deferred (the worker's jobs use the scale).
+    /// Designs are solved without paper 3.2's curl-reducing scale (s = 1); deferred solves are
+    /// asked for with the setting ([`Wanted::scale`]).
     no_scale: bool,
     /// Designs solved elsewhere or recently on display, with the strokes they were solved for
     /// and their quality (the newest last).
@@ -217,14 +219,14 @@ impl Streamlines {
         if let (true, Some(base)) = (fresh, &self.base) {
             self.check_size(base, region)?;
         }
-        let deferring =
-            !self.no_scale && (self.defer || self.remote() || (fresh && self.defer_regions));
+        let deferring = self.defer || self.remote() || (fresh && self.defer_regions);
         let reusable = !(keep && self.design_preview);
         let wanted = Wanted {
             region: region.clone(),
             features: remote_features(deferring && refine, &features),
             strokes,
             refine,
+            scale: !self.no_scale,
         };
         let provided = take_provided(&mut self.provided_edit, &wanted);
         if provided.is_none() && !wanted.features.is_empty() {

@@ -188,12 +188,13 @@ impl Streamlines {
         if lazy {
             self.check_size(mesh, spec)?;
         }
-        let deferring = !self.no_scale && (self.defer || self.defer_regions);
+        let deferring = self.defer || self.defer_regions;
         let wanted = Wanted {
             region: spec.clone(),
             features: remote_features(deferring, &features),
             strokes,
             refine: true,
+            scale: !self.no_scale,
         };
         let provided = take_provided(&mut self.provided_edit, &wanted);
         // Features made elsewhere come with their design.
@@ -550,6 +551,10 @@ impl Streamlines {
         preview: bool,
         edited: Option<Edited>,
     ) {
+        // Solved before the scale setting changed: not this design's.
+        if wanted.scale != self.scale() {
+            return;
+        }
         if let Some(e) = edited {
             self.provided_edit = Some((wanted.clone(), e));
         }

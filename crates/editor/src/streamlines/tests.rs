@@ -122,6 +122,7 @@ fn deferred_solves_wait_for_a_provided_design_and_then_match_a_local_solve() {
         strokes: before.strokes.clone(),
         features: Vec::new(),
         refine: true,
+        scale: true,
     };
     s.provide(w, d, q, false, None);
     s.load_session(&m, &before).expect("undo");
