@@ -167,7 +167,8 @@ fn bench_help_does_not_run_the_bench_or_open_a_file() {
     contains_all(
         &text,
         &[
-            "Usage: streamform bench [MESH]",
+            "Usage: streamform bench [OPTIONS] [MESH]",
+            "--patches",
             "\"bench\": \"load\"",
             "\"bench\": \"design\"",
         ],

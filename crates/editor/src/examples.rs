@@ -14,6 +14,11 @@ pub const EXAMPLES: &[(&str, &str, &str)] = &[
         "Bottle: a bulge, and a cut across it (2 patches)",
         include_str!("examples/bottle-bulge-and-cut.streamform.json"),
     ),
+    (
+        "bottle-three-patches",
+        "Bottle: a bulge, a ridge at the back, a cut across the bulge (3 patches)",
+        include_str!("examples/bottle-three-patches.streamform.json"),
+    ),
 ];
 
 /// The session of example `id`.

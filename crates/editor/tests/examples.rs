@@ -105,6 +105,20 @@ fn draw(id: &str) -> Handle {
             streamlines(&mut h, 0.0, false);
             feature(&mut h, 1.1, -20.0, -40.0, "step");
         }
+        "bottle-three-patches" => {
+            streamlines(&mut h, 0.0, true);
+            feature(&mut h, 1.1, 0.0, 70.0, "bump");
+            h.patch("rename", 1, "Front bulge");
+            h.patch("new", 0, "");
+            h.patch("rename", 2, "Back ridge");
+            streamlines(&mut h, pi, false);
+            feature(&mut h, pi + 1.1, 0.0, 40.0, "ridge");
+            h.patch("new", 0, "");
+            h.patch("rename", 3, "Cut across the bulge");
+            // On the surface patches 1 and 2 made: a cut along patch 1's bulge.
+            streamlines(&mut h, 0.0, false);
+            feature(&mut h, 1.1, -20.0, -40.0, "step");
+        }
         other => panic!("no drawing for example {other}"),
     }
     h.set_orbit(0.6, 0.35);
