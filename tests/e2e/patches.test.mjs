@@ -51,7 +51,14 @@ async function viewShot(page, file) {
   await page.locator("[data-testid=clean-view]").click();
   await page.evaluate(() => window.streamform.setOrbit(0.6, 0.35));
   await settle(page);
+  // Only the canvas: hints, notes and panels over it differ between a first visit and a reload.
+  const only = (on) => {
+    document.body.style.visibility = on ? "hidden" : "";
+    document.getElementById("canvas").style.visibility = on ? "visible" : "";
+  };
+  await page.evaluate(only, true);
   const png = await page.locator("#canvas").screenshot({ path: outPath(file) });
+  await page.evaluate(only, false);
   await page.locator("[data-testid=clean-view]").click();
   await settle(page);
   return png;
