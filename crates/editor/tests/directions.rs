@@ -1,0 +1,59 @@
+//! A feature's extrusion direction (paper 4.1): along the surface normal by default, or a fixed
+//! direction kept in the session; a fixed x direction displaces along x only.
+
+mod script;
+
+use script::Handle;
+use serde_json::{json, Value};
+
+/// A bump along y at x = 0.5 on the flat 32 x 32 grid, drawn `dx` across in x and `dz` up in z,
+/// with the session's `direction`.
+fn design(direction: Value, dx: f64, dz: f64) -> String {
+    let stroke: Vec<[f64; 3]> = (0..=20)
+        .map(|k| {
+            let t = k as f64 / 20.0;
+            let s = (std::f64::consts::PI * t).sin().powi(2);
+            [0.5 + dx * s, 0.35 + 0.3 * t, dz * s]
+        })
+        .collect();
+    let u: Vec<[f64; 3]> = (0..=40)
+        .map(|k| [0.5, 0.1 + 0.02 * k as f64, 0.0])
+        .collect();
+    json!({"version": 1, "region": "all", "strokes": [{"family": "u", "points": u}],
+           "features": [{"stroke": stroke, "across": "bump", "width": 0.08,
+                         "direction": direction}]})
+    .to_string()
+}
+
+/// The edited mesh's largest |z| and its largest vertex displacement.
+fn moved(h: &Handle) -> (f64, f64) {
+    let e = h.ed.final_edited().expect("edited");
+    let zmax = e
+        .mesh
+        .positions()
+        .iter()
+        .fold(0.0f64, |m, p| m.max(p[2].abs()));
+    (zmax, e.max_displacement)
+}
+
+#[test]
+fn a_fixed_x_direction_displaces_along_x_only_and_is_kept_in_the_session() {
+    let mut h = Handle::new();
+    h.open_file("grid.obj", script::grid_obj(32).as_bytes())
+        .expect("opens");
+    // Along the normal (the default): the bump rises in z.
+    h.load_session(&design(json!("normal"), 0.0, 0.06))
+        .expect("loads");
+    let (z, d) = moved(&h);
+    assert!(z > 0.04 && d > 0.04, "{z} {d} {}", h.message());
+    // Along x: drawn across in x, the surface moves in x and stays flat.
+    h.load_session(&design(json!([1.0, 0.0, 0.0]), 0.06, 0.0))
+        .expect("loads");
+    let (z, d) = moved(&h);
+    assert!(d > 0.04, "{d} {}", h.message());
+    assert!(z < 1e-12, "a fixed x direction moved vertices in z by {z}");
+    let saved: Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    let dir = &saved["features"][0]["direction"];
+    assert_eq!(dir[0].as_f64(), Some(1.0), "{saved}");
+    assert_eq!((dir[1].as_f64(), dir[2].as_f64()), (Some(0.0), Some(0.0)));
+}
