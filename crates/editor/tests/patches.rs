@@ -355,3 +355,169 @@ fn a_patch_that_cannot_be_applied_is_left_out_with_its_name_and_the_others_kept(
     assert_eq!(state(&h)["patches"], 64);
     assert!(h.message().contains("at most 64"), "{}", h.message());
 }
+
+/// A patch on the disc of radius 0.13 round (x, 0.5) with a u stroke and a bump along y at x.
+fn apart_patch(x: f64) -> Value {
+    let mut b = bump(x, 0.04, 0.0);
+    b["width"] = json!(0.03);
+    b["stroke"] = json!((0..=20)
+        .map(|k| {
+            let t = k as f64 / 20.0;
+            let s = (std::f64::consts::PI * t).sin();
+            [x, 0.42 + 0.16 * t, 0.04 * s * s]
+        })
+        .collect::<Vec<_>>());
+    json!({"region": {"seed": [x, 0.5, 0.0], "geodesic_radius": 0.13},
+           "strokes": [{"family": "u", "points": (0..=20)
+               .map(|k| [x, 0.39 + 0.011 * k as f64, 0.0]).collect::<Vec<_>>()}],
+           "features": [b]})
+}
+
+/// Three patches round x = 0.17, 0.5 and 0.83 (they do not touch); patch 1 active.
+fn three_apart() -> Value {
+    json!({"version": 2, "active": 1,
+           "patches": [apart_patch(0.17), apart_patch(0.5), apart_patch(0.83)]})
+}
+
+#[test]
+fn editing_a_patch_keeps_the_later_patches_its_change_does_not_reach() {
+    let mut h = grid();
+    h.load_session(&three_apart().to_string()).expect("loads");
+    assert_eq!(state(&h)["patches"], 3, "{}", h.message());
+    let list: Value = serde_json::from_str(&h.patches_json()).expect("JSON");
+    for p in list.as_array().expect("list") {
+        assert_eq!(p["problem"], Value::Null, "{list}");
+        assert_eq!(p["singular_vertices"], 0, "{list}");
+    }
+    let before = h.ed.patch_resolves();
+    let low = max_z(&h, 0.1, 0.24);
+    h.edit_feature(0, "height:2");
+    assert!(max_z(&h, 0.1, 0.24) > low * 1.5, "{}", h.message());
+    // Patches 2 and 3 were not solved again: only their edited regions moved into the new
+    // surface.
+    assert_eq!(h.ed.patch_resolves(), before, "{}", h.message());
+    assert!((max_z(&h, 0.45, 0.55) - 0.04).abs() < 0.01);
+    assert!((max_z(&h, 0.78, 0.88) - 0.04).abs() < 0.01);
+    // The same mesh as the design solved from scratch.
+    let mut fresh = grid();
+    fresh.load_session(&h.session_json()).expect("loads");
+    assert!(same(
+        &fresh.export("obj").expect("exports"),
+        &h.export("obj").expect("exports")
+    ));
+    // A change that reaches a later patch's region solves that one again, not the one after.
+    let mut s = three_apart();
+    // Patch 1's bump now at x = 0.4, inside patch 2's region (its own region grown to reach).
+    let mut first = apart_patch(0.4);
+    first["region"] = json!({"seed": [0.3, 0.5, 0.0], "geodesic_radius": 0.2});
+    s["patches"][0] = first;
+    let mut h = grid();
+    h.load_session(&s.to_string()).expect("loads");
+    assert_eq!(state(&h)["patches"], 3, "{}", h.message());
+    let before = h.ed.patch_resolves();
+    h.edit_feature(0, "height:2");
+    assert_eq!(h.ed.patch_resolves(), before + 1, "{}", h.message());
+    let mut fresh = grid();
+    fresh.load_session(&h.session_json()).expect("loads");
+    assert!(same(
+        &fresh.export("obj").expect("exports"),
+        &h.export("obj").expect("exports")
+    ));
+}
+
+/// The display's vertices and overlay lines as the renderer would get them now.
+fn shown(h: &mut Handle) -> (Vec<streamform_editor::editor::DisplayVertex>, Vec<[f32; 3]>) {
+    h.ed.reupload();
+    let (mut verts, mut lines) = (Vec::new(), Vec::new());
+    for e in h.ed.take_effects() {
+        match e {
+            streamform_editor::Effect::Mesh(
+                streamform_editor::editor::MeshChange::Rebuilt(v)
+                | streamform_editor::editor::MeshChange::Vertices(v)
+                | streamform_editor::editor::MeshChange::Regrouped(v),
+            ) => verts = v,
+            streamform_editor::Effect::Lines { lines: l, .. } => {
+                lines = l.iter().map(|l| l.color).collect()
+            }
+            _ => {}
+        }
+    }
+    (verts, lines)
+}
+
+#[test]
+fn the_view_shows_every_patch_and_the_active_ones_grid() {
+    let mut h = Handle::with_display();
+    h.open_file("grid.obj", script::grid_obj(32).as_bytes())
+        .expect("opens");
+    h.load_session(&three_apart().to_string()).expect("loads");
+    let outline = [0.62f32, 0.62, 0.66];
+    for active in [1usize, 2, 3] {
+        h.patch("select", active, "");
+        let (verts, lines) = shown(&mut h);
+        let x = [0.17f32, 0.5, 0.83][active - 1];
+        // Every patch's bump is in the mesh shown, whichever patch is selected.
+        for bx in [0.17f32, 0.5, 0.83] {
+            let top = verts
+                .iter()
+                .filter(|v| (v.pos[0] - bx).abs() < 0.05)
+                .fold(f32::NEG_INFINITY, |m, v| m.max(v.pos[2]));
+            assert!((top - 0.04).abs() < 0.01, "patch {active}: {bx} {top}");
+        }
+        // The grid (region flag) only on the selected patch's region.
+        let tinted: Vec<f32> = verts
+            .iter()
+            .filter(|v| v.region > 0.0)
+            .map(|v| v.pos[0])
+            .collect();
+        assert!(!tinted.is_empty());
+        assert!(tinted.iter().all(|&px| (px - x).abs() < 0.16), "{active}");
+        // The two other patches' outlines are drawn.
+        let outlined = lines.iter().filter(|c| **c == outline).count();
+        assert!(
+            outlined >= 2 * 2 * 8,
+            "patch {active}: {outlined} outline vertices"
+        );
+    }
+    // One patch alone: no outlines.
+    h.patch("delete", 3, "");
+    h.patch("delete", 2, "");
+    let (_, lines) = shown(&mut h);
+    assert_eq!(lines.iter().filter(|c| **c == outline).count(), 0);
+}
+
+#[test]
+fn the_worker_solves_a_later_patch_on_the_surface_the_earlier_made_and_without_the_scale() {
+    use streamform_editor::worker::SolveWorker;
+    let mut s = three_apart();
+    s["active"] = json!(2);
+    s["patches"][1]["curl_reduction"] = json!(false);
+    // Patch 2 (designed on the surface patch 1 made, without the scale) is the one edited.
+    let mut h = grid();
+    h.load_session(&s.to_string()).expect("loads");
+    h.set_worker(true);
+    h.set_worker_min_ms(0.0);
+    let mut w = SolveWorker::new();
+    let mut jobs = 0;
+    // Smoothing patch 2's stroke needs a new design: it is the worker's job.
+    h.edit_stroke(0, "smooth");
+    while let Some(job) = h.take_job() {
+        jobs += 1;
+        let reply = w.run(&job);
+        h.finish_job(&reply);
+        assert!(jobs < 10, "{}", h.message());
+    }
+    assert!(jobs >= 1, "no job went to the worker: {}", h.message());
+    let list: Value = serde_json::from_str(&h.patches_json()).expect("JSON");
+    assert_eq!(list[1]["problem"], Value::Null, "{list}");
+    assert_eq!(list[1]["stroke_residual"], 0.0, "{list}");
+    // The same result as the design solved from scratch on this thread.
+    let mut fresh = grid();
+    fresh.load_session(&h.session_json()).expect("loads");
+    assert!(same(
+        &fresh.export("obj").expect("exports"),
+        &h.export("obj").expect("exports")
+    ));
+    let q = h.ed.streamlines().quality().expect("solved").clone();
+    assert_eq!((q.scale_min, q.scale_max), (1.0, 1.0));
+}

@@ -26,6 +26,7 @@ mod state;
 mod tools;
 mod view;
 mod views;
+mod whole;
 
 use std::collections::VecDeque;
 
@@ -183,6 +184,10 @@ pub struct Editor {
     active: usize,
     /// Why some patches could not be applied (said after the next edit).
     patch_note: Option<String>,
+    /// Whole patches solved by the patch list's bookkeeping ([`Editor::patch_resolves`]).
+    resolves: usize,
+    /// The other patches' region outlines on the mesh on display (made with it).
+    outline_lines: Vec<display::LineVertex>,
 }
 
 impl Default for Editor {
@@ -257,6 +262,8 @@ impl Editor {
             patch_solved: Vec::new(),
             active: 0,
             patch_note: None,
+            resolves: 0,
+            outline_lines: Vec::new(),
         };
         h.reset_patches();
         h.mesh_hash = mesh_hash(h.doc.mesh());

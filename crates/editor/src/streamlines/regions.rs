@@ -188,12 +188,13 @@ impl Streamlines {
         if lazy {
             self.check_size(mesh, spec)?;
         }
-        let deferring = !self.no_scale && (self.defer || self.defer_regions);
+        let deferring = self.defer || self.defer_regions;
         let wanted = Wanted {
             region: spec.clone(),
             features: remote_features(deferring, &features),
             strokes,
             refine: true,
+            scale: !self.no_scale,
         };
         let provided = take_provided(&mut self.provided_edit, &wanted);
         // Features made elsewhere come with their design.
@@ -331,6 +332,44 @@ impl Streamlines {
             (None, Some(b)) => b == mesh,
             (None, None) => false,
         }
+    }
+
+    /// The surface the region is set on (its solver's mesh, or the one it waits to be prepared
+    /// on), when one is.
+    pub fn surface(&self) -> Option<&TriMesh> {
+        match (&self.solver, &self.base) {
+            (Some(s), _) => Some(s.mesh()),
+            (None, b) => b.as_ref(),
+        }
+    }
+
+    /// Moves the design onto `mesh`, a new surface that differs from the one it was solved on
+    /// only away from its region (see [`DesignSolver::rebase`]): the design and its features are
+    /// kept, not solved again, and the edited region is put back into `mesh`. Returns whether it
+    /// could be (`false`: nothing changed; solve it on `mesh` instead).
+    pub fn rebase(&mut self, mesh: &TriMesh) -> bool {
+        let (Some(spec), Some(solver)) = (&self.region, &mut self.solver) else {
+            return false;
+        };
+        if self.design.is_none() || self.design_preview || self.edited.is_none() {
+            return false;
+        }
+        if solver.mesh() == mesh {
+            return true;
+        }
+        if !solver.rebase(mesh, spec, &self.strokes) {
+            return false;
+        }
+        if let Some(e) = &mut self.edited {
+            let (full, map) = feature::compose::compose(mesh, solver.region(), &e.region_mesh);
+            e.mesh = full;
+            e.region_to_full = map;
+        }
+        self.provided_edit = None;
+        self.pending_region = None;
+        self.to_prepare = None;
+        self.base = None;
+        true
     }
 
     /// Whether all the designs of the region set are solved elsewhere (a large mesh's, with
@@ -512,6 +551,10 @@ impl Streamlines {
         preview: bool,
         edited: Option<Edited>,
     ) {
+        // Solved before the scale setting changed: not this design's.
+        if wanted.scale != self.scale() {
+            return;
+        }
         if let Some(e) = edited {
             self.provided_edit = Some((wanted.clone(), e));
         }
