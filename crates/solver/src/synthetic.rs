@@ -104,6 +104,179 @@ pub fn strokes_for(region: &TriMesh, n: usize, curved: bool) -> Vec<StrokeInput>
     out
 }
 
+/// Strokes for a case as a designer draws them along the surface: the same layout as
+/// [`strokes_for`] (`n` strokes alternating u, v, ... at spread offsets, optionally curved), but
+/// each stroke is a level set on the surface of the plane function that `strokes_for` samples in
+/// the mean plane, so consecutive samples never jump between layers of a surface that folds over
+/// (a lift along the normal does, at the Spot's nostrils or the camel's ears), and two strokes of
+/// one family, level sets of one function, never cross. 41 samples evenly spaced along the
+/// piece of the level set through the middle of the region.
+pub fn surface_strokes_for(region: &TriMesh, n: usize, curved: bool) -> Vec<StrokeInput> {
+    let (c, nrm, a1, a2, h1, h2) = frame(region);
+    let n_u = n.div_ceil(2);
+    let n_v = n / 2;
+    let offsets = |k: usize, m: usize| {
+        if m == 1 {
+            0.0
+        } else {
+            -0.35 + 0.7 * k as f64 / (m - 1) as f64
+        }
+    };
+    let mut out = Vec::new();
+    let mut push = |family: Family, off: f64, along: DVec3, across: DVec3, ha: f64, hc: f64| {
+        let coords = |p: DVec3| {
+            let d = p - c;
+            let x = d.dot(along) / ha.max(1e-300);
+            let bend = if curved {
+                0.12 * (std::f64::consts::PI * x).cos()
+            } else {
+                0.0
+            };
+            (x, d.dot(across) / hc.max(1e-300) - off - bend, d.dot(nrm))
+        };
+        let points = level_polyline(region, &coords, nrm);
+        out.push(StrokeInput {
+            family,
+            points: even_samples(&points, 41),
+        });
+    };
+    for k in 0..n_u.max(n_v) {
+        if k < n_u {
+            push(Family::U, offsets(k, n_u), a2, a1, h2, h1);
+        }
+        if k < n_v {
+            push(Family::V, offsets(k, n_v), a1, a2, h1, h2);
+        }
+    }
+    out
+}
+
+/// The piece of the zero set of `coords(p).1` on `mesh` through the point with the smallest
+/// `|x|` (the front-most, largest `coords(p).2`, among those near `x = 0`), followed both ways
+/// while `|x| <= 0.5`, x moves on and the faces face `view`, in increasing `x`.
+fn level_polyline(
+    mesh: &TriMesh,
+    coords: &dyn Fn(DVec3) -> (f64, f64, f64),
+    view: DVec3,
+) -> Vec<DVec3> {
+    let p = |i: u32| DVec3::from_array(mesh.positions()[i as usize]);
+    let value: Vec<f64> = (0..mesh.vertex_count() as u32)
+        .map(|i| coords(p(i)).1)
+        .collect();
+    // Edge crossings (keyed by the edge's ordered ends) and, per face, the two it joins.
+    let mut ids: std::collections::HashMap<(u32, u32), usize> = Default::default();
+    let mut points: Vec<DVec3> = Vec::new();
+    let mut links: Vec<Vec<usize>> = Vec::new();
+    let positive = |i: u32| value[i as usize] >= 0.0;
+    // Crossings on the boundary are left out: a sample exactly on the region's edge may be
+    // clipped away by a region of a larger mesh.
+    let mut uses: std::collections::HashMap<(u32, u32), u32> = Default::default();
+    for t in mesh.faces() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            *uses.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    for t in mesh.faces() {
+        // A face seen at a grazing angle or from behind (its normal more than about 70 degrees
+        // from the view) is not drawn on: the level sets of both families run together there.
+        let [a, b, c] = t.map(p);
+        let normal = (b - a).cross(c - a).normalize_or_zero();
+        if normal.dot(view) < 0.34 {
+            continue;
+        }
+        let mut here = Vec::new();
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            if positive(a) == positive(b) {
+                continue;
+            }
+            let key = (a.min(b), a.max(b));
+            if uses[&key] < 2 {
+                continue;
+            }
+            let id = *ids.entry(key).or_insert_with(|| {
+                let (fa, fb) = (value[key.0 as usize], value[key.1 as usize]);
+                let s = fa / (fa - fb);
+                points.push(p(key.0).lerp(p(key.1), s));
+                links.push(Vec::new());
+                points.len() - 1
+            });
+            here.push(id);
+        }
+        if let [x, y] = here[..] {
+            links[x].push(y);
+            links[y].push(x);
+        }
+    }
+    if points.is_empty() {
+        return Vec::new();
+    }
+    let c: Vec<(f64, f64, f64)> = points.iter().map(|&q| coords(q)).collect();
+    let near = |i: usize| c[i].0.abs() <= 0.05;
+    let start = (0..points.len())
+        .filter(|&i| near(i))
+        .max_by(|&i, &j| c[i].2.total_cmp(&c[j].2))
+        .unwrap_or_else(|| {
+            (0..points.len())
+                .min_by(|&i, &j| c[i].0.abs().total_cmp(&c[j].0.abs()))
+                .unwrap_or(0)
+        });
+    let mut seen = vec![false; points.len()];
+    seen[start] = true;
+    // Each way goes on while x keeps moving the way it first moved (a stroke drawn across a
+    // view does not turn back on the screen).
+    let mut walk = |first: usize| {
+        let mut run = Vec::new();
+        let (mut prev, mut cur) = (start, first);
+        let way = (c[first].0 - c[start].0).signum();
+        while !seen[cur] && c[cur].0.abs() <= 0.5 && (c[cur].0 - c[prev].0) * way >= 0.0 {
+            seen[cur] = true;
+            run.push(cur);
+            match links[cur].iter().find(|&&n| !seen[n]) {
+                Some(&n) => (prev, cur) = (cur, n),
+                None => break,
+            }
+        }
+        run
+    };
+    let sides: Vec<Vec<usize>> = links[start].clone().into_iter().map(&mut walk).collect();
+    let mut order: Vec<usize> = sides.first().cloned().unwrap_or_default();
+    order.reverse();
+    order.push(start);
+    if let Some(other) = sides.get(1) {
+        order.extend(other);
+    }
+    if order.len() >= 2 && c[order[0]].0 > c[order[order.len() - 1]].0 {
+        order.reverse();
+    }
+    order.into_iter().map(|i| points[i]).collect()
+}
+
+/// `n` points evenly spaced by arc length along a polyline (its ends included).
+fn even_samples(line: &[DVec3], n: usize) -> Vec<[f64; 3]> {
+    if line.len() < 2 || n < 2 {
+        return line.iter().map(|p| p.to_array()).collect();
+    }
+    let mut acc = vec![0.0];
+    for w in line.windows(2) {
+        acc.push(acc[acc.len() - 1] + (w[1] - w[0]).length());
+    }
+    let total = acc[acc.len() - 1];
+    let mut seg = 0;
+    (0..n)
+        .map(|k| {
+            let s = total * k as f64 / (n - 1) as f64;
+            while seg + 2 < acc.len() && acc[seg + 1] < s {
+                seg += 1;
+            }
+            let len = (acc[seg + 1] - acc[seg]).max(1e-300);
+            let t = ((s - acc[seg]) / len).clamp(0.0, 1.0);
+            line[seg].lerp(line[seg + 1], t).to_array()
+        })
+        .collect()
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]

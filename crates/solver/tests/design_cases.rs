@@ -1,5 +1,6 @@
 //! Streamline design on every disc mesh and on regions of the closed meshes in ../shared/meshes,
-//! with 1 to 6 strokes of both families, straight and curved (issue "must show").
+//! with 1 to 6 strokes of both families, straight and curved, drawn along the surface
+//! (`surface_strokes_for`; issue "must show").
 
 use std::path::PathBuf;
 
@@ -8,7 +9,7 @@ use streamform_solver::geometry::{Bvh, DVec3};
 use streamform_solver::io;
 use streamform_solver::region::RegionSpec;
 use streamform_solver::stroke::{Family, StrokeError, StrokeInput};
-use streamform_solver::synthetic::strokes_for;
+use streamform_solver::synthetic::{strokes_for, surface_strokes_for};
 use streamform_solver::TriMesh;
 
 fn load(name: &str) -> TriMesh {
@@ -71,37 +72,32 @@ fn seed_of(mesh: &str) -> [f64; 3] {
 /// the lists cannot go stale. Open work (README, "Known limitations").
 ///
 /// Solves that fail, with the error they fail with (`error_kind`: the error's variant and its
-/// stroke's variant): the synthetic strokes fold on the strongly curved camel head (a stroke
-/// that crosses itself, two v strokes that touch: refused, as they should be). A listed case
-/// that solves, or fails differently, fails the test.
-const KNOWN_SOLVE_FAILURES: &[(&str, usize, bool, &str)] = &[
-    ("camelhead.off", 2, true, "Stroke/SelfCross"),
-    ("camelhead.off", 3, true, "Stroke/SelfCross"),
-    ("camelhead.off", 6, true, "Stroke/SameFamilyCross"),
-];
+/// stroke's variant). None today; a case that fails, or a listed case that solves or fails
+/// differently, fails the test.
+const KNOWN_SOLVE_FAILURES: &[(&str, usize, bool, &str)] = &[];
 
 /// Curl reduction raises the mean mismatch here: (mesh, strokes, curved, the most it may rise,
-/// degrees; measured 17.370 vs 16.818, a rise of 0.552). The folded design of the Spot patch with four curved
-/// strokes (see KNOWN_FLIPS). A rise smaller by more than `CURL_MARGIN_DEG` fails the test.
-const KNOWN_CURL: &[(&str, usize, bool, f64)] = &[("spot_disc_patch.obj", 4, true, 0.553)];
+/// degrees). None today; a rise smaller than a listed one by more than `CURL_MARGIN_DEG` fails
+/// the test.
+const KNOWN_CURL: &[(&str, usize, bool, f64)] = &[];
 
 /// The isolines miss the drawn samples by up to this fraction of the coordinate's range, per
-/// mesh (the worst of its cases, measured 2026-12-20, rounded up): insertion snaps the stroke's
+/// mesh (the worst of its cases, measured 2026-12-21, rounded up): insertion snaps the stroke's
 /// ends to nearby corners and edges and runs between samples through edge crossings, so a sample
 /// inside a face, where the stroke bends, is not on the chain. Open work (issue 27: every drawn
 /// sample a chain vertex); a mesh missing here fails, and so does one that gets worse.
 const KNOWN_SAMPLE_RESIDUAL: &[(&str, f64)] = &[
-    ("Concerthall.off", 3.3e-3),
-    ("lilium.obj", 9.2e-3),
-    ("inspired_mesh.obj", 2.7e-3),
-    ("bump-domain.obj", 3.5e-3),
-    ("camelhead.off", 8.8e-2),
-    ("spot_disc_patch.obj", 6.5e-3),
-    ("spot_triangulated.obj", 1.65e-2),
-    ("fandisk.obj", 2.0e-2),
+    ("Concerthall.off", 3.4e-3),
+    ("lilium.obj", 6.7e-3),
+    ("inspired_mesh.obj", 3.6e-3),
+    ("bump-domain.obj", 4.0e-3),
+    ("camelhead.off", 2.5e-3),
+    ("spot_disc_patch.obj", 3.1e-3),
+    ("spot_triangulated.obj", 1.5e-2),
+    ("fandisk.obj", 1.16e-2),
     ("cup_input_simple_10000.off", 1.6e-2),
-    ("rocker-arm.obj", 1.85e-2),
-    ("bob_loop3.obj", 1.1e-2),
+    ("rocker-arm.obj", 2.65e-2),
+    ("bob_loop3.obj", 2.4e-2),
 ];
 
 /// How much better than its bound a listed rise may get before its entry must be tightened.
@@ -114,38 +110,10 @@ const NOT_INTEGRABLE_DEG: f64 = 0.5;
 /// The least drop counted as a drop.
 const CURL_DROP_DEG: f64 = 0.01;
 
-/// Flipped-triangle counts above zero: (mesh, strokes, curved, most flips allowed). The long
-/// curved fourth stroke (a v stroke) folds the design of this strongly curved patch, like the
-/// camel head: 6-8% of the triangles, away from the strokes; such a fold is the field's, and the
-/// local flip repair (`param::repair_flips`, for folds of under 2% of the triangles) leaves it.
-/// (Before the repair, 5 more cases flipped 3-22 triangles: the Spot patch with 2 and 3 curved
-/// strokes, where the scale reaches its clamp, and the Spot region with 4-6, under the nostril's
-/// sharp crease; before the faces around stroke ends were stiffened, `param::TIP_FACTOR`, and
-/// slivers left by insertion flipped away, `stroke::flip_slivers`, 20 more flipped 1-3 beside a
-/// stroke end or a sliver.)
-const KNOWN_FLIPS: &[(&str, usize, bool, usize)] = &[
-    ("spot_disc_patch.obj", 4, true, 1305),
-    ("spot_disc_patch.obj", 5, true, 1098),
-    ("spot_disc_patch.obj", 6, true, 1113),
-];
-
-/// The camel head (a strongly curved, nearly closed disc) flips and, in one case, gets singular
-/// vertices. Every case of it that solves is listed: (strokes, curved, most flipped triangles,
-/// most singular vertices); its residual is asserted as everywhere.
-const CAMEL: &str = "camelhead.off";
-/// Measured: 0.1-11% of the region's 23-25k triangles flipped, singular vertices only with four
-/// curved strokes.
-const KNOWN_CAMEL: &[(usize, bool, usize, usize)] = &[
-    (1, false, 376, 0),
-    (1, true, 22, 0),
-    (2, false, 381, 0),
-    (3, false, 0, 0),
-    (4, false, 827, 0),
-    (4, true, 1187, 4),
-    (5, false, 1540, 0),
-    (5, true, 2684, 0),
-    (6, false, 1543, 0),
-];
+/// Flipped-triangle counts above zero: (mesh, strokes, curved, most flips allowed). One
+/// triangle beside the sharp concave crease under the Spot patch's nostril folds with six
+/// straight strokes, and the local flip repair (`param::repair_flips`) leaves it.
+const KNOWN_FLIPS: &[(&str, usize, bool, usize)] = &[("spot_disc_patch.obj", 6, false, 1)];
 
 /// A count (flips, singular vertices) is clearly better than its bound when it is lower by at
 /// least this margin: 5% of the bound, and at least 1.
@@ -219,7 +187,6 @@ fn every_mesh_every_stroke_count() {
     let mut seen_failures = vec![false; KNOWN_SOLVE_FAILURES.len()];
     let mut seen_curl = vec![false; KNOWN_CURL.len()];
     let mut seen_flips = vec![false; KNOWN_FLIPS.len()];
-    let mut seen_camel = vec![false; KNOWN_CAMEL.len()];
     for case in cases() {
         let mesh = load(case.mesh);
         let region = match &case.region {
@@ -234,7 +201,7 @@ fn every_mesh_every_stroke_count() {
         let region_mesh = solver.region().mesh.clone();
         for n in 1..=6 {
             for curved in [false, true] {
-                let strokes = strokes_for(&region_mesh, n, curved);
+                let strokes = surface_strokes_for(&region_mesh, n, curved);
                 let label = format!("{} n={n} curved={curved}", case.mesh);
                 let known_failure = KNOWN_SOLVE_FAILURES
                     .iter()
@@ -307,32 +274,18 @@ fn every_mesh_every_stroke_count() {
                         bound.map(|k| k.1)
                     )),
                 }
-                let (flips_allowed, singular_allowed) = if case.mesh == CAMEL {
-                    match KNOWN_CAMEL.iter().position(|k| (k.0, k.1) == (n, curved)) {
-                        Some(i) => {
-                            seen_camel[i] = true;
-                            (KNOWN_CAMEL[i].2, KNOWN_CAMEL[i].3)
-                        }
-                        None => {
-                            failures.push(format!("{label}: a camel-head case without an entry"));
-                            (0, 0)
-                        }
-                    }
-                } else {
-                    let flips = KNOWN_FLIPS
-                        .iter()
-                        .position(|k| (k.0, k.1, k.2) == (case.mesh, n, curved))
-                        .map_or(0, |i| {
-                            seen_flips[i] = true;
-                            KNOWN_FLIPS[i].3
-                        });
-                    (flips, 0)
-                };
+                let flips_allowed = KNOWN_FLIPS
+                    .iter()
+                    .position(|k| (k.0, k.1, k.2) == (case.mesh, n, curved))
+                    .map_or(0, |i| {
+                        seen_flips[i] = true;
+                        KNOWN_FLIPS[i].3
+                    });
                 check_count(
                     &label,
                     "singular vertices",
                     q.singular_vertices,
-                    singular_allowed,
+                    0,
                     &mut failures,
                 );
                 check_count(
@@ -400,14 +353,6 @@ fn every_mesh_every_stroke_count() {
             KNOWN_FLIPS
                 .iter()
                 .map(|k| format!("{} {} {}", k.0, k.1, k.2))
-                .collect(),
-        ),
-        (
-            "KNOWN_CAMEL",
-            &seen_camel,
-            KNOWN_CAMEL
-                .iter()
-                .map(|k| format!("{CAMEL} {} {}", k.0, k.1))
                 .collect(),
         ),
     ] {
