@@ -426,7 +426,7 @@ impl Reader<'_> {
                         };
                         *pk = predicted
                             .checked_add(self.zigzag()?)
-                            .filter(|v| v.abs() <= MAX_INDEX)
+                            .filter(|v| (-MAX_INDEX..=MAX_INDEX).contains(v))
                             .ok_or("a point of it lies outside any model (the link is damaged)")?;
                     }
                     q.push(p);
