@@ -60,10 +60,21 @@ fn lift(mesh: &TriMesh, q: DVec3, n: DVec3) -> Option<DVec3> {
     best.map(|b| b.1)
 }
 
-/// Strokes for a case: `n` strokes alternating u, v, u, v, ... at spread offsets, optionally curved,
-/// laid out in the region's mean plane and lifted onto the surface.
-pub fn strokes_for(region: &TriMesh, n: usize, curved: bool) -> Vec<StrokeInput> {
-    let (c, nrm, a1, a2, h1, h2) = frame(region);
+/// One synthetic stroke's place: its family, its offset across (a fraction of the half extent
+/// `across_half`), and the region's axes it runs along and is spread across.
+struct Lane {
+    family: Family,
+    offset: f64,
+    along: DVec3,
+    across: DVec3,
+    along_half: f64,
+    across_half: f64,
+}
+
+/// The layout both generators share: `n` strokes alternating u, v, u, v, ... at spread offsets
+/// in the region's frame (`frame`); u strokes run along its second axis (u is constant along
+/// them), spread across the first.
+fn lanes(a1: DVec3, a2: DVec3, h1: f64, h2: f64, n: usize) -> Vec<Lane> {
     let n_u = n.div_ceil(2);
     let n_v = n / 2;
     let offsets = |k: usize, m: usize| {
@@ -73,35 +84,53 @@ pub fn strokes_for(region: &TriMesh, n: usize, curved: bool) -> Vec<StrokeInput>
             -0.35 + 0.7 * k as f64 / (m - 1) as f64
         }
     };
-    let mut out = Vec::new();
-    let mut push = |family: Family, off: f64, along: DVec3, across: DVec3, ha: f64, hc: f64| {
-        let pts = (0..=40)
-            .filter_map(|i| {
-                let t = -0.5 + 1.0 * i as f64 / 40.0;
-                let bend = if curved {
-                    0.12 * (std::f64::consts::PI * t).cos()
-                } else {
-                    0.0
-                };
-                let q = c + along * (t * ha) + across * ((off + bend) * hc);
-                lift(region, q, nrm).map(|p| p.to_array())
-            })
-            .collect();
-        out.push(StrokeInput {
-            family,
-            points: pts,
-        });
+    let lane = |family, offset, along, across, along_half, across_half| Lane {
+        family,
+        offset,
+        along,
+        across,
+        along_half,
+        across_half,
     };
+    let mut out = Vec::new();
     for k in 0..n_u.max(n_v) {
         if k < n_u {
-            // u strokes run along a2 (u is constant along them), spread across a1.
-            push(Family::U, offsets(k, n_u), a2, a1, h2, h1);
+            out.push(lane(Family::U, offsets(k, n_u), a2, a1, h2, h1));
         }
         if k < n_v {
-            push(Family::V, offsets(k, n_v), a1, a2, h1, h2);
+            out.push(lane(Family::V, offsets(k, n_v), a1, a2, h1, h2));
         }
     }
     out
+}
+
+/// Strokes for a case: `n` strokes alternating u, v, u, v, ... at spread offsets, optionally curved,
+/// laid out in the region's mean plane and lifted onto the surface.
+pub fn strokes_for(region: &TriMesh, n: usize, curved: bool) -> Vec<StrokeInput> {
+    let (c, nrm, a1, a2, h1, h2) = frame(region);
+    lanes(a1, a2, h1, h2, n)
+        .into_iter()
+        .map(|l| {
+            let points = (0..=40)
+                .filter_map(|i| {
+                    let t = -0.5 + 1.0 * i as f64 / 40.0;
+                    let bend = if curved {
+                        0.12 * (std::f64::consts::PI * t).cos()
+                    } else {
+                        0.0
+                    };
+                    let q = c
+                        + l.along * (t * l.along_half)
+                        + l.across * ((l.offset + bend) * l.across_half);
+                    lift(region, q, nrm).map(|p| p.to_array())
+                })
+                .collect();
+            StrokeInput {
+                family: l.family,
+                points,
+            }
+        })
+        .collect()
 }
 
 /// Strokes for a case as a designer draws them along the surface: the same layout as
@@ -113,42 +142,30 @@ pub fn strokes_for(region: &TriMesh, n: usize, curved: bool) -> Vec<StrokeInput>
 /// piece of the level set through the middle of the region.
 pub fn surface_strokes_for(region: &TriMesh, n: usize, curved: bool) -> Vec<StrokeInput> {
     let (c, nrm, a1, a2, h1, h2) = frame(region);
-    let n_u = n.div_ceil(2);
-    let n_v = n / 2;
-    let offsets = |k: usize, m: usize| {
-        if m == 1 {
-            0.0
-        } else {
-            -0.35 + 0.7 * k as f64 / (m - 1) as f64
-        }
-    };
-    let mut out = Vec::new();
-    let mut push = |family: Family, off: f64, along: DVec3, across: DVec3, ha: f64, hc: f64| {
-        let coords = |p: DVec3| {
-            let d = p - c;
-            let x = d.dot(along) / ha.max(1e-300);
-            let bend = if curved {
-                0.12 * (std::f64::consts::PI * x).cos()
-            } else {
-                0.0
+    lanes(a1, a2, h1, h2, n)
+        .into_iter()
+        .map(|l| {
+            let coords = |p: DVec3| {
+                let d = p - c;
+                let x = d.dot(l.along) / l.along_half.max(1e-300);
+                let bend = if curved {
+                    0.12 * (std::f64::consts::PI * x).cos()
+                } else {
+                    0.0
+                };
+                (
+                    x,
+                    d.dot(l.across) / l.across_half.max(1e-300) - l.offset - bend,
+                    d.dot(nrm),
+                )
             };
-            (x, d.dot(across) / hc.max(1e-300) - off - bend, d.dot(nrm))
-        };
-        let points = level_polyline(region, &coords, nrm);
-        out.push(StrokeInput {
-            family,
-            points: even_samples(&points, 41),
-        });
-    };
-    for k in 0..n_u.max(n_v) {
-        if k < n_u {
-            push(Family::U, offsets(k, n_u), a2, a1, h2, h1);
-        }
-        if k < n_v {
-            push(Family::V, offsets(k, n_v), a1, a2, h1, h2);
-        }
-    }
-    out
+            let points = level_polyline(region, &coords, nrm);
+            StrokeInput {
+                family: l.family,
+                points: even_samples(&points, 41),
+            }
+        })
+        .collect()
 }
 
 /// The piece of the zero set of `coords(p).1` on `mesh` through the point with the smallest
