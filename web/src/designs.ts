@@ -36,7 +36,8 @@ interface DesignBody {
 interface StoredMesh {
   hash: string;
   name: string;
-  bytes: Uint8Array;
+  /** The file (a Blob; meshes kept by earlier versions hold the bytes). */
+  bytes: Blob | Uint8Array;
 }
 
 const DB_NAME = "streamform";
@@ -206,8 +207,8 @@ export class DesignStore {
   }
 
   /** Keeps a mesh file's bytes under its content hash (quietly skipped when too big or full). */
-  async keepMesh(hash: string, name: string, bytes: Uint8Array): Promise<void> {
-    if (bytes.length > MAX_KEPT_MESH_BYTES) return;
+  async keepMesh(hash: string, name: string, bytes: Blob): Promise<void> {
+    if (bytes.size > MAX_KEPT_MESH_BYTES) return;
     const m: StoredMesh = { hash, name, bytes };
     if (!this.db) {
       this.memoryMeshes.set(hash, m);
@@ -227,7 +228,7 @@ export class DesignStore {
     try {
       const tx = this.db.transaction("meshes", "readonly");
       const m = (await request(tx.objectStore("meshes").get(hash))) as StoredMesh | undefined;
-      return m && m.bytes instanceof Uint8Array ? m : undefined;
+      return m && (m.bytes instanceof Blob || m.bytes instanceof Uint8Array) ? m : undefined;
     } catch {
       return undefined;
     }

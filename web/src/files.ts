@@ -6,9 +6,13 @@ import { $, download, errorMessage } from "./dom.js";
 import { clearError, showError, withProgress } from "./messages.js";
 import { afterChange, showInfo } from "./panels.js";
 import { emptyHistory } from "./persistence.js";
+import { openMesh } from "./reader_client.js";
 
 const MAX_FILE_BYTES = 512 * 1024 * 1024;
 const MIME: Record<string, string> = { glb: "model/gltf-binary", obj: "model/obj", stl: "model/stl" };
+
+/** Counts mesh opens: a read that a later open overtook is dropped. */
+let opens = 0;
 
 async function openFile(app: App, file: File): Promise<void> {
   const { h, banner, designs: d } = app;
@@ -20,20 +24,18 @@ async function openFile(app: App, file: File): Promise<void> {
     showError(banner, `Could not open ${file.name}: it is larger than 512 MB.`);
     return;
   }
-  let bytes: Uint8Array;
-  try {
-    bytes = new Uint8Array(await file.arrayBuffer());
-  } catch (e) {
-    showError(banner, `Could not read ${file.name}: ${errorMessage(e)}`);
-    return;
-  }
   try {
     if (file.name.toLowerCase().endsWith(".json")) {
       let text: string;
       try {
-        text = new TextDecoder("utf-8", { fatal: true }).decode(bytes);
-      } catch {
-        showError(banner, `Could not open ${file.name}: it is not a text file (a session file is JSON text).`);
+        text = new TextDecoder("utf-8", { fatal: true }).decode(await file.arrayBuffer());
+      } catch (e) {
+        showError(
+          banner,
+          e instanceof TypeError
+            ? `Could not open ${file.name}: it is not a text file (a session file is JSON text).`
+            : `Could not read ${file.name}: ${errorMessage(e)}`,
+        );
         return;
       }
       // A session file opens as a design of its own (the one shown stays in Recent).
@@ -41,13 +43,17 @@ async function openFile(app: App, file: File): Promise<void> {
       afterChange(app);
       return;
     }
-    const json = await withProgress(`Opening ${file.name}…`, () => h.open_file(file.name, bytes));
+    // Read in the reader worker (the page keeps answering meanwhile); a file opened meanwhile
+    // is the one that opens.
+    const mine = ++opens;
+    const json = await withProgress(`Opening ${file.name}…`, () => openMesh(h, file.name, file, () => mine === opens));
+    if (json === null) return;
     clearError(banner);
     showInfo(app, json);
     // A new design on the new mesh; the one it replaced stays in Recent (Undo goes back to it).
-    // `started` enters the new design at once; keeping the mesh's bytes (an IndexedDB write) goes
+    // `started` enters the new design at once; keeping the mesh's file (an IndexedDB write) goes
     // on after the first frame, which does not wait for it.
-    void d.started(bytes);
+    void d.started(file);
     afterChange(app);
   } catch (e) {
     showError(banner, errorMessage(e));

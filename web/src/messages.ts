@@ -37,14 +37,14 @@ export function clearError(banner: Banner): void {
 }
 
 /** Runs `work` with the progress indicator (it only becomes visible after ~200 ms). */
-export async function withProgress<T>(label: string, work: () => T): Promise<T> {
+export async function withProgress<T>(label: string, work: () => T | Promise<T>): Promise<T> {
   const p = $("progress");
   $("progress-text").textContent = label;
   p.hidden = false;
   // Let the browser paint the indicator before the (synchronous) work blocks the thread.
   await new Promise((r) => requestAnimationFrame(() => setTimeout(r, 0)));
   try {
-    return work();
+    return await work();
   } finally {
     p.hidden = true;
   }

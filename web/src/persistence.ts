@@ -3,6 +3,7 @@
 // without a link opens the design edited last. See designs.ts for the store itself.
 
 import { check_saved, empty_history, short_link_session, trim_history, type Handle } from "./pkg/streamform_web.js";
+import { openMesh } from "./reader_client.js";
 import { DesignStore, newId, textHash, type DesignMeta, type MeshRef } from "./designs.js";
 
 /** What the controller needs of the page around it. */
@@ -13,7 +14,7 @@ export interface PageUi {
   /** Refreshes the panels after the document changed (without saving: the controller saves). */
   refresh(): void;
   /** Runs slow work with the progress indicator. */
-  progress<T>(label: string, work: () => T): Promise<T>;
+  progress<T>(label: string, work: () => T | Promise<T>): Promise<T>;
 }
 
 /** A design waiting for its mesh: opened once the designer opens that file. */
@@ -244,7 +245,7 @@ export class Designs {
     const kept = await this.store.mesh(mesh.hash);
     if (!kept) return false;
     try {
-      const json = await this.ui.progress(`Opening ${kept.name}…`, () => this.h.open_file(kept.name, kept.bytes));
+      const json = await this.ui.progress(`Opening ${kept.name}…`, () => openMesh(this.h, kept.name, kept.bytes));
       this.ui.info(json);
       return true;
     } catch (e) {
@@ -259,7 +260,7 @@ export class Designs {
    * All of that happens before the returned promise's first await, so the caller shows and saves
    * the design at once; keeping a mesh file's bytes for later (an IndexedDB write) goes on after.
    */
-  async started(meshBytes: Uint8Array | null): Promise<void> {
+  async started(meshBytes: Blob | null): Promise<void> {
     this.previous = this.store.get(this.current) ? this.current : this.previous;
     this.enter(newId(), null, false);
     const mesh = this.currentMesh();
@@ -277,7 +278,7 @@ export class Designs {
     this.ui.refresh();
     this.save();
     if (!meshBytes || mesh.builtin) return;
-    // After the caller's first frame: copying the bytes into the store takes the page's thread.
+    // After the caller's first frame (a Blob is stored without copying it on the page's thread).
     await new Promise((r) => setTimeout(r, 0));
     await this.store.keepMesh(mesh.hash, mesh.name, meshBytes);
   }

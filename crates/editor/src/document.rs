@@ -1,8 +1,11 @@
 //! The document: the base mesh and what is known about it. A failed load leaves it untouched.
 
 use streamform_solver::io::{self, ExportError, Format, ImportError};
+use streamform_solver::pack::{PackError, Reader, Writer};
 use streamform_solver::{demo, MeshReport, TriMesh};
 use thiserror::Error;
+
+use crate::render_mesh::{RenderMesh, CREASE_ANGLE_DEG};
 
 /// Why a document operation failed; the document is unchanged.
 #[derive(Debug, Error)]
@@ -79,6 +82,12 @@ impl Document {
         bytes: &[u8],
         max_triangles: usize,
     ) -> Result<&MeshReport, DocumentError> {
+        *self = Self::read(name, bytes, max_triangles)?;
+        Ok(&self.report)
+    }
+
+    /// A document read from a file's bytes (see [`Document::open_within`]).
+    pub fn read(name: &str, bytes: &[u8], max_triangles: usize) -> Result<Self, DocumentError> {
         let mesh = io::import(name, bytes).map_err(|source| DocumentError::Import {
             name: name.to_string(),
             source,
@@ -90,8 +99,47 @@ impl Document {
                 max: max_triangles,
             });
         }
-        *self = Self::from_mesh(name, mesh);
-        Ok(&self.report)
+        Ok(Self::from_mesh(name, mesh))
+    }
+
+    /// [`Document::read`] into bytes for [`Document::from_packed`], with the mesh's display
+    /// buffers: the page reads a file on another thread (the import, the check and the display's
+    /// normals are most of an open's time) and takes the result.
+    pub fn read_packed(
+        name: &str,
+        bytes: &[u8],
+        max_triangles: usize,
+    ) -> Result<Vec<u8>, DocumentError> {
+        let d = Self::read(name, bytes, max_triangles)?;
+        let mut w = Writer::new();
+        let display = RenderMesh::new(&d.mesh, CREASE_ANGLE_DEG);
+        let hash = crate::session::mesh_hash(&d.mesh);
+        w.put(&d.mesh).put(&d.report).put(&display).put(&hash);
+        Ok(w.finish())
+    }
+
+    /// The document [`Document::read_packed`] wrote (under the file's `name`), its mesh's
+    /// display buffers and its [`crate::session::mesh_hash`].
+    pub fn from_packed(name: &str, bytes: &[u8]) -> Result<(Self, RenderMesh, String), PackError> {
+        let mut r = Reader::new(bytes);
+        let mesh: TriMesh = r.get()?;
+        let report: MeshReport = r.get()?;
+        let display: RenderMesh = r.get()?;
+        let hash: String = r.get()?;
+        let fits = display.triangles.len() == 3 * mesh.face_count()
+            && display
+                .source
+                .iter()
+                .all(|&v| (v as usize) < mesh.vertex_count());
+        if !r.is_empty() || report.triangles != mesh.face_count() || !fits {
+            return Err(PackError::Invalid("mesh read"));
+        }
+        let doc = Self {
+            name: name.to_string(),
+            mesh,
+            report,
+        };
+        Ok((doc, display, hash))
     }
 
     /// Serializes the current mesh; `format` is an extension (`glb`, `obj`, `stl`).
@@ -151,5 +199,28 @@ mod tests {
         assert!(matches!(err, DocumentError::TooLarge { triangles, .. } if triangles == before));
         assert!(err.to_string().contains("big.obj"), "{err}");
         assert_eq!((d.name(), d.mesh().face_count()), ("copy.obj", before));
+    }
+
+    #[test]
+    fn a_packed_read_gives_the_same_document() {
+        let obj = Document::demo().export("obj").expect("exports");
+        let mut direct = Document::demo();
+        direct.open("bottle.obj", &obj).expect("opens");
+        let packed = Document::read_packed("bottle.obj", &obj, usize::MAX).expect("reads");
+        let (back, display, hash) = Document::from_packed("bottle.obj", &packed).expect("unpacks");
+        assert_eq!(hash, crate::session::mesh_hash(direct.mesh()));
+        assert_eq!(display, RenderMesh::new(direct.mesh(), CREASE_ANGLE_DEG));
+        assert_eq!(back.name(), "bottle.obj");
+        assert_eq!(back.mesh().positions(), direct.mesh().positions());
+        assert_eq!(back.mesh().faces(), direct.mesh().faces());
+        assert_eq!(back.report(), direct.report());
+        // The same refusals as an open on the page, and damaged bytes are an error.
+        let err = Document::read_packed("bottle.obj", &obj, 10).expect_err("too large");
+        assert!(matches!(err, DocumentError::TooLarge { .. }), "{err}");
+        assert!(Document::read_packed("bad.stl", b"solid x\nouter loop\n", 10).is_err());
+        assert!(Document::from_packed("x.obj", &packed[..packed.len() - 3]).is_err());
+        let mut extra = packed.clone();
+        extra.push(0);
+        assert!(Document::from_packed("x.obj", &extra).is_err());
     }
 }

@@ -17,7 +17,7 @@ pub mod worker;
 
 pub use camera::OrbitCamera;
 pub use document::{Document, DocumentError};
-pub use editor::{Command, Editor, EditorError, Effect};
+pub use editor::{read_packed, Command, Editor, EditorError, Effect};
 pub use navigation::Pointers;
 pub use render_mesh::RenderMesh;
 pub use streamlines::Streamlines;

@@ -1,6 +1,7 @@
 //! Render buffers from a mesh: plain arrays for the GPU, with normals split at sharp creases so
 //! CAD-like parts (fandisk) keep crisp edges while smooth surfaces stay smooth.
 
+use streamform_solver::pack::{Pack, PackError, Reader, Writer};
 use streamform_solver::TriMesh;
 
 /// Faces meeting at a vertex with normals further apart than this are shaded apart.
@@ -343,6 +344,52 @@ fn corner_normal(
         }
     }
     unit(sum)
+}
+
+/// The binary form (see [`streamform_solver::pack`]), for a display built on another thread.
+/// Reading checks that every index is in range, so damaged bytes are an error, never a panic.
+impl Pack for RenderMesh {
+    fn pack(&self, w: &mut Writer) {
+        w.put(&self.positions)
+            .put(&self.normals)
+            .put(&self.source)
+            .put(&self.triangles)
+            .put(&self.edges)
+            .put(&self.start)
+            .put(&self.incident)
+            .put(&self.crease_deg);
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        let m = RenderMesh {
+            positions: r.get()?,
+            normals: r.get()?,
+            source: r.get()?,
+            triangles: r.get()?,
+            edges: r.get()?,
+            start: r.get()?,
+            incident: r.get()?,
+            crease_deg: r.get()?,
+        };
+        let n = m.positions.len();
+        let in_range = |ix: &[u32], below: usize| ix.iter().all(|&i| (i as usize) < below);
+        let ok = m.normals.len() == n
+            && m.source.len() == n
+            && m.triangles.len() % 3 == 0
+            && m.edges.len() % 2 == 0
+            && in_range(&m.triangles, n)
+            && in_range(&m.edges, n)
+            && m.incident.len() == m.triangles.len()
+            && in_range(&m.incident, m.triangles.len() / 3)
+            && m.start.first() == Some(&0)
+            && m.start.last().map(|&e| e as usize) == Some(m.incident.len())
+            && m.start.windows(2).all(|w| w[0] <= w[1])
+            && in_range(&m.source, m.start.len() - 1);
+        if ok {
+            Ok(m)
+        } else {
+            Err(PackError::Invalid("render mesh"))
+        }
+    }
 }
 
 #[cfg(test)]

@@ -1403,3 +1403,38 @@ fn a_features_shift_and_length_are_in_its_own_terms() {
     assert!(h.undo() && h.undo());
     assert_eq!(f(&h)["uv_offset"], serde_json::json!([0.0, 0.0]));
 }
+
+#[test]
+fn a_file_read_on_another_thread_opens_as_a_file_read_here() {
+    use streamform_editor::{read_packed, Editor, Effect};
+    let obj = script::grid_obj(12);
+    let mut here = Editor::new();
+    let mut read = Editor::new();
+    for ed in [&mut here, &mut read] {
+        ed.set_display(true);
+        ed.take_effects();
+    }
+    let info = here.open_file("grid.obj", obj.as_bytes()).expect("opens");
+    let packed = read_packed("grid.obj", obj.as_bytes()).expect("reads");
+    assert_eq!(read.open_packed("grid.obj", &packed).expect("opens"), info);
+    let mesh = |ed: &mut Editor| {
+        ed.take_effects()
+            .into_iter()
+            .find_map(|e| match e {
+                Effect::Mesh(m) => Some(m),
+                _ => None,
+            })
+            .expect("the new mesh is shown")
+    };
+    assert_eq!(mesh(&mut read), mesh(&mut here));
+    assert_eq!(read.render_mesh(), here.render_mesh());
+    assert_eq!(read.session_json(), here.session_json());
+    // A bad file gives the page's message; damaged bytes keep the model.
+    let err = read_packed("x.stl", b"solid x\nouter loop\n").expect_err("refused");
+    let page = here
+        .open_file("x.stl", b"solid x\nouter loop\n")
+        .expect_err("refused");
+    assert_eq!(err.0, page.0);
+    assert!(read.open_packed("grid.obj", &packed[..100]).is_err());
+    assert_eq!(read.session_json(), here.session_json());
+}

@@ -15,7 +15,7 @@ use crate::geometry::DVec3;
 use crate::quality::AngleStats;
 use crate::region::RegionSpec;
 use crate::stroke::{Family, Inserted, InsertedStroke, StrokeInput};
-use crate::TriMesh;
+use crate::{MeshReport, TriMesh};
 
 /// Why bytes could not be read back.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -87,6 +87,15 @@ impl<'a> Reader<'a> {
         Ok(*head)
     }
 
+    fn take_slice(&mut self, n: usize) -> Result<&'a [u8], PackError> {
+        if n > self.bytes.len() {
+            return Err(PackError::Truncated);
+        }
+        let (head, rest) = self.bytes.split_at(n);
+        self.bytes = rest;
+        Ok(head)
+    }
+
     /// A count of items of at least `item_bytes` each, checked against the bytes left.
     fn count(&mut self, item_bytes: usize) -> Result<usize, PackError> {
         let n = u64::from_le_bytes(self.take::<8>()?);
@@ -106,6 +115,14 @@ pub trait Pack: Sized {
     fn pack(&self, w: &mut Writer);
     /// Reads a value.
     fn unpack(r: &mut Reader) -> Result<Self, PackError>;
+    /// Reads `n` values (a [`Vec`]'s items; numbers override it to read them in one go).
+    fn unpack_many(r: &mut Reader, n: usize) -> Result<Vec<Self>, PackError> {
+        let mut v = Vec::with_capacity(n);
+        for _ in 0..n {
+            v.push(Self::unpack(r)?);
+        }
+        Ok(v)
+    }
 }
 
 macro_rules! pack_number {
@@ -118,13 +135,28 @@ macro_rules! pack_number {
             fn unpack(r: &mut Reader) -> Result<Self, PackError> {
                 Ok(<$t>::from_le_bytes(r.take::<$n>()?))
             }
+            fn unpack_many(r: &mut Reader, n: usize) -> Result<Vec<Self>, PackError> {
+                let bytes = r.take_slice(n.checked_mul($n).ok_or(PackError::Truncated)?)?;
+                if cfg!(target_endian = "little") {
+                    // The bytes are the values as they lie in memory: one copy.
+                    let mut v: Vec<$t> = vec![<$t>::default(); n];
+                    bytemuck::cast_slice_mut::<$t, u8>(&mut v).copy_from_slice(bytes);
+                    return Ok(v);
+                }
+                Ok(bytes
+                    .chunks_exact($n)
+                    .map(|c| <$t>::from_le_bytes(c.try_into().unwrap_or([0; $n])))
+                    .collect())
+            }
         }
     };
 }
 
 pack_number!(u8, 1);
 pack_number!(u32, 4);
+pack_number!(f32, 4);
 pack_number!(u64, 8);
+pack_number!(i64, 8);
 pack_number!(f64, 8);
 
 impl Pack for usize {
@@ -158,11 +190,18 @@ impl<T: Pack, const N: usize> Pack for [T; N] {
         }
     }
     fn unpack(r: &mut Reader) -> Result<Self, PackError> {
-        let mut v = Vec::with_capacity(N);
-        for _ in 0..N {
-            v.push(T::unpack(r)?);
+        // (No allocation per array: meshes hold millions of them.)
+        let mut failed = None;
+        let items: [Option<T>; N] = std::array::from_fn(|_| {
+            if failed.is_some() {
+                return None;
+            }
+            T::unpack(r).map_err(|e| failed = Some(e)).ok()
+        });
+        match failed {
+            Some(e) => Err(e),
+            None => Ok(items.map(|x| x.expect("every item was read"))),
         }
-        v.try_into().map_err(|_| PackError::Invalid("array"))
     }
 }
 
@@ -196,11 +235,7 @@ impl<T: Pack> Pack for Vec<T> {
     }
     fn unpack(r: &mut Reader) -> Result<Self, PackError> {
         let n = r.count(T::MIN_BYTES)?;
-        let mut v = Vec::with_capacity(n);
-        for _ in 0..n {
-            v.push(T::unpack(r)?);
-        }
-        Ok(v)
+        T::unpack_many(r, n)
     }
 }
 
@@ -273,6 +308,52 @@ impl Pack for TriMesh {
         let positions: Vec<[f64; 3]> = r.get()?;
         let faces: Vec<[u32; 3]> = r.get()?;
         TriMesh::new(positions, faces).map_err(|_| PackError::Invalid("mesh"))
+    }
+}
+
+impl Pack for MeshReport {
+    const MIN_BYTES: usize = 8 * 11 + 8 + 1 + 2 + 8;
+    fn pack(&self, w: &mut Writer) {
+        for n in [
+            self.triangles,
+            self.vertices,
+            self.edges,
+            self.components,
+            self.boundary_loops,
+            self.non_manifold_edges,
+            self.inconsistent_edges,
+            self.degenerate_faces,
+            self.duplicate_faces,
+            self.unreferenced_vertices,
+            self.non_finite_vertices,
+        ] {
+            n.pack(w);
+        }
+        w.put(&self.euler_characteristic)
+            .put(&self.genus)
+            .put(&self.is_disc)
+            .put(&self.is_closed)
+            .put(&self.problems);
+    }
+    fn unpack(r: &mut Reader) -> Result<Self, PackError> {
+        Ok(MeshReport {
+            triangles: r.get()?,
+            vertices: r.get()?,
+            edges: r.get()?,
+            components: r.get()?,
+            boundary_loops: r.get()?,
+            non_manifold_edges: r.get()?,
+            inconsistent_edges: r.get()?,
+            degenerate_faces: r.get()?,
+            duplicate_faces: r.get()?,
+            unreferenced_vertices: r.get()?,
+            non_finite_vertices: r.get()?,
+            euler_characteristic: r.get()?,
+            genus: r.get()?,
+            is_disc: r.get()?,
+            is_closed: r.get()?,
+            problems: r.get()?,
+        })
     }
 }
 
@@ -647,6 +728,24 @@ mod tests {
         let y = r.get().expect("reads back");
         assert!(r.is_empty());
         y
+    }
+
+    #[test]
+    fn a_mesh_report_comes_back_whole() {
+        let mut report = crate::mesh::test_meshes::grid(4).validate();
+        assert_eq!(roundtrip(&report), report);
+        // Every field counts: a genus, a negative Euler characteristic and problem texts.
+        report.genus = Some(3);
+        report.euler_characteristic = -4;
+        report.is_disc = false;
+        report.problems = vec!["2 degenerate faces".into(), "é".into()];
+        assert_eq!(roundtrip(&report), report);
+        let mut w = Writer::new();
+        w.put(&report);
+        let bytes = w.finish();
+        assert!(Reader::new(&bytes[..bytes.len() - 1])
+            .get::<MeshReport>()
+            .is_err());
     }
 
     #[test]

@@ -162,24 +162,15 @@ impl Handle {
     pub fn open_file(&mut self, name: &str, bytes: &[u8]) -> Result<String, JsError> {
         let t0 = now_ms();
         let info = self.ed.open_file(name, bytes);
-        self.flush();
-        let info = info.map_err(js)?;
-        let steps: Vec<String> = self
-            .ed
-            .load_ms()
-            .iter()
-            .map(|(k, v)| format!("{k} {v:.0}"))
-            .collect();
-        web_sys::console::info_1(
-            &format!(
-                "streamform: opened {name} ({} triangles) in {:.0} ms ({})",
-                self.ed.document().mesh().face_count(),
-                now_ms() - t0,
-                steps.join(", ")
-            )
-            .into(),
-        );
-        Ok(info)
+        self.opened(name, t0, info)
+    }
+
+    /// [`Handle::open_file`] for a file the reader worker read: `packed` is what
+    /// [`read_mesh`] returned there.
+    pub fn open_read(&mut self, name: &str, packed: &[u8]) -> Result<String, JsError> {
+        let t0 = now_ms();
+        let info = self.ed.open_packed(name, packed);
+        self.opened(name, t0, info)
     }
 
     /// Replaces the model with the built-in demo.
@@ -701,6 +692,33 @@ impl Handle {
     /// The editor, mutably (for tests).
     pub fn editor_mut(&mut self) -> &mut Editor {
         &mut self.ed
+    }
+
+    /// After an open: applies its effects, and logs how long it took, by step.
+    fn opened(
+        &mut self,
+        name: &str,
+        t0: f64,
+        info: Result<String, EditorError>,
+    ) -> Result<String, JsError> {
+        self.flush();
+        let info = info.map_err(js)?;
+        let steps: Vec<String> = self
+            .ed
+            .load_ms()
+            .iter()
+            .map(|(k, v)| format!("{k} {v:.0}"))
+            .collect();
+        web_sys::console::info_1(
+            &format!(
+                "streamform: opened {name} ({} triangles) in {:.0} ms ({})",
+                self.ed.document().mesh().face_count(),
+                now_ms() - t0,
+                steps.join(", ")
+            )
+            .into(),
+        );
+        Ok(info)
     }
 
     /// Draws if something changed; returns whether a frame was presented. While the worker

@@ -1,5 +1,6 @@
-//! The solve worker's wasm entry point: [`streamform_editor::worker::SolveWorker`] (one region's
-//! solver, kept between jobs) behind the handle the worker script (`web/src/worker.ts`) makes.
+//! The workers' wasm entry points: the solve worker's [`streamform_editor::worker::SolveWorker`]
+//! (one region's solver, kept between jobs) behind the handle the worker script
+//! (`web/src/worker.ts`) makes, and [`read_mesh`] for the reader worker (`web/src/reader.ts`).
 
 use wasm_bindgen::prelude::*;
 
@@ -28,4 +29,13 @@ impl SolveWorker {
     pub fn run(&mut self, job: &[u8]) -> Vec<u8> {
         self.0.run(job)
     }
+}
+
+/// Reads a mesh file (import, size cap and mesh check) into the bytes
+/// [`crate::Handle::open_read`] takes; the reader worker calls it, so a large file's read does
+/// not hold up the page. The error is the message an open on the page would give.
+#[wasm_bindgen]
+pub fn read_mesh(name: &str, bytes: &[u8]) -> Result<Vec<u8>, JsError> {
+    crate::install_panic_hook();
+    streamform_editor::read_packed(name, bytes).map_err(crate::js)
 }

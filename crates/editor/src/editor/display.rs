@@ -40,6 +40,7 @@ impl Editor {
     /// again, as an effect for the renderer ([`super::Effect::Mesh`]).
     pub(super) fn upload(&mut self) {
         self.dirty = true;
+        let prebuilt = self.prebuilt_display.take();
         if !self.display_on {
             return;
         }
@@ -68,7 +69,10 @@ impl Editor {
         if update == Update::Rebuild {
             // (The old buffers go first: a large model's would be held twice at the peak.)
             self.shown = None;
-            let rm = RenderMesh::new(new, CREASE_ANGLE_DEG);
+            // (The buffers built with the read fit the base mesh as it was read.)
+            let rm = prebuilt
+                .filter(|_| display.is_none() && std::ptr::eq(new, self.doc.mesh()))
+                .unwrap_or_else(|| RenderMesh::new(new, CREASE_ANGLE_DEG));
             self.shown = Some((None, rm));
         }
         let Some((shown, rm)) = &mut self.shown else {

@@ -173,6 +173,11 @@ pub struct Editor {
     /// stroke's changes only the (u,v), a feature's moves some vertices) updates them in place
     /// and rewrites the vertex buffer only.
     shown: Option<(Option<streamform_solver::TriMesh>, RenderMesh)>,
+    /// The base mesh's display buffers, when they were built with the read (see
+    /// [`Editor::open_packed`]); taken by the next display upload.
+    prebuilt_display: Option<RenderMesh>,
+    /// The base mesh's [`mesh_hash`], when the read made it.
+    prebuilt_hash: Option<String>,
     /// How long the last model took to open, by step (ms; `design_state`'s `load_ms`).
     load_ms: Vec<(&'static str, f64)>,
     /// The design's patches in order (the active one's design is `streamlines`; its entry here
@@ -194,6 +199,12 @@ impl Default for Editor {
     fn default() -> Self {
         Self::new()
     }
+}
+
+/// Reads a mesh file for [`Editor::open_packed`] (on another thread than the editor's): the
+/// import, the [`MAX_OPEN_TRIANGLES`] cap and the mesh check, as [`Editor::open_file`] does them.
+pub fn read_packed(name: &str, bytes: &[u8]) -> Result<Vec<u8>, EditorError> {
+    Document::read_packed(name, bytes, MAX_OPEN_TRIANGLES).map_err(|e| EditorError(e.to_string()))
 }
 
 impl Editor {
@@ -255,6 +266,8 @@ impl Editor {
             feature_surface: None,
             section_targets: None,
             shown: None,
+            prebuilt_display: None,
+            prebuilt_hash: None,
             load_ms: Vec::new(),
             drawing_problem: None,
             checked_points: 0,
@@ -286,6 +299,22 @@ impl Editor {
         self.builtin = false;
         self.after_load();
         self.load_ms.insert(0, ("read", read));
+        Ok(self.info())
+    }
+
+    /// [`Editor::open_file`] for a file another thread read: `packed` is what [`read_packed`]
+    /// returned for it. Damaged bytes are an error and the current model stays.
+    pub fn open_packed(&mut self, name: &str, packed: &[u8]) -> Result<String, EditorError> {
+        let t0 = clock::now();
+        let (doc, display, hash) = Document::from_packed(name, packed)
+            .map_err(|e| EditorError(format!("could not open {name}: {e}")))?;
+        self.doc = doc;
+        let unpack = clock::now() - t0;
+        self.builtin = false;
+        self.prebuilt_display = Some(display);
+        self.prebuilt_hash = Some(hash);
+        self.after_load();
+        self.load_ms.insert(0, ("unpack", unpack));
         Ok(self.info())
     }
 
@@ -703,7 +732,10 @@ impl Editor {
         // otherwise be held twice at the peak).
         self.shown = None;
         self.picker = std::cell::OnceCell::new();
-        self.mesh_hash = mesh_hash(self.doc.mesh());
+        self.mesh_hash = self
+            .prebuilt_hash
+            .take()
+            .unwrap_or_else(|| mesh_hash(self.doc.mesh()));
         lap(&mut times, "hash");
         self.diagonal = self.doc.mesh().diagonal();
         self.preview_cost = 0.0;

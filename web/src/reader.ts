@@ -1,0 +1,36 @@
+// The reader worker: reads one mesh file off the page's thread (the import and the mesh check
+// are most of an open's time on a large mesh). The page posts `{ name, file }` (a Blob, not
+// copied) and gets `{ packed }` (the bytes `Handle.open_read` takes, transferred) or `{ error }`
+// (the message an open on the page would give). A worker reads one file and is closed after, so
+// the memory the read took goes with it.
+import init, { read_mesh } from "./pkg/streamform_web.js";
+
+interface Scope {
+  postMessage(message: unknown, transfer?: Transferable[]): void;
+  onmessage: ((e: MessageEvent) => void) | null;
+}
+const scope = self as unknown as Scope;
+const loaded = init();
+
+scope.onmessage = (e: MessageEvent) => {
+  const { name, file } = e.data as { name: string; file: Blob };
+  void (async () => {
+    try {
+      await loaded;
+      let bytes: Uint8Array;
+      try {
+        bytes = new Uint8Array(await file.arrayBuffer());
+      } catch (err) {
+        throw new Error(`could not read ${name}: ${err instanceof Error ? err.message : String(err)}`);
+      }
+      const t0 = performance.now();
+      const packed = read_mesh(name, bytes);
+      const ms = performance.now() - t0;
+      scope.postMessage({ packed: packed.buffer, ms }, [packed.buffer]);
+    } catch (err) {
+      // A trap (a bug) leaves the module unusable; the worker is closed after this message.
+      const why = err instanceof WebAssembly.RuntimeError ? `could not open ${name}: reading it hit an internal error` : undefined;
+      scope.postMessage({ error: why ?? (err instanceof Error ? err.message : String(err)) });
+    }
+  })();
+};

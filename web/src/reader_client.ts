@@ -1,0 +1,53 @@
+// The page's side of the reader worker (reader.ts): a mesh file is read there and the page takes
+// the result, so opening a large mesh does not hold up the page. Without workers (`?worker=0`,
+// none in this browser, or one that fails to start) the page reads the file itself.
+
+import type { Handle } from "./pkg/streamform_web.js";
+
+/** What a read in the worker gave: the packed mesh, or null when no worker could read it. */
+async function readInWorker(name: string, file: Blob): Promise<{ packed: Uint8Array; ms: number } | null> {
+  if (typeof Worker === "undefined" || new URLSearchParams(location.search).get("worker") === "0") return null;
+  let worker: Worker;
+  try {
+    worker = new Worker(new URL("./reader.ts", import.meta.url), { type: "module" });
+  } catch {
+    return null;
+  }
+  try {
+    return await new Promise((resolve, reject) => {
+      worker.onmessage = (e: MessageEvent) => {
+        const d = e.data as { packed?: ArrayBuffer; ms?: number; error?: string };
+        if (d.packed) resolve({ packed: new Uint8Array(d.packed), ms: d.ms ?? 0 });
+        else reject(new Error(d.error ?? `could not open ${name}`));
+      };
+      // The worker itself failed to load: the page reads the file instead.
+      worker.onerror = (e: ErrorEvent) => {
+        e.preventDefault();
+        resolve(null);
+      };
+      worker.postMessage({ name, file });
+    });
+  } finally {
+    worker.terminate();
+  }
+}
+
+/**
+ * Opens a mesh file (or kept bytes) as the model: read in the reader worker when there is one,
+ * else on the page. Returns the info JSON; throws the message the designer sees when the file
+ * cannot be opened (the model shown stays).
+ */
+export async function openMesh(h: Handle, name: string, file: Blob | Uint8Array): Promise<string>;
+/** The same, giving null (and leaving the model) when `current()` says the read is no longer wanted. */
+export async function openMesh(h: Handle, name: string, file: Blob | Uint8Array, current: () => boolean): Promise<string | null>;
+export async function openMesh(h: Handle, name: string, file: Blob | Uint8Array, current = () => true): Promise<string | null> {
+  const blob = file instanceof Blob ? file : new Blob([file as BlobPart]);
+  const read = await readInWorker(name, blob);
+  if (!current()) return null;
+  if (read) {
+    console.info(`streamform: read ${name} in the reader worker in ${read.ms.toFixed(0)} ms`);
+    return h.open_read(name, read.packed);
+  }
+  const bytes = file instanceof Uint8Array ? file : new Uint8Array(await file.arrayBuffer());
+  return current() ? h.open_file(name, bytes) : null;
+}
