@@ -1,6 +1,6 @@
 // End-to-end: large meshes. A 1M-triangle disc grid and a closed 1M-triangle torus open to their
 // first frame within 3 s and 1.5 GB (the page's renderer process, peak resident memory from
-// /proc: VmHWM), the page keeps answering afterwards, and a region drag on the grid takes under
+// /proc: VmHWM), the page answers while they open (read in the reader worker) and afterwards, and a region drag on the grid takes under
 // 1 s; a 2M-triangle grid opens (or is refused at once with a message), a stroke on its whole
 // region is refused with a message instead of stopping the page, and the demo still loads and is
 // drawn after it. The measured times and memory are printed (console) for the record.
@@ -9,9 +9,10 @@ import assert from "node:assert/strict";
 import fs from "node:fs";
 import os from "node:os";
 import path from "node:path";
-import { openPage, settle, canvasStats, useSiteAndBrowser } from "./helpers.mjs";
+import { openPage, settle, canvasStats, useSiteAndBrowser, GPU_COMPOSITING_ARGS } from "./helpers.mjs";
 
-const ctx = useSiteAndBrowser();
+// (Composited on the GPU, so a stall measured is the page's own: see GPU_COMPOSITING_ARGS.)
+const ctx = useSiteAndBrowser(GPU_COMPOSITING_ARGS);
 let dir = null;
 
 /** Writes an OBJ of `nu x nv` quads (two triangles each) with vertex `at(i, j)` (i in 0..=nu,
@@ -158,6 +159,9 @@ async function quietStall(page, ms) {
 }
 
 const mb = (x) => `${Math.round(x)} MB`;
+/** The longest the page's thread may be busy while a 1M-triangle mesh opens (taking the read
+ * result and the first upload of its buffers). */
+const STALL_MS = 1000;
 
 /** How long a redraw of the view takes: from a change of the view to the frame after it. */
 function frameMs(page) {
@@ -188,6 +192,8 @@ test("a 1M-triangle disc grid opens in 3 s and 1.5 GB; a region drag on it takes
   assert.ok(!o.state.last_error, o.state.last_error);
   assert.ok(o.ms <= 3000, `first frame after ${o.ms.toFixed(0)} ms`);
   assert.ok(o.mem.peak <= 1536, `renderer peak ${mb(o.mem.peak)}`);
+  // The file is read in the reader worker; the page's thread only takes the result and uploads it.
+  assert.ok(o.stall < STALL_MS, `the page answers while the mesh opens (a ${o.stall.toFixed(0)} ms stall)`);
   assert.ok(quiet < 500, `the page answers after the open (a ${quiet.toFixed(0)} ms stall)`);
   await page.evaluate(() => window.__mark());
   const frame = await frameMs(page);
@@ -246,6 +252,8 @@ test("a closed 1M-triangle torus opens in 3 s and 1.5 GB", async () => {
   assert.ok(!o.state.last_error, o.state.last_error);
   assert.ok(o.ms <= 3000, `first frame after ${o.ms.toFixed(0)} ms`);
   assert.ok(o.mem.peak <= 1536, `renderer peak ${mb(o.mem.peak)}`);
+  // The file is read in the reader worker; the page's thread only takes the result and uploads it.
+  assert.ok(o.stall < STALL_MS, `the page answers while the mesh opens (a ${o.stall.toFixed(0)} ms stall)`);
   assert.ok(quiet < 500, `the page answers after the open (a ${quiet.toFixed(0)} ms stall)`);
   assert.ok(!logs.some((l) => l.startsWith("pageerror") || l.includes("internal error")), logs.join("\n"));
   await page.close();

@@ -62,6 +62,15 @@ export async function launch(extraArgs = []) {
 }
 
 /**
+ * Chromium flags that make headless Chromium composite the page on the GPU (SwiftShader's GL
+ * through ANGLE), as Chromium does wherever it has a GPU. Without them it composites in software
+ * and reads every WebGL frame back on the page's thread, waiting there for the rasterizer (2-3 s
+ * for a 1M-triangle frame on this machine): a wait of the test machine's, which would hide the
+ * page's own stalls.
+ */
+export const GPU_COMPOSITING_ARGS = ["--use-gl=angle", "--use-angle=swiftshader"];
+
+/**
  * Chromium flags that give headless Chromium WebGPU on the CPU (SwiftShader's Vulkan), so the
  * WebGPU backend, the default wherever a browser offers it, is tested too.
  */
@@ -202,11 +211,11 @@ export async function canvasStats(page, file) {
  * Registers node:test hooks that start the site server and the browser once for a test file and
  * stop them after it; the returned object's `server` and `browser` are set once `before` ran.
  */
-export function useSiteAndBrowser() {
+export function useSiteAndBrowser(extraArgs = []) {
   const ctx = { server: null, browser: null };
   before(async () => {
     ctx.server = await serve();
-    ctx.browser = await launch();
+    ctx.browser = await launch(extraArgs);
   });
   after(async () => {
     await ctx.browser?.close();

@@ -10,23 +10,26 @@ interface Scope {
   onmessage: ((e: MessageEvent) => void) | null;
 }
 const scope = self as unknown as Scope;
-const loaded = init();
+const started = performance.now();
+let initMs = 0;
+const loaded = init().then(() => (initMs = performance.now() - started));
 
 scope.onmessage = (e: MessageEvent) => {
   const { name, file } = e.data as { name: string; file: Blob };
   void (async () => {
     try {
       await loaded;
+      const t0 = performance.now();
       let bytes: Uint8Array;
       try {
         bytes = new Uint8Array(await file.arrayBuffer());
       } catch (err) {
         throw new Error(`could not read ${name}: ${err instanceof Error ? err.message : String(err)}`);
       }
-      const t0 = performance.now();
+      const t1 = performance.now();
       const packed = read_mesh(name, bytes);
-      const ms = performance.now() - t0;
-      scope.postMessage({ packed: packed.buffer, ms }, [packed.buffer]);
+      const steps = `start ${initMs.toFixed(0)}, file ${(t1 - t0).toFixed(0)}, read ${(performance.now() - t1).toFixed(0)}`;
+      scope.postMessage({ packed: packed.buffer, steps }, [packed.buffer]);
     } catch (err) {
       // A trap (a bug) leaves the module unusable; the worker is closed after this message.
       const why = err instanceof WebAssembly.RuntimeError ? `could not open ${name}: reading it hit an internal error` : undefined;

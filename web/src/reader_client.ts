@@ -5,7 +5,7 @@
 import type { Handle } from "./pkg/streamform_web.js";
 
 /** What a read in the worker gave: the packed mesh, or null when no worker could read it. */
-async function readInWorker(name: string, file: Blob): Promise<{ packed: Uint8Array; ms: number } | null> {
+async function readInWorker(name: string, file: Blob): Promise<{ packed: Uint8Array; steps: string } | null> {
   if (typeof Worker === "undefined" || new URLSearchParams(location.search).get("worker") === "0") return null;
   let worker: Worker;
   try {
@@ -16,8 +16,8 @@ async function readInWorker(name: string, file: Blob): Promise<{ packed: Uint8Ar
   try {
     return await new Promise((resolve, reject) => {
       worker.onmessage = (e: MessageEvent) => {
-        const d = e.data as { packed?: ArrayBuffer; ms?: number; error?: string };
-        if (d.packed) resolve({ packed: new Uint8Array(d.packed), ms: d.ms ?? 0 });
+        const d = e.data as { packed?: ArrayBuffer; steps?: string; error?: string };
+        if (d.packed) resolve({ packed: new Uint8Array(d.packed), steps: d.steps ?? "" });
         else reject(new Error(d.error ?? `could not open ${name}`));
       };
       // The worker itself failed to load: the page reads the file instead.
@@ -42,10 +42,12 @@ export async function openMesh(h: Handle, name: string, file: Blob | Uint8Array)
 export async function openMesh(h: Handle, name: string, file: Blob | Uint8Array, current: () => boolean): Promise<string | null>;
 export async function openMesh(h: Handle, name: string, file: Blob | Uint8Array, current = () => true): Promise<string | null> {
   const blob = file instanceof Blob ? file : new Blob([file as BlobPart]);
+  const t0 = performance.now();
   const read = await readInWorker(name, blob);
   if (!current()) return null;
   if (read) {
-    console.info(`streamform: read ${name} in the reader worker in ${read.ms.toFixed(0)} ms`);
+    const ms = performance.now() - t0;
+    console.info(`streamform: read ${name} in the reader worker in ${ms.toFixed(0)} ms (${read.steps})`);
     return h.open_read(name, read.packed);
   }
   const bytes = file instanceof Uint8Array ? file : new Uint8Array(await file.arrayBuffer());

@@ -350,24 +350,24 @@ fn corner_normal(
 /// Reading checks that every index is in range, so damaged bytes are an error, never a panic.
 impl Pack for RenderMesh {
     fn pack(&self, w: &mut Writer) {
-        w.put(&self.positions)
-            .put(&self.normals)
-            .put(&self.source)
-            .put(&self.triangles)
-            .put(&self.edges)
-            .put(&self.start)
-            .put(&self.incident)
+        w.pods(&self.positions)
+            .pods(&self.normals)
+            .pods(&self.source)
+            .pods(&self.triangles)
+            .pods(&self.edges)
+            .pods(&self.start)
+            .pods(&self.incident)
             .put(&self.crease_deg);
     }
     fn unpack(r: &mut Reader) -> Result<Self, PackError> {
         let m = RenderMesh {
-            positions: r.get()?,
-            normals: r.get()?,
-            source: r.get()?,
-            triangles: r.get()?,
-            edges: r.get()?,
-            start: r.get()?,
-            incident: r.get()?,
+            positions: r.pods()?,
+            normals: r.pods()?,
+            source: r.pods()?,
+            triangles: r.pods()?,
+            edges: r.pods()?,
+            start: r.pods()?,
+            incident: r.pods()?,
             crease_deg: r.get()?,
         };
         let n = m.positions.len();

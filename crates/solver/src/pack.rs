@@ -51,6 +51,14 @@ impl Writer {
         self
     }
 
+    /// Writes plain values (numbers, arrays of them) as they lie in memory, in one copy: for
+    /// the large arrays of meshes. [`Reader::pods`] reads them back.
+    pub fn pods<T: bytemuck::Pod>(&mut self, items: &[T]) -> &mut Self {
+        items.len().pack(self);
+        self.raw(bytemuck::cast_slice(items));
+        self
+    }
+
     fn raw(&mut self, b: &[u8]) {
         self.bytes.extend_from_slice(b);
     }
@@ -87,6 +95,28 @@ impl<'a> Reader<'a> {
         Ok(*head)
     }
 
+    /// Reads what [`Writer::pods`] wrote (both ends run the same build, so the byte order is
+    /// the same).
+    pub fn pods<T: bytemuck::Pod>(&mut self) -> Result<Vec<T>, PackError> {
+        let size = std::mem::size_of::<T>();
+        if size == 0 {
+            return Err(PackError::Invalid("empty type"));
+        }
+        let n = self.count(size)?;
+        let bytes = self.take_slice(n * size)?;
+        let mut v: Vec<T> = Vec::with_capacity(n);
+        match bytemuck::try_cast_slice::<u8, T>(bytes) {
+            Ok(values) => v.extend_from_slice(values),
+            // (Not aligned for `T` where it lies.)
+            Err(_) => v.extend(
+                bytes
+                    .chunks_exact(size)
+                    .map(bytemuck::pod_read_unaligned::<T>),
+            ),
+        }
+        Ok(v)
+    }
+
     fn take_slice(&mut self, n: usize) -> Result<&'a [u8], PackError> {
         if n > self.bytes.len() {
             return Err(PackError::Truncated);
@@ -115,6 +145,12 @@ pub trait Pack: Sized {
     fn pack(&self, w: &mut Writer);
     /// Reads a value.
     fn unpack(r: &mut Reader) -> Result<Self, PackError>;
+    /// Writes values (a [`Vec`]'s items; numbers override it to write them in one go).
+    fn pack_many(items: &[Self], w: &mut Writer) {
+        for x in items {
+            x.pack(w);
+        }
+    }
     /// Reads `n` values (a [`Vec`]'s items; numbers override it to read them in one go).
     fn unpack_many(r: &mut Reader, n: usize) -> Result<Vec<Self>, PackError> {
         let mut v = Vec::with_capacity(n);
@@ -135,18 +171,28 @@ macro_rules! pack_number {
             fn unpack(r: &mut Reader) -> Result<Self, PackError> {
                 Ok(<$t>::from_le_bytes(r.take::<$n>()?))
             }
+            fn pack_many(items: &[Self], w: &mut Writer) {
+                if cfg!(target_endian = "little") {
+                    w.raw(bytemuck::cast_slice(items));
+                } else {
+                    for x in items {
+                        x.pack(w);
+                    }
+                }
+            }
             fn unpack_many(r: &mut Reader, n: usize) -> Result<Vec<Self>, PackError> {
                 let bytes = r.take_slice(n.checked_mul($n).ok_or(PackError::Truncated)?)?;
-                if cfg!(target_endian = "little") {
-                    // The bytes are the values as they lie in memory: one copy.
-                    let mut v: Vec<$t> = vec![<$t>::default(); n];
-                    bytemuck::cast_slice_mut::<$t, u8>(&mut v).copy_from_slice(bytes);
-                    return Ok(v);
+                let mut v: Vec<$t> = Vec::with_capacity(n);
+                match bytemuck::try_cast_slice::<u8, $t>(bytes) {
+                    // The bytes are the values as they lie in memory (and aligned): one copy.
+                    Ok(values) if cfg!(target_endian = "little") => v.extend_from_slice(values),
+                    _ => v.extend(
+                        bytes
+                            .chunks_exact($n)
+                            .map(|c| <$t>::from_le_bytes(c.try_into().unwrap_or([0; $n]))),
+                    ),
                 }
-                Ok(bytes
-                    .chunks_exact($n)
-                    .map(|c| <$t>::from_le_bytes(c.try_into().unwrap_or([0; $n])))
-                    .collect())
+                Ok(v)
             }
         }
     };
@@ -203,6 +249,16 @@ impl<T: Pack, const N: usize> Pack for [T; N] {
             None => Ok(items.map(|x| x.expect("every item was read"))),
         }
     }
+    fn pack_many(items: &[Self], w: &mut Writer) {
+        T::pack_many(items.as_flattened(), w);
+    }
+    fn unpack_many(r: &mut Reader, n: usize) -> Result<Vec<Self>, PackError> {
+        let mut flat =
+            T::unpack_many(r, n.checked_mul(N).ok_or(PackError::Truncated)?)?.into_iter();
+        Ok((0..n)
+            .map(|_| std::array::from_fn(|_| flat.next().expect("n * N items were read")))
+            .collect())
+    }
 }
 
 impl<A: Pack, B: Pack> Pack for (A, B) {
@@ -229,9 +285,7 @@ impl<T: Pack> Pack for Vec<T> {
     const MIN_BYTES: usize = 8;
     fn pack(&self, w: &mut Writer) {
         self.len().pack(w);
-        for x in self {
-            x.pack(w);
-        }
+        T::pack_many(self, w);
     }
     fn unpack(r: &mut Reader) -> Result<Self, PackError> {
         let n = r.count(T::MIN_BYTES)?;
@@ -295,18 +349,11 @@ impl Pack for Family {
 impl Pack for TriMesh {
     const MIN_BYTES: usize = 16;
     fn pack(&self, w: &mut Writer) {
-        self.positions().len().pack(w);
-        for p in self.positions() {
-            p.pack(w);
-        }
-        self.faces().len().pack(w);
-        for f in self.faces() {
-            f.pack(w);
-        }
+        w.pods(self.positions()).pods(self.faces());
     }
     fn unpack(r: &mut Reader) -> Result<Self, PackError> {
-        let positions: Vec<[f64; 3]> = r.get()?;
-        let faces: Vec<[u32; 3]> = r.get()?;
+        let positions: Vec<[f64; 3]> = r.pods()?;
+        let faces: Vec<[u32; 3]> = r.pods()?;
         TriMesh::new(positions, faces).map_err(|_| PackError::Invalid("mesh"))
     }
 }
@@ -728,6 +775,30 @@ mod tests {
         let y = r.get().expect("reads back");
         assert!(r.is_empty());
         y
+    }
+
+    #[test]
+    fn plain_arrays_come_back_aligned_or_not() {
+        let faces: Vec<[u32; 3]> = (0..100).map(|i| [i, i + 1, i + 2]).collect();
+        let positions: Vec<[f64; 3]> = (0..50).map(|i| [i as f64, -0.5, 1e300]).collect();
+        for skew in 0..8 {
+            let mut w = Writer::new();
+            for _ in 0..skew {
+                w.put(&7u8);
+            }
+            w.pods(&faces).pods(&positions);
+            let bytes = w.finish();
+            let mut r = Reader::new(&bytes);
+            for _ in 0..skew {
+                assert_eq!(r.get::<u8>(), Ok(7));
+            }
+            assert_eq!(r.pods::<[u32; 3]>().expect("faces"), faces);
+            assert_eq!(r.pods::<[f64; 3]>().expect("positions"), positions);
+            assert!(r.is_empty());
+            let mut short = Reader::new(&bytes[skew..bytes.len() - 1]);
+            assert!(short.pods::<[u32; 3]>().is_ok());
+            assert_eq!(short.pods::<[f64; 3]>(), Err(PackError::Truncated));
+        }
     }
 
     #[test]

@@ -162,15 +162,17 @@ impl Handle {
     pub fn open_file(&mut self, name: &str, bytes: &[u8]) -> Result<String, JsError> {
         let t0 = now_ms();
         let info = self.ed.open_file(name, bytes);
-        self.opened(name, t0, info)
+        self.opened(name, t0, info, true)
     }
 
     /// [`Handle::open_file`] for a file the reader worker read: `packed` is what
     /// [`read_mesh`] returned there.
+    /// The new mesh's buffers are made with the next frame (a task of its own: a large mesh's
+    /// unpacking and its upload are each a good part of a second on a slow machine).
     pub fn open_read(&mut self, name: &str, packed: &[u8]) -> Result<String, JsError> {
         let t0 = now_ms();
         let info = self.ed.open_packed(name, packed);
-        self.opened(name, t0, info)
+        self.opened(name, t0, info, false)
     }
 
     /// Replaces the model with the built-in demo.
@@ -694,14 +696,18 @@ impl Handle {
         &mut self.ed
     }
 
-    /// After an open: applies its effects, and logs how long it took, by step.
+    /// After an open: applies its effects (`now`, or with the next frame), and logs how long it
+    /// took, by step.
     fn opened(
         &mut self,
         name: &str,
         t0: f64,
         info: Result<String, EditorError>,
+        now: bool,
     ) -> Result<String, JsError> {
-        self.flush();
+        if now {
+            self.flush();
+        }
         let info = info.map_err(js)?;
         let steps: Vec<String> = self
             .ed
@@ -725,6 +731,8 @@ impl Handle {
     /// solves a lazily set region's first design, the frame's time may go to preparing the
     /// region instead ([`Editor::prepare_in_frame`]).
     pub fn frame(&mut self) -> bool {
+        // (Effects left for the frame: see `open_read`.)
+        self.flush();
         self.ed.step_turn();
         if self.ed.prepare_in_frame() {
             return false;
