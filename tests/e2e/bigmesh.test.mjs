@@ -146,6 +146,8 @@ async function open({ page, logs, pid }, { file, triangles }, timeout = Number(p
   await page.evaluate(() => (window.__t1 = undefined));
   const state = await page.evaluate(() => window.streamform.state());
   // The handle's own account of the open, by step.
+  const read = logs.filter((l) => l.includes("in the reader worker")).pop();
+  if (read) console.log(`bigmesh:   ${read.replace(/^info: streamform: /, "")}`);
   const steps = logs.filter((l) => l.includes("streamform: opened")).pop();
   if (steps) console.log(`bigmesh:   ${steps.replace(/^info: streamform: /, "")}`);
   return { ...r, shown, state, mem: memory(pid) };
@@ -189,6 +191,7 @@ test("a 1M-triangle disc grid opens in 3 s and 1.5 GB; a region drag on it takes
   );
   assert.equal(o.state.triangles, grid.triangles, `opened (${o.state.last_error})`);
   assert.equal(o.state.has_region, true, "a disc starts with the whole mesh as its region");
+  assert.ok(logs.some((l) => l.includes("disc-1m.obj in the reader worker")), "read in the reader worker");
   assert.ok(!o.state.last_error, o.state.last_error);
   assert.ok(o.ms <= 3000, `first frame after ${o.ms.toFixed(0)} ms`);
   assert.ok(o.mem.peak <= 1536, `renderer peak ${mb(o.mem.peak)}`);

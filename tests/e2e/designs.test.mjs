@@ -275,3 +275,64 @@ test("the Content-Security-Policy holds through a full design", async () => {
   assert.equal(await page.evaluate(() => window.__inline ?? false), false);
   await context.close();
 });
+
+test("a mesh file is read in the reader worker and opens as it does on the page", async () => {
+  // A waved grid (1,800 triangles) and a damaged STL, opened with the reader worker and without
+  // workers (`worker=0`: the page reads the file itself).
+  const n = 30;
+  let obj = "";
+  for (let j = 0; j <= n; j++) for (let i = 0; i <= n; i++) obj += `v ${i / n} ${j / n} ${0.05 * Math.sin(5 * i / n)}\n`;
+  for (let j = 0; j < n; j++) {
+    for (let i = 0; i < n; i++) {
+      const a = j * (n + 1) + i + 1;
+      obj += `f ${a} ${a + 1} ${a + n + 2}\nf ${a} ${a + n + 2} ${a + n + 1}\n`;
+    }
+  }
+  const results = {};
+  for (const [name, query] of [["reader", "backend=gl"], ["page", "backend=gl&worker=0"]]) {
+    const context = await ctx.browser.newContext({ viewport: { width: 1280, height: 800 } });
+    await context.addInitScript(() => {
+      window.__csp = [];
+      document.addEventListener("securitypolicyviolation", (e) => window.__csp.push(`${e.violatedDirective} ${e.blockedURI}`));
+    });
+    const page = await context.newPage();
+    const logs = [];
+    page.on("console", (m) => logs.push(m.text()));
+    await visit(page, "", query);
+    const input = page.locator("[data-testid=file-input]");
+    await input.setInputFiles({ name: "bad.stl", mimeType: "model/stl", buffer: Buffer.from("solid x\nouter loop\n") });
+    const bad = await errorText(page);
+    assert.equal((await state(page)).name, "Demo bottle", "a bad file keeps the model");
+    await input.setInputFiles({ name: "wave.obj", mimeType: "text/plain", buffer: Buffer.from(obj) });
+    await settle(page);
+    const s = await state(page);
+    results[name] = {
+      bad,
+      s: { name: s.name, triangles: s.triangles, vertices: s.vertices, has_region: s.has_region },
+      banner: await page.locator("[data-testid=error-banner]").isVisible(),
+      info: await Promise.all(
+        ["name", "triangles", "vertices", "components", "boundary-loops", "topology", "problems"].map((k) =>
+          page.locator(`[data-testid=info-${k}]`).innerText(),
+        ),
+      ),
+      session: JSON.parse(await page.evaluate(() => window.streamform.session())).mesh,
+      png: await page.locator("#canvas").screenshot(),
+      read: logs.some((l) => l.includes("wave.obj in the reader worker")),
+      csp: await page.evaluate(() => window.__csp),
+    };
+    await context.close();
+  }
+  const { reader: r, page: p } = results;
+  assert.equal(r.read, true, "the reader worker read the file");
+  assert.equal(p.read, false, "without workers the page read it");
+  assert.deepEqual(r.csp, [], "the reader runs under the page's policy");
+  assert.match(r.bad, /bad\.stl/);
+  assert.equal(r.bad, p.bad, "the same message for a bad file");
+  assert.deepEqual(r.s, { name: "wave.obj", triangles: 2 * n * n, vertices: (n + 1) ** 2, has_region: true });
+  assert.equal(r.banner, false, "the bad file's message goes once a file opens");
+  assert.deepEqual(r.s, p.s);
+  assert.equal(p.banner, false);
+  assert.deepEqual(r.info, p.info);
+  assert.deepEqual(r.session, p.session, "the same mesh (its hash) either way");
+  assert.ok(r.png.equals(p.png), "the same first picture either way");
+});

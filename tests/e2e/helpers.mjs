@@ -100,7 +100,10 @@ export async function openPage(browser, base, query = `backend=${BACKEND}`) {
 
 /** Waits until no edit waits for the solve worker. */
 export async function idle(page) {
-  await page.waitForFunction(() => !window.streamform.state().solving, null, { timeout: 60_000 });
+  await page.waitForFunction(() => {
+    const s = window.streamform.state();
+    return !s.solving && !s.opening;
+  }, null, { timeout: 60_000 });
 }
 
 /** The page's state once no edit waits for the worker (an edit goes there when the last solve

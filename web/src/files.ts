@@ -6,7 +6,7 @@ import { $, download, errorMessage } from "./dom.js";
 import { clearError, showError, withProgress } from "./messages.js";
 import { afterChange, showInfo } from "./panels.js";
 import { emptyHistory } from "./persistence.js";
-import { openMesh } from "./reader_client.js";
+import { openMesh, opening } from "./reader_client.js";
 
 const MAX_FILE_BYTES = 512 * 1024 * 1024;
 const MIME: Record<string, string> = { glb: "model/gltf-binary", obj: "model/obj", stl: "model/stl" };
@@ -15,6 +15,15 @@ const MIME: Record<string, string> = { glb: "model/gltf-binary", obj: "model/obj
 let opens = 0;
 
 async function openFile(app: App, file: File): Promise<void> {
+  opening.count++;
+  try {
+    await openFileNow(app, file);
+  } finally {
+    opening.count--;
+  }
+}
+
+async function openFileNow(app: App, file: File): Promise<void> {
   const { h, banner, designs: d } = app;
   if (file.size === 0) {
     showError(banner, `Could not open ${file.name}: the file is empty.`);

@@ -4,6 +4,7 @@
 
 import { bench_design, bench_features, bench_load } from "./pkg/streamform_web.js";
 import type { App, Banner } from "./app.js";
+import { opening } from "./reader_client.js";
 import type { FeatureInfo } from "./panels.js";
 import type { DesignState, PatchState } from "./state.js";
 
@@ -33,6 +34,7 @@ function stateOf(app: App | null, banner: Banner, live: DesignState | null) {
     can_redo: design?.can_redo ?? false,
     last_error: banner.last,
     solving: design?.solving ?? false,
+    opening: opening.count > 0,
     worker: app?.worker.ready ?? false,
     worker_replies: app?.worker.replies ?? 0,
     fast_frames: live?.fast_frames ?? false,

@@ -18,6 +18,7 @@ import { wireExamples } from "./examples.js";
 import { showPatches, wirePatches } from "./patches.js";
 import { Designs } from "./persistence.js";
 import { startWorker } from "./worker_client.js";
+import { prepareReader } from "./reader_client.js";
 
 const banner = newBanner();
 const attachHooks = installHooks(banner);
@@ -47,6 +48,8 @@ async function main(): Promise<void> {
   wireExamples(app);
   wireKeys(app);
   startWorker(app);
+  // The reader of the next mesh file loads once the page has settled.
+  setTimeout(prepareReader, 2000);
   showInfo(app, h.info());
   await designs.start(location.hash);
   watchLinks(app);

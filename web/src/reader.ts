@@ -12,13 +12,18 @@ interface Scope {
 const scope = self as unknown as Scope;
 const started = performance.now();
 let initMs = 0;
-const loaded = init().then(() => (initMs = performance.now() - started));
+// (A module that cannot load here leaves the read to the page: `{ unavailable }`.)
+let unavailable: string | null = null;
+const loaded = init().then(
+  () => void (initMs = performance.now() - started),
+  (err: unknown) => void (unavailable = String(err)),
+);
 
 scope.onmessage = (e: MessageEvent) => {
   const { name, file } = e.data as { name: string; file: Blob };
   void (async () => {
     try {
-      await loaded;
+      // (The file is read while the module loads.)
       const t0 = performance.now();
       let bytes: Uint8Array;
       try {
@@ -26,9 +31,15 @@ scope.onmessage = (e: MessageEvent) => {
       } catch (err) {
         throw new Error(`could not read ${name}: ${err instanceof Error ? err.message : String(err)}`);
       }
+      const fileMs = performance.now() - t0;
+      await loaded;
+      if (unavailable !== null) {
+        scope.postMessage({ unavailable });
+        return;
+      }
       const t1 = performance.now();
       const packed = read_mesh(name, bytes);
-      const steps = `start ${initMs.toFixed(0)}, file ${(t1 - t0).toFixed(0)}, read ${(performance.now() - t1).toFixed(0)}`;
+      const steps = `start ${initMs.toFixed(0)}, file ${fileMs.toFixed(0)}, read ${(performance.now() - t1).toFixed(0)}`;
       scope.postMessage({ packed: packed.buffer, steps }, [packed.buffer]);
     } catch (err) {
       // A trap (a bug) leaves the module unusable; the worker is closed after this message.

@@ -4,20 +4,49 @@
 
 import type { Handle } from "./pkg/streamform_web.js";
 
-/** What a read in the worker gave: the packed mesh, or null when no worker could read it. */
-async function readInWorker(name: string, file: Blob): Promise<{ packed: Uint8Array; steps: string } | null> {
+/** Files being opened now (`state().opening`; the tests wait for it as for a solve). */
+export const opening = { count: 0 };
+
+/** A reader started ahead of the next open (its module loads meanwhile), or null. */
+let next: Worker | null = null;
+
+/** Readers whose script failed to load (an error before they were given a file). */
+const failed = new WeakSet<Worker>();
+
+function startReader(): Worker | null {
   if (typeof Worker === "undefined" || new URLSearchParams(location.search).get("worker") === "0") return null;
-  let worker: Worker;
   try {
-    worker = new Worker(new URL("./reader.ts", import.meta.url), { type: "module" });
+    const w = new Worker(new URL("./reader.ts", import.meta.url), { type: "module" });
+    w.onerror = (e: ErrorEvent) => {
+      e.preventDefault();
+      failed.add(w);
+    };
+    return w;
   } catch {
     return null;
   }
+}
+
+/** Starts the reader for the next open ahead of time (when the page is idle after it loaded). */
+export function prepareReader(): void {
+  next ??= startReader();
+}
+
+/** What a read in the worker gave: the packed mesh, or null when no worker could read it. */
+async function readInWorker(name: string, file: Blob): Promise<{ packed: Uint8Array; steps: string } | null> {
+  let worker = next ?? startReader();
+  next = null;
+  if (worker && failed.has(worker)) {
+    worker.terminate();
+    worker = null;
+  }
+  if (!worker) return null;
   try {
     return await new Promise((resolve, reject) => {
       worker.onmessage = (e: MessageEvent) => {
-        const d = e.data as { packed?: ArrayBuffer; steps?: string; error?: string };
-        if (d.packed) resolve({ packed: new Uint8Array(d.packed), steps: d.steps ?? "" });
+        const d = e.data as { packed?: ArrayBuffer; steps?: string; error?: string; unavailable?: string };
+        if (d.unavailable !== undefined) resolve(null);
+        else if (d.packed) resolve({ packed: new Uint8Array(d.packed), steps: d.steps ?? "" });
         else reject(new Error(d.error ?? `could not open ${name}`));
       };
       // The worker itself failed to load: the page reads the file instead.
@@ -28,7 +57,9 @@ async function readInWorker(name: string, file: Blob): Promise<{ packed: Uint8Ar
       worker.postMessage({ name, file });
     });
   } finally {
+    // A reader reads one file: its memory goes with it. The next one starts when the page is idle.
     worker.terminate();
+    setTimeout(prepareReader, 2000);
   }
 }
 
@@ -41,6 +72,15 @@ export async function openMesh(h: Handle, name: string, file: Blob | Uint8Array)
 /** The same, giving null (and leaving the model) when `current()` says the read is no longer wanted. */
 export async function openMesh(h: Handle, name: string, file: Blob | Uint8Array, current: () => boolean): Promise<string | null>;
 export async function openMesh(h: Handle, name: string, file: Blob | Uint8Array, current = () => true): Promise<string | null> {
+  opening.count++;
+  try {
+    return await openMeshNow(h, name, file, current);
+  } finally {
+    opening.count--;
+  }
+}
+
+async function openMeshNow(h: Handle, name: string, file: Blob | Uint8Array, current: () => boolean): Promise<string | null> {
   const blob = file instanceof Blob ? file : new Blob([file as BlobPart]);
   const t0 = performance.now();
   const read = await readInWorker(name, blob);
