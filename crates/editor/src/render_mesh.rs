@@ -374,8 +374,8 @@ impl Pack for RenderMesh {
         let in_range = |ix: &[u32], below: usize| ix.iter().all(|&i| (i as usize) < below);
         let ok = m.normals.len() == n
             && m.source.len() == n
-            && m.triangles.len() % 3 == 0
-            && m.edges.len() % 2 == 0
+            && m.triangles.len().is_multiple_of(3)
+            && m.edges.len().is_multiple_of(2)
             && in_range(&m.triangles, n)
             && in_range(&m.edges, n)
             && m.incident.len() == m.triangles.len()

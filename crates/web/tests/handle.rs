@@ -4,6 +4,7 @@
 //! in `crates/editor/tests/interaction.rs`.
 #![cfg(target_arch = "wasm32")]
 
+use streamform_web::worker::read_mesh;
 use streamform_web::{start, Handle};
 use wasm_bindgen::JsCast;
 use wasm_bindgen_test::*;
@@ -22,6 +23,26 @@ fn sorted_positions(obj: &[u8]) -> Vec<[f64; 3]> {
     let mut p = m.positions().to_vec();
     p.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
     p
+}
+
+#[wasm_bindgen_test]
+fn a_mesh_read_for_the_reader_worker_opens_as_the_file_does() {
+    let mut here = Handle::new();
+    let info = here.open_file("spot.obj", SPOT).expect("spot loads");
+    let packed = read_mesh("spot.obj", SPOT).expect("spot reads");
+    let mut read = Handle::new();
+    assert_eq!(read.open_read("spot.obj", &packed).expect("opens"), info);
+    assert_eq!(read.session_json(), here.session_json());
+    assert_eq!(
+        read.export("obj").expect("obj"),
+        here.export("obj").expect("obj")
+    );
+    // A bad file: an error (the page shows its message); damaged bytes keep the model.
+    assert!(read_mesh("x.stl", b"solid x\nouter loop\n").is_err());
+    assert!(read
+        .open_read("x.obj", &packed[..packed.len() / 2])
+        .is_err());
+    assert_eq!(read.info(), here.info());
 }
 
 #[wasm_bindgen_test]
