@@ -87,6 +87,9 @@ function wireProfileEditor(app: App): void {
   $("along-reset").addEventListener("click", () => {
     if (selectedFeature(app) >= 0) edit(app, () => h.edit_feature(selectedFeature(app), "along:drawn"));
   });
+  $("mirror-feature").addEventListener("click", () => {
+    if (selectedFeature(app) >= 0) edit(app, () => h.edit_feature(selectedFeature(app), "mirror"));
+  });
 }
 
 function wireMirror(app: App): void {

@@ -218,6 +218,8 @@ function showFeatureSliders(app: App, features: FeatureInfo[]): void {
   showSliderValues(app);
   drawCurve("along-editor", f.along, "draw the height along the feature");
   $<HTMLButtonElement>("along-reset").disabled = f.along_drawn;
+  $<HTMLButtonElement>("mirror-feature").disabled = f.mirror !== null;
+  $("mirror-feature").title = f.mirror === null ? "Add this feature's mirror image across the mirror plane (the Mirror axis and offset above)" : `Feature ${f.mirror + 1} is its mirror image already`;
 }
 
 /** A length in model units, three significant digits. */

@@ -317,3 +317,171 @@ fn a_second_finger_while_a_stroke_is_drawn_pinches_and_adds_no_stroke() {
         h.ed.camera().distance
     );
 }
+
+/// On the 20 x 20 grid: a u stroke along x = 0.5 and one bump along y at x = 0.3 (its mirror image
+/// across x = 0.5 is not drawn).
+fn one_bump() -> Handle {
+    let mut h = Handle::new();
+    h.open_file("grid.obj", script::grid_obj(20).as_bytes())
+        .expect("grid");
+    let stroke: Vec<[f64; 3]> = (0..=20)
+        .map(|k| {
+            let t = k as f64 / 20.0;
+            let s = (std::f64::consts::PI * t).sin();
+            [0.3, 0.2 + 0.6 * t, 0.05 * s * s]
+        })
+        .collect();
+    let session = serde_json::json!({
+        "version": 1, "region": "all",
+        "strokes": [{"family": "u", "points": (0..=10).map(|k| [0.5, 0.05 + 0.09 * k as f64, 0.0])
+            .collect::<Vec<_>>()}],
+        "features": [{"stroke": stroke, "across": "bump", "width": 0.05}],
+    });
+    h.load_session(&session.to_string()).expect("loads");
+    assert_eq!(h.state()["features"], 1, "{}", h.message());
+    h
+}
+
+fn feature_strokes(h: &Handle) -> Vec<Vec<[f64; 3]>> {
+    h.ed.streamlines()
+        .features()
+        .iter()
+        .map(|f| f.stroke.clone())
+        .collect()
+}
+
+#[test]
+fn mirror_this_feature_adds_its_image_as_one_undo_step() {
+    let mut h = one_bump();
+    let before = h.export("obj").expect("obj");
+    h.set_mirror_axis("x").expect("axis");
+    // Mirroring need not be on: the action uses the plane as chosen.
+    h.select_feature(0);
+    h.edit_feature(0, "mirror");
+    let strokes = feature_strokes(&h);
+    assert_eq!(strokes.len(), 2, "{}", h.message());
+    assert_eq!(h.state()["selected_feature"], 1, "the image is selected");
+    assert_eq!(strokes[1].len(), strokes[0].len());
+    for (p, q) in strokes[0].iter().zip(&strokes[1]) {
+        let image = [1.0 - p[0], p[1], p[2]];
+        let d = (0..3).map(|k| (image[k] - q[k]).abs()).fold(0.0, f64::max);
+        assert!(d < 1e-3, "{q:?} is not the image of {p:?}");
+    }
+    assert_ne!(h.export("obj").expect("obj"), before, "the mesh changed");
+    // A second time: it has its image already.
+    h.edit_feature(0, "mirror");
+    assert_eq!(feature_strokes(&h).len(), 2);
+    assert!(h.message().contains("already"), "{}", h.message());
+    assert!(h.undo());
+    assert_eq!(feature_strokes(&h).len(), 1, "one undo step takes it back");
+    assert_eq!(h.export("obj").expect("obj"), before);
+}
+
+#[test]
+fn mirror_this_feature_adds_nothing_when_the_image_misses_the_region() {
+    let mut h = one_bump();
+    h.set_mirror_axis("x").expect("axis");
+    // The plane at x = 0.9: the image lies at x = 1.5, off the grid.
+    h.set_mirror_offset(0.4);
+    let history = h.history_json();
+    h.edit_feature(0, "mirror");
+    assert_eq!(feature_strokes(&h).len(), 1);
+    assert_eq!(h.history_json(), history, "no undo step");
+    let msg = h.message();
+    assert!(msg.contains("outside the region"), "{msg}");
+    assert!(
+        !msg.contains("feature 2") && !msg.contains("0."),
+        "plain words: {msg}"
+    );
+    // Across a plane the feature crosses (y = 0.5), it is its own image.
+    h.set_mirror_offset(0.0);
+    h.set_mirror_axis("y").expect("axis");
+    h.edit_feature(0, "mirror");
+    assert_eq!(feature_strokes(&h).len(), 1);
+    assert!(h.message().contains("crosses"), "{}", h.message());
+}
+
+/// The displayed (edited) surface's positions.
+fn shown_surface(h: &Handle) -> Vec<[f64; 3]> {
+    h.ed.streamlines()
+        .edited()
+        .map(|e| e.region_mesh.positions().to_vec())
+        .unwrap_or_default()
+}
+
+/// Draws a feature stroke through `path` (view pixels), pausing between moves so that the
+/// throttled preview runs; returns whether the shown surface changed before the release, and
+/// whether it was changed at the last move.
+fn draw_watching(h: &mut Handle, path: &[(f32, f32)]) -> (bool, bool) {
+    let before = shown_surface(h);
+    let mut changed = (false, false);
+    h.pointer_down(5, path[0].0, path[0].1, 0, 0, None, None, None);
+    for p in &path[1..] {
+        std::thread::sleep(std::time::Duration::from_millis(60));
+        h.pointer_move(5, p.0, p.1, None, None);
+        let now = shown_surface(h) != before;
+        changed = (changed.0 || now, now);
+    }
+    h.pointer_up(5);
+    changed
+}
+
+#[test]
+fn the_features_shape_previews_while_it_is_drawn_and_refused_strokes_preview_nothing() {
+    let mut h = Handle::new();
+    h.open_file("arch.obj", arch_obj(16).as_bytes())
+        .expect("arch");
+    h.ed.apply(Command::SetOrbit(0.0, 0.0)).expect("orbit");
+    let top = |y: f64| h.ed.pixel_of([0.5, y, 0.25]).expect("in view");
+    let pts: Vec<(f32, f32)> = [0.1, 0.5, 0.9].iter().map(|&y| top(y)).collect();
+    h.drag("u", 1, &pts);
+    assert_eq!(h.state()["strokes"], 1, "{}", h.message());
+    h.set_mode("feature").expect("mode");
+    // Face-on: refused on release, and nothing previews while it is drawn.
+    let px = stroke_pixels(&h, 0);
+    let n = px.len();
+    let (a, b) = (px[n / 4], px[3 * n / 4]);
+    let mid = ((a.0 + b.0) / 2.0 + 30.0, (a.1 + b.1) / 2.0);
+    let line = |p: (f32, f32), q: (f32, f32), k: usize| -> Vec<(f32, f32)> {
+        (0..=k)
+            .map(|i| {
+                let t = i as f32 / k as f32;
+                (p.0 + (q.0 - p.0) * t, p.1 + (q.1 - p.1) * t)
+            })
+            .collect()
+    };
+    let mut flat = line(a, mid, 4);
+    flat.extend(line(mid, b, 4).into_iter().skip(1));
+    // (Its first half, up to the turn, would make a feature: it may preview until then.)
+    assert!(
+        !draw_watching(&mut h, &flat).1,
+        "a refused stroke previews nothing"
+    );
+    assert_eq!(h.state()["features"], 0);
+    // From the side (along the stroke): the shape shows before the release.
+    let (x, y) = px[n / 2];
+    hover(&mut h, x, y);
+    turn(&mut h, "along").expect("along");
+    let px = stroke_pixels(&h, 0);
+    let (a, b) = (px[n / 4], px[3 * n / 4]);
+    let w = h.ed.viewport().0;
+    let m = ((a.0 + b.0) / 2.0, (a.1 + b.1) / 2.0);
+    let out = if m.0 < w as f32 / 2.0 { -1.0 } else { 1.0 };
+    let inside = |p: (f32, f32)| (p.0 - 2.0 * out, p.1);
+    let peak = (m.0 + 40.0 * out, m.1);
+    let mut path = line(inside(a), peak, 4);
+    path.extend(line(peak, inside(b), 4).into_iter().skip(1));
+    let history = h.history_json();
+    assert!(
+        draw_watching(&mut h, &path).0,
+        "the shape previews mid-stroke"
+    );
+    assert_eq!(h.state()["features"], 1, "{}", h.message());
+    assert_ne!(h.history_json(), history);
+    assert!(h.undo());
+    assert_eq!(h.state()["features"], 0, "one undo step takes it back");
+    assert_eq!(h.state()["strokes"], 1, "and only it");
+    let past =
+        |j: &str| serde_json::from_str::<serde_json::Value>(j).expect("JSON")["past"].clone();
+    assert_eq!(past(&h.history_json()), past(&history));
+}

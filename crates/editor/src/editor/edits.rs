@@ -53,6 +53,9 @@ impl Editor {
     /// mirror image (the feature whose stroke is its stroke's image) changes with it, mirrored;
     /// removing removes both, moving up or down moves this one.
     pub fn edit_feature(&mut self, i: usize, edit: FeatureEdit) {
+        if edit == FeatureEdit::Mirror {
+            return self.mirror_feature(i);
+        }
         let diag = self.diagonal;
         let mirror = self.mirror();
         self.change(move |s| {
@@ -63,6 +66,7 @@ impl Editor {
                     return s.remove_features(&both);
                 }
                 FeatureEdit::Up => return s.move_feature(i, false),
+                FeatureEdit::Mirror => return Ok(()),
                 FeatureEdit::Down => return s.move_feature(i, true),
                 _ => {}
             }
@@ -77,7 +81,11 @@ impl Editor {
     pub fn preview_feature_edit(&mut self, i: usize, edit: FeatureEdit) {
         if matches!(
             edit,
-            FeatureEdit::Remove | FeatureEdit::Up | FeatureEdit::Down | FeatureEdit::Toggle
+            FeatureEdit::Remove
+                | FeatureEdit::Up
+                | FeatureEdit::Down
+                | FeatureEdit::Toggle
+                | FeatureEdit::Mirror
         ) || !self.queue.is_empty()
         {
             return;
@@ -124,7 +132,9 @@ fn changed_features(
         .and_then(|k| s.edited()?.resolved.get(k))
         .is_some_and(|r| r.family == Family::V);
     match edit {
-        FeatureEdit::Remove | FeatureEdit::Up | FeatureEdit::Down => return Err(bad()),
+        FeatureEdit::Remove | FeatureEdit::Up | FeatureEdit::Down | FeatureEdit::Mirror => {
+            return Err(bad())
+        }
         FeatureEdit::Toggle => f.enabled = !f.enabled,
         FeatureEdit::Profile(p) => f.across = p.clone(),
         // The height along the feature redrawn, or back to the stroke as drawn.
@@ -278,6 +288,8 @@ pub enum FeatureEdit {
     Up,
     /// One place later.
     Down,
+    /// Add its mirror image across the mirror plane as chosen (see [`Editor::mirror_feature`]).
+    Mirror,
     /// A new cross-section profile (a preset or a drawn curve).
     Profile(Profile),
     /// The height along it back to the stroke as drawn.
@@ -305,7 +317,7 @@ pub enum FeatureEdit {
 }
 
 impl FeatureEdit {
-    /// From its text form: "toggle", "remove", "up", "down", "profile:NAME", "curve:t,h;t,h;...",
+    /// From its text form: "toggle", "remove", "up", "down", "mirror", "profile:NAME", "curve:t,h;t,h;...",
     /// "along:drawn", "along:t,h;...", "width:FRACTION", "offset:A,B", "scale:A,B" or
     /// "height:FACTOR", or in the feature's own terms "shift:ACROSS,ALONG" and "length:SCALE".
     pub fn parse(text: &str) -> Result<FeatureEdit, EditorError> {
@@ -320,6 +332,7 @@ impl FeatureEdit {
             None if text == "remove" => FeatureEdit::Remove,
             None if text == "up" => FeatureEdit::Up,
             None if text == "down" => FeatureEdit::Down,
+            None if text == "mirror" => FeatureEdit::Mirror,
             Some(("profile", n)) => FeatureEdit::Profile(Profile::preset(n).map_err(|_| bad())?),
             Some(("curve", c)) => FeatureEdit::Profile(parse_curve(c).ok_or_else(bad)?),
             Some(("along", "drawn")) => FeatureEdit::AlongDrawn,
@@ -343,6 +356,7 @@ impl FeatureEdit {
             FeatureEdit::Toggle => "toggling".into(),
             FeatureEdit::Remove => "removing".into(),
             FeatureEdit::Up | FeatureEdit::Down => "moving".into(),
+            FeatureEdit::Mirror => "mirroring".into(),
             FeatureEdit::Profile(_) => "this profile".into(),
             FeatureEdit::AlongDrawn | FeatureEdit::Along(_) => "this height curve".into(),
             FeatureEdit::Width(w) => format!("width {w}"),

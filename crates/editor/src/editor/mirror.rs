@@ -87,6 +87,11 @@ impl Editor {
         if !self.mirror {
             return None;
         }
+        self.chosen_mirror_plane()
+    }
+
+    /// [`Self::mirror_plane`] as chosen, whether mirroring is on or off.
+    fn chosen_mirror_plane(&self) -> Option<(glam::DVec3, f64)> {
         let n = match self.mirror_axis {
             0 => glam::DVec3::X,
             1 => glam::DVec3::Y,
@@ -132,13 +137,64 @@ impl Editor {
 
     /// The mirror plane with mirroring on.
     pub(super) fn mirror(&self) -> Option<Mirror> {
-        let (n, c) = self.mirror_plane()?;
+        self.mirror_plane()?;
+        self.chosen_mirror()
+    }
+
+    /// The mirror plane as chosen, whether mirroring is on or off.
+    fn chosen_mirror(&self) -> Option<Mirror> {
+        let (n, c) = self.chosen_mirror_plane()?;
         Some(Mirror {
             n,
             c,
             axis: (self.mirror_axis < 3).then_some(self.mirror_axis),
-            tol: 1e-6 * self.diagonal,
+            // An image put on the share links' grid is within a step of the exact image.
+            tol: (1e-6 * self.diagonal).max(crate::link::grid_step(self.diagonal).unwrap_or(0.0)),
         })
+    }
+
+    /// "Mirror this feature": adds feature `i`'s mirror image across the mirror plane as chosen
+    /// (axis, view plane, offset; whether mirroring is on or not), one undo step. An image that
+    /// falls off the region, a feature that crosses the plane (it is its own image) or one that
+    /// has its image already add nothing and say so.
+    pub fn mirror_feature(&mut self, i: usize) {
+        let Some(m) = self.chosen_mirror() else {
+            self.message = "Open a model first.".into();
+            return;
+        };
+        let Some(f) = self.streamlines.features().get(i).cloned() else {
+            self.message = "Select a feature to mirror first.".into();
+            return;
+        };
+        if m.partner(self.streamlines.features(), i).is_some() {
+            self.message = "This feature has its mirror image already.".into();
+            return;
+        }
+        let Some(points) = m.image(&f.stroke) else {
+            self.message = "This feature crosses the mirror plane: it is its own mirror image.                             Move the plane (axis or offset) to mirror it."
+                .into();
+            return;
+        };
+        let mut image = f.clone();
+        image.stroke = self.on_grid(points);
+        // A drawn (asymmetric) profile turns round where the image runs across the other way.
+        if let Some((true, _, _)) = self
+            .streamlines
+            .mirror_reverses_across(&f, &image, &|p| m.reflect(p))
+        {
+            image.across = image.across.mirrored();
+        }
+        self.submit(
+            Box::new(move |h| match h.streamlines.add_features(vec![image.clone()]) {
+                Err(EditError::Deferred(w)) => Err(EditError::Deferred(w)),
+                Err(_) => Err(EditError::Setting(
+                    "Nothing was added: this feature's mirror image falls outside the region                      (or on no streamline there). Grow the region over the other side, or move                      the mirror plane."
+                        .into(),
+                )),
+                Ok(()) => Ok(()),
+            }),
+            true,
+        );
     }
 
     /// The mirror plane's section of the base model as line segments (cached per axis and mesh).

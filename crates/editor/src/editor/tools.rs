@@ -535,18 +535,26 @@ impl Editor {
                 self.section_changes(&rays, targets)
                     .and_then(|changed| self.streamlines.preview_changed_features(changed))
             } else {
+                // The feature the release would make (refused strokes, flat or off the model,
+                // show none), with its mirror image where that fits.
                 let pen = (device.as_str(), samples.as_slice());
-                let template = self.new_feature(Vec::new(), pen);
-                self.streamlines
-                    .stroke_from_rays(&rays, &template)
-                    .and_then(|stroke| {
-                        let f = self.new_feature(stroke, pen);
-                        self.streamlines.preview_feature(f)
-                    })
+                self.drawn_features(&rays, pen).and_then(|(drawn, image)| {
+                    let both = image.map(|g| vec![drawn.clone(), g]);
+                    match both.map(|b| self.streamlines.preview_features(b)) {
+                        Some(Ok(())) => Ok(()),
+                        _ => self.streamlines.preview_features(vec![drawn]),
+                    }
+                })
             };
             if shown.is_ok() {
                 self.preview_cost = clock::now() - t0;
                 self.last_preview = clock::now();
+                self.upload();
+                return;
+            }
+            // A stroke that would be refused now shows no feature (a last preview goes).
+            if self.mode == Mode::Feature && self.streamlines.previewing() {
+                let _ = self.streamlines.restore();
                 self.upload();
                 return;
             }
@@ -619,23 +627,7 @@ impl Editor {
         input: PointerInput,
     ) -> Result<(), EditError> {
         let pen = (input.device.as_str(), input.samples.as_slice());
-        let template = self.new_feature(Vec::new(), pen);
-        let mut stroke = self.streamlines.stroke_from_rays(rays, &template)?;
-        self.snap_to_highlighted(&mut stroke);
-        self.check_feature_height(&stroke)?;
-        let mirror = self.mirror();
-        let drawn = self.new_feature(self.on_grid(stroke), pen);
-        let image = mirror.as_ref().and_then(|m| {
-            let mut image = self.new_feature(self.on_grid(m.image(&drawn.stroke)?), pen);
-            // A drawn (asymmetric) profile is mirrored where the image runs across the other way.
-            if let Some((true, _, _)) =
-                self.streamlines
-                    .mirror_reverses_across(&drawn, &image, &|p| m.reflect(p))
-            {
-                image.across = image.across.mirrored();
-            }
-            Some(image)
-        });
+        let (drawn, image) = self.drawn_features(rays, pen)?;
         let Some(image) = image else {
             return self
                 .streamlines
@@ -659,6 +651,33 @@ impl Editor {
             }
             Ok(()) => Ok(()),
         }
+    }
+
+    /// The feature the rays of a feature stroke make, and with mirroring on its mirror image (a
+    /// stroke too flat or off the model is refused).
+    fn drawn_features(
+        &self,
+        rays: &[(DVec3, DVec3)],
+        pen: (&str, &[[f64; 4]]),
+    ) -> Result<(FeatureSpec, Option<FeatureSpec>), EditError> {
+        let template = self.new_feature(Vec::new(), pen);
+        let mut stroke = self.streamlines.stroke_from_rays(rays, &template)?;
+        self.snap_to_highlighted(&mut stroke);
+        self.check_feature_height(&stroke)?;
+        let mirror = self.mirror();
+        let drawn = self.new_feature(self.on_grid(stroke), pen);
+        let image = mirror.as_ref().and_then(|m| {
+            let mut image = self.new_feature(self.on_grid(m.image(&drawn.stroke)?), pen);
+            // A drawn (asymmetric) profile is mirrored where the image runs across the other way.
+            if let Some((true, _, _)) =
+                self.streamlines
+                    .mirror_reverses_across(&drawn, &image, &|p| m.reflect(p))
+            {
+                image.across = image.across.mirrored();
+            }
+            Some(image)
+        });
+        Ok((drawn, image))
     }
 
     /// Refuses a feature stroke that rises less than [`MIN_FEATURE_HEIGHT`] of the model's size

@@ -374,9 +374,19 @@ impl Streamlines {
 
     /// Shows the current design with one more feature (no refinement); nothing is kept.
     pub fn preview_feature(&mut self, f: FeatureSpec) -> Result<(), EditError> {
+        self.preview_features(vec![f])
+    }
+
+    /// Shows the current design with these features added (no refinement); nothing is kept.
+    pub fn preview_features(&mut self, extra: Vec<FeatureSpec>) -> Result<(), EditError> {
         let mut features = self.features.clone();
-        features.push(f);
-        self.preview_features(features)
+        features.extend(extra);
+        self.preview_all_features(features)
+    }
+
+    /// Whether a feature preview is on display (the kept design is not).
+    pub fn previewing(&self) -> bool {
+        self.kept_surface.is_some()
     }
 
     /// Shows the current design with these features replaced (no refinement); nothing is kept.
@@ -386,14 +396,14 @@ impl Streamlines {
     ) -> Result<(), EditError> {
         let mut features = self.features.clone();
         replace_features(&mut features, changed)?;
-        self.preview_features(features)
+        self.preview_all_features(features)
     }
 
     /// Shows the kept strokes with these features (no refinement). The first such preview since
     /// the last commit keeps the surface on display for [`Streamlines::stroke_from_rays`] (it is
     /// the kept state then; constraint-stroke previews, which feature strokes never meet, skip
     /// the copy).
-    fn preview_features(&mut self, features: Vec<FeatureSpec>) -> Result<(), EditError> {
+    fn preview_all_features(&mut self, features: Vec<FeatureSpec>) -> Result<(), EditError> {
         if self.kept_surface.is_none() {
             self.kept_surface = self.edited.as_ref().map(|e| KeptSurface {
                 region_mesh: e.region_mesh.clone(),
