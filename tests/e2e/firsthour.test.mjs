@@ -1,7 +1,8 @@
 // A first-time designer's path on the demo bottle: a region, two u strokes and a v stroke from
 // the opening view; a feature drawn face-on is refused with a hint to turn the view (the banner
 // goes once a feature is made); the streamline under the pointer is highlighted in Feature mode,
-// Along turns the view to its side, and a feature drawn there lands on that streamline.
+// Along turns the view to its side, and a feature drawn there lands on that streamline; a dense
+// grid far away fades out.
 import { test } from "node:test";
 import assert from "node:assert/strict";
 import { canvasStats, demoDesign, drag, idle, openPage, outPath, settle, useSiteAndBrowser } from "./helpers.mjs";
@@ -132,6 +133,26 @@ test("Along turns to the highlighted streamline's side; a feature drawn there la
   await turned(page);
   const v = JSON.parse(await page.evaluate(() => window.streamform.session())).view;
   assert.ok(Math.abs(v.pitch) < 1e-3 && Math.abs(v.yaw) < 1e-3, JSON.stringify(v));
+  assert.ok(!logs.some((l) => l.startsWith("pageerror")), logs.join("\n"));
+  await page.close();
+});
+
+test("a dense grid seen from further away fades out instead of aliasing into a moire", async () => {
+  const { page, logs } = await openPage(ctx.browser, ctx.server.url);
+  await demoDesign(page);
+  const normal = await canvasStats(page);
+  await page.locator("[data-testid=grid-density]").evaluate((el) => {
+    el.value = el.max;
+    el.dispatchEvent(new Event("input", { bubbles: true }));
+  });
+  const box = await page.locator("#canvas").boundingBox();
+  await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+  await page.mouse.wheel(0, 250);
+  const far = await canvasStats(page, "firsthour-dense-far.png");
+  // There the lines are 2 to 3 pixels apart: drawn, they would cover the region in red and blue
+  // (more red pixels than the normal grid has); faded, the strokes are about all that is red.
+  assert.ok(far.coverage > 0.1, `the model shows: ${far.coverage}`);
+  assert.ok(far.red < normal.red / 4, `dense and far: ${far.red} red pixels, ${normal.red} at the normal grid`);
   assert.ok(!logs.some((l) => l.startsWith("pageerror")), logs.join("\n"));
   await page.close();
 });

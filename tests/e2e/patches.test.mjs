@@ -137,7 +137,9 @@ test("three patches: built, reloaded, shared, undone across patches, middle one 
   await page.locator("[data-testid=share]").click();
   await page.locator("[data-testid=share-box]").waitFor({ state: "visible" });
   const url = await page.locator("[data-testid=share-url]").inputValue();
-  console.log(`share link of three patches: ${url.length} characters, ${url.length - url.indexOf("#")} in its #s= part`);
+  const fragment = url.slice(url.indexOf("#"));
+  assert.ok(fragment.startsWith("#z="), `a short link: ${fragment.slice(0, 8)}`);
+  console.log(`share link of three patches: ${url.length} characters, ${fragment.length} in its #z= part`);
   await page.locator("#share-close").click();
   const fresh = await ctx.browser.newContext({ viewport: { width: 1280, height: 800 } });
   const other = await fresh.newPage();

@@ -98,73 +98,28 @@ fn boundary_edges(m: &TriMesh) -> Vec<(u32, u32)> {
 }
 
 /// The display of `whole` (the final mesh) with the grid of `active` (the active patch's
-/// result, whose vertices keep their numbers in `whole`): faces of the active region keep its
-/// (u,v) and region flag; the others get copies of the region's vertices so neither bleeds
-/// into them.
+/// result, whose vertices keep their numbers in `whole`), see [`Display::of_region`].
 pub(super) fn whole_display(whole: &TriMesh, active: Option<&Edited>) -> Display {
-    let n = whole.vertex_count();
-    let Some(e) = active.filter(|e| e.region_to_full.iter().all(|&g| (g as usize) < n)) else {
-        return Display {
-            mesh: whole.clone(),
-            uv: vec![[0.0; 2]; n],
-            in_region: vec![0.0; n],
-        };
+    let plain = || Display::plain(whole);
+    let Some(e) = active else {
+        return plain();
     };
     let key = |t: [u32; 3]| {
         let mut k = t;
         k.sort_unstable();
         k
     };
-    let region_faces: HashSet<[u32; 3]> = e
-        .region_mesh
-        .faces()
-        .iter()
-        .map(|t| key(t.map(|i| e.region_to_full[i as usize])))
-        .collect();
-    let mut is_region_vertex = vec![false; n];
-    for &g in &e.region_to_full {
-        is_region_vertex[g as usize] = true;
-    }
-    let mut positions = whole.positions().to_vec();
-    let mut copy_of: std::collections::HashMap<u32, u32> = std::collections::HashMap::new();
-    let faces: Vec<[u32; 3]> = whole
-        .faces()
-        .iter()
-        .map(|&t| {
-            if region_faces.contains(&key(t)) {
-                return t;
-            }
-            t.map(|v| {
-                if !is_region_vertex[v as usize] {
-                    return v;
-                }
-                *copy_of.entry(v).or_insert_with(|| {
-                    positions.push(positions[v as usize]);
-                    (positions.len() - 1) as u32
-                })
-            })
+    let Some(region_faces) = (e.region_mesh.faces().iter())
+        .map(|t| {
+            let g = t.map(|i| e.region_to_full.get(i as usize).copied());
+            Some(key([g[0]?, g[1]?, g[2]?]))
         })
-        .collect();
-    let range = |x: &[f64]| {
-        x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |r, &v| {
-            (r.0.min(v), r.1.max(v))
-        })
+        .collect::<Option<HashSet<[u32; 3]>>>()
+    else {
+        return plain();
     };
-    let (ul, uh) = range(&e.u);
-    let (vl, vh) = range(&e.v);
-    let r = (uh - ul).max(vh - vl).max(1e-300);
-    let mut uv = vec![[0.0f32; 2]; positions.len()];
-    let mut in_region = vec![0.0f32; positions.len()];
-    for (i, &g) in e.region_to_full.iter().enumerate() {
-        uv[g as usize] = [((e.u[i] - ul) / r) as f32, ((e.v[i] - vl) / r) as f32];
-        in_region[g as usize] = 1.0;
-    }
-    match TriMesh::new(positions, faces) {
-        Ok(mesh) if mesh.vertex_count() == uv.len() => Display {
-            mesh,
-            uv,
-            in_region,
-        },
-        _ => whole_display(whole, None),
-    }
+    let faces: Vec<([u32; 3], bool)> = (whole.faces().iter())
+        .map(|&t| (t, region_faces.contains(&key(t))))
+        .collect();
+    Display::of_region(whole.positions(), &faces, e).unwrap_or_else(plain)
 }

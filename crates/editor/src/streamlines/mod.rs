@@ -23,7 +23,7 @@ mod overlays;
 mod regions;
 
 pub use feature_box::{box_contains, BoxEdge, MAX_BOX_OFFSET};
-pub use overlays::Display;
+pub use overlays::{Display, REGION_CUT};
 use regions::{matching_region, remote_features, take_provided, take_solved};
 
 /// Why an edit was refused; the state is unchanged.

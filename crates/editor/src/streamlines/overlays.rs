@@ -10,67 +10,190 @@ pub struct Display {
     pub mesh: TriMesh,
     /// (u,v) per vertex, scaled so the region spans about [0, 1] (same scale for both).
     pub uv: Vec<[f32; 2]>,
-    /// 1 for vertices of the region, 0 elsewhere.
+    /// The region flag per vertex: 1 inside the region, 0 away from it, between at its edge
+    /// (see [`region_flags`]); the region shows where it is at least [`REGION_CUT`].
     pub in_region: Vec<f32>,
 }
 
+/// Where the shader cuts the region flag: the region's tint and grid show where the flag
+/// (interpolated across each triangle) is at least this (`shader.wgsl` has the same number).
+pub const REGION_CUT: f32 = 0.5;
+
 impl Display {
     /// The base mesh alone: no region, no (u,v).
-    pub(super) fn plain(base: &TriMesh) -> Self {
+    pub(crate) fn plain(base: &TriMesh) -> Self {
         Display {
             mesh: base.clone(),
             uv: vec![[0.0; 2]; base.vertex_count()],
             in_region: vec![0.0; base.vertex_count()],
         }
     }
+
+    /// The display of a mesh (`positions`, and `faces` with whether each is one of `e`'s region)
+    /// on which `e`'s region vertices have the numbers `e.region_to_full`: (u,v) scaled so the
+    /// region spans about [0, 1], and the region flag of [`region_flags`]. The vertices just
+    /// outside the region get (u,v) carried on linearly from the region, so that the grid runs
+    /// on to the smooth edge where it passes outside the region's triangles. None where the
+    /// numbers do not fit the mesh.
+    pub(crate) fn of_region(
+        positions: &[[f64; 3]],
+        faces: &[([u32; 3], bool)],
+        e: &Edited,
+    ) -> Option<Display> {
+        let n = positions.len();
+        let fits = e.u.len() == e.region_to_full.len()
+            && e.v.len() == e.region_to_full.len()
+            && e.region_to_full.iter().all(|&g| (g as usize) < n)
+            && faces
+                .iter()
+                .all(|(t, _)| t.iter().all(|&v| (v as usize) < n));
+        if !fits {
+            return None;
+        }
+        let (ul, uh) = range(&e.u);
+        let (vl, vh) = range(&e.v);
+        let r = (uh - ul).max(vh - vl).max(1e-300);
+        let mut uv: Vec<Option<[f64; 2]>> = vec![None; n];
+        for (i, &g) in e.region_to_full.iter().enumerate() {
+            uv[g as usize] = Some([(e.u[i] - ul) / r, (e.v[i] - vl) / r]);
+        }
+        let uv = carried_on(positions, faces, &uv);
+        let mesh = TriMesh::new(positions.to_vec(), faces.iter().map(|f| f.0).collect()).ok()?;
+        (mesh.vertex_count() == n).then(|| Display {
+            mesh,
+            uv,
+            in_region: region_flags(positions, faces),
+        })
+    }
+}
+
+/// (u,v) per vertex: `uv` where it is given (the region's vertices), carried on linearly from
+/// the region's faces to the vertices next to them, (0, 0) elsewhere.
+fn carried_on(
+    positions: &[[f64; 3]],
+    faces: &[([u32; 3], bool)],
+    uv: &[Option<[f64; 2]>],
+) -> Vec<[f32; 2]> {
+    let p = |v: u32| DVec3::from_array(positions[v as usize]);
+    // The gradients of u and v per region vertex: the area-weighted mean of its faces'
+    // (summed with the doubled areas as weights, then divided by them).
+    let mut gradient = vec![([DVec3::ZERO; 2], 0.0f64); positions.len()];
+    for &(t, inside) in faces {
+        let (true, [Some(a), Some(b), Some(c)]) = (inside, t.map(|v| uv[v as usize])) else {
+            continue;
+        };
+        let normal = (p(t[1]) - p(t[0])).cross(p(t[2]) - p(t[0]));
+        let twice_area = normal.length();
+        if !(twice_area > 0.0) {
+            continue;
+        }
+        // The gradient of a linear function on a triangle: sum of value times the normal
+        // crossed with the opposite edge, over the squared doubled area.
+        let opposite = [p(t[2]) - p(t[1]), p(t[0]) - p(t[2]), p(t[1]) - p(t[0])];
+        let g = |k: usize| {
+            [a, b, c]
+                .iter()
+                .zip(&opposite)
+                .map(|(f, e)| normal.cross(*e) * f[k])
+                .sum::<DVec3>()
+                / twice_area
+        };
+        let (gu, gv) = (g(0), g(1));
+        for &v in &t {
+            let s = &mut gradient[v as usize];
+            s.0[0] += gu;
+            s.0[1] += gv;
+            s.1 += twice_area;
+        }
+    }
+    // Each vertex next to the region: the mean of what its region neighbours' gradients give.
+    let mut sum = vec![([0.0f64; 2], 0u32); positions.len()];
+    for &(t, _) in faces {
+        for k in 0..3 {
+            for (from, to) in [(t[k], t[(k + 1) % 3]), (t[(k + 1) % 3], t[k])] {
+                let (Some(f), None) = (uv[from as usize], uv[to as usize]) else {
+                    continue;
+                };
+                let ([gu, gv], w) = gradient[from as usize];
+                if !(w > 0.0) {
+                    continue;
+                }
+                let d = p(to) - p(from);
+                let s = &mut sum[to as usize];
+                s.0[0] += f[0] + gu.dot(d) / w;
+                s.0[1] += f[1] + gv.dot(d) / w;
+                s.1 += 1;
+            }
+        }
+    }
+    (0..positions.len())
+        .map(|v| match (uv[v], sum[v]) {
+            (Some(f), _) => f.map(|x| x as f32),
+            (None, (s, k)) if k > 0 => s.map(|x| (x / k as f64) as f32),
+            (None, _) => [0.0; 2],
+        })
+        .collect()
+}
+
+/// The region flag per vertex of `faces` (with whether each is a region face), for a smooth
+/// edge: first the share of the vertex's angle that the region's faces take (1 inside, 0
+/// outside), then each vertex's mean with the mean of its neighbours (a blur of one edge).
+/// Cut at [`REGION_CUT`] across each triangle, the edge then runs through the triangles at the
+/// region's edge (a corner that sticks out is cut off, a notch filled), a smooth line instead of
+/// whole triangles' staircase. Only vertices next to the region's get a flag above 0, and those
+/// outside it stay below the cut.
+pub(crate) fn region_flags(positions: &[[f64; 3]], faces: &[([u32; 3], bool)]) -> Vec<f32> {
+    // The angle around each vertex: [in other faces, in region faces].
+    let mut angle = vec![[0.0f64; 2]; positions.len()];
+    for &(t, inside) in faces {
+        let p = t.map(|v| DVec3::from_array(positions[v as usize]));
+        for k in 0..3 {
+            let (a, b) = (p[(k + 1) % 3] - p[k], p[(k + 2) % 3] - p[k]);
+            angle[t[k] as usize][inside as usize] += a.cross(b).length().atan2(a.dot(b));
+        }
+    }
+    let share: Vec<f64> = angle
+        .iter()
+        .map(|&[other, region]| match (region > 0.0, other > 0.0) {
+            (false, _) => 0.0,
+            (true, false) => 1.0,
+            (true, true) => region / (region + other),
+        })
+        .collect();
+    // (Each edge is met twice, once in each of its faces, or once on the mesh's boundary.)
+    let mut sum = vec![(0.0f64, 0u32); positions.len()];
+    for &(t, _) in faces {
+        for k in 0..3 {
+            let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
+            sum[a].0 += share[b];
+            sum[a].1 += 1;
+            sum[b].0 += share[a];
+            sum[b].1 += 1;
+        }
+    }
+    share
+        .iter()
+        .zip(&sum)
+        .map(|(&s, &(t, k))| (0.5 * s + 0.5 * t / k.max(1) as f64) as f32)
+        .collect()
 }
 
 impl Streamlines {
-    /// The display mesh: the edited full mesh, with the region's boundary vertices copied for the
-    /// outside faces so the region flag and (u,v) do not bleed into them.
+    /// The display mesh: the edited full mesh, with the region's (u,v) and its edge (see
+    /// [`Display::of_region`]).
     pub fn display(&self, base: &TriMesh) -> Display {
         let (Some(_), Some(e)) = (&self.region, &self.edited) else {
             return Display::plain(base);
         };
-        let mut positions = e.mesh.positions().to_vec();
-        let region_faces = e.region_mesh.face_count();
-        let outside = e.mesh.face_count().saturating_sub(region_faces);
-        let mut is_region_vertex = vec![false; positions.len()];
-        for &g in &e.region_to_full {
-            is_region_vertex[g as usize] = true;
-        }
-        let mut copy_of: std::collections::HashMap<u32, u32> = std::collections::HashMap::new();
-        let mut faces: Vec<[u32; 3]> = Vec::with_capacity(e.mesh.face_count());
-        for t in &e.mesh.faces()[..outside] {
-            faces.push(t.map(|v| {
-                if !is_region_vertex[v as usize] {
-                    return v;
-                }
-                *copy_of.entry(v).or_insert_with(|| {
-                    positions.push(positions[v as usize]);
-                    (positions.len() - 1) as u32
-                })
-            }));
-        }
-        faces.extend_from_slice(&e.mesh.faces()[outside..]);
-        let (ul, uh) = range(&e.u);
-        let (vl, vh) = range(&e.v);
-        let r = (uh - ul).max(vh - vl).max(1e-300);
-        let mut uv = vec![[0.0f32; 2]; positions.len()];
-        let mut in_region = vec![0.0f32; positions.len()];
-        for (i, &g) in e.region_to_full.iter().enumerate() {
-            uv[g as usize] = [((e.u[i] - ul) / r) as f32, ((e.v[i] - vl) / r) as f32];
-            in_region[g as usize] = 1.0;
-        }
-        let mesh = TriMesh::new(positions, faces).unwrap_or_else(|_| base.clone());
-        if mesh.vertex_count() != uv.len() {
-            return Display::plain(base);
-        }
-        Display {
-            mesh,
-            uv,
-            in_region,
-        }
+        // The region's faces come after the others in the edited mesh.
+        let outside = e
+            .mesh
+            .face_count()
+            .saturating_sub(e.region_mesh.face_count());
+        let faces: Vec<([u32; 3], bool)> = (e.mesh.faces().iter().enumerate())
+            .map(|(k, &t)| (t, k >= outside))
+            .collect();
+        Display::of_region(e.mesh.positions(), &faces, e).unwrap_or_else(|| Display::plain(base))
     }
 
     /// Whether every point is near enough to the model to be a stroke sample (true without a

@@ -669,3 +669,119 @@ fn editing_a_constraint_stroke_reflows_the_features() {
     assert!(s.features().is_empty());
     assert!(s.remove_feature(0).is_err());
 }
+
+/// The outline of what the display shows of the region on `faces` (where the flag, linear
+/// across each triangle, is at least `REGION_CUT`), as segments: the edges of each face's shown
+/// part that no other face's shown part shares.
+fn shown_outline(
+    positions: &[[f64; 3]],
+    faces: impl Iterator<Item = [u32; 3]>,
+    flag: &[f32],
+) -> Vec<[DVec3; 2]> {
+    let key = |p: DVec3| p.to_array().map(|c| (c * 1e9).round() as i64);
+    let at = |v: usize| DVec3::from_array(positions[v]);
+    let mut count: std::collections::HashMap<[[i64; 3]; 2], ([DVec3; 2], u32)> =
+        std::collections::HashMap::new();
+    for t in faces {
+        let mut part = Vec::new();
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let (fa, fb) = (flag[a as usize], flag[b as usize]);
+            if fa >= REGION_CUT {
+                part.push(at(a as usize));
+            }
+            if (fa >= REGION_CUT) != (fb >= REGION_CUT) {
+                // (From the lower vertex number, so that both faces find the same point.)
+                let (lo, hi) = (a.min(b) as usize, a.max(b) as usize);
+                let s = f64::from((REGION_CUT - flag[lo]) / (flag[hi] - flag[lo]));
+                part.push(at(lo) + (at(hi) - at(lo)) * s);
+            }
+        }
+        for k in 0..part.len() {
+            let (a, b) = (part[k], part[(k + 1) % part.len()]);
+            let (ka, kb) = (key(a), key(b));
+            if ka != kb {
+                let k = if ka < kb { [ka, kb] } else { [kb, ka] };
+                count.entry(k).or_insert(([a, b], 0)).1 += 1;
+            }
+        }
+    }
+    count
+        .into_values()
+        .filter(|&(_, n)| n == 1)
+        .map(|(s, _)| s)
+        .collect()
+}
+
+/// How many turns an outline makes, in absolute value (1 for a convex loop), and its sharpest
+/// turn in degrees; every point must join exactly two segments.
+fn turning(segments: &[[DVec3; 2]]) -> (f64, f64) {
+    let key = |p: DVec3| p.to_array().map(|c| (c * 1e9).round() as i64);
+    let mut ends: std::collections::HashMap<[i64; 3], (DVec3, Vec<DVec3>)> =
+        std::collections::HashMap::new();
+    for &[a, b] in segments {
+        ends.entry(key(a)).or_insert((a, Vec::new())).1.push(b);
+        ends.entry(key(b)).or_insert((b, Vec::new())).1.push(a);
+    }
+    let (mut total, mut sharpest) = (0.0f64, 0.0f64);
+    for (p, next) in ends.values() {
+        assert_eq!(next.len(), 2, "the outline is closed loops");
+        let angle = (*p - next[0]).angle_between(next[1] - *p);
+        total += angle;
+        sharpest = sharpest.max(angle.to_degrees());
+    }
+    (total / std::f64::consts::TAU, sharpest)
+}
+
+#[test]
+fn the_region_edge_is_a_smooth_line_through_the_triangles_not_their_staircase() {
+    let m = streamform_solver::geometry::unit_grid(24, 0.0);
+    let mut s = Streamlines::default();
+    let spec = RegionSpec::Geodesic {
+        seed: [0.5, 0.5, 0.0],
+        radius: 0.3,
+    };
+    s.set_region(&m, &spec).expect("region");
+    s.solve_with(Some(StrokeInput {
+        family: Family::U,
+        points: vec![[0.45, 0.3, 0.0], [0.47, 0.7, 0.0]],
+    }))
+    .expect("solves");
+    let d = s.display(&m);
+    let (p, f) = (d.mesh.positions(), d.mesh.faces());
+    // What whole triangles show: the region's faces (they come last), a staircase.
+    let e = s.edited().expect("edited");
+    let region_faces = f[f.len() - e.region_mesh.face_count()..].iter().copied();
+    let whole = vec![1.0; p.len()];
+    let (stair_turns, stair_sharpest) = turning(&shown_outline(p, region_faces, &whole));
+    let outline = shown_outline(p, f.iter().copied(), &d.in_region);
+    let (turns, sharpest) = turning(&outline);
+    println!(
+        "region edge: {turns:.2} turns, sharpest {sharpest:.0} degrees; \
+         whole triangles: {stair_turns:.2} turns, sharpest {stair_sharpest:.0} degrees"
+    );
+    assert!(
+        stair_turns > 3.0 && stair_sharpest >= 89.0,
+        "{stair_turns} {stair_sharpest}"
+    );
+    assert!(
+        turns < 1.3 && sharpest < 40.0,
+        "{turns} turns, sharpest {sharpest} degrees"
+    );
+    // It stays at the region's edge: about as far from the seed as the region reaches.
+    let h = 1.0 / 24.0;
+    for q in outline.iter().flatten() {
+        let r = (*q - DVec3::new(0.5, 0.5, 0.0)).length();
+        assert!((0.3 - 3.0 * h..0.3 + 1.5 * h).contains(&r), "{r}");
+    }
+    // The grid runs on where the edge passes outside the region's faces: (u,v) is continuous
+    // on every face with a part shown (no jump to the (0, 0) of the vertices away).
+    for t in f {
+        if t.iter().any(|&v| d.in_region[v as usize] >= REGION_CUT) {
+            for k in 0..3 {
+                let (a, b) = (d.uv[t[k] as usize], d.uv[t[(k + 1) % 3] as usize]);
+                assert!((a[0] - b[0]).hypot(a[1] - b[1]) < 0.2, "{a:?} {b:?}");
+            }
+        }
+    }
+}

@@ -42,12 +42,16 @@ fn vs_mesh(@location(0) p: vec3<f32>, @location(1) n: vec3<f32>, @location(2) uv
     return o;
 }
 
-// Anti-aliased isolines of one coordinate: 1 on a line, fading over about one pixel.
+// Anti-aliased isolines of one coordinate: 1 on a line, fading over about one pixel. Where the
+// lines come closer than about 6 pixels (far away, seen at a grazing angle, or a dense grid) they
+// fade out, gone at about 3 pixels, instead of aliasing into a moire.
 fn isolines(x: f32, density: f32) -> f32 {
     let t = x * density;
     let w = max(fwidth(t), 1e-6);
     let d = abs(fract(t + 0.5) - 0.5) / w;
-    return 1.0 - smoothstep(0.5, 1.5, d);
+    // w is lines per pixel: 1 / w is their spacing in pixels.
+    let fade = 1.0 - smoothstep(1.0 / 6.0, 1.0 / 3.0, w);
+    return (1.0 - smoothstep(0.5, 1.5, d)) * fade;
 }
 
 @fragment
@@ -74,11 +78,19 @@ fn fs_mesh(i: MeshOut, @builtin(front_facing) front: bool) -> @location(0) vec4<
     // Derivatives (fwidth) only in uniform control flow: WebGPU refuses the shader otherwise.
     let lu = isolines(i.uv.x, density);
     let lv = isolines(i.uv.y, density);
-    if (i.region > 0.5 && density > 0.0) {
+    // The region shows where its flag is at least 1/2 (the editor's REGION_CUT): the flag runs
+    // across the triangles at the region's edge, so the edge is a smooth line through them,
+    // anti-aliased over a pixel and drawn as a thin dark line.
+    let e = (i.region - 0.5) / max(fwidth(i.region), 1e-6);
+    let inside = smoothstep(-0.5, 0.5, e);
+    let edge = 1.0 - smoothstep(0.5, 1.5, abs(e));
+    if (i.region > 0.0 && density > 0.0) {
         // The region is tinted; its streamlines are drawn red (u) and blue (v), as in the paper.
-        albedo = mix(base, vec3<f32>(0.62, 0.60, 0.55), 0.5);
-        albedo = mix(albedo, vec3<f32>(0.16, 0.30, 0.85), lv * 0.9);
-        albedo = mix(albedo, vec3<f32>(0.85, 0.12, 0.10), lu * 0.9);
+        var tinted = mix(base, vec3<f32>(0.62, 0.60, 0.55), 0.5);
+        tinted = mix(tinted, vec3<f32>(0.16, 0.30, 0.85), lv * 0.9);
+        tinted = mix(tinted, vec3<f32>(0.85, 0.12, 0.10), lu * 0.9);
+        albedo = mix(base, tinted, inside);
+        albedo = mix(albedo, vec3<f32>(0.10, 0.10, 0.12), edge * 0.8);
     }
     let c = albedo * (hemi + diff) + vec3<f32>(spec + rim);
     return output(c, 1.0);
