@@ -167,22 +167,34 @@ fn along_needs_a_streamline_pointed_at() {
     assert!(err.contains("Feature"), "{err}");
 }
 
-#[test]
-fn a_feature_drawn_face_on_is_refused_and_one_drawn_along_the_streamline_lands_on_it() {
+/// The arch (`n` segments) seen from the front, with a u stroke along its top (y runs along it).
+fn arch_with_top_stroke(n: usize) -> Handle {
     let mut h = Handle::new();
-    h.open_file("arch.obj", arch_obj(24).as_bytes())
+    h.open_file("arch.obj", arch_obj(n).as_bytes())
         .expect("arch");
     h.ed.apply(Command::SetOrbit(0.0, 0.0)).expect("orbit");
-    // A u stroke along the arch's top (y runs along it).
     let top = |y: f64| h.ed.pixel_of([0.5, y, 0.25]).expect("in view");
     let pts: Vec<(f32, f32)> = [0.1, 0.5, 0.9].iter().map(|&y| top(y)).collect();
     h.drag("u", 1, &pts);
     assert_eq!(h.state()["strokes"], 1, "{}", h.message());
-    // Face-on (the view looks down at the top): a bump drawn over the stroke rises little.
-    let px = stroke_pixels(&h, 0);
+    h
+}
+
+/// A bump's pixels over the middle half of stroke 0 as the view is: its start, its peak 30
+/// pixels to the side, its end.
+fn face_on_bump(h: &Handle) -> [(f32, f32); 3] {
+    let px = stroke_pixels(h, 0);
     let n = px.len();
     let (a, b) = (px[n / 4], px[3 * n / 4]);
-    let mid = ((a.0 + b.0) / 2.0 + 30.0, (a.1 + b.1) / 2.0);
+    [a, ((a.0 + b.0) / 2.0 + 30.0, (a.1 + b.1) / 2.0), b]
+}
+
+#[test]
+fn a_feature_drawn_face_on_is_refused_and_one_drawn_along_the_streamline_lands_on_it() {
+    let mut h = arch_with_top_stroke(24);
+    // Face-on (the view looks down at the top): a bump drawn over the stroke rises little.
+    let [a, mid, b] = face_on_bump(&h);
+    let n = stroke_pixels(&h, 0).len();
     h.set_mode("navigate").expect("mode");
     h.drag("feature", 2, &[a, mid, b]);
     assert_eq!(h.state()["features"], 0);
@@ -428,20 +440,12 @@ fn draw_watching(h: &mut Handle, path: &[(f32, f32)]) -> (bool, bool) {
 
 #[test]
 fn the_features_shape_previews_while_it_is_drawn_and_refused_strokes_preview_nothing() {
-    let mut h = Handle::new();
-    h.open_file("arch.obj", arch_obj(16).as_bytes())
-        .expect("arch");
-    h.ed.apply(Command::SetOrbit(0.0, 0.0)).expect("orbit");
-    let top = |y: f64| h.ed.pixel_of([0.5, y, 0.25]).expect("in view");
-    let pts: Vec<(f32, f32)> = [0.1, 0.5, 0.9].iter().map(|&y| top(y)).collect();
-    h.drag("u", 1, &pts);
-    assert_eq!(h.state()["strokes"], 1, "{}", h.message());
+    let mut h = arch_with_top_stroke(16);
     h.set_mode("feature").expect("mode");
     // Face-on: refused on release, and nothing previews while it is drawn.
+    let [a, mid, b] = face_on_bump(&h);
     let px = stroke_pixels(&h, 0);
     let n = px.len();
-    let (a, b) = (px[n / 4], px[3 * n / 4]);
-    let mid = ((a.0 + b.0) / 2.0 + 30.0, (a.1 + b.1) / 2.0);
     let line = |p: (f32, f32), q: (f32, f32), k: usize| -> Vec<(f32, f32)> {
         (0..=k)
             .map(|i| {
