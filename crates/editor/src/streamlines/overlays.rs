@@ -1,6 +1,8 @@
 //! What the page draws of the design: the display mesh (edited, with (u,v) and the region flag)
 //! and the overlay polylines (strokes, features, the field's arrows).
 
+use std::collections::HashMap;
+
 use super::*;
 
 /// What the display shows: a mesh, per-vertex (u,v) normalized for the grid, and a region flag.
@@ -57,13 +59,51 @@ impl Display {
         for (i, &g) in e.region_to_full.iter().enumerate() {
             uv[g as usize] = Some([(e.u[i] - ul) / r, (e.v[i] - vl) / r]);
         }
-        let uv = carried_on(positions, faces, &uv);
+        let edge = Edge::of(n, faces);
+        let uv = carried_on(positions, faces, &edge, &uv);
+        let in_region = region_flags(positions, faces, &edge);
         let mesh = TriMesh::new(positions.to_vec(), faces.iter().map(|f| f.0).collect()).ok()?;
-        (mesh.vertex_count() == n).then(|| Display {
+        (mesh.vertex_count() == n).then_some(Display {
             mesh,
             uv,
-            in_region: region_flags(positions, faces),
+            in_region,
         })
+    }
+}
+
+/// Where a region's edge runs in a mesh (`faces`, with whether each is a region face): which
+/// faces each vertex has, how many edges meet at it, and the faces with a vertex that has both
+/// kinds (every other face is the region's with all its vertices inside, or outside with none of
+/// them in the region: the work is done on these faces alone).
+struct Edge {
+    /// Per vertex: [has an outside face, has a region face].
+    has: Vec<[bool; 2]>,
+    /// Per vertex: its edges, each counted once in each face it borders.
+    valence: Vec<u32>,
+    /// The faces with a vertex on the region's edge.
+    near: Vec<usize>,
+}
+
+impl Edge {
+    /// The edge in a mesh of `n` vertices.
+    fn of(n: usize, faces: &[([u32; 3], bool)]) -> Edge {
+        let mut has = vec![[false; 2]; n];
+        let mut valence = vec![0u32; n];
+        for &(t, inside) in faces {
+            for v in t {
+                has[v as usize][inside as usize] = true;
+                valence[v as usize] += 2;
+            }
+        }
+        let near = (0..faces.len())
+            .filter(|&f| faces[f].0.iter().any(|&v| has[v as usize] == [true; 2]))
+            .collect();
+        Edge { has, valence, near }
+    }
+
+    /// Whether `v` is on the region's edge: it has faces of both kinds.
+    fn on(&self, v: u32) -> bool {
+        self.has[v as usize] == [true; 2]
     }
 }
 
@@ -72,13 +112,15 @@ impl Display {
 fn carried_on(
     positions: &[[f64; 3]],
     faces: &[([u32; 3], bool)],
+    edge: &Edge,
     uv: &[Option<[f64; 2]>],
 ) -> Vec<[f32; 2]> {
     let p = |v: u32| DVec3::from_array(positions[v as usize]);
-    // The gradients of u and v per region vertex: the area-weighted mean of its faces'
-    // (summed with the doubled areas as weights, then divided by them).
-    let mut gradient = vec![([DVec3::ZERO; 2], 0.0f64); positions.len()];
-    for &(t, inside) in faces {
+    let near = || edge.near.iter().map(|&f| faces[f]);
+    // The gradients of u and v per vertex on the edge: the area-weighted mean of its region
+    // faces' (summed with the doubled areas as weights, then divided by them).
+    let mut gradient: HashMap<u32, ([DVec3; 2], f64)> = HashMap::new();
+    for (t, inside) in near() {
         let (true, [Some(a), Some(b), Some(c)]) = (inside, t.map(|v| uv[v as usize])) else {
             continue;
         };
@@ -99,40 +141,40 @@ fn carried_on(
                 / twice_area
         };
         let (gu, gv) = (g(0), g(1));
-        for &v in &t {
-            let s = &mut gradient[v as usize];
+        for v in t.into_iter().filter(|&v| edge.on(v)) {
+            let s = gradient.entry(v).or_insert(([DVec3::ZERO; 2], 0.0));
             s.0[0] += gu;
             s.0[1] += gv;
             s.1 += twice_area;
         }
     }
-    // Each vertex next to the region: the mean of what its region neighbours' gradients give.
-    let mut sum = vec![([0.0f64; 2], 0u32); positions.len()];
-    for &(t, _) in faces {
+    // Each vertex next to the region: the mean of what its region neighbours' gradients give
+    // (an edge from the region to a vertex without (u,v) borders a face near the edge).
+    let mut sum: HashMap<u32, ([f64; 2], u32)> = HashMap::new();
+    for (t, _) in near() {
         for k in 0..3 {
             for (from, to) in [(t[k], t[(k + 1) % 3]), (t[(k + 1) % 3], t[k])] {
                 let (Some(f), None) = (uv[from as usize], uv[to as usize]) else {
                     continue;
                 };
-                let ([gu, gv], w) = gradient[from as usize];
-                if !(w > 0.0) {
+                let Some(&([gu, gv], w)) = gradient.get(&from).filter(|g| g.1 > 0.0) else {
                     continue;
-                }
+                };
                 let d = p(to) - p(from);
-                let s = &mut sum[to as usize];
+                let s = sum.entry(to).or_insert(([0.0; 2], 0));
                 s.0[0] += f[0] + gu.dot(d) / w;
                 s.0[1] += f[1] + gv.dot(d) / w;
                 s.1 += 1;
             }
         }
     }
-    (0..positions.len())
-        .map(|v| match (uv[v], sum[v]) {
-            (Some(f), _) => f.map(|x| x as f32),
-            (None, (s, k)) if k > 0 => s.map(|x| (x / k as f64) as f32),
-            (None, _) => [0.0; 2],
-        })
-        .collect()
+    let mut out: Vec<[f32; 2]> = (uv.iter())
+        .map(|f| f.unwrap_or_default().map(|x| x as f32))
+        .collect();
+    for (v, (s, k)) in sum {
+        out[v as usize] = s.map(|x| (x / f64::from(k)) as f32);
+    }
+    out
 }
 
 /// The region flag per vertex of `faces` (with whether each is a region face), for a smooth
@@ -142,40 +184,47 @@ fn carried_on(
 /// region's edge (a corner that sticks out is cut off, a notch filled), a smooth line instead of
 /// whole triangles' staircase. Only vertices next to the region's get a flag above 0, and those
 /// outside it stay below the cut.
-pub(crate) fn region_flags(positions: &[[f64; 3]], faces: &[([u32; 3], bool)]) -> Vec<f32> {
-    // The angle around each vertex: [in other faces, in region faces].
-    let mut angle = vec![[0.0f64; 2]; positions.len()];
-    for &(t, inside) in faces {
+fn region_flags(positions: &[[f64; 3]], faces: &[([u32; 3], bool)], edge: &Edge) -> Vec<f32> {
+    let near = || edge.near.iter().map(|&f| faces[f]);
+    // The angle around each vertex on the edge: [in outside faces, in region faces].
+    let mut angle: HashMap<u32, [f64; 2]> = HashMap::new();
+    for (t, inside) in near() {
         let p = t.map(|v| DVec3::from_array(positions[v as usize]));
-        for k in 0..3 {
+        for k in (0..3).filter(|&k| edge.on(t[k])) {
             let (a, b) = (p[(k + 1) % 3] - p[k], p[(k + 2) % 3] - p[k]);
-            angle[t[k] as usize][inside as usize] += a.cross(b).length().atan2(a.dot(b));
+            angle.entry(t[k]).or_default()[inside as usize] += a.cross(b).length().atan2(a.dot(b));
         }
     }
-    let share: Vec<f64> = angle
-        .iter()
-        .map(|&[other, region]| match (region > 0.0, other > 0.0) {
-            (false, _) => 0.0,
-            (true, false) => 1.0,
-            (true, true) => region / (region + other),
-        })
-        .collect();
-    // (Each edge is met twice, once in each of its faces, or once on the mesh's boundary.)
-    let mut sum = vec![(0.0f64, 0u32); positions.len()];
-    for &(t, _) in faces {
+    let share = |v: u32| match edge.has[v as usize] {
+        [_, false] => 0.0,
+        [false, true] => 1.0,
+        [true, true] => match angle.get(&v) {
+            Some(&[other, region]) if region + other > 0.0 => region / (region + other),
+            _ => 0.5,
+        },
+    };
+    // The neighbours' shares summed over the edges of the faces near the edge; a vertex's other
+    // faces are all of its own kind (its share, 0 or 1), and a vertex in none keeps its share.
+    let mut sum: HashMap<u32, (f64, u32)> = HashMap::new();
+    for (t, _) in near() {
         for k in 0..3 {
-            let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
-            sum[a].0 += share[b];
-            sum[a].1 += 1;
-            sum[b].0 += share[a];
-            sum[b].1 += 1;
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            for (v, w) in [(a, b), (b, a)] {
+                let s = sum.entry(v).or_default();
+                s.0 += share(w);
+                s.1 += 1;
+            }
         }
     }
-    share
-        .iter()
-        .zip(&sum)
-        .map(|(&s, &(t, k))| (0.5 * s + 0.5 * t / k.max(1) as f64) as f32)
-        .collect()
+    let mut out: Vec<f32> = (0..positions.len() as u32)
+        .map(|v| share(v) as f32)
+        .collect();
+    for (v, (near_sum, near_count)) in sum {
+        let (s, all) = (share(v), edge.valence[v as usize].max(near_count));
+        let others = f64::from(all - near_count) * s;
+        out[v as usize] = (0.5 * s + 0.5 * (near_sum + others) / f64::from(all)) as f32;
+    }
+    out
 }
 
 impl Streamlines {
