@@ -3,7 +3,7 @@
 
 import type { App } from "./app.js";
 import { $, download, errorMessage } from "./dom.js";
-import { clearError, showError, withProgress } from "./messages.js";
+import { clearError, showError, whileWorking, withProgress } from "./messages.js";
 import { afterChange, showInfo } from "./panels.js";
 import { emptyHistory } from "./persistence.js";
 import { openMesh, opening } from "./reader_client.js";
@@ -55,7 +55,7 @@ async function openFileNow(app: App, file: File): Promise<void> {
     // Read in the reader worker (the page keeps answering meanwhile); a file opened meanwhile
     // is the one that opens.
     const mine = ++opens;
-    const json = await withProgress(`Opening ${file.name}…`, () => openMesh(h, file.name, file, () => mine === opens));
+    const json = await whileWorking(`Opening ${file.name}…`, () => openMesh(h, file.name, file, () => mine === opens));
     if (json === null) return;
     clearError(banner);
     showInfo(app, json);

@@ -36,13 +36,34 @@ export function clearError(banner: Banner): void {
   $("error-banner").hidden = true;
 }
 
+/** Waits until the browser has painted (e.g. the progress indicator, before synchronous work). */
+export function painted(): Promise<void> {
+  return new Promise((r) => requestAnimationFrame(() => setTimeout(r, 0)));
+}
+
+/**
+ * Runs work done elsewhere (a worker) with the progress indicator, starting it at once: the page
+ * is free meanwhile, so waiting for a paint first would only delay it (a frame of a slow
+ * rasterizer can take a good part of a second).
+ */
+export async function whileWorking<T>(label: string, work: () => Promise<T>): Promise<T> {
+  const p = $("progress");
+  $("progress-text").textContent = label;
+  p.hidden = false;
+  try {
+    return await work();
+  } finally {
+    p.hidden = true;
+  }
+}
+
 /** Runs `work` with the progress indicator (it only becomes visible after ~200 ms). */
 export async function withProgress<T>(label: string, work: () => T | Promise<T>): Promise<T> {
   const p = $("progress");
   $("progress-text").textContent = label;
   p.hidden = false;
   // Let the browser paint the indicator before the (synchronous) work blocks the thread.
-  await new Promise((r) => requestAnimationFrame(() => setTimeout(r, 0)));
+  await painted();
   try {
     return await work();
   } finally {

@@ -2,6 +2,7 @@
 // the result, so opening a large mesh does not hold up the page. Without workers (`?worker=0`,
 // none in this browser, or one that fails to start) the page reads the file itself.
 
+import { painted } from "./messages.js";
 import type { Handle } from "./pkg/streamform_web.js";
 
 /** Files being opened now (`state().opening`; the tests wait for it as for a solve). */
@@ -91,5 +92,7 @@ async function openMeshNow(h: Handle, name: string, file: Blob | Uint8Array, cur
     return h.open_read(name, read.packed);
   }
   const bytes = file instanceof Uint8Array ? file : new Uint8Array(await file.arrayBuffer());
+  // The page reads it: the progress indicator is painted before the thread is taken.
+  await painted();
   return current() ? h.open_file(name, bytes) : null;
 }
