@@ -1,9 +1,9 @@
 //! The `pack` decoders (`streamform_solver::pack::Reader`), which read the messages between the
-//! page and its solve worker. The first byte picks what is read: the worker's job and reply
-//! layouts (as `crates/web/src/worker.rs` writes them: tag, id, then the parts) or one of the
-//! packed types alone. Damaged bytes must give a `PackError`, never a panic or a huge allocation;
-//! and the format has one encoding per value, so whatever decodes must encode back to exactly the
-//! bytes it was read from.
+//! page and its workers (the solve worker, the mesh reader). The first byte picks what is read:
+//! the worker's job and reply layouts (as `crates/web/src/worker.rs` writes them: tag, id, then
+//! the parts) or one of the packed types alone. Damaged bytes must give a `PackError`, never a
+//! panic or a huge allocation; and the format has one encoding per value, so whatever decodes
+//! must encode back to exactly the bytes it was read from.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -12,7 +12,7 @@ use streamform_solver::feature::{Edited, FeatureSpec, Resolved};
 use streamform_solver::pack::{Pack, PackError, Reader, Writer};
 use streamform_solver::region::RegionSpec;
 use streamform_solver::stroke::{Inserted, StrokeInput};
-use streamform_solver::TriMesh;
+use streamform_solver::{MeshReport, TriMesh};
 
 const JOB_TAG: u32 = 0x5346_4a33;
 const REPLY_TAG: u32 = 0x5346_5232;
@@ -113,7 +113,7 @@ fuzz_target!(|data: &[u8]| {
     let Some((&kind, bytes)) = data.split_first() else {
         return;
     };
-    match kind % 12 {
+    match kind % 13 {
         0 => {
             if let Ok(j) = job(&mut Reader::new(bytes)) {
                 check_encoding(bytes, |w| write_job(&j, w));
@@ -133,6 +133,7 @@ fuzz_target!(|data: &[u8]| {
         8 => one::<Vec<StrokeInput>>(bytes),
         9 => one::<Inserted>(bytes),
         10 => one::<Vec<Resolved>>(bytes),
+        11 => one::<MeshReport>(bytes),
         _ => one::<Option<(TriMesh, RegionSpec)>>(bytes),
     }
 });
