@@ -332,6 +332,28 @@ test("stroke list, mirror symmetry and feature sliders, one undo step each", asy
   assert.equal(JSON.parse(await design(page)).features[0].height_scale, 2);
   const h2 = await heightOf();
   assert.ok(Math.abs(h2 / h1 - 2) < 1e-9, `height ${h1} -> ${h2}`);
+  // Direction: along the x axis instead of the surface normal (the inspector's menu shows it).
+  const dir = page.locator("[data-testid=fe-direction]");
+  assert.equal(await dir.inputValue(), "normal");
+  await dir.selectOption("x");
+  await settle(page);
+  assert.deepEqual(JSON.parse(await design(page)).features[0].direction, [1, 0, 0]);
+  assert.equal(await page.evaluate(() => window.streamform.features()[0].direction), "x");
+  assert.equal(await dir.inputValue(), "x");
+  await page.keyboard.press("Control+z");
+  await settle(page);
+  assert.equal(await page.evaluate(() => window.streamform.features()[0].direction), "normal");
+  assert.equal(await dir.inputValue(), "normal", "the menu follows undo");
+  // Height along: a ramp up from the first end to the last, then back as drawn (one step each).
+  await page.locator("[data-testid=along-preset]").selectOption({ label: "ramp up" });
+  await settle(page);
+  const ramp = await page.evaluate(() => window.streamform.features()[0]);
+  assert.equal(ramp.along_drawn, false);
+  // (Both ends come down to the surface: 0 at samples 0 and 40.)
+  assert.ok(ramp.along[10] < 0.4 && ramp.along[30] > 0.7 && ramp.along[36] > 0.9, JSON.stringify(ramp.along));
+  await page.keyboard.press("Control+z");
+  await settle(page);
+  assert.equal(await page.evaluate(() => window.streamform.features()[0].along_drawn), true);
   await page.keyboard.press("Control+z");
   await page.keyboard.press("Control+z");
   await page.keyboard.press("Control+z");

@@ -57,6 +57,7 @@ export interface FeatureState {
   along_drawn: boolean;
   mirror: number | null;
   follows: number | null;
+  direction: string;
 }
 
 export interface PatchState {

@@ -87,6 +87,16 @@ function wireProfileEditor(app: App): void {
   $("along-reset").addEventListener("click", () => {
     if (selectedFeature(app) >= 0) edit(app, () => h.edit_feature(selectedFeature(app), "along:drawn"));
   });
+  $<HTMLSelectElement>("along-preset").addEventListener("change", (e) => {
+    const menu = e.target as HTMLSelectElement;
+    const curve = menu.value;
+    menu.value = "";
+    if (selectedFeature(app) >= 0 && curve) edit(app, () => h.edit_feature(selectedFeature(app), `along:${curve}`));
+  });
+  $<HTMLSelectElement>("fe-direction").addEventListener("change", (e) => {
+    const to = (e.target as HTMLSelectElement).value;
+    if (selectedFeature(app) >= 0 && to !== "fixed") edit(app, () => h.edit_feature(selectedFeature(app), `direction:${to}`));
+  });
   $("mirror-feature").addEventListener("click", () => {
     if (selectedFeature(app) >= 0) edit(app, () => h.edit_feature(selectedFeature(app), "mirror"));
   });

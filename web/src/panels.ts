@@ -215,6 +215,7 @@ function showFeatureSliders(app: App, features: FeatureInfo[]): void {
   showSlider(app, "fe-along", f.along_offset, sel);
   showSlider(app, "fe-length", f.length_scale, sel);
   showSlider(app, "fe-height", f.height_scale, sel);
+  $<HTMLSelectElement>("fe-direction").value = f.direction;
   showSliderValues(app);
   drawCurve("along-editor", f.along, "draw the height along the feature");
   $<HTMLButtonElement>("along-reset").disabled = f.along_drawn;

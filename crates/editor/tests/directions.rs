@@ -57,3 +57,50 @@ fn a_fixed_x_direction_displaces_along_x_only_and_is_kept_in_the_session() {
     assert_eq!(dir[0].as_f64(), Some(1.0), "{saved}");
     assert_eq!((dir[1].as_f64(), dir[2].as_f64()), (Some(0.0), Some(0.0)));
 }
+
+/// Feature 0's direction as the panel sees it.
+fn direction(h: &Handle) -> String {
+    let f: Value = serde_json::from_str(&h.features_json()).expect("JSON");
+    f[0]["direction"].as_str().expect("a direction").to_string()
+}
+
+#[test]
+fn the_inspector_sets_a_features_direction_one_undo_step_each() {
+    let mut h = Handle::new();
+    h.open_file("grid.obj", script::grid_obj(32).as_bytes())
+        .expect("opens");
+    // A bump drawn up in z and across in x, along the normal: it rises in z.
+    h.load_session(&design(json!("normal"), 0.06, 0.06))
+        .expect("loads");
+    assert_eq!(direction(&h), "normal");
+    let (z_normal, _) = moved(&h);
+    assert!(z_normal > 0.04, "{z_normal}");
+    // Along x: the surface moves in x only.
+    h.edit_feature(0, "direction:x");
+    assert_eq!(direction(&h), "x", "{}", h.message());
+    let (z, d) = moved(&h);
+    assert!(z < 1e-12 && d > 0.04, "{z} {d}");
+    // Towards the eye of the view from the front (+z, where the bump was drawn up to).
+    h.set_orbit(0.0, 0.0);
+    h.edit_feature(0, "direction:view");
+    let f: Value = serde_json::from_str(&h.features_json()).expect("JSON");
+    let saved: Value = serde_json::from_str(&h.session_json()).expect("JSON");
+    let v = &saved["features"][0]["direction"];
+    assert!(v[2].as_f64().expect("fixed") > 0.99, "{v} {f}");
+    // Undo goes back one setting at a time.
+    assert!(h.undo());
+    assert_eq!(direction(&h), "x");
+    assert!(h.undo());
+    assert_eq!(direction(&h), "normal");
+    assert!((moved(&h).0 - z_normal).abs() < 1e-12);
+    // A zero or unreadable direction is refused with a message; the feature keeps its own.
+    for bad in ["direction:0,0,0", "direction:1,nan,0", "direction:up"] {
+        h.edit_feature(0, bad);
+        assert!(
+            h.message().contains("not a valid change"),
+            "{bad}: {}",
+            h.message()
+        );
+        assert_eq!(direction(&h), "normal", "{bad}");
+    }
+}

@@ -2,7 +2,7 @@
 //! text form at the wasm boundary (`"width:0.05"`, `"curve:t,h;t,h"`).
 
 use streamform_solver::feature::profile::{piecewise_linear, signed_peak};
-use streamform_solver::feature::Profile;
+use streamform_solver::feature::{Direction, Profile};
 use streamform_solver::stroke::Family;
 
 use super::mirror::Mirror;
@@ -56,6 +56,7 @@ impl Editor {
         if edit == FeatureEdit::Mirror {
             return self.mirror_feature(i);
         }
+        let edit = self.resolve_edit(edit);
         let diag = self.diagonal;
         let mirror = self.mirror();
         self.change(move |s| {
@@ -90,6 +91,7 @@ impl Editor {
         {
             return;
         }
+        let edit = self.resolve_edit(edit);
         let mirror = self.mirror();
         let Ok(changed) =
             changed_features(&self.streamlines, i, &edit, self.diagonal, mirror.as_ref())
@@ -185,12 +187,36 @@ fn changed_features(
             }
             f.uv_scale = p;
         }
+        &FeatureEdit::Direction(d) => {
+            if let Direction::Fixed(v) = d {
+                let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+                if !(n.is_finite() && n > 1e-12) {
+                    return Err(bad());
+                }
+            }
+            f.direction = d;
+        }
+        FeatureEdit::DirectionView => return Err(bad()),
     }
     let image = mirror.and_then(|m| m.follow(s, i, &old, &f));
     Ok(std::iter::once((i, f)).chain(image).collect())
 }
 
 impl Editor {
+    /// An edit in terms of the view made a plain one (towards the eye: the direction the
+    /// designer looks from).
+    fn resolve_edit(&self, edit: FeatureEdit) -> FeatureEdit {
+        match edit {
+            FeatureEdit::DirectionView => {
+                let d = self.camera.eye() - self.camera.target;
+                FeatureEdit::Direction(Direction::Fixed(
+                    d.as_dvec3().normalize_or_zero().to_array(),
+                ))
+            }
+            e => e,
+        }
+    }
+
     /// [`Editor::edit_stroke`] from its text form (see [`StrokeEdit::parse`]); text that names
     /// no change leaves a message.
     pub fn edit_stroke_text(&mut self, i: usize, what: &str) {
@@ -314,12 +340,19 @@ pub enum FeatureEdit {
     },
     /// The scale of its profile along the feature (the other scale kept).
     Length(f64),
+    /// Its extrusion (and displacement) direction: the surface normal, or one fixed direction
+    /// (not zero; normalized on use).
+    Direction(Direction),
+    /// A fixed direction towards the eye of the view now (the editor makes it a
+    /// [`FeatureEdit::Direction`]).
+    DirectionView,
 }
 
 impl FeatureEdit {
     /// From its text form: "toggle", "remove", "up", "down", "mirror", "profile:NAME", "curve:t,h;t,h;...",
-    /// "along:drawn", "along:t,h;...", "width:FRACTION", "offset:A,B", "scale:A,B" or
-    /// "height:FACTOR", or in the feature's own terms "shift:ACROSS,ALONG" and "length:SCALE".
+    /// "along:drawn", "along:t,h;...", "width:FRACTION", "offset:A,B", "scale:A,B",
+    /// "height:FACTOR", "direction:normal|view|x|y|z|X,Y,Z", or in the feature's own terms
+    /// "shift:ACROSS,ALONG" and "length:SCALE".
     pub fn parse(text: &str) -> Result<FeatureEdit, EditorError> {
         let bad = || EditorError(format!("'{text}' is not a valid change"));
         let num = |v: &str| v.trim().parse::<f64>().map_err(|_| bad());
@@ -346,6 +379,18 @@ impl FeatureEdit {
                 FeatureEdit::Shift { across, along }
             }
             Some(("length", v)) => FeatureEdit::Length(num(v)?),
+            Some(("direction", "normal")) => FeatureEdit::Direction(Direction::Normal),
+            Some(("direction", "view")) => FeatureEdit::DirectionView,
+            Some(("direction", "x")) => FeatureEdit::Direction(Direction::Fixed([1.0, 0.0, 0.0])),
+            Some(("direction", "y")) => FeatureEdit::Direction(Direction::Fixed([0.0, 1.0, 0.0])),
+            Some(("direction", "z")) => FeatureEdit::Direction(Direction::Fixed([0.0, 0.0, 1.0])),
+            Some(("direction", v)) => {
+                let c: Vec<f64> = v.split(',').map(num).collect::<Result<_, _>>()?;
+                let [x, y, z] = c[..] else {
+                    return Err(bad());
+                };
+                FeatureEdit::Direction(Direction::Fixed([x, y, z]))
+            }
             _ => return Err(bad()),
         })
     }
@@ -365,6 +410,7 @@ impl FeatureEdit {
             FeatureEdit::Scale(p) => format!("scale {}, {}", p[0], p[1]),
             FeatureEdit::Shift { across, along } => format!("shift {across}, {along}"),
             FeatureEdit::Length(x) => format!("length {x}"),
+            FeatureEdit::Direction(_) | FeatureEdit::DirectionView => "this direction".into(),
         }
     }
 }

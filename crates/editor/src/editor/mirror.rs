@@ -1,7 +1,7 @@
 //! Mirror symmetry: the plane (across an axis or chosen from a view, shifted by an offset), the
 //! images of strokes, rays and features, and the plane's trace on the model.
 
-use streamform_solver::feature::FeatureSpec;
+use streamform_solver::feature::{Direction, FeatureSpec};
 use streamform_solver::geometry::DVec3;
 use streamform_solver::stroke::Family;
 
@@ -255,6 +255,17 @@ impl Mirror {
         p - 2.0 * (self.n.dot(p) - self.c) * self.n
     }
 
+    /// A feature's extrusion direction's image (the surface normal stays the normal).
+    pub(super) fn direction(&self, d: Direction) -> Direction {
+        match d {
+            Direction::Normal => Direction::Normal,
+            Direction::Fixed(v) => {
+                let v = DVec3::from_array(v);
+                Direction::Fixed((v - 2.0 * v.dot(self.n) * self.n).to_array())
+            }
+        }
+    }
+
     /// A view ray's image.
     pub(super) fn ray(&self, (o, d): (DVec3, DVec3)) -> (DVec3, DVec3) {
         (self.reflect(o), d - 2.0 * d.dot(self.n) * self.n)
@@ -339,6 +350,9 @@ impl Mirror {
         }
         if old.enabled != new.enabled {
             g.enabled = new.enabled;
+        }
+        if old.direction != new.direction {
+            g.direction = self.direction(new.direction);
         }
         // Offsets and scales are per (u, v) component: the partner's across component is the
         // one of its own source family (a mirror may swap the families).

@@ -126,6 +126,9 @@ pub struct FeatureState {
     /// The constraint stroke its source streamline runs on, if it runs on one (its family's,
     /// within 1% of the model's size at the source's middle).
     pub follows: Option<usize>,
+    /// Its extrusion direction: "normal", "x", "y", "z" (an axis either way), or "fixed" (another
+    /// direction, e.g. towards the eye of the view it was set in).
+    pub direction: &'static str,
 }
 
 impl Editor {
@@ -222,6 +225,7 @@ impl Editor {
                     along_drawn: f.along.is_empty(),
                     mirror: mirror.and_then(|m| m.partner(self.streamlines.features(), i)),
                     follows: resolved.and_then(|r| self.stroke_under(r)),
+                    direction: direction_name(f.direction),
                 }
             })
             .collect()
@@ -315,6 +319,7 @@ const FEATURE_STATE_TS: &[(&str, &str)] = &[
     ("along_drawn", "boolean"),
     ("mirror", "number | null"),
     ("follows", "number | null"),
+    ("direction", "string"),
 ];
 
 /// The TypeScript type of each field of [`super::PatchState`].
@@ -357,4 +362,22 @@ pub fn typescript_bindings() -> String {
         out.push_str("}\n");
     }
     out
+}
+
+/// How [`FeatureState::direction`] names a direction.
+fn direction_name(d: streamform_solver::feature::Direction) -> &'static str {
+    use streamform_solver::feature::Direction;
+    let Direction::Fixed(v) = d else {
+        return "normal";
+    };
+    let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if !(n.is_finite() && n > 0.0) {
+        return "fixed";
+    }
+    match v.map(|x| (x.abs() - n).abs() <= 1e-12 * n) {
+        [true, _, _] => "x",
+        [_, true, _] => "y",
+        [_, _, true] => "z",
+        _ => "fixed",
+    }
 }
