@@ -122,8 +122,9 @@ test("links open designs of their own: the design edited last is never replaced"
   await page.locator("[data-testid=recent]").click();
   const rows = page.locator("[data-testid^=recent-]").filter({ hasText: "2 strokes" });
   await rows.first().click();
+  // (Opening a design from Recent reads its slot first.)
+  await page.waitForFunction(() => window.streamform.state().strokes === 2, null, { timeout: 30_000 });
   await idle(page);
-  assert.equal((await state(page)).strokes, 2);
   await page.locator("[data-testid=remove-stroke]").click();
   assert.equal((await state(page)).strokes, 1);
   await saved(page);
