@@ -113,6 +113,9 @@ async function freshPage() {
     w.__mark = () => (w.__stall = 0);
     document.addEventListener("change", () => (w.__t0 = performance.now()), true);
   });
+  // A designer picks a file some seconds after the page came up: by then the page has started
+  // the reader for it and the reader has warmed up (`reader_ready`).
+  await page.waitForFunction(() => window.streamform.state().reader_ready, null, { timeout: 30_000 });
   return { page, logs, pid };
 }
 

@@ -4,7 +4,7 @@
 
 import { bench_design, bench_features, bench_load } from "./pkg/streamform_web.js";
 import type { App, Banner } from "./app.js";
-import { opening } from "./reader_client.js";
+import { opening, reader } from "./reader_client.js";
 import type { FeatureInfo } from "./panels.js";
 import type { DesignState, PatchState } from "./state.js";
 
@@ -35,6 +35,7 @@ function stateOf(app: App | null, banner: Banner, live: DesignState | null) {
     last_error: banner.last,
     solving: design?.solving ?? false,
     opening: opening.count > 0,
+    reader_ready: reader.ready,
     worker: app?.worker.ready ?? false,
     worker_replies: app?.worker.replies ?? 0,
     fast_frames: live?.fast_frames ?? false,

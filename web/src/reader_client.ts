@@ -28,15 +28,27 @@ function startReader(): Worker | null {
   }
 }
 
-/** Starts the reader for the next open ahead of time (when the page is idle after it loaded). */
+/** Whether the reader started ahead has warmed up (`state().reader_ready`). */
+export const reader = { ready: false };
+
+/** Starts the reader for the next open ahead of time (when the page is idle after it loaded);
+ * it warms up meanwhile. */
 export function prepareReader(): void {
-  next ??= startReader();
+  if (next) return;
+  next = startReader();
+  const w = next;
+  if (!w) return;
+  w.onmessage = (e: MessageEvent) => {
+    if ((e.data as { warmed?: boolean }).warmed && next === w) reader.ready = true;
+  };
+  w.postMessage({ warm: true });
 }
 
 /** What a read in the worker gave: the packed mesh, or null when no worker could read it. */
 async function readInWorker(name: string, file: Blob): Promise<{ packed: Uint8Array; steps: string } | null> {
   let worker = next ?? startReader();
   next = null;
+  reader.ready = false;
   if (worker && failed.has(worker)) {
     worker.terminate();
     worker = null;

@@ -2,7 +2,7 @@
 
 use streamform_solver::io::{self, ExportError, Format, ImportError};
 use streamform_solver::pack::{PackError, Reader, Writer};
-use streamform_solver::{demo, MeshReport, TriMesh};
+use streamform_solver::{clock, demo, MeshReport, TriMesh};
 use thiserror::Error;
 
 use crate::render_mesh::{RenderMesh, CREASE_ANGLE_DEG};
@@ -88,6 +88,14 @@ impl Document {
 
     /// A document read from a file's bytes (see [`Document::open_within`]).
     pub fn read(name: &str, bytes: &[u8], max_triangles: usize) -> Result<Self, DocumentError> {
+        Ok(Self::from_mesh(
+            name,
+            Self::import(name, bytes, max_triangles)?,
+        ))
+    }
+
+    /// The file's mesh, unchecked, or why it cannot be opened.
+    fn import(name: &str, bytes: &[u8], max_triangles: usize) -> Result<TriMesh, DocumentError> {
         let mesh = io::import(name, bytes).map_err(|source| DocumentError::Import {
             name: name.to_string(),
             source,
@@ -99,23 +107,38 @@ impl Document {
                 max: max_triangles,
             });
         }
-        Ok(Self::from_mesh(name, mesh))
+        Ok(mesh)
     }
 
     /// [`Document::read`] into bytes for [`Document::from_packed`], with the mesh's display
     /// buffers: the page reads a file on another thread (the import, the check and the display's
     /// normals are most of an open's time) and takes the result.
+    /// `steps` gets how long each step took (ms).
     pub fn read_packed(
         name: &str,
         bytes: &[u8],
         max_triangles: usize,
+        steps: &mut Vec<(&'static str, f64)>,
     ) -> Result<Vec<u8>, DocumentError> {
-        let d = Self::read(name, bytes, max_triangles)?;
-        let mut w = Writer::new();
+        let mut t = clock::now();
+        let mut lap = |steps: &mut Vec<_>, step| {
+            let now = clock::now();
+            steps.push((step, now - t));
+            t = now;
+        };
+        let mesh = Self::import(name, bytes, max_triangles)?;
+        lap(steps, "import");
+        let d = Self::from_mesh(name, mesh);
+        lap(steps, "check");
         let display = RenderMesh::new(&d.mesh, CREASE_ANGLE_DEG);
+        lap(steps, "display");
         let hash = crate::session::mesh_hash(&d.mesh);
+        lap(steps, "hash");
+        let mut w = Writer::with_capacity(d.mesh.packed_size() + display.packed_size() + 4096);
         w.put(&d.mesh).put(&d.report).put(&display).put(&hash);
-        Ok(w.finish())
+        let packed = w.finish();
+        lap(steps, "pack");
+        Ok(packed)
     }
 
     /// The document [`Document::read_packed`] wrote (under the file's `name`), its mesh's
@@ -206,7 +229,8 @@ mod tests {
         let obj = Document::demo().export("obj").expect("exports");
         let mut direct = Document::demo();
         direct.open("bottle.obj", &obj).expect("opens");
-        let packed = Document::read_packed("bottle.obj", &obj, usize::MAX).expect("reads");
+        let packed =
+            Document::read_packed("bottle.obj", &obj, usize::MAX, &mut Vec::new()).expect("reads");
         let (back, display, hash) = Document::from_packed("bottle.obj", &packed).expect("unpacks");
         assert_eq!(hash, crate::session::mesh_hash(direct.mesh()));
         assert_eq!(display, RenderMesh::new(direct.mesh(), CREASE_ANGLE_DEG));
@@ -215,9 +239,13 @@ mod tests {
         assert_eq!(back.mesh().faces(), direct.mesh().faces());
         assert_eq!(back.report(), direct.report());
         // The same refusals as an open on the page, and damaged bytes are an error.
-        let err = Document::read_packed("bottle.obj", &obj, 10).expect_err("too large");
+        let err =
+            Document::read_packed("bottle.obj", &obj, 10, &mut Vec::new()).expect_err("too large");
         assert!(matches!(err, DocumentError::TooLarge { .. }), "{err}");
-        assert!(Document::read_packed("bad.stl", b"solid x\nouter loop\n", 10).is_err());
+        assert!(
+            Document::read_packed("bad.stl", b"solid x\nouter loop\n", 10, &mut Vec::new())
+                .is_err()
+        );
         assert!(Document::from_packed("x.obj", &packed[..packed.len() - 3]).is_err());
         let mut extra = packed.clone();
         extra.push(0);

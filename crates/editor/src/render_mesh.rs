@@ -8,7 +8,7 @@ use streamform_solver::TriMesh;
 pub const CREASE_ANGLE_DEG: f64 = 40.0;
 
 /// GPU-ready triangle buffers. Vertex `i` of the buffers comes from mesh vertex `source[i]`.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default)]
 pub struct RenderMesh {
     /// Positions (non-finite input positions are replaced by the bounding-box centre).
     pub positions: Vec<[f32; 3]>,
@@ -20,43 +20,80 @@ pub struct RenderMesh {
     pub triangles: Vec<u32>,
     /// Line list of the mesh edges (wireframe), indices into the render vertices.
     pub edges: Vec<u32>,
-    /// Vertex -> incident faces (CSR, faces in increasing order), for [`RenderMesh::update`].
+    /// Vertex -> incident faces (CSR, faces in increasing order), for [`RenderMesh::update`]
+    /// (empty until needed in buffers read from their binary form).
     start: Vec<u32>,
     incident: Vec<u32>,
     /// The crease limit the normals were split at.
     crease_deg: f64,
 }
 
+/// Equal buffers (the incidence kept for updates is the mesh's, not compared).
+impl PartialEq for RenderMesh {
+    fn eq(&self, o: &Self) -> bool {
+        (
+            &self.positions,
+            &self.normals,
+            &self.source,
+            &self.triangles,
+            &self.edges,
+        ) == (&o.positions, &o.normals, &o.source, &o.triangles, &o.edges)
+            && self.crease_deg == o.crease_deg
+    }
+}
+
+/// Vertex -> incident faces as compressed rows (`start`, `incident`), faces in increasing order.
+fn incidence(faces: &[[u32; 3]], nv: usize) -> (Vec<u32>, Vec<u32>) {
+    let mut start = vec![0u32; nv + 1];
+    for f in faces {
+        for &v in f {
+            start[v as usize + 1] += 1;
+        }
+    }
+    for i in 0..nv {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut incident = vec![0u32; faces.len() * 3];
+    for (fi, f) in faces.iter().enumerate() {
+        for &v in f {
+            incident[fill[v as usize] as usize] = fi as u32;
+            fill[v as usize] += 1;
+        }
+    }
+    (start, incident)
+}
+
 impl RenderMesh {
     /// Builds the buffers, splitting normals where the dihedral angle exceeds `crease_deg`.
     pub fn new(mesh: &TriMesh, crease_deg: f64) -> Self {
+        Self::build(mesh, crease_deg, true)
+    }
+
+    /// [`RenderMesh::new`]; `shortcut` takes one normal for all corners of a vertex no crease
+    /// splits (see [`smooth_normals`]; the same buffers, found faster).
+    fn build(mesh: &TriMesh, crease_deg: f64, shortcut: bool) -> Self {
         let nv = mesh.vertex_count();
         let faces = mesh.faces();
         let face_n: Vec<[f64; 3]> = (0..faces.len()).map(|f| face_normal(mesh, f)).collect();
-        // Vertex -> incident faces (CSR).
-        let mut start = vec![0u32; nv + 1];
-        for f in faces {
-            for &v in f {
-                start[v as usize + 1] += 1;
-            }
-        }
-        for i in 0..nv {
-            start[i + 1] += start[i];
-        }
-        let mut fill = start.clone();
-        let mut incident = vec![0u32; faces.len() * 3];
-        for (fi, f) in faces.iter().enumerate() {
-            for &v in f {
-                incident[fill[v as usize] as usize] = fi as u32;
-                fill[v as usize] += 1;
-            }
-        }
+        let (start, incident) = incidence(faces, nv);
         let cos_limit = crease_deg.to_radians().cos();
         let center = mesh.bounding_box().map_or([0.0; 3], |(lo, hi)| {
             [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]))
         });
         let face_unit: Vec<[f64; 3]> = face_n.iter().map(|&c| unit(c)).collect();
+        let smooth = if shortcut {
+            smooth_normals(&start, &incident, &face_n, &face_unit, crease_deg)
+        } else {
+            vec![None; nv]
+        };
         let mut out = RenderMesh {
+            positions: Vec::with_capacity(nv),
+            normals: Vec::with_capacity(nv),
+            source: Vec::with_capacity(nv),
+            triangles: Vec::with_capacity(3 * faces.len()),
+            // (Each edge once: about half of the corners on a closed mesh.)
+            edges: Vec::with_capacity(3 * faces.len() + 64),
             crease_deg,
             ..RenderMesh::default()
         };
@@ -70,7 +107,8 @@ impl RenderMesh {
         for (fi, f) in faces.iter().enumerate() {
             for (k, &v) in f.iter().enumerate() {
                 let around = &incident[start[v as usize] as usize..start[v as usize + 1] as usize];
-                let n = corner_normal(fi, around, &face_n, &face_unit, cos_limit);
+                let n = smooth[v as usize]
+                    .unwrap_or_else(|| corner_normal(fi, around, &face_n, &face_unit, cos_limit));
                 let mut existing = None;
                 let mut at = first_made[v as usize];
                 while at != u32::MAX {
@@ -140,13 +178,15 @@ impl RenderMesh {
         if old.faces() != faces
             || old.vertex_count() != nv
             || self.triangles.len() != faces.len() * 3
-            || self.start.len() != nv + 1
             || new
                 .positions()
                 .iter()
                 .any(|p| !p.iter().all(|c| c.is_finite()))
         {
             return Update::Rebuild;
+        }
+        if self.start.len() != nv + 1 {
+            (self.start, self.incident) = incidence(faces, nv);
         }
         let moved: Vec<usize> = (0..nv)
             .filter(|&v| old.positions()[v] != new.positions()[v])
@@ -324,6 +364,47 @@ fn unit(c: [f64; 3]) -> [f64; 3] {
     }
 }
 
+/// Per vertex, the normal all its corners share when no crease splits it: every face around it
+/// has an area and lies within half the crease limit of their mean, so any two are within the
+/// limit and [`corner_normal`] sums all of them (in the same order: the same bits) for each
+/// corner. `None` where a corner's normal is to be found on its own.
+fn smooth_normals(
+    start: &[u32],
+    incident: &[u32],
+    face_n: &[[f64; 3]],
+    face_unit: &[[f64; 3]],
+    crease_deg: f64,
+) -> Vec<Option<[f64; 3]>> {
+    // (A margin of a microradian keeps the pairwise test clear of rounding.)
+    let cos_half = (0.5 * crease_deg.to_radians() - 1e-6).cos();
+    start
+        .windows(2)
+        .map(|w| {
+            let around = &incident[w[0] as usize..w[1] as usize];
+            let mut sum = [0.0; 3];
+            for &g in around {
+                let n = face_n[g as usize];
+                if n == [0.0; 3] {
+                    return None;
+                }
+                for c in 0..3 {
+                    sum[c] += n[c];
+                }
+            }
+            let l = (sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]).sqrt();
+            if !(l > 0.0 && l.is_finite() && crease_deg > 0.0 && crease_deg < 180.0) {
+                return None;
+            }
+            let m = [sum[0] / l, sum[1] / l, sum[2] / l];
+            let near = |g: &u32| {
+                let u = face_unit[*g as usize];
+                u[0] * m[0] + u[1] * m[1] + u[2] * m[2] >= cos_half
+            };
+            around.iter().all(near).then(|| unit(sum))
+        })
+        .collect()
+}
+
 /// The normal of face `fi`'s corner at a vertex with incident faces `around`: the sum of the
 /// faces around it whose normals are within the crease limit of `fi`'s.
 fn corner_normal(
@@ -346,6 +427,15 @@ fn corner_normal(
     unit(sum)
 }
 
+impl RenderMesh {
+    /// About how many bytes its binary form takes.
+    pub fn packed_size(&self) -> usize {
+        12 * (self.positions.len() + self.normals.len())
+            + 4 * (self.source.len() + self.triangles.len() + self.edges.len())
+            + 8 * 12
+    }
+}
+
 /// The binary form (see [`streamform_solver::pack`]), for a display built on another thread.
 /// Reading checks that every index is in range, so damaged bytes are an error, never a panic.
 impl Pack for RenderMesh {
@@ -355,8 +445,6 @@ impl Pack for RenderMesh {
             .pods(&self.source)
             .pods(&self.triangles)
             .pods(&self.edges)
-            .pods(&self.start)
-            .pods(&self.incident)
             .put(&self.crease_deg);
     }
     fn unpack(r: &mut Reader) -> Result<Self, PackError> {
@@ -366,9 +454,8 @@ impl Pack for RenderMesh {
             source: r.pods()?,
             triangles: r.pods()?,
             edges: r.pods()?,
-            start: r.pods()?,
-            incident: r.pods()?,
             crease_deg: r.get()?,
+            ..RenderMesh::default()
         };
         let n = m.positions.len();
         let in_range = |ix: &[u32], below: usize| ix.iter().all(|&i| (i as usize) < below);
@@ -377,13 +464,7 @@ impl Pack for RenderMesh {
             && m.triangles.len().is_multiple_of(3)
             && m.edges.len().is_multiple_of(2)
             && in_range(&m.triangles, n)
-            && in_range(&m.edges, n)
-            && m.incident.len() == m.triangles.len()
-            && in_range(&m.incident, m.triangles.len() / 3)
-            && m.start.first() == Some(&0)
-            && m.start.last().map(|&e| e as usize) == Some(m.incident.len())
-            && m.start.windows(2).all(|w| w[0] <= w[1])
-            && in_range(&m.source, m.start.len() - 1);
+            && in_range(&m.edges, n);
         if ok {
             Ok(m)
         } else {
@@ -428,6 +509,56 @@ mod tests {
         assert_eq!(RenderMesh::new(&cube(), 180.0).positions.len(), 8);
     }
 
+    #[test]
+    fn the_smooth_vertex_shortcut_gives_the_same_buffers() {
+        let bottle = streamform_solver::demo::bottle();
+        let c = bottle.positions()[bottle.vertex_count() / 3];
+        // A sharp bump creases the bottle; a repeated vertex makes a face without area.
+        let creased = bumped(&bottle, c, 0.05 * bottle.diagonal(), 0.6);
+        let mut f = bottle.faces().to_vec();
+        f[7][1] = f[7][0];
+        let degenerate = TriMesh::new(bottle.positions().to_vec(), f).expect("mesh");
+        for (m, name) in [
+            (&bottle, "bottle"),
+            (&creased, "creased"),
+            (&cube(), "cube"),
+            (&degenerate, "degenerate"),
+        ] {
+            for crease in [CREASE_ANGLE_DEG, 5.0, 90.0] {
+                let fast = RenderMesh::build(m, crease, true);
+                assert_eq!(
+                    fast,
+                    RenderMesh::build(m, crease, false),
+                    "{name} at {crease} degrees"
+                );
+            }
+        }
+        // The shortcut is taken on the smooth bottle's vertices and on none of the cube's.
+        let shared = |m: &TriMesh| {
+            let r = RenderMesh::new(m, CREASE_ANGLE_DEG);
+            smooth_normals(
+                &r.start,
+                &r.incident,
+                &faces_n(m),
+                &faces_n(m).iter().map(|&c| unit(c)).collect::<Vec<_>>(),
+                CREASE_ANGLE_DEG,
+            )
+            .iter()
+            .filter(|n| n.is_some())
+            .count()
+        };
+        assert!(
+            shared(&bottle) > bottle.vertex_count() * 9 / 10,
+            "{}",
+            shared(&bottle)
+        );
+        assert_eq!(shared(&cube()), 0);
+    }
+
+    fn faces_n(m: &TriMesh) -> Vec<[f64; 3]> {
+        (0..m.face_count()).map(|f| face_normal(m, f)).collect()
+    }
+
     /// The demo bottle with the vertices near `c` moved outward by a bump of height `h`.
     fn bumped(m: &TriMesh, c: [f64; 3], r: f64, h: f64) -> TriMesh {
         let pos: Vec<[f64; 3]> = m
@@ -445,6 +576,27 @@ mod tests {
             })
             .collect();
         TriMesh::new(pos, m.faces().to_vec()).expect("mesh")
+    }
+
+    #[test]
+    fn buffers_read_back_from_their_binary_form_update_as_built_ones() {
+        let m = streamform_solver::demo::bottle();
+        let built = RenderMesh::new(&m, CREASE_ANGLE_DEG);
+        let mut w = Writer::new();
+        w.put(&built);
+        let bytes = w.finish();
+        let mut back: RenderMesh = Reader::new(&bytes).get().expect("reads");
+        assert_eq!(back, built);
+        assert!(back.start.is_empty(), "the incidence is not sent");
+        // The first update finds the incidence again.
+        let c = m.positions()[m.vertex_count() / 2];
+        let bumped = bumped(&m, c, 0.1 * m.diagonal(), 0.05);
+        assert_eq!(back.update(&m, &bumped), Update::Vertices);
+        assert_eq!(back, RenderMesh::new(&bumped, CREASE_ANGLE_DEG));
+        assert_eq!(
+            (back.start.len(), back.incident.len()),
+            (built.start.len(), built.incident.len())
+        );
     }
 
     #[test]

@@ -1415,7 +1415,7 @@ fn a_file_read_on_another_thread_opens_as_a_file_read_here() {
         ed.take_effects();
     }
     let info = here.open_file("grid.obj", obj.as_bytes()).expect("opens");
-    let packed = read_packed("grid.obj", obj.as_bytes()).expect("reads");
+    let packed = read_packed("grid.obj", obj.as_bytes(), &mut Vec::new()).expect("reads");
     assert_eq!(read.open_packed("grid.obj", &packed).expect("opens"), info);
     let mesh = |ed: &mut Editor| {
         ed.take_effects()
@@ -1430,7 +1430,7 @@ fn a_file_read_on_another_thread_opens_as_a_file_read_here() {
     assert_eq!(read.render_mesh(), here.render_mesh());
     assert_eq!(read.session_json(), here.session_json());
     // A bad file gives the page's message; damaged bytes keep the model.
-    let err = read_packed("x.stl", b"solid x\nouter loop\n").expect_err("refused");
+    let err = read_packed("x.stl", b"solid x\nouter loop\n", &mut Vec::new()).expect_err("refused");
     let page = here
         .open_file("x.stl", b"solid x\nouter loop\n")
         .expect_err("refused");

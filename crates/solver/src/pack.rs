@@ -40,6 +40,13 @@ impl Writer {
         Self::default()
     }
 
+    /// An empty buffer with room for `bytes` (a large result then grows in one piece).
+    pub fn with_capacity(bytes: usize) -> Self {
+        Self {
+            bytes: Vec::with_capacity(bytes),
+        }
+    }
+
     /// The bytes written.
     pub fn finish(self) -> Vec<u8> {
         self.bytes
@@ -53,8 +60,12 @@ impl Writer {
 
     /// Writes plain values (numbers, arrays of them) as they lie in memory, in one copy: for
     /// the large arrays of meshes. [`Reader::pods`] reads them back.
+    /// The items start at an offset that is a multiple of their alignment (zeros pad it), so a
+    /// reader of an aligned buffer takes them in one copy.
     pub fn pods<T: bytemuck::Pod>(&mut self, items: &[T]) -> &mut Self {
         items.len().pack(self);
+        let pad = self.bytes.len().next_multiple_of(std::mem::align_of::<T>()) - self.bytes.len();
+        self.bytes.resize(self.bytes.len() + pad, 0);
         self.raw(bytemuck::cast_slice(items));
         self
     }
@@ -68,12 +79,17 @@ impl Writer {
 #[derive(Debug)]
 pub struct Reader<'a> {
     bytes: &'a [u8],
+    /// How many bytes there were at the start (offsets for [`Writer::pods`]'s padding).
+    total: usize,
 }
 
 impl<'a> Reader<'a> {
     /// Reads from `bytes`.
     pub fn new(bytes: &'a [u8]) -> Self {
-        Reader { bytes }
+        Reader {
+            bytes,
+            total: bytes.len(),
+        }
     }
 
     /// Reads one value.
@@ -103,6 +119,11 @@ impl<'a> Reader<'a> {
             return Err(PackError::Invalid("empty type"));
         }
         let n = self.count(size)?;
+        let at = self.total - self.bytes.len();
+        let pad = self.take_slice(at.next_multiple_of(std::mem::align_of::<T>()) - at)?;
+        if pad.iter().any(|&b| b != 0) {
+            return Err(PackError::Invalid("padding"));
+        }
         let bytes = self.take_slice(n * size)?;
         let mut v: Vec<T> = Vec::with_capacity(n);
         match bytemuck::try_cast_slice::<u8, T>(bytes) {
@@ -343,6 +364,13 @@ impl Pack for Family {
             1 => Ok(Family::V),
             _ => Err(PackError::Invalid("stroke family")),
         }
+    }
+}
+
+impl TriMesh {
+    /// About how many bytes its binary form takes (for [`Writer::with_capacity`]).
+    pub fn packed_size(&self) -> usize {
+        24 * self.vertex_count() + 12 * self.face_count() + 32
     }
 }
 
@@ -788,17 +816,36 @@ mod tests {
             }
             w.pods(&faces).pods(&positions);
             let bytes = w.finish();
-            let mut r = Reader::new(&bytes);
-            for _ in 0..skew {
-                assert_eq!(r.get::<u8>(), Ok(7));
+            // The same bytes where they lie aligned and one byte off (read item by item).
+            let mut shifted = vec![0u8; bytes.len() + 1];
+            shifted[1..].copy_from_slice(&bytes);
+            for at in [&bytes[..], &shifted[1..]] {
+                let mut r = Reader::new(at);
+                for _ in 0..skew {
+                    assert_eq!(r.get::<u8>(), Ok(7));
+                }
+                assert_eq!(r.pods::<[u32; 3]>().expect("faces"), faces);
+                assert_eq!(r.pods::<[f64; 3]>().expect("positions"), positions);
+                assert!(r.is_empty());
             }
-            assert_eq!(r.pods::<[u32; 3]>().expect("faces"), faces);
-            assert_eq!(r.pods::<[f64; 3]>().expect("positions"), positions);
-            assert!(r.is_empty());
-            let mut short = Reader::new(&bytes[skew..bytes.len() - 1]);
+            let mut short = Reader::new(&bytes[..bytes.len() - 1]);
+            for _ in 0..skew {
+                assert_eq!(short.get::<u8>(), Ok(7));
+            }
             assert!(short.pods::<[u32; 3]>().is_ok());
             assert_eq!(short.pods::<[f64; 3]>(), Err(PackError::Truncated));
         }
+        // The padding is zeros: here 3 bytes before the faces (after one byte and a count) and
+        // 4 before the positions.
+        let mut w = Writer::new();
+        w.put(&7u8).pods(&faces).pods(&positions);
+        let mut bytes = w.finish();
+        assert_eq!(bytes.len(), 1 + 8 + 3 + 100 * 12 + 8 + 4 + 50 * 24);
+        bytes[1 + 8 + 3 + 100 * 12 + 8 + 3] = 1;
+        let mut r = Reader::new(&bytes);
+        assert_eq!(r.get::<u8>(), Ok(7));
+        assert!(r.pods::<[u32; 3]>().is_ok());
+        assert_eq!(r.pods::<[f64; 3]>(), Err(PackError::Invalid("padding")));
     }
 
     #[test]

@@ -4,7 +4,7 @@
 //! in `crates/editor/tests/interaction.rs`.
 #![cfg(target_arch = "wasm32")]
 
-use streamform_web::worker::read_mesh;
+use streamform_web::worker::{read_mesh, read_mesh_steps, warm_reader};
 use streamform_web::{start, Handle};
 use wasm_bindgen::JsCast;
 use wasm_bindgen_test::*;
@@ -29,7 +29,14 @@ fn sorted_positions(obj: &[u8]) -> Vec<[f64; 3]> {
 fn a_mesh_read_for_the_reader_worker_opens_as_the_file_does() {
     let mut here = Handle::new();
     let info = here.open_file("spot.obj", SPOT).expect("spot loads");
+    // (A reader warms up before the file comes; the read is the same after.)
+    warm_reader(1);
     let packed = read_mesh("spot.obj", SPOT).expect("spot reads");
+    assert!(
+        read_mesh_steps().starts_with("import "),
+        "{}",
+        read_mesh_steps()
+    );
     let mut read = Handle::new();
     assert_eq!(read.open_read("spot.obj", &packed).expect("opens"), info);
     assert_eq!(read.session_json(), here.session_json());

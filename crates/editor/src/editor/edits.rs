@@ -188,11 +188,8 @@ fn changed_features(
             f.uv_scale = p;
         }
         &FeatureEdit::Direction(d) => {
-            if let Direction::Fixed(v) = d {
-                let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
-                if !(n.is_finite() && n > 1e-12) {
-                    return Err(bad());
-                }
+            if d.length().is_some_and(|n| !(n.is_finite() && n > 1e-12)) {
+                return Err(bad());
             }
             f.direction = d;
         }

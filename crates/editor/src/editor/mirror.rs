@@ -177,6 +177,7 @@ impl Editor {
         };
         let mut image = f.clone();
         image.stroke = self.on_grid(points);
+        image.direction = m.direction(f.direction);
         // A drawn (asymmetric) profile turns round where the image runs across the other way.
         if let Some((true, _, _)) = self
             .streamlines

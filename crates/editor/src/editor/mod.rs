@@ -203,8 +203,14 @@ impl Default for Editor {
 
 /// Reads a mesh file for [`Editor::open_packed`] (on another thread than the editor's): the
 /// import, the [`MAX_OPEN_TRIANGLES`] cap and the mesh check, as [`Editor::open_file`] does them.
-pub fn read_packed(name: &str, bytes: &[u8]) -> Result<Vec<u8>, EditorError> {
-    Document::read_packed(name, bytes, MAX_OPEN_TRIANGLES).map_err(|e| EditorError(e.to_string()))
+/// `steps` gets how long each step took (ms).
+pub fn read_packed(
+    name: &str,
+    bytes: &[u8],
+    steps: &mut Vec<(&'static str, f64)>,
+) -> Result<Vec<u8>, EditorError> {
+    Document::read_packed(name, bytes, MAX_OPEN_TRIANGLES, steps)
+        .map_err(|e| EditorError(e.to_string()))
 }
 
 impl Editor {

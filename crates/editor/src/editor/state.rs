@@ -367,10 +367,9 @@ pub fn typescript_bindings() -> String {
 /// How [`FeatureState::direction`] names a direction.
 fn direction_name(d: streamform_solver::feature::Direction) -> &'static str {
     use streamform_solver::feature::Direction;
-    let Direction::Fixed(v) = d else {
+    let (Direction::Fixed(v), Some(n)) = (d, d.length()) else {
         return "normal";
     };
-    let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
     if !(n.is_finite() && n > 0.0) {
         return "fixed";
     }

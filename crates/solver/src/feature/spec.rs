@@ -25,6 +25,16 @@ pub enum Direction {
     Fixed([f64; 3]),
 }
 
+impl Direction {
+    /// The length of a fixed direction; `None` for the surface normal.
+    pub fn length(self) -> Option<f64> {
+        match self {
+            Direction::Normal => None,
+            Direction::Fixed(v) => Some(v.iter().map(|x| x * x).sum::<f64>().sqrt()),
+        }
+    }
+}
+
 /// An editing stroke and its settings, in terms of the streamline design (so a changed design
 /// re-flows it).
 #[derive(Debug, Clone, PartialEq)]

@@ -425,12 +425,208 @@ pub(crate) fn push_polygon(
 
 /// Parses a float token; accepts what Rust's parser accepts (also `nan`, `inf`: validation reports those).
 pub(crate) fn parse_f64(tok: &str) -> Option<f64> {
-    tok.parse::<f64>().ok()
+    plain_decimal(tok.as_bytes()).or_else(|| tok.parse::<f64>().ok())
+}
+
+/// An OBJ-style vertex reference: an integer (negative: counted back from the last vertex)
+/// before any `/`. `None` when it is not one.
+pub(crate) fn parse_index(tok: &str) -> Option<i64> {
+    let b = tok.as_bytes();
+    let end = b.iter().position(|&c| c == b'/').unwrap_or(b.len());
+    let (negative, digits) = match &b[..end] {
+        [b'-', rest @ ..] => (true, rest),
+        [b'+', rest @ ..] => (false, rest),
+        all => (false, all),
+    };
+    if digits.is_empty() || digits.len() > 18 || !digits.iter().all(u8::is_ascii_digit) {
+        return None;
+    }
+    let n = digits
+        .iter()
+        .fold(0i64, |n, &d| 10 * n + i64::from(d - b'0'));
+    Some(if negative { -n } else { n })
+}
+
+/// Powers of ten that are exact in an f64.
+const EXACT_POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// The common case of a mesh file's number (`-0.123456`, `12`, `1.5e-3`) read in one pass: its
+/// digits as an integer `m` and a power of ten `e`. Where `m` is below 2^53 and |e| at most 22
+/// both are exact in an f64, so the one multiply or divide is correctly rounded: the same value
+/// Rust's parser gives (Clinger's fast path). `None` for anything else (more digits, a large
+/// exponent, `nan`, a malformed token), which the full parser then reads.
+fn plain_decimal(b: &[u8]) -> Option<f64> {
+    let (negative, mut i) = match b.first()? {
+        b'-' => (true, 1),
+        b'+' => (false, 1),
+        _ => (false, 0),
+    };
+    // (At most 19 digits: no overflow, and no 128-bit multiply for an overflow check.)
+    let (mut m, mut e, mut digits) = (0u64, 0i32, 0usize);
+    let mut digit = |m: &mut u64, d: u8| -> Option<()> {
+        digits += 1;
+        (digits <= 19).then(|| *m = 10 * *m + u64::from(d - b'0'))
+    };
+    while i < b.len() && b[i].is_ascii_digit() {
+        digit(&mut m, b[i])?;
+        i += 1;
+    }
+    if i < b.len() && b[i] == b'.' {
+        i += 1;
+        while i < b.len() && b[i].is_ascii_digit() {
+            digit(&mut m, b[i])?;
+            e -= 1;
+            i += 1;
+        }
+    }
+    if digits == 0 {
+        return None;
+    }
+    if i < b.len() && (b[i] == b'e' || b[i] == b'E') {
+        i += 1;
+        let sign = match b.get(i) {
+            Some(b'-') => {
+                i += 1;
+                -1
+            }
+            Some(b'+') => {
+                i += 1;
+                1
+            }
+            _ => 1,
+        };
+        let from = i;
+        let mut x = 0i32;
+        while i < b.len() && b[i].is_ascii_digit() && i - from < 4 {
+            x = 10 * x + i32::from(b[i] - b'0');
+            i += 1;
+        }
+        if i == from {
+            return None;
+        }
+        e += sign * x;
+    }
+    if i != b.len() || m > 1 << 53 {
+        return None;
+    }
+    let v = m as f64;
+    let v = if m == 0 {
+        0.0
+    } else if (0..=22).contains(&e) {
+        v * EXACT_POW10[e as usize]
+    } else if (-22..0).contains(&e) {
+        v / EXACT_POW10[(-e) as usize]
+    } else {
+        return None;
+    };
+    Some(if negative { -v } else { v })
 }
 
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+
+    #[test]
+    fn vertex_references_read_as_integers_before_any_slash() {
+        for t in [
+            "1",
+            "-1",
+            "+7",
+            "0",
+            "007",
+            "12/3",
+            "5//2",
+            "-3/1/1",
+            "123456789012345678",
+        ] {
+            let head = t.split('/').next().unwrap_or("");
+            assert_eq!(parse_index(t), head.parse::<i64>().ok(), "{t}");
+        }
+        for t in [
+            "",
+            "/1",
+            "-",
+            "+",
+            "1.5",
+            "1e3",
+            "--1",
+            "x",
+            "1a/2",
+            " 1",
+            "1234567890123456789",
+        ] {
+            assert_eq!(parse_index(t), None, "{t}");
+        }
+    }
+
+    #[test]
+    fn plain_decimals_read_as_rusts_parser_reads_them() {
+        let mut tokens: Vec<String> = [
+            "0",
+            "-0",
+            "+0",
+            "-0.0",
+            "1",
+            "-1",
+            "0.1",
+            ".5",
+            "5.",
+            "-.5",
+            "1e5",
+            "1E-5",
+            "2.5e+3",
+            "123456789012345678",
+            "9007199254740993",
+            "0.30000000000000004",
+            "1e22",
+            "1e23",
+            "1e-22",
+            "1e-23",
+            "4.9406564584124654e-324",
+            "1e400",
+            "00012.5000",
+            "1e0009",
+        ]
+        .iter()
+        .map(|t| t.to_string())
+        .collect();
+        // Coordinates as files write them: fixed decimals and scientific, many magnitudes.
+        let mut x = 0.1234567f64;
+        for k in 0..4000 {
+            x = (x * 7.31 + 0.377).fract() * 10f64.powi(k % 9 - 4);
+            let s = if k % 2 == 0 { -x } else { x };
+            tokens.push(format!("{s:.6}"));
+            tokens.push(format!("{s}"));
+            tokens.push(format!("{s:e}"));
+            tokens.push(format!("{:.3e}", s * 1e-30));
+        }
+        for t in &tokens {
+            let want = t.parse::<f64>().ok();
+            assert_eq!(
+                parse_f64(t).map(f64::to_bits),
+                want.map(f64::to_bits),
+                "{t}"
+            );
+        }
+        // Six decimals (as mesh files write them) take the fast path; what it does not read (17
+        // digits, exponents past 22) falls through to the full parser.
+        let fast = |t: &String| plain_decimal(t.as_bytes()).is_some();
+        assert!(tokens.iter().skip(24).step_by(4).all(fast));
+        assert!(!tokens.iter().skip(27).step_by(4).any(fast));
+        for t in [
+            "", "-", ".", "e5", "1e", "1e+", "1.2.3", "1-2", "nan", "inf", "0x10", "1_0", " 1",
+        ] {
+            assert_eq!(plain_decimal(t.as_bytes()), None, "{t}");
+            assert_eq!(
+                parse_f64(t).map(f64::to_bits),
+                t.parse::<f64>().ok().map(f64::to_bits),
+                "{t}"
+            );
+        }
+    }
     use crate::mesh::TriMesh;
 
     /// A small closed mesh with f32-exact coordinates (so STL and GLB round trips are exact too).

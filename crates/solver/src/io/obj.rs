@@ -2,7 +2,7 @@
 
 use std::fmt::Write;
 
-use super::{excerpt, parse_f64, push_polygon, ImportError, MAX_VERTICES};
+use super::{excerpt, parse_f64, parse_index, push_polygon, ImportError, MAX_VERTICES};
 use crate::mesh::TriMesh;
 
 const F: &str = "OBJ";
@@ -15,8 +15,18 @@ pub(super) fn read(bytes: &[u8]) -> Result<TriMesh, ImportError> {
             "not a text file (invalid UTF-8)",
         )
     })?;
-    let mut positions: Vec<[f64; 3]> = Vec::new();
-    let mut faces: Vec<[u32; 3]> = Vec::new();
+    // (Room for the records counted first: a large mesh's arrays then grow in one piece.)
+    let (mut v_lines, mut f_lines) = (0usize, 0usize);
+    let mut line_start = true;
+    for pair in bytes.windows(2) {
+        if line_start && pair[1] == b' ' {
+            v_lines += usize::from(pair[0] == b'v');
+            f_lines += usize::from(pair[0] == b'f');
+        }
+        line_start = pair[0] == b'\n';
+    }
+    let mut positions: Vec<[f64; 3]> = Vec::with_capacity(v_lines.min(MAX_VERTICES));
+    let mut faces: Vec<[u32; 3]> = Vec::with_capacity(f_lines);
     let mut poly: Vec<u32> = Vec::with_capacity(8);
     for (ln, line) in text.lines().enumerate() {
         let ln = ln + 1;
@@ -40,8 +50,7 @@ pub(super) fn read(bytes: &[u8]) -> Result<TriMesh, ImportError> {
             Some("f") => {
                 poly.clear();
                 for t in toks {
-                    let idx = t.split('/').next().unwrap_or("");
-                    let i: i64 = idx.parse().map_err(|_| {
+                    let i = parse_index(t).ok_or_else(|| {
                         ImportError::syntax(
                             F,
                             ln,

@@ -157,16 +157,20 @@ pub(super) fn validate(mesh: &TriMesh, conn: &Connectivity) -> MeshReport {
         .filter(|p| p.iter().any(|c| c.is_infinite()) && !p.iter().any(|c| c.is_nan()))
         .count();
 
-    let mut sorted: Vec<[u32; 3]> = faces
-        .iter()
-        .map(|f| {
-            let mut s = *f;
-            s.sort_unstable();
-            s
+    // A face with the same corners as an earlier one is a duplicate (k copies: k - 1). Faces
+    // with the same corners have the same edges, so the earlier one is among the faces of the
+    // face's first edge.
+    let corners = |f: usize| {
+        let mut s = faces[f];
+        s.sort_unstable();
+        s
+    };
+    let duplicate_faces = (0..faces.len())
+        .filter(|&f| {
+            conn.edge_faces(EdgeId(conn.face_edges()[f][0]))
+                .any(|g| (g.0 as usize) < f && corners(g.0 as usize) == corners(f))
         })
-        .collect();
-    sorted.sort_unstable();
-    let duplicate_faces = sorted.windows(2).filter(|w| w[0] == w[1]).count();
+        .count();
 
     let mut non_manifold_edges = 0;
     let mut inconsistent_edges = 0;
@@ -181,11 +185,10 @@ pub(super) fn validate(mesh: &TriMesh, conn: &Connectivity) -> MeshReport {
                 boundary_vertex[b as usize] = true;
             }
             2 => {
-                let dirs: Vec<bool> = conn
+                let mut dirs = conn
                     .edge_faces(id)
-                    .map(|f| runs_forward(faces[f.0 as usize], a, b))
-                    .collect();
-                if dirs[0] == dirs[1] {
+                    .map(|f| runs_forward(faces[f.0 as usize], a, b));
+                if dirs.next() == dirs.next() {
                     inconsistent_edges += 1;
                 }
             }
@@ -304,6 +307,23 @@ mod tests {
         assert_eq!(r.non_finite_vertices, 1);
         assert!(!r.is_disc && !r.is_closed && r.genus.is_none());
         assert!(r.problems.len() >= 5, "{:?}", r.problems);
+    }
+
+    #[test]
+    fn duplicates_count_every_copy_after_the_first_in_any_corner_order() {
+        let p = grid(2).positions().to_vec();
+        let f = vec![
+            [0, 1, 4],
+            [4, 0, 1], // the first again, turned
+            [1, 0, 4], // and flipped
+            [1, 2, 5],
+            [2, 2, 5], // degenerate
+            [5, 2, 2], // the same degenerate corners
+            [2, 5, 5], // other corners: not a copy
+            [3, 4, 7],
+        ];
+        let m = TriMesh::new(p, f).expect("valid indices");
+        assert_eq!(m.validate().duplicate_faces, 3);
     }
 
     #[test]
