@@ -383,6 +383,23 @@ test("painting a region, showing the field and drawing a cross-section profile",
   await drag(page, [[cx - 20, cy + 5], [cx - 18, cy + 60], [cx - 20, cy + 115]]);
   assert.equal((await state(page)).strokes, 1);
   await settle(page);
+  // Details shows the design's angle mismatch (paper Fig. 4): the means, and a histogram with
+  // the u shares above the line and the v shares below.
+  await page.locator("[data-testid=details] summary").click();
+  const mm = await page.evaluate(() => ({
+    text: document.querySelector("[data-testid=design-mismatch]").textContent,
+    u: document.querySelectorAll("[data-testid=mismatch-histogram] rect[data-family=u]").length,
+    v: document.querySelectorAll("[data-testid=mismatch-histogram] rect[data-family=v]").length,
+    state: window.streamform.state().mismatch,
+  }));
+  assert.match(mm.text, /^u \d+\.\d°, v \d+\.\d°$/, mm.text);
+  assert.ok(mm.u > 0 && mm.v > 0, `histogram bars: ${mm.u} u, ${mm.v} v`);
+  for (const k of ["u", "v"]) {
+    assert.equal(mm.state[k].length, 46);
+    assert.ok(Math.abs(mm.state[k].reduce((a, b) => a + b, 0) - 1) < 1e-9, `${k} shares sum to 1`);
+  }
+  await page.locator("[data-testid=details]").screenshot({ path: outPath("modeler-mismatch.png") });
+  await page.locator("[data-testid=details] summary").click();
   // The arrows are near-black over the grey surface and its red/blue grid (the page's dark
   // background counts too, the same before and after).
   const countDark = async () => {

@@ -32,6 +32,7 @@ export interface DesignState {
   load_ms: Record<string, number>;
   highlighted_streamline: { family: string; index: number } | null;
   clean_view: boolean;
+  mismatch: { u: number[]; v: number[]; mean_u: number; mean_v: number } | null;
 }
 
 export interface StrokeState {

@@ -28,6 +28,7 @@ function stateOf(app: App | null, banner: Banner, live: DesignState | null) {
     stroke_residual: design?.stroke_residual ?? null,
     singular_vertices: design?.singular_vertices ?? null,
     flipped_triangles: design?.flipped_triangles ?? null,
+    mismatch: design?.mismatch ?? null,
     has_region: design?.has_region ?? false,
     shown_strokes: live?.shown_strokes ?? 0,
     can_undo: design?.can_undo ?? false,

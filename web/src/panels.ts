@@ -108,6 +108,7 @@ export function showDesign(app: App): void {
   }
   $<HTMLButtonElement>("undo").disabled = !design.can_undo && !app.designs.previous;
   $<HTMLButtonElement>("redo").disabled = !design.can_redo;
+  showMismatch(design.mismatch);
   $("design-features").textContent = String(design.features);
   $("clean-view").setAttribute("aria-pressed", String(design.clean_view));
   showChecklist(app, design);
@@ -124,6 +125,34 @@ export function showDesign(app: App): void {
     ((touchScreen ? TOUCH_HINTS[design.mode] : undefined) ?? HINTS[design.mode] ?? "") +
     (boxDrag ? " · Drag the green box: a side or end sets width or length, inside moves it, the stem sets height" : "") +
     (drawing && !design.live_preview ? " · Large region: the result updates when the stroke ends" : "");
+}
+
+/** The design's angle mismatch (paper Fig. 4): its means, and a histogram of 1-degree bins
+ * from 0 to 45 (the last: 45 and more), u in red above the line and v in blue below, each bar
+ * the share of the region's area (square-root scale, the tallest full height, so that a small
+ * share far out still shows). */
+function showMismatch(m: DesignState["mismatch"]): void {
+  $("design-mismatch").textContent = m ? `u ${m.mean_u.toFixed(1)}°, v ${m.mean_v.toFixed(1)}°` : "–";
+  $("mismatch").hidden = !m;
+  const svg = document.getElementById("mismatch-histogram");
+  if (!svg) return;
+  for (const r of svg.querySelectorAll("rect")) r.remove();
+  if (!m) return;
+  const peak = Math.sqrt(Math.max(1e-12, ...m.u, ...m.v));
+  const bar = (i: number, share: number, up: boolean, color: string) => {
+    const h = (29 * Math.sqrt(Math.max(0, share))) / peak;
+    if (h <= 0) return;
+    const r = document.createElementNS("http://www.w3.org/2000/svg", "rect");
+    r.setAttribute("x", String(5 * i + 0.5));
+    r.setAttribute("width", "4");
+    r.setAttribute("y", String(up ? 30 - h : 30));
+    r.setAttribute("height", String(h));
+    r.setAttribute("fill", color);
+    r.dataset.family = up ? "u" : "v";
+    svg.append(r);
+  };
+  m.u.forEach((s, i) => bar(i, s, true, "#e5493f"));
+  m.v.forEach((s, i) => bar(i, s, false, "#3f6fe5"));
 }
 
 /**

@@ -25,6 +25,14 @@ fn has_type(v: &Value, ty: &str) -> bool {
         "{ family: string; index: number }" => v
             .as_object()
             .is_some_and(|o| o.len() == 2 && o["family"].is_string() && o["index"].is_number()),
+        "{ u: number[]; v: number[]; mean_u: number; mean_v: number }" => {
+            v.as_object().is_some_and(|o| {
+                o.len() == 4
+                    && ["u", "v"].iter().all(|k| has_type(&o[*k], "number[]"))
+                    && o["mean_u"].is_number()
+                    && o["mean_v"].is_number()
+            })
+        }
         "Record<string, number>" => v
             .as_object()
             .is_some_and(|o| o.values().all(Value::is_number)),

@@ -267,6 +267,51 @@ fn a_patch_switched_off_is_left_out_and_back_on_gives_the_same_mesh() {
     assert!((max_z(&h, 0.2, 0.3) - 0.08).abs() < 0.01);
 }
 
+/// The state's mismatch: mean u and v angles (degrees); each histogram checked to hold the
+/// whole area in its 46 bins.
+fn mismatch(h: &Handle) -> (f64, f64) {
+    let m = state(h)["mismatch"].clone();
+    for k in ["u", "v"] {
+        let bins: Vec<f64> = m[k]
+            .as_array()
+            .unwrap_or_else(|| panic!("no {k} histogram: {m}"))
+            .iter()
+            .map(|x| x.as_f64().expect("a share"))
+            .collect();
+        assert_eq!(bins.len(), 46);
+        assert!((bins.iter().sum::<f64>() - 1.0).abs() < 1e-9, "{bins:?}");
+    }
+    let mean = |k: &str| m[k].as_f64().expect("a mean");
+    (mean("mean_u"), mean("mean_v"))
+}
+
+#[test]
+fn the_mismatch_histogram_shows_what_curl_reduction_does() {
+    // Paper Fig. 4: one curved u stroke on a square. Without the curl reduction the v
+    // streamlines turn much further from the field (u a little less), the two together further.
+    let arc: Vec<[f64; 3]> = (0..=20)
+        .map(|k| {
+            let a = 0.3 + 0.05 * k as f64;
+            [0.5 + 0.4 * a.cos(), -0.2 + 0.8 * a.sin(), 0.0]
+        })
+        .collect();
+    let mut h = grid();
+    let s = json!({"version": 1, "region": "all", "strokes": [{"family": "u", "points": arc}]});
+    h.load_session(&s.to_string()).expect("loads");
+    let on = mismatch(&h);
+    h.patch("curl-off", 1, "");
+    let off = mismatch(&h);
+    let why = format!("mean (u, v) degrees: {on:?} with curl reduction, {off:?} without");
+    assert!(off.1 > 1.8 * on.1, "{why}");
+    assert!(off.0 + off.1 > 1.2 * (on.0 + on.1), "{why}");
+    assert!(h.undo());
+    assert_eq!(
+        mismatch(&h),
+        on,
+        "undo brings the design and its histogram back"
+    );
+}
+
 #[test]
 fn curl_reduction_is_a_setting_of_each_patch() {
     let mut h = grid();

@@ -49,7 +49,9 @@ pub use jobs::{
 };
 pub use mirror::MirrorAxis;
 pub use patches::PatchState;
-pub use state::{typescript_bindings, typescript_fields, DesignState, FeatureState, StrokeState};
+pub use state::{
+    typescript_bindings, typescript_fields, DesignState, FeatureState, MismatchState, StrokeState,
+};
 pub use tools::Mode;
 pub use view::view_problem;
 pub use views::{HighlightedStreamline, HOVER_PX, TURN_MS};

@@ -77,6 +77,24 @@ pub struct DesignState {
     pub highlighted_streamline: Option<HighlightedStreamline>,
     /// Whether the clean view is on (grid and overlays hidden).
     pub clean_view: bool,
+    /// The angle mismatch of the design on display (paper Fig. 4), once it is solved.
+    pub mismatch: Option<MismatchState>,
+}
+
+/// How far the streamlines turn from the guidance field (paper Fig. 4): per face, the angle
+/// between grad u and the field's direction, and between grad v and that direction turned a
+/// quarter in the face; area-weighted over the region.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MismatchState {
+    /// Share of the region's area per 1-degree bin of the u angle, from 0 to 45 degrees (the
+    /// last bin: 45 and more).
+    pub u: Vec<f64>,
+    /// The same for v.
+    pub v: Vec<f64>,
+    /// Area-weighted mean of the u angle (degrees).
+    pub mean_u: f64,
+    /// Area-weighted mean of the v angle (degrees).
+    pub mean_v: f64,
 }
 
 /// A constraint stroke in the panel's list.
@@ -173,6 +191,12 @@ impl Editor {
                 .collect(),
             highlighted_streamline: self.highlighted_streamline(),
             clean_view: self.clean_view,
+            mismatch: q.map(|q| MismatchState {
+                u: q.angle_u.histogram.clone(),
+                v: q.angle_v.histogram.clone(),
+                mean_u: q.angle_u.mean,
+                mean_v: q.angle_v.mean,
+            }),
         }
     }
 
@@ -292,7 +316,11 @@ const DESIGN_STATE_TS: &[(&str, &str)] = &[
         "{ family: string; index: number } | null",
     ),
     ("clean_view", "boolean"),
+    ("mismatch", MISMATCH_TS),
 ];
+
+/// The TypeScript type of [`DesignState::mismatch`].
+const MISMATCH_TS: &str = "{ u: number[]; v: number[]; mean_u: number; mean_v: number } | null";
 
 /// The TypeScript type of each field of [`StrokeState`].
 const STROKE_STATE_TS: &[(&str, &str)] = &[

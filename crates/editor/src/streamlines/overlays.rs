@@ -177,6 +177,99 @@ fn carried_on(
     out
 }
 
+/// The edited mesh's faces with whether each is a region face (they come after the others).
+pub(crate) fn flagged_faces(e: &Edited) -> Vec<([u32; 3], bool)> {
+    let outside = e
+        .mesh
+        .face_count()
+        .saturating_sub(e.region_mesh.face_count());
+    (e.mesh.faces().iter().enumerate())
+        .map(|(k, &t)| (t, k >= outside))
+        .collect()
+}
+
+/// A point on a mesh edge: `s` of the way from vertex `a` to vertex `b`.
+pub(crate) type EdgePoint = (u32, u32, f64);
+
+/// Where an [`EdgePoint`] lies with the vertices at `positions` (None: a vertex is not there).
+pub(crate) fn edge_point(positions: &[[f64; 3]], (a, b, s): EdgePoint) -> Option<[f64; 3]> {
+    let (pa, pb) = (positions.get(a as usize)?, positions.get(b as usize)?);
+    Some([0, 1, 2].map(|k| pa[k] + (pb[k] - pa[k]) * s))
+}
+
+/// The outline of a region on a mesh (`faces`, with whether each is a region face) as the
+/// display draws a region's edge: where the region flag ([`region_flags`], linear across each
+/// triangle) crosses [`REGION_CUT`], a smooth line through the triangles, and the region's
+/// edges on the mesh's own boundary. Segments, in no order, their ends as points on the mesh's
+/// edges (so that they can be placed on a later surface that kept the vertices' numbers).
+pub(crate) fn region_outline(
+    positions: &[[f64; 3]],
+    faces: &[([u32; 3], bool)],
+) -> Vec<[EdgePoint; 2]> {
+    let n = positions.len();
+    if faces
+        .iter()
+        .any(|(t, _)| t.iter().any(|&v| v as usize >= n))
+    {
+        return Vec::new();
+    }
+    let edge = Edge::of(n, faces);
+    let flag = region_flags(positions, faces, &edge);
+    let key = |a: u32, b: u32| (a.min(b), a.max(b));
+    // Where the flag crosses the cut on edge (lo, hi) (from the lower vertex number, so that
+    // both faces find the same point).
+    let crossing = |(lo, hi): (u32, u32)| {
+        let (fl, fh) = (flag[lo as usize], flag[hi as usize]);
+        (lo, hi, f64::from((REGION_CUT - fl) / (fh - fl)))
+    };
+    let mut out = Vec::new();
+    let mut outside_edges = std::collections::HashSet::new();
+    for &f in &edge.near {
+        let (t, inside) = faces[f];
+        let mut cut = Vec::with_capacity(2);
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            if !inside {
+                outside_edges.insert(key(a, b));
+            }
+            if (flag[a as usize] >= REGION_CUT) != (flag[b as usize] >= REGION_CUT) {
+                cut.push(crossing(key(a, b)));
+            }
+        }
+        // (Where the flag is at the cut at a vertex, a face that only touches the line there
+        // gives it no segment.)
+        if let [p, q] = cut[..] {
+            if edge_point(positions, p) != edge_point(positions, q) {
+                out.push([p, q]);
+            }
+        }
+    }
+    // The region's edges that no other face of the mesh has (on the mesh's boundary), as far as
+    // the flag is above the cut: they close the line where it meets the mesh's boundary.
+    let mut region_edges: HashMap<(u32, u32), u32> = HashMap::new();
+    for (t, _) in faces.iter().filter(|f| f.1) {
+        for k in 0..3 {
+            *region_edges.entry(key(t[k], t[(k + 1) % 3])).or_default() += 1;
+        }
+    }
+    for ((lo, hi), count) in region_edges {
+        if count != 1 || outside_edges.contains(&(lo, hi)) {
+            continue;
+        }
+        let cut = crossing((lo, hi));
+        match (
+            flag[lo as usize] >= REGION_CUT,
+            flag[hi as usize] >= REGION_CUT,
+        ) {
+            (true, true) => out.push([(lo, hi, 0.0), (lo, hi, 1.0)]),
+            (true, false) => out.push([(lo, hi, 0.0), cut]),
+            (false, true) => out.push([cut, (lo, hi, 1.0)]),
+            (false, false) => {}
+        }
+    }
+    out
+}
+
 /// The region flag per vertex of `faces` (with whether each is a region face), for a smooth
 /// edge: first the share of the vertex's angle that the region's faces take (1 inside, 0
 /// outside), then each vertex's mean with the mean of its neighbours (a blur of one edge).
@@ -234,14 +327,7 @@ impl Streamlines {
         let (Some(_), Some(e)) = (&self.region, &self.edited) else {
             return Display::plain(base);
         };
-        // The region's faces come after the others in the edited mesh.
-        let outside = e
-            .mesh
-            .face_count()
-            .saturating_sub(e.region_mesh.face_count());
-        let faces: Vec<([u32; 3], bool)> = (e.mesh.faces().iter().enumerate())
-            .map(|(k, &t)| (t, k >= outside))
-            .collect();
+        let faces = flagged_faces(e);
         Display::of_region(e.mesh.positions(), &faces, e).unwrap_or_else(|| Display::plain(base))
     }
 

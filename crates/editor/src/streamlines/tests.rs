@@ -734,6 +734,63 @@ fn turning(segments: &[[DVec3; 2]]) -> (f64, f64) {
 }
 
 #[test]
+fn a_region_outline_is_the_smooth_edge_and_closes_along_the_mesh_boundary() {
+    let m = streamform_solver::geometry::unit_grid(24, 0.0);
+    let h = 1.0 / 24.0;
+    let round = |c: DVec3, r: f64| -> Vec<([u32; 3], bool)> {
+        (m.faces().iter())
+            .map(|&t| {
+                let mid = t
+                    .iter()
+                    .map(|&v| DVec3::from_array(m.positions()[v as usize]))
+                    .sum::<DVec3>()
+                    / 3.0;
+                (t, (mid - c).length() < r)
+            })
+            .collect()
+    };
+    // Inside the mesh: one smooth loop at the region's edge (whole triangles: a staircase).
+    let placed = |faces: &[([u32; 3], bool)]| -> Vec<[DVec3; 2]> {
+        (region_outline(m.positions(), faces).iter())
+            .map(|s| {
+                s.map(|p| DVec3::from_array(edge_point(m.positions(), p).expect("on the mesh")))
+            })
+            .collect()
+    };
+    let inside = placed(&round(DVec3::new(0.5, 0.5, 0.0), 0.3));
+    let (turns, sharpest) = turning(&inside);
+    assert!(
+        turns < 1.3 && sharpest < 40.0,
+        "{turns} turns, sharpest {sharpest} degrees"
+    );
+    for q in inside.iter().flatten() {
+        let r = (*q - DVec3::new(0.5, 0.5, 0.0)).length();
+        assert!((0.3 - 2.0 * h..0.3 + 1.5 * h).contains(&r), "{r}");
+    }
+    // Round a corner of the mesh: closed along the mesh's two sides.
+    let segments = placed(&round(DVec3::ZERO, 0.5));
+    // (Closed: `turning` checks that every point joins two segments.)
+    turning(&segments);
+    // Inside the mesh the line bends gently (whole triangles: 90 degrees at every step); the
+    // corners are where it meets the mesh's sides.
+    let key = |p: DVec3| p.to_array().map(|c| (c * 1e9).round() as i64);
+    let mut ends: std::collections::HashMap<[i64; 3], (DVec3, Vec<DVec3>)> = Default::default();
+    for &[a, b] in &segments {
+        ends.entry(key(a)).or_insert((a, Vec::new())).1.push(b);
+        ends.entry(key(b)).or_insert((b, Vec::new())).1.push(a);
+    }
+    for (p, next) in ends.values().filter(|(p, _)| p.x > 1e-9 && p.y > 1e-9) {
+        let angle = (*p - next[0]).angle_between(next[1] - *p).to_degrees();
+        assert!(angle < 30.0, "a turn of {angle} degrees at {p:?}");
+    }
+    let on_sides = segments
+        .iter()
+        .filter(|s| s.iter().all(|p| p.x.abs() < 1e-12) || s.iter().all(|p| p.y.abs() < 1e-12))
+        .count();
+    assert!(on_sides >= 20, "{on_sides} segments along the mesh's sides");
+}
+
+#[test]
 fn the_region_edge_is_a_smooth_line_through_the_triangles_not_their_staircase() {
     let m = streamform_solver::geometry::unit_grid(24, 0.0);
     let mut s = Streamlines::default();
