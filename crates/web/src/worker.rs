@@ -51,6 +51,15 @@ pub fn read_mesh(name: &str, bytes: &[u8]) -> Result<Vec<u8>, JsError> {
 /// the time.
 #[wasm_bindgen]
 pub fn warm_reader(times: u32) {
+    static OBJ: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    let obj = OBJ.get_or_init(warm_mesh);
+    for _ in 0..times {
+        let _ = streamform_editor::read_packed("warm.obj", obj.as_bytes(), &mut Vec::new());
+    }
+}
+
+/// The OBJ text [`warm_reader`] reads (made once).
+fn warm_mesh() -> String {
     let n = 120;
     let mut obj = String::new();
     for j in 0..=n {
@@ -69,9 +78,7 @@ pub fn warm_reader(times: u32) {
             obj += &format!("f {a} {b} {c}\nf {a} {c} {d}\n");
         }
     }
-    for _ in 0..times {
-        let _ = streamform_editor::read_packed("warm.obj", obj.as_bytes(), &mut Vec::new());
-    }
+    obj
 }
 
 thread_local! {

@@ -13,7 +13,7 @@ use streamform_solver::TriMesh;
 
 use super::display::{push_polyline, LineVertex};
 use super::Editor;
-use crate::streamlines::{edge_point, flagged_faces, region_outline, Display};
+use crate::streamlines::{edge_point, Display};
 
 /// The colour of the other patches' region outlines.
 const OUTLINE: [f32; 3] = [0.62, 0.62, 0.66];
@@ -46,8 +46,9 @@ impl Editor {
 
     /// The other patches' region outlines on `shown` (the mesh on display), as line segments:
     /// each applied patch before the active one, and the later ones when `whole`. An outline is
-    /// the smooth line the active region's edge is drawn as ([`region_outline`]), or the
-    /// region's edges where later patches changed some of its faces.
+    /// the smooth line the active region's edge is drawn as
+    /// ([`crate::streamlines::Streamlines::outline`]), or the region's edges where a point of
+    /// it is not on `shown`.
     pub(super) fn outlines(&self, shown: &TriMesh, whole: bool) -> Vec<LineVertex> {
         let mut lines = Vec::new();
         let pos = shown.positions();
@@ -58,13 +59,10 @@ impl Editor {
             let Some(e) = s.streamlines.edited() else {
                 continue;
             };
-            // The outline on the patch's own result (its region's faces come last there), its
-            // points placed on `shown` by vertex number; where a point's vertices are not
-            // there, the region's edges instead.
-            let faces = flagged_faces(e);
-            let smooth: Option<Vec<[[f64; 3]; 2]>> = region_outline(e.mesh.positions(), &faces)
-                .into_iter()
-                .map(|[a, b]| Some([edge_point(pos, a)?, edge_point(pos, b)?]))
+            // The outline on the patch's own result, its points placed on `shown` by vertex
+            // number; where a point's vertices are not there, the region's edges instead.
+            let smooth: Option<Vec<[[f64; 3]; 2]>> = (s.streamlines.outline().iter())
+                .map(|&[a, b]| Some([edge_point(pos, a)?, edge_point(pos, b)?]))
                 .collect();
             if let Some(segments) = smooth.filter(|s| !s.is_empty()) {
                 for [a, b] in segments {

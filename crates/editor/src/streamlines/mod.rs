@@ -23,7 +23,7 @@ mod overlays;
 mod regions;
 
 pub use feature_box::{box_contains, BoxEdge, MAX_BOX_OFFSET};
-pub(crate) use overlays::{edge_point, flagged_faces, region_outline};
+pub(crate) use overlays::edge_point;
 pub use overlays::{Display, REGION_CUT};
 use regions::{matching_region, remote_features, take_provided, take_solved};
 
@@ -140,6 +140,9 @@ pub struct Streamlines {
     large: bool,
     /// The region set, selected here without a solver (see `large`).
     region_only: Option<Region>,
+    /// The edited result's region outline ([`Streamlines::outline`]), found when first asked
+    /// for after `edited` changed.
+    outline: std::cell::OnceCell<Vec<[overlays::EdgePoint; 2]>>,
 }
 
 /// An edited region's mesh and (u,v).
@@ -312,7 +315,7 @@ impl Streamlines {
             self.design_strokes = strokes.clone();
             self.design_preview = preview;
         }
-        self.edited = Some(edited);
+        self.set_edited(Some(edited));
         if keep {
             self.strokes = strokes;
             self.features = features;

@@ -331,6 +331,23 @@ impl Streamlines {
         Display::of_region(e.mesh.positions(), &faces, e).unwrap_or_else(|| Display::plain(base))
     }
 
+    /// The region outline of the edited result ([`region_outline`] on its mesh), found once
+    /// per result: the other patches' outlines are drawn with every change of the active one.
+    /// Empty without a result.
+    pub(crate) fn outline(&self) -> &[[EdgePoint; 2]] {
+        let Some(e) = &self.edited else {
+            return &[];
+        };
+        self.outline
+            .get_or_init(|| region_outline(e.mesh.positions(), &flagged_faces(e)))
+    }
+
+    /// Puts `edited` on display (its outline is found again when asked for).
+    pub(super) fn set_edited(&mut self, edited: Option<Edited>) {
+        self.edited = edited;
+        self.outline.take();
+    }
+
     /// Whether every point is near enough to the model to be a stroke sample (true without a
     /// region: nothing to check against yet).
     pub fn lies_on_surface(&self, points: &[[f64; 3]]) -> bool {

@@ -270,7 +270,7 @@ impl Streamlines {
         self.design = Some(design);
         self.design_strokes = strokes.clone();
         self.design_preview = false;
-        self.edited = Some(edited);
+        self.set_edited(Some(edited));
         self.kept_surface = None;
         let held = self.holds_mesh(mesh);
         match prepared {
@@ -316,7 +316,7 @@ impl Streamlines {
         self.design = None;
         self.design_strokes.clear();
         self.design_preview = false;
-        self.edited = None;
+        self.set_edited(None);
         self.kept_surface = None;
         self.quality = None;
         self.pending_region = None;
@@ -364,6 +364,7 @@ impl Streamlines {
             let (full, map) = feature::compose::compose(mesh, solver.region(), &e.region_mesh);
             e.mesh = full;
             e.region_to_full = map;
+            self.outline.take();
         }
         self.provided_edit = None;
         self.pending_region = None;

@@ -1,3 +1,4 @@
+use super::overlays::region_outline;
 use super::*;
 use streamform_solver::feature::Profile;
 use streamform_solver::geometry::ray_cast;
@@ -841,4 +842,34 @@ fn the_region_edge_is_a_smooth_line_through_the_triangles_not_their_staircase() 
             }
         }
     }
+}
+
+#[test]
+fn the_kept_outline_follows_the_result_on_display() {
+    let m = streamform_solver::geometry::unit_grid(24, 0.0);
+    let mut s = Streamlines::default();
+    assert!(s.outline().is_empty(), "no result, no outline");
+    let fresh = |s: &Streamlines| {
+        let e = s.edited().expect("edited");
+        region_outline(e.mesh.positions(), &overlays::flagged_faces(e))
+    };
+    let mut outlines = Vec::new();
+    for radius in [0.3, 0.2] {
+        let spec = RegionSpec::Geodesic {
+            seed: [0.5, 0.5, 0.0],
+            radius,
+        };
+        s.set_region(&m, &spec).expect("region");
+        s.solve_with(Some(StrokeInput {
+            family: Family::U,
+            points: vec![[0.45, 0.4, 0.0], [0.47, 0.6, 0.0]],
+        }))
+        .expect("solves");
+        assert!(!s.outline().is_empty());
+        assert_eq!(s.outline(), &fresh(&s)[..], "radius {radius}");
+        outlines.push(s.outline().to_vec());
+    }
+    assert_ne!(outlines[0], outlines[1], "a new region, a new outline");
+    s.clear();
+    assert!(s.outline().is_empty());
 }
