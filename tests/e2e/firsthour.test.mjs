@@ -46,8 +46,11 @@ test("Along turns to the highlighted streamline's side; a feature drawn there la
   assert.ok(front.length >= 2, "stroke 0 is on screen");
   // (A point of its upper part, away from the v stroke across it.)
   const onIt = front[Math.floor(front.length / 4)];
-  assert.deepEqual(await hoverAt(page, onIt), { family: "u", index: 0 });
-  assert.equal(await hoverAt(page, [onIt[0] + 50, onIt[1]]), null, "half-way to the other u stroke: none");
+  assert.deepEqual(await hoverAt(page, onIt), { family: "u", index: 0, line: null });
+  // Half-way to the other u stroke: the grid's streamline there, not a stroke.
+  const between = await hoverAt(page, [onIt[0] + 50, onIt[1]]);
+  assert.ok(between && between.index === null && Number.isInteger(between.line), JSON.stringify(between));
+  await page.screenshot({ path: outPath("firsthour-gridline.png") });
   await hoverAt(page, onIt);
   await page.screenshot({ path: outPath("firsthour-highlight.png") });
 
@@ -72,7 +75,7 @@ test("Along turns to the highlighted streamline's side; a feature drawn there la
   const a = side[Math.floor(n * 0.35)];
   const b = side[Math.floor(n * 0.65)];
   const inside = (p) => [p[0] - 3 * out, p[1]];
-  assert.deepEqual(await hoverAt(page, inside(a)), { family: "u", index: 0 }, "highlighted before the press");
+  assert.deepEqual(await hoverAt(page, inside(a)), { family: "u", index: 0, line: null }, "highlighted before the press");
   const peak = [(a[0] + b[0]) / 2 + 45 * out, (a[1] + b[1]) / 2];
   await drag(page, [inside(a), [a[0] + 25 * out, a[1] + (peak[1] - a[1]) * 0.4], peak, [b[0] + 25 * out, b[1] - (b[1] - peak[1]) * 0.4], inside(b)]);
   await settle(page);

@@ -30,7 +30,7 @@ export interface DesignState {
   solving: boolean;
   features_ms: number | null;
   load_ms: Record<string, number>;
-  highlighted_streamline: { family: string; index: number } | null;
+  highlighted_streamline: { family: string; index: number | null; line: number | null } | null;
   clean_view: boolean;
   mismatch: { u: number[]; v: number[]; mean_u: number; mean_v: number } | null;
 }

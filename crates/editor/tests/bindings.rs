@@ -10,7 +10,7 @@ use streamform_editor::editor::{typescript_bindings, typescript_fields};
 
 /// Whether a JSON value has a TypeScript type of the bindings' vocabulary.
 fn has_type(v: &Value, ty: &str) -> bool {
-    ty.split(" | ").any(|t| match t {
+    alternatives(ty).into_iter().any(|t| match t {
         "number" => v.is_number(),
         "boolean" => v.is_boolean(),
         "string" => v.is_string(),
@@ -22,9 +22,16 @@ fn has_type(v: &Value, ty: &str) -> bool {
         "[number, number, number]" => v
             .as_array()
             .is_some_and(|a| a.len() == 3 && a.iter().all(Value::is_number)),
-        "{ family: string; index: number }" => v
-            .as_object()
-            .is_some_and(|o| o.len() == 2 && o["family"].is_string() && o["index"].is_number()),
+        "{ family: string; index: number | null; line: number | null }" => {
+            v.as_object().is_some_and(|o| {
+                o.len() == 3
+                    && o["family"].is_string()
+                    && ["index", "line"]
+                        .iter()
+                        .all(|k| has_type(&o[*k], "number | null"))
+                    && (o["index"].is_null() != o["line"].is_null())
+            })
+        }
         "{ u: number[]; v: number[]; mean_u: number; mean_v: number }" => {
             v.as_object().is_some_and(|o| {
                 o.len() == 4
@@ -38,6 +45,24 @@ fn has_type(v: &Value, ty: &str) -> bool {
             .is_some_and(|o| o.values().all(Value::is_number)),
         other => panic!("type {other} is not in the bindings' vocabulary"),
     })
+}
+
+/// The alternatives of a union type, split at the `|`s outside braces and brackets.
+fn alternatives(ty: &str) -> Vec<&str> {
+    let (mut out, mut depth, mut from) = (Vec::new(), 0i32, 0);
+    for (i, c) in ty.char_indices() {
+        match c {
+            '{' | '[' | '<' => depth += 1,
+            '}' | ']' | '>' => depth -= 1,
+            '|' if depth == 0 => {
+                out.push(ty[from..i].trim());
+                from = i + 1;
+            }
+            _ => {}
+        }
+    }
+    out.push(ty[from..].trim());
+    out
 }
 
 #[test]

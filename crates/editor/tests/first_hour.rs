@@ -489,3 +489,71 @@ fn the_features_shape_previews_while_it_is_drawn_and_refused_strokes_preview_not
         |j: &str| serde_json::from_str::<serde_json::Value>(j).expect("JSON")["past"].clone();
     assert_eq!(past(&h.history_json()), past(&history));
 }
+
+#[test]
+fn away_from_the_strokes_the_grid_streamline_under_the_pointer_is_highlighted_and_turned_to() {
+    let mut h = grid_with_stroke();
+    h.set_mode("feature").expect("mode");
+    // A third of the way in from the side, far from the stroke down the middle.
+    let (x, y) = h.ed.pixel_of([0.8, 0.5, 0.0]).expect("in view");
+    let hl = hover(&mut h, x, y);
+    assert!(hl["index"].is_null(), "not a stroke: {hl}");
+    let line = hl["line"].as_i64().expect("a line of the grid");
+    let family = hl["family"].as_str().expect("family").to_string();
+    println!("highlighted: {hl}");
+    // Its points are on that line of the grid as the display draws it: the coordinate scaled
+    // as the display scales it is `line / density`.
+    let pts = h.ed.highlighted_points().expect("points").to_vec();
+    let e = h.ed.streamlines().edited().expect("a design");
+    let f = if family == "u" { &e.u } else { &e.v };
+    let range = |x: &[f64]| {
+        let lo = x.iter().copied().fold(f64::INFINITY, f64::min);
+        (lo, x.iter().copied().fold(f64::NEG_INFINITY, f64::max) - lo)
+    };
+    let ((lo, _), r) = (range(f), range(&e.u).1.max(range(&e.v).1));
+    let density = f64::from(h.ed.grid_density());
+    let m = &e.region_mesh;
+    let p = |v: u32| glam::DVec3::from_array(m.positions()[v as usize]);
+    for q in &pts {
+        let q = glam::DVec3::from_array(*q);
+        let (d, value) = (m.faces().iter())
+            .map(|t| {
+                let w =
+                    streamform_solver::geometry::closest_on_triangle(q, p(t[0]), p(t[1]), p(t[2]));
+                let at = p(t[0]) * w[0] + p(t[1]) * w[1] + p(t[2]) * w[2];
+                let value: f64 = (0..3).map(|k| w[k] * f[t[k] as usize]).sum();
+                (at.distance(q), value)
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .expect("faces");
+        assert!(d < 1e-12, "on the region: {d}");
+        let on_grid = (value - lo) / r * density;
+        assert!(
+            (on_grid - line as f64).abs() < 1e-9,
+            "{on_grid} for line {line}"
+        );
+    }
+    // It runs across the grid (u lines along the stroke, down y; v lines across it), and the
+    // pointer is near it on screen.
+    let axis = if family == "u" { 1 } else { 0 };
+    let along: Vec<f64> = pts.iter().map(|q| q[axis]).collect();
+    let (start, span) = range(&along);
+    assert!(
+        start < 0.05 && span > 0.9,
+        "{family}: from side to side: {start} + {span}"
+    );
+    let near = pts
+        .iter()
+        .filter_map(|q| h.ed.pixel_of(*q))
+        .map(|(px, py)| (px - x).hypot(py - y))
+        .fold(f32::INFINITY, f32::min);
+    assert!(near <= 28.0, "{near} px");
+    // Along turns to its side: the eye looks across the line and the grid's normal (z).
+    turn(&mut h, "along").expect("along");
+    let back = h.ed.camera().back();
+    assert!(back[1 - axis].abs() > 0.99, "{back}");
+    // Off the model nothing is highlighted; in Navigate neither.
+    assert!(hover(&mut h, 2.0, 2.0).is_null());
+    h.set_mode("navigate").expect("mode");
+    assert!(hover(&mut h, x, y).is_null());
+}

@@ -152,12 +152,14 @@ impl Editor {
         }
         // The highlighted stroke as drawn, in amber, moved a little towards the eye so it shows
         // over its red or blue line.
-        if let Some(st) = self
-            .highlight
-            .or(self.hovered)
-            .and_then(|i| self.streamlines.strokes().get(i))
-        {
-            let lifted = st.points.iter().map(|p| {
+        let lit = match self.highlight {
+            Some(i) => (self.streamlines.strokes().get(i)).map(|st| &st.points[..]),
+            None => (self.hovered.as_ref())
+                .and_then(|h| self.hover_points(h))
+                .map(|(_, p)| p),
+        };
+        if let Some(points) = lit {
+            let lifted = points.iter().map(|p| {
                 let q = self.toward_eye(DVec3::from_array(*p), 0.004);
                 q.as_vec3().to_array()
             });

@@ -17,6 +17,7 @@ mod command;
 mod display;
 mod edits;
 mod feature_box;
+mod gridline;
 mod jobs;
 mod mirror;
 mod patches;
@@ -129,10 +130,10 @@ pub struct Editor {
     no_selection: bool,
     /// The constraint stroke the pointer is over in the panel's list, drawn highlighted.
     highlight: Option<usize>,
-    /// The constraint stroke the pointer is near on the model (Feature and Section modes),
-    /// drawn highlighted; and the last one it was near (what "along" turns to).
-    hovered: Option<usize>,
-    last_hovered: Option<usize>,
+    /// The streamline the pointer is near on the model (Feature and Section modes), drawn
+    /// highlighted; and the last one it was near (what "along" turns to).
+    hovered: Option<views::Hover>,
+    last_hovered: Option<views::Hover>,
     /// A turn of the view to a named view in progress.
     turn: Option<views::Turn>,
     /// The clean view (see [`Editor::set_clean_view`]).

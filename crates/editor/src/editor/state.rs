@@ -313,7 +313,7 @@ const DESIGN_STATE_TS: &[(&str, &str)] = &[
     ("load_ms", "Record<string, number>"),
     (
         "highlighted_streamline",
-        "{ family: string; index: number } | null",
+        "{ family: string; index: number | null; line: number | null } | null",
     ),
     ("clean_view", "boolean"),
     ("mismatch", MISMATCH_TS),

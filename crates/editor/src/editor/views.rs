@@ -1,13 +1,16 @@
 //! Views a designer asks for instead of orbiting: the six faces of the model's box (front, back,
-//! left, right, top, bottom) and "along", the side view of the constraint stroke under the
-//! pointer (the streamline a feature drawn now would start on), each turned to in an animation
-//! of [`TURN_MS`]. In the Feature and Section modes the stroke nearest the pointer (within
-//! [`HOVER_PX`] on screen) is highlighted before the press.
+//! left, right, top, bottom) and "along", the side view of the streamline under the pointer
+//! (the one a feature drawn now would start on), each turned to in an animation of
+//! [`TURN_MS`]. In the Feature and Section modes the constraint stroke nearest the pointer
+//! (within [`HOVER_PX`] on screen), or else the grid's streamline nearest it, is highlighted
+//! before the press.
 
 use glam::{DVec3, Vec3, Vec4Swizzles};
 use streamform_solver::clock;
 
+use super::gridline::GridLine;
 use super::{Editor, EditorError, Mode};
+use streamform_solver::stroke::Family;
 
 /// How long a turn to a named view takes (ms).
 pub const TURN_MS: f64 = 350.0;
@@ -42,13 +45,26 @@ pub(super) struct Turn {
     start: f64,
 }
 
-/// The streamline highlighted under the pointer: its family and constraint stroke.
+/// The streamline highlighted under the pointer: its family, and the constraint stroke or the
+/// line of the grid it is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub struct HighlightedStreamline {
     /// "u" or "v".
     pub family: &'static str,
-    /// The constraint stroke (0-based, as the stroke list numbers it from 1).
-    pub index: usize,
+    /// The constraint stroke (0-based, as the stroke list numbers it from 1), if it is one.
+    pub index: Option<usize>,
+    /// The grid's line (its coordinate on the grid is `line` over the grid density), if it is
+    /// one.
+    pub line: Option<i64>,
+}
+
+/// What the pointer is near on the model (Feature and Section modes).
+#[derive(Debug, Clone, PartialEq)]
+pub(super) enum Hover {
+    /// A constraint stroke (its number).
+    Stroke(usize),
+    /// A streamline of the grid.
+    Grid(GridLine),
 }
 
 impl Editor {
@@ -136,24 +152,23 @@ impl Editor {
     /// side it looks from now, the model framed, so a feature's profile is drawn above the
     /// stroke as a silhouette.
     fn along_pose(&self) -> Result<Pose, EditorError> {
-        let i = self.hovered.or(self.last_hovered).ok_or_else(|| {
+        let h = self.hovered.as_ref().or(self.last_hovered.as_ref());
+        let h = h.ok_or_else(|| {
             EditorError(
                 "Choose Feature, move the pointer over a streamline (it turns amber), then press \
                  Along."
                     .into(),
             )
         })?;
-        let st = self
-            .streamlines
-            .strokes()
-            .get(i)
+        let (_, points) = self
+            .hover_points(h)
             .ok_or_else(|| EditorError("that streamline is gone".into()))?;
-        let (first, last) = match (st.points.first(), st.points.last()) {
+        let (first, last) = match (points.first(), points.last()) {
             (Some(a), Some(b)) => (DVec3::from_array(*a), DVec3::from_array(*b)),
             _ => return Err(EditorError("that streamline has no points".into())),
         };
         let chord = last - first;
-        let normal = self.normal_along(&st.points);
+        let normal = self.normal_along(points);
         let mut back = chord.cross(normal);
         if back.length() <= 1e-9 * self.diagonal.max(1e-300) * chord.length().max(1e-300) {
             return Err(EditorError(
@@ -199,17 +214,31 @@ impl Editor {
     }
 
     /// In the Feature and Section modes, highlights the constraint stroke nearest view pixel
-    /// `(x, y)` on screen (within [`HOVER_PX`]); other modes highlight none.
+    /// `(x, y)` on screen (within [`HOVER_PX`]), or else the grid's streamline nearest it;
+    /// other modes highlight none.
     pub(super) fn hover_at(&mut self, x: f32, y: f32) {
         let next = if matches!(self.mode, Mode::Feature | Mode::Section) {
-            self.stroke_near(x, y)
+            (self.stroke_near(x, y).map(Hover::Stroke))
+                .or_else(|| self.grid_line_near(x, y).map(Hover::Grid))
         } else {
             None
         };
         if next != self.hovered {
+            if next.is_some() {
+                self.last_hovered = next.clone();
+            }
             self.hovered = next;
-            self.last_hovered = next.or(self.last_hovered);
             self.upload_lines();
+        }
+    }
+
+    /// The family and points of what `h` is (None: a stroke that is gone).
+    pub(super) fn hover_points<'a>(&'a self, h: &'a Hover) -> Option<(Family, &'a [[f64; 3]])> {
+        match h {
+            Hover::Stroke(i) => {
+                (self.streamlines.strokes().get(*i)).map(|st| (st.family, &st.points[..]))
+            }
+            Hover::Grid(g) => Some((g.family, &g.points[..])),
         }
     }
 
@@ -242,13 +271,24 @@ impl Editor {
         Some(((n.x + 1.0) * 0.5 * w, (1.0 - n.y) * 0.5 * h))
     }
 
+    /// The points of the streamline highlighted under the pointer, in order along it.
+    pub fn highlighted_points(&self) -> Option<&[[f64; 3]]> {
+        let h = self.hovered.as_ref()?;
+        self.hover_points(h).map(|(_, p)| p)
+    }
+
     /// The streamline highlighted under the pointer (Feature and Section modes).
     pub fn highlighted_streamline(&self) -> Option<HighlightedStreamline> {
-        let i = self.hovered?;
-        let st = self.streamlines.strokes().get(i)?;
+        let h = self.hovered.as_ref()?;
+        let (family, _) = self.hover_points(h)?;
+        let (index, line) = match h {
+            Hover::Stroke(i) => (Some(*i), None),
+            Hover::Grid(g) => (None, Some(g.line)),
+        };
         Some(HighlightedStreamline {
-            family: st.family.name(),
-            index: i,
+            family: family.name(),
+            index,
+            line,
         })
     }
 }
@@ -259,7 +299,7 @@ impl Editor {
     /// point under it (in a side view the ends are picked at the silhouette, where a pixel is
     /// a long way along the surface).
     pub(super) fn snap_to_highlighted(&self, stroke: &mut [[f64; 3]]) {
-        let Some(st) = self.hovered.and_then(|i| self.streamlines.strokes().get(i)) else {
+        let Some((_, points)) = self.hovered.as_ref().and_then(|h| self.hover_points(h)) else {
             return;
         };
         let n = stroke.len();
@@ -271,7 +311,7 @@ impl Editor {
                 continue;
             };
             let mut best: Option<(f32, DVec3)> = None;
-            for w in st.points.windows(2) {
+            for w in points.windows(2) {
                 let (Some(a), Some(b)) = (self.pixel_of(w[0]), self.pixel_of(w[1])) else {
                     continue;
                 };
@@ -298,7 +338,7 @@ pub(super) fn closest_on_segment(p: DVec3, a: DVec3, b: DVec3) -> DVec3 {
     a + ab * t
 }
 
-fn segment_distance(p: (f32, f32), a: (f32, f32), b: (f32, f32)) -> f32 {
+pub(super) fn segment_distance(p: (f32, f32), a: (f32, f32), b: (f32, f32)) -> f32 {
     segment_param(p, a, b).0
 }
 

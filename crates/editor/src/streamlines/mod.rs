@@ -2,6 +2,7 @@
 //! (u,v) and the edited mesh are recomputed from them, so a changed stroke re-flows every feature
 //! and a [`Session`] snapshot restores everything.
 
+use std::collections::HashMap;
 use streamform_solver::design::{
     Design, DesignError, DesignOptions, DesignSolver, Quality, Timings,
 };
@@ -19,6 +20,7 @@ use crate::session::{trim_inputs, PointerInput, Session};
 
 mod drawing;
 mod feature_box;
+mod levels;
 mod overlays;
 mod regions;
 
@@ -143,7 +145,13 @@ pub struct Streamlines {
     /// The edited result's region outline ([`Streamlines::outline`]), found when first asked
     /// for after `edited` changed.
     outline: std::cell::OnceCell<Vec<[overlays::EdgePoint; 2]>>,
+    /// Level lines of the edited result's u or v found for the pointer's highlight
+    /// ([`Streamlines::level_lines`]): (v family, the level's bits) -> chains.
+    level_lines: std::cell::RefCell<HashMap<(bool, u64), std::rc::Rc<LevelChains>>>,
 }
+
+/// Level lines of a coordinate: chains of points, in order along each.
+pub type LevelChains = Vec<Vec<[f64; 3]>>;
 
 /// An edited region's mesh and (u,v).
 #[derive(Debug)]

@@ -342,10 +342,35 @@ impl Streamlines {
             .get_or_init(|| region_outline(e.mesh.positions(), &flagged_faces(e)))
     }
 
-    /// Puts `edited` on display (its outline is found again when asked for).
+    /// Puts `edited` on display (its outline and level lines are found again when asked for).
     pub(super) fn set_edited(&mut self, edited: Option<Edited>) {
         self.edited = edited;
         self.outline.take();
+        self.level_lines.borrow_mut().clear();
+    }
+
+    /// The level line `u = level` (or `v`, `v_family`) of the edited result on its region, as
+    /// chains of points; kept for the next pointer moves (the last few asked for).
+    pub fn level_lines(&self, v_family: bool, level: f64) -> Option<std::rc::Rc<LevelChains>> {
+        let e = self.edited.as_ref()?;
+        let key = (v_family, level.to_bits());
+        let mut kept = self.level_lines.borrow_mut();
+        if let Some(c) = kept.get(&key) {
+            return Some(c.clone());
+        }
+        let m = &e.region_mesh;
+        let f = if v_family { &e.v } else { &e.u };
+        let chains = std::rc::Rc::new(super::levels::level_chains(
+            m.positions(),
+            m.faces(),
+            f,
+            level,
+        ));
+        if kept.len() >= 16 {
+            kept.clear();
+        }
+        kept.insert(key, chains.clone());
+        Some(chains)
     }
 
     /// Whether every point is near enough to the model to be a stroke sample (true without a

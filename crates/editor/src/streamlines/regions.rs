@@ -365,6 +365,7 @@ impl Streamlines {
             e.mesh = full;
             e.region_to_full = map;
             self.outline.take();
+            self.level_lines.borrow_mut().clear();
         }
         self.provided_edit = None;
         self.pending_region = None;

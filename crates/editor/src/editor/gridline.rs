@@ -1,0 +1,112 @@
+//! The streamline of the grid under the pointer (Feature and Section modes): the line of the
+//! drawn grid (u or v at a multiple of one over the grid density, as the display scales them)
+//! nearest the pointer on screen, as a polyline on the edited region, so that it can be
+//! highlighted, turned to ("along") and snapped to as a constraint stroke is.
+
+use glam::DVec3;
+use streamform_solver::feature::Edited;
+use streamform_solver::geometry::{closest_on_triangle, ray_triangle};
+use streamform_solver::stroke::Family;
+
+use super::views::{segment_distance, HOVER_PX};
+use super::Editor;
+
+/// A line of the grid: its family, its number (the display's coordinate is `line / density`)
+/// and its points on the edited region, in order along it.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct GridLine {
+    pub family: Family,
+    pub line: i64,
+    pub points: Vec<[f64; 3]>,
+}
+
+impl Editor {
+    /// The grid's streamline nearest view pixel `(x, y)` on screen (within [`HOVER_PX`]), where
+    /// the pointer is over the active patch's region and the region is not hidden there.
+    pub(super) fn grid_line_near(&self, x: f32, y: f32) -> Option<GridLine> {
+        let density = self.grid_density();
+        let e = self.streamlines.edited()?;
+        if !(density > 0.0) {
+            return None;
+        }
+        let (o, d) = self.ray(x, y);
+        let (face, hit_t, w) = region_hit(e, o, d)?;
+        // Hidden by the model in front of it (a feature may move the region by a little).
+        if let Some((t, _)) = self.base_picker().ray(self.active_surface(), o, d) {
+            if t < hit_t - 0.05 * self.diagonal {
+                return None;
+            }
+        }
+        let t = e.region_mesh.faces()[face];
+        let at = |f: &[f64]| (0..3).map(|k| w[k] * f[t[k] as usize]).sum::<f64>();
+        let (ul, uh) = range(&e.u);
+        let (vl, vh) = range(&e.v);
+        let r = (uh - ul).max(vh - vl).max(1e-300);
+        let density = f64::from(density);
+        let mut best: Option<(f32, GridLine)> = None;
+        for (family, f, lo) in [(Family::U, &e.u, ul), (Family::V, &e.v, vl)] {
+            let here = (at(f) - lo) / r * density;
+            // The lines on both sides of the pointer's point: the nearer one on screen wins.
+            for line in [here.floor(), here.ceil()] {
+                let level = lo + r * line / density;
+                let Some(chains) = self.streamlines.level_lines(family == Family::V, level) else {
+                    continue;
+                };
+                for points in chains.iter() {
+                    let px: Vec<Option<(f32, f32)>> =
+                        points.iter().map(|p| self.pixel_of(*p)).collect();
+                    let near = px
+                        .windows(2)
+                        .filter_map(|w| Some(segment_distance((x, y), w[0]?, w[1]?)))
+                        .fold(f32::INFINITY, f32::min);
+                    if near <= HOVER_PX && best.as_ref().is_none_or(|b| near < b.0) {
+                        let line = line as i64;
+                        best = Some((
+                            near,
+                            GridLine {
+                                family,
+                                line,
+                                points: points.clone(),
+                            },
+                        ));
+                    }
+                }
+            }
+        }
+        best.map(|b| b.1)
+    }
+}
+
+/// The nearest face of the edited region the ray hits: its number, the distance along the
+/// ray and the hit's barycentric weights.
+fn region_hit(e: &Edited, o: DVec3, d: DVec3) -> Option<(usize, f64, [f64; 3])> {
+    let m = &e.region_mesh;
+    let p = |v: u32| DVec3::from_array(m.positions()[v as usize]);
+    let mut best: Option<(usize, f64)> = None;
+    for (i, t) in m.faces().iter().enumerate() {
+        if let Some(s) = ray_triangle(o, d, p(t[0]), p(t[1]), p(t[2])) {
+            if s > 0.0 && best.is_none_or(|b| s < b.1) {
+                best = Some((i, s));
+            }
+        }
+    }
+    let (i, s) = best?;
+    let t = m.faces()[i];
+    let w = closest_on_triangle(o + d * s, p(t[0]), p(t[1]), p(t[2]));
+    Some((i, s, w))
+}
+
+/// The smallest and largest finite value (0, 0 when none).
+fn range(x: &[f64]) -> (f64, f64) {
+    let (lo, hi) = x
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+            (l.min(v), h.max(v))
+        });
+    if lo <= hi {
+        (lo, hi)
+    } else {
+        (0.0, 0.0)
+    }
+}
