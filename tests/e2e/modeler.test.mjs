@@ -402,20 +402,24 @@ test("painting a region, showing the field and drawing a cross-section profile",
   await page.locator("[data-testid=details] summary").click();
   // The arrows are near-black over the grey surface and its red/blue grid (the page's dark
   // background counts too, the same before and after).
-  const countDark = async () => {
+  // Dark pixels (the field's arrows) and green ones (the strokes' constraints; no feature yet).
+  const count = async () => {
     const { data: d } = await imageData(page, await shot(page));
-    let n = 0;
+    let dark = 0;
+    let green = 0;
     for (let i = 0; i < d.length; i += 4) {
       const hi = Math.max(d[i], d[i + 1], d[i + 2]);
-      if (hi < 90 && hi - Math.min(d[i], d[i + 1], d[i + 2]) < 25) n++;
+      if (hi < 90 && hi - Math.min(d[i], d[i + 1], d[i + 2]) < 25) dark++;
+      if (d[i + 1] > d[i] + 60 && d[i + 1] > d[i + 2] + 60) green++;
     }
-    return n;
+    return { dark, green };
   };
-  const before = await countDark();
+  const before = await count();
   await page.locator("[data-testid=show-field]").check();
   await settle(page);
-  const after = await countDark();
-  assert.ok(after > before + 200, `field arrows drawn (${before} -> ${after} dark pixels)`);
+  const after = await count();
+  assert.ok(after.dark > before.dark + 200, `field arrows drawn (${before.dark} -> ${after.dark} dark pixels)`);
+  assert.ok(after.green > before.green + 100, `constraint arrows drawn (${before.green} -> ${after.green} green pixels)`);
   await page.screenshot({ path: outPath("modeler-paint-field.png") });
   await page.locator("[data-testid=show-field]").uncheck();
   // A session file with a feature along the u stroke, opened like a mesh file (Open... accepts

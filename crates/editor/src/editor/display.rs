@@ -198,11 +198,24 @@ impl Editor {
             }
         }
         if self.show_field {
+            // The field dark over the grid; the strokes' face-wise constraints (what the field
+            // is held to, paper Fig. 6) green, lifted a little so they show over the field's.
             for (a, b) in self.streamlines.field_lines(FIELD_ARROWS) {
                 for p in [a, b] {
                     lines.push(LineVertex {
                         pos: f32s(&p),
                         color: [0.03, 0.03, 0.035],
+                    });
+                }
+            }
+            for (a, b) in self.streamlines.constraint_lines(CONSTRAINT_ARROWS) {
+                for p in [a, b] {
+                    lines.push(LineVertex {
+                        pos: self
+                            .toward_eye(DVec3::from_array(p), 0.002)
+                            .as_vec3()
+                            .to_array(),
+                        color: [0.1, 0.7, 0.2],
                     });
                 }
             }
@@ -255,3 +268,7 @@ pub(super) fn push_polyline(
 
 /// About how many arrows show the guidance field over the region.
 pub(super) const FIELD_ARROWS: usize = 64;
+
+/// About how many arrows the strokes' constraints would take spread over the whole region (at
+/// the spacing this gives, on the constrained faces only).
+pub(super) const CONSTRAINT_ARROWS: usize = 256;

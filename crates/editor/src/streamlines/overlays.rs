@@ -398,6 +398,22 @@ impl Streamlines {
     /// segments `(from, to)`: a shaft along tau through the centroid and two barbs at its head
     /// (tau points where u grows).
     pub fn field_lines(&self, max: usize) -> Vec<([f64; 3], [f64; 3])> {
+        self.arrows(max, |_| true)
+    }
+
+    /// The face-wise directional constraints the strokes set (paper Fig. 6: the field's angle
+    /// on the faces beside each stroke), as arrows like [`Streamlines::field_lines`]' at the
+    /// same spacing, on the constrained faces only (about one per cube of that spacing).
+    pub fn constraint_lines(&self, max: usize) -> Vec<([f64; 3], [f64; 3])> {
+        let Some(d) = &self.design else {
+            return Vec::new();
+        };
+        self.arrows(max, |f| d.field.constrained.get(f) == Some(&true))
+    }
+
+    /// Arrows of tau on the faces `keep` takes, one per cube of the spacing `max` arrows over
+    /// the whole region need (see [`Streamlines::field_lines`]).
+    fn arrows(&self, max: usize, keep: impl Fn(usize) -> bool) -> Vec<([f64; 3], [f64; 3])> {
         let Some(d) = &self.design else {
             return Vec::new();
         };
@@ -419,7 +435,7 @@ impl Streamlines {
         // Cube -> (distance of the nearest centroid to the cube's centre, its face).
         let mut nearest: std::collections::HashMap<[i64; 3], (f64, usize)> =
             std::collections::HashMap::new();
-        for f in 0..nf {
+        for f in (0..nf).filter(|&f| keep(f)) {
             let c = centroid(f) / spacing;
             let cell = c.to_array().map(|x| x.floor() as i64);
             let centre = DVec3::from_array(cell.map(|x| x as f64 + 0.5));

@@ -873,3 +873,37 @@ fn the_kept_outline_follows_the_result_on_display() {
     s.clear();
     assert!(s.outline().is_empty());
 }
+
+#[test]
+fn the_strokes_constraints_show_as_arrows_on_the_faces_beside_them() {
+    let mut s = Streamlines::default();
+    assert!(s.constraint_lines(400).is_empty(), "no design, no arrows");
+    s.set_region(&disc(), &RegionSpec::All).expect("disc");
+    s.solve_with(Some(u_along_y())).expect("solves");
+    let lines = s.constraint_lines(400);
+    assert_eq!(lines.len() % 3, 0);
+    let arrows: Vec<_> = lines.chunks(3).collect();
+    // Along the stroke (0.9 long) at a spacing of 1/20: about 18.
+    assert!((12..=24).contains(&arrows.len()), "{} arrows", arrows.len());
+    let h = 1.0 / 12.0;
+    let mut ys = Vec::new();
+    for a in &arrows {
+        let (tail, head) = (DVec3::from_array(a[0].0), DVec3::from_array(a[0].1));
+        let (mid, shaft) = ((tail + head) / 2.0, head - tail);
+        // Beside the stroke (x = 0.5, y from 0.05 to 0.95), across it as the field is there.
+        assert!(
+            (mid.x - 0.5).abs() < h && (0.05 - h..0.95 + h).contains(&mid.y),
+            "{mid}"
+        );
+        assert!(shaft.x.abs() > 0.999 * shaft.length(), "{shaft}");
+        ys.push(mid.y);
+    }
+    ys.sort_by(f64::total_cmp);
+    assert!(
+        ys[0] < 0.15 && ys[ys.len() - 1] > 0.85,
+        "the stroke's length: {ys:?}"
+    );
+    // Away from strokes there are none: the field's arrows cover the whole region instead.
+    let field = s.field_lines(400).len() / 3;
+    assert!(field > 3 * arrows.len(), "{field} field arrows");
+}
