@@ -15,6 +15,8 @@ try {
   for (const c of cases) console.log(JSON.stringify(c));
   const features = await page.evaluate((m) => window.streamform.benchFeatures("/meshes/spot_loop3.ply", m), maxTriangles);
   for (const c of features) console.log(JSON.stringify(c));
+  const patches = await page.evaluate(() => window.streamform.benchPatches());
+  for (const c of patches) console.log(JSON.stringify(c));
 } finally {
   await browser.close();
   await server.close();

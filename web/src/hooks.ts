@@ -2,7 +2,7 @@
 // benchmarks and scripts depend on its names and on every key `state()` returns). Installed when
 // the page loads, before the handle exists; `state().ready` says when it does.
 
-import { bench_design, bench_features, bench_load } from "./pkg/streamform_web.js";
+import { bench_design, bench_features, bench_load, bench_patches } from "./pkg/streamform_web.js";
 import type { App, Banner } from "./app.js";
 import { opening, reader } from "./reader_client.js";
 import type { FeatureInfo } from "./panels.js";
@@ -92,6 +92,8 @@ export function installHooks(banner: Banner): (app: App) => void {
       JSON.parse(bench_features(...(await fetched(url)), maxTriangles)),
     /** Streamline-design benchmark (the CLI bench cases up to `maxTriangles`); JSON array. */
     benchDesign: async (url: string, maxTriangles = 400_000) => JSON.parse(bench_design(...(await fetched(url)), maxTriangles)),
+    /** Edits in a design of three patches on the demo bottle (`streamform bench --patches`); JSON array. */
+    benchPatches: () => JSON.parse(bench_patches()),
   };
   return (started) => {
     app = started;

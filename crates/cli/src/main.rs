@@ -21,7 +21,6 @@
 //! mesh file, runs with stderr on a terminal, a spinner with the elapsed time shows there.
 
 mod bench;
-mod bench_patches;
 mod fig8;
 mod figure;
 mod param;
@@ -415,7 +414,7 @@ fn run(command: Command) -> Result<String, String> {
             save(&mesh, &output)?;
             Ok(serde_json::json!({"wrote": output, "triangles": mesh.face_count()}).to_string())
         }
-        Command::Bench { patches: true, .. } => bench_patches::run(),
+        Command::Bench { patches: true, .. } => streamform_editor::bench_patches::run("native"),
         Command::Bench { mesh, .. } => bench::run(&mesh.unwrap_or_else(default_bench_mesh)),
         Command::Param {
             mesh,

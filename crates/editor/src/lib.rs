@@ -2,6 +2,7 @@
 //! that turns pointer input into views. The web crate translates DOM events into calls here; the
 //! CLI drives the same code headlessly.
 
+pub mod bench_patches;
 pub mod camera;
 pub mod document;
 pub mod editor;

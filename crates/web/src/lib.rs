@@ -810,6 +810,20 @@ pub fn bench_features(name: &str, bytes: &[u8], max_triangles: usize) -> Result<
     )
 }
 
+/// The benchmark of edits in a design of three patches on the demo bottle (`streamform bench
+/// --patches`), in the page's wasm; a JSON array. Used by `cargo xtask bench`.
+#[wasm_bindgen]
+pub fn bench_patches() -> Result<String, JsError> {
+    streamform_solver::clock::set_clock(now_ms);
+    let lines = streamform_editor::bench_patches::run("wasm").map_err(|e| JsError::new(&e))?;
+    let cases: Vec<serde_json::Value> = lines
+        .lines()
+        .map(serde_json::from_str)
+        .collect::<Result<_, _>>()
+        .map_err(|e| JsError::new(&e.to_string()))?;
+    Ok(serde_json::Value::Array(cases).to_string())
+}
+
 /// Load benchmark in the browser: parse + connectivity (+ validation) of a mesh file's bytes,
 /// median of `runs` runs, as a JSON object. Used by `cargo xtask bench`.
 #[wasm_bindgen]

@@ -387,7 +387,8 @@ fn bench(report_only: bool) -> Result {
             ),
             (
                 "Wasm in headless Chromium",
-                "`tests/bench/browser.mjs`: the same cases in the page's wasm module.",
+                "`tests/bench/browser.mjs`: the same cases in the page's wasm module (the \
+                 patches cases as `streamform bench --patches`).",
                 wasm,
             ),
             (

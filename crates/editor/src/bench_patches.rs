@@ -1,15 +1,17 @@
-//! `streamform bench --patches`: the cost of an edit in a design of several patches on the demo
-//! bottle. Three patches whose regions do not touch (the front, the back and the right side,
+//! The benchmark of edits in a design of several patches on the demo bottle (`streamform bench
+//! --patches` natively, `window.streamform.benchPatches()` in the page's wasm). Three patches whose regions do not touch (the front, the back and the right side,
 //! each with two u strokes and a bump): smoothing a stroke of the last patch (a design solve
 //! and its features) against the same edit on a design of that patch alone; the same edit on
 //! the first patch, whose change does not reach the later patches (kept, not solved again:
 //! `later_solves` counts those that were); a feature's height on each; and opening each design
-//! (every patch solved from scratch). Medians of several runs.
+//! (every patch solved from scratch). Medians of several runs, timed by
+//! [`streamform_solver::clock`].
 
 use serde_json::{json, Value};
-use streamform_editor::Editor;
 use streamform_solver::geometry::{Bvh, DVec3};
-use streamform_solver::{demo, TriMesh};
+use streamform_solver::{clock, demo, TriMesh};
+
+use crate::Editor;
 
 /// Runs per measured edit.
 const RUNS: usize = 7;
@@ -100,17 +102,18 @@ fn time(ed: &mut Editor, edit: &dyn Fn(&mut Editor, usize)) -> (f64, usize) {
     let before = ed.patch_resolves();
     let mut ms: Vec<f64> = (0..RUNS)
         .map(|k| {
-            let t = std::time::Instant::now();
+            let t = clock::now();
             edit(ed, k);
             let _ = ed.take_effects();
-            t.elapsed().as_secs_f64() * 1e3
+            clock::now() - t
         })
         .collect();
     ms.sort_by(f64::total_cmp);
     (ms[RUNS / 2], ed.patch_resolves() - before)
 }
 
-pub fn run() -> Result<String, String> {
+/// Runs the cases; one JSON object per line, `target` naming where it ran ("native", "wasm").
+pub fn run(target: &str) -> Result<String, String> {
     let list = patches();
     let smooth = |ed: &mut Editor, _: usize| ed.edit_stroke_text(0, "smooth");
     let height = |ed: &mut Editor, k: usize| {
@@ -118,9 +121,9 @@ pub fn run() -> Result<String, String> {
     };
     let mut lines = Vec::new();
     let mut measure = |case: &str, json: String| -> Result<(), String> {
-        let t = std::time::Instant::now();
+        let t = clock::now();
         let mut ed = open(&json)?;
-        let open_ms = t.elapsed().as_secs_f64() * 1e3;
+        let open_ms = clock::now() - t;
         let (stroke_ms, stroke_solves) = time(&mut ed, &smooth);
         let (feature_ms, feature_solves) = time(&mut ed, &height);
         if let Some(p) = ed.patch_states().into_iter().find_map(|p| p.problem) {
@@ -135,7 +138,7 @@ pub fn run() -> Result<String, String> {
                    "later_solves": stroke_solves + feature_solves,
                    "singular_vertices": q.iter().map(|p| p.singular_vertices).collect::<Vec<_>>(),
                    "stroke_residual": q.iter().map(|p| p.stroke_residual).collect::<Vec<_>>(),
-                   "session_bytes": json.len(), "target": "native"})
+                   "session_bytes": json.len(), "target": target})
             .to_string(),
         );
         Ok(())
