@@ -64,6 +64,9 @@ async function feature(page, cx, cy, dx, pressure) {
   }
   if (pressure === undefined) await drag(page, pts);
   else await penStroke(page, pts, pts.map((_, k) => (typeof pressure === "function" ? pressure(k / 24) : pressure)));
+  // The pointer leaves the view, so that no streamline stays lit under it in the pictures the
+  // tests compare.
+  await page.mouse.move(1, 1);
 }
 
 /** A stroke of synthetic pen events (Playwright's mouse has no pressure) through page pixels. */

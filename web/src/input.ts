@@ -116,6 +116,10 @@ export function wireCanvas(app: App, canvas: HTMLCanvasElement): void {
       release(e);
     }
   };
+  // Leaving the canvas with no button down: the streamline under the pointer is no longer lit.
+  canvas.addEventListener("pointerleave", (e) => {
+    if (e.buttons === 0) h.pointer_leave();
+  });
   canvas.addEventListener("pointerup", up);
   canvas.addEventListener("pointercancel", up);
   canvas.addEventListener("contextmenu", (e) => e.preventDefault());

@@ -548,6 +548,10 @@ fn away_from_the_strokes_the_grid_streamline_under_the_pointer_is_highlighted_an
         .map(|(px, py)| (px - x).hypot(py - y))
         .fold(f32::INFINITY, f32::min);
     assert!(near <= 28.0, "{near} px");
+    // Leaving the view clears the highlight; back over the line, it is lit again.
+    h.ed.apply(Command::PointerLeave).expect("leave");
+    assert!(h.state()["highlighted_streamline"].is_null());
+    assert_eq!(hover(&mut h, x, y), hl);
     // Along turns to its side: the eye looks across the line and the grid's normal (z).
     turn(&mut h, "along").expect("along");
     let back = h.ed.camera().back();

@@ -337,6 +337,11 @@ impl Handle {
         self.run(Command::PointerUp { id });
     }
 
+    /// The pointer left the canvas with no button down.
+    pub fn pointer_leave(&mut self) {
+        self.run(Command::PointerLeave);
+    }
+
     /// Sets what a left drag does: "navigate", "region", "u", "v", "feature", "section" or
     /// "paint".
     pub fn set_mode(&mut self, mode: &str) -> Result<(), JsError> {

@@ -116,6 +116,8 @@ pub enum Command {
         /// Pointer id.
         id: i32,
     },
+    /// The pointer left the view with no button down: nothing stays highlighted under it.
+    PointerLeave,
     /// Wheel zoom by `delta_y` pixels (positive: away from the model).
     Wheel(f32),
     /// What a left drag does.
@@ -299,6 +301,7 @@ impl Editor {
                 time,
             } => return Ok(self.pointer_move(id, x, y, pressure, time)),
             C::PointerUp { id } => self.pointer_up(id),
+            C::PointerLeave => self.pointer_leave(),
             C::Wheel(d) => self.wheel(d),
             C::SetMode(m) => self.set_mode(m),
             C::Undo => return Ok(self.undo()),

@@ -232,6 +232,14 @@ impl Editor {
         }
     }
 
+    /// The pointer left the view: the streamline under it is no longer highlighted (one being
+    /// drawn over keeps it: the stroke's ends snap onto it).
+    pub(super) fn pointer_leave(&mut self) {
+        if self.drawing.is_none() && self.hovered.take().is_some() {
+            self.upload_lines();
+        }
+    }
+
     /// The family and points of what `h` is (None: a stroke that is gone).
     pub(super) fn hover_points<'a>(&'a self, h: &'a Hover) -> Option<(Family, &'a [[f64; 3]])> {
         match h {
