@@ -4,8 +4,7 @@
 //! highlighted, turned to ("along") and snapped to as a constraint stroke is.
 
 use glam::DVec3;
-use streamform_solver::feature::Edited;
-use streamform_solver::geometry::{closest_on_triangle, ray_triangle};
+use streamform_solver::geometry::closest_on_triangle;
 use streamform_solver::stroke::Family;
 
 use super::views::{segment_distance, HOVER_PX};
@@ -30,14 +29,17 @@ impl Editor {
             return None;
         }
         let (o, d) = self.ray(x, y);
-        let (face, hit_t, w) = region_hit(e, o, d)?;
+        let (face, hit_t) = self.streamlines.region_ray(o, d)?;
         // Hidden by the model in front of it (a feature may move the region by a little).
         if let Some((t, _)) = self.base_picker().ray(self.active_surface(), o, d) {
             if t < hit_t - 0.05 * self.diagonal {
                 return None;
             }
         }
-        let t = e.region_mesh.faces()[face];
+        let m = &e.region_mesh;
+        let t = m.faces()[face];
+        let p = |v: u32| DVec3::from_array(m.positions()[v as usize]);
+        let w = closest_on_triangle(o + d * hit_t, p(t[0]), p(t[1]), p(t[2]));
         let at = |f: &[f64]| (0..3).map(|k| w[k] * f[t[k] as usize]).sum::<f64>();
         let (ul, uh) = range(&e.u);
         let (vl, vh) = range(&e.v);
@@ -75,25 +77,6 @@ impl Editor {
         }
         best.map(|b| b.1)
     }
-}
-
-/// The nearest face of the edited region the ray hits: its number, the distance along the
-/// ray and the hit's barycentric weights.
-fn region_hit(e: &Edited, o: DVec3, d: DVec3) -> Option<(usize, f64, [f64; 3])> {
-    let m = &e.region_mesh;
-    let p = |v: u32| DVec3::from_array(m.positions()[v as usize]);
-    let mut best: Option<(usize, f64)> = None;
-    for (i, t) in m.faces().iter().enumerate() {
-        if let Some(s) = ray_triangle(o, d, p(t[0]), p(t[1]), p(t[2])) {
-            if s > 0.0 && best.is_none_or(|b| s < b.1) {
-                best = Some((i, s));
-            }
-        }
-    }
-    let (i, s) = best?;
-    let t = m.faces()[i];
-    let w = closest_on_triangle(o + d * s, p(t[0]), p(t[1]), p(t[2]));
-    Some((i, s, w))
 }
 
 /// The smallest and largest finite value (0, 0 when none).

@@ -105,6 +105,16 @@ impl Picker {
     /// Nearest intersection in front of `origin` of the ray along `dir`: `(distance along dir,
     /// point)`, or `None`.
     pub fn ray(&self, mesh: &TriMesh, origin: DVec3, dir: DVec3) -> Option<(f64, DVec3)> {
+        self.ray_face(mesh, origin, dir).map(|(d, p, _)| (d, p))
+    }
+
+    /// [`Picker::ray`] with the face hit.
+    pub fn ray_face(
+        &self,
+        mesh: &TriMesh,
+        origin: DVec3,
+        dir: DVec3,
+    ) -> Option<(f64, DVec3, usize)> {
         if self.nodes.is_empty() || !origin.is_finite() || !dir.is_finite() {
             return None;
         }
@@ -117,7 +127,7 @@ impl Picker {
             let (near, far) = (t1.min(t2).max_element(), t1.max(t2).min_element());
             (near <= far && far > 0.0).then_some(near)
         };
-        let mut best: Option<(f64, DVec3)> = None;
+        let mut best: Option<(f64, DVec3, usize)> = None;
         let mut stack = vec![(0usize, enter(&self.nodes[0])?)];
         while let Some((i, near)) = stack.pop() {
             if best.is_some_and(|b| near > b.0) {
@@ -129,7 +139,7 @@ impl Picker {
                     let [a, b, c] = mesh.faces()[f as usize].map(|v| pos(mesh, v));
                     if let Some(d) = ray_triangle(origin, dir, a, b, c) {
                         if d > 0.0 && best.is_none_or(|b| d < b.0) {
-                            best = Some((d, origin + dir * d));
+                            best = Some((d, origin + dir * d, f as usize));
                         }
                     }
                 }
@@ -179,6 +189,12 @@ mod tests {
                 (Some(a), Some(b)) => assert!((a.0 - b.0).abs() < 1e-12, "{a:?} {b:?}"),
                 (None, None) => {}
                 other => panic!("{other:?}"),
+            }
+            // The face it names is the one hit: the ray meets it at that distance.
+            if let Some((dist, _, f)) = picker.ray_face(&m, o, d) {
+                let [p, q, r] = m.faces()[f].map(|v| pos(&m, v));
+                let on = ray_triangle(o, d, p, q, r).expect("the named face is hit");
+                assert!((on - dist).abs() < 1e-12, "{on} {dist}");
             }
         }
         assert!(Picker::new(&TriMesh::default())

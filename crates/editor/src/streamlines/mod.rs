@@ -148,6 +148,8 @@ pub struct Streamlines {
     /// Level lines of the edited result's u or v found for the pointer's highlight
     /// ([`Streamlines::level_lines`]): (v family, the level's bits) -> chains.
     level_lines: std::cell::RefCell<HashMap<(bool, u64), std::rc::Rc<LevelChains>>>,
+    /// Ray queries on the edited result's region mesh (made when first needed).
+    region_picker: std::cell::OnceCell<crate::editor::picker::Picker>,
 }
 
 /// Level lines of a coordinate: chains of points, in order along each.

@@ -347,6 +347,17 @@ impl Streamlines {
         self.edited = edited;
         self.outline.take();
         self.level_lines.borrow_mut().clear();
+        self.region_picker.take();
+    }
+
+    /// The nearest face of the edited region the ray from `origin` along `dir` hits: its number
+    /// in the region mesh and the distance along the ray.
+    pub fn region_ray(&self, origin: DVec3, dir: DVec3) -> Option<(usize, f64)> {
+        let m = &self.edited.as_ref()?.region_mesh;
+        let picker = self
+            .region_picker
+            .get_or_init(|| crate::editor::picker::Picker::new(m));
+        picker.ray_face(m, origin, dir).map(|(d, _, f)| (f, d))
     }
 
     /// The level line `u = level` (or `v`, `v_family`) of the edited result on its region, as
