@@ -414,7 +414,11 @@ fn run(command: Command) -> Result<String, String> {
             save(&mesh, &output)?;
             Ok(serde_json::json!({"wrote": output, "triangles": mesh.face_count()}).to_string())
         }
-        Command::Bench { patches: true, .. } => streamform_editor::bench_patches::run("native"),
+        Command::Bench { patches: true, .. } => streamform_editor::bench_patches::run("native")
+            .map(|cases| {
+                let lines: Vec<String> = cases.iter().map(|c| c.to_string()).collect();
+                lines.join("\n")
+            }),
         Command::Bench { mesh, .. } => bench::run(&mesh.unwrap_or_else(default_bench_mesh)),
         Command::Param {
             mesh,

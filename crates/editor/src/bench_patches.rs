@@ -112,14 +112,14 @@ fn time(ed: &mut Editor, edit: &dyn Fn(&mut Editor, usize)) -> (f64, usize) {
     (ms[RUNS / 2], ed.patch_resolves() - before)
 }
 
-/// Runs the cases; one JSON object per line, `target` naming where it ran ("native", "wasm").
-pub fn run(target: &str) -> Result<String, String> {
+/// Runs the cases: one JSON object each, `target` naming where it ran ("native", "wasm").
+pub fn run(target: &str) -> Result<Vec<Value>, String> {
     let list = patches();
     let smooth = |ed: &mut Editor, _: usize| ed.edit_stroke_text(0, "smooth");
     let height = |ed: &mut Editor, k: usize| {
         ed.edit_feature_text(0, &format!("height:{}", 1.0 + 0.05 * (k + 1) as f64))
     };
-    let mut lines = Vec::new();
+    let mut cases = Vec::new();
     let mut measure = |case: &str, json: String| -> Result<(), String> {
         let t = clock::now();
         let mut ed = open(&json)?;
@@ -130,7 +130,7 @@ pub fn run(target: &str) -> Result<String, String> {
             return Err(format!("{case}: {p}"));
         }
         let q = ed.patch_states();
-        lines.push(
+        cases.push(
             json!({"bench": "patches", "case": case, "patches": q.len(),
                    "active": ed.active_patch() + 1,
                    "triangles": ed.final_edited().map(|e| e.mesh.face_count()),
@@ -138,13 +138,12 @@ pub fn run(target: &str) -> Result<String, String> {
                    "later_solves": stroke_solves + feature_solves,
                    "singular_vertices": q.iter().map(|p| p.singular_vertices).collect::<Vec<_>>(),
                    "stroke_residual": q.iter().map(|p| p.stroke_residual).collect::<Vec<_>>(),
-                   "session_bytes": json.len(), "target": target})
-            .to_string(),
+                   "session_bytes": json.len(), "target": target}),
         );
         Ok(())
     };
     measure("one patch (the side)", session(&list[2..], 1))?;
     measure("last of three", session(&list, 3))?;
     measure("first of three", session(&list, 1))?;
-    Ok(lines.join("\n"))
+    Ok(cases)
 }

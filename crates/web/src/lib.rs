@@ -820,12 +820,7 @@ pub fn bench_features(name: &str, bytes: &[u8], max_triangles: usize) -> Result<
 #[wasm_bindgen]
 pub fn bench_patches() -> Result<String, JsError> {
     streamform_solver::clock::set_clock(now_ms);
-    let lines = streamform_editor::bench_patches::run("wasm").map_err(|e| JsError::new(&e))?;
-    let cases: Vec<serde_json::Value> = lines
-        .lines()
-        .map(serde_json::from_str)
-        .collect::<Result<_, _>>()
-        .map_err(|e| JsError::new(&e.to_string()))?;
+    let cases = streamform_editor::bench_patches::run("wasm").map_err(|e| JsError::new(&e))?;
     Ok(serde_json::Value::Array(cases).to_string())
 }
 

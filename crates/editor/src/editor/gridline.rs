@@ -9,6 +9,7 @@ use streamform_solver::stroke::Family;
 
 use super::views::{segment_distance, HOVER_PX};
 use super::Editor;
+use crate::streamlines::grid_scale;
 
 /// A line of the grid: its family, its number (the display's coordinate is `line / density`)
 /// and its points on the edited region, in order along it.
@@ -41,9 +42,7 @@ impl Editor {
         let p = |v: u32| DVec3::from_array(m.positions()[v as usize]);
         let w = closest_on_triangle(o + d * hit_t, p(t[0]), p(t[1]), p(t[2]));
         let at = |f: &[f64]| (0..3).map(|k| w[k] * f[t[k] as usize]).sum::<f64>();
-        let (ul, uh) = range(&e.u);
-        let (vl, vh) = range(&e.v);
-        let r = (uh - ul).max(vh - vl).max(1e-300);
+        let (ul, vl, r) = grid_scale(e);
         let density = f64::from(density);
         let mut best: Option<(f32, GridLine)> = None;
         for (family, f, lo) in [(Family::U, &e.u, ul), (Family::V, &e.v, vl)] {
@@ -76,20 +75,5 @@ impl Editor {
             }
         }
         best.map(|b| b.1)
-    }
-}
-
-/// The smallest and largest finite value (0, 0 when none).
-fn range(x: &[f64]) -> (f64, f64) {
-    let (lo, hi) = x
-        .iter()
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
-            (l.min(v), h.max(v))
-        });
-    if lo <= hi {
-        (lo, hi)
-    } else {
-        (0.0, 0.0)
     }
 }

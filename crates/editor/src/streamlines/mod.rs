@@ -25,7 +25,7 @@ mod overlays;
 mod regions;
 
 pub use feature_box::{box_contains, BoxEdge, MAX_BOX_OFFSET};
-pub(crate) use overlays::edge_point;
+pub(crate) use overlays::{edge_point, grid_scale};
 pub use overlays::{Display, REGION_CUT};
 use regions::{matching_region, remote_features, take_provided, take_solved};
 

@@ -52,9 +52,7 @@ impl Display {
         if !fits {
             return None;
         }
-        let (ul, uh) = range(&e.u);
-        let (vl, vh) = range(&e.v);
-        let r = (uh - ul).max(vh - vl).max(1e-300);
+        let (ul, vl, r) = grid_scale(e);
         let mut uv: Vec<Option<[f64; 2]>> = vec![None; n];
         for (i, &g) in e.region_to_full.iter().enumerate() {
             uv[g as usize] = Some([(e.u[i] - ul) / r, (e.v[i] - vl) / r]);
@@ -175,6 +173,14 @@ fn carried_on(
         out[v as usize] = s.map(|x| (x / f64::from(k)) as f32);
     }
     out
+}
+
+/// How the display scales a result's (u,v) for the grid: `((u - ul) / r, (v - vl) / r)`, so
+/// that the region spans about [0, 1]; returns `(ul, vl, r)`.
+pub(crate) fn grid_scale(e: &Edited) -> (f64, f64, f64) {
+    let (ul, uh) = range(&e.u);
+    let (vl, vh) = range(&e.v);
+    (ul, vl, (uh - ul).max(vh - vl).max(1e-300))
 }
 
 /// The edited mesh's faces with whether each is a region face (they come after the others).
@@ -342,9 +348,15 @@ impl Streamlines {
             .get_or_init(|| region_outline(e.mesh.positions(), &flagged_faces(e)))
     }
 
-    /// Puts `edited` on display (its outline and level lines are found again when asked for).
+    /// Puts `edited` on display (what is kept of it is found again when asked for).
     pub(super) fn set_edited(&mut self, edited: Option<Edited>) {
         self.edited = edited;
+        self.forget_kept();
+    }
+
+    /// Drops what is kept of the edited result (its outline, level lines and ray tree): it
+    /// changed.
+    pub(super) fn forget_kept(&mut self) {
         self.outline.take();
         self.level_lines.borrow_mut().clear();
         self.region_picker.take();

@@ -364,8 +364,7 @@ impl Streamlines {
             let (full, map) = feature::compose::compose(mesh, solver.region(), &e.region_mesh);
             e.mesh = full;
             e.region_to_full = map;
-            self.outline.take();
-            self.level_lines.borrow_mut().clear();
+            self.forget_kept();
         }
         self.provided_edit = None;
         self.pending_region = None;
