@@ -650,6 +650,9 @@ fn parameterize(
             kept: kept(Family::V),
         },
     );
+    if std::env::var("NOSTAR").is_err() {
+        crate::star::untangle(mesh, &mut u, &mut v, &kept(Family::U), &kept(Family::V));
+    }
     Ok((u, v))
 }
 

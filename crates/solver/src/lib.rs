@@ -20,6 +20,7 @@ pub mod preview;
 pub mod quality;
 pub mod region;
 pub mod scale;
+pub mod star;
 pub mod stroke;
 pub mod synthetic;
 

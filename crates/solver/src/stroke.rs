@@ -299,6 +299,17 @@ struct Work {
     vertex_strokes: Vec<Vec<usize>>,
     /// The input face each face lies in.
     root: Vec<u32>,
+    /// Vertices that carry a drawn sample: they stay on their stroke (never released).
+    pinned: Vec<bool>,
+    /// A crossing closer than this to an edge end snaps to it, whatever the edge's length.
+    snap_gap: f64,
+    /// A crossing vertex of a stroke closer than this to the stroke's next drawn sample is moved
+    /// onto the sample instead of the sample making a vertex of its own beside it.
+    near: f64,
+    /// Vertices moved onto samples: how far, as a fraction of the region's mean edge length.
+    largest_move: f64,
+    /// Input vertex count.
+    original: usize,
 }
 
 fn key(a: u32, b: u32) -> (u32, u32) {
@@ -386,6 +397,13 @@ impl Work {
             edge_strokes: HashMap::new(),
             vertex_strokes: vec![Vec::new(); mesh.vertex_count()],
             root: (0..mesh.face_count() as u32).collect(),
+            pinned: vec![false; mesh.vertex_count()],
+            snap_gap: std::env::var("GAP").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0)
+                * crate::geometry::mean_edge_length(mesh),
+            near: std::env::var("NEAR").ok().and_then(|s| s.parse().ok()).unwrap_or(0.1)
+                * crate::geometry::mean_edge_length(mesh),
+            largest_move: 0.0,
+            original: mesh.vertex_count(),
         }
     }
 
@@ -416,6 +434,7 @@ impl Work {
         self.pos.push(p);
         self.vf.push();
         self.vertex_strokes.push(Vec::new());
+        self.pinned.push(false);
         (self.pos.len() - 1) as u32
     }
 
@@ -528,9 +547,162 @@ impl Work {
         self.split_face(g, w)
     }
 
+    /// Makes the drawn sample `p` (on input face `f`) a vertex exactly at `p`: the face it lies
+    /// in is split there (or its edge, or its corner is used, when `p` is on one to rounding).
+    /// The vertex is pinned: it stays on the stroke.
+    fn insert_exact(&mut self, f: u32, p: DVec3) -> u32 {
+        const ON: f64 = 1e-9;
+        let (g, w, _) = self.locate(f, p);
+        let t3 = self.faces[g as usize];
+        let argmax = (0..3).fold(0, |a, i| if w[i] > w[a] { i } else { a });
+        let argmin = (0..3).fold(0, |a, i| if w[i] < w[a] { i } else { a });
+        let v = if w[argmax] >= 1.0 - ON {
+            t3[argmax]
+        } else if w[argmin] <= ON {
+            let (a, b) = (t3[(argmin + 1) % 3], t3[(argmin + 2) % 3]);
+            let (wa, wb) = (w[(argmin + 1) % 3], w[(argmin + 2) % 3]);
+            self.split_edge(a, b, wb / (wa + wb))
+        } else {
+            self.split_face(g, w)
+        };
+        self.pinned[v as usize] = true;
+        v
+    }
+
+    /// Moves `v`, a vertex stroke `s` made when it crossed an edge (on no other stroke, not on the
+    /// boundary, not carrying a sample), onto the drawn sample `p` within [`Work::near`] of it,
+    /// unless a face around it would turn over or get thinner than a sliver; returns whether it
+    /// moved (and pins it).
+    fn try_place(&mut self, v: u32, p: DVec3, s: usize) -> bool {
+        let vi = v as usize;
+        let old = self.pos[vi];
+        if vi < self.original
+            || self.pinned[vi]
+            || self.vertex_strokes[vi] != [s]
+            || (p - old).length() > self.near
+            || self.on_boundary(v)
+        {
+            return false;
+        }
+        let normal = |t: [DVec3; 3]| (t[1] - t[0]).cross(t[2] - t[0]);
+        let faces = self.vf.get(v).to_vec();
+        let before: Vec<(DVec3, f64)> = faces
+            .iter()
+            .map(|&f| (normal(self.tri(f)), shape(self.tri(f))))
+            .collect();
+        self.pos[vi] = p;
+        let kept = faces.iter().zip(&before).all(|(&f, &(n0, s0))| {
+            let t = self.tri(f);
+            normal(t).dot(n0) > 0.0 && shape(t) >= s0.min(0.05)
+        });
+        if !kept {
+            self.pos[vi] = old;
+            return false;
+        }
+        self.pinned[vi] = true;
+        let mean = 0.1 * self.near.max(1e-300) / std::env::var("NEAR").ok().and_then(|s| s.parse::<f64>().ok()).unwrap_or(0.1);
+        self.largest_move = self.largest_move.max((p - old).length() / mean);
+        true
+    }
+
+    /// The point of a stroke edge across from `v` (an edge of a face at `v`, opposite it) nearest
+    /// to `v`, and its distance.
+    fn nearest_stroke_edge(&self, v: u32) -> Option<(DVec3, f64)> {
+        let pv = self.pos[v as usize];
+        let mut best: Option<(DVec3, f64)> = None;
+        for &f in self.vf.get(v) {
+            let t3 = self.faces[f as usize];
+            let k = (0..3).find(|&k| t3[k] == v)?;
+            let (a, b) = (t3[(k + 1) % 3], t3[(k + 2) % 3]);
+            if !self.edge_strokes.contains_key(&key(a, b)) {
+                continue;
+            }
+            let (pa, pb) = (self.pos[a as usize], self.pos[b as usize]);
+            let ab = pb - pa;
+            let t = ((pv - pa).dot(ab) / ab.length_squared().max(1e-300)).clamp(0.0, 1.0);
+            let q = pa + ab * t;
+            let d = (q - pv).length();
+            if best.is_none_or(|b| d < b.1) {
+                best = Some((q, d));
+            }
+        }
+        best
+    }
+
+    /// Moves the free vertex `v` away from the stroke edge nearest to it, in the tangent plane of
+    /// its faces, until it is `gap` from every stroke edge across from it; kept only when no face
+    /// at `v` turns over and none gets thinner than before or than a sliver. Returns whether it
+    /// moved. `mean`: the length the move is reported in.
+    fn push_off(&mut self, v: u32, gap: f64, mean: f64) -> bool {
+        let vi = v as usize;
+        let Some((q, d)) = self.nearest_stroke_edge(v) else {
+            return false;
+        };
+        if d >= gap {
+            return false;
+        }
+        let old = self.pos[vi];
+        let normal = |t: [DVec3; 3]| (t[1] - t[0]).cross(t[2] - t[0]);
+        let faces = self.vf.get(v).to_vec();
+        let n: DVec3 = faces.iter().map(|&f| normal(self.tri(f))).sum();
+        let n = n.normalize_or_zero();
+        let away = old - q;
+        let dir = (away - n * away.dot(n)).normalize_or_zero();
+        if dir == DVec3::ZERO {
+            return false;
+        }
+        let before: Vec<(DVec3, f64)> = faces
+            .iter()
+            .map(|&f| (normal(self.tri(f)), shape(self.tri(f))))
+            .collect();
+        self.pos[vi] = q + dir * gap;
+        let ok = self.nearest_stroke_edge(v).is_some_and(|(_, d2)| d2 >= 0.5 * gap)
+            && faces.iter().zip(&before).all(|(&f, &(n0, s0))| {
+                let t = self.tri(f);
+                normal(t).dot(n0) > 0.0 && shape(t) >= s0.min(0.05)
+            });
+        if !ok {
+            self.pos[vi] = old;
+            return false;
+        }
+        self.largest_move = self.largest_move.max((self.pos[vi] - old).length() / mean);
+        true
+    }
+
+    /// Makes the drawn sample `p`, on a face incident to `cur` (see [`Work::reached`]), a vertex
+    /// exactly at `p` (splitting that face, or its edge, or taking its corner when `p` is on one
+    /// to rounding); pinned.
+    fn insert_exact_at(&mut self, cur: u32, p: DVec3) -> u32 {
+        const ON: f64 = 1e-9;
+        let mut best = (u32::MAX, [0.0; 3], f64::INFINITY);
+        for &g in self.vf.get(cur) {
+            let [a, b, c] = self.tri(g);
+            let w = closest_on_triangle(p, a, b, c);
+            let d = (a * w[0] + b * w[1] + c * w[2] - p).length();
+            if d < best.2 {
+                best = (g, w, d);
+            }
+        }
+        let (g, w, _) = best;
+        let t3 = self.faces[g as usize];
+        let argmax = (0..3).fold(0, |a, i| if w[i] > w[a] { i } else { a });
+        let argmin = (0..3).fold(0, |a, i| if w[i] < w[a] { i } else { a });
+        let v = if w[argmax] >= 1.0 - ON {
+            t3[argmax]
+        } else if w[argmin] <= ON {
+            let (a, b) = (t3[(argmin + 1) % 3], t3[(argmin + 2) % 3]);
+            let (wa, wb) = (w[(argmin + 1) % 3], w[(argmin + 2) % 3]);
+            self.split_edge(a, b, wb / (wa + wb))
+        } else {
+            self.split_face(g, w)
+        };
+        self.pinned[v as usize] = true;
+        v
+    }
+
     /// One step from `cur` towards `target`: crosses the opposite edge of the incident face the
     /// direction points into. Returns the next vertex and the crossing, if an edge was split.
-    fn step(&mut self, cur: u32, target: DVec3) -> Option<(u32, Option<Crossing>)> {
+    fn step(&mut self, cur: u32, target: DVec3, s: Option<usize>) -> Option<(u32, Option<Crossing>)> {
         let pc = self.pos[cur as usize];
         let d = target - pc;
         let mut best: Option<(f64, u32, u32, f64)> = None; // (score, x, y, t)
@@ -573,9 +745,39 @@ impl Work {
             }
         }
         let (_, x, y, t) = best.or(fallback)?;
-        if t < SNAP_T {
+        let len = (self.pos[y as usize] - self.pos[x as usize]).length();
+        // In exact mode a vertex across from a stroke edge at a drawn sample is not snapped to:
+        // that face would have all three corners on the stroke, and a sample cannot be released
+        // from it.
+        let free = |v: u32| {
+            s.is_none_or(|s| {
+                let on = |z: u32| self.vertex_strokes[z as usize].contains(&s);
+                !on(v) && self.vf.get(v).iter().filter(|&&f| {
+                    let t3 = self.faces[f as usize];
+                    let k = (0..3).find(|&k| t3[k] == v).unwrap_or(0);
+                    let (a, b) = (t3[(k + 1) % 3], t3[(k + 2) % 3]);
+                    a != cur
+                        && b != cur
+                        && on(a)
+                        && on(b)
+                        && (self.pinned[a as usize] || self.pinned[b as usize])
+                        && self
+                            .edge_strokes
+                            .get(&key(a, b))
+                            .is_some_and(|l| l.contains(&s))
+                }).count() <= std::env::var("FLATMAX").ok().and_then(|s| s.parse().ok()).unwrap_or(0)
+            })
+        };
+        let fwd: f64 = std::env::var("FWD").ok().and_then(|s| s.parse().ok()).unwrap_or(-2.0);
+        let forward = |v: u32| {
+            let e = self.pos[v as usize] - pc;
+            let near: f64 = std::env::var("SNAPNEAR").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
+            e.dot(d) >= fwd * e.length() * d.length()
+                && (target - self.pos[v as usize]).length() >= near * len
+        };
+        if (t < SNAP_T || t * len < self.snap_gap) && free(x) && forward(x) {
             Some((x, None))
-        } else if t > 1.0 - SNAP_T {
+        } else if (t > 1.0 - SNAP_T || (1.0 - t) * len < self.snap_gap) && free(y) && forward(y) {
             Some((y, None))
         } else {
             let c = self.split_edge(x, y, t);
@@ -598,6 +800,7 @@ pub fn insert(region: &TriMesh, strokes: &[PreparedStroke]) -> Result<Inserted, 
     let mut w = Work::new(region);
     let families: Vec<Family> = strokes.iter().map(|s| s.family).collect();
     let tol = 1e-9 * region.diagonal().max(1e-300);
+    let exact = std::env::var("EXACT").is_ok();
     let mut result: Vec<InsertedStroke> = Vec::with_capacity(strokes.len());
     for (si, s) in strokes.iter().enumerate() {
         let mut chains = Vec::new();
@@ -617,14 +820,16 @@ pub fn insert(region: &TriMesh, strokes: &[PreparedStroke]) -> Result<Inserted, 
                 .map(|q| (q[1].0 - q[0].0).length())
                 .sum::<f64>();
             let (p0, f0) = piece[0];
-            let v0 = w.insert_point(f0, p0);
+            let v0 = if exact { w.insert_exact(f0, p0) } else { w.insert_point(f0, p0) };
             let mut chain = vec![v0];
             label_vertex(&mut w, v0, si, &families)?;
             let mut cur = v0;
             let mut steps = 0;
             let last = piece.len() - 1;
             for (k, &(p, f)) in piece.iter().enumerate().skip(1) {
-                let target_vertex = if k == last {
+                let target_vertex = if exact && drawn[k] {
+                    None
+                } else if k == last {
                     Some(w.insert_point(f, p))
                 } else {
                     None
@@ -636,7 +841,15 @@ pub fn insert(region: &TriMesh, strokes: &[PreparedStroke]) -> Result<Inserted, 
                             advance(&mut w, &mut chain, &mut cur, tv, si, &families)?;
                             break;
                         }
-                        None if w.reached(cur, p, tol) => break,
+                        None if w.reached(cur, p, tol) => {
+                            if exact && drawn[k] && !w.try_place(cur, p, si) {
+                                let v = w.insert_exact_at(cur, p);
+                                if v != cur {
+                                    advance(&mut w, &mut chain, &mut cur, v, si, &families)?;
+                                }
+                            }
+                            break;
+                        }
                         _ => {}
                     }
                     steps += 1;
@@ -644,7 +857,7 @@ pub fn insert(region: &TriMesh, strokes: &[PreparedStroke]) -> Result<Inserted, 
                         return Err(StrokeError::Trace(si));
                     }
                     let goal = target_vertex.map_or(p, |tv| w.pos[tv as usize]);
-                    let Some((next, crossing)) = w.step(cur, goal) else {
+                    let Some((next, crossing)) = w.step(cur, goal, exact.then_some(si)) else {
                         // The way to the next sample leaves the region (it bends round a concave
                         // stretch of the boundary): the stroke is clipped there, as where a
                         // sample lies outside, and goes on from that sample.
@@ -661,6 +874,9 @@ pub fn insert(region: &TriMesh, strokes: &[PreparedStroke]) -> Result<Inserted, 
                         crossings.push(c);
                     }
                     advance(&mut w, &mut chain, &mut cur, next, si, &families)?;
+                    if exact && drawn[k] && crossing.is_some() && w.try_place(cur, p, si) {
+                        break;
+                    }
                 }
             }
             chains.push(chain);
@@ -673,6 +889,24 @@ pub fn insert(region: &TriMesh, strokes: &[PreparedStroke]) -> Result<Inserted, 
             surface_points,
             length,
         });
+    }
+    if exact {
+        let alpha = std::env::var("ALPHA").ok().and_then(|s| s.parse().ok()).unwrap_or(0.05);
+        through_near_vertices(&mut w, &mut result, alpha);
+        if let Some(g) = std::env::var("PUSHGAP").ok().and_then(|s| s.parse::<f64>().ok()) {
+            let h = crate::geometry::mean_edge_length(region);
+            for v in 0..w.pos.len() as u32 {
+                if w.vertex_strokes[v as usize].is_empty() && !w.on_boundary(v) && !w.vf.get(v).is_empty() {
+                    let pushed = w.push_off(v, g * h, h);
+                    if pushed && std::env::var("DBG2").is_ok() {
+                        eprintln!("DBG2 pushed {v}");
+                    }
+                }
+            }
+        }
+        if std::env::var("MOVE").is_ok() {
+            eprintln!("MOVE largest {:.4}", w.largest_move);
+        }
     }
     release_flat_faces(&mut w, &mut result);
     flip_slivers(&mut w, region);
@@ -739,6 +973,10 @@ fn advance(
     // A vertex already on this stroke (its chain, or an edge of it that was just split) means
     // the stroke runs into itself.
     if w.vertex_strokes[next as usize].contains(&s) {
+        if std::env::var("DBG").is_ok() {
+            let at = chain.iter().rev().position(|&x| x == next);
+            eprintln!("DBG selfcross cur={} next={next} pinned={} cur_pinned={} back={at:?} len={} d={:e}", *cur, w.pinned[next as usize], w.pinned[*cur as usize], chain.len(), (w.pos[next as usize]-w.pos[*cur as usize]).length());
+        }
         return Err(StrokeError::SelfCross(s));
     }
     label_vertex(w, next, s, families)?;
@@ -751,8 +989,13 @@ fn advance(
     let n = chain.len();
     if n >= 3 && w.has_edge(chain[n - 3], chain[n - 1]) {
         let (a, b, c) = (chain[n - 3], chain[n - 2], chain[n - 1]);
-        reroute(w, a, b, c, s);
-        chain.remove(n - 2);
+        if w.pinned[b as usize] {
+            // b carries a drawn sample: it stays, and a-c is split so no face has all three.
+            w.split_edge(a, c, 0.5);
+        } else {
+            reroute(w, a, b, c, s);
+            chain.remove(n - 2);
+        }
     }
     Ok(())
 }
@@ -774,9 +1017,10 @@ fn shape(p: [DVec3; 3]) -> f64 {
 /// triangles better (for faces with an inserted corner and a shape below 0.5; measured on the
 /// design test cases, ARCHITECTURE.md "Known traps"). The surface does not change.
 fn flip_slivers(w: &mut Work, region: &TriMesh) {
-    const SLIVER: f64 = 0.5;
+    let sliver: f64 = std::env::var("SLIVER").ok().and_then(|s| s.parse().ok()).unwrap_or(0.5);
     let region_vertices = region.vertex_count();
-    for _ in 0..4 {
+    let passes: usize = std::env::var("PASSES").ok().and_then(|s| s.parse().ok()).unwrap_or(4);
+    for _ in 0..passes {
         let mut changed = false;
         // Faces the insertion made come after the region's own.
         for f in region.face_count() as u32..w.faces.len() as u32 {
@@ -785,7 +1029,7 @@ fn flip_slivers(w: &mut Work, region: &TriMesh) {
             }
             let t = w.faces[f as usize];
             let sf = shape(w.tri(f));
-            if t.iter().all(|&v| (v as usize) < region_vertices) || sf >= SLIVER {
+            if t.iter().all(|&v| (v as usize) < region_vertices) || sf >= sliver {
                 continue;
             }
             for k in 0..3 {
@@ -841,6 +1085,104 @@ fn flip_slivers(w: &mut Work, region: &TriMesh) {
     }
 }
 
+/// A free vertex (on no stroke, not on the boundary) that a stroke's chain passes within `alpha`
+/// of its mean edge length, and that three or more consecutive chain vertices surround, is put
+/// on the chain instead of them: the run between the first and the last of those vertices goes
+/// through it (the vertices between, crossings that carry no drawn sample, are released). A
+/// vertex so close to the chain would otherwise take a value on the wrong side of it.
+fn through_near_vertices(w: &mut Work, strokes: &mut [InsertedStroke], alpha: f64) {
+    let mut released = std::collections::HashSet::new();
+    for (s, stroke) in strokes.iter_mut().enumerate() {
+        for chain in &mut stroke.chains {
+            let mut i = 0;
+            while i + 1 < chain.len() {
+                let (a, b) = (chain[i], chain[i + 1]);
+                let opposite: Vec<u32> = w
+                    .vf
+                    .get(a)
+                    .iter()
+                    .map(|&f| w.faces[f as usize])
+                    .filter(|t| t.contains(&b))
+                    .filter_map(|t| t.iter().copied().find(|&x| x != a && x != b))
+                    .collect();
+                let mut done = false;
+                for o in opposite {
+                    if !w.vertex_strokes[o as usize].is_empty()
+                        || released.contains(&o)
+                        || w.on_boundary(o)
+                    {
+                        continue;
+                    }
+                    let (pa, pb, po) = (w.pos[a as usize], w.pos[b as usize], w.pos[o as usize]);
+                    let ab = pb - pa;
+                    let t = ((po - pa).dot(ab) / ab.length_squared().max(1e-300)).clamp(0.0, 1.0);
+                    let dist = (pa + ab * t - po).length();
+                    let around: Vec<u32> = w
+                        .vf
+                        .get(o)
+                        .iter()
+                        .flat_map(|&f| w.faces[f as usize])
+                        .filter(|&x| x != o)
+                        .collect();
+                    let mean = around
+                        .iter()
+                        .map(|&x| (w.pos[x as usize] - po).length())
+                        .sum::<f64>()
+                        / around.len().max(1) as f64;
+                    if std::env::var("DBG2").is_ok() && dist < 0.2 * mean {
+                        eprintln!("DBG2 o={o} dist/mean={:.4}", dist / mean);
+                    }
+                    if dist > alpha * mean {
+                        continue;
+                    }
+                    let adjacent = |x: u32| around.contains(&x);
+                    let (mut j0, mut j1) = (i, i + 1);
+                    while j0 > 0 && adjacent(chain[j0 - 1]) {
+                        j0 -= 1;
+                    }
+                    while j1 + 1 < chain.len() && adjacent(chain[j1 + 1]) {
+                        j1 += 1;
+                    }
+                    if std::env::var("DBG2").is_ok() {
+                        eprintln!("DBG2 o={o} run {j0}..{j1} pinned inside {}", chain[j0 + 1..j1].iter().filter(|&&x| w.pinned[x as usize]).count());
+                    }
+                    if j1 - j0 < 2 || chain[j0 + 1..j1].iter().any(|&x| w.pinned[x as usize]) {
+                        if std::env::var("PUSH").is_ok() {
+                            let pushed = w.push_off(o, alpha * mean, mean);
+                            if std::env::var("DBG2").is_ok() {
+                                eprintln!("DBG2 push o={o} -> {pushed}");
+                            }
+                        }
+                        continue;
+                    }
+                    for k in j0..j1 {
+                        if let Some(l) = w.edge_strokes.get_mut(&key(chain[k], chain[k + 1])) {
+                            l.retain(|&x| x != s);
+                            if l.is_empty() {
+                                w.edge_strokes.remove(&key(chain[k], chain[k + 1]));
+                            }
+                        }
+                    }
+                    for &x in &chain[j0 + 1..j1] {
+                        released.insert(x);
+                        w.vertex_strokes[x as usize].retain(|&y| y != s);
+                    }
+                    w.vertex_strokes[o as usize].push(s);
+                    label_edge(w, chain[j0], o, s);
+                    label_edge(w, o, chain[j1], s);
+                    chain.splice(j0 + 1..j1, [o]);
+                    i = j0 + 1;
+                    done = true;
+                    break;
+                }
+                if !done {
+                    i += 1;
+                }
+            }
+        }
+    }
+}
+
 /// Runs stroke `s` along a-c instead of a-b-c and releases b from it (b keeps other strokes).
 fn reroute(w: &mut Work, a: u32, b: u32, c: u32, s: usize) {
     w.vertex_strokes[b as usize].retain(|&x| x != s);
@@ -859,6 +1201,7 @@ fn reroute(w: &mut Work, a: u32, b: u32, c: u32, s: usize) {
 /// triangle). Where two of its edges are stroke edges a-b, b-c, the stroke is rerouted along a-c
 /// and b released (b keeps any other stroke's label). Repeats until no such face is left.
 fn release_flat_faces(w: &mut Work, strokes: &mut [InsertedStroke]) {
+    let exact_flat = std::env::var("EXACT").is_ok();
     for _ in 0..8 {
         let mut changed = false;
         for f in 0..w.faces.len() {
@@ -879,8 +1222,32 @@ fn release_flat_faces(w: &mut Work, strokes: &mut [InsertedStroke]) {
                     let (a, b, c) = (t[(k + 2) % 3], t[k], t[(k + 1) % 3]);
                     on(a, b) && on(b, c) && !on(a, c)
                 });
-                let Some(k) = mid else { continue };
+                let Some(k) = mid else {
+                    if !exact_flat {
+                        continue;
+                    }
+                    // No two stroke edges in a row: split the face's longest edge that is on no
+                    // stroke (its middle is on no stroke either).
+                    let free_edge = (0..3)
+                        .filter(|&k| !w.edge_strokes.contains_key(&key(t[k], t[(k + 1) % 3])))
+                        .max_by(|&i, &j| {
+                            let l = |k: usize| (w.pos[t[k] as usize] - w.pos[t[(k + 1) % 3] as usize]).length();
+                            l(i).total_cmp(&l(j))
+                        });
+                    if let Some(k) = free_edge {
+                        w.split_edge(t[k], t[(k + 1) % 3], 0.5);
+                        changed = true;
+                        break;
+                    }
+                    continue;
+                };
                 let (a, b, c) = (t[(k + 2) % 3], t[k], t[(k + 1) % 3]);
+                if w.pinned[b as usize] {
+                    // b carries a drawn sample: a-c is split instead of b released.
+                    w.split_edge(a, c, 0.5);
+                    changed = true;
+                    break;
+                }
                 reroute(w, a, b, c, s);
                 for chain in &mut strokes[s].chains {
                     chain.retain(|&v| v != b);
