@@ -175,8 +175,10 @@ fn param_takes_the_patch_to_design() {
         "--patch",
         "2",
     ]));
-    assert_eq!(whole["region_triangles"], 2048, "{whole}");
-    let rt = right["region_triangles"].as_u64().expect("count");
+    assert_eq!(whole["region_triangles_before_insertion"], 2048, "{whole}");
+    let rt = right["region_triangles_before_insertion"]
+        .as_u64()
+        .expect("count");
     assert!(rt > 100 && rt < 2048, "{right}");
     assert_eq!(right["stroke_residual"], 0.0);
     // Patch 2 is designed on the surface patch 1 made ("triangles" counts it: patch 1's

@@ -1,7 +1,8 @@
 //! Sessions the page saved earlier (`crates/cli/tests/saved/*.streamform.json`) replay to the
 //! same mesh: the same vertex and triangle counts, and the same first and second moments of the
 //! positions and of the (u,v) (to 1e-9 relative: the last bits may differ between machines'
-//! floating-point kernels; a moved vertex or streamline changes them far more).
+//! floating-point kernels; a moved vertex or streamline changes them far more). When the solver
+//! changes what a design is (on purpose), `STREAMFORM_BLESS=1` writes the expected records again.
 
 use std::path::Path;
 use std::process::Command;
@@ -94,6 +95,12 @@ fn saved_page_sessions_replay_to_the_same_mesh() {
         let report: Value = serde_json::from_slice(&run.stdout).expect("report JSON");
         assert_eq!(report["mesh_hash_matches"], true, "{stem}: {report}");
         let got = moments(&std::fs::read_to_string(&out).expect("OBJ"));
+        if std::env::var_os("STREAMFORM_BLESS").is_some() {
+            std::fs::write(dir.join(format!("{stem}.expected.json")), got.to_string())
+                .expect("writes the expected record");
+            replayed += 1;
+            continue;
+        }
         assert!(same(&got, &want), "{stem}: replayed {got}\nexpected {want}");
         replayed += 1;
     }

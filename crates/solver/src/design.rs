@@ -650,9 +650,9 @@ fn parameterize(
             kept: kept(Family::V),
         },
     );
-    if std::env::var("NOSTAR").is_err() {
-        crate::star::untangle(mesh, &mut u, &mut v, &kept(Family::U), &kept(Family::V));
-    }
+    // What is left folded where a vertex lands on the wrong side of a stroke it lies very near
+    // (a fan of thin triangles) goes by moving such vertices into the kernels of their stars.
+    crate::star::untangle(mesh, &mut u, &mut v, &kept(Family::U), &kept(Family::V));
     Ok((u, v))
 }
 

@@ -795,7 +795,7 @@ mod tests {
                     &strokes,
                     DesignOptions::default(),
                 )
-                .expect("solves");
+                .unwrap_or_else(|e| panic!("n={n} curved={curved}: {e:?}"));
                 let s = singular(d.mesh(), &d.field.tau);
                 assert!(s.is_empty(), "n={n} curved={curved}: {s:?}");
             }

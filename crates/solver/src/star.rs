@@ -49,7 +49,9 @@ pub fn untangle(
         let [a, b, c] = mesh.faces()[f].map(|i| (u[i as usize], v[i as usize]));
         !(sign * ((b.0 - a.0) * (c.1 - a.1) - (c.0 - a.0) * (b.1 - a.1)) > 0.0)
     };
-    let mut flipped: Vec<usize> = (0..areas.len()).filter(|&f| !(areas[f] * sign > 0.0)).collect();
+    let mut flipped: Vec<usize> = (0..areas.len())
+        .filter(|&f| !(areas[f] * sign > 0.0))
+        .collect();
     let mut out = Untangled {
         before: flipped.len(),
         after: flipped.len(),
@@ -228,4 +230,81 @@ fn kernel_centre(
         return None;
     }
     Some([cx / (3.0 * area), cy / (3.0 * area)])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::quality::flipped_triangles;
+
+    /// A hexagon fan round vertex 0, its (u,v) its x, y.
+    fn fan() -> (TriMesh, Vec<f64>, Vec<f64>) {
+        let mut p = vec![[0.0, 0.0, 0.0]];
+        for k in 0..6 {
+            let a = std::f64::consts::PI / 3.0 * k as f64;
+            p.push([a.cos(), a.sin(), 0.0]);
+        }
+        let faces = (0..6u32).map(|k| [0, 1 + k, 1 + (k + 1) % 6]).collect();
+        let m = TriMesh::new(p, faces).expect("fan");
+        let u = m.positions().iter().map(|q| q[0]).collect();
+        let v = m.positions().iter().map(|q| q[1]).collect();
+        (m, u, v)
+    }
+
+    #[test]
+    fn a_vertex_outside_its_star_moves_into_it_and_nothing_else_moves() {
+        let (m, mut u, mut v) = fan();
+        u[0] = 1.6;
+        v[0] = 0.1;
+        let before = flipped_triangles(&m, &u, &v);
+        assert!(before > 0);
+        let (u1, v1) = (u.clone(), v.clone());
+        let none = vec![false; 7];
+        let r = untangle(&m, &mut u, &mut v, &none, &none);
+        assert_eq!((r.before, r.after), (before, 0));
+        assert_eq!(flipped_triangles(&m, &u, &v), 0);
+        assert!(
+            u[0].hypot(v[0]) < 0.9,
+            "inside the hexagon: {} {}",
+            u[0],
+            v[0]
+        );
+        assert_eq!(&u[1..], &u1[1..]);
+        assert_eq!(&v[1..], &v1[1..]);
+        // Towards where it was from the kernel's centre (the origin here), not past it.
+        assert!(u[0] > 0.0);
+    }
+
+    #[test]
+    fn a_vertex_on_a_stroke_keeps_that_coordinate() {
+        let (m, mut u, mut v) = fan();
+        u[0] = 0.3;
+        v[0] = -1.0;
+        assert!(flipped_triangles(&m, &u, &v) > 0);
+        // The rim fixed: only the centre may move, and only in v.
+        let kept_u = vec![true; 7];
+        let kept_v: Vec<bool> = (0..7).map(|x| x != 0).collect();
+        let r = untangle(&m, &mut u, &mut v, &kept_u, &kept_v);
+        assert_eq!(r.after, 0);
+        assert_eq!(u[0], 0.3);
+        assert!(v[0].abs() < 0.8, "{}", v[0]);
+        // Fixed in both coordinates: it stays, folded.
+        let (mut u2, mut v2) = (u.clone(), v.clone());
+        v2[0] = -1.0;
+        let all = vec![true; 7];
+        let r = untangle(&m, &mut u2, &mut v2, &all, &all);
+        assert!(r.after > 0);
+        assert_eq!((u2[0], v2[0]), (0.3, -1.0));
+    }
+
+    #[test]
+    fn a_design_without_folds_is_not_touched() {
+        let (m, mut u, mut v) = fan();
+        u[0] = 0.2;
+        let (u1, v1) = (u.clone(), v.clone());
+        let none = vec![false; 7];
+        let r = untangle(&m, &mut u, &mut v, &none, &none);
+        assert_eq!(r, Untangled::default());
+        assert_eq!((u, v), (u1, v1));
+    }
 }

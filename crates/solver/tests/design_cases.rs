@@ -81,24 +81,10 @@ const KNOWN_SOLVE_FAILURES: &[(&str, usize, bool, &str)] = &[];
 /// the test.
 const KNOWN_CURL: &[(&str, usize, bool, f64)] = &[];
 
-/// The isolines miss the drawn samples by up to this fraction of the coordinate's range, per
-/// mesh (the worst of its cases, measured 2026-12-21, rounded up): insertion snaps the stroke's
-/// ends to nearby corners and edges and runs between samples through edge crossings, so a sample
-/// inside a face, where the stroke bends, is not on the chain. Open work (issue 27: every drawn
-/// sample a chain vertex); a mesh missing here fails, and so does one that gets worse.
-const KNOWN_SAMPLE_RESIDUAL: &[(&str, f64)] = &[
-    ("Concerthall.off", 3.4e-3),
-    ("lilium.obj", 6.7e-3),
-    ("inspired_mesh.obj", 3.6e-3),
-    ("bump-domain.obj", 4.0e-3),
-    ("camelhead.off", 2.5e-3),
-    ("spot_disc_patch.obj", 3.1e-3),
-    ("spot_triangulated.obj", 1.5e-2),
-    ("fandisk.obj", 1.16e-2),
-    ("cup_input_simple_10000.off", 1.6e-2),
-    ("rocker-arm.obj", 2.65e-2),
-    ("bob_loop3.obj", 2.4e-2),
-];
+/// The isolines go through the drawn samples: the residual there, as a fraction of the
+/// coordinate's range, is at most this on every case (rounding; every drawn sample is a vertex of
+/// its stroke's chain).
+const SAMPLE_RESIDUAL: f64 = 1e-9;
 
 /// How much better than its bound a listed rise may get before its entry must be tightened.
 const CURL_MARGIN_DEG: f64 = 0.05;
@@ -109,11 +95,6 @@ const CURL_MARGIN_DEG: f64 = 0.05;
 const NOT_INTEGRABLE_DEG: f64 = 0.5;
 /// The least drop counted as a drop.
 const CURL_DROP_DEG: f64 = 0.01;
-
-/// Flipped-triangle counts above zero: (mesh, strokes, curved, most flips allowed). One
-/// triangle beside the sharp concave crease under the Spot patch's nostril folds with six
-/// straight strokes, and the local flip repair (`param::repair_flips`) leaves it.
-const KNOWN_FLIPS: &[(&str, usize, bool, usize)] = &[("spot_disc_patch.obj", 6, false, 1)];
 
 /// A count (flips, singular vertices) is clearly better than its bound when it is lower by at
 /// least this margin: 5% of the bound, and at least 1.
@@ -186,7 +167,6 @@ fn every_mesh_every_stroke_count() {
     // Which entries of the lists were met (an entry whose case no longer runs is stale).
     let mut seen_failures = vec![false; KNOWN_SOLVE_FAILURES.len()];
     let mut seen_curl = vec![false; KNOWN_CURL.len()];
-    let mut seen_flips = vec![false; KNOWN_FLIPS.len()];
     for case in cases() {
         let mesh = load(case.mesh);
         let region = match &case.region {
@@ -267,20 +247,11 @@ fn every_mesh_every_stroke_count() {
                         q.stroke_residual_at_samples
                     ));
                 }
-                match KNOWN_SAMPLE_RESIDUAL.iter().find(|k| k.0 == case.mesh) {
-                    Some(k) if drawn <= k.1 => {}
-                    bound => failures.push(format!(
-                        "{label}: residual at the drawn samples {drawn} (allowed {:?})",
-                        bound.map(|k| k.1)
-                    )),
+                if !(drawn <= SAMPLE_RESIDUAL) {
+                    failures.push(format!(
+                        "{label}: residual at the drawn samples {drawn} (allowed {SAMPLE_RESIDUAL})"
+                    ));
                 }
-                let flips_allowed = KNOWN_FLIPS
-                    .iter()
-                    .position(|k| (k.0, k.1, k.2) == (case.mesh, n, curved))
-                    .map_or(0, |i| {
-                        seen_flips[i] = true;
-                        KNOWN_FLIPS[i].3
-                    });
                 check_count(
                     &label,
                     "singular vertices",
@@ -292,7 +263,7 @@ fn every_mesh_every_stroke_count() {
                     &label,
                     "flipped triangles",
                     q.flipped_triangles,
-                    flips_allowed,
+                    0,
                     &mut failures,
                 );
                 let known_curl = KNOWN_CURL
@@ -343,14 +314,6 @@ fn every_mesh_every_stroke_count() {
             "KNOWN_CURL",
             &seen_curl,
             KNOWN_CURL
-                .iter()
-                .map(|k| format!("{} {} {}", k.0, k.1, k.2))
-                .collect(),
-        ),
-        (
-            "KNOWN_FLIPS",
-            &seen_flips,
-            KNOWN_FLIPS
                 .iter()
                 .map(|k| format!("{} {} {}", k.0, k.1, k.2))
                 .collect(),

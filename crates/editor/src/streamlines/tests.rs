@@ -883,8 +883,14 @@ fn the_strokes_constraints_show_as_arrows_on_the_faces_beside_them() {
     let lines = s.constraint_lines(400);
     assert_eq!(lines.len() % 3, 0);
     let arrows: Vec<_> = lines.chunks(3).collect();
-    // Along the stroke (0.9 long) at a spacing of 1/20: about 18.
-    assert!((12..=24).contains(&arrows.len()), "{} arrows", arrows.len());
+    // Along the stroke (0.9 long) at a spacing of 1/20: about 18 rows, one or two arrows each
+    // (the faces either side of the stroke fall in cells either side of x = 0.5).
+    let rows: std::collections::BTreeSet<i64> = arrows
+        .iter()
+        .map(|a| ((a[0].0[1] + a[0].1[1]) / 2.0 / 0.05).floor() as i64)
+        .collect();
+    assert!((12..=24).contains(&rows.len()), "{} rows", rows.len());
+    assert!(arrows.len() <= 2 * rows.len(), "{} arrows", arrows.len());
     let h = 1.0 / 12.0;
     let mut ys = Vec::new();
     for a in &arrows {
