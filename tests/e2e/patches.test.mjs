@@ -109,7 +109,7 @@ test("three patches: built, reloaded, shared, undone across patches, middle one 
   assert.deepEqual([s.patches, s.active_patch, s.features, s.features_total], [3, 3, 1, 3], await page.locator("#error-text").innerText());
   const list = await page.evaluate(() => window.streamform.patches());
   assert.equal(list.length, 3);
-  for (const p of list) assert.ok(p.stroke_residual === 0 && p.singular_vertices === 0 && !p.problem, JSON.stringify(p));
+  for (const p of list) assert.ok(p.stroke_residual <= 1e-9 && p.singular_vertices === 0 && !p.problem, JSON.stringify(p));
   assert.equal((await page.locator("[data-testid=patch-list] li").count()), 3);
   const shot = await viewShot(page, "patches-three.png");
   const full = await design(page);
@@ -190,7 +190,7 @@ test("three patches: built, reloaded, shared, undone across patches, middle one 
   s = await state(page);
   assert.deepEqual([s.patches, s.features_total], [2, 2], await page.locator("#error-text").innerText());
   const left = await page.evaluate(() => window.streamform.patches());
-  for (const p of left) assert.ok(p.stroke_residual === 0 && p.singular_vertices === 0 && !p.problem, JSON.stringify(p));
+  for (const p of left) assert.ok(p.stroke_residual <= 1e-9 && p.singular_vertices === 0 && !p.problem, JSON.stringify(p));
   assert.ok(s.edited_triangles < three, "patch 2's ridge is gone");
   const kept = JSON.parse(await design(page));
   assert.deepEqual(kept.patches.map((p) => p.features.length), [1, 1]);
@@ -212,7 +212,7 @@ test("an example opens in one go, is editable, and Undo goes back to an empty bo
     let s = await state(page);
     assert.ok(s.patches >= 2 && s.features_total >= 2, `${id}: ${JSON.stringify(s)}`);
     const list = await page.evaluate(() => window.streamform.patches());
-    for (const p of list) assert.ok(p.stroke_residual === 0 && p.singular_vertices === 0 && !p.problem, `${id}: ${JSON.stringify(p)}`);
+    for (const p of list) assert.ok(p.stroke_residual <= 1e-9 && p.singular_vertices === 0 && !p.problem, `${id}: ${JSON.stringify(p)}`);
     assert.equal(await page.locator("[data-testid=patch-list] li").count(), s.patches);
     await page.locator("#canvas").screenshot({ path: outPath(`example-${id}.png`) });
     // Editable: its first patch switched off and on again.

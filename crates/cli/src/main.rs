@@ -156,7 +156,7 @@ enum Command {
             "Prints {\"triangles\", \"vertices\", \"region_triangles\", \"region_vertices\",\n",
             "\"region_triangles_before_insertion\", \"filled_holes\", \"strokes\", \"constraint_points\",\n",
             "\"timings_ms\": {\"strokes\", \"field\", \"scale\", \"param\", \"total\"}, \"singular_vertices\",\n",
-            "\"stroke_residual\", \"stroke_residual_at_samples\", \"flipped_triangles\",\n",
+            "\"stroke_residual\", \"chain_residual\", \"flipped_triangles\",\n",
             "\"angle_error_deg\": {\"u_mean\", \"v_mean\", \"u_p95\", \"v_p95\"},\n",
             "\"scale\": {\"min\", \"max\", \"enabled\"}}."
         )

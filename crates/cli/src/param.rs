@@ -60,7 +60,7 @@ fn report(
         "timings_ms": {"strokes": t.strokes, "field": t.field, "scale": t.scale, "param": t.param, "total": t.total},
         "singular_vertices": q.singular_vertices,
         "stroke_residual": q.stroke_residual,
-        "stroke_residual_at_samples": q.stroke_residual_at_samples,
+        "chain_residual": q.chain_residual,
         "flipped_triangles": q.flipped_triangles,
         "angle_error_deg": {"u_mean": q.angle_u.mean, "v_mean": q.angle_v.mean, "u_p95": q.angle_u.p95, "v_p95": q.angle_v.p95},
         "scale": {"min": q.scale_min, "max": q.scale_max, "enabled": opts.scale},

@@ -180,7 +180,7 @@ fn param_takes_the_patch_to_design() {
         .as_u64()
         .expect("count");
     assert!(rt > 100 && rt < 2048, "{right}");
-    assert_eq!(right["stroke_residual"], 0.0);
+    assert!(right["stroke_residual"].as_f64() <= Some(1e-9), "{right}");
     // Patch 2 is designed on the surface patch 1 made ("triangles" counts it: patch 1's
     // refinement added some); with patch 1 off, on the bare grid.
     let mut alone = two_patches();

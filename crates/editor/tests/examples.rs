@@ -146,7 +146,7 @@ fn the_examples_are_exact_designs_of_several_patches() {
         assert!(list.len() >= 2, "{id}: {list:?}");
         for p in list {
             assert!(p["problem"].is_null(), "{id}: {p}");
-            assert_eq!(p["stroke_residual"], 0.0, "{id}: {p}");
+            assert!(p["stroke_residual"].as_f64() <= Some(1e-9), "{id}: {p}");
             assert_eq!(p["singular_vertices"], 0, "{id}: {p}");
             assert!(
                 p["features"].as_u64() >= Some(1),

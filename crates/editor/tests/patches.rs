@@ -104,7 +104,7 @@ fn patches_apply_in_order_and_round_trip_through_version_2() {
         (s["features"].as_u64(), s["features_total"].as_u64()),
         (Some(1), Some(2))
     );
-    assert_eq!(s["stroke_residual"], 0.0);
+    assert!(s["stroke_residual"].as_f64() <= Some(1e-9), "{s}");
     assert_eq!(s["singular_vertices"], 0);
     // Both patches' bumps are in the result.
     assert!(
@@ -121,7 +121,7 @@ fn patches_apply_in_order_and_round_trip_through_version_2() {
     assert_eq!(list[0]["name"], "Left");
     assert_eq!(list[1]["name"], "Right");
     assert_eq!(list[0]["singular_vertices"], 0);
-    assert_eq!(list[1]["stroke_residual"], 0.0);
+    assert!(list[1]["stroke_residual"].as_f64() <= Some(1e-9), "{list}");
 
     let saved = h.session_json();
     let v: Value = serde_json::from_str(&saved).expect("JSON");
@@ -555,7 +555,7 @@ fn the_worker_solves_a_later_patch_on_the_surface_the_earlier_made_and_without_t
     assert!(jobs >= 1, "no job went to the worker: {}", h.message());
     let list: Value = serde_json::from_str(&h.patches_json()).expect("JSON");
     assert_eq!(list[1]["problem"], Value::Null, "{list}");
-    assert_eq!(list[1]["stroke_residual"], 0.0, "{list}");
+    assert!(list[1]["stroke_residual"].as_f64() <= Some(1e-9), "{list}");
     // The same result as the design solved from scratch on this thread.
     let mut fresh = grid();
     fresh.load_session(&h.session_json()).expect("loads");

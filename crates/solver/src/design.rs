@@ -88,14 +88,14 @@ pub struct Timings {
 pub struct Quality {
     /// Interior region vertices with non-zero field index.
     pub singular_vertices: usize,
-    /// Max over strokes of the spread of its coordinate over its constraint points (the stroke's
-    /// vertices in the refined mesh, located by closest point), relative to the region's range.
+    /// Max over strokes of the spread of its coordinate over its drawn samples on the surface
+    /// (located on the design's mesh by closest point and interpolated; the points resampled
+    /// between them left out), relative to the region's range: how far the isolines miss the
+    /// drawing. Fails closed: a sample that is not on the design's surface makes it infinite.
     pub stroke_residual: f64,
-    /// The same spread measured at the drawn samples on the surface (the points resampled
-    /// between them left out): how far the isoline departs from the drawing where insertion
-    /// snapped it to nearby vertices (mesh-resolution error). Fails closed: a sample that is not
-    /// on the design's surface makes it infinite.
-    pub stroke_residual_at_samples: f64,
+    /// The same spread over each stroke's vertices in the refined mesh (its chain, which shares
+    /// one unknown: 0 by construction; a diagnostic of the solve).
+    pub chain_residual: f64,
     /// Region triangles whose (u,v) orientation disagrees with the majority.
     pub flipped_triangles: usize,
     /// Angle between grad u and tau (degrees).
@@ -221,8 +221,8 @@ impl Design {
         let (angle_u, angle_v) = quality::angle_mismatch(mesh, &self.field.tau, &self.u, &self.v);
         Quality {
             singular_vertices: idx.iter().filter(|&&i| i != 0).count(),
-            stroke_residual: quality::stroke_residual(mesh, &bvh, &at_vertices),
-            stroke_residual_at_samples: quality::stroke_residual(mesh, &bvh, &at_samples),
+            stroke_residual: quality::stroke_residual(mesh, &bvh, &at_samples),
+            chain_residual: quality::stroke_residual(mesh, &bvh, &at_vertices),
             flipped_triangles: quality::flipped_triangles(mesh, &self.u, &self.v),
             angle_u,
             angle_v,

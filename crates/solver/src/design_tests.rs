@@ -216,16 +216,16 @@ fn the_residual_at_the_drawn_samples_sees_a_stroke_that_is_not_met() {
         .expect("solves");
     let q = d.quality();
     assert!(q.stroke_residual <= 1e-9, "{}", q.stroke_residual);
+    assert!(q.chain_residual <= 1e-9, "{}", q.chain_residual);
     // The measure at the samples uses the drawn samples only (three per stroke here).
     assert!(d
         .inserted
         .strokes
         .iter()
         .all(|s| s.surface_points.len() == 3));
-    assert!(q.stroke_residual_at_samples.is_finite());
     // A third u stroke, drawn but never constrained (its samples added after the solve),
     // crosses the u isolines: the residual at the samples must see it miss, by a tenth of the
-    // range and several times what the snapped strokes miss by on this coarse grid.
+    // range.
     let mut missed = d.clone();
     missed.inserted.strokes.push(InsertedStroke {
         family: Family::U,
@@ -237,18 +237,17 @@ fn the_residual_at_the_drawn_samples_sees_a_stroke_that_is_not_met() {
     });
     let qm = missed.quality();
     assert!(
-        qm.stroke_residual_at_samples > 0.1
-            && qm.stroke_residual_at_samples > 4.0 * q.stroke_residual_at_samples,
+        qm.stroke_residual > 0.1,
         "{} vs {}",
-        qm.stroke_residual_at_samples,
-        q.stroke_residual_at_samples
+        qm.stroke_residual,
+        q.stroke_residual
     );
     // A sample that is not on the surface is a miss (infinite), not skipped.
     let mut off = d.clone();
     off.inserted.strokes[0].surface_points[1][2] = 0.01;
-    assert_eq!(off.quality().stroke_residual_at_samples, f64::INFINITY);
+    assert_eq!(off.quality().stroke_residual, f64::INFINITY);
     // The residual at the chain vertices cannot see it: they share one unknown.
-    assert!(off.quality().stroke_residual <= 1e-9);
+    assert!(off.quality().chain_residual <= 1e-9);
 }
 
 #[test]

@@ -594,7 +594,7 @@ impl Pack for Quality {
     fn pack(&self, w: &mut Writer) {
         w.put(&self.singular_vertices)
             .put(&self.stroke_residual)
-            .put(&self.stroke_residual_at_samples)
+            .put(&self.chain_residual)
             .put(&self.flipped_triangles)
             .put(&self.angle_u)
             .put(&self.angle_v)
@@ -605,7 +605,7 @@ impl Pack for Quality {
         Ok(Quality {
             singular_vertices: r.get()?,
             stroke_residual: r.get()?,
-            stroke_residual_at_samples: r.get()?,
+            chain_residual: r.get()?,
             flipped_triangles: r.get()?,
             angle_u: r.get()?,
             angle_v: r.get()?,

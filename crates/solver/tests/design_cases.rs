@@ -223,10 +223,10 @@ fn every_mesh_every_stroke_count() {
                 let mean0 = (q0.angle_u.mean + q0.angle_v.mean) / 2.0;
                 let drawn = residual_at_drawn(&region_mesh, &scaled, &strokes);
                 println!(
-                    "{label}: drawn-residual {drawn:.3e} at-samples {:.3e} tris {} residual {:.1e} singular {} flipped {} angle {:.2}/{:.2} deg (no-scale {:.2}/{:.2}) mean {mean:.4} vs {mean0:.4} (drop {:.4}) total {:.1} ms",
-                    q.stroke_residual_at_samples,
-                    scaled.mesh().face_count(),
+                    "{label}: drawn-residual {drawn:.3e} at-samples {:.3e} tris {} chain-residual {:.1e} singular {} flipped {} angle {:.2}/{:.2} deg (no-scale {:.2}/{:.2}) mean {mean:.4} vs {mean0:.4} (drop {:.4}) total {:.1} ms",
                     q.stroke_residual,
+                    scaled.mesh().face_count(),
+                    q.chain_residual,
                     q.singular_vertices,
                     q.flipped_triangles,
                     q.angle_u.mean,
@@ -236,15 +236,15 @@ fn every_mesh_every_stroke_count() {
                     mean0 - mean,
                     scaled.timings.total
                 );
-                if !(q.stroke_residual <= 1e-9) {
-                    failures.push(format!("{label}: residual {}", q.stroke_residual));
+                if !(q.chain_residual <= 1e-9) {
+                    failures.push(format!("{label}: chain residual {}", q.chain_residual));
                 }
                 // The design's residual at the drawn samples is the one measured here apart
                 // from it, and stays within its mesh's bound.
-                if !((q.stroke_residual_at_samples - drawn).abs() <= 1e-12) {
+                if !((q.stroke_residual - drawn).abs() <= 1e-12) {
                     failures.push(format!(
                         "{label}: residual at the drawn samples {} by the design, {drawn} measured here",
-                        q.stroke_residual_at_samples
+                        q.stroke_residual
                     ));
                 }
                 if !(drawn <= SAMPLE_RESIDUAL) {
