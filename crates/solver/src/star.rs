@@ -10,7 +10,7 @@
 //! reweighting repair ([`crate::param::repair_flips`]) does not reach it, for the fan's faces are
 //! too thin to weigh anything in eq. (2).
 
-use crate::mesh::TriMesh;
+use crate::mesh::{Rows, TriMesh};
 use crate::quality::uv_signed_areas;
 
 /// Rounds over the vertices of the triangles still flipped.
@@ -60,24 +60,13 @@ pub fn untangle(
     if flipped.is_empty() {
         return out;
     }
-    let nv = mesh.vertex_count();
-    let mut first = vec![0usize; nv + 1];
-    for t in mesh.faces() {
-        for &x in t {
-            first[x as usize + 1] += 1;
-        }
-    }
-    for x in 0..nv {
-        first[x + 1] += first[x];
-    }
-    let mut next = first.clone();
-    let mut star = vec![0u32; first[nv]];
-    for (f, t) in mesh.faces().iter().enumerate() {
-        for &x in t {
-            star[next[x as usize]] = f as u32;
-            next[x as usize] += 1;
-        }
-    }
+    let around = Rows::new(
+        mesh.vertex_count(),
+        mesh.faces()
+            .iter()
+            .enumerate()
+            .flat_map(|(f, t)| t.map(|x| (x, f as u32))),
+    );
     for _ in 0..ROUNDS {
         let mut candidates: Vec<u32> = flipped
             .iter()
@@ -90,7 +79,7 @@ pub fn untangle(
         candidates.sort_by_key(|&x| kept_u[x as usize] || kept_v[x as usize]);
         let mut moved = false;
         for x in candidates {
-            let faces = &star[first[x as usize]..first[x as usize + 1]];
+            let faces = around.row(x as usize);
             if !faces.iter().any(|&f| bad(f as usize, u, v)) {
                 continue;
             }
