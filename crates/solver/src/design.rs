@@ -634,7 +634,7 @@ fn parameterize(
         }
         on
     };
-    param::repair_flips(
+    let repair = param::repair_flips(
         mesh,
         &grads,
         param::Coordinate {
@@ -652,7 +652,9 @@ fn parameterize(
     );
     // What is left folded where a vertex lands on the wrong side of a stroke it lies very near
     // (a fan of thin triangles) goes by moving such vertices into the kernels of their stars.
-    crate::star::untangle(mesh, &mut u, &mut v, &kept(Family::U), &kept(Family::V));
+    if repair.after > 0 {
+        crate::star::untangle(mesh, &mut u, &mut v, &kept(Family::U), &kept(Family::V));
+    }
     Ok((u, v))
 }
 

@@ -77,24 +77,36 @@ pub fn vertex_indices(mesh: &TriMesh, tau: &[DVec3]) -> Vec<i32> {
     index
 }
 
+/// Orientation of triangle `t` in the (u,v) plane: its signed area.
+pub fn uv_signed_area(t: [u32; 3], u: &[f64], v: &[f64]) -> f64 {
+    let [a, b, c] = t.map(|i| (u[i as usize], v[i as usize]));
+    0.5 * ((b.0 - a.0) * (c.1 - a.1) - (c.0 - a.0) * (b.1 - a.1))
+}
+
 /// Orientation of each face in the (u,v) plane: its signed area.
 pub fn uv_signed_areas(mesh: &TriMesh, u: &[f64], v: &[f64]) -> Vec<f64> {
     mesh.faces()
         .iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|i| (u[i as usize], v[i as usize]));
-            0.5 * ((b.0 - a.0) * (c.1 - a.1) - (c.0 - a.0) * (b.1 - a.1))
-        })
+        .map(|&t| uv_signed_area(t, u, v))
         .collect()
+}
+
+/// The orientation most faces have, 1 or -1 (1 on a tie), from their signed areas.
+pub fn majority_orientation(areas: &[f64]) -> f64 {
+    let pos_count = areas.iter().filter(|&&a| a > 0.0).count();
+    let neg_count = areas.iter().filter(|&&a| a < 0.0).count();
+    if pos_count >= neg_count {
+        1.0
+    } else {
+        -1.0
+    }
 }
 
 /// The faces whose (u,v) orientation disagrees with the majority (zero area counts as
 /// disagreeing), in order.
 pub fn flipped_faces(mesh: &TriMesh, u: &[f64], v: &[f64]) -> Vec<usize> {
     let areas = uv_signed_areas(mesh, u, v);
-    let pos_count = areas.iter().filter(|&&a| a > 0.0).count();
-    let neg_count = areas.iter().filter(|&&a| a < 0.0).count();
-    let majority = if pos_count >= neg_count { 1.0 } else { -1.0 };
+    let majority = majority_orientation(&areas);
     (0..areas.len())
         .filter(|&f| !(areas[f] * majority > 0.0))
         .collect()

@@ -11,7 +11,7 @@
 //! too thin to weigh anything in eq. (2).
 
 use crate::mesh::{Rows, TriMesh};
-use crate::quality::uv_signed_areas;
+use crate::quality::{majority_orientation, uv_signed_area, uv_signed_areas};
 
 /// Rounds over the vertices of the triangles still flipped.
 pub const ROUNDS: usize = 8;
@@ -42,13 +42,9 @@ pub fn untangle(
     kept_v: &[bool],
 ) -> Untangled {
     let areas = uv_signed_areas(mesh, u, v);
-    let pos = areas.iter().filter(|&&a| a > 0.0).count();
-    let neg = areas.iter().filter(|&&a| a < 0.0).count();
-    let sign = if pos >= neg { 1.0 } else { -1.0 };
-    let bad = |f: usize, u: &[f64], v: &[f64]| {
-        let [a, b, c] = mesh.faces()[f].map(|i| (u[i as usize], v[i as usize]));
-        !(sign * ((b.0 - a.0) * (c.1 - a.1) - (c.0 - a.0) * (b.1 - a.1)) > 0.0)
-    };
+    let sign = majority_orientation(&areas);
+    let bad =
+        |f: usize, u: &[f64], v: &[f64]| !(sign * uv_signed_area(mesh.faces()[f], u, v) > 0.0);
     let mut flipped: Vec<usize> = (0..areas.len())
         .filter(|&f| !(areas[f] * sign > 0.0))
         .collect();
