@@ -9,7 +9,7 @@ import validator from "gltf-validator";
 
 const root = new URL("../..", import.meta.url).pathname;
 const out = join(root, "tests/out");
-const cli = join(root, "target/release/streamform");
+const cli = process.env.STREAMFORM_CLI ?? join(root, "target/release/streamform");
 
 function glbInfo(bytes) {
   const json = JSON.parse(

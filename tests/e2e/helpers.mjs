@@ -268,7 +268,7 @@ export async function replayAgainstExport(page, name) {
   const browserObj = outPath(`${name}-browser.obj`);
   await download.saveAs(browserObj);
   const replayObj = outPath(`${name}-replayed.obj`);
-  const cli = path.join(ROOT, "target/release/streamform");
+  const cli = process.env.STREAMFORM_CLI ?? path.join(ROOT, "target/release/streamform");
   const report = JSON.parse(execFileSync(cli, ["replay", sessionPath, "--out", replayObj]).toString());
   const verts = (f) => fs.readFileSync(f, "utf8").split("\n").filter((l) => l.startsWith("v ")).map((l) => l.split(/\s+/).slice(1, 4).map(Number));
   const a = verts(browserObj);

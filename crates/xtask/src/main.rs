@@ -245,6 +245,8 @@ fn test() -> Result {
     step("solver and editor stay free of web crates");
     check_core_dependencies()?;
     step("native tests");
+    // Profile `ci-test` (Cargo.toml): release optimization without link-time optimization, which
+    // every test binary would otherwise run over all its dependencies.
     run(
         "cargo",
         &[
@@ -252,7 +254,8 @@ fn test() -> Result {
             "--workspace",
             "--exclude",
             "streamform-web",
-            "--release",
+            "--profile",
+            "ci-test",
         ],
     )?;
     fuzz(&FuzzOptions::ci())?;
@@ -278,7 +281,13 @@ fn test() -> Result {
     step("TypeScript typecheck");
     run("npm", &["run", "--silent", "typecheck"])?;
     step("end-to-end tests (Playwright + Debian Chromium)");
-    run("node", &["--test", "--test-concurrency=1", "tests/e2e/"])?;
+    // The e2e tests replay sessions with the CLI the native tests built.
+    let cli = root().join("target/ci-test/streamform");
+    run_env(
+        "node",
+        &["--test", "--test-concurrency=1", "tests/e2e/"],
+        &[("STREAMFORM_CLI", &cli.to_string_lossy())],
+    )?;
     println!("\nall tests passed");
     Ok(())
 }
