@@ -119,7 +119,7 @@ enum Command {
             "  {\"bench\": \"load\", \"mesh\", \"triangles\", \"bytes\", \"parse_ms\", \"connectivity_ms\",\n",
             "   \"parse_plus_connectivity_ms\", \"validate_ms\"}\n",
             "  {\"bench\": \"design\", \"case\": \"7k\"|\"20k\"|\"100k\"|\"370k\", \"region_triangles\", \"strokes\",\n",
-            "   \"timings_ms\": {\"strokes\", \"field\", \"scale\", \"param\", \"total\"}, \"incremental_ms\",\n",
+            "   \"timings_ms\": {\"strokes\", \"field\", \"scale\", \"param\", \"untangle\", \"total\"}, \"incremental_ms\",\n",
             "   \"incremental_committed_ms\", \"preview_first_ms\", \"warm_up_steps\", \"warm_up_ms\",\n",
             "   \"stroke_residual\", \"singular_vertices\", \"flipped_triangles\", \"wall_ms\", \"target\"}\n",
             "  {\"bench\": \"feature\", \"case\": \"20k\"|\"370k\", \"region_triangles\", \"mesh_triangles\",\n",
@@ -155,7 +155,7 @@ enum Command {
             "\n",
             "Prints {\"triangles\", \"vertices\", \"region_triangles\", \"region_vertices\",\n",
             "\"region_triangles_before_insertion\", \"filled_holes\", \"strokes\", \"constraint_points\",\n",
-            "\"timings_ms\": {\"strokes\", \"field\", \"scale\", \"param\", \"total\"}, \"singular_vertices\",\n",
+            "\"timings_ms\": {\"strokes\", \"field\", \"scale\", \"param\", \"untangle\", \"total\"}, \"singular_vertices\",\n",
             "\"stroke_residual\", \"chain_residual\", \"flipped_triangles\",\n",
             "\"angle_error_deg\": {\"u_mean\", \"v_mean\", \"u_p95\", \"v_p95\"},\n",
             "\"scale\": {\"min\", \"max\", \"enabled\"}}."

@@ -57,7 +57,7 @@ fn report(
         "filled_holes": solver.region().filled_holes,
         "strokes": n,
         "constraint_points": d.inserted.strokes.iter().map(|s| s.vertices.len()).sum::<usize>(),
-        "timings_ms": {"strokes": t.strokes, "field": t.field, "scale": t.scale, "param": t.param, "total": t.total},
+        "timings_ms": {"strokes": t.strokes, "field": t.field, "scale": t.scale, "param": t.param, "untangle": t.untangle, "total": t.total},
         "singular_vertices": q.singular_vertices,
         "stroke_residual": q.stroke_residual,
         "chain_residual": q.chain_residual,

@@ -29,6 +29,10 @@ pub struct DesignOptions {
     /// design up to rounding that depends on what was solved before). Off, a design is a
     /// function of the region and strokes alone, to the last bit.
     pub preview: bool,
+    /// A committed solve that leaves flipped triangles is untangled ([`crate::untangle`]);
+    /// `false` keeps the linear solve's map (for comparisons). Live previews are never
+    /// untangled.
+    pub untangle: bool,
 }
 
 impl Default for DesignOptions {
@@ -36,6 +40,7 @@ impl Default for DesignOptions {
         Self {
             scale: true,
             preview: false,
+            untangle: true,
         }
     }
 }
@@ -50,6 +55,12 @@ impl DesignOptions {
     /// Marks the solve as a live preview (or not).
     pub fn with_preview(mut self, on: bool) -> Self {
         self.preview = on;
+        self
+    }
+
+    /// Turns the untangling of folded committed designs on or off.
+    pub fn with_untangle(mut self, on: bool) -> Self {
+        self.untangle = on;
         self
     }
 }
@@ -77,8 +88,11 @@ pub struct Timings {
     pub field: f64,
     /// Curl-reducing scale.
     pub scale: f64,
-    /// The two Poisson solves for u and v.
+    /// The two Poisson solves for u and v, with the repair of folds.
     pub param: f64,
+    /// Of `param`: the untangling of a design the repair left folded ([`crate::untangle`]; 0
+    /// for a design without folds).
+    pub untangle: f64,
     /// All of the above.
     pub total: f64,
 }
@@ -450,13 +464,14 @@ impl DesignSolver {
             &field,
         );
         let t3 = now();
-        let (u, v) = parameterize(
+        let (u, v, untangle) = parameterize(
             &inserted,
             &frames,
             &conn,
             &field,
             &s,
             (&mut self.u_solver, &mut self.v_solver),
+            opts.untangle && !opts.preview,
         )?;
         let t4 = now();
         let timings = Timings {
@@ -464,6 +479,7 @@ impl DesignSolver {
             field: t2 - t1,
             scale: t3 - t2,
             param: t4 - t3,
+            untangle,
             total: t4 - t0,
         };
         Ok(Design {
@@ -572,7 +588,8 @@ fn parameterize(
     field: &Field,
     s: &[f64],
     solvers: (&mut SpdSolver, &mut SpdSolver),
-) -> Result<(Vec<f64>, Vec<f64>), LinalgError> {
+    untangle: bool,
+) -> Result<(Vec<f64>, Vec<f64>, f64), LinalgError> {
     let mesh = &inserted.mesh;
     let target_u: Vec<DVec3> = (0..mesh.face_count())
         .map(|f| field.tau[f] * s[f])
@@ -652,10 +669,23 @@ fn parameterize(
     );
     // What is left folded where a vertex lands on the wrong side of a stroke it lies very near
     // (a fan of thin triangles) goes by moving such vertices into the kernels of their stars.
+    let mut untangle_ms = 0.0;
     if repair.after > 0 {
-        crate::star::untangle(mesh, &mut u, &mut v, &kept(Family::U), &kept(Family::V));
+        let (kept_u, kept_v) = (kept(Family::U), kept(Family::V));
+        let star = crate::star::untangle(mesh, &mut u, &mut v, &kept_u, &kept_v);
+        // A committed design still folded is untangled.
+        if star.after > 0 && untangle {
+            let t0 = now();
+            let request = crate::untangle::Request {
+                grads: &grads,
+                target_u: &target_u,
+                target_v: &target_v,
+            };
+            crate::untangle::untangle(mesh, request, &mut u, &mut v, &kept_u, &kept_v);
+            untangle_ms = now() - t0;
+        }
     }
-    Ok((u, v))
+    Ok((u, v, untangle_ms))
 }
 
 impl DesignSolver {
@@ -804,6 +834,7 @@ impl DesignSolver {
                 field: field_ms,
                 scale: scale_ms,
                 param: param_ms,
+                untangle: 0.0,
                 total: t4 - t0,
             },
             locator: Default::default(),

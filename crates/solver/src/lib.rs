@@ -23,5 +23,6 @@ pub mod scale;
 pub mod star;
 pub mod stroke;
 pub mod synthetic;
+pub mod untangle;
 
 pub use mesh::{MeshReport, TriMesh};

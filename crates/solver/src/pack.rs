@@ -513,15 +513,23 @@ impl Pack for Inserted {
 
 impl Pack for Timings {
     fn pack(&self, w: &mut Writer) {
-        w.put(&[self.strokes, self.field, self.scale, self.param, self.total]);
+        w.put(&[
+            self.strokes,
+            self.field,
+            self.scale,
+            self.param,
+            self.untangle,
+            self.total,
+        ]);
     }
     fn unpack(r: &mut Reader) -> Result<Self, PackError> {
-        let [strokes, field, scale, param, total] = r.get::<[f64; 5]>()?;
+        let [strokes, field, scale, param, untangle, total] = r.get::<[f64; 6]>()?;
         Ok(Timings {
             strokes,
             field,
             scale,
             param,
+            untangle,
             total,
         })
     }

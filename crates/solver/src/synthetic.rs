@@ -363,7 +363,9 @@ pub fn design_bench(
     clock: &dyn Fn() -> f64,
 ) -> Result<serde_json::Value, String> {
     let mut solver = DesignSolver::new(mesh.clone(), spec).map_err(|e| format!("{label}: {e}"))?;
-    let strokes = strokes_for(&solver.region().mesh, 3, true);
+    // Strokes drawn along the surface (the lifted ones of `strokes_for` jump between layers
+    // at the Spot's nostrils, inside the larger regions: no designer's stroke does).
+    let strokes = surface_strokes_for(&solver.region().mesh, 3, true);
     let mut t: Vec<Timings> = Vec::new();
     let mut wall = Vec::new();
     let mut q = None;
@@ -430,7 +432,7 @@ pub fn design_bench(
         "bench": "design", "case": label,
         "region_triangles": solver.region().mesh.face_count(), "strokes": strokes.len(),
         "timings_ms": {"strokes": m(|x| x.strokes), "field": m(|x| x.field), "scale": m(|x| x.scale),
-                       "param": m(|x| x.param), "total": m(|x| x.total)},
+                       "param": m(|x| x.param), "untangle": m(|x| x.untangle), "total": m(|x| x.total)},
         "incremental_ms": median(inc), "incremental_committed_ms": median(inc_exact),
         "preview_first_ms": median(cold), "warm_up_steps": warm_steps, "warm_up_ms": warm_ms,
         "stroke_residual": q.stroke_residual, "singular_vertices": q.singular_vertices,
@@ -450,7 +452,7 @@ pub fn feature_bench(
 ) -> Result<serde_json::Value, String> {
     use crate::feature::{self, EditOptions, FeatureSpec, Profile};
     let mut solver = DesignSolver::new(mesh.clone(), spec).map_err(|e| format!("{label}: {e}"))?;
-    let strokes = strokes_for(&solver.region().mesh, 3, true);
+    let strokes = surface_strokes_for(&solver.region().mesh, 3, true);
     let d = solver
         .solve(&strokes, DesignOptions::default())
         .map_err(|e| format!("{label}: {e}"))?;

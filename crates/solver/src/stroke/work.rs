@@ -21,6 +21,10 @@ const ON_EDGE: f64 = 1e-6;
 /// by at most this fraction of an edge, between samples; the samples stay where they are.
 const ON_END: f64 = 1e-4;
 
+/// A crossing is taken at an edge end only if the end lies within this cosine of the way's
+/// direction from the current vertex ([`Work::step`]).
+const SNAP_AHEAD: f64 = 0.5;
+
 /// An edge crossing: edge start, edge end, parameter along it.
 pub(super) type Crossing = (u32, u32, f64);
 
@@ -337,10 +341,20 @@ impl Work {
         }
         let (_, x, y, t) = best.or(fallback)?;
         // The way passes through an edge end only when it is (all but) on it; a crossing near one
-        // makes a thin triangle, left for the solve to deal with (crate::star).
-        if t <= ON_END {
+        // makes a thin triangle, left for the solve to deal with (crate::star). Not where `cur`
+        // is itself that near the end (a sample a hair from a vertex): the end can then lie
+        // behind it, and the chain would turn back on itself, a hairpin that no map without
+        // folds can follow (the faces on its two sides are on one side of the stroke).
+        // Nor along an edge of another stroke (cur a crossing of it, the end a hair further on
+        // it): the two strokes would share that edge, and its ends one (u,v).
+        let snap = |e: u32| {
+            let to = self.pos[e as usize] - pc;
+            to.dot(d) >= SNAP_AHEAD * to.length() * d.length()
+                && !self.edge_strokes.contains_key(&key(cur, e))
+        };
+        if t <= ON_END && snap(x) {
             Some((x, None))
-        } else if t >= 1.0 - ON_END {
+        } else if t >= 1.0 - ON_END && snap(y) {
             Some((y, None))
         } else {
             let c = self.split_edge(x, y, t);
