@@ -191,6 +191,42 @@ impl Design {
         self.u.iter().zip(&self.v).map(|(&a, &b)| [a, b]).collect()
     }
 
+    /// The strokes (indices, in order) with a vertex on a flipped triangle of the design or one
+    /// ring of faces round it: those a fold that the untangling could not remove lies against
+    /// (empty for a design without flipped triangles).
+    pub fn folded_strokes(&self) -> Vec<usize> {
+        let mesh = self.mesh();
+        let flipped = crate::quality::flipped_faces(mesh, &self.u, &self.v);
+        if flipped.is_empty() {
+            return Vec::new();
+        }
+        let mut near = vec![false; mesh.vertex_count()];
+        for &f in &flipped {
+            for &x in &mesh.faces()[f] {
+                near[x as usize] = true;
+            }
+        }
+        let ring: Vec<[u32; 3]> = mesh
+            .faces()
+            .iter()
+            .filter(|t| t.iter().any(|&x| near[x as usize]))
+            .copied()
+            .collect();
+        for t in ring {
+            for x in t {
+                near[x as usize] = true;
+            }
+        }
+        (0..self.inserted.strokes.len())
+            .filter(|&s| {
+                self.inserted.strokes[s]
+                    .vertices
+                    .iter()
+                    .any(|&x| near.get(x as usize).copied().unwrap_or(false))
+            })
+            .collect()
+    }
+
     /// Computes the quality measures (independently of the solver internals).
     pub fn quality(&self) -> Quality {
         let mesh = self.mesh();

@@ -132,3 +132,47 @@ fn caps_past_the_equator_untangle_with_exact_strokes() {
         }
     }
 }
+
+#[test]
+fn strokes_no_grid_without_folds_can_follow_are_named() {
+    use streamform_solver::geometry::unit_grid;
+    use streamform_solver::stroke::{Family, StrokeInput};
+    // A u stroke across the square and a v stroke that crosses it twice (a V): along the v
+    // stroke u must grow one way, yet it meets the u stroke's one value twice.
+    let mesh = unit_grid(24, 0.0);
+    let polyline = |family, corners: &[[f64; 2]]| StrokeInput {
+        family,
+        points: corners
+            .windows(2)
+            .flat_map(|w| {
+                (0..20).map(move |i| {
+                    let t = i as f64 / 20.0;
+                    [
+                        w[0][0] + t * (w[1][0] - w[0][0]),
+                        w[0][1] + t * (w[1][1] - w[0][1]),
+                        0.0,
+                    ]
+                })
+            })
+            .chain(corners.last().map(|c| [c[0], c[1], 0.0]))
+            .collect(),
+    };
+    let strokes = vec![
+        polyline(Family::U, &[[0.1, 0.5], [0.9, 0.5]]),
+        polyline(Family::V, &[[0.2, 0.9], [0.5, 0.1], [0.8, 0.9]]),
+    ];
+    let mut solver = DesignSolver::new(mesh, &RegionSpec::All).expect("region");
+    let d = solver
+        .solve(&strokes, DesignOptions::default())
+        .expect("solves");
+    let q = d.quality();
+    println!(
+        "flipped {}, folded strokes {:?}, untangling {:.0} ms",
+        q.flipped_triangles,
+        d.folded_strokes(),
+        d.timings.untangle
+    );
+    assert!(q.flipped_triangles > 0);
+    assert!(q.stroke_residual <= 1e-9, "{}", q.stroke_residual);
+    assert_eq!(d.folded_strokes(), vec![0, 1]);
+}

@@ -140,6 +140,32 @@ impl Editor {
         self.queue.len() < waiting
     }
 
+    /// What the designer is told of a committed design that stays folded after the untangling:
+    /// how many triangles, and the strokes the fold lies against, by their numbers in the list.
+    fn fold_note(&self) -> Option<String> {
+        let (n, strokes) = self.streamlines.committed_fold()?;
+        let names: Vec<String> = strokes
+            .iter()
+            .map(|&s| {
+                let family = self
+                    .streamlines
+                    .strokes()
+                    .get(s)
+                    .map_or("?", |st| st.family.name());
+                format!("{} ({family})", s + 1)
+            })
+            .collect();
+        let near = match names.len() {
+            0 => String::new(),
+            1 => format!(" next to stroke {}", names[0]),
+            _ => format!(" next to strokes {}", names.join(", ")),
+        };
+        Some(format!(
+            "The grid stays folded on {n} triangle{}{near}: no grid without folds follows these              strokes there; moving one of them may help.",
+            if n == 1 { "" } else { "s" }
+        ))
+    }
+
     /// Applies a change to the design as one undo step; a refused change leaves a message. The
     /// change is queued behind edits waiting for the worker (and may wait itself).
     pub(super) fn change(
@@ -192,6 +218,9 @@ impl Editor {
                     let note = self.edit_note.take();
                     self.message = q.note.take().or(note).unwrap_or_default();
                     if let Some(n) = self.patch_note.take() {
+                        self.message = [self.message.as_str(), n.as_str()].join(" ").trim().into();
+                    }
+                    if let Some(n) = self.fold_note() {
                         self.message = [self.message.as_str(), n.as_str()].join(" ").trim().into();
                     }
                     self.last_provided = None;

@@ -208,6 +208,15 @@ impl Streamlines {
         self.quality.as_ref()
     }
 
+    /// For a committed design (not a preview) that stays folded: the flipped triangles and the
+    /// strokes the fold lies against ([`streamform_solver::design::Design::folded_strokes`]).
+    pub fn committed_fold(&self) -> Option<(usize, Vec<usize>)> {
+        let q = self.quality.as_ref()?;
+        let d = self.design.as_ref()?;
+        (q.flipped_triangles > 0 && !self.design_preview)
+            .then(|| (q.flipped_triangles, d.folded_strokes()))
+    }
+
     /// The edited result on display.
     pub fn edited(&self) -> Option<&Edited> {
         self.edited.as_ref()
