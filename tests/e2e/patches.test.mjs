@@ -157,9 +157,8 @@ test("three patches: built, reloaded, shared, undone across patches, middle one 
   assert.equal(report.patches, 3);
   assert.equal(vertices, replayed, "same vertex count");
   console.log(`replay of three patches: ${vertices} vertices, max difference ${worst.toExponential(2)}`);
-  // Measured 5.6e-9 of the diagonal (wasm page against native CLI, three patches on the share
-  // link's grid); the patches issue asks for 1e-9, open work. A tenfold miss fails.
-  assert.ok(worst <= 1e-8 * diag, `replay within 1e-8 of the diagonal: ${worst} (diagonal ${diag})`);
+  // The page's wasm and the native CLI compute the same bits (libm, one factorization choice).
+  assert.ok(worst <= 1e-9 * diag, `replay within 1e-9 of the diagonal: ${worst} (diagonal ${diag})`);
 
   // Patch 2 off: its feature leaves the result; on again: the same result as before.
   const three = s.edited_triangles;

@@ -36,9 +36,9 @@ fn patch(mesh: &TriMesh, bvh: &Bvh, centre: [f64; 3], normal: [f64; 3], across: 
     let bump: Vec<[f64; 3]> = (0..=24)
         .map(|k| {
             let t = k as f64 / 24.0;
-            let s = (std::f64::consts::PI * (0.1 + 0.8 * t)).sin();
+            let s = libm::sin(std::f64::consts::PI * (0.1 + 0.8 * t));
             let base = DVec3::from_array(on(c + along(0.1 + 0.8 * t)));
-            let lift = (s * s - (0.1 * std::f64::consts::PI).sin().powi(2)).max(0.0);
+            let lift = (s * s - libm::sin(0.1 * std::f64::consts::PI).powi(2)).max(0.0);
             (base + n * (0.03 * lift)).to_array()
         })
         .collect();

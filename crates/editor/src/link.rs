@@ -61,7 +61,7 @@ pub fn grid_step(diagonal: f64) -> Option<f64> {
     if !(diagonal.is_finite() && diagonal > 0.0) {
         return None;
     }
-    let e = (diagonal.log2().ceil() as i64 - GRID_BITS as i64).clamp(MIN_EXP, MAX_EXP);
+    let e = (libm::log2(diagonal).ceil() as i64 - GRID_BITS as i64).clamp(MIN_EXP, MAX_EXP);
     Some(pow2(e))
 }
 

@@ -7,7 +7,7 @@ fn rich(step: f64) -> Session {
     let on = |p: [f64; 3]| p.map(|x| snap(x, step));
     let line = |n: usize, z: f64| -> Vec<[f64; 3]> {
         (0..n)
-            .map(|i| on([0.1 * i as f64, (0.3 * i as f64).sin(), z]))
+            .map(|i| on([0.1 * i as f64, libm::sin(0.3 * i as f64), z]))
             .collect()
     };
     let mut curve = FeatureSpec::new(
@@ -126,7 +126,7 @@ fn points_on_the_grid_take_a_byte_or_two_per_coordinate_and_others_eight() {
     let mut smooth: Vec<[f64; 3]> = (0..200)
         .map(|i| {
             let t = i as f64 / 199.0;
-            [0.5 * t.cos(), t, 0.3 * (2.0 * t).sin()]
+            [0.5 * libm::cos(t), t, 0.3 * libm::sin(2.0 * t)]
         })
         .collect();
     let raw = Session {

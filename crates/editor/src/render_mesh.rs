@@ -77,7 +77,7 @@ impl RenderMesh {
         let faces = mesh.faces();
         let face_n: Vec<[f64; 3]> = (0..faces.len()).map(|f| face_normal(mesh, f)).collect();
         let (start, incident) = incidence(faces, nv);
-        let cos_limit = crease_deg.to_radians().cos();
+        let cos_limit = libm::cos(crease_deg.to_radians());
         let center = mesh.bounding_box().map_or([0.0; 3], |(lo, hi)| {
             [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]))
         });
@@ -224,7 +224,7 @@ impl RenderMesh {
         // Each hit vertex's corners, grouped by normal in the order `new` visits them (as
         // `new` groups them); a group keeps the render vertex its corners had when they all had
         // the same one and no other group has it, else it is regrouped.
-        let cos_limit = self.crease_deg.to_radians().cos();
+        let cos_limit = libm::cos(self.crease_deg.to_radians());
         let mut normals: Vec<(u32, [f64; 3])> = Vec::new();
         let mut corners: Vec<(usize, usize)> = Vec::new();
         let mut groups: Vec<[f64; 3]> = Vec::new();
@@ -376,7 +376,7 @@ fn smooth_normals(
     crease_deg: f64,
 ) -> Vec<Option<[f64; 3]>> {
     // (A margin of a microradian keeps the pairwise test clear of rounding.)
-    let cos_half = (0.5 * crease_deg.to_radians() - 1e-6).cos();
+    let cos_half = libm::cos(0.5 * crease_deg.to_radians() - 1e-6);
     start
         .windows(2)
         .map(|w| {

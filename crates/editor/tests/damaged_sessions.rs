@@ -21,7 +21,7 @@ fn session() -> String {
             {"family": "v", "points": line(&|t| [0.1 + 0.8 * t, 0.3, 0.0])},
         ],
         "features": [{"stroke": line(&|t| {
-            let s = (std::f64::consts::PI * t).sin();
+            let s = libm::sin(std::f64::consts::PI * t);
             [0.5, 0.2 + 0.6 * t, 0.08 * s * s]
         }), "across": "bump", "width": 0.1}],
     })

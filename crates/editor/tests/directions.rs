@@ -17,7 +17,7 @@ fn design_at(x0: f64, direction: Value, dx: f64, dz: f64) -> String {
     let stroke: Vec<[f64; 3]> = (0..=20)
         .map(|k| {
             let t = k as f64 / 20.0;
-            let s = (std::f64::consts::PI * t).sin().powi(2);
+            let s = libm::sin(std::f64::consts::PI * t).powi(2);
             [x0 + dx * s, 0.35 + 0.3 * t, dz * s]
         })
         .collect();

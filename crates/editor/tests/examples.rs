@@ -1,13 +1,25 @@
 //! The built-in examples (`streamform_editor::examples`) are designs made on the demo bottle the
 //! way a designer makes them, with pointer drags through the editor: this test draws them, checks
 //! every patch of each is exact and singularity-free, and compares the stored session files with
-//! what it drew (`STREAMFORM_BLESS=1` writes them again).
+//! what it drew (`STREAMFORM_BLESS=1` writes them again), and keeps the digest of each one's
+//! export in `src/examples/export-digests.json`, which the browser's wasm must give too
+//! (`crates/web/tests/handle.rs`: the page and the CLI compute the same bits).
 
 mod script;
 
 use script::Handle;
 use serde_json::Value;
 use streamform_editor::examples::EXAMPLES;
+
+/// FNV-1a (64 bits) of an export, in hex.
+fn digest(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
 
 const W: f32 = 960.0;
 const H: f32 = 760.0;
@@ -139,6 +151,17 @@ fn strip_inputs(v: &mut Value) {
 
 #[test]
 fn the_examples_are_exact_designs_of_several_patches() {
+    let digests_path = format!(
+        "{}/src/examples/export-digests.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let bless = std::env::var_os("STREAMFORM_BLESS").is_some();
+    let stored_digests: Value = match std::fs::read_to_string(&digests_path) {
+        Ok(t) => serde_json::from_str(&t).expect("digests are JSON"),
+        Err(_) if bless => Value::Null,
+        Err(e) => panic!("{digests_path}: {e} (STREAMFORM_BLESS=1 writes it)"),
+    };
+    let mut digests = serde_json::Map::new();
     for &(id, title, stored) in EXAMPLES {
         let h = draw(id);
         let list: Value = serde_json::from_str(&h.patches_json()).expect("JSON");
@@ -163,7 +186,7 @@ fn the_examples_are_exact_designs_of_several_patches() {
             "{}/src/examples/{id}.streamform.json",
             env!("CARGO_MANIFEST_DIR")
         );
-        if std::env::var_os("STREAMFORM_BLESS").is_some() {
+        if bless {
             std::fs::write(&path, &drawn).expect("writes the example");
         }
         assert!(
@@ -175,11 +198,27 @@ fn the_examples_are_exact_designs_of_several_patches() {
         page.load_session(stored).expect("opens");
         let s = page.state();
         assert_eq!(s["patches"].as_u64(), Some(list.len() as u64));
+        let export = page.export("obj").expect("exports");
+        assert!(
+            export == h.export("obj").expect("exports"),
+            "{id}: opened, the example gives the mesh its drawing gave"
+        );
+        let d = digest(&export);
+        assert!(
+            bless || stored_digests[id] == d.as_str(),
+            "{id}: its export's digest {d} is not the stored {} (STREAMFORM_BLESS=1 writes it)",
+            stored_digests[id]
+        );
+        digests.insert(id.to_string(), Value::String(d));
         assert!(page.undo());
         let s = page.state();
         assert_eq!(
             (s["patches"].as_u64(), s["features_total"].as_u64()),
             (Some(1), Some(0))
         );
+    }
+    if bless {
+        let text = serde_json::to_string_pretty(&Value::Object(digests)).expect("JSON");
+        std::fs::write(&digests_path, text + "\n").expect("writes the digests");
     }
 }

@@ -57,7 +57,7 @@ fn arch_obj(n: usize) -> String {
     for j in 0..=n {
         for i in 0..=n {
             let (x, y) = (i as f64 / n as f64, j as f64 / n as f64);
-            let z = 0.25 * (std::f64::consts::PI * x).sin();
+            let z = 0.25 * libm::sin(std::f64::consts::PI * x);
             s.push_str(&format!("v {x} {y} {z}\n"));
         }
     }
@@ -261,7 +261,7 @@ fn a_mirror_image_off_the_region_leaves_the_drawn_feature_with_a_note() {
         .expect("arch");
     h.ed.apply(Command::SetOrbit(0.0, 0.0)).expect("orbit");
     let px = |h: &Handle, p: [f64; 3]| h.ed.pixel_of(p).expect("in view");
-    let on = |x: f64, y: f64| [x, y, 0.25 * (std::f64::consts::PI * x).sin()];
+    let on = |x: f64, y: f64| [x, y, 0.25 * libm::sin(std::f64::consts::PI * x)];
     // A region on the arch's top around y = 0.25 that does not reach the mirror plane y = 0.5.
     let (a, b) = (px(&h, on(0.5, 0.25)), px(&h, on(0.5, 0.47)));
     h.drag("region", 1, &[a, b]);
@@ -339,7 +339,7 @@ fn one_bump() -> Handle {
     let stroke: Vec<[f64; 3]> = (0..=20)
         .map(|k| {
             let t = k as f64 / 20.0;
-            let s = (std::f64::consts::PI * t).sin();
+            let s = libm::sin(std::f64::consts::PI * t);
             [0.3, 0.2 + 0.6 * t, 0.05 * s * s]
         })
         .collect();

@@ -258,7 +258,7 @@ fn the_mirror_plane_can_be_chosen() {
     };
     let n = view_plane(&mut h, "view");
     assert!(
-        n[1].abs() < 1e-6 && (n[2].abs() - 0.05f64.sin()).abs() < 1e-4,
+        n[1].abs() < 1e-6 && (n[2].abs() - libm::sin(0.05f64)).abs() < 1e-4,
         "{n:?}"
     );
     // A stroke left of the plane (its trace on the grid is the line x = 0.5, at the view's
@@ -290,7 +290,7 @@ fn the_mirror_plane_can_be_chosen() {
     h.set_orbit(0.0, 0.05);
     let n = view_plane(&mut h, "view-horizontal");
     assert!(
-        n[0].abs() < 1e-6 && (n[2].abs() - 0.05f64.sin()).abs() < 1e-4,
+        n[0].abs() < 1e-6 && (n[2].abs() - libm::sin(0.05f64)).abs() < 1e-4,
         "{n:?}"
     );
     h.set_orbit(0.0, 0.0);
@@ -518,7 +518,7 @@ fn bump_session() -> String {
             .collect::<Vec<_>>()}],
         "features": [{"stroke": (0..=20).map(|k| {
             let t = k as f64 / 20.0;
-            let s = (std::f64::consts::PI * t).sin();
+            let s = libm::sin(std::f64::consts::PI * t);
             [0.5, 0.2 + 0.6 * t, 0.08 * s * s]
         }).collect::<Vec<_>>(), "across": "bump", "width": 0.1}],
     })
@@ -785,7 +785,7 @@ fn mirrored_bumps_session() -> String {
         let stroke: Vec<[f64; 3]> = (0..=20)
             .map(|k| {
                 let t = k as f64 / 20.0;
-                let s = (std::f64::consts::PI * t).sin();
+                let s = libm::sin(std::f64::consts::PI * t);
                 [x, 0.2 + 0.6 * t, 0.05 * s * s]
             })
             .collect();
@@ -907,7 +907,7 @@ fn a_feature_outline_drawn_above_the_surface_is_shown_where_the_pointer_went() {
             [
                 x,
                 0.5,
-                0.15 * (std::f64::consts::PI * k as f64 / 20.0).sin(),
+                0.15 * libm::sin(std::f64::consts::PI * k as f64 / 20.0),
             ]
         })
         .collect();

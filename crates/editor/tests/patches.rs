@@ -20,7 +20,7 @@ fn grid() -> Handle {
 fn bump(x: f64, height: f64, lift: f64) -> Value {
     json!({"stroke": (0..=20).map(|k| {
         let t = k as f64 / 20.0;
-        let s = (std::f64::consts::PI * t).sin();
+        let s = libm::sin(std::f64::consts::PI * t);
         [x, 0.35 + 0.3 * t, lift + height * s * s]
     }).collect::<Vec<_>>(), "across": "bump", "width": 0.06})
 }
@@ -30,7 +30,7 @@ fn u_stroke(x: f64, z: f64) -> Value {
     json!({"family": "u", "points": (0..=40).map(|k| {
         let y = 0.1 + 0.02 * k as f64;
         let t = ((y - 0.35) / 0.3).clamp(0.0, 1.0);
-        let s = (std::f64::consts::PI * t).sin();
+        let s = libm::sin(std::f64::consts::PI * t);
         [x, y, z * s * s]
     }).collect::<Vec<_>>()})
 }
@@ -292,7 +292,7 @@ fn the_mismatch_histogram_shows_what_curl_reduction_does() {
     let arc: Vec<[f64; 3]> = (0..=20)
         .map(|k| {
             let a = 0.3 + 0.05 * k as f64;
-            [0.5 + 0.4 * a.cos(), -0.2 + 0.8 * a.sin(), 0.0]
+            [0.5 + 0.4 * libm::cos(a), -0.2 + 0.8 * libm::sin(a), 0.0]
         })
         .collect();
     let mut h = grid();
@@ -408,7 +408,7 @@ fn apart_patch(x: f64) -> Value {
     b["stroke"] = json!((0..=20)
         .map(|k| {
             let t = k as f64 / 20.0;
-            let s = (std::f64::consts::PI * t).sin();
+            let s = libm::sin(std::f64::consts::PI * t);
             [x, 0.42 + 0.16 * t, 0.04 * s * s]
         })
         .collect::<Vec<_>>());

@@ -61,12 +61,12 @@ impl Frames {
 
     /// Angle of tangent vector `v` in face `f`'s frame.
     pub fn angle(&self, f: usize, v: DVec3) -> f64 {
-        v.dot(self.b[f]).atan2(v.dot(self.e[f]))
+        libm::atan2(v.dot(self.b[f]), v.dot(self.e[f]))
     }
 
     /// Unit tangent at angle `theta` in face `f`'s frame.
     pub fn vector(&self, f: usize, theta: f64) -> DVec3 {
-        self.e[f] * theta.cos() + self.b[f] * theta.sin()
+        self.e[f] * libm::cos(theta) + self.b[f] * libm::sin(theta)
     }
 }
 
@@ -155,7 +155,7 @@ pub fn dual_edges(
         // rotation between the two directions.
         let (xi, yi) = (ev.dot(frames.e[i]), ev.dot(frames.b[i]));
         let (xj, yj) = (ev.dot(frames.e[j]), ev.dot(frames.b[j]));
-        let rho = (yj * xi - xj * yi).atan2(xj * xi + yj * yi);
+        let rho = libm::atan2(yj * xi - xj * yi, xj * xi + yj * yi);
         let (ci, cj) = (centroid[i], centroid[j]);
         let w = (ev.length() / (ci - cj).length().max(1e-12 * ev.length().max(1e-300)))
             .clamp(1e-6, 1e6);
@@ -623,7 +623,7 @@ mod tests {
         // tau's angle in face f, measured from the spoke direction e, about f's normal.
         let angle_to = |f: usize, e: DVec3| {
             let t = tau[f];
-            e.cross(t).dot(normal(f)).atan2(e.dot(t))
+            libm::atan2(e.cross(t).dot(normal(f)), e.dot(t))
         };
         (0..mesh.vertex_count())
             .map(|v| {
@@ -675,7 +675,7 @@ mod tests {
             .positions()
             .iter()
             .map(|&[x, y, _]| {
-                let z = 0.35 * (PI * x).sin() * (PI * y).sin() + 0.4 * (x - 0.5) * (y - 0.5);
+                let z = 0.35 * libm::sin(PI * x) * libm::sin(PI * y) + 0.4 * (x - 0.5) * (y - 0.5);
                 [x, y, z]
             })
             .collect();

@@ -33,8 +33,6 @@ enum Kind {
     Auto,
     /// Always simplicial ([`SpdSolver::for_solves`]).
     Simplicial,
-    /// Always supernodal ([`SpdSolver::for_parameterization`] natively).
-    Supernodal,
 }
 use thiserror::Error;
 
@@ -530,25 +528,13 @@ impl SpdSolver {
         }
     }
 
-    /// The solver for the u and v systems (cotan Laplacians with merged strokes). Natively it
-    /// always factors supernodally, which is faster also where faer's heuristic picks the
-    /// simplicial factorization (below about 6k unknowns): 7k-triangle region of Spot with 3
-    /// curved strokes (3.6k unknowns each), medians of 30 alternating runs, u and v together
-    /// 7.03 / 6.97 -> 6.41 / 6.36 ms re-solving, 13.15 / 13.27 -> 12.15 / 12.26 ms with a new
-    /// pattern each time (AMD included). In wasm32 the supernodal kernels are slower at that
-    /// size (same region in headless Chromium, 4 alternating page loads: the parameterization
-    /// stage 8.6-9.8 ms always supernodal, 6.6-7.3 ms as the heuristic picks), so there the
-    /// heuristic stays.
+    /// The solver for the u and v systems (cotan Laplacians with merged strokes): the
+    /// factorization faer's flop heuristic picks, natively as in wasm32. (Natively, always
+    /// supernodal was about 9% faster below 6k unknowns, but a different factorization rounds
+    /// differently: the CLI's replay of a page's design then missed the page's export by up to
+    /// 1e-10 of the model's size on a design of three patches.)
     pub fn for_parameterization() -> Self {
-        let kind = if cfg!(target_arch = "wasm32") {
-            Kind::Auto
-        } else {
-            Kind::Supernodal
-        };
-        Self {
-            kind,
-            ..Self::default()
-        }
+        Self::default()
     }
 
     /// Factors the lower triangle of the builder's matrix (sequential, AMD ordering; simplicial
@@ -719,7 +705,6 @@ fn symbolic_cholesky(
     let params = CholeskySymbolicParams {
         supernodal_flop_ratio_threshold: match kind {
             Kind::Simplicial => SupernodalThreshold::FORCE_SIMPLICIAL,
-            Kind::Supernodal => SupernodalThreshold::FORCE_SUPERNODAL,
             Kind::Auto if sym.nrows() < SMALL => SupernodalThreshold::default(),
             Kind::Auto => SUPERNODAL,
         },
@@ -756,7 +741,7 @@ mod tests {
         a.add_sym(0, 0, 1.0); // Dirichlet-like anchor makes it SPD
         let mut s = SpdSolver::default();
         let f = s.factor(&a).expect("spd");
-        let b: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+        let b: Vec<f64> = (0..n).map(|i| libm::sin(i as f64)).collect();
         let x = f.solve(&b);
         // Residual of A x = b.
         for i in 0..n {

@@ -50,7 +50,7 @@ pub fn vertex_indices(mesh: &TriMesh, tau: &[DVec3]) -> Vec<i32> {
             let s = pos(mesh, w) - pv;
             let alpha = s.angle_between(pos(mesh, x) - pv);
             let t = tau[f as usize];
-            let beta = s.cross(t).dot(n).atan2(s.dot(t));
+            let beta = libm::atan2(s.cross(t).dot(n), s.dot(t));
             // Next face: the one whose first spoke is x.
             let Some(&(w2, f2, x2)) = ring.iter().find(|r| r.0 == x) else {
                 ok = false;
@@ -61,7 +61,7 @@ pub fn vertex_indices(mesh: &TriMesh, tau: &[DVec3]) -> Vec<i32> {
                 .normalize_or_zero();
             let s2 = pos(mesh, w2) - pv;
             let t2 = tau[f2 as usize];
-            let beta2 = s2.cross(t2).dot(n2).atan2(s2.dot(t2));
+            let beta2 = libm::atan2(s2.cross(t2).dot(n2), s2.dot(t2));
             sum_delta += crate::field::wrap(beta2 - beta + alpha);
             sum_alpha += alpha;
             (w, f, x) = (w2, f2, x2);

@@ -192,7 +192,10 @@ impl ScaleSystem {
         for p in &mut phi_f {
             *p -= mean;
         }
-        phi_f.iter().map(|p| p.exp().clamp(S_MIN, S_MAX)).collect()
+        phi_f
+            .iter()
+            .map(|p| libm::exp(*p).clamp(S_MIN, S_MAX))
+            .collect()
     }
 }
 
@@ -227,7 +230,7 @@ mod tests {
             .collect();
         let tau: Vec<DVec3> = centroid
             .iter()
-            .map(|c| DVec3::new((k * c.x).cos(), (k * c.x).sin(), 0.0))
+            .map(|c| DVec3::new(libm::cos(k * c.x), libm::sin(k * c.x), 0.0))
             .collect();
         let s = solve(
             &m,
@@ -261,7 +264,7 @@ mod tests {
             (r.0.min(x), r.1.max(x))
         });
         assert_eq!((lo, hi), (S_MIN, S_MAX), "the bounds are hit exactly");
-        let ln5 = 5f64.ln();
+        let ln5 = libm::log(5f64);
         let (mut at_min, mut at_max, mut inside) = (0, 0, 0);
         for (&s, &phi) in s.iter().zip(&phi) {
             assert!((S_MIN..=S_MAX).contains(&s), "s = {s}");
@@ -289,7 +292,7 @@ mod tests {
         let mut worst: f64 = 0.0;
         for (&s, &phi) in s.iter().zip(&phi) {
             assert!(S_MIN < s && s < S_MAX, "s = {s}");
-            worst = worst.max((s.ln() - phi).abs());
+            worst = worst.max((libm::log(s) - phi).abs());
         }
         let (lo, hi) = s.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |r, &x| {
             (r.0.min(x), r.1.max(x))

@@ -227,7 +227,7 @@ mod tests {
         let mut p = vec![[0.0, 0.0, 0.0]];
         for k in 0..6 {
             let a = std::f64::consts::PI / 3.0 * k as f64;
-            p.push([a.cos(), a.sin(), 0.0]);
+            p.push([libm::cos(a), libm::sin(a), 0.0]);
         }
         let faces = (0..6u32).map(|k| [0, 1 + k, 1 + (k + 1) % 6]).collect();
         let m = TriMesh::new(p, faces).expect("fan");
@@ -249,7 +249,7 @@ mod tests {
         assert_eq!((r.before, r.after), (before, 0));
         assert_eq!(flipped_triangles(&m, &u, &v), 0);
         assert!(
-            u[0].hypot(v[0]) < 0.9,
+            libm::hypot(u[0], v[0]) < 0.9,
             "inside the hexagon: {} {}",
             u[0],
             v[0]

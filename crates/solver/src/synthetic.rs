@@ -33,8 +33,8 @@ fn frame(mesh: &TriMesh) -> (DVec3, DVec3, DVec3, DVec3, f64, f64) {
         sxy += x * y;
         syy += y * y;
     }
-    let ang = 0.5 * (2.0 * sxy).atan2(sxx - syy);
-    let a1 = t1 * ang.cos() + t2 * ang.sin();
+    let ang = 0.5 * libm::atan2(2.0 * sxy, sxx - syy);
+    let a1 = t1 * libm::cos(ang) + t2 * libm::sin(ang);
     let a2 = n.cross(a1);
     let (mut h1, mut h2) = (0.0f64, 0.0f64);
     for q in mesh.positions() {
@@ -115,7 +115,7 @@ pub fn strokes_for(region: &TriMesh, n: usize, curved: bool) -> Vec<StrokeInput>
                 .filter_map(|i| {
                     let t = -0.5 + 1.0 * i as f64 / 40.0;
                     let bend = if curved {
-                        0.12 * (std::f64::consts::PI * t).cos()
+                        0.12 * libm::cos(std::f64::consts::PI * t)
                     } else {
                         0.0
                     };
@@ -149,7 +149,7 @@ pub fn surface_strokes_for(region: &TriMesh, n: usize, curved: bool) -> Vec<Stro
                 let d = p - c;
                 let x = d.dot(l.along) / l.along_half.max(1e-300);
                 let bend = if curved {
-                    0.12 * (std::f64::consts::PI * x).cos()
+                    0.12 * libm::cos(std::f64::consts::PI * x)
                 } else {
                     0.0
                 };
@@ -472,7 +472,7 @@ pub fn feature_bench(
                     DVec3::from_array(d.mesh().face_cross(s.face as usize)).normalize_or(DVec3::Z)
                 })
                 .unwrap_or(DVec3::Z);
-            let s = (std::f64::consts::PI * i as f64 / k as f64).sin();
+            let s = libm::sin(std::f64::consts::PI * i as f64 / k as f64);
             (q + n * (0.02 * size * s * s)).to_array()
         })
         .collect();

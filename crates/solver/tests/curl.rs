@@ -49,18 +49,18 @@ fn sector() -> (TriMesh, Vec<StrokeInput>) {
         for i in 0..=nt {
             // A little jitter so the mesh is not a regular grid.
             let jr = if j > 0 && j < nr {
-                0.15 * ((i * 7 + j * 13) as f64).sin()
+                0.15 * libm::sin((i * 7 + j * 13) as f64)
             } else {
                 0.0
             };
             let jt = if i > 0 && i < nt {
-                0.15 * ((i * 11 + j * 5) as f64).cos()
+                0.15 * libm::cos((i * 11 + j * 5) as f64)
             } else {
                 0.0
             };
             let r = r0 + (r1 - r0) * (j as f64 + jr) / nr as f64;
             let t = t0 + (t1 - t0) * (i as f64 + jt) / nt as f64;
-            p.push([r * t.cos(), r * t.sin(), 0.0]);
+            p.push([r * libm::cos(t), r * libm::sin(t), 0.0]);
         }
     }
     let id = |i: usize, j: usize| (j * (nt + 1) + i) as u32;
@@ -77,7 +77,7 @@ fn sector() -> (TriMesh, Vec<StrokeInput>) {
         points: (0..=30)
             .map(|k| {
                 let t = 0.15 + 0.9 * k as f64 / 30.0;
-                [r * t.cos(), r * t.sin(), 0.0]
+                [r * libm::cos(t), r * libm::sin(t), 0.0]
             })
             .collect(),
     };
@@ -86,7 +86,7 @@ fn sector() -> (TriMesh, Vec<StrokeInput>) {
         points: (0..=30)
             .map(|k| {
                 let r = 1.2 + 1.6 * k as f64 / 30.0;
-                [r * 0.6f64.cos(), r * 0.6f64.sin(), 0.0]
+                [r * libm::cos(0.6f64), r * libm::sin(0.6f64), 0.0]
             })
             .collect(),
     };
@@ -105,7 +105,7 @@ fn s_times_r(d: &Design) -> Vec<f64> {
                 (c[0][0] + c[1][0] + c[2][0]) / 3.0,
                 (c[0][1] + c[1][1] + c[2][1]) / 3.0,
             );
-            s * x.hypot(y)
+            s * libm::hypot(x, y)
         })
         .collect()
 }
@@ -154,11 +154,11 @@ fn the_annular_sectors_scale_is_proportional_to_one_over_r() {
             (c[0][0] + c[1][0] + c[2][0]) / 3.0,
             (c[0][1] + c[1][1] + c[2][1]) / 3.0,
         );
-        let (r, th) = (x.hypot(y), y.atan2(x));
+        let (r, th) = (libm::hypot(x, y), libm::atan2(y, x));
         if (1.4..=2.6).contains(&r) && (0.15..=1.05).contains(&th) {
             let tau = scaled.field.tau[f];
             let radial = (tau.x * x + tau.y * y).abs() / r;
-            worst_turn = worst_turn.max(radial.clamp(-1.0, 1.0).acos().to_degrees());
+            worst_turn = worst_turn.max(libm::acos(radial.clamp(-1.0, 1.0)).to_degrees());
             core.push(scaled.scale[f] * r);
         }
     }

@@ -40,7 +40,7 @@ fn rising(x0: f64, x1: f64, y: f64, h: f64) -> Vec<[f64; 3]> {
     (0..=60)
         .map(|k| {
             let t = k as f64 / 60.0;
-            let s = (std::f64::consts::PI * t).sin();
+            let s = libm::sin(std::f64::consts::PI * t);
             [x0 + t * (x1 - x0), y, h * s * s]
         })
         .collect()
@@ -132,7 +132,7 @@ fn a_bump_moves_the_peak_vertex_by_its_height_and_nothing_outside_its_box() {
     for (a, b) in before.iter().zip(after) {
         if (a[0] - 0.5).abs() < 0.5 * edge {
             let along = {
-                let s = (std::f64::consts::PI * (a[0] - 0.2) / 0.6).sin();
+                let s = libm::sin(std::f64::consts::PI * (a[0] - 0.2) / 0.6);
                 s * s
             };
             let expect = Profile::Bump.eval((a[1] - 0.5) / w) * h * along;
@@ -214,7 +214,7 @@ fn a_feature_moved_past_the_boundary_leaves_an_open_channel_without_a_crack() {
         .map(|k| {
             let t = k as f64 / n as f64;
             let p = DVec3::from_array(on([0.0, c[1] - 0.8 * dy + 1.6 * dy * t, hi[2] + 1.0]));
-            let s = (std::f64::consts::PI * t).sin();
+            let s = libm::sin(std::f64::consts::PI * t);
             (p + DVec3::Z * (0.03 * (hi[2] - lo[2]) * s * s)).to_array()
         })
         .collect();
@@ -287,7 +287,7 @@ fn bump_error(n: usize, refine: bool, h: f64, w: f64) -> (f64, usize) {
                 0.5 - w + 2.0 * w * j as f64 / 20.0,
             );
             let along = {
-                let s = (std::f64::consts::PI * (x - 0.2) / 0.6).sin();
+                let s = libm::sin(std::f64::consts::PI * (x - 0.2) / 0.6);
                 s * s
             };
             let exact = h * along * Profile::Bump.eval((y - 0.5) / w);
@@ -565,7 +565,7 @@ fn a_cross_section_drawn_across_a_feature_becomes_its_profile_and_width() {
             .positions()
             .iter()
             .enumerate()
-            .map(|(i, p)| (i, (p[0] - x).hypot(p[1] - y)))
+            .map(|(i, p)| (i, libm::hypot(p[0] - x, p[1] - y)))
             .min_by(|a, b| a.1.total_cmp(&b.1))
             .expect("vertices");
         (e2.region_mesh.positions()[i][2], m.positions()[i])

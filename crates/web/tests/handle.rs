@@ -52,6 +52,32 @@ fn a_mesh_read_for_the_reader_worker_opens_as_the_file_does() {
     assert_eq!(read.info(), here.info());
 }
 
+/// The native export digests of the built-in examples (written by the editor's
+/// `tests/examples.rs`).
+const EXPORT_DIGESTS: &str = include_str!("../../editor/src/examples/export-digests.json");
+
+/// FNV-1a (64 bits) of an export, in hex (as `crates/editor/tests/examples.rs` makes it).
+fn digest(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+#[wasm_bindgen_test]
+fn the_examples_export_here_the_bits_they_export_natively() {
+    let digests: serde_json::Value = serde_json::from_str(EXPORT_DIGESTS).expect("JSON");
+    for &(id, _, session) in streamform_editor::examples::EXAMPLES {
+        let mut h = Handle::new();
+        h.load_demo();
+        h.load_session(session).expect("the example opens");
+        let d = digest(&h.export("obj").expect("obj"));
+        assert_eq!(digests[id], d.as_str(), "{id}: wasm and native differ");
+    }
+}
+
 #[wasm_bindgen_test]
 fn every_export_format_round_trips_through_the_handle() {
     let mut h = Handle::new();

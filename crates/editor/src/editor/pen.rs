@@ -35,7 +35,7 @@ pub(super) fn width_profile(device: &str, samples: &[[f64; 4]]) -> Vec<f64> {
     for (k, s) in samples.iter().enumerate() {
         if k > 0 {
             let p = samples[k - 1];
-            len += (s[0] - p[0]).hypot(s[1] - p[1]);
+            len += libm::hypot(s[0] - p[0], s[1] - p[1]);
         }
         at.push(len);
     }

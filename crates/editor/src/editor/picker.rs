@@ -168,19 +168,19 @@ mod tests {
     fn rays_hit_what_a_scan_of_every_face_hits() {
         let mut m = streamform_solver::geometry::unit_grid(30, 0.2);
         for p in m.positions_mut() {
-            p[2] = 0.1 * (7.0 * p[0]).sin() * (5.0 * p[1]).cos();
+            p[2] = 0.1 * libm::sin(7.0 * p[0]) * libm::cos(5.0 * p[1]);
         }
         let picker = Picker::new(&m);
         for k in 0..400 {
             let t = k as f64 * 0.61;
             let o = DVec3::new(
-                0.5 + 0.9 * t.sin(),
-                0.5 + 0.9 * (1.3 * t).cos(),
-                1.0 + t.sin(),
+                0.5 + 0.9 * libm::sin(t),
+                0.5 + 0.9 * libm::cos(1.3 * t),
+                1.0 + libm::sin(t),
             );
             let target = DVec3::new(
-                0.5 + 0.6 * (0.7 * t).cos(),
-                0.5 + 0.6 * (1.1 * t).sin(),
+                0.5 + 0.6 * libm::cos(0.7 * t),
+                0.5 + 0.6 * libm::sin(1.1 * t),
                 0.0,
             );
             let d = target - o;

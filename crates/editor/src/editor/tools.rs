@@ -788,7 +788,7 @@ pub(super) const MIN_FEATURE_HEIGHT: f64 = 0.004;
 /// A length in model units with three significant digits.
 pub(super) fn units(x: f64) -> String {
     let digits = if x > 0.0 {
-        (2 - x.log10().floor() as i32).max(0)
+        (2 - libm::log10(x).floor() as i32).max(0)
     } else {
         0
     } as usize;

@@ -179,8 +179,8 @@ impl Editor {
         if back.dot(self.camera.back().as_dvec3()) < 0.0 {
             back = -back;
         }
-        let yaw = back.x.atan2(back.z) as f32;
-        let pitch = back.y.clamp(-1.0, 1.0).asin() as f32;
+        let yaw = libm::atan2(back.x, back.z) as f32;
+        let pitch = libm::asin(back.y.clamp(-1.0, 1.0)) as f32;
         Ok(self.framed(yaw, pitch))
     }
 

@@ -105,14 +105,16 @@ mod tests {
         let falling = ys.windows(2).all(|w| w[1] < w[0]);
         assert!(rising || falling, "{ys:?}");
         // A ring: the distance from the centre; a closed chain (its ends meet).
-        let r: Vec<f64> = (p.iter()).map(|q| (q[0] - 0.5).hypot(q[1] - 0.5)).collect();
+        let r: Vec<f64> = (p.iter())
+            .map(|q| libm::hypot(q[0] - 0.5, q[1] - 0.5))
+            .collect();
         let ring = level_chains(p, m.faces(), &r, 0.3);
         assert_eq!(ring.len(), 1);
         let (a, b) = (ring[0][0], ring[0][ring[0].len() - 1]);
         assert_eq!(a, b, "closed");
         assert!(ring[0]
             .iter()
-            .all(|q| ((q[0] - 0.5).hypot(q[1] - 0.5) - 0.3).abs() < 0.02));
+            .all(|q| (libm::hypot(q[0] - 0.5, q[1] - 0.5) - 0.3).abs() < 0.02));
         // Two humps: two chains; a level off the values: none.
         let two: Vec<f64> = p.iter().map(|q| (q[0] - 0.5).abs()).collect();
         assert_eq!(level_chains(p, m.faces(), &two, 0.25).len(), 2);

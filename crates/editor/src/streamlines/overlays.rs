@@ -291,7 +291,8 @@ fn region_flags(positions: &[[f64; 3]], faces: &[([u32; 3], bool)], edge: &Edge)
         let p = t.map(|v| DVec3::from_array(positions[v as usize]));
         for k in (0..3).filter(|&k| edge.on(t[k])) {
             let (a, b) = (p[(k + 1) % 3] - p[k], p[(k + 2) % 3] - p[k]);
-            angle.entry(t[k]).or_default()[inside as usize] += a.cross(b).length().atan2(a.dot(b));
+            angle.entry(t[k]).or_default()[inside as usize] +=
+                libm::atan2(a.cross(b).length(), a.dot(b));
         }
     }
     let share = |v: u32| match edge.has[v as usize] {

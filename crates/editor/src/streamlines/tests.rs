@@ -440,7 +440,7 @@ fn ridge_along_y(x: f64, h: f64) -> FeatureSpec {
     let stroke = (0..=30)
         .map(|k| {
             let t = k as f64 / 30.0;
-            let s = (std::f64::consts::PI * t).sin();
+            let s = libm::sin(std::f64::consts::PI * t);
             [x, 0.2 + 0.6 * t, h * s * s]
         })
         .collect();
@@ -460,7 +460,11 @@ fn a_feature_stroke_is_placed_on_the_kept_surface_not_on_its_own_preview() {
     let rays: Vec<(DVec3, DVec3)> = (0..=30)
         .map(|k| {
             let t = k as f64 / 30.0;
-            let p = DVec3::new(0.5, 0.2 + 0.6 * t, 0.1 * (std::f64::consts::PI * t).sin());
+            let p = DVec3::new(
+                0.5,
+                0.2 + 0.6 * t,
+                0.1 * libm::sin(std::f64::consts::PI * t),
+            );
             (eye, (p - eye).normalize())
         })
         .collect();

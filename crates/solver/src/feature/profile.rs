@@ -110,13 +110,13 @@ impl Profile {
                 let q = 1.0 - t * t;
                 q * q
             }
-            Profile::Cosine => 0.5 * (1.0 + (PI * t).cos()),
+            Profile::Cosine => 0.5 * (1.0 + libm::cos(PI * t)),
             Profile::Ridge => (1.0 - a) * (1.0 - a),
             Profile::Plateau => {
                 if a <= 0.5 {
                     1.0
                 } else {
-                    0.5 * (1.0 + (PI * (a - 0.5) / 0.5).cos())
+                    0.5 * (1.0 + libm::cos(PI * (a - 0.5) / 0.5))
                 }
             }
             Profile::Step => {

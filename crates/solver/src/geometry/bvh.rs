@@ -275,7 +275,7 @@ mod tests {
             .iter()
             .map(|p| {
                 let r2 = (p[0] - 0.5).powi(2) + (p[1] - 0.5).powi(2);
-                [p[0], p[1], 0.2 * (-r2 / 0.02).exp()]
+                [p[0], p[1], 0.2 * libm::exp(-r2 / 0.02)]
             })
             .collect();
         let moved = TriMesh::new(bumped, flat.faces().to_vec()).expect("mesh");
@@ -283,9 +283,9 @@ mod tests {
         for k in 0..300 {
             let t = k as f64 * 0.37;
             let p = DVec3::new(
-                0.5 + 0.4 * t.sin(),
-                0.5 + 0.4 * (0.8 * t).cos(),
-                0.3 * (1.9 * t).sin(),
+                0.5 + 0.4 * libm::sin(t),
+                0.5 + 0.4 * libm::cos(0.8 * t),
+                0.3 * libm::sin(1.9 * t),
             );
             let exact = scanned(&moved, p);
             let found = bvh.closest_within(&moved, p, 0.2).expect("found");
@@ -307,8 +307,8 @@ mod tests {
         // Rays from above onto the bump: the first hit a cast through every face finds.
         for k in 0..100 {
             let t = k as f64 * 0.29;
-            let o = DVec3::new(0.5 + 0.3 * t.sin(), 0.5 + 0.3 * t.cos(), 1.0);
-            let d = DVec3::new(0.2 * (1.3 * t).cos(), 0.2 * (0.7 * t).sin(), -1.0);
+            let o = DVec3::new(0.5 + 0.3 * libm::sin(t), 0.5 + 0.3 * libm::cos(t), 1.0);
+            let d = DVec3::new(0.2 * libm::cos(1.3 * t), 0.2 * libm::sin(0.7 * t), -1.0);
             let brute = crate::geometry::ray_cast(&moved, o, d).expect("hits").0;
             let tree = bvh.ray_within(&moved, o, d, 0.2).expect("hits").0;
             assert!((brute - tree).abs() < 1e-12, "{o} {d}: {brute} vs {tree}");
@@ -323,7 +323,13 @@ mod tests {
         let wavy: Vec<[f64; 3]> = m
             .positions()
             .iter()
-            .map(|p| [p[0], p[1], 0.15 * (6.0 * p[0]).sin() * (4.0 * p[1]).cos()])
+            .map(|p| {
+                [
+                    p[0],
+                    p[1],
+                    0.15 * libm::sin(6.0 * p[0]) * libm::cos(4.0 * p[1]),
+                ]
+            })
             .collect();
         m = TriMesh::new(wavy, m.faces().to_vec()).expect("mesh");
         let bvh = Bvh::new(&m);
@@ -331,13 +337,13 @@ mod tests {
         for k in 0..400 {
             let t = k as f64 * 0.173;
             let origin = DVec3::new(
-                0.5 + 1.5 * t.sin(),
-                0.5 + 1.5 * (0.7 * t).cos(),
-                1.0 + (1.3 * t).sin(),
+                0.5 + 1.5 * libm::sin(t),
+                0.5 + 1.5 * libm::cos(0.7 * t),
+                1.0 + libm::sin(1.3 * t),
             );
             let target = DVec3::new(
-                0.5 + 0.6 * (2.1 * t).cos(),
-                0.5 + 0.6 * (1.7 * t).sin(),
+                0.5 + 0.6 * libm::cos(2.1 * t),
+                0.5 + 0.6 * libm::sin(1.7 * t),
                 0.0,
             );
             let mut dir = target - origin;
@@ -379,9 +385,9 @@ mod tests {
         for k in 0..50 {
             let t = k as f64 * 0.37;
             let p = DVec3::new(
-                t.sin() * 0.7 + 0.5,
-                (1.3 * t).cos() * 0.7 + 0.5,
-                (0.7 * t).sin(),
+                libm::sin(t) * 0.7 + 0.5,
+                libm::cos(1.3 * t) * 0.7 + 0.5,
+                libm::sin(0.7 * t),
             );
             let got = bvh.closest(&m, p).expect("hit");
             let brute = (0..m.face_count())

@@ -101,7 +101,7 @@ pub fn unit_grid(n: usize, jitter: f64) -> TriMesh {
     let n = n.max(1);
     let jit = |a: usize, b: usize| {
         if a > 0 && a < n {
-            jitter * ((a * 31 + b * 17) as f64).sin()
+            jitter * libm::sin((a * 31 + b * 17) as f64)
         } else {
             0.0
         }
