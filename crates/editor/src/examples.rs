@@ -16,7 +16,7 @@ pub const EXAMPLES: &[(&str, &str, &str)] = &[
     ),
     (
         "bottle-three-patches",
-        "Bottle: a bulge, a ridge at the back, a cut across the bulge (3 patches)",
+        "Bottle: a bulge, a ridge round the shoulder, a cut across the bulge (3 patches)",
         include_str!("examples/bottle-three-patches.streamform.json"),
     ),
 ];

@@ -93,6 +93,91 @@ fn feature(h: &mut Handle, yaw: f32, x: f32, dx: f32, profile: &str) {
     h.drag("feature", 9, &pts);
 }
 
+/// The demo bottle's cross-section at height `y` (as `streamform_solver::demo` makes it, above
+/// the body's bulge): half-widths and superellipse exponent.
+fn section(y: f64) -> (f64, f64, f64) {
+    let t = ((y - 1.4) / 0.42).clamp(0.0, 1.0);
+    let k = t * t * (3.0 - 2.0 * t);
+    (0.55 - 0.42 * k, 0.32 - 0.19 * k, 2.8 - 0.8 * k)
+}
+
+/// The point at angle `phi` (from +x towards +z) of the bottle's section at height `y`, moved
+/// out from the axis by the share `out` of its distance.
+fn round_shoulder(y: f64, phi: f64, out: f64) -> [f64; 3] {
+    let (a, b, p) = section(y);
+    let (c, s) = (libm::cos(phi), libm::sin(phi));
+    let e = 2.0 / p;
+    let r = 1.0 + out;
+    [
+        r * a * c.signum() * libm::pow(c.abs(), e),
+        y,
+        r * b * s.signum() * libm::pow(s.abs(), e),
+    ]
+}
+
+/// Where the view shows the world point `p` (pixels).
+fn pixel(h: &Handle, p: [f64; 3]) -> (f32, f32) {
+    let m = h.ed.camera().clip_from_world(W / H);
+    let q = m.project_point3(glam::Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32));
+    ((q.x + 1.0) * 0.5 * W, (1.0 - q.y) * 0.5 * H)
+}
+
+/// A ridge round the front of the bottle's shoulder, drawn from above: a region on the
+/// shoulder, two u strokes along it (one above, one below), and the ridge's profile drawn
+/// outwards along the streamline between them.
+fn shoulder_ridge(h: &mut Handle) {
+    use std::f64::consts::FRAC_PI_2;
+    h.set_orbit(0.0, 1.25);
+    let seed = pixel(h, round_shoulder(1.6, FRAC_PI_2, 0.0));
+    let rim = pixel(h, round_shoulder(1.6, FRAC_PI_2 - 0.9, 0.0));
+    h.drag("region", 1, &[seed, rim]);
+    for (id, y) in [(2, 1.53), (3, 1.68)] {
+        let pts: Vec<(f32, f32)> = (0..=12)
+            .map(|k| {
+                pixel(
+                    h,
+                    round_shoulder(y, FRAC_PI_2 + 0.06 * (k as f64 - 6.0), 0.0),
+                )
+            })
+            .collect();
+        h.drag("u", id, &pts);
+    }
+    h.set_feature_profile("ridge").expect("profile");
+    let pts: Vec<(f32, f32)> = (0..=24)
+        .map(|k| {
+            let t = k as f64 / 24.0;
+            let s = libm::sin(std::f64::consts::PI * t);
+            pixel(
+                h,
+                round_shoulder(1.605, FRAC_PI_2 + 0.6 * (t - 0.5), 0.12 * s * s),
+            )
+        })
+        .collect();
+    h.drag("feature", 9, &pts);
+}
+
+/// Patch 2 of the three-patch example is a ridge round the shoulder: the streamline it follows
+/// stays in the shoulder's band of heights and turns round the bottle's axis.
+fn shoulder_ridge_runs_round_the_shoulder(drawn: &Handle) {
+    let mut h = fresh();
+    h.load_session(&drawn.session_json()).expect("opens");
+    h.patch("select", 2, "");
+    let edited = h.ed.streamlines_mut().edited().expect("patch 2 edits");
+    let source = &edited.resolved[0].source;
+    assert!(
+        source.iter().all(|p| (1.45..=1.8).contains(&p[1])),
+        "the ridge stays on the shoulder: {source:?}"
+    );
+    let angles: Vec<f64> = source.iter().map(|p| libm::atan2(p[2], p[0])).collect();
+    let turn = angles.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
+        - angles.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+    assert!(
+        turn.to_degrees() >= 25.0,
+        "the ridge turns {} degrees round the axis",
+        turn.to_degrees()
+    );
+}
+
 /// Draws example `id`.
 fn draw(id: &str) -> Handle {
     let mut h = fresh();
@@ -122,9 +207,8 @@ fn draw(id: &str) -> Handle {
             feature(&mut h, 1.1, 0.0, 70.0, "bump");
             h.patch("rename", 1, "Front bulge");
             h.patch("new", 0, "");
-            h.patch("rename", 2, "Back ridge");
-            streamlines(&mut h, pi, false);
-            feature(&mut h, pi + 1.1, 0.0, 40.0, "ridge");
+            h.patch("rename", 2, "Shoulder ridge");
+            shoulder_ridge(&mut h);
             h.patch("new", 0, "");
             h.patch("rename", 3, "Cut across the bulge");
             // On the surface patches 1 and 2 made: a cut along patch 1's bulge.
@@ -193,6 +277,9 @@ fn the_examples_are_exact_designs_of_several_patches() {
             stored == drawn,
             "{id}: the stored example is not what the drawing makes (STREAMFORM_BLESS=1 writes it)"
         );
+        if id == "bottle-three-patches" {
+            shoulder_ridge_runs_round_the_shoulder(&h);
+        }
         // Opened in one go, it is editable and one undo step from the design before it.
         let mut page = fresh();
         page.load_session(stored).expect("opens");
