@@ -80,7 +80,10 @@ fn pick_patch(
 ) -> Result<(TriMesh, Session), String> {
     let n = s.patch_count();
     let k = match patch {
-        None if n == 1 => return Ok((mesh, s)),
+        None if n == 1 => {
+            let s = patch::place_region(&mesh, &[], &s)?;
+            return Ok((mesh, s));
+        }
         None => {
             return Err(format!(
                 "the session has {n} patches; choose one with --patch N (1 to {n})"
@@ -101,8 +104,10 @@ fn pick_patch(
     } else {
         applied(&mesh, &earlier)?
     };
+    let design = patch::place_region(&mesh, &solved, &list[k].design)
+        .map_err(|e| format!("--patch {}: {e}", k + 1))?;
     let surface = patch::surface_after(&mesh, &solved).clone();
-    Ok((surface, list[k].design.clone()))
+    Ok((surface, design))
 }
 
 /// Every patch of `s` applied in order on `base`; a patch that cannot be applied is an error
@@ -141,6 +146,7 @@ pub fn edit(mesh_path: &str, a: Args) -> Result<String, String> {
     if s.patch_count() > 1 {
         return edit_patches(base, &s, a);
     }
+    let s = patch::place_region(&base, &[], &s)?;
     let (tris, verts) = (base.face_count(), base.vertex_count());
     let mut solver = DesignSolver::new(base.clone(), &s.region).map_err(|e| e.to_string())?;
     let d = solver
@@ -249,7 +255,8 @@ pub fn replay(session_path: &str, mesh_path: Option<&str>, out: &str) -> Result<
     let solved = if s.patch_count() == 1 {
         let mut st = streamform_editor::Streamlines::default();
         st.set_scale(s.patch.curl_reduction);
-        st.load_session(&base, &s).map_err(|e| e.to_string())?;
+        let placed = patch::place_region(&base, &[], &s)?;
+        st.load_session(&base, &placed).map_err(|e| e.to_string())?;
         vec![patch::Solved {
             streamlines: st,
             problem: None,

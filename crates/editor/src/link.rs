@@ -19,6 +19,7 @@
 //! mesh    = name:str  hash:str  builtin:u8          view = yaw pitch distance target.xyz (num)
 //! patch   = name:str  flags(1: enabled, 2: curl reduction)  region  strokes  features
 //! region  = 0 (all) | 1 seed:num*3 radius:num | 2 seed:num*3 rings:varint | 3 n (face deltas)*n
+//!           | 4 n (face deltas)*n (faces of the base mesh: the session's "base_faces")
 //! strokes = n (family:u8 points)*n
 //! feature = points family:u8(0 auto, 1 u, 2 v) direction(0 normal | 1 num*3)
 //!           across(0..4 preset | 5 n (t h)*n) width(num or none) n width_profile:num*n
@@ -198,15 +199,18 @@ impl Writer {
                 seed.iter().for_each(|x| self.num(*x));
                 self.varint(*rings as u64);
             }
-            RegionSpec::Faces(f) => {
-                self.u8(3);
-                self.varint(f.len() as u64);
-                let mut last = 0i64;
-                for &i in f {
-                    self.zigzag(i as i64 - last);
-                    last = i as i64;
-                }
-            }
+            RegionSpec::Faces(f) => self.faces(3, f),
+        }
+    }
+
+    /// A list of faces as region kind `kind`, each as its difference from the one before.
+    fn faces(&mut self, kind: u8, f: &[u32]) {
+        self.u8(kind);
+        self.varint(f.len() as u64);
+        let mut last = 0i64;
+        for &i in f {
+            self.zigzag(i as i64 - last);
+            last = i as i64;
         }
     }
 
@@ -286,7 +290,10 @@ pub fn encode(s: &Session, step: f64) -> Vec<u8> {
     for p in &list {
         w.str(&p.meta.name);
         w.u8(p.meta.enabled as u8 | (p.meta.curl_reduction as u8) << 1);
-        w.region(&p.design.region);
+        match &p.design.region_base {
+            Some(b) => w.faces(4, b),
+            None => w.region(&p.design.region),
+        }
         w.varint(p.design.strokes.len() as u64);
         for st in &p.design.strokes {
             w.u8(matches!(st.family, Family::V) as u8);
@@ -443,7 +450,7 @@ impl Reader<'_> {
             0 => json!("all"),
             1 => json!({"seed": self.nums(3)?, "geodesic_radius": self.num()?}),
             2 => json!({"seed": self.nums(3)?, "rings": self.varint()?}),
-            3 => {
+            kind @ (3 | 4) => {
                 let n = self.count(1)?;
                 let mut last = 0i64;
                 let mut faces = Vec::with_capacity(n);
@@ -454,7 +461,11 @@ impl Reader<'_> {
                         .ok_or("its region names faces that no mesh has (the link is damaged)")?;
                     faces.push(json!(last));
                 }
-                json!({ "faces": faces })
+                if kind == 3 {
+                    json!({ "faces": faces })
+                } else {
+                    json!({ "base_faces": faces })
+                }
             }
             _ => return Err(DAMAGED.into()),
         })

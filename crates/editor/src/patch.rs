@@ -8,7 +8,9 @@
 //!   "patches": [ {"name": "...", "enabled": true, "curl_reduction": true,
 //!                 "region": ..., "strokes": [...], "features": [...]} ] }   // as in version 1
 //! ```
-//! A version-1 session is a design of one patch ([`PatchMeta::default`]).
+//! A version-1 session is a design of one patch ([`PatchMeta::default`]). A later patch's
+//! painted region is kept as faces of the base mesh ([`Session::region_base`]) and put on the
+//! patch's surface by [`place_region`]: the faces refined from a painted face belong to it.
 
 use serde_json::{json, Value};
 use streamform_solver::feature::Edited;
@@ -242,16 +244,96 @@ pub fn last_edited(solved: &[Solved]) -> Option<&Edited> {
         .find_map(|s| s.streamlines.edited())
 }
 
-/// Solves `patch` (the `index`-th, 0-based) on `surface` into `into` (reusing its region's solver
-/// when the surface and region are unchanged). An off patch is cleared; a failed one keeps the
-/// failure's message, naming the patch.
-pub fn solve_patch(into: &mut Solved, surface: &TriMesh, patch: &Patch, index: usize) {
+/// The face of `base` each face of the surface after `solved` ([`surface_after`]) lies in:
+/// every applied patch's edited mesh splits the faces of the surface it was applied to.
+pub fn origin_after(base: &TriMesh, solved: &[Solved]) -> Vec<u32> {
+    let mut origin: Vec<u32> = (0..base.face_count() as u32).collect();
+    for s in solved.iter().filter(|s| s.problem.is_none()) {
+        if let Some(e) = s.streamlines.edited() {
+            origin = e
+                .face_origin
+                .iter()
+                .map(|&o| origin.get(o as usize).copied().unwrap_or(u32::MAX))
+                .collect();
+        }
+    }
+    origin
+}
+
+/// The faces of a surface whose faces lie in the base mesh's faces `origin` (see
+/// [`origin_after`]) that lie in one of the base faces `painted`.
+pub fn faces_in(painted: &[u32], origin: &[u32]) -> Vec<u32> {
+    let n = origin
+        .iter()
+        .filter(|&&o| o != u32::MAX)
+        .map(|&o| o as usize + 1)
+        .max()
+        .unwrap_or(0);
+    let mut mark = vec![false; n];
+    for &b in painted {
+        if let Some(m) = mark.get_mut(b as usize) {
+            *m = true;
+        }
+    }
+    (0..origin.len() as u32)
+        .filter(|&f| mark.get(origin[f as usize] as usize) == Some(&true))
+        .collect()
+}
+
+/// `design` with its region put on the surface after `solved` (on `base`): a painted region
+/// kept as base faces ([`Session::region_base`]) becomes the surface's faces that lie in them.
+pub fn place_region(
+    base: &TriMesh,
+    solved: &[Solved],
+    design: &Session,
+) -> Result<Session, String> {
+    let Some(painted) = &design.region_base else {
+        return Ok(design.clone());
+    };
+    if let Some(&f) = painted.iter().find(|&&f| f as usize >= base.face_count()) {
+        return Err(format!(
+            "its painted region names face {f}, and the model has {} faces",
+            base.face_count()
+        ));
+    }
+    let faces = faces_in(painted, &origin_after(base, solved));
+    if faces.is_empty() {
+        return Err("its painted region is empty".into());
+    }
+    Ok(Session {
+        region: streamform_solver::region::RegionSpec::Faces(faces),
+        ..design.clone()
+    })
+}
+
+/// Solves `patch` (the `index`-th, 0-based) into `into` on the surface the patches `before` it
+/// made on `base` (reusing its region's solver when the surface and region are unchanged). An
+/// off patch is cleared; a failed one keeps the failure's message, naming the patch.
+pub fn solve_patch(
+    into: &mut Solved,
+    base: &TriMesh,
+    before: &[Solved],
+    patch: &Patch,
+    index: usize,
+) {
     into.problem = None;
     if !patch.meta.enabled {
         into.streamlines.clear();
         return;
     }
-    let d = &patch.design;
+    let surface = surface_after(base, before);
+    let d = match place_region(base, before, &patch.design) {
+        Ok(d) => d,
+        Err(e) => {
+            into.streamlines.clear();
+            into.problem = Some(format!(
+                "{} could not be applied ({e}); it is left out until it is edited",
+                display_name(&patch.meta, index)
+            ));
+            return;
+        }
+    };
+    let d = &d;
     let empty = d.strokes.is_empty()
         && d.features.is_empty()
         && d.region == streamform_solver::region::RegionSpec::All;
@@ -276,13 +358,22 @@ pub fn solve_patch(into: &mut Solved, surface: &TriMesh, patch: &Patch, index: u
     }
 }
 
-/// Keeps `into` (patch `patch`, solved before on another surface) on `surface` without solving
-/// it again, when the surface changed only away from its region ([`Streamlines::rebase`]): its
-/// design and features stay, its edited region is put into `surface`. Returns whether it was
-/// kept (`false`: solve it with [`solve_patch`]).
-pub fn rebase_patch(into: &mut Solved, surface: &TriMesh, patch: &Patch) -> bool {
+/// Keeps `into` (patch `patch`, solved before on another surface) on the surface the patches
+/// `before` it made on `base` without solving it again, when the surface changed only away from
+/// its region ([`Streamlines::rebase`]): its design and features stay, its edited region is put
+/// into the surface. Returns whether it was kept (`false`: solve it with [`solve_patch`]).
+pub fn rebase_patch(into: &mut Solved, base: &TriMesh, before: &[Solved], patch: &Patch) -> bool {
     if into.problem.is_some() {
         return false;
+    }
+    let surface = surface_after(base, before);
+    if patch.design.region_base.is_some() {
+        // A painted region lies on other faces of a changed surface: kept only where they
+        // are the faces its design was solved on.
+        let placed = place_region(base, before, &patch.design);
+        if placed.map(|d| d.region).ok().as_ref() != into.streamlines.region_spec() {
+            return false;
+        }
     }
     if !into.streamlines.has_region() {
         // Off, or not given a region yet: it applies nothing on any surface.
@@ -299,8 +390,7 @@ pub fn solve_all(base: &TriMesh, s: &Session) -> Vec<Solved> {
     let mut out: Vec<Solved> = Vec::new();
     for (i, p) in s.patch_list().iter().enumerate() {
         let mut slot = Solved::default();
-        let surface = surface_after(base, &out).clone();
-        solve_patch(&mut slot, &surface, p, i);
+        solve_patch(&mut slot, base, &out, p, i);
         out.push(slot);
     }
     out

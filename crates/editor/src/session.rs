@@ -6,7 +6,7 @@
 //! { "version": 1,                                  // optional; files from newer versions are refused
 //!   "mesh": {"name": "...", "hash": "...", "builtin": true},       // optional
 //!   "region": "all" | {"seed": [x,y,z], "geodesic_radius": r} | {"seed": [x,y,z], "rings": n}
-//!           | {"faces": [i, ...]},
+//!           | {"faces": [i, ...]} | {"base_faces": [i, ...]},
 //!   "strokes": [ {"family": "u" | "v", "points": [[x,y,z], ...], "input": INPUT} ],
 //!   "features": [ {"stroke": [[x,y,z], ...], "family": "u" | "v" | "auto",
 //!                  "direction": "normal" | [x,y,z], "across": "bump" | ... | [[t,h], ...],
@@ -19,6 +19,11 @@
 //! ```
 //! That is version 1, a design of one patch; version 2 holds several patches (each the fields
 //! above with a name, an on/off switch and its curl-reduction setting): see [`crate::patch`].
+//! `"faces"` are faces of the surface the patch is designed on (the base mesh for the first
+//! patch, what the earlier patches made for a later one: files saved before `"base_faces"` keep
+//! their later patches' painted regions so); `"base_faces"`, a later patch's painted region, are
+//! faces of the base mesh, and the patch's region is every face of its surface that lies in one
+//! of them (refined from it), so editing an earlier patch keeps it where it was painted.
 //! `points` (the surface samples) are what the design is computed from, so a session replays
 //! exactly; `input` records the drawing itself.
 //! Parsing validates shapes and numbers and says where a file is wrong; the solver validates the
@@ -66,8 +71,12 @@ pub struct MeshRef {
 pub struct Session {
     /// The mesh it was made on, when recorded.
     pub mesh: Option<MeshRef>,
-    /// The region.
+    /// The region (with [`Session::region_base`], the faces of the surface it was last placed
+    /// on that lie in those base faces).
     pub region: RegionSpec,
+    /// A painted region kept as faces of the base mesh (`"base_faces"`): the patch's region is
+    /// every face of its surface refined from one of them (see [`crate::patch::place_region`]).
+    pub region_base: Option<Vec<u32>>,
     /// Constraint strokes.
     pub strokes: Vec<StrokeInput>,
     /// Features, in application order.
@@ -214,6 +223,7 @@ impl Default for Session {
         Self {
             mesh: None,
             region: RegionSpec::All,
+            region_base: None,
             strokes: Vec::new(),
             features: Vec::new(),
             view: None,
@@ -223,6 +233,18 @@ impl Default for Session {
             others: Vec::new(),
             active: 0,
         }
+    }
+}
+
+/// A region spec as the session writes it.
+fn region_value(r: &RegionSpec) -> Value {
+    match r {
+        RegionSpec::All => json!("all"),
+        RegionSpec::Geodesic { seed, radius } => {
+            json!({"seed": seed, "geodesic_radius": radius})
+        }
+        RegionSpec::Rings { seed, rings } => json!({"seed": seed, "rings": rings}),
+        RegionSpec::Faces(f) => json!({ "faces": f }),
     }
 }
 
@@ -266,26 +288,40 @@ fn pair(v: Option<&Value>, default: [f64; 2], what: &str) -> Result<[f64; 2], St
     }
 }
 
-fn region(v: Option<&Value>) -> Result<RegionSpec, String> {
+/// A list of face indices (`region.<key>`).
+fn face_list(faces: &Value, key: &str) -> Result<Vec<u32>, String> {
+    let list = faces
+        .as_array()
+        .ok_or(format!("region.{key} must be an array"))?;
+    if list.len() > MAX_FACES {
+        return Err(format!("region.{key} is too long"));
+    }
+    list.iter()
+        .map(|f| {
+            f.as_u64()
+                .filter(|&x| x <= u32::MAX as u64)
+                .map(|x| x as u32)
+        })
+        .collect::<Option<Vec<u32>>>()
+        .ok_or(format!("region.{key} must hold face indices"))
+}
+
+/// The region, and its base faces when it is given as `"base_faces"`.
+fn region(v: Option<&Value>) -> Result<(RegionSpec, Option<Vec<u32>>), String> {
+    if let Some(b) = v.and_then(|r| r.get("base_faces")) {
+        let faces = face_list(b, "base_faces")?;
+        return Ok((RegionSpec::Faces(faces.clone()), Some(faces)));
+    }
+    Ok((region_spec(v)?, None))
+}
+
+fn region_spec(v: Option<&Value>) -> Result<RegionSpec, String> {
     Ok(match v {
         None => RegionSpec::All,
         Some(Value::String(s)) if s == "all" => RegionSpec::All,
         Some(r @ Value::Object(o)) => {
             if let Some(faces) = o.get("faces") {
-                let list = faces.as_array().ok_or("region.faces must be an array")?;
-                if list.len() > MAX_FACES {
-                    return Err("region.faces is too long".into());
-                }
-                let faces = list
-                    .iter()
-                    .map(|f| {
-                        f.as_u64()
-                            .filter(|&x| x <= u32::MAX as u64)
-                            .map(|x| x as u32)
-                    })
-                    .collect::<Option<Vec<u32>>>()
-                    .ok_or("region.faces must hold face indices")?;
-                RegionSpec::Faces(faces)
+                RegionSpec::Faces(face_list(faces, "faces")?)
             } else {
                 let seed = point(r.get("seed").ok_or("region needs \"seed\", or \"faces\"")?)
                     .ok_or("region.seed must be [x, y, z]")?;
@@ -479,7 +515,7 @@ impl Session {
             return crate::patch::parse_patches(v);
         }
         let mesh = Self::mesh_ref(v);
-        let region = region(v.get("region"))?;
+        let (region, region_base) = region(v.get("region"))?;
         let list = match v.get("strokes") {
             None => &Vec::new(),
             Some(s) => s.as_array().ok_or("\"strokes\" must be an array")?,
@@ -520,6 +556,7 @@ impl Session {
         Ok(Self {
             mesh,
             region,
+            region_base,
             strokes,
             features,
             view,
@@ -566,13 +603,9 @@ impl Session {
 
     /// The design fields (region, strokes, features) as a version-1 session object.
     pub(crate) fn design_value(&self) -> Value {
-        let region = match &self.region {
-            RegionSpec::All => json!("all"),
-            RegionSpec::Geodesic { seed, radius } => {
-                json!({"seed": seed, "geodesic_radius": radius})
-            }
-            RegionSpec::Rings { seed, rings } => json!({"seed": seed, "rings": rings}),
-            RegionSpec::Faces(f) => json!({ "faces": f }),
+        let region = match (&self.region_base, &self.region) {
+            (Some(b), _) => json!({ "base_faces": b }),
+            (None, r) => region_value(r),
         };
         let with_input = |mut o: Value, i: Option<&Option<PointerInput>>| {
             if let Some(Some(p)) = i {

@@ -48,7 +48,7 @@ pub enum Outcome {
 }
 
 const JOB_TAG: u32 = 0x5346_4a34; // "SFJ4"
-const REPLY_TAG: u32 = 0x5346_5232; // "SFR2"
+const REPLY_TAG: u32 = 0x5346_5233; // "SFR3": an edited mesh carries its faces' origins
 
 impl Job {
     /// The job's bytes.

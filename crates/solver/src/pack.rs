@@ -758,6 +758,8 @@ impl Pack for Edited {
             .put(&self.v)
             .put(&self.mesh)
             .put(&self.region_to_full)
+            .put(&self.region_source)
+            .put(&self.face_origin)
             .put(&self.resolved)
             .put(&self.displaced_vertices)
             .put(&self.max_displacement)
@@ -771,6 +773,8 @@ impl Pack for Edited {
             v: r.get()?,
             mesh: r.get()?,
             region_to_full: r.get()?,
+            region_source: r.get()?,
+            face_origin: r.get()?,
             resolved: r.get()?,
             displaced_vertices: r.get()?,
             max_displacement: r.get()?,
@@ -783,6 +787,8 @@ impl Pack for Edited {
             || e.v.len() != nv
             || e.region_to_full.len() != nv
             || e.region_to_full.iter().any(|&g| g as usize >= full)
+            || e.region_source.len() != e.region_mesh.face_count()
+            || e.face_origin.len() != e.mesh.face_count()
         {
             return Err(PackError::Invalid("edited mesh sizes"));
         }

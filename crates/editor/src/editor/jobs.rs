@@ -420,7 +420,11 @@ impl Editor {
             Ok(())
         } else {
             self.streamlines.set_scale(s.patch.curl_reduction);
-            self.streamlines.load_session(self.doc.mesh(), s)
+            // (A painted region kept as base faces is those faces here, on the base mesh.)
+            match crate::patch::place_region(self.doc.mesh(), &[], s) {
+                Ok(placed) => self.streamlines.load_session(self.doc.mesh(), &placed),
+                Err(e) => Err(EditError::Setting(e)),
+            }
         };
         result.map_err(|e| match e {
             EditError::Deferred(strokes) => EditError::Deferred(strokes),

@@ -283,11 +283,11 @@ impl Editor {
             let mut slot = old_solved.get_mut(k).map_or_else(fresh, std::mem::take);
             let same = old_specs.get(k) == Some(&p);
             if changed || !same {
-                let surf = patch::surface_after(self.doc.mesh(), &self.patch_solved);
+                let (base, before) = (self.doc.mesh(), &self.patch_solved);
                 // Unchanged itself, on a surface changed elsewhere: kept where the change does
                 // not reach its region.
-                if !(same && patch::rebase_patch(&mut slot, surf, &p)) {
-                    patch::solve_patch(&mut slot, surf, &p, k);
+                if !(same && patch::rebase_patch(&mut slot, base, before, &p)) {
+                    patch::solve_patch(&mut slot, base, before, &p, k);
                     self.resolves += 1;
                 }
                 changed = true;
@@ -315,10 +315,9 @@ impl Editor {
         self.stash();
         for k in self.active + 1..self.patch_specs.len() {
             let (done, rest) = self.patch_solved.split_at_mut(k);
-            let surf = patch::surface_after(self.doc.mesh(), done);
-            let spec = &self.patch_specs[k];
-            if !patch::rebase_patch(&mut rest[0], surf, spec) {
-                patch::solve_patch(&mut rest[0], surf, spec, k);
+            let (base, spec) = (self.doc.mesh(), &self.patch_specs[k]);
+            if !patch::rebase_patch(&mut rest[0], base, done, spec) {
+                patch::solve_patch(&mut rest[0], base, done, spec, k);
                 self.resolves += 1;
             }
         }

@@ -776,8 +776,27 @@ impl Editor {
             }
         }
         faces.sort_unstable();
-        let spec = streamform_solver::region::RegionSpec::Faces(faces);
-        self.streamlines.grow_region(mesh, &spec)
+        if self.active == 0 {
+            let spec = streamform_solver::region::RegionSpec::Faces(faces);
+            return self.streamlines.grow_region(mesh, &spec);
+        }
+        // A later patch's painted region is kept as faces of the base mesh (those its faces
+        // were refined from), so that editing an earlier patch keeps it where it was painted;
+        // its region is every face refined from them.
+        let base = self.doc.mesh();
+        let origin = crate::patch::origin_after(base, &self.patch_solved[..self.active]);
+        let mut painted: Vec<u32> = self.streamlines.region_base().unwrap_or_default().to_vec();
+        painted.extend(
+            faces
+                .iter()
+                .filter_map(|&f| origin.get(f as usize).copied()),
+        );
+        painted.retain(|&f| (f as usize) < base.face_count());
+        painted.sort_unstable();
+        painted.dedup();
+        let spec =
+            streamform_solver::region::RegionSpec::Faces(crate::patch::faces_in(&painted, &origin));
+        self.streamlines.grow_painted(mesh, &spec, Some(painted))
     }
 }
 

@@ -87,6 +87,9 @@ struct Kept {
 pub struct Streamlines {
     solver: Option<DesignSolver>,
     region: Option<RegionSpec>,
+    /// A painted region's faces of the base mesh, which `region` lies in (see
+    /// [`Session::region_base`]); kept while the region is only painted onto.
+    region_base: Option<Vec<u32>>,
     strokes: Vec<StrokeInput>,
     features: Vec<FeatureSpec>,
     /// How each stroke / feature was drawn, when it was (parallel to `strokes` / `features`).
@@ -597,6 +600,7 @@ impl Streamlines {
         Session {
             mesh: None,
             region: self.region.clone().unwrap_or(RegionSpec::All),
+            region_base: self.region_base.clone(),
             strokes: self.strokes.clone(),
             features: self.features.clone(),
             view: None,
@@ -627,6 +631,7 @@ impl Streamlines {
             self.install_region(mesh, &s.region, strokes, features)?;
         }
         self.take_inputs(s);
+        self.region_base = s.region_base.clone();
         Ok(())
     }
 

@@ -151,6 +151,7 @@ impl Streamlines {
     /// With deferred solves, the region's first design is [`Wanted`] like a stroke's.
     pub fn set_region(&mut self, mesh: &TriMesh, spec: &RegionSpec) -> Result<(), EditError> {
         self.install_region(mesh, spec, Vec::new(), Vec::new())?;
+        self.region_base = None;
         self.stroke_inputs.clear();
         self.feature_inputs.clear();
         Ok(())
@@ -168,6 +169,24 @@ impl Streamlines {
             Err(_) => self.set_region(mesh, spec),
             Ok(()) => Ok(()),
         }
+    }
+
+    /// [`Self::grow_region`] for a painted region kept as faces of the base mesh (`base`, see
+    /// [`crate::session::Session::region_base`]; `spec` the faces of `mesh` that lie in them).
+    pub fn grow_painted(
+        &mut self,
+        mesh: &TriMesh,
+        spec: &RegionSpec,
+        base: Option<Vec<u32>>,
+    ) -> Result<(), EditError> {
+        self.grow_region(mesh, spec)?;
+        self.region_base = base;
+        Ok(())
+    }
+
+    /// The painted region's faces of the base mesh, when it is kept so.
+    pub fn region_base(&self) -> Option<&[u32]> {
+        self.region_base.as_deref()
     }
 
     /// Puts a region with strokes and features in place (solving it, or finding its design at
@@ -361,9 +380,11 @@ impl Streamlines {
             return false;
         }
         if let Some(e) = &mut self.edited {
-            let (full, map) = feature::compose::compose(mesh, solver.region(), &e.region_mesh);
+            let (full, map, origin) =
+                feature::compose::compose(mesh, solver.region(), &e.region_mesh, &e.region_source);
             e.mesh = full;
             e.region_to_full = map;
+            e.face_origin = origin;
             self.forget_kept();
         }
         self.provided_edit = None;

@@ -9,9 +9,16 @@ use crate::geometry::DVec3;
 use crate::mesh::TriMesh;
 use crate::region::Region;
 
-/// `(mesh, full vertex of each region vertex)`: the base mesh's faces outside the region (split
-/// where the region's boundary was split), then the region's faces.
-pub fn compose(base: &TriMesh, region: &Region, edited: &TriMesh) -> (TriMesh, Vec<u32>) {
+/// `(mesh, full vertex of each region vertex, base face of each face)`: the base mesh's faces
+/// outside the region (split where the region's boundary was split), then the region's faces.
+/// `source` is the region face (an index into `region.faces`) each face of `edited` lies in;
+/// the faces split from a face lie in it.
+pub fn compose(
+    base: &TriMesh,
+    region: &Region,
+    edited: &TriMesh,
+    source: &[u32],
+) -> (TriMesh, Vec<u32>, Vec<u32>) {
     let n_orig = region.vertices.len();
     let mut positions = base.positions().to_vec();
     let mut map: Vec<u32> = region.vertices.clone();
@@ -70,51 +77,74 @@ pub fn compose(base: &TriMesh, region: &Region, edited: &TriMesh) -> (TriMesh, V
         inside[f as usize] = true;
     }
     let mut faces: Vec<[u32; 3]> = Vec::with_capacity(base.face_count() + edited.face_count());
+    let mut origin: Vec<u32> = Vec::with_capacity(faces.capacity());
     for (f, t) in base.faces().iter().enumerate() {
         if inside[f] {
             continue;
         }
-        let split: Vec<Option<&Vec<u32>>> =
-            (0..3).map(|k| chain.get(&(t[k], t[(k + 1) % 3]))).collect();
-        let n_split = split.iter().filter(|s| s.is_some()).count();
-        if n_split == 0 {
-            faces.push(*t);
-            continue;
-        }
-        // The polygon: corners with the chains on their edges.
-        let mut poly = Vec::new();
-        for k in 0..3 {
-            poly.push(t[k]);
-            if let Some(c) = split[k] {
-                poly.extend_from_slice(c);
-            }
-        }
-        if n_split == 1 {
-            // Fan from the corner opposite the split edge.
-            let k = (0..3).find(|&k| split[k].is_some()).unwrap_or(0);
-            let apex = t[(k + 2) % 3];
-            let s = poly.iter().position(|&x| x == apex).unwrap_or(0);
-            let ring: Vec<u32> = (0..poly.len())
-                .map(|i| poly[(s + i) % poly.len()])
-                .collect();
-            for i in 1..ring.len() - 1 {
-                faces.push([apex, ring[i], ring[i + 1]]);
-            }
-        } else {
-            // Fan from a new vertex at the centroid.
-            let c = t.iter().fold(DVec3::ZERO, |s, &v| {
-                s + DVec3::from_array(positions[v as usize])
-            }) / 3.0;
-            let ci = positions.len() as u32;
-            positions.push(c.to_array());
-            for i in 0..poly.len() {
-                faces.push([ci, poly[i], poly[(i + 1) % poly.len()]]);
-            }
-        }
+        // Every face this one is split into lies in it.
+        let before = faces.len();
+        split_outside(&mut faces, &mut positions, t, &chain);
+        origin.resize(origin.len() + faces.len() - before, f as u32);
     }
     faces.extend(edited.faces().iter().map(|t| t.map(|i| map[i as usize])));
-    let mesh = TriMesh::new(positions, faces).unwrap_or_else(|_| base.clone());
-    (mesh, map)
+    origin.extend((0..edited.face_count()).map(|i| {
+        source
+            .get(i)
+            .and_then(|&l| region.faces.get(l as usize))
+            .copied()
+            .unwrap_or(u32::MAX)
+    }));
+    match TriMesh::new(positions, faces) {
+        Ok(mesh) => (mesh, map, origin),
+        Err(_) => (base.clone(), map, (0..base.face_count() as u32).collect()),
+    }
+}
+
+/// Pushes outside face `t` onto `faces`, split at the new vertices `chain` holds on its edges.
+fn split_outside(
+    faces: &mut Vec<[u32; 3]>,
+    positions: &mut Vec<[f64; 3]>,
+    t: &[u32; 3],
+    chain: &HashMap<(u32, u32), Vec<u32>>,
+) {
+    let split: Vec<Option<&Vec<u32>>> =
+        (0..3).map(|k| chain.get(&(t[k], t[(k + 1) % 3]))).collect();
+    let n_split = split.iter().filter(|s| s.is_some()).count();
+    if n_split == 0 {
+        faces.push(*t);
+        return;
+    }
+    // The polygon: corners with the chains on their edges.
+    let mut poly = Vec::new();
+    for k in 0..3 {
+        poly.push(t[k]);
+        if let Some(c) = split[k] {
+            poly.extend_from_slice(c);
+        }
+    }
+    if n_split == 1 {
+        // Fan from the corner opposite the split edge.
+        let k = (0..3).find(|&k| split[k].is_some()).unwrap_or(0);
+        let apex = t[(k + 2) % 3];
+        let s = poly.iter().position(|&x| x == apex).unwrap_or(0);
+        let ring: Vec<u32> = (0..poly.len())
+            .map(|i| poly[(s + i) % poly.len()])
+            .collect();
+        for i in 1..ring.len() - 1 {
+            faces.push([apex, ring[i], ring[i + 1]]);
+        }
+    } else {
+        // Fan from a new vertex at the centroid.
+        let c = t.iter().fold(DVec3::ZERO, |s, &v| {
+            s + DVec3::from_array(positions[v as usize])
+        }) / 3.0;
+        let ci = positions.len() as u32;
+        positions.push(c.to_array());
+        for i in 0..poly.len() {
+            faces.push([ci, poly[i], poly[(i + 1) % poly.len()]]);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -144,7 +174,30 @@ mod tests {
         for p in edited.positions_mut() {
             p[0] *= 1.5; // move the region, boundary included
         }
-        let (m, map) = compose(&base, &region, &edited);
+        let source = r.parent.clone();
+        let (m, map, origin) = compose(&base, &region, &edited, &source);
+        assert_eq!(origin.len(), m.face_count());
+        // The outside faces lie in the base faces outside the region; the region's faces in
+        // the region face they were refined from.
+        for (f, &o) in origin.iter().enumerate() {
+            let c = m.faces()[f].iter().fold([0.0; 3], |s, &v| {
+                let p = m.positions()[v as usize];
+                [s[0] + p[0] / 3.0, s[1] + p[1] / 3.0, s[2] + p[2] / 3.0]
+            });
+            if f < m.face_count() - edited.face_count() {
+                assert!(!region.faces.contains(&o), "outside face {f} from {o}");
+                let t = base.faces()[o as usize];
+                let n = |k: usize| DVec3::from_array(base.positions()[t[k] as usize]);
+                let normal = (n(1) - n(0)).cross(n(2) - n(0));
+                let off = (DVec3::from_array(c) - n(0)).dot(normal).abs();
+                assert!(off < 1e-12, "face {f} lies in base face {o}: {off}");
+            } else {
+                assert_eq!(
+                    o,
+                    region.faces[r.parent[f - (m.face_count() - edited.face_count())] as usize]
+                );
+            }
+        }
         let rep = m.validate();
         assert!(rep.is_closed, "watertight: {rep:?}");
         assert_eq!(rep.genus, Some(0));

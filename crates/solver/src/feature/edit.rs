@@ -54,6 +54,12 @@ pub struct Edited {
     pub mesh: TriMesh,
     /// Full-mesh vertex of each region vertex.
     pub region_to_full: Vec<u32>,
+    /// The region face (an index into the region's faces) each face of `region_mesh` lies in:
+    /// stroke insertion and refinement split faces in their plane.
+    pub region_source: Vec<u32>,
+    /// The face of the mesh the features were applied to (`base` of [`apply`]) each face of
+    /// `mesh` lies in.
+    pub face_origin: Vec<u32>,
     /// The features as resolved (in application order; disabled ones left out).
     pub resolved: Vec<Resolved>,
     /// Region vertices that moved.
@@ -169,14 +175,22 @@ pub fn apply_reusing(
     let refined = (opts.refine && !resolved.is_empty())
         .then(|| refine_for(design, &resolved, opts.max_rounds))
         .filter(|r| r.0.face_count() > dmesh.face_count());
+    // (Each refined face's parent is a face of the design mesh.)
     // Unrefined, the surface the features were resolved on is the result (a refinement that
     // split nothing used to hand back the undisplaced mesh).
-    let (mut region_mesh, u, v) = match refined {
-        Some(r) => {
-            refined_triangles = r.0.face_count() - dmesh.face_count();
-            r
+    let source = &design.inserted.source_face;
+    let (mut region_mesh, u, v, region_source) = match refined {
+        Some((m, u, v, parent)) => {
+            refined_triangles = m.face_count() - dmesh.face_count();
+            let from = parent.iter().map(|&p| source[p as usize]).collect();
+            (m, u, v, from)
         }
-        None => (current.clone(), design.u.clone(), design.v.clone()),
+        None => (
+            current.clone(),
+            design.u.clone(),
+            design.v.clone(),
+            source.clone(),
+        ),
     };
     let t2 = now();
     if refined_triangles > 0 {
@@ -194,16 +208,16 @@ pub fn apply_reusing(
             && p.mesh.vertex_count() >= base.vertex_count()
     });
     let reusable = if same { previous.take() } else { None };
-    let (mesh, region_to_full) = match reusable {
+    let (mesh, region_to_full, face_origin) = match reusable {
         Some(p) => {
             let (mut mesh, map) = (p.mesh, p.region_to_full);
             let dst = mesh.positions_mut();
             for (i, &g) in map.iter().enumerate() {
                 dst[g as usize] = region_mesh.positions()[i];
             }
-            (mesh, map)
+            (mesh, map, p.face_origin)
         }
-        None => compose::compose(base, region, &region_mesh),
+        None => compose::compose(base, region, &region_mesh, &region_source),
     };
     let t4 = now();
     Ok(Edited {
@@ -213,6 +227,8 @@ pub fn apply_reusing(
         v,
         mesh,
         region_to_full,
+        region_source,
+        face_origin,
         resolved,
         max_displacement,
         refined_triangles,
@@ -236,7 +252,7 @@ fn refine_for(
     design: &Design,
     resolved: &[Resolved],
     max_rounds: usize,
-) -> (TriMesh, Vec<f64>, Vec<f64>) {
+) -> (TriMesh, Vec<f64>, Vec<f64>, Vec<u32>) {
     let dmesh = design.mesh();
     let peak = resolved.iter().fold(0.0f64, |m, r| m.max(r.peak()));
     let edge = mean_edge_length(dmesh);
@@ -265,5 +281,5 @@ fn refine_for(
         max_rounds,
         8 * dmesh.face_count() + 1000,
     );
-    (refined.mesh, refined.u, refined.v)
+    (refined.mesh, refined.u, refined.v, refined.parent)
 }
