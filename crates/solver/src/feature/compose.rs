@@ -177,26 +177,25 @@ mod tests {
         let source = r.parent.clone();
         let (m, map, origin) = compose(&base, &region, &edited, &source);
         assert_eq!(origin.len(), m.face_count());
-        // The outside faces lie in the base faces outside the region; the region's faces in
-        // the region face they were refined from.
-        for (f, &o) in origin.iter().enumerate() {
-            let c = m.faces()[f].iter().fold([0.0; 3], |s, &v| {
-                let p = m.positions()[v as usize];
-                [s[0] + p[0] / 3.0, s[1] + p[1] / 3.0, s[2] + p[2] / 3.0]
-            });
-            if f < m.face_count() - edited.face_count() {
-                assert!(!region.faces.contains(&o), "outside face {f} from {o}");
-                let t = base.faces()[o as usize];
-                let n = |k: usize| DVec3::from_array(base.positions()[t[k] as usize]);
-                let normal = (n(1) - n(0)).cross(n(2) - n(0));
-                let off = (DVec3::from_array(c) - n(0)).dot(normal).abs();
-                assert!(off < 1e-12, "face {f} lies in base face {o}: {off}");
-            } else {
-                assert_eq!(
-                    o,
-                    region.faces[r.parent[f - (m.face_count() - edited.face_count())] as usize]
+        // Each outside face lies in a base face outside the region (its corners are that face's
+        // or new vertices of the split), and every such base face has one; the region's faces
+        // lie in the region face they were refined from.
+        let outside = m.face_count() - edited.face_count();
+        for (f, &o) in origin[..outside].iter().enumerate() {
+            assert!(!region.faces.contains(&o), "outside face {f} from {o}");
+            let t = base.faces()[o as usize];
+            for v in m.faces()[f] {
+                assert!(
+                    t.contains(&v) || v as usize >= base.vertex_count(),
+                    "face {f}: {v}"
                 );
             }
+        }
+        for o in (0..base.face_count() as u32).filter(|o| !region.faces.contains(o)) {
+            assert!(origin[..outside].contains(&o), "base face {o} kept");
+        }
+        for (f, &o) in origin[outside..].iter().enumerate() {
+            assert_eq!(o, region.faces[r.parent[f] as usize]);
         }
         let rep = m.validate();
         assert!(rep.is_closed, "watertight: {rep:?}");
