@@ -127,4 +127,59 @@ impl UvLocator {
         }
         best.map(|(_, f, w)| (f, w))
     }
+
+    /// [`UvLocator::locate`] where the map may cover (x, y) more than once (a map without folds
+    /// can still overlap itself far away, on a region that wraps round a body): the face it
+    /// gives when its point lies within `reach` of `near` in space, or else the face holding
+    /// (x, y) whose point lies nearest `near`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn locate_near(
+        &self,
+        mesh: &TriMesh,
+        u: &[f64],
+        v: &[f64],
+        x: f64,
+        y: f64,
+        near: [f64; 3],
+        reach: f64,
+    ) -> Option<(u32, [f64; 3])> {
+        let point = |f: u32, w: [f64; 3]| -> [f64; 3] {
+            let t = mesh.faces()[f as usize];
+            std::array::from_fn(|i| {
+                (0..3)
+                    .map(|k| mesh.positions()[t[k] as usize][i] * w[k])
+                    .sum()
+            })
+        };
+        let dist =
+            |p: [f64; 3]| -> f64 { (0..3).map(|i| (p[i] - near[i]).powi(2)).sum::<f64>().sqrt() };
+        let first = self.locate(mesh, u, v, x, y)?;
+        if dist(point(first.0, first.1)) <= reach {
+            return Some(first);
+        }
+        let (i, j) = self.index(x, y);
+        let c = j * self.nx + i;
+        let mut best = (dist(point(first.0, first.1)), first);
+        for &f in &self.faces[self.start[c] as usize..self.start[c + 1] as usize] {
+            let t = mesh.faces()[f as usize];
+            let p = t.map(|k| [u[k as usize], v[k as usize]]);
+            let det = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
+                - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
+            if !(det.abs() > 0.0) {
+                continue;
+            }
+            let b1 =
+                ((x - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (y - p[0][1])) / det;
+            let b2 =
+                ((p[1][0] - p[0][0]) * (y - p[0][1]) - (x - p[0][0]) * (p[1][1] - p[0][1])) / det;
+            let w = [1.0 - b1 - b2, b1, b2];
+            if w.iter().all(|&c| c >= -1e-7) {
+                let d = dist(point(f, w));
+                if d < best.0 {
+                    best = (d, (f, w));
+                }
+            }
+        }
+        Some(best.1)
+    }
 }

@@ -171,6 +171,10 @@ impl Scaffold {
         let mut source = Vec::with_capacity(n);
         let mut normals = Vec::with_capacity(n);
         let mut grad = 0.0;
+        // Each point is looked for near the one before (from the first end): where the map
+        // overlaps itself far away, the other layer is not this curve.
+        let mut near = hits[0].point;
+        let reach = 4.0 * d_along / n as f64 + 2.0 * surface.edge;
         for k in 0..n {
             let g = g0 + (g1 - g0) * k as f64 / (n - 1) as f64;
             let (x, y) = match family {
@@ -179,9 +183,18 @@ impl Scaffold {
             };
             let (f, w) = surface
                 .locator
-                .locate(surface.mesh, surface.u, surface.v, x, y)
+                .locate_near(
+                    surface.mesh,
+                    surface.u,
+                    surface.v,
+                    x,
+                    y,
+                    near.to_array(),
+                    reach,
+                )
                 .ok_or(FeatureError::LeavesRegion(index))?;
-            source.push(surface.point(f, w));
+            near = surface.point(f, w);
+            source.push(near);
             normals.push(surface.normal(f, w));
             grad += surface.grad_len(
                 f,
