@@ -183,3 +183,44 @@ impl UvLocator {
         Some(best.1)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn locate_near_takes_the_layer_near_the_given_point() {
+        // Two triangles far apart in space with the same (u,v): a map that covers it twice.
+        let m = TriMesh::new(
+            vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, 0.0, 5.0],
+                [1.0, 0.0, 5.0],
+                [0.0, 1.0, 5.0],
+            ],
+            vec![[0, 1, 2], [3, 4, 5]],
+        )
+        .expect("mesh");
+        let (u, v) = (
+            vec![0.0, 1.0, 0.0, 0.0, 1.0, 0.0],
+            vec![0.0, 0.0, 1.0, 0.0, 0.0, 1.0],
+        );
+        let loc = UvLocator::new(&m, &u, &v);
+        let first = loc.locate(&m, &u, &v, 0.2, 0.2).expect("found").0;
+        for (near, want) in [([0.2, 0.2, 0.0], 0), ([0.2, 0.2, 5.0], 1)] {
+            let (f, w) = loc
+                .locate_near(&m, &u, &v, 0.2, 0.2, near, 0.5)
+                .expect("found");
+            assert_eq!(f, want, "near {near:?}");
+            assert!((w[1] - 0.2).abs() < 1e-12 && (w[2] - 0.2).abs() < 1e-12);
+        }
+        // Within reach of the plain answer, it is the plain answer.
+        let z = 5.0 * first as f64;
+        let (f, _) = loc
+            .locate_near(&m, &u, &v, 0.2, 0.2, [0.2, 0.2, z + 0.1], 0.5)
+            .expect("found");
+        assert_eq!(f, first);
+    }
+}
