@@ -108,18 +108,9 @@ impl UvLocator {
         let mut best: Option<(f64, u32, [f64; 3])> = None;
         let c = j * self.nx + i;
         for &f in &self.faces[self.start[c] as usize..self.start[c + 1] as usize] {
-            let t = mesh.faces()[f as usize];
-            let p = t.map(|k| [u[k as usize], v[k as usize]]);
-            let det = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
-                - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
-            if !(det.abs() > 0.0) {
+            let Some(w) = barycentric(mesh, u, v, f, x, y) else {
                 continue;
-            }
-            let b1 =
-                ((x - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (y - p[0][1])) / det;
-            let b2 =
-                ((p[1][0] - p[0][0]) * (y - p[0][1]) - (x - p[0][0]) * (p[1][1] - p[0][1])) / det;
-            let w = [1.0 - b1 - b2, b1, b2];
+            };
             let outside = -w.iter().fold(0.0f64, |m, &c| m.min(c));
             if outside <= 1e-7 && best.is_none_or(|b| outside < b.0) {
                 best = Some((outside, f, w));
@@ -161,18 +152,9 @@ impl UvLocator {
         let c = j * self.nx + i;
         let mut best = (dist(point(first.0, first.1)), first);
         for &f in &self.faces[self.start[c] as usize..self.start[c + 1] as usize] {
-            let t = mesh.faces()[f as usize];
-            let p = t.map(|k| [u[k as usize], v[k as usize]]);
-            let det = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
-                - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
-            if !(det.abs() > 0.0) {
+            let Some(w) = barycentric(mesh, u, v, f, x, y) else {
                 continue;
-            }
-            let b1 =
-                ((x - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (y - p[0][1])) / det;
-            let b2 =
-                ((p[1][0] - p[0][0]) * (y - p[0][1]) - (x - p[0][0]) * (p[1][1] - p[0][1])) / det;
-            let w = [1.0 - b1 - b2, b1, b2];
+            };
             if w.iter().all(|&c| c >= -1e-7) {
                 let d = dist(point(f, w));
                 if d < best.0 {
@@ -182,6 +164,19 @@ impl UvLocator {
         }
         Some(best.1)
     }
+}
+
+/// Barycentric coordinates of (x, y) in face `f`'s (u,v) triangle; `None` where it is flat.
+fn barycentric(mesh: &TriMesh, u: &[f64], v: &[f64], f: u32, x: f64, y: f64) -> Option<[f64; 3]> {
+    let t = mesh.faces()[f as usize];
+    let p = t.map(|k| [u[k as usize], v[k as usize]]);
+    let det = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
+    if !(det.abs() > 0.0) {
+        return None;
+    }
+    let b1 = ((x - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (y - p[0][1])) / det;
+    let b2 = ((p[1][0] - p[0][0]) * (y - p[0][1]) - (x - p[0][0]) * (p[1][1] - p[0][1])) / det;
+    Some([1.0 - b1 - b2, b1, b2])
 }
 
 #[cfg(test)]

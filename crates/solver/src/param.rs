@@ -235,13 +235,7 @@ pub fn repair_flips(
         return repair;
     }
     let nv = mesh.vertex_count();
-    let around = Rows::new(
-        nv,
-        mesh.faces()
-            .iter()
-            .enumerate()
-            .flat_map(|(f, t)| t.map(|x| (x, f as u32))),
-    );
+    let around = Rows::faces_around(mesh);
     let mut ever = vec![false; nf];
     let mut best = coords.each_ref().map(|c| c.values.to_vec());
     let mut stale = 0;

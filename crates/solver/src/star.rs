@@ -56,13 +56,7 @@ pub fn untangle(
     if flipped.is_empty() {
         return out;
     }
-    let around = Rows::new(
-        mesh.vertex_count(),
-        mesh.faces()
-            .iter()
-            .enumerate()
-            .flat_map(|(f, t)| t.map(|x| (x, f as u32))),
-    );
+    let around = Rows::faces_around(mesh);
     for _ in 0..ROUNDS {
         let mut candidates: Vec<u32> = flipped
             .iter()

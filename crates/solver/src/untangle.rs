@@ -94,14 +94,7 @@ pub fn untangle(
     if flipped.is_empty() || majority_orientation(&uv_signed_areas(mesh, u, v)) < 0.0 {
         return out;
     }
-    let nv = mesh.vertex_count();
-    let around = Rows::new(
-        nv,
-        mesh.faces()
-            .iter()
-            .enumerate()
-            .flat_map(|(f, t)| t.map(|x| (x, f as u32))),
-    );
+    let around = Rows::faces_around(mesh);
     let faces = face_frames(mesh, request);
     for rings in RINGS {
         let patch = grow(mesh, &around, &flipped, rings);

@@ -273,6 +273,19 @@ impl<T: Copy + Default> Rows<T> {
     }
 }
 
+impl Rows<u32> {
+    /// The faces round each vertex of `mesh`.
+    pub(crate) fn faces_around(mesh: &TriMesh) -> Self {
+        Rows::new(
+            mesh.vertex_count(),
+            mesh.faces()
+                .iter()
+                .enumerate()
+                .flat_map(|(f, t)| t.map(|x| (x, f as u32))),
+        )
+    }
+}
+
 #[cfg(test)]
 pub(crate) mod test_meshes {
     use super::TriMesh;
