@@ -104,19 +104,34 @@ impl UvLocator {
         if !(x.is_finite() && y.is_finite() && self.lo[0].is_finite()) {
             return None;
         }
-        let (i, j) = self.index(x, y);
         let mut best: Option<(f64, u32, [f64; 3])> = None;
-        let c = j * self.nx + i;
-        for &f in &self.faces[self.start[c] as usize..self.start[c + 1] as usize] {
-            let Some(w) = barycentric(mesh, u, v, f, x, y) else {
-                continue;
-            };
-            let outside = -w.iter().fold(0.0f64, |m, &c| m.min(c));
-            if outside <= 1e-7 && best.is_none_or(|b| outside < b.0) {
+        for (outside, f, w) in self.holding(mesh, u, v, x, y) {
+            if best.is_none_or(|b| outside < b.0) {
                 best = Some((outside, f, w));
             }
         }
         best.map(|(_, f, w)| (f, w))
+    }
+
+    /// The faces of (x, y)'s cell that hold it within a small tolerance: how far outside, the
+    /// face, the barycentric coordinates.
+    fn holding<'a>(
+        &'a self,
+        mesh: &'a TriMesh,
+        u: &'a [f64],
+        v: &'a [f64],
+        x: f64,
+        y: f64,
+    ) -> impl Iterator<Item = (f64, u32, [f64; 3])> + 'a {
+        let (i, j) = self.index(x, y);
+        let c = j * self.nx + i;
+        self.faces[self.start[c] as usize..self.start[c + 1] as usize]
+            .iter()
+            .filter_map(move |&f| {
+                let w = barycentric(mesh, u, v, f, x, y)?;
+                let outside = -w.iter().fold(0.0f64, |m, &c| m.min(c));
+                (outside <= 1e-7).then_some((outside, f, w))
+            })
     }
 
     /// [`UvLocator::locate`] where the map may cover (x, y) more than once (a map without folds
@@ -148,18 +163,11 @@ impl UvLocator {
         if dist(point(first.0, first.1)) <= reach {
             return Some(first);
         }
-        let (i, j) = self.index(x, y);
-        let c = j * self.nx + i;
         let mut best = (dist(point(first.0, first.1)), first);
-        for &f in &self.faces[self.start[c] as usize..self.start[c + 1] as usize] {
-            let Some(w) = barycentric(mesh, u, v, f, x, y) else {
-                continue;
-            };
-            if w.iter().all(|&c| c >= -1e-7) {
-                let d = dist(point(f, w));
-                if d < best.0 {
-                    best = (d, (f, w));
-                }
+        for (_, f, w) in self.holding(mesh, u, v, x, y) {
+            let d = dist(point(f, w));
+            if d < best.0 {
+                best = (d, (f, w));
             }
         }
         Some(best.1)
