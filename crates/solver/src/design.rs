@@ -153,6 +153,8 @@ pub struct DesignIndex {
     pub edge: f64,
     /// Bounding-box diagonal.
     pub diagonal: f64,
+    /// The faces round each vertex.
+    pub(crate) around: crate::mesh::Rows<u32>,
 }
 
 impl Design {
@@ -170,6 +172,7 @@ impl Design {
                 bvh: crate::geometry::Bvh::new(m),
                 edge: crate::geometry::mean_edge_length(m),
                 diagonal: m.diagonal(),
+                around: crate::mesh::Rows::faces_around(m),
             }
         })
     }

@@ -1,7 +1,9 @@
 //! Applying features (paper 4.2): displacement of the design's mesh, optional adaptive
 //! refinement, and the edited region put back into the full mesh.
 
-use super::{compose, refine, resolve, Direction, FeatureError, FeatureSpec, Resolved, Surface};
+use super::{
+    compose, reach, refine, resolve, Direction, FeatureError, FeatureSpec, Resolved, Surface,
+};
 use crate::clock::now;
 use crate::design::Design;
 use crate::geometry::{mean_edge_length, DVec3};
@@ -90,6 +92,7 @@ fn displace(
     u: &[f64],
     v: &[f64],
     r: &Resolved,
+    reach: &[bool],
     moved: &mut [bool],
     normals: Option<Vec<[f64; 3]>>,
 ) -> f64 {
@@ -103,6 +106,9 @@ fn displace(
     };
     let mut max: f64 = 0.0;
     for (i, p) in mesh.positions_mut().iter_mut().enumerate() {
+        if !reach[i] {
+            continue;
+        }
         let d = r.displacement(u[i], v[i]);
         if d == 0.0 {
             continue;
@@ -145,6 +151,8 @@ pub fn apply_reusing(
     let mut current = dmesh.clone();
     let mut moved = vec![false; dmesh.vertex_count()];
     let mut resolved = Vec::new();
+    // Per resolved feature, the design faces it may move ([`reach::faces`]).
+    let mut reaches = Vec::new();
     let mut max_displacement: f64 = 0.0;
     // How far `current` may have moved from the design mesh (each feature moves a vertex by at
     // most its largest displacement).
@@ -154,18 +162,22 @@ pub fn apply_reusing(
             continue;
         }
         // The surface's vertex normals are those of `current` before this feature moves it.
-        let (r, normals) = {
+        let (r, faces, normals) = {
             let surface = Surface::on_design(&current, design, slack);
-            (resolve(&surface, f, i)?, surface.normals)
+            let r = resolve(&surface, f, i)?;
+            let faces = reach::faces(&surface, &design.index().around, &r);
+            (r, faces, surface.normals)
         };
         let m = displace(
             &mut current,
             &design.u,
             &design.v,
             &r,
+            &reach::vertices(dmesh, None, &faces),
             &mut moved,
             Some(normals),
         );
+        reaches.push(faces);
         max_displacement = max_displacement.max(m);
         slack += m * (1.0 + 1e-9);
         resolved.push(r);
@@ -179,26 +191,28 @@ pub fn apply_reusing(
     // Unrefined, the surface the features were resolved on is the result (a refinement that
     // split nothing used to hand back the undisplaced mesh).
     let source = &design.inserted.source_face;
-    let (mut region_mesh, u, v, region_source) = match refined {
+    let (mut region_mesh, u, v, region_source, parent) = match refined {
         Some((m, u, v, parent)) => {
             refined_triangles = m.face_count() - dmesh.face_count();
             let from = parent.iter().map(|&p| source[p as usize]).collect();
-            (m, u, v, from)
+            (m, u, v, from, parent)
         }
         None => (
             current.clone(),
             design.u.clone(),
             design.v.clone(),
             source.clone(),
+            Vec::new(),
         ),
     };
     let t2 = now();
     if refined_triangles > 0 {
         moved = vec![false; region_mesh.vertex_count()];
         max_displacement = 0.0;
-        for r in &resolved {
-            max_displacement =
-                max_displacement.max(displace(&mut region_mesh, &u, &v, r, &mut moved, None));
+        for (r, faces) in resolved.iter().zip(&reaches) {
+            let reach = reach::vertices(&region_mesh, Some(&parent), faces);
+            let m = displace(&mut region_mesh, &u, &v, r, &reach, &mut moved, None);
+            max_displacement = max_displacement.max(m);
         }
     }
     let t3 = now();

@@ -14,13 +14,15 @@
 //!   the full mesh ([`compose`]), watertight where the input was.
 //!
 //! The stages live in their own files: `spec` (the feature and its settings), `surface`,
-//! `scaffold` (the scaffold and [`resolve`]), `edit` ([`apply`]); all is re-exported here.
+//! `scaffold` (the scaffold and [`resolve`]), `reach` (the faces a feature may move), `edit`
+//! ([`apply`]); all is re-exported here.
 
 pub mod compose;
 pub mod profile;
 pub mod refine;
 
 mod edit;
+mod reach;
 mod scaffold;
 mod spec;
 mod surface;

@@ -240,6 +240,7 @@ pub(crate) fn norm(a: [f64; 3]) -> f64 {
 }
 
 /// Items grouped by row in one array (compressed rows), in the order they came.
+#[derive(Debug, Clone)]
 pub(crate) struct Rows<T> {
     first: Vec<usize>,
     items: Vec<T>,
