@@ -65,6 +65,14 @@ impl SymmetricBuilder {
         }
     }
 
+    /// An empty `n x n` matrix with room for `entries` entries.
+    pub fn with_capacity(n: usize, entries: usize) -> Self {
+        Self {
+            n,
+            entries: Vec::with_capacity(entries),
+        }
+    }
+
     /// Dimension.
     pub fn dim(&self) -> usize {
         self.n

@@ -190,6 +190,7 @@ struct Problem {
 
 /// A face's energy and its derivatives: energy, gradient and Hessian over `K`'s entries
 /// `(K00, K01, K10, K11)`.
+#[cfg(test)]
 struct Local {
     energy: f64,
     grad: [f64; 4],
@@ -321,7 +322,7 @@ impl Problem {
             let k = self.k(i, x, u, v);
             let d = k[0] * k[3] - k[1] * k[2];
             min_det = min_det.min(d);
-            e += local(k, eps, self.faces[i].2, false).energy;
+            e += scalars(k, eps, self.faces[i].2, false).energy;
         }
         (e, min_det)
     }
@@ -394,13 +395,16 @@ impl Problem {
         e: f64,
         solver: &mut SpdSolver,
     ) -> Option<(f64, bool)> {
-        let mut h = SymmetricBuilder::new(self.vars);
+        // Up to 21 lower-triangle entries per face (6 unknowns), and the diagonal again.
+        let mut h = SymmetricBuilder::with_capacity(self.vars, 21 * self.faces.len() + self.vars);
         let mut g = vec![0.0; self.vars];
         let mut diag = vec![0.0; self.vars];
         for i in 0..self.faces.len() {
             let (t, w, weights) = &self.faces[i];
-            let l = local(self.k(i, x, u, v), eps, *weights, true);
-            let hess = project_psd(l.hess);
+            let k = self.k(i, x, u, v);
+            let sc = scalars(k, eps, *weights, true);
+            let grad = gradient(k, &sc);
+            let hess = psd_hessian(k, &sc);
             // The unknowns of the face and d K / d unknown (a 4-vector, two entries non-zero).
             let mut dofs: [(u32, [f64; 4]); 6] = [(FIXED, [0.0; 4]); 6];
             for c in 0..3 {
@@ -414,7 +418,7 @@ impl Problem {
                 }
                 let hd1: [f64; 4] =
                     std::array::from_fn(|r| (0..4).map(|s| hess[r][s] * d1[s]).sum());
-                g[*i1 as usize] += (0..4).map(|r| l.grad[r] * d1[r]).sum::<f64>();
+                g[*i1 as usize] += (0..4).map(|r| grad[r] * d1[r]).sum::<f64>();
                 for (i2, d2) in dofs.iter() {
                     if *i2 == FIXED || i2 > i1 {
                         continue;
@@ -465,8 +469,18 @@ struct Weights {
 /// Smallest barrier weight of a face, as a share of the patch's median area.
 const MIN_BARRIER_SHARE: f64 = 0.5;
 
-/// The per-face energy of the module at `k`, with its gradient and Hessian when `derivatives`.
-fn local(k: [f64; 4], eps: f64, wt: Weights, derivatives: bool) -> Local {
+/// A face's energy at `K` and the derivatives of its barrier term `f(a, d)` in `a = |K|^2` and
+/// `d = det K` (`f_aa` is 0); `wf` is the fitting term's weight.
+struct Scalars {
+    energy: f64,
+    f_a: f64,
+    f_ad: f64,
+    f_d: f64,
+    f_dd: f64,
+    wf: f64,
+}
+
+fn scalars(k: [f64; 4], eps: f64, wt: Weights, derivatives: bool) -> Scalars {
     let a = k.iter().map(|x| x * x).sum::<f64>();
     let d = k[0] * k[3] - k[1] * k[2];
     let root = (eps * eps + d * d).sqrt();
@@ -476,45 +490,159 @@ fn local(k: [f64; 4], eps: f64, wt: Weights, derivatives: bool) -> Local {
     let (wb, wf) = (wt.barrier, wt.fit * ALPHA);
     let energy = wb * n / chi + wf * fit;
     if !derivatives {
-        return Local {
+        return Scalars {
             energy,
-            grad: [0.0; 4],
-            hess: [[0.0; 4]; 4],
+            f_a: 0.0,
+            f_ad: 0.0,
+            f_d: 0.0,
+            f_dd: 0.0,
+            wf,
         };
     }
     let dchi = chi / root;
     let ddchi = eps * eps / (2.0 * root * root * root);
-    let f_a = wb / chi;
-    let f_ad = -wb * dchi / (chi * chi);
-    let f_d = wb * (2.0 * THETA * d / chi - n * dchi / (chi * chi));
-    let f_dd = wb
-        * (2.0 * THETA / chi - 4.0 * THETA * d * dchi / (chi * chi) - n * ddchi / (chi * chi)
-            + 2.0 * n * dchi * dchi / (chi * chi * chi));
-    let ga = k.map(|x| 2.0 * x);
+    Scalars {
+        energy,
+        f_a: wb / chi,
+        f_ad: -wb * dchi / (chi * chi),
+        f_d: wb * (2.0 * THETA * d / chi - n * dchi / (chi * chi)),
+        f_dd: wb
+            * (2.0 * THETA / chi - 4.0 * THETA * d * dchi / (chi * chi) - n * ddchi / (chi * chi)
+                + 2.0 * n * dchi * dchi / (chi * chi * chi)),
+        wf,
+    }
+}
+
+/// The energy's gradient over `K`'s entries.
+fn gradient(k: [f64; 4], s: &Scalars) -> [f64; 4] {
     let gd = [k[3], -k[2], -k[1], k[0]];
     let id = [1.0, 0.0, 0.0, 1.0];
-    let grad: [f64; 4] =
-        std::array::from_fn(|r| f_a * ga[r] + f_d * gd[r] + 2.0 * wf * (k[r] - id[r]));
+    std::array::from_fn(|r| s.f_a * 2.0 * k[r] + s.f_d * gd[r] + 2.0 * s.wf * (k[r] - id[r]))
+}
+
+/// The energy's Hessian over `K`'s entries projected onto the positive semi-definite cone (its
+/// negative eigenvalues set to 0), in closed form. The Hessian is
+/// `2 f_a I + f_d H_det + f_ad (g_a g_d' + g_d g_a') + f_dd g_d g_d' + 2 wf I` with `g_a = 2K` and
+/// `g_d = cof K`. The conformal matrices `(p, q, -q, p)` and the anticonformal ones
+/// `(r, s, s, -r)` split the 4 entries in two planes: `H_det` is `+1` on the first and `-1` on
+/// the second, and `K`'s parts `K_C`, `K_A` in them span both `g_a = 2 (K_C + K_A)` and
+/// `g_d = K_C - K_A`. So each plane's direction across `K`'s part is an eigenvector
+/// (`2 f_a + 2 wf +- f_d`), and what is left is a 2x2 block on the directions of `K_C`, `K_A`.
+fn psd_hessian(k: [f64; 4], s: &Scalars) -> [[f64; 4]; 4] {
+    let (p, q) = (0.5 * (k[0] + k[3]), 0.5 * (k[1] - k[2]));
+    let (r, t) = (0.5 * (k[0] - k[3]), 0.5 * (k[1] + k[2]));
+    let (nc, na) = (
+        std::f64::consts::SQRT_2 * libm::hypot(p, q),
+        std::f64::consts::SQRT_2 * libm::hypot(r, t),
+    );
+    // Unit directions of K_C and K_A (any unit vector of the plane where the part is 0) and
+    // the plane's direction across them.
+    let unit = |x: [f64; 4]| {
+        let n = x.iter().map(|y| y * y).sum::<f64>().sqrt();
+        x.map(|y| y / n)
+    };
+    let (c, c_across) = if nc > 0.0 {
+        (unit([p, q, -q, p]), unit([-q, p, -p, -q]))
+    } else {
+        (unit([1.0, 0.0, 0.0, 1.0]), unit([0.0, 1.0, -1.0, 0.0]))
+    };
+    let (a, a_across) = if na > 0.0 {
+        (unit([r, t, t, -r]), unit([-t, r, r, t]))
+    } else {
+        (unit([1.0, 0.0, 0.0, -1.0]), unit([0.0, 1.0, 1.0, 0.0]))
+    };
+    let base = 2.0 * s.f_a + 2.0 * s.wf;
+    // The block on (c, a): g_a = (2 nc, 2 na), g_d = (nc, -na) there.
+    let x = base + s.f_d + (4.0 * s.f_ad + s.f_dd) * nc * nc;
+    let y = base - s.f_d + (-4.0 * s.f_ad + s.f_dd) * na * na;
+    let z = -s.f_dd * nc * na;
+    let block = psd_2x2(x, y, z);
+    let pairs = [
+        ((base + s.f_d).max(0.0), c_across, c_across),
+        ((base - s.f_d).max(0.0), a_across, a_across),
+        (block[0], c, c),
+        (block[1], a, a),
+        (block[2], c, a),
+        (block[2], a, c),
+    ];
+    let mut h = [[0.0; 4]; 4];
+    for (w, e, f) in pairs {
+        if w == 0.0 {
+            continue;
+        }
+        for (i, row) in h.iter_mut().enumerate() {
+            for (j, hij) in row.iter_mut().enumerate() {
+                *hij += w * e[i] * f[j];
+            }
+        }
+    }
+    h
+}
+
+/// The symmetric `[[x, z], [z, y]]` with its negative eigenvalues set to 0, as `(xx, yy, xy)`.
+fn psd_2x2(x: f64, y: f64, z: f64) -> [f64; 3] {
+    let mid = 0.5 * (x + y);
+    let half = libm::hypot(0.5 * (x - y), z);
+    let (hi, lo) = (mid + half, mid - half);
+    if lo >= 0.0 {
+        return [x, y, z];
+    }
+    if hi <= 0.0 {
+        return [0.0; 3];
+    }
+    // The eigenvector of `hi`: of the two rows of `B - lo I`, the longer.
+    let (e1, e2) = ((x - lo, z), (z, y - lo));
+    let e = if libm::hypot(e1.0, e1.1) >= libm::hypot(e2.0, e2.1) {
+        e1
+    } else {
+        e2
+    };
+    let n2 = e.0 * e.0 + e.1 * e.1;
+    if !(n2 > 0.0) {
+        return [hi.max(0.0), hi.max(0.0), 0.0];
+    }
+    [
+        hi * e.0 * e.0 / n2,
+        hi * e.1 * e.1 / n2,
+        hi * e.0 * e.1 / n2,
+    ]
+}
+
+/// The per-face energy of the module at `k`, with its gradient and Hessian when `derivatives`.
+#[cfg(test)]
+fn local(k: [f64; 4], eps: f64, wt: Weights, derivatives: bool) -> Local {
+    let s = scalars(k, eps, wt, derivatives);
+    if !derivatives {
+        return Local {
+            energy: s.energy,
+            grad: [0.0; 4],
+            hess: [[0.0; 4]; 4],
+        };
+    }
+    let ga = k.map(|x| 2.0 * x);
+    let gd = [k[3], -k[2], -k[1], k[0]];
     let mut hess = [[0.0; 4]; 4];
     for r in 0..4 {
-        for s in 0..4 {
-            hess[r][s] = f_ad * (ga[r] * gd[s] + gd[r] * ga[s]) + f_dd * gd[r] * gd[s];
+        for c in 0..4 {
+            hess[r][c] = s.f_ad * (ga[r] * gd[c] + gd[r] * ga[c]) + s.f_dd * gd[r] * gd[c];
         }
-        hess[r][r] += 2.0 * f_a;
+        hess[r][r] += 2.0 * s.f_a + 2.0 * s.wf;
     }
     // d^2 det / dK^2: det = K00 K11 - K01 K10.
-    hess[0][3] += f_d;
-    hess[3][0] += f_d;
-    hess[1][2] -= f_d;
-    hess[2][1] -= f_d;
-    for (r, row) in hess.iter_mut().enumerate() {
-        row[r] += 2.0 * wf;
+    hess[0][3] += s.f_d;
+    hess[3][0] += s.f_d;
+    hess[1][2] -= s.f_d;
+    hess[2][1] -= s.f_d;
+    Local {
+        energy: s.energy,
+        grad: gradient(k, &s),
+        hess,
     }
-    Local { energy, grad, hess }
 }
 
 /// The nearest positive semi-definite matrix to a symmetric 4x4 one (negative eigenvalues set
-/// to 0), by Jacobi rotations.
+/// to 0), by Jacobi rotations: the reference for [`psd_hessian`].
+#[cfg(test)]
 fn project_psd(mut a: [[f64; 4]; 4]) -> [[f64; 4]; 4] {
     let mut q = [[0.0; 4]; 4];
     for (i, row) in q.iter_mut().enumerate() {
@@ -673,6 +801,47 @@ mod tests {
         let want = [1.0, 0.0, 3.0, 0.0];
         for i in 0..4 {
             assert!((p[i][i] - want[i]).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn closed_form_projection_is_the_eigenvalue_projection() {
+        // Maps turned over and not, near-degenerate (a part of K near 0), stretched.
+        let mut ks = vec![
+            [1.0, 0.0, 0.0, 1.0],
+            [1.0, 0.0, 0.0, -1.0],
+            [0.0, 0.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0, 2.0],
+            [0.3, -2.0, 1.5, 0.1],
+            [-1.0, 0.2, 0.1, -0.7],
+        ];
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 6.0 - 3.0
+        };
+        for _ in 0..200 {
+            ks.push([next(), next(), next(), next()]);
+        }
+        for k in ks {
+            for eps in [1.0, 0.1, 1e-3] {
+                let l = local(k, eps, W, true);
+                let want = project_psd(l.hess);
+                let got = psd_hessian(k, &scalars(k, eps, W, true));
+                let size = l.hess.iter().flatten().fold(1.0f64, |m, x| m.max(x.abs()));
+                for i in 0..4 {
+                    for j in 0..4 {
+                        assert!(
+                            (got[i][j] - want[i][j]).abs() <= 1e-9 * size,
+                            "{k:?} {eps} ({i}, {j}): {} vs {}",
+                            got[i][j],
+                            want[i][j]
+                        );
+                    }
+                }
+            }
         }
     }
 
