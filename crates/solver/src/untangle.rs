@@ -348,7 +348,7 @@ impl Problem {
                     break;
                 };
                 steps += 1;
-                let done = !moved || (e - e_new) <= 1e-9 * e.abs();
+                let done = !moved || (e - e_new) <= 1e-4 * e.abs();
                 e = e_new;
                 if done {
                     break;
