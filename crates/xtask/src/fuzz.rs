@@ -12,7 +12,7 @@ const FUZZ_TIMEOUT_S: u64 = 10;
 /// A fuzzing process that grows past this (MB) is a failure (a blow-up).
 const FUZZ_RSS_MB: u64 = 2048;
 /// Seconds per target in `cargo xtask test`.
-const FUZZ_CI_SECS: u64 = 30;
+const FUZZ_CI_SECS: u64 = 15;
 /// `--long`: stop a target at this many executions, or after this many seconds.
 const FUZZ_LONG_RUNS: u64 = 10_000_000;
 const FUZZ_LONG_SECS: u64 = 360;

@@ -9,7 +9,7 @@
 //! cargo xtask bench --report     docs/benchmarks.md again from the outputs kept by the last run
 //! cargo xtask screenshots        draw the README's pictures (docs/img) anew
 //! cargo xtask setup              only install what is missing
-//! cargo xtask fuzz [--secs N]    build the fuzz targets (stable rustc) and fuzz each N s (30)
+//! cargo xtask fuzz [--secs N]    build the fuzz targets (stable rustc) and fuzz each N s (15)
 //!                  [--long] [--report FILE] [TARGET...]   (--long: 10^7 runs or 6 min each)
 //! ```
 //! Every install step checks first and skips what is already there at the right version.

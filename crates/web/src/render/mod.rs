@@ -841,6 +841,9 @@ mod tests {
     use wasm_bindgen::JsCast;
     use wasm_bindgen_test::wasm_bindgen_test;
 
+    // Without this the suite is skipped (wasm-pack runs browser tests only).
+    wasm_bindgen_test::wasm_bindgen_test_configure!(run_in_browser);
+
     fn element<T: JsCast>(doc: &web_sys::Document, name: &str) -> T {
         doc.create_element(name)
             .expect("element")
