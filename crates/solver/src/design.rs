@@ -11,7 +11,9 @@ use thiserror::Error;
 use crate::clock::now;
 use crate::field::{self, Field, Frames};
 use crate::geometry::{Bvh, DVec3};
-use crate::linalg::{LinalgError, SpdSolver};
+use std::sync::Arc;
+
+use crate::linalg::{LinalgError, RegionOrder, SpdSolver};
 use crate::locate::UvLocator;
 use crate::mesh::TriMesh;
 use crate::quality::{self, AngleStats};
@@ -33,6 +35,10 @@ pub struct DesignOptions {
     /// `false` keeps the linear solve's map (for comparisons). Live previews are never
     /// untangled.
     pub untangle: bool,
+    /// The systems of a committed solve are ordered by the region's own elimination orders
+    /// ([`SpdSolver::set_region_order`]; still a function of the region and strokes alone);
+    /// `false` orders each new pattern by AMD (the earlier method, kept for comparisons).
+    pub region_order: bool,
 }
 
 impl Default for DesignOptions {
@@ -41,6 +47,7 @@ impl Default for DesignOptions {
             scale: true,
             preview: false,
             untangle: true,
+            region_order: true,
         }
     }
 }
@@ -61,6 +68,12 @@ impl DesignOptions {
     /// Turns the untangling of folded committed designs on or off.
     pub fn with_untangle(mut self, on: bool) -> Self {
         self.untangle = on;
+        self
+    }
+
+    /// Orders committed solves by the region's orders (or by AMD: the earlier method).
+    pub fn with_region_order(mut self, on: bool) -> Self {
+        self.region_order = on;
         self
     }
 }
@@ -298,6 +311,10 @@ struct RegionSystems {
     scale: scale::ScaleSystem,
     /// Corner-angle sum per region vertex (the same on the mesh with the strokes inserted).
     angle_sums: Vec<f64>,
+    /// The elimination orders of the region's field system (per face) and Laplacian (per
+    /// vertex): the committed solves' systems are ordered by them.
+    face_order: Option<Arc<RegionOrder>>,
+    vertex_order: Arc<RegionOrder>,
 }
 
 impl RegionSystems {
@@ -315,14 +332,17 @@ impl RegionSystems {
         let frames = Frames::new(mesh);
         let angle_sums = field::angle_sums(mesh);
         let duals = field::dual_edges(mesh, &conn, &frames, Some(&angle_sums));
-        let reference = field::reference(&frames, &duals)?;
+        let (reference, face_order) = field::reference_ordered(&frames, &duals)?;
         let scale = scale::ScaleSystem::new(mesh, &mut SpdSolver::for_solves())?;
+        let vertex_order = RegionOrder::of(scale.laplacian(), &[], mesh.vertex_count());
         Ok(Self {
             conn,
             frames,
             reference,
             scale,
             angle_sums,
+            face_order: face_order.map(Arc::new),
+            vertex_order: Arc::new(vertex_order),
         })
     }
 }
@@ -456,6 +476,12 @@ impl DesignSolver {
         &self.region
     }
 
+    /// How many new patterns of the field, u and v systems were ordered by AMD so far (the
+    /// rest by the region's order or a carried one).
+    pub fn amd_orderings(&self) -> usize {
+        self.field_solver.amd_orderings + self.u_solver.amd_orderings + self.v_solver.amd_orderings
+    }
+
     /// How many factorizations reused a cached symbolic factorization so far.
     pub fn symbolic_reuses(&self) -> usize {
         self.field_solver.symbolic_reuses
@@ -489,6 +515,13 @@ impl DesignSolver {
         let inserted = self.insert_strokes(strokes)?;
         let t1 = now();
         let sys = RegionSystems::get(&mut self.systems, &self.region.mesh)?;
+        let (faces, vertices) = match opts.region_order {
+            true => (sys.face_order.clone(), Some(sys.vertex_order.clone())),
+            false => (None, None),
+        };
+        self.field_solver.set_region_order(faces);
+        self.u_solver.set_region_order(vertices.clone());
+        self.v_solver.set_region_order(vertices);
         let mesh = &inserted.mesh;
         let frames = Frames::new(mesh);
         let conn = mesh.connectivity();

@@ -17,7 +17,7 @@ use std::collections::HashMap;
 use std::f64::consts::{PI, TAU};
 
 use crate::geometry::{pos, DVec3};
-use crate::linalg::{LinalgError, SpdSolver, SymmetricBuilder};
+use crate::linalg::{Factor, LinalgError, RegionOrder, SpdSolver, SymmetricBuilder};
 use crate::mesh::{Connectivity, EdgeId, Rows, TriMesh};
 use crate::stroke::{Family, Inserted};
 
@@ -345,7 +345,7 @@ pub fn solve(
         if let Some(f) = fixed.first_mut() {
             *f = Some(0.0);
         }
-        return finish(frames, duals, &fixed, solver, anchors);
+        return finish(frames, duals, &fixed, solver, anchors, None);
     }
     // Canonical stroke: the longest (ties: the first).
     let canon = (0..ins.strokes.len())
@@ -464,16 +464,43 @@ pub fn solve(
             }
         }
     }
-    finish(frames, duals, &fixed_from(&|_| true, &rep), solver, anchors)
+    finish(
+        frames,
+        duals,
+        &fixed_from(&|_| true, &rep),
+        solver,
+        anchors,
+        None,
+    )
 }
 
 /// The smoothest field of a region (face 0 fixed at angle 0): the reference of [`solve`].
 pub fn reference(frames: &Frames, duals: &[DualEdge]) -> Result<Field, LinalgError> {
+    reference_ordered(frames, duals).map(|(f, _)| f)
+}
+
+/// [`reference`], with the elimination order of its system per face (the order the fields of
+/// meshes that strokes are inserted into are factored in: [`SpdSolver::set_region_order`]).
+pub fn reference_ordered(
+    frames: &Frames,
+    duals: &[DualEdge],
+) -> Result<(Field, Option<RegionOrder>), LinalgError> {
     let mut fixed = vec![None; frames.n.len()];
     if let Some(f) = fixed.first_mut() {
         *f = Some(0.0);
     }
-    finish(frames, duals, &fixed, &mut SpdSolver::default(), &[])
+    let mut factor = None;
+    let field = finish(
+        frames,
+        duals,
+        &fixed,
+        &mut SpdSolver::default(),
+        &[],
+        Some(&mut factor),
+    )?;
+    let nf = frames.n.len() as u32;
+    let order = factor.map(|f| RegionOrder::of(&f, &(1..nf).collect::<Vec<_>>(), nf as usize));
+    Ok((field, order))
 }
 
 /// Real-valued angles of a smooth field given as vectors: unwrapped along a BFS of the dual graph
@@ -510,13 +537,14 @@ pub fn unwrap_reference(frames: &Frames, duals: &[DualEdge], field: &[DVec3]) ->
 }
 
 /// Solves the least-squares problem with the given fixed angles (the unknowns are the free faces;
-/// `anchors` per face or empty).
+/// `anchors` per face or empty); the factor goes to `keep` when asked.
 fn finish(
     frames: &Frames,
     duals: &[DualEdge],
     fixed: &[Option<f64>],
     solver: &mut SpdSolver,
     anchors: &[u32],
+    keep: Option<&mut Option<Factor>>,
 ) -> Result<Field, LinalgError> {
     let nf = fixed.len();
     let mut index = vec![u32::MAX; nf];
@@ -564,7 +592,11 @@ fn finish(
         } else {
             Vec::new()
         };
-        let x = solver.factor_anchored(&a, &free_anchors)?.solve(&rhs);
+        let factor = solver.factor_anchored(&a, &free_anchors)?;
+        let x = factor.solve(&rhs);
+        if let Some(k) = keep {
+            *k = Some(factor);
+        }
         for f in 0..nf {
             if index[f] != u32::MAX {
                 theta[f] = x[index[f] as usize];

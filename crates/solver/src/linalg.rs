@@ -230,6 +230,11 @@ impl Factor {
         elimination_positions(&self.symbolic, self.n)
     }
 
+    /// The number of entries of the factor (its fill).
+    pub fn fill(&self) -> usize {
+        self.symbolic.len_val()
+    }
+
     /// Solves in place for the columns of `x` (`mem` from [`Factor::scratch`] for at least as
     /// many columns).
     fn solve_in_place(&self, x: faer::MatMut<'_, f64>, mem: &mut MemBuffer) {
@@ -456,7 +461,8 @@ impl Lower<'_> {
 }
 
 /// Column pointers and row indices of a pattern, with its symbolic factorization, whether
-/// AMD ordered it, and the scratch its numeric factorization needs (a pure function of the
+/// its order is a function of the matrix and the region alone (AMD, or the region's order: not
+/// an order carried from earlier solves), and the scratch its numeric factorization needs (a pure function of the
 /// symbolic factorization, but a walk over its supernodes: 2.4% of a 7k design's re-solve).
 type CachedSymbolic = (
     Vec<usize>,
@@ -517,12 +523,46 @@ pub struct SpdSolver {
     carry: bool,
     /// Simplicial, supernodal or either.
     kind: Kind,
+    /// The region's own elimination order ([`SpdSolver::set_region_order`]).
+    region_order: Option<Arc<RegionOrder>>,
     /// The numeric factorization's scratch, kept.
     scratch: Scratch,
 }
 
 /// How much more fill than AMD's last a carried order may have.
 const CARRIED_FILL: f64 = 1.25;
+
+/// How much more fill per unknown than the region's own factor a system ordered by the
+/// region's order may have (else AMD orders it).
+const REGION_FILL: f64 = 1.5;
+
+/// The elimination order of a region's own system, which orders the systems of the meshes
+/// that strokes inserted into it ([`SpdSolver::set_region_order`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RegionOrder {
+    /// Elimination position per anchor (region vertex or face; `u32::MAX`: none).
+    pub positions: Vec<u32>,
+    /// Entries of the region's factor per unknown.
+    pub fill_per_unknown: f64,
+}
+
+impl RegionOrder {
+    /// The order of `factor`, whose unknowns stand for `anchors` (one per unknown; the
+    /// identity when empty) among `count` anchors.
+    pub fn of(factor: &Factor, anchors: &[u32], count: usize) -> Self {
+        let mut positions = vec![u32::MAX; count];
+        for (i, p) in factor.elimination_positions().into_iter().enumerate() {
+            let a = anchors.get(i).copied().unwrap_or(i as u32) as usize;
+            if let Some(slot) = positions.get_mut(a) {
+                *slot = p;
+            }
+        }
+        Self {
+            positions,
+            fill_per_unknown: factor.fill() as f64 / factor.n.max(1) as f64,
+        }
+    }
+}
 
 impl SpdSolver {
     /// A solver for factorizations that are solved with many times: always simplicial, whose
@@ -558,6 +598,24 @@ impl SpdSolver {
         self.carry = on;
     }
 
+    /// Orders new patterns, while carrying is off, by the region's own order: each anchored
+    /// unknown at its anchor's position, an unanchored one just after its latest anchored
+    /// neighbour; AMD when that fills more than [`REGION_FILL`] times the region's factor per
+    /// unknown. That order is a function of the matrix and the region only, so results still
+    /// replay to the bit, and it saves the AMD ordering (a quarter of a committed solve).
+    pub fn set_region_order(&mut self, order: Option<Arc<RegionOrder>>) {
+        let same = match (&self.region_order, &order) {
+            (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+            (None, None) => true,
+            _ => false,
+        };
+        if !same {
+            // What was ordered by AMD for lack of the order is not what would be ordered now.
+            self.cached.clear();
+            self.region_order = order;
+        }
+    }
+
     /// As [`SpdSolver::factor`], for a sequence of related systems whose unknowns carry
     /// `anchors` (one per unknown, `u32::MAX` for none: e.g. the region vertex or face an
     /// unknown stands for). With [`SpdSolver::set_carry`] on, a new pattern is eliminated in the
@@ -581,8 +639,8 @@ impl SpdSolver {
         let m = Assembly::assemble(&mut self.assembly, a)?;
         let sym = m.symbolic();
         let (cp, ri) = (sym.col_ptr(), sym.row_idx());
-        let hit = self.cached.iter().position(|(c, r, _, amd, _)| {
-            c.as_slice() == cp && r.as_slice() == ri && (*amd || self.carry)
+        let hit = self.cached.iter().position(|(c, r, _, own, _)| {
+            c.as_slice() == cp && r.as_slice() == ri && (*own || self.carry)
         });
         let (symbolic, req) = match hit.and_then(|i| self.cached.remove(i)) {
             Some(entry) => {
@@ -595,13 +653,25 @@ impl SpdSolver {
                 let mut chosen = None;
                 let can_carry = self.carry && !self.anchor_pos.is_empty() && !anchors.is_empty();
                 if let (true, Some(fill)) = (can_carry, self.amd_fill) {
-                    let key = self.carried_key(a.n, cp, ri, anchors);
+                    let key = carried_key(&self.anchor_pos, a.n, cp, ri, anchors);
                     let s = symbolic_cholesky(sym, Some(&key), self.kind)?;
                     if s.len_val() as f64 <= CARRIED_FILL * fill as f64 {
                         chosen = Some(s);
                     }
                 }
+                let mut own = !self.carry;
+                if let (false, false, Some(order)) =
+                    (self.carry, anchors.is_empty(), self.region_order.as_ref())
+                {
+                    let key = carried_key(&order.positions, a.n, cp, ri, anchors);
+                    let s = symbolic_cholesky(sym, Some(&key), self.kind)?;
+                    if s.len_val() as f64 <= REGION_FILL * order.fill_per_unknown * a.n as f64 {
+                        chosen = Some(s);
+                    }
+                }
                 let amd = chosen.is_none();
+                // Without the region's order, AMD is what a committed solve would order too.
+                own |= amd && self.region_order.is_none();
                 let s = match chosen {
                     Some(s) => s,
                     None => {
@@ -617,7 +687,7 @@ impl SpdSolver {
                 let req = s.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
                 let s = Arc::new(s);
                 self.cached
-                    .push_front((cp.to_vec(), ri.to_vec(), s.clone(), amd, req));
+                    .push_front((cp.to_vec(), ri.to_vec(), s.clone(), own, req));
                 self.cached.truncate(SYMBOLIC_KEPT);
                 (s, req)
             }
@@ -643,41 +713,6 @@ impl SpdSolver {
         })
     }
 
-    /// Elimination keys from the previous pattern's anchor positions.
-    fn carried_key(&self, n: usize, cp: &[usize], ri: &[usize], anchors: &[u32]) -> Vec<u64> {
-        let known = |i: usize| {
-            self.anchor_pos
-                .get(anchors[i] as usize)
-                .copied()
-                .filter(|&p| p != u32::MAX)
-        };
-        let mut key: Vec<u64> = (0..n)
-            .map(|i| known(i).map_or(u64::MAX, |p| 2 * u64::from(p)))
-            .collect();
-        let mut after = vec![None::<u64>; n];
-        for c in 0..n {
-            for &r in &ri[cp[c]..cp[c + 1]] {
-                if r == c {
-                    continue;
-                }
-                for (x, y) in [(r, c), (c, r)] {
-                    if known(x).is_none() {
-                        if let Some(p) = known(y) {
-                            let k = 2 * u64::from(p) + 1;
-                            after[x] = Some(after[x].map_or(k, |a| a.max(k)));
-                        }
-                    }
-                }
-            }
-        }
-        for (k, a) in key.iter_mut().zip(after) {
-            if let Some(a) = a {
-                *k = a;
-            }
-        }
-        key
-    }
-
     fn record_anchors(&mut self, s: &SymbolicCholesky<usize>, anchors: &[u32]) {
         let size = anchors
             .iter()
@@ -693,6 +728,48 @@ impl SpdSolver {
             }
         }
     }
+}
+
+/// Elimination keys from anchor positions (`positions` per anchor, `u32::MAX` for none): an
+/// anchored unknown at its anchor's position, another just after its latest anchored neighbour.
+fn carried_key(
+    positions: &[u32],
+    n: usize,
+    cp: &[usize],
+    ri: &[usize],
+    anchors: &[u32],
+) -> Vec<u64> {
+    let known = |i: usize| {
+        positions
+            .get(anchors[i] as usize)
+            .copied()
+            .filter(|&p| p != u32::MAX)
+    };
+    let mut key: Vec<u64> = (0..n)
+        .map(|i| known(i).map_or(u64::MAX, |p| 2 * u64::from(p)))
+        .collect();
+    let mut after = vec![None::<u64>; n];
+    for c in 0..n {
+        for &r in &ri[cp[c]..cp[c + 1]] {
+            if r == c {
+                continue;
+            }
+            for (x, y) in [(r, c), (c, r)] {
+                if known(x).is_none() {
+                    if let Some(p) = known(y) {
+                        let k = 2 * u64::from(p) + 1;
+                        after[x] = Some(after[x].map_or(k, |a| a.max(k)));
+                    }
+                }
+            }
+        }
+    }
+    for (k, a) in key.iter_mut().zip(after) {
+        if let Some(a) = a {
+            *k = a;
+        }
+    }
+    key
 }
 
 /// Position of each of the `n` unknowns in a symbolic factorization's elimination order.

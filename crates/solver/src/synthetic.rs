@@ -384,6 +384,7 @@ pub fn design_bench(
     // new, as after opening a session).
     let grown = grow(&strokes);
     let (mut inc, mut inc_exact, mut cold) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut inc_amd, mut first, mut first_amd) = (Vec::new(), Vec::new(), Vec::new());
     let err = |e: crate::design::DesignError| format!("{label}: {e}");
     // While the strokes were drawn, previews added their constraint rows as they grew; here
     // the idle-time warm-up adds them (a bounded number per step, as the page's worker does
@@ -412,8 +413,12 @@ pub fn design_bench(
     for r in 0..runs {
         let k = n.saturating_sub(1 + runs - r);
         let (shorter, longer) = (upto(k), upto(k + 1));
-        for (preview, times) in [(true, &mut inc), (false, &mut inc_exact)] {
-            let opts = DesignOptions::default().with_preview(preview);
+        let committed = DesignOptions::default();
+        for (opts, times) in [
+            (committed.with_preview(true), &mut inc),
+            (committed, &mut inc_exact),
+            (committed.with_region_order(false), &mut inc_amd),
+        ] {
             solver.solve(&shorter, opts).map_err(err)?;
             let t0 = clock();
             solver.solve(&longer, opts).map_err(err)?;
@@ -425,6 +430,22 @@ pub fn design_bench(
         let t0 = clock();
         fresh.solve(&grown, opts).map_err(err)?;
         cold.push(clock() - t0);
+        // The first committed design on a new region (its solver and systems built: what
+        // `streamform param` does once, and opening a session or link), by both methods; the
+        // largest cases once each (their committed solves untangle for seconds).
+        if r == 0 || runs > 3 {
+            for (opts, times) in [
+                (committed, &mut first),
+                (committed.with_region_order(false), &mut first_amd),
+            ] {
+                let t0 = clock();
+                DesignSolver::new(mesh.clone(), spec)
+                    .map_err(err)?
+                    .solve(&strokes, opts)
+                    .map_err(err)?;
+                times.push(clock() - t0);
+            }
+        }
     }
     let q = q.ok_or("no runs")?;
     let m = |f: fn(&Timings) -> f64| median(t.iter().map(f).collect());
@@ -434,6 +455,8 @@ pub fn design_bench(
         "timings_ms": {"strokes": m(|x| x.strokes), "field": m(|x| x.field), "scale": m(|x| x.scale),
                        "param": m(|x| x.param), "untangle": m(|x| x.untangle), "total": m(|x| x.total)},
         "incremental_ms": median(inc), "incremental_committed_ms": median(inc_exact),
+        "incremental_committed_amd_ms": median(inc_amd),
+        "first_design_ms": median(first), "first_design_amd_ms": median(first_amd),
         "preview_first_ms": median(cold), "warm_up_steps": warm_steps, "warm_up_ms": warm_ms,
         "stroke_residual": q.stroke_residual, "singular_vertices": q.singular_vertices,
         "flipped_triangles": q.flipped_triangles, "wall_ms": median(wall),
