@@ -126,7 +126,7 @@ pub fn select_with(
             // which makes square-ish regions; the straight-line distance is exact on flat parts.
             // A face is in when its corners are within the radius in space and within 1.5x along
             // edges (the second test stops the ball from reaching across folds).
-            let dist = dijkstra(mesh, &conn, sp.face, sp.point);
+            let dist = dijkstra(mesh, &conn, sp.face, sp.point, 1.5 * radius);
             for (f, face) in mesh.faces().iter().enumerate() {
                 chosen[f] = face.iter().all(|&v| {
                     dist[v as usize] <= 1.5 * radius
@@ -181,8 +181,9 @@ fn seed_point(
     closest.ok_or(RegionError::Empty)
 }
 
-/// Distances along edges from a surface point `point` in `face`.
-fn dijkstra(mesh: &TriMesh, conn: &Connectivity, face: u32, point: DVec3) -> Vec<f64> {
+/// Distances along edges from a surface point `point` in `face`, exact up to `limit` (a vertex
+/// farther keeps a value above `limit`: infinite, or a path length not yet the shortest).
+fn dijkstra(mesh: &TriMesh, conn: &Connectivity, face: u32, point: DVec3, limit: f64) -> Vec<f64> {
     let nv = mesh.vertex_count();
     let mut adj_start = vec![0u32; nv + 1];
     for &[a, b] in conn.edges() {
@@ -212,6 +213,10 @@ fn dijkstra(mesh: &TriMesh, conn: &Connectivity, face: u32, point: DVec3) -> Vec
     while let Some(Item(d, v)) = heap.pop() {
         if d > dist[v as usize] {
             continue;
+        }
+        if d > limit {
+            // Every vertex still queued is farther (its distance stays infinite here).
+            break;
         }
         for &w in &adj[adj_start[v as usize] as usize..adj_start[v as usize + 1] as usize] {
             let nd = d + (pos(mesh, v) - pos(mesh, w)).length();

@@ -51,81 +51,42 @@ impl Bvh {
 
     /// Builds over the given faces.
     pub fn over(mesh: &TriMesh, faces: Vec<u32>) -> Self {
-        let boxes: Vec<(DVec3, DVec3, DVec3)> = (0..mesh.face_count())
-            .map(|f| {
-                let [a, b, c] = mesh.faces()[f].map(|v| pos(mesh, v));
-                (a.min(b).min(c), a.max(b).max(c), (a + b + c) / 3.0)
+        let faces_of = mesh.faces();
+        let corners = |f: u32| faces_of[f as usize].map(|v| pos(mesh, v));
+        // The splits are found on (centroid, face) items kept side by side (each level's
+        // selection then reads memory in order; reading each face's box through its index was
+        // most of the build), and the boxes are put together from the leaves up.
+        let mut items: Vec<(DVec3, u32)> = faces
+            .iter()
+            .map(|&f| {
+                let [a, b, c] = corners(f);
+                ((a + b + c) / 3.0, f)
             })
             .collect();
-        let mut bvh = Bvh {
-            nodes: Vec::new(),
-            order: faces,
-        };
-        let n = bvh.order.len();
-        bvh.nodes.push(Node {
-            lo: DVec3::ZERO,
-            hi: DVec3::ZERO,
-            start: 0,
-            count: 0,
-        });
-        bvh.build(0, 0, n, &boxes);
-        bvh
-    }
-
-    fn build(&mut self, node: usize, start: usize, end: usize, boxes: &[(DVec3, DVec3, DVec3)]) {
-        let mut lo = DVec3::splat(f64::INFINITY);
-        let mut hi = DVec3::splat(f64::NEG_INFINITY);
-        let mut clo = lo;
-        let mut chi = hi;
-        for &f in &self.order[start..end] {
-            let b = boxes[f as usize];
-            lo = lo.min(b.0);
-            hi = hi.max(b.1);
-            clo = clo.min(b.2);
-            chi = chi.max(b.2);
-        }
-        if end - start <= LEAF {
-            self.nodes[node] = Node {
-                lo,
-                hi,
-                start: start as u32,
-                count: (end - start) as u32,
+        let mut nodes = vec![BLANK];
+        let n = items.len();
+        split(&mut nodes, 0, 0, n, &mut items);
+        let order: Vec<u32> = items.iter().map(|x| x.1).collect();
+        // Children come after their parent: boxes from the last node back.
+        for k in (0..nodes.len()).rev() {
+            let node = nodes[k];
+            let (lo, hi) = if node.count > 0 || n <= LEAF {
+                let range = node.start as usize..(node.start + node.count) as usize;
+                order[range].iter().fold(
+                    (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+                    |(lo, hi), &f| {
+                        let [a, b, c] = corners(f);
+                        (lo.min(a.min(b).min(c)), hi.max(a.max(b).max(c)))
+                    },
+                )
+            } else {
+                let (l, r) = (nodes[node.start as usize], nodes[node.start as usize + 1]);
+                (l.lo.min(r.lo), l.hi.max(r.hi))
             };
-            return;
+            nodes[k].lo = lo;
+            nodes[k].hi = hi;
         }
-        let ext = chi - clo;
-        let axis = if ext.x >= ext.y && ext.x >= ext.z {
-            0
-        } else if ext.y >= ext.z {
-            1
-        } else {
-            2
-        };
-        let mid = (start + end) / 2;
-        self.order[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
-            boxes[a as usize].2[axis].total_cmp(&boxes[b as usize].2[axis])
-        });
-        let left = self.nodes.len();
-        self.nodes.push(Node {
-            lo,
-            hi,
-            start: 0,
-            count: 0,
-        });
-        self.nodes.push(Node {
-            lo,
-            hi,
-            start: 0,
-            count: 0,
-        });
-        self.nodes[node] = Node {
-            lo,
-            hi,
-            start: left as u32,
-            count: 0,
-        };
-        self.build(left, start, mid, boxes);
-        self.build(left + 1, mid, end, boxes);
+        Bvh { nodes, order }
     }
 
     /// Closest point on the indexed faces to `p`; `None` when the BVH is empty or `p` is not finite.
@@ -246,6 +207,46 @@ impl Bvh {
         }
         best
     }
+}
+
+/// A node before its box is known.
+const BLANK: Node = Node {
+    lo: DVec3::ZERO,
+    hi: DVec3::ZERO,
+    start: 0,
+    count: 0,
+};
+
+/// Splits `items[start..end]` at `node` (leaves of at most [`LEAF`] faces): at the median
+/// centroid along the axis the centroids spread most on. Only the structure: the boxes are
+/// filled in afterwards ([`Bvh::over`]).
+fn split(nodes: &mut Vec<Node>, node: usize, start: usize, end: usize, items: &mut [(DVec3, u32)]) {
+    if end - start <= LEAF {
+        nodes[node].start = start as u32;
+        nodes[node].count = (end - start) as u32;
+        return;
+    }
+    let (clo, chi) = items[start..end].iter().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), x| (lo.min(x.0), hi.max(x.0)),
+    );
+    let ext = chi - clo;
+    let axis = if ext.x >= ext.y && ext.x >= ext.z {
+        0
+    } else if ext.y >= ext.z {
+        1
+    } else {
+        2
+    };
+    let mid = (start + end) / 2;
+    items[start..end].select_nth_unstable_by(mid - start, |a, b| a.0[axis].total_cmp(&b.0[axis]));
+    let left = nodes.len();
+    nodes.push(BLANK);
+    nodes.push(BLANK);
+    nodes[node].start = left as u32;
+    nodes[node].count = 0;
+    split(nodes, left, start, mid, items);
+    split(nodes, left + 1, mid, end, items);
 }
 
 #[cfg(test)]
