@@ -179,15 +179,8 @@ impl Design {
 
     /// The design mesh's face tree and lengths; built once, on first use.
     pub fn index(&self) -> &DesignIndex {
-        self.faces.get_or_init(|| {
-            let m = self.mesh();
-            DesignIndex {
-                bvh: crate::geometry::Bvh::new(m),
-                edge: crate::geometry::mean_edge_length(m),
-                diagonal: m.diagonal(),
-                around: crate::mesh::Rows::faces_around(m),
-            }
-        })
+        self.faces
+            .get_or_init(|| index_of(self.mesh(), Bvh::new(self.mesh())))
     }
 
     /// The refined region mesh the (u,v) live on.
@@ -247,7 +240,8 @@ impl Design {
     pub fn quality(&self) -> Quality {
         let mesh = self.mesh();
         let idx = quality::vertex_indices(mesh, &self.field.tau);
-        let bvh = Bvh::new(mesh);
+        // (The design's own face tree: the page finds points with it afterwards.)
+        let bvh = &self.index().bvh;
         let coord = |f: Family| {
             if f == Family::U {
                 &self.u[..]
@@ -287,8 +281,8 @@ impl Design {
         let (angle_u, angle_v) = quality::angle_mismatch(mesh, &self.field.tau, &self.u, &self.v);
         Quality {
             singular_vertices: idx.iter().filter(|&&i| i != 0).count(),
-            stroke_residual: quality::stroke_residual(mesh, &bvh, &at_samples),
-            chain_residual: quality::stroke_residual(mesh, &bvh, &at_vertices),
+            stroke_residual: quality::stroke_residual(mesh, bvh, &at_samples),
+            chain_residual: quality::stroke_residual(mesh, bvh, &at_vertices),
             flipped_triangles: quality::flipped_triangles(mesh, &self.u, &self.v),
             angle_u,
             angle_v,
@@ -370,6 +364,8 @@ pub struct DesignSolver {
     /// The live preview's fixed systems and constraint rows (built on the first preview);
     /// `Err` when they cannot be built for this region (previews then insert the strokes).
     preview: Option<Result<crate::preview::Preview, LinalgError>>,
+    /// The region's [`DesignIndex`], given to its previews (built on the first).
+    region_index: std::sync::OnceLock<DesignIndex>,
     /// The strokes the last preview, check or warm-up step prepared: the next one prepares only
     /// those that changed (while a stroke is drawn, the others stay as they are).
     preview_strokes: Vec<(StrokeInput, stroke::PreparedStroke)>,
@@ -397,6 +393,7 @@ impl DesignSolver {
             v_solver: SpdSolver::for_parameterization(),
             preview: None,
             preview_strokes: Vec::new(),
+            region_index: Default::default(),
         })
     }
 
@@ -910,8 +907,23 @@ impl DesignSolver {
                 total: t4 - t0,
             },
             locator: Default::default(),
-            faces: Default::default(),
+            // The region's own index, built once per solver (a preview's mesh is the region's).
+            faces: self
+                .region_index
+                .get_or_init(|| index_of(&self.region.mesh, self.region_bvh.clone()))
+                .clone()
+                .into(),
         }))
+    }
+}
+
+/// The [`DesignIndex`] of `mesh`, whose face tree is `bvh`.
+fn index_of(mesh: &TriMesh, bvh: Bvh) -> DesignIndex {
+    DesignIndex {
+        bvh,
+        edge: crate::geometry::mean_edge_length(mesh),
+        diagonal: mesh.diagonal(),
+        around: crate::mesh::Rows::faces_around(mesh),
     }
 }
 

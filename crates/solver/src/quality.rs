@@ -24,47 +24,45 @@ pub fn vertex_indices(mesh: &TriMesh, tau: &[DVec3]) -> Vec<i32> {
             boundary[b as usize] = true;
         }
     }
-    // For each vertex: (face, next spoke vertex) keyed by the first spoke vertex.
-    let mut around: Vec<Vec<(u32, u32, u32)>> = vec![Vec::new(); nv]; // (first spoke, face, second spoke)
-    for (f, t) in faces.iter().enumerate() {
-        for k in 0..3 {
-            around[t[k] as usize].push((t[(k + 1) % 3], f as u32, t[(k + 2) % 3]));
-        }
-    }
+    // For each vertex: (first spoke vertex, face, second spoke vertex), in face order.
+    let around = crate::mesh::Rows::new(
+        nv,
+        faces.iter().enumerate().flat_map(|(f, t)| {
+            (0..3).map(move |k| (t[k], (t[(k + 1) % 3], f as u32, t[(k + 2) % 3])))
+        }),
+    );
+    // tau's angle to the first spoke of face f at its corner pv, in the face's plane.
+    let beta = |pv: DVec3, w: u32, f: u32, x: u32| {
+        let s = pos(mesh, w) - pv;
+        let n = s.cross(pos(mesh, x) - pv).normalize_or_zero();
+        let t = tau[f as usize];
+        libm::atan2(s.cross(t).dot(n), s.dot(t))
+    };
     let mut index = vec![0; nv];
     for v in 0..nv {
-        if boundary[v] || around[v].is_empty() {
+        let ring = around.row(v);
+        if boundary[v] || ring.is_empty() {
             continue;
         }
         let pv = pos(mesh, v as u32);
-        let ring = &around[v];
         let (mut w, mut f, mut x) = ring[0];
         let start = f;
         let mut sum_delta = 0.0;
         let mut sum_alpha = 0.0;
         let mut ok = true;
+        // Each face's angle is found once and carried to the next step.
+        let mut b = beta(pv, w, f, x);
         for _ in 0..ring.len() {
-            let n = (pos(mesh, w) - pv)
-                .cross(pos(mesh, x) - pv)
-                .normalize_or_zero();
-            let s = pos(mesh, w) - pv;
-            let alpha = s.angle_between(pos(mesh, x) - pv);
-            let t = tau[f as usize];
-            let beta = libm::atan2(s.cross(t).dot(n), s.dot(t));
+            let alpha = (pos(mesh, w) - pv).angle_between(pos(mesh, x) - pv);
             // Next face: the one whose first spoke is x.
             let Some(&(w2, f2, x2)) = ring.iter().find(|r| r.0 == x) else {
                 ok = false;
                 break;
             };
-            let n2 = (pos(mesh, w2) - pv)
-                .cross(pos(mesh, x2) - pv)
-                .normalize_or_zero();
-            let s2 = pos(mesh, w2) - pv;
-            let t2 = tau[f2 as usize];
-            let beta2 = libm::atan2(s2.cross(t2).dot(n2), s2.dot(t2));
-            sum_delta += crate::field::wrap(beta2 - beta + alpha);
+            let b2 = beta(pv, w2, f2, x2);
+            sum_delta += crate::field::wrap(b2 - b + alpha);
             sum_alpha += alpha;
-            (w, f, x) = (w2, f2, x2);
+            (w, f, x, b) = (w2, f2, x2, b2);
             if f == start {
                 break;
             }
@@ -136,7 +134,7 @@ fn angle_stats(samples: &mut [(f64, f64)]) -> AngleStats {
         mean += a * w;
         histogram[(a.floor() as usize).min(45)] += w;
     }
-    samples.sort_by(|x, y| x.0.total_cmp(&y.0));
+    samples.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
     let mut acc = 0.0;
     let mut p95 = samples.last().map_or(0.0, |s| s.0);
     for &(a, w) in samples.iter() {
