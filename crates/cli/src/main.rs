@@ -120,6 +120,7 @@ enum Command {
             "   \"parse_plus_connectivity_ms\", \"validate_ms\"}\n",
             "  {\"bench\": \"design\", \"case\": \"7k\"|\"20k\"|\"100k\"|\"370k\", \"region_triangles\", \"strokes\",\n",
             "   \"timings_ms\": {\"strokes\", \"field\", \"scale\", \"param\", \"untangle\", \"total\"}, \"incremental_ms\",\n",
+            "   \"incremental_quality_ms\",\n",
             "   \"incremental_committed_ms\", \"incremental_committed_amd_ms\", \"first_design_ms\",\n",
             "   \"first_design_amd_ms\", \"preview_first_ms\", \"warm_up_steps\", \"warm_up_ms\",\n",
             "   \"stroke_residual\", \"singular_vertices\", \"flipped_triangles\", \"wall_ms\", \"target\"}\n",

@@ -385,6 +385,7 @@ pub fn design_bench(
     let grown = grow(&strokes);
     let (mut inc, mut inc_exact, mut cold) = (Vec::new(), Vec::new(), Vec::new());
     let (mut inc_amd, mut first, mut first_amd) = (Vec::new(), Vec::new(), Vec::new());
+    let mut inc_quality = Vec::new();
     let err = |e: crate::design::DesignError| format!("{label}: {e}");
     // While the strokes were drawn, previews added their constraint rows as they grew; here
     // the idle-time warm-up adds them (a bounded number per step, as the page's worker does
@@ -421,8 +422,14 @@ pub fn design_bench(
         ] {
             solver.solve(&shorter, opts).map_err(err)?;
             let t0 = clock();
-            solver.solve(&longer, opts).map_err(err)?;
+            let d = solver.solve(&longer, opts).map_err(err)?;
             times.push(clock() - t0);
+            if opts.preview {
+                // What the page computes after each preview.
+                let t0 = clock();
+                d.quality();
+                inc_quality.push(clock() - t0);
+            }
         }
         let mut fresh = DesignSolver::new(mesh.clone(), spec).map_err(err)?;
         let opts = DesignOptions::default().with_preview(true);
@@ -454,7 +461,8 @@ pub fn design_bench(
         "region_triangles": solver.region().mesh.face_count(), "strokes": strokes.len(),
         "timings_ms": {"strokes": m(|x| x.strokes), "field": m(|x| x.field), "scale": m(|x| x.scale),
                        "param": m(|x| x.param), "untangle": m(|x| x.untangle), "total": m(|x| x.total)},
-        "incremental_ms": median(inc), "incremental_committed_ms": median(inc_exact),
+        "incremental_ms": median(inc), "incremental_quality_ms": median(inc_quality),
+        "incremental_committed_ms": median(inc_exact),
         "incremental_committed_amd_ms": median(inc_amd),
         "first_design_ms": median(first), "first_design_amd_ms": median(first_amd),
         "preview_first_ms": median(cold), "warm_up_steps": warm_steps, "warm_up_ms": warm_ms,

@@ -411,7 +411,20 @@ fn bench(report_only: bool) -> Result {
     report::write_benchmarks(
         &root,
         &[
-            ("Native", "`streamform bench` (single thread).", native),
+            (
+                "Native",
+                "`streamform bench` (single thread). Design columns: `incremental_committed_ms` \
+                 is the commit a designer waits for after a stroke changes (a new sparsity \
+                 pattern, ordered by the region's own elimination order), \
+                 `incremental_committed_amd_ms` the same commit ordered by AMD (the earlier \
+                 method); `first_design_ms` / `first_design_amd_ms` a new region's solver and \
+                 its first committed design (what `streamform param` and opening a session do); \
+                 `incremental_ms` a live preview one sample longer, `incremental_quality_ms` the \
+                 quality measures the page computes after it; `preview_first_ms` the first \
+                 preview on a fresh solver; `timings_ms.*` a re-solve of the same strokes by \
+                 stage.",
+                native,
+            ),
             (
                 "Native, designs of several patches",
                 "`streamform bench --patches`: three patches on the demo bottle whose regions \
