@@ -120,8 +120,62 @@ fn tables(output: &str) -> String {
                 .collect();
             md.push_str(&format!("| {} |\n", row.join(" | ")));
         }
+        if kind == "design" {
+            md.push_str(&growth(&list));
+        }
     }
     md
+}
+
+/// The design timings' growth with the region: least-squares exponent `p` of `ms ~ n^p` over
+/// every case, and over the cases up to 150k triangles.
+fn growth(list: &[BTreeMap<String, Value>]) -> String {
+    const COLUMNS: [&str; 7] = [
+        "incremental_committed_ms",
+        "incremental_committed_amd_ms",
+        "first_design_ms",
+        "first_design_amd_ms",
+        "incremental_ms",
+        "incremental_quality_ms",
+        "timings_ms.total",
+    ];
+    let fit = |col: &str, most: f64| -> Option<f64> {
+        let pts: Vec<(f64, f64)> = list
+            .iter()
+            .filter_map(|r| {
+                let n = r.get("region_triangles")?.as_f64()?;
+                let t = r.get(col)?.as_f64()?;
+                (n > 0.0 && n <= most && t > 0.0).then(|| (n.ln(), t.ln()))
+            })
+            .collect();
+        if pts.len() < 2 {
+            return None;
+        }
+        let k = pts.len() as f64;
+        let (mx, my) = (
+            pts.iter().map(|p| p.0).sum::<f64>() / k,
+            pts.iter().map(|p| p.1).sum::<f64>() / k,
+        );
+        let sxx: f64 = pts.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
+        let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+        (sxx > 0.0).then(|| sxy / sxx)
+    };
+    let parts: Vec<String> = COLUMNS
+        .iter()
+        .filter_map(|c| {
+            let all = fit(c, f64::INFINITY)?;
+            let small = fit(c, 150_000.0).map_or("-".to_string(), |p| format!("{p:.2}"));
+            Some(format!("`{c}` {all:.2} / {small}"))
+        })
+        .collect();
+    if parts.is_empty() {
+        return String::new();
+    }
+    format!(
+        "\nGrowth with the region's size, the exponent p of a least-squares fit ms ~ \
+         triangles^p (every case / the cases up to 150k triangles): {}.\n",
+        parts.join(", ")
+    )
 }
 
 fn read(path: &str) -> String {
@@ -194,6 +248,21 @@ mod tests {
             "{md}"
         );
         assert!(md.contains("| 7k | 12.50 |"), "{md}");
+    }
+
+    #[test]
+    fn design_timings_get_their_growth_exponent() {
+        let line = |n: u32, ms: f64| {
+            format!("{{\"bench\":\"design\",\"region_triangles\":{n},\"incremental_ms\":{ms}}}\n")
+        };
+        // n^1.5 up to 16k triangles, then n^1 to 400k: fitted over all, n^1.22.
+        let out = [(1000, 2.0), (4000, 16.0), (16000, 128.0), (400_000, 3200.0)]
+            .map(|(n, ms)| line(n, ms))
+            .concat();
+        let md = tables(&out);
+        assert!(md.contains("`incremental_ms` 1.22 / 1.50"), "{md}");
+        // A column without two cases has no fit.
+        assert!(!md.contains("incremental_committed_ms"), "{md}");
     }
 
     #[test]
