@@ -460,10 +460,11 @@ impl Lower<'_> {
     }
 }
 
-/// Column pointers and row indices of a pattern, with its symbolic factorization, whether
-/// its order is a function of the matrix and the region alone (AMD, or the region's order: not
-/// an order carried from earlier solves), and the scratch its numeric factorization needs (a pure function of the
-/// symbolic factorization, but a walk over its supernodes: 2.4% of a 7k design's re-solve).
+/// Column pointers and row indices of a pattern, with its symbolic factorization, whether its
+/// order is a function of the matrix and the region alone (AMD, or the region's order: not an
+/// order carried from earlier solves), and the scratch its numeric factorization needs (a pure
+/// function of the symbolic factorization, but a walk over its supernodes: 2.4% of a 7k
+/// design's re-solve).
 type CachedSymbolic = (
     Vec<usize>,
     Vec<usize>,
