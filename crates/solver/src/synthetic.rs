@@ -415,11 +415,16 @@ pub fn design_bench(
         let k = n.saturating_sub(1 + runs - r);
         let (shorter, longer) = (upto(k), upto(k + 1));
         let committed = DesignOptions::default();
-        for (opts, times) in [
+        let mut three = [
             (committed.with_preview(true), &mut inc),
             (committed, &mut inc_exact),
             (committed.with_region_order(false), &mut inc_amd),
-        ] {
+        ];
+        // The two committed methods take turns going first.
+        if r % 2 == 1 {
+            three.swap(1, 2);
+        }
+        for (opts, times) in three {
             solver.solve(&shorter, opts).map_err(err)?;
             let t0 = clock();
             let d = solver.solve(&longer, opts).map_err(err)?;
@@ -438,13 +443,18 @@ pub fn design_bench(
         fresh.solve(&grown, opts).map_err(err)?;
         cold.push(clock() - t0);
         // The first committed design on a new region (its solver and systems built: what
-        // `streamform param` does once, and opening a session or link), by both methods; the
-        // largest cases once each (their committed solves untangle for seconds).
-        if r == 0 || runs > 3 {
-            for (opts, times) in [
+        // `streamform param` does once, and opening a session or link), by both methods, which
+        // goes first alternating (the first of a pair was seen slower); the 370k case once
+        // each (its committed solves untangle for seconds).
+        if r == 0 || label != "370k" {
+            let mut pair = [
                 (committed, &mut first),
                 (committed.with_region_order(false), &mut first_amd),
-            ] {
+            ];
+            if r % 2 == 1 {
+                pair.reverse();
+            }
+            for (opts, times) in pair {
                 let t0 = clock();
                 DesignSolver::new(mesh.clone(), spec)
                     .map_err(err)?
