@@ -116,7 +116,7 @@ pub fn angle_sums(mesh: &TriMesh) -> Vec<f64> {
                 pos(mesh, f[(k + 1) % 3]),
                 pos(mesh, f[(k + 2) % 3]),
             );
-            sum[f[k] as usize] += (q - p).angle_between(r - p);
+            sum[f[k] as usize] += crate::geometry::angle_between(q - p, r - p);
         }
     }
     sum
@@ -670,7 +670,7 @@ mod tests {
                     let k = t.iter().position(|&x| x == v).expect("v in its face");
                     let (a, b) = (t[(k + 1) % 3], t[(k + 2) % 3]);
                     let pv = p(mesh, v);
-                    corners += (p(mesh, a) - pv).angle_between(p(mesh, b) - pv);
+                    corners += crate::geometry::angle_between(p(mesh, a) - pv, p(mesh, b) - pv);
                     // Counter-clockwise about v, the next face shares spoke v -> b.
                     let g = dir[&(v, b)];
                     let e = p(mesh, b) - pv;

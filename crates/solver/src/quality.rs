@@ -53,7 +53,7 @@ pub fn vertex_indices(mesh: &TriMesh, tau: &[DVec3]) -> Vec<i32> {
         // Each face's angle is found once and carried to the next step.
         let mut b = beta(pv, w, f, x);
         for _ in 0..ring.len() {
-            let alpha = (pos(mesh, w) - pv).angle_between(pos(mesh, x) - pv);
+            let alpha = crate::geometry::angle_between(pos(mesh, w) - pv, pos(mesh, x) - pv);
             // Next face: the one whose first spoke is x.
             let Some(&(w2, f2, x2)) = ring.iter().find(|r| r.0 == x) else {
                 ok = false;
@@ -178,7 +178,7 @@ pub fn angle_mismatch(
         // A vanishing gradient (a collapsed face) counts as the worst case, 90 degrees.
         let angle = |g: DVec3, t: DVec3| {
             if g.length() > 0.0 {
-                g.angle_between(t).to_degrees()
+                crate::geometry::angle_between(g, t).to_degrees()
             } else {
                 90.0
             }

@@ -731,7 +731,7 @@ fn turning(segments: &[[DVec3; 2]]) -> (f64, f64) {
     let (mut total, mut sharpest) = (0.0f64, 0.0f64);
     for (p, next) in ends.values() {
         assert_eq!(next.len(), 2, "the outline is closed loops");
-        let angle = (*p - next[0]).angle_between(next[1] - *p);
+        let angle = streamform_solver::geometry::angle_between(*p - next[0], next[1] - *p);
         total += angle;
         sharpest = sharpest.max(angle.to_degrees());
     }
@@ -785,7 +785,8 @@ fn a_region_outline_is_the_smooth_edge_and_closes_along_the_mesh_boundary() {
         ends.entry(key(b)).or_insert((b, Vec::new())).1.push(a);
     }
     for (p, next) in ends.values().filter(|(p, _)| p.x > 1e-9 && p.y > 1e-9) {
-        let angle = (*p - next[0]).angle_between(next[1] - *p).to_degrees();
+        let angle =
+            streamform_solver::geometry::angle_between(*p - next[0], next[1] - *p).to_degrees();
         assert!(angle < 30.0, "a turn of {angle} degrees at {p:?}");
     }
     let on_sides = segments

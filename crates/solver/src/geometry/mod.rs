@@ -127,6 +127,12 @@ pub fn unit_grid(n: usize, jitter: f64) -> TriMesh {
     TriMesh::new(p, f).unwrap_or_default()
 }
 
+/// The angle between two vectors (radians): glam's `angle_between` on `libm::acos`, the same
+/// bits natively and in wasm (glam calls std's acos, which is the C library's natively).
+pub fn angle_between(a: DVec3, b: DVec3) -> f64 {
+    libm::acos((a.dot(b) / (a.length_squared() * b.length_squared()).sqrt()).clamp(-1.0, 1.0))
+}
+
 /// Triangle area.
 pub fn area(a: DVec3, b: DVec3, c: DVec3) -> f64 {
     0.5 * (b - a).cross(c - a).length()
