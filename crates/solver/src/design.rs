@@ -5,14 +5,14 @@
 //! closest-point trees, and one symbolic-factorization cache per linear system, so a re-solve while
 //! a stroke grows only redoes what changed. [`design`] is the one-off form.
 
+use std::sync::Arc;
+
 use serde::Serialize;
 use thiserror::Error;
 
 use crate::clock::now;
 use crate::field::{self, Field, Frames};
 use crate::geometry::{Bvh, DVec3};
-use std::sync::Arc;
-
 use crate::linalg::{LinalgError, RegionOrder, SpdSolver};
 use crate::locate::UvLocator;
 use crate::mesh::TriMesh;
@@ -154,7 +154,7 @@ pub struct Design {
     pub(crate) locator: std::sync::OnceLock<UvLocator>,
     /// A face tree over `inserted.mesh` with its mean edge length and diagonal, built on first
     /// use (features' closest-point queries, [`crate::feature::Surface::on_design`]).
-    pub(crate) faces: std::sync::OnceLock<DesignIndex>,
+    pub(crate) faces: std::sync::OnceLock<Arc<DesignIndex>>,
 }
 
 /// A design mesh's face tree and lengths ([`Design::index`]).
@@ -180,7 +180,7 @@ impl Design {
     /// The design mesh's face tree and lengths; built once, on first use.
     pub fn index(&self) -> &DesignIndex {
         self.faces
-            .get_or_init(|| index_of(self.mesh(), Bvh::new(self.mesh())))
+            .get_or_init(|| Arc::new(index_of(self.mesh(), Bvh::new(self.mesh()))))
     }
 
     /// The refined region mesh the (u,v) live on.
@@ -364,8 +364,8 @@ pub struct DesignSolver {
     /// The live preview's fixed systems and constraint rows (built on the first preview);
     /// `Err` when they cannot be built for this region (previews then insert the strokes).
     preview: Option<Result<crate::preview::Preview, LinalgError>>,
-    /// The region's [`DesignIndex`], given to its previews (built on the first).
-    region_index: std::sync::OnceLock<DesignIndex>,
+    /// The region's [`DesignIndex`], shared by its previews (built on the first).
+    region_index: std::sync::OnceLock<Arc<DesignIndex>>,
     /// The strokes the last preview, check or warm-up step prepared: the next one prepares only
     /// those that changed (while a stroke is drawn, the others stay as they are).
     preview_strokes: Vec<(StrokeInput, stroke::PreparedStroke)>,
@@ -910,7 +910,7 @@ impl DesignSolver {
             // The region's own index, built once per solver (a preview's mesh is the region's).
             faces: self
                 .region_index
-                .get_or_init(|| index_of(&self.region.mesh, self.region_bvh.clone()))
+                .get_or_init(|| Arc::new(index_of(&self.region.mesh, self.region_bvh.clone())))
                 .clone()
                 .into(),
         }))

@@ -215,7 +215,7 @@ fn dijkstra(mesh: &TriMesh, conn: &Connectivity, face: u32, point: DVec3, limit:
             continue;
         }
         if d > limit {
-            // Every vertex still queued is farther (its distance stays infinite here).
+            // Every vertex still queued is farther: its value stays above the limit.
             break;
         }
         for &w in &adj[adj_start[v as usize] as usize..adj_start[v as usize + 1] as usize] {
